@@ -1,0 +1,282 @@
+"""One result type for every solver, exact or heuristic.
+
+Why the solver stopped (:class:`Termination`) is kept apart from what it has
+(:class:`SolutionStatus`), after Pyomo's ``TerminationCondition`` / ``SolutionStatus``.
+``Result.objective`` is always the evaluator's value of ``Result.path``; ``bound`` is a
+valid upper bound on the optimum or None.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import Enum
+from types import MappingProxyType
+from typing import Any
+
+from figop_opt.evaluate import evaluate
+from figop_opt.instance import Instance
+
+__all__ = ["GAP_TINY", "Result", "SolutionStatus", "Termination"]
+
+logger = logging.getLogger(__name__)
+
+#: Denominator floor of the relative gap, so that a zero bound gives a zero gap.
+GAP_TINY = 1e-12
+#: How far a solver's bound may fall below the objective of its own path, relative to
+#: the objective, before the bound is treated as wrong rather than as solver round-off.
+BOUND_SLACK = 1e-6
+
+
+class Termination(str, Enum):
+    """Why a solver stopped."""
+
+    OPTIMAL = "optimal"
+    """It proved its path optimal within its tolerance."""
+    INFEASIBLE = "infeasible"
+    """It proved that no feasible path exists."""
+    TIME_LIMIT = "time_limit"
+    ITERATION_LIMIT = "iteration_limit"
+    CONVERGED = "converged"
+    """A heuristic met its own stopping criterion (no proof of optimality)."""
+    INTERRUPTED = "interrupted"
+    ERROR = "error"
+
+
+class SolutionStatus(str, Enum):
+    """What a solver has."""
+
+    NONE = "none"
+    FEASIBLE = "feasible"
+    OPTIMAL = "optimal"
+
+
+def _relative_gap(objective: float | None, bound: float | None) -> float | None:
+    if objective is None or bound is None:
+        return None
+    return max(0.0, (bound - objective) / max(abs(bound), GAP_TINY))
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """The outcome of one ``solve()`` call.
+
+    Attributes
+    ----------
+    path
+        The best path found, or None when the solver has none.
+    objective
+        The evaluator's objective of ``path`` under the instance's true ``F``; None
+        without a path.
+    bound
+        A valid upper bound on the optimum, or None when the solver proves none.
+    status
+        Why the solver stopped.
+    solution
+        What it has: no solution, a feasible one, or a proven optimum.
+    runtime
+        Wall-clock seconds of the whole call (model building included).
+    solver
+        The solver's name, e.g. ``"dp"``.
+    solver_version
+        Version of the package or backend that produced the result.
+    stats
+        Solver-specific, JSON-serialisable figures (labels expanded, nodes, scale, ...).
+    """
+
+    path: tuple[int, ...] | None
+    objective: float | None
+    bound: float | None
+    status: Termination
+    solution: SolutionStatus
+    runtime: float
+    solver: str
+    solver_version: str = ""
+    stats: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.status, Termination):
+            object.__setattr__(self, "status", Termination(self.status))
+        if not isinstance(self.solution, SolutionStatus):
+            object.__setattr__(self, "solution", SolutionStatus(self.solution))
+        if self.path is not None:
+            object.__setattr__(self, "path", tuple(int(v) for v in self.path))
+        try:
+            stats = json.loads(json.dumps(dict(self.stats), allow_nan=True))
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"stats must be JSON-serialisable: {exc}") from None
+        object.__setattr__(self, "stats", MappingProxyType(stats))
+
+    @property
+    def gap(self) -> float | None:
+        """``(bound - objective) / max(|bound|, GAP_TINY)``, or None without both."""
+        return _relative_gap(self.objective, self.bound)
+
+    @property
+    def has_solution(self) -> bool:
+        return self.path is not None
+
+    @property
+    def is_optimal(self) -> bool:
+        return self.solution is SolutionStatus.OPTIMAL
+
+    @classmethod
+    def build(
+        cls,
+        instance: Instance,
+        path: Sequence[int] | None,
+        *,
+        bound: float | None,
+        status: Termination,
+        runtime: float,
+        solver: str,
+        solver_version: str = "",
+        stats: Mapping[str, Any] | None = None,
+        optimal: bool | None = None,
+    ) -> Result:
+        """Make a result whose objective is the evaluator's value of ``path``.
+
+        Parameters
+        ----------
+        instance
+            The instance the path is for.
+        path
+            The solver's best path, or None.
+        bound
+            The solver's upper bound on the optimum, or None.
+        status
+            Why the solver stopped.
+        runtime, solver, solver_version, stats
+            As the attributes.
+        optimal
+            Whether the path is proven optimal; defaults to ``status is OPTIMAL``.
+
+        Raises
+        ------
+        ValueError
+            If the path is infeasible, or the bound is below the path's objective by more
+            than round-off: both are solver bugs, never silently passed on.
+        """
+        objective: float | None = None
+        if path is not None:
+            ev = evaluate(instance, path)
+            if not ev.feasible:
+                raise ValueError(
+                    f"solver {solver!r} returned an infeasible path {list(ev.path)}: "
+                    + "; ".join(ev.reasons)
+                )
+            objective = ev.objective
+            path = ev.path
+        if bound is not None:
+            bound = float(bound)
+            if math.isnan(bound):
+                raise ValueError(f"solver {solver!r} returned a NaN bound")
+            if objective is not None and bound < objective:
+                if objective - bound > BOUND_SLACK * max(1.0, abs(objective)):
+                    raise ValueError(
+                        f"solver {solver!r} returned bound {bound!r} below the objective "
+                        f"{objective!r} of its own path"
+                    )
+                logger.debug("%s: bound %r raised to objective %r", solver, bound, objective)
+                bound = objective
+        if optimal is None:
+            optimal = status is Termination.OPTIMAL
+        if path is None:
+            solution = SolutionStatus.NONE
+        elif optimal:
+            solution = SolutionStatus.OPTIMAL
+        else:
+            solution = SolutionStatus.FEASIBLE
+        return cls(
+            path=None if path is None else tuple(path),
+            objective=objective,
+            bound=bound,
+            status=status,
+            solution=solution,
+            runtime=float(runtime),
+            solver=solver,
+            solver_version=solver_version,
+            stats=dict(stats or {}),
+        )
+
+    # --- JSON ---------------------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary (``format: figop-result``, version 1)."""
+        return {
+            "format": "figop-result",
+            "version": 1,
+            "solver": self.solver,
+            "solver_version": self.solver_version,
+            "status": self.status.value,
+            "solution": self.solution.value,
+            "path": None if self.path is None else list(self.path),
+            "objective": self.objective,
+            "bound": self.bound,
+            "gap": self.gap,
+            "runtime": self.runtime,
+            "stats": dict(self.stats),
+        }
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Result:
+        """Read a result written by :meth:`to_dict`.
+
+        Raises
+        ------
+        ValueError
+            If the dictionary is not a figop result or a field is missing or malformed.
+        """
+        if not isinstance(data, Mapping) or data.get("format") != "figop-result":
+            raise ValueError("not a figop result: field 'format' must be 'figop-result'")
+        if data.get("version") != 1:
+            raise ValueError(f"unsupported figop result version {data.get('version')!r}")
+        try:
+            return cls(
+                path=None if data["path"] is None else tuple(data["path"]),
+                objective=None if data["objective"] is None else float(data["objective"]),
+                bound=None if data["bound"] is None else float(data["bound"]),
+                status=Termination(data["status"]),
+                solution=SolutionStatus(data["solution"]),
+                runtime=float(data["runtime"]),
+                solver=str(data["solver"]),
+                solver_version=str(data.get("solver_version", "")),
+                stats=dict(data.get("stats", {})),
+            )
+        except KeyError as exc:
+            raise ValueError(f"figop result lacks field {exc.args[0]!r}") from None
+
+    @classmethod
+    def from_json(cls, text: str) -> Result:
+        return cls.from_dict(json.loads(text))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Result):
+            return NotImplemented
+        return self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def summary(self) -> str:
+        """A few human-readable lines: objective, bound, gap, status, runtime, path."""
+
+        def fmt(x: float | None) -> str:
+            return "-" if x is None else f"{x:.6g}"
+
+        gap = self.gap
+        lines = [
+            f"solver     {self.solver} {self.solver_version}".rstrip(),
+            f"status     {self.status.value} ({self.solution.value})",
+            f"objective  {fmt(self.objective)}",
+            f"bound      {fmt(self.bound)}",
+            f"gap        {'-' if gap is None else f'{100 * gap:.4f} %'}",
+            f"runtime    {self.runtime:.3f} s",
+            f"path       {'-' if self.path is None else ','.join(map(str, self.path))}",
+        ]
+        return "\n".join(lines)

@@ -1,0 +1,12 @@
+"""Exact solvers for FIG-OP, imported as ``figop_opt.models``.
+
+Every solver is a module with ``solve(instance, *, time_limit, seed, initial, params)``
+returning a :class:`figop_opt.Result` whose objective is the evaluator's and whose bound
+is a valid upper bound on the true optimum.
+
+- :mod:`figop_opt.models.dp`: the label-setting reference, exact on the true ``F``.
+"""
+
+from figop_opt.models import dp
+
+__all__ = ["dp"]

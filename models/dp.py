@@ -1,0 +1,449 @@
+"""Exact reference solver: a label-setting search with Pareto dominance and bounding.
+
+It needs no third-party solver and is exact on the true frontloading function (no
+approximation), for every end mode and every frontload family.
+
+The search
+----------
+A *label* is a partial path from the root: the set of nodes it visited (a bitmask),
+its last node, its accumulated cost and its collected reward.  Labels are expanded
+layer by layer (layer ``k`` holds the paths through ``k`` nodes), all numpy-vectorised:
+
+- **Feasibility.** A child ``u -> v`` is kept only if ``cost + c[u, v] + sp(v, end)``
+  fits the budget (``sp`` the all-pairs shortest path costs; ``sp(v, end) = 0`` for a
+  free end), so every label can still be completed.
+- **Dominance.** Among labels with the same visited set and last node, one with a cost
+  no larger and a reward no smaller dominates: any completion of the other is a
+  completion of it, earning at least as much because ``F`` is non-increasing.
+- **Bounding.** A label's completion bound is a fractional knapsack over the unvisited
+  nodes it can still reach: node ``v`` is worth at most ``r_v * F(cost + sp(u, v))``
+  (it cannot be reached earlier) and takes at least ``w_v = min_i c[i, v]`` of the
+  remaining budget (the cost of the edge entering it); for a fixed end or a closed tour
+  the edge entering the end is reserved too.  A label whose bound does not exceed the
+  incumbent (relative tolerance ``rtol``) is pruned.
+- **Incumbent.** A beam pass of the same search (the best ``beam`` labels per layer by
+  bound) finds a strong first incumbent; every label met later that closes feasibly
+  improves it.  ``initial`` may add a path of the caller's.
+
+When the search exhausts, the incumbent is optimal and the bound is the largest bound
+of any pruned label (at most ``incumbent * (1 + rtol)``).  With a time limit, the bound
+is the largest bound over the labels still open, which is valid for every path not yet
+enumerated.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt import __version__
+from figop_opt.evaluate import budget_limit, evaluate
+from figop_opt.instance import Instance
+from figop_opt.result import Result, Termination
+
+__all__ = ["DPParams", "solve"]
+
+logger = logging.getLogger(__name__)
+
+#: Most nodes (besides the root and the end) the bitmask of a label can hold.
+MAX_NODES = 62
+
+
+@dataclass(frozen=True)
+class DPParams:
+    """Parameters of the DP.
+
+    Attributes
+    ----------
+    rtol
+        Relative tolerance of pruning: a label is pruned when its bound is at most
+        ``incumbent * (1 + rtol)``.  The result is optimal to this tolerance.
+    beam
+        Width of the incumbent-finding beam pass; 0 skips it.
+    chunk
+        Labels expanded per vectorised block (memory versus overhead).
+    """
+
+    rtol: float = 1e-10
+    beam: int = 256
+    chunk: int = 20_000
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.rtol, (int, float)) and 0 <= self.rtol < 1e-3):
+            raise ValueError(f"DPParams.rtol must be in [0, 1e-3), got {self.rtol!r}")
+        if not (isinstance(self.beam, int) and self.beam >= 0):
+            raise ValueError(f"DPParams.beam must be an int >= 0, got {self.beam!r}")
+        if not (isinstance(self.chunk, int) and self.chunk >= 1):
+            raise ValueError(f"DPParams.chunk must be an int >= 1, got {self.chunk!r}")
+
+
+@dataclass
+class _Layer:
+    mask: NDArray[np.int64]
+    last: NDArray[np.intp]
+    cost: NDArray[np.float64]
+    reward: NDArray[np.float64]
+    parent: NDArray[np.intp]
+    ub: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return int(self.mask.shape[0])
+
+    def take(self, keep: NDArray[Any]) -> _Layer:
+        return _Layer(
+            self.mask[keep],
+            self.last[keep],
+            self.cost[keep],
+            self.reward[keep],
+            self.parent[keep],
+            self.ub[keep] if self.ub.size else self.ub,
+        )
+
+
+class _Timeout(Exception):
+    pass
+
+
+class _Search:
+    """The layered search on one instance; ``run`` does one pass (beam or exact)."""
+
+    def __init__(self, instance: Instance, params: DPParams, deadline: float | None) -> None:
+        self.inst = instance
+        self.params = params
+        self.deadline = deadline
+        n = instance.n
+        self.limit = budget_limit(instance.budget)
+        self.mode = instance.end_mode
+        self.root = instance.root
+        self.end = instance.end
+        sp = instance.shortest_paths
+        costs = instance.costs
+        others = [v for v in range(n) if v != self.root and (self.mode != "fixed" or v != self.end)]
+        if self.mode == "free":
+            tail_all = np.zeros(n)
+        else:
+            assert self.end is not None
+            tail_all = sp[:, self.end]
+        reach = [v for v in others if sp[self.root, v] + tail_all[v] <= self.limit]
+        if len(reach) > MAX_NODES:
+            raise ValueError(
+                f"instance.n: the DP handles at most {MAX_NODES} reachable nodes besides "
+                f"root and end, got {len(reach)}"
+            )
+        self.cand = np.asarray(reach, dtype=np.intp)
+        m = self.m = len(reach)
+        self.bits = np.left_shift(np.int64(1), np.arange(m, dtype=np.int64))
+        self.tail = tail_all[self.cand]
+        self.cand_rewards = instance.rewards[self.cand]
+        self.step = costs[:, self.cand]  # step[u, j] = c[u, cand[j]]
+        self.sp_to_cand = sp[:, self.cand]
+        # Knapsack weight: the cheapest edge that can enter each candidate.
+        off = costs + np.diag(np.full(n, np.inf))
+        self.weight = off[:, self.cand].min(axis=0) if n > 1 else np.zeros(m)
+        if self.mode == "free":
+            self.reserve = 0.0
+        else:
+            assert self.end is not None
+            self.reserve = float(off[:, self.end].min()) if n > 1 else 0.0
+        self.best_value = -np.inf
+        self.best_path: tuple[int, ...] | None = None
+        self.layers: list[_Layer] = []
+        self.pruned_ub = -np.inf
+        self.root_bound = np.inf
+        self.labels = 0
+        self.expanded = 0
+        self.peak = 0
+
+    # --- pieces -------------------------------------------------------------------------
+
+    def check_time(self) -> None:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise _Timeout
+
+    def close_value(self, last: NDArray[np.intp], cost: NDArray[np.float64], reward: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Objective of closing each label now (``-inf`` where it cannot)."""
+        if self.mode == "free":
+            return reward.copy()
+        assert self.end is not None
+        arrive = cost + self.inst.costs[last, self.end]
+        ok = arrive <= self.limit
+        value = reward.copy()
+        if self.mode == "fixed":
+            value = value + self.inst.rewards[self.end] * self.inst.frontload(arrive)
+        return np.where(ok, value, -np.inf)
+
+    def upper_bound(self, layer_mask: NDArray[np.int64], last: NDArray[np.intp], cost: NDArray[np.float64], reward: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Completion bound of each label (fractional knapsack, see the module docstring)."""
+        m = self.m
+        if m == 0:
+            extra = np.zeros_like(cost)
+        else:
+            visited = (layer_mask[:, None] & self.bits[None, :]) != 0
+            arrive = cost[:, None] + self.sp_to_cand[last]
+            ok = ~visited & (arrive + self.tail[None, :] <= self.limit)
+            value = np.where(ok, self.cand_rewards[None, :] * self.inst.frontload(arrive), 0.0)
+            weight = np.where(ok, self.weight[None, :], 0.0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(ok, np.where(weight > 0, value / weight, np.inf), -1.0)
+            order = np.argsort(-ratio, axis=1, kind="stable")
+            v_s = np.take_along_axis(value, order, axis=1)
+            w_s = np.take_along_axis(weight, order, axis=1)
+            cum = np.cumsum(w_s, axis=1)
+            cap = np.maximum(self.limit - cost - self.reserve, 0.0)
+            full = cum <= cap[:, None]
+            extra = np.where(full, v_s, 0.0).sum(axis=1)
+            pos = full.sum(axis=1)
+            part = pos < m
+            if part.any():
+                rows = np.flatnonzero(part)
+                p = pos[rows]
+                before = np.where(p > 0, cum[rows, np.maximum(p - 1, 0)], 0.0)
+                w_p = w_s[rows, p]
+                frac = np.where(w_p > 0, (cap[rows] - before) / np.where(w_p > 0, w_p, 1.0), 0.0)
+                extra[rows] += np.clip(frac, 0.0, 1.0) * v_s[rows, p]
+        if self.mode == "fixed":
+            assert self.end is not None
+            sp = self.inst.shortest_paths
+            extra = extra + self.inst.rewards[self.end] * self.inst.frontload(cost + sp[last, self.end])
+        return np.asarray(reward + extra, dtype=np.float64)
+
+    def threshold(self) -> float:
+        if not np.isfinite(self.best_value):
+            return -np.inf
+        return float(self.best_value + self.params.rtol * abs(self.best_value))
+
+    def path_of(self, depth: int, index: int, last: int) -> list[int]:
+        """Nodes of a child ``last`` of label ``index`` of layer ``depth``."""
+        nodes = [last]
+        while index >= 0:
+            layer = self.layers[depth]
+            nodes.append(int(layer.last[index]))
+            index = int(layer.parent[index])
+            depth -= 1
+        return nodes[::-1]
+
+    def offer(self, value: float, nodes: list[int]) -> None:
+        if value > self.best_value:
+            if self.mode == "fixed" or (self.mode == "closed" and len(nodes) > 1):
+                assert self.end is not None
+                nodes = nodes + [self.end]
+            self.best_value = value
+            self.best_path = tuple(nodes)
+
+    def offer_path(self, path: Sequence[int]) -> None:
+        ev = evaluate(self.inst, path)
+        if ev.feasible and ev.objective > self.best_value:
+            self.best_value = ev.objective
+            self.best_path = ev.path
+
+    # --- the pass -----------------------------------------------------------------------
+
+    def run(self, beam: int | None) -> None:
+        root = self.root
+        zero_f = np.zeros(1)
+        start = _Layer(
+            np.zeros(1, dtype=np.int64),
+            np.array([root], dtype=np.intp),
+            zero_f.copy(),
+            zero_f.copy(),
+            np.full(1, -1, dtype=np.intp),
+            np.zeros(1),
+        )
+        start.ub = self.upper_bound(start.mask, start.last, start.cost, start.reward)
+        closing = self.close_value(start.last, start.cost, start.reward)
+        if np.isfinite(closing[0]):
+            self.offer(float(closing[0]), [root])
+        self.root_bound = float(start.ub[0])
+        self.pruned_ub = -np.inf
+        self.layers = [start]
+        depth = 0
+        while len(self.layers[depth]):
+            self.check_time()
+            parents = self.layers[depth]
+            children = self.expand(parents, depth)
+            if beam is not None and len(children) > beam:
+                top = np.argpartition(-children.ub, beam - 1)[:beam]
+                children = children.take(np.sort(top))
+            self.layers.append(children)
+            depth += 1
+            self.peak = max(self.peak, len(children))
+
+    def expand(self, parents: _Layer, depth: int) -> _Layer:
+        parts: list[_Layer] = []
+        chunk = self.params.chunk
+        for lo in range(0, len(parents), chunk):
+            self.check_time()
+            hi = min(lo + chunk, len(parents))
+            sel = slice(lo, hi)
+            alive = parents.ub[sel] > self.threshold()
+            if not alive.all():
+                dead = parents.ub[sel][~alive]
+                if dead.size:
+                    self.pruned_ub = max(self.pruned_ub, float(dead.max()))
+            idx = np.flatnonzero(alive) + lo
+            if idx.size == 0:
+                continue
+            self.expanded += idx.size
+            last = parents.last[idx]
+            cost = parents.cost[idx]
+            visited = (parents.mask[idx][:, None] & self.bits[None, :]) != 0
+            new_cost = cost[:, None] + self.step[last]
+            ok = ~visited & (new_cost + self.tail[None, :] <= self.limit)
+            pi, j = np.nonzero(ok)
+            if pi.size == 0:
+                continue
+            c_cost = new_cost[pi, j]
+            c_last = self.cand[j]
+            c_reward = parents.reward[idx][pi] + self.cand_rewards[j] * self.inst.frontload(c_cost)
+            c_mask = parents.mask[idx][pi] | self.bits[j]
+            c_parent = idx[pi]
+            closing = self.close_value(c_last, c_cost, c_reward)
+            k = int(np.argmax(closing))
+            if closing[k] > self.best_value:
+                self.offer(float(closing[k]), self.path_of(depth, int(c_parent[k]), int(c_last[k])))
+            parts.append(_Layer(c_mask, c_last, c_cost, c_reward, c_parent, np.empty(0)))
+            self.labels += pi.size
+        if not parts:
+            return _Layer(*(np.empty(0, dtype=t) for t in (np.int64, np.intp, float, float, np.intp, float)))
+        layer = _Layer(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("mask", "last", "cost", "reward", "parent")), np.empty(0))
+        layer = layer.take(_nondominated(layer))
+        ub = np.empty(len(layer))
+        for lo in range(0, len(layer), chunk):
+            self.check_time()
+            s = slice(lo, min(lo + chunk, len(layer)))
+            ub[s] = self.upper_bound(layer.mask[s], layer.last[s], layer.cost[s], layer.reward[s])
+        layer.ub = ub
+        alive = ub > self.threshold()
+        if not alive.all():
+            self.pruned_ub = max(self.pruned_ub, float(ub[~alive].max()))
+            layer = layer.take(alive)
+        return layer
+
+    def open_bound(self) -> float:
+        """A valid bound for a search stopped during its exact pass.
+
+        Every earlier layer was fully expanded, so each path not yet enumerated extends
+        a label of the last layer or one pruned with a recorded bound.
+        """
+        bound = self.pruned_ub
+        if self.layers and len(self.layers[-1]):
+            bound = max(bound, float(self.layers[-1].ub.max()))
+        return bound
+
+
+def _nondominated(layer: _Layer) -> NDArray[np.intp]:
+    """Indices of the labels no other label with the same (set, last) dominates."""
+    if len(layer) <= 1:
+        return np.arange(len(layer))
+    order = np.lexsort((-layer.reward, layer.cost, layer.last, layer.mask))
+    mask = layer.mask[order]
+    last = layer.last[order]
+    start = np.ones(len(order), dtype=bool)
+    start[1:] = (mask[1:] != mask[:-1]) | (last[1:] != last[:-1])
+    group = np.cumsum(start) - 1
+    # Exact group-wise running maximum of the reward: integer ranks offset per group.
+    _, rank = np.unique(layer.reward[order], return_inverse=True)
+    span = int(rank.max()) + 2
+    combined = group.astype(np.int64) * span + rank.astype(np.int64)
+    running = np.maximum.accumulate(combined)
+    keep = np.ones(len(order), dtype=bool)
+    keep[1:] = combined[1:] > running[:-1]
+    return np.sort(order[keep])
+
+
+def solve(
+    instance: Instance,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: DPParams | None = None,
+) -> Result:
+    """Solve an instance exactly with the label-setting DP.
+
+    Parameters
+    ----------
+    instance
+        The instance; at most 62 nodes reachable within the budget besides the root
+        and the end.
+    time_limit
+        Wall-clock seconds, or None for no limit.  On time-out the best path found and
+        a valid bound are returned with status ``TIME_LIMIT``.
+    seed
+        Unused (the search is deterministic); accepted for the common signature.
+    initial
+        A feasible path to start from as incumbent; an infeasible one is ignored.
+    params
+        :class:`DPParams`; defaults if None.
+
+    Returns
+    -------
+    Result
+        ``status`` is ``OPTIMAL`` with ``bound`` within ``rtol`` of the objective,
+        ``INFEASIBLE`` when no feasible path exists (fixed end out of reach), or
+        ``TIME_LIMIT``.
+    """
+    t0 = time.perf_counter()
+    if time_limit is not None:
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
+            raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
+        if not time_limit >= 0:
+            raise ValueError(f"time_limit must be >= 0 seconds, got {time_limit!r}")
+    if not isinstance(instance, Instance):
+        raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
+    params = DPParams() if params is None else params
+    if not isinstance(params, DPParams):
+        raise TypeError(f"params must be DPParams, got {type(params).__name__}")
+    deadline = None if time_limit is None else t0 + float(time_limit)
+    search = _Search(instance, params, deadline)
+    if initial is not None:
+        search.offer_path(initial)
+    status = Termination.OPTIMAL
+    phase = "beam"
+    beam_value: float | None = None
+    bound: float | None
+    try:
+        if params.beam > 0:
+            search.run(beam=params.beam)
+            beam_value = float(search.best_value)
+        phase = "exact"
+        search.run(beam=None)
+    except _Timeout:
+        status = Termination.TIME_LIMIT
+    if status is Termination.OPTIMAL:
+        bound = None if search.best_path is None else max(search.best_value, search.pruned_ub)
+        if search.best_path is None:
+            status = Termination.INFEASIBLE
+    else:
+        # The beam pass drops labels without bounding them: only the root's bound is
+        # valid if time ran out there.
+        open_bound = search.open_bound() if phase == "exact" else search.root_bound
+        bound = max(search.best_value, open_bound)
+        if not np.isfinite(bound):
+            bound = None
+    stats = {
+        "labels": search.labels,
+        "expanded": search.expanded,
+        "peak_layer": search.peak,
+        "reachable_nodes": search.m,
+        "rtol": params.rtol,
+        "beam_incumbent": beam_value if beam_value is not None and np.isfinite(beam_value) else None,
+        "stopped_in": phase if status is Termination.TIME_LIMIT else None,
+    }
+    logger.debug("dp: %s", stats)
+    return Result.build(
+        instance,
+        search.best_path,
+        bound=bound,
+        status=status,
+        runtime=time.perf_counter() - t0,
+        solver="dp",
+        solver_version=__version__,
+        stats=stats,
+    )
