@@ -1,0 +1,87 @@
+"""The KU Leuven OP text format (Tsiligirides, Chao): ``Tmax P``, then ``x y score`` lines.
+
+The first point is the start, the second the end (an open path from point 1 to point 2),
+distances are real Euclidean, and ``F = 1`` (the classic OP).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from figop_opt.frontload import Constant
+from figop_opt.instance import Instance
+from figop_opt.io.errors import FormatError
+
+__all__ = ["instance_from_kuleuven", "parse_kuleuven"]
+
+
+def _number(token: str, what: str, source: str, line: int) -> float:
+    try:
+        value = float(token)
+    except ValueError:
+        raise FormatError(f"{what} must be a number, got {token!r}", source=source, line=line) from None
+    if not math.isfinite(value):
+        raise FormatError(f"{what} must be finite, got {token!r}", source=source, line=line)
+    return value
+
+
+def parse_kuleuven(text: str, source: str = "<string>") -> dict[str, Any]:
+    """Parse KU Leuven OP text into ``{"budget", "paths", "coords", "scores"}``.
+
+    Raises
+    ------
+    FormatError
+        On a malformed header or point line (with its line number), fewer than two
+        points, or more than one path.
+    """
+    rows = [(i + 1, line.split()) for i, line in enumerate(text.splitlines())]
+    rows = [(no, parts) for no, parts in rows if parts]
+    if not rows:
+        raise FormatError("empty file: expected a 'Tmax P' header line", source=source)
+    no, head = rows[0]
+    if len(head) != 2:
+        raise FormatError(f"header must be 'Tmax P', got {' '.join(head)!r}", source=source, line=no)
+    budget = _number(head[0], "Tmax", source, no)
+    paths = _number(head[1], "P", source, no)
+    if paths != 1:
+        raise FormatError(f"only single-path instances (P = 1) are supported, got P = {head[1]}", source=source, line=no)
+    coords: list[tuple[float, float]] = []
+    scores: list[float] = []
+    for no, parts in rows[1:]:
+        if len(parts) != 3:
+            raise FormatError(
+                f"point line must be 'x y score' (3 numbers), got {len(parts)} field(s)",
+                source=source,
+                line=no,
+            )
+        x = _number(parts[0], "x", source, no)
+        y = _number(parts[1], "y", source, no)
+        s = _number(parts[2], "score", source, no)
+        coords.append((x, y))
+        scores.append(s)
+    if len(coords) < 2:
+        raise FormatError(
+            f"needs at least 2 points (start and end), got {len(coords)}: the file is truncated",
+            source=source,
+        )
+    return {"budget": budget, "paths": 1, "coords": coords, "scores": scores}
+
+
+def instance_from_kuleuven(data: dict[str, Any], name: str = "") -> Instance:
+    """The classic-OP instance of parsed KU Leuven data: root 0, fixed end 1, ``F = 1``."""
+    coords = np.asarray(data["coords"], dtype=np.float64)
+    diff = coords[:, None, :] - coords[None, :, :]
+    costs = np.sqrt((diff**2).sum(axis=-1))
+    return Instance(
+        costs=costs,
+        rewards=np.asarray(data["scores"], dtype=np.float64),
+        budget=float(data["budget"]),
+        root=0,
+        end=1,
+        frontload=Constant(),
+        coords=coords,
+        meta={"format": "kuleuven", "name": name, "distance": "euclidean"},
+    )

@@ -1,0 +1,304 @@
+"""OPLib ``.oplib`` instances and ``.sol`` solutions (TSPLIB header plus OP fields).
+
+The route is a closed tour through the depot, with TSPLIB distance rounding: ``EUC_2D``
+is ``nint`` of the Euclidean distance, ``CEIL_2D`` its ceiling, ``ATT`` the
+pseudo-Euclidean distance and ``GEO`` the geographical one; ``F = 1``.  OPLib counts the
+depot's score in a route's score; FIG-OP never collects the root's reward, so the
+score of a tour is ``evaluate(...).objective + rewards[root]``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt.frontload import Constant
+from figop_opt.instance import Instance
+from figop_opt.io.errors import FormatError
+
+__all__ = [
+    "instance_from_oplib",
+    "parse_oplib",
+    "parse_oplib_solution",
+    "solution_path",
+    "tsplib_distances",
+]
+
+_KEY = re.compile(r"^\s*([A-Z_][A-Z0-9_]*)\s*:\s*(.*?)\s*$")
+_SECTION = re.compile(r"^\s*([A-Z_][A-Z0-9_]*_SECTION)\s*:?\s*$")
+_WEIGHT_TYPES = ("EUC_2D", "CEIL_2D", "ATT", "GEO")
+
+
+def _int(token: str, what: str, source: str, line: int) -> int:
+    try:
+        return int(token)
+    except ValueError:
+        raise FormatError(f"{what} must be an integer, got {token!r}", source=source, line=line) from None
+
+
+def _float(token: str, what: str, source: str, line: int) -> float:
+    try:
+        value = float(token)
+    except ValueError:
+        raise FormatError(f"{what} must be a number, got {token!r}", source=source, line=line) from None
+    if not math.isfinite(value):
+        raise FormatError(f"{what} must be finite, got {token!r}", source=source, line=line)
+    return value
+
+
+def _split(text: str, source: str) -> tuple[dict[str, tuple[str, int]], dict[str, list[tuple[int, list[str]]]]]:
+    """Header ``KEY : value`` pairs and the lines of each ``*_SECTION``."""
+    header: dict[str, tuple[str, int]] = {}
+    sections: dict[str, list[tuple[int, list[str]]]] = {}
+    current: list[tuple[int, list[str]]] | None = None
+    saw_eof = False
+    for i, raw in enumerate(text.splitlines()):
+        no = i + 1
+        line = raw.strip()
+        if not line:
+            continue
+        if line == "EOF":
+            saw_eof = True
+            break
+        sec = _SECTION.match(line)
+        if sec:
+            name = sec.group(1)
+            if name in sections:
+                raise FormatError(f"section {name} appears twice", source=source, line=no)
+            current = sections[name] = []
+            continue
+        kv = _KEY.match(line)
+        if kv and current is None:
+            key, value = kv.group(1), kv.group(2)
+            if key in header:
+                raise FormatError(f"keyword {key} appears twice", source=source, line=no)
+            header[key] = (value, no)
+            continue
+        if current is None:
+            raise FormatError(f"expected 'KEYWORD : value' or a section, got {line!r}", source=source, line=no)
+        current.append((no, line.split()))
+    if not saw_eof:
+        raise FormatError("no EOF line: the file is truncated", source=source)
+    return header, sections
+
+
+def _need(header: dict[str, tuple[str, int]], key: str, source: str) -> tuple[str, int]:
+    if key not in header:
+        raise FormatError(f"missing keyword {key}", source=source)
+    return header[key]
+
+
+def _depot(sections: dict[str, list[tuple[int, list[str]]]], source: str, n: int) -> int:
+    rows = sections.get("DEPOT_SECTION")
+    if rows is None:
+        return 0
+    depots: list[int] = []
+    for no, parts in rows:
+        for tok in parts:
+            value = _int(tok, "depot", source, no)
+            if value == -1:
+                break
+            if not 1 <= value <= n:
+                raise FormatError(f"depot {value} is not a node in 1..{n}", source=source, line=no)
+            depots.append(value - 1)
+    if len(depots) != 1:
+        raise FormatError(f"expected exactly one depot, got {len(depots)}", source=source)
+    return depots[0]
+
+
+def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
+    """Parse an ``.oplib`` file into a dictionary.
+
+    Returns
+    -------
+    dict
+        ``name``, ``dimension``, ``cost_limit``, ``edge_weight_type``, ``coords``
+        (``n x 2`` list), ``scores`` (length ``n``), ``depot`` (0-based) and ``header``
+        (every keyword as text).
+
+    Raises
+    ------
+    FormatError
+        On a missing keyword or section, a bad number, node ids out of order, a count
+        that does not match ``DIMENSION``, an unsupported ``EDGE_WEIGHT_TYPE`` or a
+        missing ``EOF``.
+    """
+    header, sections = _split(text, source)
+    dim_text, dim_line = _need(header, "DIMENSION", source)
+    n = _int(dim_text, "DIMENSION", source, dim_line)
+    if n < 1:
+        raise FormatError(f"DIMENSION must be >= 1, got {n}", source=source, line=dim_line)
+    limit_text, limit_line = _need(header, "COST_LIMIT", source)
+    cost_limit = _float(limit_text, "COST_LIMIT", source, limit_line)
+    wtype, wline = _need(header, "EDGE_WEIGHT_TYPE", source)
+    if wtype not in _WEIGHT_TYPES:
+        raise FormatError(
+            f"EDGE_WEIGHT_TYPE {wtype!r} is not supported (supported: {', '.join(_WEIGHT_TYPES)})",
+            source=source,
+            line=wline,
+        )
+
+    def table(name: str, width: int) -> list[list[float]]:
+        if name not in sections:
+            raise FormatError(f"missing {name}", source=source)
+        rows = sections[name]
+        out: list[list[float]] = []
+        for no, parts in rows:
+            if len(parts) != width + 1:
+                raise FormatError(
+                    f"{name} line must be 'id' and {width} number(s), got {len(parts)} field(s)",
+                    source=source,
+                    line=no,
+                )
+            ident = _int(parts[0], "node id", source, no)
+            if ident != len(out) + 1:
+                raise FormatError(f"expected node id {len(out) + 1}, got {ident}", source=source, line=no)
+            out.append([_float(tok, name.split("_")[1].lower(), source, no) for tok in parts[1:]])
+        if len(out) != n:
+            raise FormatError(f"{name} has {len(out)} node(s), DIMENSION says {n}: the file is truncated", source=source)
+        return out
+
+    coords = table("NODE_COORD_SECTION", 2)
+    scores = [row[0] for row in table("NODE_SCORE_SECTION", 1)]
+    return {
+        "name": header.get("NAME", ("", 0))[0],
+        "dimension": n,
+        "cost_limit": cost_limit,
+        "edge_weight_type": wtype,
+        "coords": coords,
+        "scores": scores,
+        "depot": _depot(sections, source, n),
+        "header": {k: v for k, (v, _) in header.items()},
+    }
+
+
+def _nint(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    # TSPLIB's nint is (int)(x + 0.5) on non-negative distances.
+    return np.floor(x + 0.5)
+
+
+def tsplib_distances(coords: NDArray[np.float64], edge_weight_type: str) -> NDArray[np.float64]:
+    """The TSPLIB distance matrix of the given coordinates (Reinelt 1991, section 2)."""
+    xy = np.asarray(coords, dtype=np.float64)
+    dx = xy[:, None, 0] - xy[None, :, 0]
+    dy = xy[:, None, 1] - xy[None, :, 1]
+    if edge_weight_type == "EUC_2D":
+        dist = _nint(np.sqrt(dx**2 + dy**2))
+    elif edge_weight_type == "CEIL_2D":
+        dist = np.ceil(np.sqrt(dx**2 + dy**2))
+    elif edge_weight_type == "ATT":
+        r = np.sqrt((dx**2 + dy**2) / 10.0)
+        t = _nint(r)
+        dist = np.where(t < r, t + 1.0, t)
+    elif edge_weight_type == "GEO":
+        pi = 3.141592
+        deg = np.trunc(xy)
+        rad = pi * (deg + 5.0 * (xy - deg) / 3.0) / 180.0
+        lat, lon = rad[:, 0], rad[:, 1]
+        q1 = np.cos(lon[:, None] - lon[None, :])
+        q2 = np.cos(lat[:, None] - lat[None, :])
+        q3 = np.cos(lat[:, None] + lat[None, :])
+        arg = np.clip(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0, 1.0)
+        dist = np.trunc(6378.388 * np.arccos(arg) + 1.0)
+    else:
+        raise ValueError(f"edge_weight_type {edge_weight_type!r} is not supported")
+    np.fill_diagonal(dist, 0.0)
+    return np.asarray(dist, dtype=np.float64)
+
+
+def instance_from_oplib(data: dict[str, Any], name: str = "") -> Instance:
+    """The classic-OP instance of parsed OPLib data: a closed tour through the depot."""
+    coords = np.asarray(data["coords"], dtype=np.float64)
+    depot = int(data["depot"])
+    return Instance(
+        costs=tsplib_distances(coords, data["edge_weight_type"]),
+        rewards=np.asarray(data["scores"], dtype=np.float64),
+        budget=float(data["cost_limit"]),
+        root=depot,
+        end=depot,
+        frontload=Constant(),
+        coords=coords,
+        meta={
+            "format": "oplib",
+            "name": name or data.get("name", ""),
+            "edge_weight_type": data["edge_weight_type"],
+            "depot_score": float(data["scores"][depot]),
+        },
+    )
+
+
+def parse_oplib_solution(text: str, source: str = "<string>") -> dict[str, Any]:
+    """Parse an OPLib ``.sol`` file.
+
+    Returns
+    -------
+    dict
+        ``name``, ``route_cost``, ``route_score``, ``route_nodes`` (numbers as in the
+        file, or None where absent), ``sequence`` (1-based node ids in visiting order,
+        the depot first, not repeated at the end) and ``header``.
+    """
+    header, sections = _split(text, source)
+    if "NODE_SEQUENCE_SECTION" not in sections:
+        raise FormatError("missing NODE_SEQUENCE_SECTION", source=source)
+    sequence: list[int] = []
+    closed = False
+    for no, parts in sections["NODE_SEQUENCE_SECTION"]:
+        for tok in parts:
+            value = _int(tok, "node id", source, no)
+            if value == -1:
+                closed = True
+                break
+            if value < 1:
+                raise FormatError(f"node id must be >= 1, got {value}", source=source, line=no)
+            sequence.append(value)
+        if closed:
+            break
+    if not closed:
+        raise FormatError("NODE_SEQUENCE_SECTION does not end with -1: the file is truncated", source=source)
+    if not sequence:
+        raise FormatError("NODE_SEQUENCE_SECTION is empty", source=source)
+
+    def number(key: str) -> float | None:
+        if key not in header:
+            return None
+        value, no = header[key]
+        return _float(value, key, source, no)
+
+    nodes = number("ROUTE_NODES")
+    if nodes is not None and int(nodes) != len(sequence):
+        raise FormatError(
+            f"ROUTE_NODES says {int(nodes)} but NODE_SEQUENCE_SECTION lists {len(sequence)}",
+            source=source,
+            line=header["ROUTE_NODES"][1],
+        )
+    return {
+        "name": header.get("NAME", ("", 0))[0],
+        "route_cost": number("ROUTE_COST"),
+        "route_score": number("ROUTE_SCORE"),
+        "route_nodes": None if nodes is None else int(nodes),
+        "sequence": sequence,
+        "header": {k: v for k, (v, _) in header.items()},
+    }
+
+
+def solution_path(solution: dict[str, Any], instance: Instance) -> list[int]:
+    """The 0-based closed-tour path of a parsed ``.sol`` on its instance.
+
+    Raises
+    ------
+    IndexError
+        If a node id is not a node of the instance.
+    ValueError
+        If the sequence does not start at the instance's root.
+    """
+    seq = [int(v) - 1 for v in solution["sequence"]]
+    for v in seq:
+        if not 0 <= v < instance.n:
+            raise IndexError(f"solution node {v + 1} is not a node of the instance (1..{instance.n})")
+    if seq[0] != instance.root:
+        raise ValueError(f"solution starts at node {seq[0] + 1}, not at the depot {instance.root + 1}")
+    return [*seq, instance.root] if len(seq) > 1 else seq
