@@ -57,10 +57,7 @@ class Evaluation:
 
     def __repr__(self) -> str:
         state = "feasible" if self.feasible else f"infeasible: {'; '.join(self.reasons)}"
-        return (
-            f"Evaluation(objective={self.objective!r}, total_cost={self.total_cost!r}, "
-            f"{state})"
-        )
+        return f"Evaluation(objective={self.objective!r}, total_cost={self.total_cost!r}, {state})"
 
 
 def _as_path(path: Sequence[int] | NDArray[np.integer]) -> tuple[int, ...]:
@@ -105,13 +102,20 @@ def evaluate(instance: Instance, path: Sequence[int] | NDArray[np.integer]) -> E
     reasons: list[str] = []
     if not nodes:
         return Evaluation(
-            nodes, False, 0.0, 0.0, _readonly(np.zeros(0)), ("path is empty: it must start at the root",)
+            nodes,
+            False,
+            0.0,
+            0.0,
+            _readonly(np.zeros(0)),
+            ("path is empty: it must start at the root",),
         )
     bad = [(pos, v) for pos, v in enumerate(nodes) if not 0 <= v < n]
     if bad:
         pos, v = bad[0]
         reasons.append(f"path[{pos}] = {v} is not a node index in [0, {n - 1}]")
-        return Evaluation(nodes, False, float("nan"), float("nan"), _readonly(np.zeros(0)), tuple(reasons))
+        return Evaluation(
+            nodes, False, float("nan"), float("nan"), _readonly(np.zeros(0)), tuple(reasons)
+        )
 
     if nodes[0] != instance.root:
         reasons.append(f"path starts at node {nodes[0]}, not at the root {instance.root}")
@@ -133,7 +137,9 @@ def evaluate(instance: Instance, path: Sequence[int] | NDArray[np.integer]) -> E
     if mode == "fixed" and nodes[-1] != instance.end:
         reasons.append(f"path ends at node {nodes[-1]}, not at the fixed end {instance.end}")
     elif mode == "closed" and len(nodes) >= 2 and not closes:
-        reasons.append(f"closed tour ends at node {nodes[-1]}, not back at the root {instance.root}")
+        reasons.append(
+            f"closed tour ends at node {nodes[-1]}, not back at the root {instance.root}"
+        )
 
     idx = np.asarray(nodes, dtype=np.intp)
     steps = instance.costs[idx[:-1], idx[1:]]

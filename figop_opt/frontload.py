@@ -170,8 +170,10 @@ class Logistic(Frontload):
         object.__setattr__(self, "k3", k3)
 
     def _s(self, a: FloatArray) -> FloatArray:
-        # S(x) = 1 / (1 + e^x) = expit(-x), stable for every x.
-        return np.asarray(expit(-(a - self.k2) / self.k3), dtype=np.float64)
+        # S(x) = 1 / (1 + e^x) = expit(-x), stable for every x; an argument that
+        # overflows to +-inf still gives the right limit, so the warning is noise.
+        with np.errstate(over="ignore", invalid="ignore"):
+            return np.asarray(expit(-(a - self.k2) / self.k3), dtype=np.float64)
 
     def _value(self, a: FloatArray) -> FloatArray:
         return 1.0 + self.k1 * self._s(a)
@@ -315,9 +317,7 @@ def frontload_from_dict(data: object) -> Frontload:
     params = dict(data)
     kind = params.pop("type", None)
     if kind not in _FAMILIES:
-        raise ValueError(
-            f"frontload.type must be one of {sorted(_FAMILIES)}, got {kind!r}"
-        )
+        raise ValueError(f"frontload.type must be one of {sorted(_FAMILIES)}, got {kind!r}")
     cls = _FAMILIES[kind]
     allowed = {"logistic": {"k1", "k2", "k3"}, "exponential": {"gamma", "k"}, "constant": set()}[
         kind

@@ -9,7 +9,7 @@ from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import MappingProxyType
-from typing import Any, Literal
+from typing import Any, Literal, TypeGuard
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,7 +22,7 @@ EndMode = Literal["free", "fixed", "closed"]
 Key = int | str
 
 
-def _is_int(value: object) -> bool:
+def _is_int(value: object) -> TypeGuard[int | np.integer[Any]]:
     return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
@@ -141,14 +141,14 @@ class Instance:
         bad = ~np.isfinite(costs)
         if bad.any():
             i, j = _first_bad(bad)
-            raise ValueError(f"costs[{i}][{j}] must be finite, got {costs[i, j]!r}")
+            raise ValueError(f"costs[{i}][{j}] must be finite, got {float(costs[i, j])!r}")
         if (costs < 0).any():
             i, j = _first_bad(costs < 0)
-            raise ValueError(f"costs[{i}][{j}] must be >= 0, got {costs[i, j]!r}")
+            raise ValueError(f"costs[{i}][{j}] must be >= 0, got {float(costs[i, j])!r}")
         diag = np.diag(costs)
         if (diag != 0).any():
             i = int(np.flatnonzero(diag != 0)[0])
-            raise ValueError(f"costs[{i}][{i}] (diagonal) must be 0, got {diag[i]!r}")
+            raise ValueError(f"costs[{i}][{i}] (diagonal) must be 0, got {float(diag[i])!r}")
         costs.setflags(write=False)
         return costs
 
@@ -162,10 +162,10 @@ class Instance:
         bad = ~np.isfinite(rewards)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"rewards[{i}] must be finite, got {rewards[i]!r}")
+            raise ValueError(f"rewards[{i}] must be finite, got {float(rewards[i])!r}")
         if (rewards < 0).any():
             i = int(np.flatnonzero(rewards < 0)[0])
-            raise ValueError(f"rewards[{i}] must be >= 0, got {rewards[i]!r}")
+            raise ValueError(f"rewards[{i}] must be >= 0, got {float(rewards[i])!r}")
         rewards.setflags(write=False)
         return rewards
 
@@ -184,7 +184,7 @@ class Instance:
     def _check_index(name: str, value: object, n: int) -> int:
         if not _is_int(value):
             raise TypeError(f"{name} must be an int node index, got {value!r}")
-        index = int(value)  # type: ignore[call-overload]
+        index = int(value)
         if not 0 <= index < n:
             raise IndexError(f"{name} must be a node index in [0, {n - 1}], got {index}")
         return index
@@ -197,7 +197,7 @@ class Instance:
         bad = ~np.isfinite(coords)
         if bad.any():
             i, j = _first_bad(bad)
-            raise ValueError(f"coords[{i}][{j}] must be finite, got {coords[i, j]!r}")
+            raise ValueError(f"coords[{i}][{j}] must be finite, got {float(coords[i, j])!r}")
         coords.setflags(write=False)
         return coords
 

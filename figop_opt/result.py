@@ -13,7 +13,7 @@ import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from types import MappingProxyType
 from typing import Any
 
@@ -31,7 +31,7 @@ GAP_TINY = 1e-12
 BOUND_SLACK = 1e-6
 
 
-class Termination(str, Enum):
+class Termination(StrEnum):
     """Why a solver stopped."""
 
     OPTIMAL = "optimal"
@@ -46,7 +46,7 @@ class Termination(str, Enum):
     ERROR = "error"
 
 
-class SolutionStatus(str, Enum):
+class SolutionStatus(StrEnum):
     """What a solver has."""
 
     NONE = "none"
@@ -98,10 +98,9 @@ class Result:
     stats: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.status, Termination):
-            object.__setattr__(self, "status", Termination(self.status))
-        if not isinstance(self.solution, SolutionStatus):
-            object.__setattr__(self, "solution", SolutionStatus(self.solution))
+        # Accept the enums' string values too (as read from JSON).
+        object.__setattr__(self, "status", Termination(self.status))
+        object.__setattr__(self, "solution", SolutionStatus(self.solution))
         if self.path is not None:
             object.__setattr__(self, "path", tuple(int(v) for v in self.path))
         try:

@@ -92,6 +92,11 @@ class _Layer:
     parent: NDArray[np.intp]
     ub: NDArray[np.float64]
 
+    @staticmethod
+    def empty() -> _Layer:
+        ints, floats = np.empty(0, dtype=np.intp), np.empty(0)
+        return _Layer(np.empty(0, dtype=np.int64), ints, floats, floats, ints, floats)
+
     def __len__(self) -> int:
         return int(self.mask.shape[0])
 
@@ -106,7 +111,7 @@ class _Layer:
         )
 
 
-class _Timeout(Exception):
+class _TimeoutError(Exception):
     pass
 
 
@@ -164,9 +169,11 @@ class _Search:
 
     def check_time(self) -> None:
         if self.deadline is not None and time.perf_counter() > self.deadline:
-            raise _Timeout
+            raise _TimeoutError
 
-    def close_value(self, last: NDArray[np.intp], cost: NDArray[np.float64], reward: NDArray[np.float64]) -> NDArray[np.float64]:
+    def close_value(
+        self, last: NDArray[np.intp], cost: NDArray[np.float64], reward: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         """Objective of closing each label now (``-inf`` where it cannot)."""
         if self.mode == "free":
             return reward.copy()
@@ -178,7 +185,13 @@ class _Search:
             value = value + self.inst.rewards[self.end] * self.inst.frontload(arrive)
         return np.where(ok, value, -np.inf)
 
-    def upper_bound(self, layer_mask: NDArray[np.int64], last: NDArray[np.intp], cost: NDArray[np.float64], reward: NDArray[np.float64]) -> NDArray[np.float64]:
+    def upper_bound(
+        self,
+        layer_mask: NDArray[np.int64],
+        last: NDArray[np.intp],
+        cost: NDArray[np.float64],
+        reward: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
         """Completion bound of each label (fractional knapsack, see the module docstring)."""
         m = self.m
         if m == 0:
@@ -210,7 +223,9 @@ class _Search:
         if self.mode == "fixed":
             assert self.end is not None
             sp = self.inst.shortest_paths
-            extra = extra + self.inst.rewards[self.end] * self.inst.frontload(cost + sp[last, self.end])
+            extra = extra + self.inst.rewards[self.end] * self.inst.frontload(
+                cost + sp[last, self.end]
+            )
         return np.asarray(reward + extra, dtype=np.float64)
 
     def threshold(self) -> float:
@@ -232,7 +247,7 @@ class _Search:
         if value > self.best_value:
             if self.mode == "fixed" or (self.mode == "closed" and len(nodes) > 1):
                 assert self.end is not None
-                nodes = nodes + [self.end]
+                nodes = [*nodes, self.end]
             self.best_value = value
             self.best_path = tuple(nodes)
 
@@ -310,8 +325,15 @@ class _Search:
             parts.append(_Layer(c_mask, c_last, c_cost, c_reward, c_parent, np.empty(0)))
             self.labels += pi.size
         if not parts:
-            return _Layer(*(np.empty(0, dtype=t) for t in (np.int64, np.intp, float, float, np.intp, float)))
-        layer = _Layer(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("mask", "last", "cost", "reward", "parent")), np.empty(0))
+            return _Layer.empty()
+        layer = _Layer(
+            np.concatenate([p.mask for p in parts]),
+            np.concatenate([p.last for p in parts]),
+            np.concatenate([p.cost for p in parts]),
+            np.concatenate([p.reward for p in parts]),
+            np.concatenate([p.parent for p in parts]),
+            np.empty(0),
+        )
         layer = layer.take(_nondominated(layer))
         ub = np.empty(len(layer))
         for lo in range(0, len(layer), chunk):
@@ -414,7 +436,7 @@ def solve(
             beam_value = float(search.best_value)
         phase = "exact"
         search.run(beam=None)
-    except _Timeout:
+    except _TimeoutError:
         status = Termination.TIME_LIMIT
     if status is Termination.OPTIMAL:
         bound = None if search.best_path is None else max(search.best_value, search.pruned_ub)
@@ -433,7 +455,9 @@ def solve(
         "peak_layer": search.peak,
         "reachable_nodes": search.m,
         "rtol": params.rtol,
-        "beam_incumbent": beam_value if beam_value is not None and np.isfinite(beam_value) else None,
+        "beam_incumbent": beam_value
+        if beam_value is not None and np.isfinite(beam_value)
+        else None,
         "stopped_in": phase if status is Termination.TIME_LIMIT else None,
     }
     logger.debug("dp: %s", stats)

@@ -74,9 +74,13 @@ def parse_json(text: str, source: str = "<string>") -> dict[str, Any]:
     if not isinstance(data, dict):
         raise FormatError("the top level must be a JSON object", source=source)
     if data.get("format") != FORMAT:
-        raise FormatError(f"field 'format' must be {FORMAT!r}, got {data.get('format')!r}", source=source)
+        raise FormatError(
+            f"field 'format' must be {FORMAT!r}, got {data.get('format')!r}", source=source
+        )
     if data.get("version") != VERSION:
-        raise FormatError(f"field 'version' must be {VERSION}, got {data.get('version')!r}", source=source)
+        raise FormatError(
+            f"field 'version' must be {VERSION}, got {data.get('version')!r}", source=source
+        )
     for key in _REQUIRED:
         if key not in data:
             raise FormatError(f"missing field {key!r}", source=source)
@@ -110,5 +114,7 @@ def instance_from_dict(data: dict[str, Any], source: str = "<string>") -> Instan
     except (TypeError, ValueError, IndexError) as exc:
         raise FormatError(str(exc), source=source) from None
     if data["n"] != instance.n:
-        raise FormatError(f"field 'n' is {data['n']!r} but costs has {instance.n} nodes", source=source)
+        raise FormatError(
+            f"field 'n' is {data['n']!r} but costs has {instance.n} nodes", source=source
+        )
     return instance

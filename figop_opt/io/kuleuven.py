@@ -22,7 +22,9 @@ def _number(token: str, what: str, source: str, line: int) -> float:
     try:
         value = float(token)
     except ValueError:
-        raise FormatError(f"{what} must be a number, got {token!r}", source=source, line=line) from None
+        raise FormatError(
+            f"{what} must be a number, got {token!r}", source=source, line=line
+        ) from None
     if not math.isfinite(value):
         raise FormatError(f"{what} must be finite, got {token!r}", source=source, line=line)
     return value
@@ -43,11 +45,17 @@ def parse_kuleuven(text: str, source: str = "<string>") -> dict[str, Any]:
         raise FormatError("empty file: expected a 'Tmax P' header line", source=source)
     no, head = rows[0]
     if len(head) != 2:
-        raise FormatError(f"header must be 'Tmax P', got {' '.join(head)!r}", source=source, line=no)
+        raise FormatError(
+            f"header must be 'Tmax P', got {' '.join(head)!r}", source=source, line=no
+        )
     budget = _number(head[0], "Tmax", source, no)
     paths = _number(head[1], "P", source, no)
     if paths != 1:
-        raise FormatError(f"only single-path instances (P = 1) are supported, got P = {head[1]}", source=source, line=no)
+        raise FormatError(
+            f"only single-path instances (P = 1) are supported, got P = {head[1]}",
+            source=source,
+            line=no,
+        )
     coords: list[tuple[float, float]] = []
     scores: list[float] = []
     for no, parts in rows[1:]:

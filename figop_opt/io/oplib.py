@@ -37,20 +37,26 @@ def _int(token: str, what: str, source: str, line: int) -> int:
     try:
         return int(token)
     except ValueError:
-        raise FormatError(f"{what} must be an integer, got {token!r}", source=source, line=line) from None
+        raise FormatError(
+            f"{what} must be an integer, got {token!r}", source=source, line=line
+        ) from None
 
 
 def _float(token: str, what: str, source: str, line: int) -> float:
     try:
         value = float(token)
     except ValueError:
-        raise FormatError(f"{what} must be a number, got {token!r}", source=source, line=line) from None
+        raise FormatError(
+            f"{what} must be a number, got {token!r}", source=source, line=line
+        ) from None
     if not math.isfinite(value):
         raise FormatError(f"{what} must be finite, got {token!r}", source=source, line=line)
     return value
 
 
-def _split(text: str, source: str) -> tuple[dict[str, tuple[str, int]], dict[str, list[tuple[int, list[str]]]]]:
+def _split(
+    text: str, source: str
+) -> tuple[dict[str, tuple[str, int]], dict[str, list[tuple[int, list[str]]]]]:
     """Header ``KEY : value`` pairs and the lines of each ``*_SECTION``."""
     header: dict[str, tuple[str, int]] = {}
     sections: dict[str, list[tuple[int, list[str]]]] = {}
@@ -79,7 +85,9 @@ def _split(text: str, source: str) -> tuple[dict[str, tuple[str, int]], dict[str
             header[key] = (value, no)
             continue
         if current is None:
-            raise FormatError(f"expected 'KEYWORD : value' or a section, got {line!r}", source=source, line=no)
+            raise FormatError(
+                f"expected 'KEYWORD : value' or a section, got {line!r}", source=source, line=no
+            )
         current.append((no, line.split()))
     if not saw_eof:
         raise FormatError("no EOF line: the file is truncated", source=source)
@@ -156,10 +164,15 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
                 )
             ident = _int(parts[0], "node id", source, no)
             if ident != len(out) + 1:
-                raise FormatError(f"expected node id {len(out) + 1}, got {ident}", source=source, line=no)
+                raise FormatError(
+                    f"expected node id {len(out) + 1}, got {ident}", source=source, line=no
+                )
             out.append([_float(tok, name.split("_")[1].lower(), source, no) for tok in parts[1:]])
         if len(out) != n:
-            raise FormatError(f"{name} has {len(out)} node(s), DIMENSION says {n}: the file is truncated", source=source)
+            raise FormatError(
+                f"{name} has {len(out)} node(s), DIMENSION says {n}: the file is truncated",
+                source=source,
+            )
         return out
 
     coords = table("NODE_COORD_SECTION", 2)
@@ -258,7 +271,9 @@ def parse_oplib_solution(text: str, source: str = "<string>") -> dict[str, Any]:
         if closed:
             break
     if not closed:
-        raise FormatError("NODE_SEQUENCE_SECTION does not end with -1: the file is truncated", source=source)
+        raise FormatError(
+            "NODE_SEQUENCE_SECTION does not end with -1: the file is truncated", source=source
+        )
     if not sequence:
         raise FormatError("NODE_SEQUENCE_SECTION is empty", source=source)
 
@@ -298,7 +313,11 @@ def solution_path(solution: dict[str, Any], instance: Instance) -> list[int]:
     seq = [int(v) - 1 for v in solution["sequence"]]
     for v in seq:
         if not 0 <= v < instance.n:
-            raise IndexError(f"solution node {v + 1} is not a node of the instance (1..{instance.n})")
+            raise IndexError(
+                f"solution node {v + 1} is not a node of the instance (1..{instance.n})"
+            )
     if seq[0] != instance.root:
-        raise ValueError(f"solution starts at node {seq[0] + 1}, not at the depot {instance.root + 1}")
+        raise ValueError(
+            f"solution starts at node {seq[0] + 1}, not at the depot {instance.root + 1}"
+        )
     return [*seq, instance.root] if len(seq) > 1 else seq

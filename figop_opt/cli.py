@@ -1,0 +1,330 @@
+"""The ``figop`` command line.
+
+Bad input (a missing or malformed file, a bad option value) prints one line on stderr
+and exits with status 2, without a traceback; nothing already written is changed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Literal, NoReturn
+
+from figop_opt import __version__
+from figop_opt.evaluate import evaluate
+from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
+from figop_opt.generate import random_euclidean
+from figop_opt.instance import Instance
+from figop_opt.io import FormatError, atomic_write_text, read_instance, write_instance
+from figop_opt.result import Result
+from figop_opt.solvers import SOLVERS, get_solver
+
+__all__ = ["main"]
+
+logger = logging.getLogger("figop_opt.cli")
+
+EXIT_BAD_INPUT = 2
+
+
+class UsageError(Exception):
+    """Bad input on the command line: reported in one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        # One line, not argparse's usage block: the contract for bad input.
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _number(text: str, *, name: str, minimum: float | None = None, strict: bool = False) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+    if minimum is not None and (value < minimum or (strict and value == minimum)):
+        rel = ">" if strict else ">="
+        raise argparse.ArgumentTypeError(f"{name} must be {rel} {minimum:g}, got {text!r}")
+    return value
+
+
+def _int(text: str, *, name: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {text!r}")
+    return value
+
+
+def _time_limit(text: str) -> float:
+    return _number(text, name="--time-limit", minimum=0.0)
+
+
+def _seed(text: str) -> int:
+    return _int(text, name="--seed", minimum=0)
+
+
+def _frontload(text: str) -> Frontload:
+    """``logistic[:k1,k2,k3]``, ``exponential[:gamma,k]`` or ``constant``."""
+    kind, _, args = text.partition(":")
+    try:
+        values = [float(x) for x in args.split(",")] if args else []
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--frontload parameters must be numbers, got {args!r}"
+        ) from None
+    try:
+        if kind == "logistic":
+            return Logistic(*values) if values else Logistic(1.0, 50.0, 10.0)
+        if kind == "exponential":
+            return Exponential(*values) if values else Exponential(0.7, 50.0)
+        if kind == "constant" and not values:
+            return Constant()
+    except (TypeError, ValueError) as exc:
+        raise argparse.ArgumentTypeError(f"--frontload {text!r}: {exc}") from None
+    raise argparse.ArgumentTypeError(
+        f"--frontload must be logistic[:k1,k2,k3], exponential[:gamma,k] or constant, got {text!r}"
+    )
+
+
+def _path_arg(text: str) -> list[int]:
+    try:
+        return [int(tok) for tok in text.split(",") if tok.strip() != ""]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--path must be comma-separated node indices like 0,4,2, got {text!r}"
+        ) from None
+
+
+def _load(path: str) -> Instance:
+    try:
+        return read_instance(path)
+    except FileNotFoundError as exc:
+        raise UsageError(str(exc)) from None
+    except IsADirectoryError:
+        raise UsageError(f"{path}: is a directory, not an instance file") from None
+    except FormatError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _check_output(path: str | None) -> None:
+    if path is None:
+        return
+    parent = Path(path).parent
+    if not parent.is_dir():
+        raise UsageError(f"{path}: directory {str(parent)!r} does not exist")
+    if Path(path).is_dir():
+        raise UsageError(f"{path}: is a directory")
+
+
+def _build_parser() -> _Parser:
+    parser = _Parser(
+        prog="figop",
+        description="Solve, evaluate and generate FIG-OP instances "
+        "(Frontloaded Information Gain Orienteering Problem).",
+    )
+    parser.add_argument("--version", action="version", version=f"figop-opt {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("solve", help="solve an instance and print a summary")
+    p.add_argument("instance", help="instance file (figop JSON, KU Leuven .txt or OPLib .oplib)")
+    p.add_argument("--solver", default="dp", choices=sorted(SOLVERS), help="solver (default: dp)")
+    stop = p.add_argument_group("stopping criteria")
+    stop.add_argument("--time-limit", type=_time_limit, default=None, metavar="S", help="seconds")
+    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--output", "-o", default=None, metavar="FILE", help="write the result JSON here"
+    )
+    p.add_argument("--json", action="store_true", help="print the result JSON instead of a summary")
+
+    p = sub.add_parser("evaluate", help="evaluate a path on an instance")
+    p.add_argument("instance")
+    p.add_argument(
+        "--path", required=True, type=_path_arg, help="comma-separated nodes, e.g. 0,4,2"
+    )
+
+    p = sub.add_parser("validate", help="check that an instance file is well formed")
+    p.add_argument("instance")
+
+    p = sub.add_parser("convert", help="convert an instance (KU Leuven, OPLib, JSON) to figop JSON")
+    p.add_argument("input")
+    p.add_argument("output")
+
+    p = sub.add_parser("random", help="write a random Euclidean instance")
+    p.add_argument("output", help="output JSON file")
+    p.add_argument(
+        "--nodes", "-n", type=lambda t: _int(t, name="--nodes", minimum=1), required=True
+    )
+    p.add_argument("--seed", type=_seed, default=0)
+    p.add_argument(
+        "--budget",
+        type=lambda t: _number(t, name="--budget", minimum=0.0, strict=True),
+        default=150.0,
+    )
+    p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
+    p.add_argument(
+        "--frontload",
+        type=_frontload,
+        default=Logistic(1.0, 50.0, 10.0),
+        help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
+    )
+
+    p = sub.add_parser("demo", help="solve a few random instances with every solver")
+    p.add_argument("--seed", type=_seed, default=0)
+    p.add_argument("--time-limit", type=_time_limit, default=30.0, metavar="S")
+    return parser
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    _check_output(args.output)
+    instance = _load(args.instance)
+    solver = get_solver(args.solver)
+    try:
+        result = solver.solve(instance, time_limit=args.time_limit, seed=args.seed)
+    except (ValueError, TypeError, IndexError) as exc:
+        raise UsageError(f"{args.solver}: {exc}") from None
+    print(result.to_json() if args.json else result.summary())
+    if args.output:
+        atomic_write_text(args.output, result.to_json() + "\n")
+    return 0
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    instance = _load(args.instance)
+    ev = evaluate(instance, args.path)
+    print(f"feasible    {'yes' if ev.feasible else 'no'}")
+    for reason in ev.reasons:
+        print(f"  reason    {reason}")
+    print(f"objective   {ev.objective:.10g}")
+    print(f"total cost  {ev.total_cost:.10g} (budget {instance.budget:.10g})")
+    if ev.arrival.size:
+        print(
+            "arrival     "
+            + ", ".join(f"{v}@{a:.6g}" for v, a in zip(ev.path, ev.arrival, strict=True))
+        )
+    return 0 if ev.feasible else 1
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    instance = _load(args.instance)
+    print(
+        f"{args.instance}: valid, n={instance.n}, budget={instance.budget:g}, "
+        f"root={instance.root}, end={instance.end_mode}"
+        + ("" if instance.end_mode != "fixed" else f" ({instance.end})")
+        + f", frontload={instance.frontload.to_dict()}"
+    )
+    return 0
+
+
+def _cmd_convert(args: argparse.Namespace) -> int:
+    _check_output(args.output)
+    if Path(args.input).resolve() == Path(args.output).resolve():
+        raise UsageError(f"{args.output}: output would overwrite the input")
+    instance = _load(args.input)
+    write_instance(instance, args.output)
+    print(f"wrote {args.output} (n={instance.n})")
+    return 0
+
+
+def _cmd_random(args: argparse.Namespace) -> int:
+    _check_output(args.output)
+    if args.end == "fixed" and args.nodes < 2:
+        raise UsageError("--nodes must be >= 2 with --end fixed")
+    instance = random_euclidean(
+        args.nodes, seed=args.seed, budget=args.budget, frontload=args.frontload, end_mode=args.end
+    )
+    write_instance(instance, args.output)
+    print(f"wrote {args.output} (n={instance.n}, budget={instance.budget:g}, seed={args.seed})")
+    return 0
+
+
+EndMode = Literal["free", "fixed", "closed"]
+
+DEMO_CASES: tuple[tuple[str, int, float, EndMode, Frontload], ...] = (
+    ("fig-n12-b150", 12, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
+    ("fig-n16-b150", 16, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
+    ("fig-n20-b250", 20, 250.0, "free", Logistic(1.0, 50.0, 10.0)),
+    ("exp-n16-b150", 16, 150.0, "free", Exponential(0.7, 50.0)),
+    ("op-n16-fixed", 16, 200.0, "fixed", Constant()),
+    ("op-n16-closed", 16, 250.0, "closed", Constant()),
+)
+
+
+def _fmt(x: float | None, spec: str = ".4f") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    header = (
+        f"{'instance':<15} {'solver':<8} {'objective':>10} {'bound':>10} {'gap %':>8} "
+        f"{'status':<11} {'time s':>7}"
+    )
+    print(
+        f"figop-opt {__version__} demo: random Euclidean instances (seed {args.seed}), "
+        f"every solver, time limit {args.time_limit:g} s each"
+    )
+    print(header)
+    print("-" * len(header))
+    results: list[tuple[str, Result]] = []
+    for name, n, budget, end_mode, frontload in DEMO_CASES:
+        instance = random_euclidean(
+            n, seed=args.seed, budget=budget, frontload=frontload, end_mode=end_mode
+        )
+        for info in SOLVERS.values():
+            res = info.solve(instance, time_limit=args.time_limit, seed=args.seed)
+            results.append((name, res))
+            gap = None if res.gap is None else 100 * res.gap
+            print(
+                f"{name:<15} {info.name:<8} {_fmt(res.objective):>10} {_fmt(res.bound):>10} "
+                f"{_fmt(gap, '.4f'):>8} {res.status.value:<11} {res.runtime:>7.3f}"
+            )
+    proven = sum(1 for _, r in results if r.is_optimal)
+    print(
+        f"{proven} of {len(results)} runs proved optimal; objectives are the evaluator's, "
+        "bounds are certified upper bounds on the true optimum."
+    )
+    return 0
+
+
+_COMMANDS = {
+    "solve": _cmd_solve,
+    "evaluate": _cmd_evaluate,
+    "validate": _cmd_validate,
+    "convert": _cmd_convert,
+    "random": _cmd_random,
+    "demo": _cmd_demo,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2),
+        format="%(levelname)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+    try:
+        return _COMMANDS[args.command](args)
+    except UsageError as exc:
+        print(f"figop: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("figop: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        print(f"figop: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

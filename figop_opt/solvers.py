@@ -1,0 +1,63 @@
+"""The registry of solvers the command line and the demo can run, by name."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from figop_opt.instance import Instance
+from figop_opt.result import Result
+
+__all__ = ["SOLVERS", "SolverInfo", "get_solver"]
+
+SolveFn = Callable[..., Result]
+
+
+@dataclass(frozen=True)
+class SolverInfo:
+    """A solver of the package.
+
+    Attributes
+    ----------
+    name
+        The name used on the command line.
+    module
+        The module whose ``solve`` it is.
+    exact
+        Whether it proves optimality (and so gives a certified bound).
+    description
+        One line for ``--help`` and the demo.
+    """
+
+    name: str
+    module: str
+    exact: bool
+    description: str
+
+    def solve(self, instance: Instance, **kwargs: Any) -> Result:
+        fn: SolveFn = importlib.import_module(self.module).solve
+        return fn(instance, **kwargs)
+
+
+SOLVERS: dict[str, SolverInfo] = {
+    info.name: info
+    for info in (
+        SolverInfo("dp", "figop_opt.models.dp", True, "label-setting DP, exact on the true F"),
+    )
+}
+
+
+def get_solver(name: str) -> SolverInfo:
+    """The solver called ``name``.
+
+    Raises
+    ------
+    ValueError
+        If there is none, naming the ones there are.
+    """
+    try:
+        return SOLVERS[name]
+    except KeyError:
+        raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {name!r}") from None

@@ -1,0 +1,7 @@
+NAME : tiny
+ROUTE_NODES : 2
+NODE_SEQUENCE_SECTION
+1
+zwei
+-1
+EOF

@@ -1,0 +1,183 @@
+"""The figop command line: every subcommand, and bad input met with one line and exit 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from figop_opt import Result
+from figop_opt.cli import main
+from figop_opt.io import read_instance
+
+
+def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_random_then_solve_then_evaluate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """random writes an instance; solve prints a summary and writes the result JSON;
+    evaluate scores a path."""
+    inst_path, res_path = tmp_path / "i.json", tmp_path / "r.json"
+    code, out, _ = run(
+        ["random", "--nodes", "9", "--seed", "3", "--budget", "120", str(inst_path)], capsys
+    )
+    assert code == 0 and "wrote" in out
+    inst = read_instance(inst_path)
+    assert inst.n == 9 and inst.budget == 120 and inst.meta["seed"] == 3
+    code, out, _ = run(
+        ["solve", str(inst_path), "--solver", "dp", "--output", str(res_path)], capsys
+    )
+    assert code == 0
+    for word in ("objective", "bound", "gap", "status", "runtime", "path"):
+        assert word in out
+    res = Result.from_json(res_path.read_text())
+    assert res.is_optimal
+    assert res.path is not None
+    code, out, _ = run(["evaluate", str(inst_path), "--path", ",".join(map(str, res.path))], capsys)
+    assert code == 0 and "feasible    yes" in out and f"{res.objective:.10g}" in out
+
+
+def test_solve_json_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--json prints the result JSON."""
+    p = tmp_path / "i.json"
+    run(["random", "-n", "5", str(p)], capsys)
+    code, out, _ = run(["solve", str(p), "--json"], capsys)
+    assert code == 0 and json.loads(out)["format"] == "figop-result"
+
+
+def test_random_end_modes_and_frontloads(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--end and --frontload shape the instance."""
+    p = tmp_path / "i.json"
+    run(
+        ["random", "-n", "6", "--end", "closed", "--frontload", "exponential:0.5,20", str(p)],
+        capsys,
+    )
+    inst = read_instance(p)
+    assert inst.end_mode == "closed" and inst.frontload.to_dict() == {
+        "type": "exponential",
+        "gamma": 0.5,
+        "k": 20.0,
+    }
+
+
+def test_validate_and_convert(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """validate reports a valid file; convert turns a classic file into figop JSON."""
+    src = tmp_path / "set.txt"
+    src.write_text("10 1\n0 0 0\n3 4 0\n6 8 5\n")
+    code, out, _ = run(["validate", str(src)], capsys)
+    assert code == 0 and "valid, n=3" in out and "end=fixed" in out
+    dst = tmp_path / "set.json"
+    code, _, _ = run(["convert", str(src), str(dst)], capsys)
+    assert code == 0 and read_instance(dst) == read_instance(src)
+
+
+def test_evaluate_infeasible_path_exits_1(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An infeasible path is reported with its reasons and exit status 1."""
+    p = tmp_path / "i.json"
+    run(["random", "-n", "5", str(p)], capsys)
+    code, out, _ = run(["evaluate", str(p), "--path", "0,1,1"], capsys)
+    assert code == 1 and "visited twice" in out
+
+
+def test_demo_runs_every_solver(capsys: pytest.CaptureFixture[str]) -> None:
+    """demo prints a table with a row per instance and solver, all proven optimal."""
+    code, out, _ = run(["demo", "--time-limit", "60"], capsys)
+    assert code == 0
+    assert "dp" in out and "optimal" in out and "6 of 6 runs proved optimal" in out
+
+
+BAD_ARGS = [
+    (["solve", "missing.json"], "missing.json: no such file"),
+    (["solve", "{bad}/i.json"], "no such file"),
+    (["random", "--nodes", "0", "x.json"], "--nodes must be >= 1, got '0'"),
+    (["random", "--nodes", "five", "x.json"], "--nodes must be an integer, got 'five'"),
+    (["random", "--nodes", "4", "--budget", "-1", "x.json"], "--budget must be > 0, got '-1'"),
+    (["random", "--nodes", "4", "--budget", "nan", "x.json"], "--budget must be finite, got 'nan'"),
+    (
+        ["random", "--nodes", "4", "--frontload", "logistic:1,50,0", "x.json"],
+        "Logistic.k3 must be > 0",
+    ),
+    (["random", "--nodes", "4", "--frontload", "sigmoid", "x.json"], "--frontload must be"),
+    (
+        ["random", "--nodes", "1", "--end", "fixed", "x.json"],
+        "--nodes must be >= 2 with --end fixed",
+    ),
+    (["random", "--nodes", "4", "--seed", "-2", "x.json"], "--seed must be >= 0, got '-2'"),
+    (["random", "--nodes", "4", "nodir/x.json"], "directory 'nodir' does not exist"),
+    (["solve", "{inst}", "--time-limit", "-3"], "--time-limit must be >= 0, got '-3'"),
+    (["solve", "{inst}", "--solver", "magic"], "invalid choice: 'magic'"),
+    (["evaluate", "{inst}", "--path", "0,a"], "--path must be comma-separated node indices"),
+    (["validate", "{badfile}"], "line 3"),
+    (["frobnicate"], "invalid choice: 'frobnicate'"),
+]
+
+
+@pytest.mark.parametrize(("args", "fragment"), BAD_ARGS)
+def test_bad_input_one_line_exit_2(
+    args: list[str],
+    fragment: str,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Bad input: exactly one line on stderr naming the problem, exit status 2."""
+    monkeypatch.chdir(tmp_path)
+    inst = tmp_path / "inst.json"
+    main(["random", "-n", "4", str(inst)])
+    bad = tmp_path / "bad.txt"
+    bad.write_text("15 1\n0 0 0\nabc 1 1\n")
+    capsys.readouterr()
+    args = [a.format(inst=inst, badfile=bad, bad=tmp_path / "nothere") for a in args]
+    with pytest.raises(SystemExit) as info:
+        code = main(args)
+        raise SystemExit(code)
+    _, err = capsys.readouterr()
+    assert info.value.code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert fragment in lines[0]
+
+
+def test_failed_solve_does_not_touch_existing_output(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A solve that fails on bad input leaves an existing --output file as it was."""
+    out = tmp_path / "result.json"
+    out.write_text("precious")
+    code, _, _ = run(["solve", str(tmp_path / "missing.json"), "--output", str(out)], capsys)
+    assert code == 2 and out.read_text() == "precious"
+
+
+def test_convert_refuses_to_overwrite_its_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """convert IN IN is refused: the input is never clobbered."""
+    p = tmp_path / "i.json"
+    run(["random", "-n", "4", str(p)], capsys)
+    before = p.read_bytes()
+    code, _, err = run(["convert", str(p), str(p)], capsys)
+    assert code == 2 and "overwrite the input" in err and p.read_bytes() == before
+
+
+def test_console_script_has_no_traceback(tmp_path: Path) -> None:
+    """The installed entry point (python -m figop_opt.cli) prints no traceback on bad input."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "figop_opt.cli", "solve", str(tmp_path / "none.json")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

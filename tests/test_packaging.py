@@ -1,0 +1,79 @@
+"""Packaging: ``pip install .`` and ``pip install -e .`` give the same imports, all under
+the ``figop_opt`` namespace, with no top-level ``models`` or ``heuristics`` package."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PROJECT_FILES = ["pyproject.toml", "README.md", "figop_opt", "models", "heuristics"]
+
+CHECK = r"""
+import importlib, importlib.util, json
+import figop_opt, figop_opt.models, figop_opt.models.dp, figop_opt.heuristics, figop_opt.io
+from figop_opt.io import schema
+out = {
+    "figop_opt": figop_opt.__file__,
+    "models": figop_opt.models.__file__,
+    "dp": figop_opt.models.dp.__file__,
+    "heuristics": figop_opt.heuristics.__file__,
+    "top_models": importlib.util.find_spec("models") is not None,
+    "top_heuristics": importlib.util.find_spec("heuristics") is not None,
+    "schema": schema("instance")["title"],
+    "typed": importlib.resources.files("figop_opt").joinpath("py.typed").is_file(),
+}
+print(json.dumps(out))
+"""
+
+
+def _install(tmp: Path, editable: bool) -> dict[str, object]:
+    src = tmp / "src"
+    src.mkdir()
+    for name in PROJECT_FILES:
+        path = ROOT / name
+        if path.is_dir():
+            shutil.copytree(
+                path, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info")
+            )
+        else:
+            shutil.copy2(path, src / name)
+    env_dir = tmp / "venv"
+    venv.create(env_dir, system_site_packages=True, with_pip=False)
+    py = env_dir / "bin" / "python"
+    cmd = [str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-q"]
+    cmd += ["-e", str(src)] if editable else [str(src)]
+    subprocess.run(cmd, check=True, cwd=tmp, capture_output=True)
+    proc = subprocess.run(
+        [str(py), "-I", "-c", CHECK], check=True, cwd=tmp, capture_output=True, text=True
+    )
+    data: dict[str, object] = json.loads(proc.stdout)
+    data["src"] = str(src)
+    data["site"] = str(env_dir)
+    return data
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="venv layout differs")
+@pytest.mark.parametrize("editable", [False, True], ids=["regular", "editable"])
+def test_install_gives_figop_opt_namespace_only(tmp_path: Path, editable: bool) -> None:
+    """Both install modes import figop_opt.models and figop_opt.heuristics from the
+    project's models/ and heuristics/, ship the schema and py.typed, and expose no
+    top-level models or heuristics."""
+    info = _install(tmp_path, editable)
+    assert info["top_models"] is False and info["top_heuristics"] is False
+    assert info["schema"] == "figop-opt instance, version 1" and info["typed"] is True
+    base = str(info["src"]) if editable else str(info["site"])
+    for key in ("figop_opt", "models", "dp", "heuristics"):
+        assert str(info[key]).startswith(base), (key, info[key], base)
+    assert str(info["models"]).endswith(("models/__init__.py", "figop_opt/models/__init__.py"))
+    if editable:
+        assert str(info["dp"]) == str(Path(str(info["src"])) / "models" / "dp.py")
+    else:
+        assert "site-packages/figop_opt/models/dp.py" in str(info["dp"])

@@ -1,0 +1,112 @@
+"""The Result type: objective from the evaluator, gap, statuses and the JSON round trip."""
+
+from __future__ import annotations
+
+import pytest
+
+from figop_opt import Result, SolutionStatus, Termination, evaluate
+from figop_opt.generate import random_euclidean
+
+
+def test_build_takes_objective_from_evaluator() -> None:
+    """Result.build scores the path with the evaluator, whatever the solver believed."""
+    inst = random_euclidean(6, seed=0, budget=400.0)
+    res = Result.build(
+        inst, [0, 2, 1], bound=100.0, status=Termination.TIME_LIMIT, runtime=0.5, solver="x"
+    )
+    assert res.objective == evaluate(inst, [0, 2, 1]).objective
+    assert res.solution is SolutionStatus.FEASIBLE
+    assert res.gap == pytest.approx((100.0 - res.objective) / 100.0)
+
+
+def test_build_rejects_an_infeasible_path() -> None:
+    """An infeasible path from a solver is a bug: ValueError naming the solver and reason."""
+    inst = random_euclidean(6, seed=0, budget=1.0)
+    with pytest.raises(ValueError, match="solver 'x' returned an infeasible path"):
+        Result.build(
+            inst, [0, 1, 2], bound=None, status=Termination.CONVERGED, runtime=0, solver="x"
+        )
+
+
+def test_build_rejects_a_bound_below_its_own_path() -> None:
+    """A bound well below the path's own objective is invalid; round-off is absorbed."""
+    inst = random_euclidean(6, seed=0, budget=300.0)
+    obj = evaluate(inst, [0, 1]).objective
+    with pytest.raises(ValueError, match="below the objective"):
+        Result.build(inst, [0, 1], bound=obj - 1, status=Termination.OPTIMAL, runtime=0, solver="x")
+    res = Result.build(
+        inst, [0, 1], bound=obj * (1 - 1e-12), status=Termination.OPTIMAL, runtime=0, solver="x"
+    )
+    assert res.bound == res.objective and res.gap == 0.0
+
+
+def test_no_solution() -> None:
+    """Without a path: no objective, no gap, solution status NONE."""
+    inst = random_euclidean(3, seed=0)
+    res = Result.build(inst, None, bound=None, status=Termination.INFEASIBLE, runtime=0, solver="x")
+    assert res.objective is None and res.gap is None and res.solution is SolutionStatus.NONE
+    assert not res.has_solution
+
+
+def test_gap_with_zero_bound() -> None:
+    """A zero bound and zero objective give a zero gap, not a division error."""
+    inst = random_euclidean(3, seed=0, budget=0.001)
+    res = Result.build(inst, [0], bound=0.0, status=Termination.OPTIMAL, runtime=0, solver="x")
+    assert res.gap == 0.0
+
+
+def test_json_round_trip() -> None:
+    """to_json / from_json gives an equal result, stats included."""
+    inst = random_euclidean(6, seed=0)
+    res = Result.build(
+        inst,
+        [0, 3],
+        bound=50.0,
+        status=Termination.TIME_LIMIT,
+        runtime=1.25,
+        solver="dp",
+        solver_version="0.1",
+        stats={"labels": 3, "nested": {"a": [1, 2]}},
+    )
+    back = Result.from_json(res.to_json())
+    assert back == res and back.stats["nested"] == {"a": [1, 2]}
+    assert back.to_dict()["gap"] == res.gap
+
+
+@pytest.mark.parametrize(
+    ("data", "fragment"),
+    [
+        ({"format": "figop-instance"}, "not a figop result"),
+        ({"format": "figop-result", "version": 3}, "unsupported figop result version 3"),
+        ({"format": "figop-result", "version": 1}, "lacks field"),
+    ],
+)
+def test_from_dict_rejects_bad_data(data, fragment) -> None:  # type: ignore[no-untyped-def]
+    """Reading a result validates its envelope and fields."""
+    with pytest.raises(ValueError, match=fragment):
+        Result.from_dict(data)
+
+
+def test_stats_must_be_json() -> None:
+    """Non-serialisable stats are rejected at construction."""
+    with pytest.raises(TypeError, match="stats"):
+        Result(
+            None,
+            None,
+            None,
+            Termination.ERROR,
+            SolutionStatus.NONE,
+            0.0,
+            "x",
+            stats={"f": object()},
+        )
+
+
+def test_summary_mentions_every_field() -> None:
+    """The summary shows objective, bound, gap, status, runtime and path."""
+    inst = random_euclidean(6, seed=0)
+    text = Result.build(
+        inst, [0, 3], bound=50.0, status=Termination.TIME_LIMIT, runtime=1.25, solver="dp"
+    ).summary()
+    for word in ("objective", "bound", "gap", "status", "runtime", "path", "0,3", "time_limit"):
+        assert word in text
