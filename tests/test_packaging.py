@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import json
 import shutil
+import site
 import subprocess
 import sys
+import sysconfig
 import venv
 from pathlib import Path
 
@@ -45,8 +47,23 @@ def _install(tmp: Path, editable: bool) -> dict[str, object]:
         else:
             shutil.copy2(path, src / name)
     env_dir = tmp / "venv"
-    venv.create(env_dir, system_site_packages=True, with_pip=False)
+    venv.create(env_dir, system_site_packages=False, with_pip=False)
     py = env_dir / "bin" / "python"
+    # The new environment sees this one's packages (numpy, pip, setuptools, ...) through a
+    # .pth line; .pth files inside those directories are not run, so this environment's
+    # own install of figop_opt (an editable finder, say) cannot leak into the check.
+    here = {
+        sysconfig.get_paths()["purelib"],
+        sysconfig.get_paths()["platlib"],
+        *site.getsitepackages(),
+    }
+    purelib = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    Path(purelib, "_outer_env.pth").write_text("\n".join(sorted(here)) + "\n")
     cmd = [str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-q"]
     cmd += ["-e", str(src)] if editable else [str(src)]
     subprocess.run(cmd, check=True, cwd=tmp, capture_output=True)
