@@ -7,10 +7,11 @@ and exits with status 2, without a traceback; nothing already written is changed
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Literal, NoReturn
 
@@ -19,6 +20,7 @@ from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
 from figop_opt.generate import random_euclidean
 from figop_opt.instance import Instance
+from figop_opt.instance_set import write_instance_set
 from figop_opt.io import FormatError, atomic_write_text, read_instance, write_instance
 from figop_opt.result import Result
 from figop_opt.solvers import SOLVERS, get_solver
@@ -92,6 +94,25 @@ def _frontload(text: str) -> Frontload:
     raise argparse.ArgumentTypeError(
         f"--frontload must be logistic[:k1,k2,k3], exponential[:gamma,k] or constant, got {text!r}"
     )
+
+
+def _int_list(name: str, minimum: int) -> Callable[[str], list[int]]:
+    def parse(text: str) -> list[int]:
+        values = [_int(tok.strip(), name=name, minimum=minimum) for tok in text.split(",")]
+        if not values:
+            raise argparse.ArgumentTypeError(f"{name} needs at least one value")
+        return values
+
+    return parse
+
+
+def _float_list(name: str) -> Callable[[str], list[float]]:
+    def parse(text: str) -> list[float]:
+        return [
+            _number(tok.strip(), name=name, minimum=0.0, strict=True) for tok in text.split(",")
+        ]
+
+    return parse
 
 
 def _path_arg(text: str) -> list[int]:
@@ -177,6 +198,17 @@ def _build_parser() -> _Parser:
         help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
     )
 
+    p = sub.add_parser("random-set", help="write a set of random instances with a manifest")
+    p.add_argument("directory", help="output folder (created if missing)")
+    p.add_argument(
+        "--nodes", "-n", type=_int_list("--nodes", 1), required=True, help="e.g. 10,20,30"
+    )
+    p.add_argument("--budgets", type=_float_list("--budgets"), default=[150.0], help="e.g. 150,250")
+    p.add_argument("--seeds", type=_int_list("--seeds", 0), default=[0, 1, 2], help="e.g. 0,1,2")
+    p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
+    p.add_argument("--frontload", type=_frontload, default=Logistic(1.0, 50.0, 10.0))
+    p.add_argument("--name", default=None, help="the set's name (default: the folder's)")
+
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
     p.add_argument("--seed", type=_seed, default=0)
     p.add_argument("--time-limit", type=_time_limit, default=30.0, metavar="S")
@@ -246,6 +278,37 @@ def _cmd_random(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_random_set(args: argparse.Namespace) -> int:
+    out = Path(args.directory)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: exists and is not a directory")
+    if args.end == "fixed" and min(args.nodes) < 2:
+        raise UsageError("--nodes must be >= 2 with --end fixed")
+    items = [
+        (
+            f"rand-n{n:03d}-b{budget:g}-s{seed}",
+            random_euclidean(
+                n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end
+            ),
+        )
+        for budget in args.budgets
+        for n in args.nodes
+        for seed in args.seeds
+    ]
+    manifest = write_instance_set(
+        items,
+        out,
+        name=args.name or out.name,
+        description=(
+            "figop random instances: points uniform in a 100 x 100 square, rewards uniform "
+            f"in [1, 10], Euclidean costs, end {args.end}, frontload "
+            f"{json.dumps(args.frontload.to_dict())}"
+        ),
+    )
+    print(f"wrote {len(items)} instances and {manifest}")
+    return 0
+
+
 EndMode = Literal["free", "fixed", "closed"]
 
 DEMO_CASES: tuple[tuple[str, int, float, EndMode, Frontload], ...] = (
@@ -300,6 +363,7 @@ _COMMANDS = {
     "validate": _cmd_validate,
     "convert": _cmd_convert,
     "random": _cmd_random,
+    "random-set": _cmd_random_set,
     "demo": _cmd_demo,
 }
 

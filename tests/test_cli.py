@@ -121,6 +121,9 @@ BAD_ARGS = [
     (["evaluate", "{inst}", "--path", "0,a"], "--path must be comma-separated node indices"),
     (["validate", "{badfile}"], "line 3"),
     (["frobnicate"], "invalid choice: 'frobnicate'"),
+    (["random-set", "out", "--nodes", "5,x"], "--nodes must be an integer, got 'x'"),
+    (["random-set", "out", "--nodes", "5", "--budgets", "0"], "--budgets must be > 0, got '0'"),
+    (["random-set", "{inst}", "--nodes", "5"], "exists and is not a directory"),
 ]
 
 
