@@ -1,0 +1,160 @@
+"""Pieces shared by the exact models: argument checks, the arc set, incumbents."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt.evaluate import budget_limit, evaluate
+from figop_opt.instance import Instance
+
+__all__ = ["Graph", "best_of", "build_graph", "check_common", "decode_successors"]
+
+
+def check_common(instance: object, time_limit: object, initial: object) -> None:
+    """Validate the arguments every ``solve`` shares.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Naming the argument.
+    """
+    if not isinstance(instance, Instance):
+        raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
+    if time_limit is not None:
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
+            raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
+        if not (time_limit >= 0 and math.isfinite(time_limit)):
+            raise ValueError(f"time_limit must be >= 0 seconds and finite, got {time_limit!r}")
+    if initial is not None and (isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray))):
+        raise TypeError(f"initial must be a path (sequence of node indices), got {initial!r}")
+
+
+@dataclass(frozen=True)
+class Graph:
+    """The arc set of the exact models, pruned by the budget.
+
+    Node ids are the instance's; ``sink`` is ``instance.end`` for a fixed end and the
+    extra id ``n`` (a copy of the root for a closed tour, a zero-cost dummy for a free
+    end) otherwise.
+
+    Attributes
+    ----------
+    nodes
+        The optional nodes a path may visit (reachable within the budget), root and
+        fixed end excluded.
+    sink
+        Where every path ends.
+    arcs
+        ``(i, j)`` pairs, with ``cost[(i, j)]``.
+    lb, ub
+        Earliest and latest possible arrival cost of each optional node (and the sink).
+    """
+
+    instance: Instance
+    nodes: tuple[int, ...]
+    sink: int
+    arcs: tuple[tuple[int, int], ...]
+    cost: dict[tuple[int, int], float]
+    lb: dict[int, float]
+    ub: dict[int, float]
+
+    def to_path(self, successor: dict[int, int]) -> list[int] | None:
+        """The instance path of a successor map starting at the root, or None if it
+        does not reach the sink within the node count."""
+        inst = self.instance
+        path = [inst.root]
+        node = inst.root
+        for _ in range(inst.n + 1):
+            nxt = successor.get(node)
+            if nxt is None:
+                return None
+            if nxt == self.sink:
+                if inst.end_mode == "fixed":
+                    path.append(self.sink)
+                elif inst.end_mode == "closed" and len(path) > 1:
+                    path.append(inst.root)
+                return path
+            path.append(nxt)
+            node = nxt
+        return None
+
+
+def build_graph(instance: Instance) -> Graph:
+    """The budget-pruned arcs, earliest and latest arrival costs."""
+    n = instance.n
+    root = instance.root
+    sp = instance.shortest_paths
+    limit = budget_limit(instance.budget)
+    mode = instance.end_mode
+    c = instance.costs
+    if mode == "fixed":
+        assert instance.end is not None
+        sink = instance.end
+
+        def to_sink(i: int) -> float:
+            return float(c[i, sink])
+
+        tail = sp[:, sink]
+    elif mode == "closed":
+        sink = n
+
+        def to_sink(i: int) -> float:
+            return float(c[i, root])
+
+        tail = sp[:, root]
+    else:
+        sink = n
+
+        def to_sink(i: int) -> float:
+            return 0.0
+
+        tail = np.zeros(n)
+    nodes = tuple(
+        v for v in range(n) if v != root and v != sink and sp[root, v] + tail[v] <= limit
+    )
+    lb = {v: float(sp[root, v]) for v in nodes}
+    ub = {v: float(limit - tail[v]) for v in nodes}
+    arcs: list[tuple[int, int]] = []
+    cost: dict[tuple[int, int], float] = {}
+    for j in nodes:
+        if c[root, j] + tail[j] <= limit:
+            arcs.append((root, j))
+            cost[(root, j)] = float(c[root, j])
+    for i in nodes:
+        for j in nodes:
+            if i != j and lb[i] + c[i, j] + tail[j] <= limit:
+                arcs.append((i, j))
+                cost[(i, j)] = float(c[i, j])
+        if lb[i] + to_sink(i) <= limit:
+            arcs.append((i, sink))
+            cost[(i, sink)] = to_sink(i)
+    if to_sink(root) <= limit:
+        arcs.append((root, sink))
+        cost[(root, sink)] = to_sink(root)
+    if mode == "fixed":
+        lb[sink] = float(sp[root, sink])
+        ub[sink] = float(limit)
+    return Graph(instance, nodes, sink, tuple(arcs), cost, lb, ub)
+
+
+def decode_successors(arcs: Sequence[tuple[int, int]], values: NDArray[np.float64] | Sequence[float]) -> dict[int, int]:
+    """The successor map of the arcs whose value is above one half."""
+    return {i: j for (i, j), v in zip(arcs, values, strict=True) if v > 0.5}
+
+
+def best_of(instance: Instance, *paths: Sequence[int] | None) -> tuple[list[int] | None, float]:
+    """The feasible path of largest objective among ``paths`` and its objective."""
+    best: list[int] | None = None
+    value = -math.inf
+    for path in paths:
+        if path is None:
+            continue
+        ev = evaluate(instance, path)
+        if ev.feasible and ev.objective > value:
+            best, value = list(ev.path), ev.objective
+    return best, value
