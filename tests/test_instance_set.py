@@ -23,6 +23,17 @@ def test_write_then_read(tmp_path: Path) -> None:
     assert [e["n"] for e, _ in back] == [5, 6, 7]
 
 
+def test_manifest_matches_its_schema(tmp_path: Path) -> None:
+    """The manifest the package writes validates against the shipped schema."""
+    import jsonschema
+
+    from figop_opt.io import schema
+
+    manifest = write_instance_set([("a", random_euclidean(4, seed=0))], tmp_path, name="t")
+    jsonschema.validate(json.loads(manifest.read_text()), schema("instance-set"))
+    jsonschema.validate(json.loads((PUBLISHED / MANIFEST).read_text()), schema("instance-set"))
+
+
 def test_same_arguments_same_bytes(tmp_path: Path) -> None:
     """Two runs of figop random-set with the same arguments write identical files."""
     for d in ("a", "b"):

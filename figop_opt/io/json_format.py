@@ -30,7 +30,7 @@ _REQUIRED = ("n", "budget", "root", "end", "frontload", "costs", "rewards")
 
 
 def schema(name: str = "instance") -> dict[str, Any]:
-    """The JSON Schema of the package's ``instance`` or ``result`` files."""
+    """The JSON Schema of the package's ``instance``, ``result`` or ``instance-set`` files."""
     text = resources.files("figop_opt").joinpath(f"schemas/{name}-v1.schema.json").read_text()
     data: dict[str, Any] = json.loads(text)
     return data
