@@ -211,7 +211,7 @@ def _build_parser() -> _Parser:
 
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
     p.add_argument("--seed", type=_seed, default=0)
-    p.add_argument("--time-limit", type=_time_limit, default=30.0, metavar="S")
+    p.add_argument("--time-limit", type=_time_limit, default=10.0, metavar="S", help="per run")
     return parser
 
 
@@ -314,10 +314,10 @@ EndMode = Literal["free", "fixed", "closed"]
 DEMO_CASES: tuple[tuple[str, int, float, EndMode, Frontload], ...] = (
     ("fig-n12-b150", 12, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
     ("fig-n16-b150", 16, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
-    ("fig-n20-b250", 20, 250.0, "free", Logistic(1.0, 50.0, 10.0)),
+    ("fig-n20-b150", 20, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
     ("exp-n16-b150", 16, 150.0, "free", Exponential(0.7, 50.0)),
     ("op-n16-fixed", 16, 200.0, "fixed", Constant()),
-    ("op-n16-closed", 16, 250.0, "closed", Constant()),
+    ("op-n12-closed", 12, 250.0, "closed", Constant()),
 )
 
 

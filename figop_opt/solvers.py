@@ -45,6 +45,12 @@ SOLVERS: dict[str, SolverInfo] = {
     info.name: info
     for info in (
         SolverInfo("dp", "figop_opt.models.dp", True, "label-setting DP, exact on the true F"),
+        SolverInfo(
+            "milp",
+            "figop_opt.models.milp",
+            True,
+            "Pyomo + HiGHS MILP with a piecewise-linear over-estimator of F, certified",
+        ),
     )
 }
 

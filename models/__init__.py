@@ -4,9 +4,10 @@ Every solver is a module with ``solve(instance, *, time_limit, seed, initial, pa
 returning a :class:`figop_opt.Result` whose objective is the evaluator's and whose bound
 is a valid upper bound on the true optimum.
 
-- :mod:`figop_opt.models.dp`: the label-setting reference, exact on the true ``F``.
+- :mod:`figop_opt.models.dp`: the label-setting reference, exact on the true ``F``;
+- :mod:`figop_opt.models.milp`: Pyomo + HiGHS MILP, certified under the true ``F``.
 """
 
-from figop_opt.models import dp
+from figop_opt.models import dp, milp
 
-__all__ = ["dp"]
+__all__ = ["dp", "milp"]

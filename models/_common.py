@@ -30,7 +30,9 @@ def check_common(instance: object, time_limit: object, initial: object) -> None:
             raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
         if not (time_limit >= 0 and math.isfinite(time_limit)):
             raise ValueError(f"time_limit must be >= 0 seconds and finite, got {time_limit!r}")
-    if initial is not None and (isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray))):
+    if initial is not None and (
+        isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray))
+    ):
         raise TypeError(f"initial must be a path (sequence of node indices), got {initial!r}")
 
 
@@ -114,9 +116,7 @@ def build_graph(instance: Instance) -> Graph:
             return 0.0
 
         tail = np.zeros(n)
-    nodes = tuple(
-        v for v in range(n) if v != root and v != sink and sp[root, v] + tail[v] <= limit
-    )
+    nodes = tuple(v for v in range(n) if v != root and v != sink and sp[root, v] + tail[v] <= limit)
     lb = {v: float(sp[root, v]) for v in nodes}
     ub = {v: float(limit - tail[v]) for v in nodes}
     arcs: list[tuple[int, int]] = []
@@ -142,7 +142,9 @@ def build_graph(instance: Instance) -> Graph:
     return Graph(instance, nodes, sink, tuple(arcs), cost, lb, ub)
 
 
-def decode_successors(arcs: Sequence[tuple[int, int]], values: NDArray[np.float64] | Sequence[float]) -> dict[int, int]:
+def decode_successors(
+    arcs: Sequence[tuple[int, int]], values: NDArray[np.float64] | Sequence[float]
+) -> dict[int, int]:
     """The successor map of the arcs whose value is above one half."""
     return {i: j for (i, j), v in zip(arcs, values, strict=True) if v > 0.5}
 

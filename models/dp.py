@@ -36,6 +36,7 @@ enumerated.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from collections.abc import Sequence
@@ -50,7 +51,7 @@ from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
 from figop_opt.result import Result, Termination
 
-__all__ = ["DPParams", "solve"]
+__all__ = ["DPParams", "beam_search", "solve"]
 
 logger = logging.getLogger(__name__)
 
@@ -411,6 +412,21 @@ def _nondominated(layer: _Layer, n: int) -> NDArray[np.intp]:
         dominated[1:] = combined[1:] <= running[:-1]
         keep[order[dominated]] = False
     return np.flatnonzero(keep)
+
+
+def beam_search(
+    instance: Instance, width: int = 256, *, time_limit: float | None = None
+) -> tuple[int, ...] | None:
+    """A good feasible path fast: the DP's layered search keeping ``width`` labels per
+    layer (those of largest bound).  No optimality claim; the exact models use it as a
+    warm start.  None when no feasible path is met (a fixed end out of reach)."""
+    if isinstance(width, bool) or not isinstance(width, int) or width < 1:
+        raise ValueError(f"width must be an int >= 1, got {width!r}")
+    deadline = None if time_limit is None else time.perf_counter() + float(time_limit)
+    search = _Search(instance, DPParams(beam=width), deadline)
+    with contextlib.suppress(_TimeoutError):
+        search.run(beam=width)
+    return search.best_path
 
 
 def solve(

@@ -23,6 +23,7 @@ A tiny absolute margin (``SAFETY``) is added to every line against float round-o
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -154,7 +155,7 @@ def overestimator(
             knots[-1] = p1
             if knots.size < 2:
                 knots = np.array([p0, p1])
-            for a, b in zip(knots[:-1], knots[1:], strict=True):
+            for a, b in itertools.pairwise(knots):
                 fa, fb = float(f(a)), float(f(b))
                 slope = (fb - fa) / (b - a) if b > a else 0.0
                 q_all.append(float(a))

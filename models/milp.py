@@ -1,0 +1,591 @@
+"""Exact MILP for FIG-OP: a Pyomo model solved by HiGHS, with a certified bound.
+
+The model
+---------
+Arc binaries ``x_ij`` on the budget-pruned arcs (root to nodes, node to node, node to
+the sink: the fixed end, a copy of the root for a closed tour, a zero-cost dummy for a
+free end), visit binaries ``y_i``, arrival costs ``t_i``:
+
+- one arc leaves the root and one enters the sink; a visited node has one arc in and
+  one out; the path's cost is at most the budget;
+- arrival costs follow the arcs, either by big-M constraints (``"mtz"``:
+  ``t_j >= t_i + c_ij - (ub_i + c_ij)(1 - x_ij)``) or by a time-flow (``"flow"``:
+  arc variables ``f_ij``, the arrival cost at ``j`` when ``x_ij = 1``, conserved at each
+  node up to the arc costs); order variables join them when zero-cost cycles exist,
+  which arrival costs alone cannot cut;
+- ``sp(root, i) y_i <= t_i <= (budget - sp(i, end)) y_i``, 2-cycle cuts
+  ``x_ij + x_ji <= y_i``, the reward cap ``z_i <= r_i F(sp(root, i)) y_i``;
+- the reward ``z_i <= r_i * PWL(t_i)`` by a multiple-choice formulation: a binary per
+  segment of a piecewise-linear over-estimator of ``F`` (:mod:`figop_opt.models.pwl`),
+  never SOS2 (Pyomo's HiGHS interface has none).  ``Constant`` F needs no segments.
+
+Certification
+-------------
+The over-estimator lies above ``F`` on ``[0, budget]``, so the MILP's dual bound bounds
+the true optimum; the returned path is scored by the evaluator under the true ``F``,
+and the certified gap is the difference.  While the gap exceeds ``tolerance`` and time
+remains, a refinement round adds breakpoints at the arrival costs of the MILP's path
+and of the incumbent (where the estimator then is exact) and solves again, warm-started
+from the incumbent.  The bound reported is the smallest of the rounds' bounds, lifted
+by ``bound_safety`` (relative) against HiGHS's feasibility tolerances.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import pyomo.environ as pyo
+from figop_opt.models import dp
+from figop_opt.models._common import Graph, best_of, build_graph, check_common, decode_successors
+from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
+from pyomo.contrib.solver.common.factory import SolverFactory
+from pyomo.contrib.solver.common.results import SolutionStatus as PyoSolutionStatus
+from pyomo.contrib.solver.common.results import TerminationCondition as TC  # noqa: N817
+
+from figop_opt import __version__
+from figop_opt.instance import Instance
+from figop_opt.result import GAP_TINY, Result, Termination
+
+__all__ = ["MILPParams", "build_model", "map_termination", "solve"]
+
+logger = logging.getLogger(__name__)
+
+Formulation = Literal["mtz", "flow"]
+
+#: Every Pyomo termination condition and what it means here.  ``None`` marks the
+#: conditions after which the round's solution and bound are used as they are.
+_TERMINATION: dict[TC, Termination] = {
+    TC.convergenceCriteriaSatisfied: Termination.OPTIMAL,
+    TC.maxTimeLimit: Termination.TIME_LIMIT,
+    TC.iterationLimit: Termination.ITERATION_LIMIT,
+    TC.objectiveLimit: Termination.ITERATION_LIMIT,
+    TC.minStepLength: Termination.ERROR,
+    TC.unbounded: Termination.ERROR,
+    TC.provenInfeasible: Termination.INFEASIBLE,
+    TC.locallyInfeasible: Termination.INFEASIBLE,
+    TC.infeasibleOrUnbounded: Termination.INFEASIBLE,
+    TC.error: Termination.ERROR,
+    TC.interrupted: Termination.INTERRUPTED,
+    TC.licensingProblems: Termination.ERROR,
+    TC.emptyModel: Termination.ERROR,
+    TC.unknown: Termination.ERROR,
+}
+
+
+def map_termination(condition: object) -> Termination:
+    """The Result vocabulary's name for a Pyomo termination condition.
+
+    Raises
+    ------
+    RuntimeError
+        For a condition this module does not know, naming it.
+    """
+    try:
+        return _TERMINATION[condition]  # type: ignore[index]
+    except (KeyError, TypeError):
+        raise RuntimeError(f"unknown Pyomo/HiGHS termination condition {condition!r}") from None
+
+
+@dataclass(frozen=True)
+class MILPParams:
+    """Parameters of the MILP.
+
+    Attributes
+    ----------
+    formulation
+        ``"mtz"`` (big-M arrival costs) or ``"flow"`` (time-flow).
+    segments
+        Curvature-placed segments of the first over-estimator (``>= 1``).
+    tolerance
+        Certified relative gap at which the result is OPTIMAL.
+    mip_gap
+        HiGHS's relative MIP gap within one round.
+    max_rounds
+        Most refinement rounds (``>= 1``).
+    threads
+        HiGHS threads, or None for its default.
+    log
+        Show HiGHS's log.
+    write_model
+        Write the first round's model to this path (``.lp`` or ``.mps``), for other
+        solvers.
+    warm_start
+        Start HiGHS from the incumbent (the initial path, else a DP beam search).
+    beam
+        Width of the beam search that finds the first incumbent (0: none).
+    bound_safety
+        Relative lift of the reported bound, against the solver's tolerances.
+    """
+
+    formulation: Formulation = "mtz"
+    segments: int = 16
+    tolerance: float = 1e-4
+    mip_gap: float = 1e-6
+    max_rounds: int = 25
+    threads: int | None = None
+    log: bool = False
+    write_model: str | None = None
+    warm_start: bool = True
+    beam: int = 64
+    bound_safety: float = 1e-9
+    solver_options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.formulation not in ("mtz", "flow"):
+            raise ValueError(
+                f"MILPParams.formulation must be 'mtz' or 'flow', got {self.formulation!r}"
+            )
+        if (
+            isinstance(self.segments, bool)
+            or not isinstance(self.segments, int)
+            or self.segments < 1
+        ):
+            raise ValueError(
+                f"MILPParams.segments (breakpoints) must be an int >= 1, got {self.segments!r}"
+            )
+        for name in ("tolerance", "mip_gap", "bound_safety"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not 0 <= value < 1:
+                raise ValueError(f"MILPParams.{name} must be in [0, 1), got {value!r}")
+        if (
+            isinstance(self.max_rounds, bool)
+            or not isinstance(self.max_rounds, int)
+            or self.max_rounds < 1
+        ):
+            raise ValueError(f"MILPParams.max_rounds must be an int >= 1, got {self.max_rounds!r}")
+        if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
+            raise ValueError(
+                f"MILPParams.threads must be None or an int >= 1, got {self.threads!r}"
+            )
+        if isinstance(self.beam, bool) or not isinstance(self.beam, int) or self.beam < 0:
+            raise ValueError(f"MILPParams.beam must be an int >= 0, got {self.beam!r}")
+
+
+def _zero_cycles(graph: Graph) -> bool:
+    nodes = set(graph.nodes)
+    return any(graph.cost[a] <= 0.0 for a in graph.arcs if a[0] in nodes and a[1] in nodes)
+
+
+def build_model(
+    graph: Graph, pwl: PiecewiseOverEstimator | None, formulation: Formulation = "mtz"
+) -> pyo.ConcreteModel:
+    """The Pyomo model of an instance's graph with a given over-estimator of ``F``.
+
+    ``pwl`` None means a constant ``F`` (reward ``r_i y_i``).
+    """
+    inst = graph.instance
+    root, sink = inst.root, graph.sink
+    nodes = list(graph.nodes)
+    timed = nodes + ([sink] if inst.end_mode == "fixed" else [])
+    rewarded = [v for v in timed if inst.rewards[v] > 0]
+    arcs = list(graph.arcs)
+    m = pyo.ConcreteModel(name="figop")
+    m.A = pyo.Set(initialize=arcs, dimen=2, ordered=True)
+    m.N = pyo.Set(initialize=nodes, ordered=True)
+    m.T = pyo.Set(initialize=timed, ordered=True)
+    m.x = pyo.Var(m.A, domain=pyo.Binary)
+    m.y = pyo.Var(m.N, domain=pyo.Binary)
+    lb, ub, c = graph.lb, graph.ub, graph.cost
+    m.t = pyo.Var(m.T, bounds=lambda _, v: (0.0, ub[v]))
+    out_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in [root, sink, *nodes]}
+    in_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in [root, sink, *nodes]}
+    for a in arcs:
+        out_arcs[a[0]].append(a)
+        in_arcs[a[1]].append(a)
+
+    m.leave_root = pyo.Constraint(expr=sum(m.x[a] for a in out_arcs[root]) == 1)
+    m.enter_sink = pyo.Constraint(expr=sum(m.x[a] for a in in_arcs[sink]) == 1)
+    m.flow_in = pyo.Constraint(m.N, rule=lambda mm, v: sum(mm.x[a] for a in in_arcs[v]) == mm.y[v])
+    m.flow_out = pyo.Constraint(
+        m.N, rule=lambda mm, v: sum(mm.x[a] for a in out_arcs[v]) == mm.y[v]
+    )
+    m.budget = pyo.Constraint(expr=sum(c[a] * m.x[a] for a in arcs) <= inst.budget)
+    m.t_low = pyo.Constraint(m.N, rule=lambda mm, v: mm.t[v] >= lb[v] * mm.y[v])
+    m.t_high = pyo.Constraint(m.N, rule=lambda mm, v: mm.t[v] <= ub[v] * mm.y[v])
+    two = [(i, j) for (i, j) in arcs if i in m.N and j in m.N and (j, i) in m.A and i < j]
+    m.two_cycle = pyo.Constraint(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
+
+    inner = [a for a in arcs if a[1] in m.T]
+    if formulation == "mtz":
+
+        def mtz(mm: Any, i: int, j: int) -> Any:
+            if i == root:
+                return mm.t[j] >= c[i, j] * mm.x[i, j]
+            return mm.t[j] >= mm.t[i] + c[i, j] - (ub[i] + c[i, j]) * (1 - mm.x[i, j])
+
+        m.arrival = pyo.Constraint(inner, rule=mtz)
+    else:
+        # f_ij: the arrival cost at j when arc (i, j) is used, else 0.
+        limit = max(ub.values(), default=inst.budget)
+        head_ub = {a: ub.get(a[1], limit) for a in arcs}
+        m.f = pyo.Var(m.A, bounds=lambda _, i, j: (0.0, head_ub[i, j]))
+        m.f_root = pyo.Constraint(
+            out_arcs[root], rule=lambda mm, i, j: mm.f[i, j] == c[i, j] * mm.x[i, j]
+        )
+        later = [a for a in arcs if a[0] != root]
+        m.f_lo = pyo.Constraint(
+            later, rule=lambda mm, i, j: mm.f[i, j] >= (lb[i] + c[i, j]) * mm.x[i, j]
+        )
+        m.f_hi = pyo.Constraint(m.A, rule=lambda mm, i, j: mm.f[i, j] <= head_ub[i, j] * mm.x[i, j])
+        m.conserve = pyo.Constraint(
+            m.N,
+            rule=lambda mm, v: (
+                sum(mm.f[a] for a in out_arcs[v])
+                == sum(mm.f[a] for a in in_arcs[v]) + sum(c[a] * mm.x[a] for a in out_arcs[v])
+            ),
+        )
+        m.t_def = pyo.Constraint(
+            m.T, rule=lambda mm, v: mm.t[v] == sum(mm.f[a] for a in in_arcs[v])
+        )
+
+    if _zero_cycles(graph):
+        size = len(nodes)
+        m.u = pyo.Var(m.N, bounds=(0.0, float(size)))
+        m.u_low = pyo.Constraint(m.N, rule=lambda mm, v: mm.u[v] >= mm.y[v])
+        zero = [a for a in arcs if a[0] in m.N and a[1] in m.N]
+        m.order = pyo.Constraint(
+            zero, rule=lambda mm, i, j: mm.u[j] >= mm.u[i] + 1 - size * (1 - mm.x[i, j])
+        )
+
+    f = inst.frontload
+    rewards = inst.rewards
+    m.R = pyo.Set(initialize=rewarded, ordered=True)
+    m.z = pyo.Var(m.R, bounds=(0.0, None))
+
+    def visited(mm: Any, v: int) -> Any:
+        return 1 if v == sink else mm.y[v]
+
+    m.cap = pyo.Constraint(
+        m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v] * f(lb[v])) * visited(mm, v)
+    )
+    if pwl is not None:
+        seg = {
+            v: [k for k in range(pwl.segments) if pwl.q[k] <= ub[v] and pwl.q[k + 1] >= lb[v]]
+            for v in rewarded
+        }
+        index = [(v, k) for v in rewarded for k in seg[v]]
+        m.S = pyo.Set(initialize=index, dimen=2, ordered=True)
+        m.w = pyo.Var(m.S, domain=pyo.Binary)
+        m.tau = pyo.Var(m.S, bounds=(0.0, None))
+        m.pick = pyo.Constraint(
+            m.R, rule=lambda mm, v: sum(mm.w[v, k] for k in seg[v]) == visited(mm, v)
+        )
+        m.split = pyo.Constraint(
+            m.R, rule=lambda mm, v: mm.t[v] == sum(mm.tau[v, k] for k in seg[v])
+        )
+        m.tau_lo = pyo.Constraint(
+            m.S, rule=lambda mm, v, k: mm.tau[v, k] >= float(pwl.q[k]) * mm.w[v, k]
+        )
+        m.tau_hi = pyo.Constraint(
+            m.S, rule=lambda mm, v, k: mm.tau[v, k] <= float(pwl.q[k + 1]) * mm.w[v, k]
+        )
+        m.gain = pyo.Constraint(
+            m.R,
+            rule=lambda mm, v: (
+                mm.z[v]
+                <= float(rewards[v])
+                * sum(
+                    float(pwl.alpha[k]) * mm.w[v, k] + float(pwl.beta[k]) * mm.tau[v, k]
+                    for k in seg[v]
+                )
+            ),
+        )
+    else:
+        value = float(f(0.0))
+        m.gain = pyo.Constraint(
+            m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v]) * value * visited(mm, v)
+        )
+    m.obj = pyo.Objective(expr=sum(m.z[v] for v in m.R), sense=pyo.maximize)
+    return m
+
+
+def _set_path_values(
+    model: pyo.ConcreteModel, graph: Graph, pwl: PiecewiseOverEstimator | None, path: Sequence[int]
+) -> bool:
+    """Give every model variable its value on ``path``; False if the path uses an arc
+    the model does not have."""
+    inst = graph.instance
+    nodes = list(path)
+    if inst.end_mode in ("closed", "fixed") and len(nodes) > 1:
+        nodes = nodes[:-1]
+    hops = list(zip(nodes, [*nodes[1:], graph.sink], strict=True))
+    if any(a not in model.A for a in hops):
+        return False
+    used = set(hops)
+    arrival: dict[int, float] = {}
+    acc = 0.0
+    for i, j in hops:
+        acc += graph.cost[i, j]
+        arrival[j] = acc
+    for a in model.A:
+        model.x[a].set_value(1.0 if a in used else 0.0)
+        if hasattr(model, "f"):
+            model.f[a].set_value(arrival[a[1]] if a in used else 0.0)
+    for v in model.N:
+        model.y[v].set_value(1.0 if v in arrival else 0.0)
+    for v in model.T:
+        model.t[v].set_value(arrival.get(v, 0.0))
+    if hasattr(model, "u"):
+        for pos, v in enumerate(nodes[1:], start=1):
+            model.u[v].set_value(float(pos))
+        for v in model.N:
+            if v not in arrival:
+                model.u[v].set_value(0.0)
+    f = inst.frontload
+    for v in model.R:
+        a = arrival.get(v)
+        if hasattr(model, "w"):
+            ks = [k for (vv, k) in model.S if vv == v]
+            pick = None
+            if a is not None and pwl is not None:
+                pick = next((k for k in ks if pwl.q[k] - 1e-9 <= a <= pwl.q[k + 1] + 1e-9), None)
+                if pick is None:
+                    return False
+            for k in ks:
+                model.w[v, k].set_value(1.0 if k == pick else 0.0)
+                model.tau[v, k].set_value(a if k == pick else 0.0)
+        if a is None:
+            model.z[v].set_value(0.0)
+        else:
+            model.z[v].set_value(float(inst.rewards[v] * f(a)))
+    return True
+
+
+def _set_warm_start(
+    opt: Any,
+    model: pyo.ConcreteModel,
+    graph: Graph,
+    pwl: PiecewiseOverEstimator | None,
+    path: Sequence[int],
+) -> bool:
+    """Hand HiGHS a full starting solution (the path's values of every variable)."""
+    try:
+        import highspy
+
+        if not _set_path_values(model, graph, pwl, path):
+            return False
+        opt.set_instance(model)
+        highs = opt._solver_model  # the persistent highspy.Highs object (private API)
+        var_map = opt._pyomo_var_to_solver_var_map
+        full = np.zeros(highs.getNumCol())
+        for var in model.component_data_objects(pyo.Var, active=True):
+            col = var_map.get(id(var))
+            if col is not None and var.value is not None:
+                full[col] = float(var.value)
+        sol = highspy.HighsSolution()
+        sol.col_value = full.tolist()
+        sol.value_valid = True
+        return bool(highs.setSolution(sol) == highspy.HighsStatus.kOk)
+    except Exception as exc:  # a private interface: never let it break a solve
+        logger.debug("milp: warm start not set (%s)", exc)
+        return False
+
+
+def solve(
+    instance: Instance,
+    *,
+    time_limit: float | None = 60.0,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: MILPParams | None = None,
+) -> Result:
+    """Solve an instance with the MILP and certify the gap under the true ``F``.
+
+    Parameters
+    ----------
+    instance
+        The instance (any end mode, any frontload family).
+    time_limit
+        Wall-clock seconds for the whole call, or None for none.  Model building is
+        reported apart in ``stats["build_time"]``.
+    seed
+        HiGHS's random seed.
+    initial
+        A path to warm-start from; the result is never worse than it.
+    params
+        :class:`MILPParams`.
+
+    Returns
+    -------
+    Result
+        OPTIMAL when the certified gap is at most ``params.tolerance``; else the best
+        path and the best certified bound, with TIME_LIMIT (or what HiGHS reported).
+    """
+    t0 = time.perf_counter()
+    check_common(instance, time_limit, initial)
+    params = MILPParams() if params is None else params
+    if not isinstance(params, MILPParams):
+        raise TypeError(f"params must be MILPParams, got {type(params).__name__}")
+    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    graph = build_graph(instance)
+    f = instance.frontload
+    stats: dict[str, Any] = {"formulation": params.formulation, "rounds": [], "build_time": 0.0}
+
+    start_path = (
+        None
+        if params.beam == 0
+        else dp.beam_search(
+            instance, params.beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
+        )
+    )
+    best_path, best_value = best_of(instance, initial, start_path)
+    best_bound = math.inf
+    status = Termination.TIME_LIMIT
+    if not graph.arcs:
+        return Result.build(
+            instance,
+            None,
+            bound=None,
+            status=Termination.INFEASIBLE,
+            runtime=time.perf_counter() - t0,
+            solver="milp",
+            solver_version=_version(),
+            stats=stats,
+        )
+
+    # The first estimator is already exact at the incumbent's arrival costs.
+    points: list[float] = _arrivals(instance, best_path)
+    constant = f.is_constant
+    for round_no in range(params.max_rounds):
+        remaining = deadline - time.perf_counter()
+        if remaining <= 0:
+            status = Termination.TIME_LIMIT
+            break
+        tb = time.perf_counter()
+        pwl = (
+            None
+            if constant
+            else overestimator(
+                f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
+            )
+        )
+        model = build_model(graph, pwl, params.formulation)
+        if round_no == 0 and params.write_model:
+            model.write(params.write_model, io_options={"symbolic_solver_labels": True})
+        opt = SolverFactory("highs")
+        warm = (
+            params.warm_start
+            and best_path is not None
+            and _set_warm_start(opt, model, graph, pwl, best_path)
+        )
+        build = time.perf_counter() - tb
+        stats["build_time"] += build
+        remaining = deadline - time.perf_counter()
+        if remaining <= 0:
+            status = Termination.TIME_LIMIT
+            break
+        options = {
+            "random_seed": int(seed),
+            "mip_feasibility_tolerance": 1e-9,
+            **params.solver_options,
+        }
+        res = opt.solve(
+            model,
+            tee=params.log,
+            load_solutions=False,
+            raise_exception_on_nonoptimal_result=False,
+            time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
+            rel_gap=params.mip_gap,
+            threads=params.threads,
+            solver_options=options,
+        )
+        cond = map_termination(res.termination_condition)
+        round_info: dict[str, Any] = {
+            "segments": None if pwl is None else pwl.segments,
+            "pwl_error": None if pwl is None else pwl.error,
+            "termination": res.termination_condition.name,
+            "milp_objective": res.incumbent_objective,
+            "milp_bound": res.objective_bound,
+            "warm_start": bool(warm),
+            "build_time": build,
+        }
+        stats["rounds"].append(round_info)
+        if cond is Termination.INFEASIBLE and best_path is None:
+            status = Termination.INFEASIBLE
+            break
+        if cond in (Termination.ERROR, Termination.INTERRUPTED):
+            status = cond
+            break
+        milp_path = None
+        if res.solution_status in (PyoSolutionStatus.feasible, PyoSolutionStatus.optimal):
+            res.solution_loader.load_vars([model.x[a] for a in model.A])
+            succ = decode_successors(list(model.A), [pyo.value(model.x[a]) for a in model.A])
+            milp_path = graph.to_path(succ)
+        best_path, best_value = best_of(instance, best_path, milp_path)
+        raw = res.objective_bound
+        if raw is None and cond is Termination.OPTIMAL:
+            raw = res.incumbent_objective
+        if raw is not None and math.isfinite(raw):
+            # Rewards are non-negative, so the optimum is >= 0; the lift is relative.
+            best_bound = min(best_bound, max(float(raw), 0.0) * (1.0 + params.bound_safety))
+        gap = _gap(best_value, best_bound)
+        round_info["true_objective"] = None if best_path is None else best_value
+        round_info["certified_gap"] = gap
+        logger.debug("milp round %d: %s", round_no, round_info)
+        if gap is not None and gap <= params.tolerance:
+            status = Termination.OPTIMAL
+            break
+        if cond is not Termination.OPTIMAL:
+            status = cond
+            break
+        if constant:
+            # With F = 1 the model is exact: another round would repeat this one.
+            status = Termination.ITERATION_LIMIT
+            break
+        new = _arrivals(instance, milp_path) + _arrivals(instance, best_path)
+        fresh = [a for a in new if all(abs(a - p) > 1e-9 for p in points)]
+        if not fresh:
+            status = Termination.ITERATION_LIMIT
+            break
+        points.extend(fresh)
+    else:
+        status = Termination.ITERATION_LIMIT
+
+    bound: float | None = None if math.isinf(best_bound) else best_bound
+    if best_path is not None and bound is not None and bound < best_value:
+        bound = best_value
+    if status is Termination.INFEASIBLE and best_path is not None:
+        status = Termination.ERROR
+    stats["certified_gap"] = _gap(best_value, best_bound)
+    stats["tolerance"] = params.tolerance
+    return Result.build(
+        instance,
+        best_path,
+        bound=bound,
+        status=status,
+        runtime=time.perf_counter() - t0,
+        solver="milp",
+        solver_version=_version(),
+        stats=stats,
+    )
+
+
+def _arrivals(instance: Instance, path: Sequence[int] | None) -> list[float]:
+    if path is None or len(path) < 2:
+        return []
+    idx = np.asarray(path, dtype=int)
+    arrive = np.cumsum(instance.costs[idx[:-1], idx[1:]])
+    return [float(a) for a in arrive]
+
+
+def _gap(value: float, bound: float) -> float | None:
+    """The certified gap as ``Result.gap`` computes it."""
+    if not math.isfinite(value) or not math.isfinite(bound):
+        return None
+    return max(0.0, (bound - value) / max(abs(bound), GAP_TINY))
+
+
+def _version() -> str:
+    try:
+        import highspy
+
+        h = highspy.Highs()
+        return f"figop-opt {__version__}, HiGHS {h.version()}, Pyomo {pyo.__version__}"
+    except Exception:  # pragma: no cover - version query only
+        return f"figop-opt {__version__}"
