@@ -21,9 +21,9 @@ import sys
 import time
 
 from _common import machine, median
-from figop_opt.models import dp
 
 from figop_opt.generate import random_euclidean
+from figop_opt.models import dp
 
 
 def main() -> int:

@@ -6,9 +6,9 @@ Run:  pytest benchmarks/test_bench_dp.py --benchmark-columns=min,median,max,roun
 from __future__ import annotations
 
 import pytest
-from figop_opt.models import dp
 
 from figop_opt.generate import random_euclidean
+from figop_opt.models import dp
 
 
 @pytest.mark.parametrize(("n", "budget", "seed"), [(16, 150.0, 0), (20, 150.0, 0), (20, 250.0, 0)])

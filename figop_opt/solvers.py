@@ -51,6 +51,12 @@ SOLVERS: dict[str, SolverInfo] = {
             True,
             "Pyomo + HiGHS MILP with a piecewise-linear over-estimator of F, certified",
         ),
+        SolverInfo(
+            "cpsat",
+            "figop_opt.models.cpsat",
+            True,
+            "OR-Tools CP-SAT circuit model, integer-scaled relaxation, certified",
+        ),
     )
 }
 

@@ -5,9 +5,10 @@ returning a :class:`figop_opt.Result` whose objective is the evaluator's and who
 is a valid upper bound on the true optimum.
 
 - :mod:`figop_opt.models.dp`: the label-setting reference, exact on the true ``F``;
-- :mod:`figop_opt.models.milp`: Pyomo + HiGHS MILP, certified under the true ``F``.
+- :mod:`figop_opt.models.milp`: Pyomo + HiGHS MILP, certified under the true ``F``;
+- :mod:`figop_opt.models.cpsat`: OR-Tools CP-SAT, certified under the true ``F``.
 """
 
-from figop_opt.models import dp, milp
+from figop_opt.models import cpsat, dp, milp
 
-__all__ = ["dp", "milp"]
+__all__ = ["cpsat", "dp", "milp"]

@@ -237,7 +237,7 @@ class _Search:
         """Per label, the cheapest edge into each node from a node that can precede it."""
         cc = self.cand_costs  # cc[i, v] = c[cand i, cand v], inf on the diagonal
         w = np.where(ok[:, :, None], cc[None, :, :], np.inf).min(axis=1)
-        return np.minimum(w, self.step[last])
+        return np.asarray(np.minimum(w, self.step[last]), dtype=np.float64)
 
     def threshold(self) -> float:
         if not np.isfinite(self.best_value):

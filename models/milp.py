@@ -41,15 +41,15 @@ from typing import Any, Literal
 
 import numpy as np
 import pyomo.environ as pyo
-from figop_opt.models import dp
-from figop_opt.models._common import Graph, best_of, build_graph, check_common, decode_successors
-from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from pyomo.contrib.solver.common.factory import SolverFactory
 from pyomo.contrib.solver.common.results import SolutionStatus as PyoSolutionStatus
 from pyomo.contrib.solver.common.results import TerminationCondition as TC  # noqa: N817
 
 from figop_opt import __version__
 from figop_opt.instance import Instance
+from figop_opt.models import dp
+from figop_opt.models._common import Graph, best_of, build_graph, check_common, decode_successors
+from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import GAP_TINY, Result, Termination
 
 __all__ = ["MILPParams", "build_model", "map_termination", "solve"]
@@ -78,7 +78,7 @@ _TERMINATION: dict[TC, Termination] = {
 }
 
 
-def map_termination(condition: object) -> Termination:
+def map_termination(condition: Any) -> Termination:
     """The Result vocabulary's name for a Pyomo termination condition.
 
     Raises
@@ -87,7 +87,7 @@ def map_termination(condition: object) -> Termination:
         For a condition this module does not know, naming it.
     """
     try:
-        return _TERMINATION[condition]  # type: ignore[index]
+        return _TERMINATION[condition]
     except (KeyError, TypeError):
         raise RuntimeError(f"unknown Pyomo/HiGHS termination condition {condition!r}") from None
 
@@ -585,7 +585,7 @@ def _version() -> str:
     try:
         import highspy
 
-        h = highspy.Highs()
+        h = highspy.Highs()  # type: ignore[no-untyped-call]
         return f"figop-opt {__version__}, HiGHS {h.version()}, Pyomo {pyo.__version__}"
     except Exception:  # pragma: no cover - version query only
         return f"figop-opt {__version__}"

@@ -7,7 +7,6 @@ import time
 import numpy as np
 import pytest
 from brute import brute_force
-from figop_opt.models import dp
 from hypothesis import given, settings
 from strategies import instance_and_path, instances
 
@@ -21,6 +20,7 @@ from figop_opt import (
     evaluate,
 )
 from figop_opt.generate import random_euclidean
+from figop_opt.models import dp
 
 FAMILIES = {
     "logistic": Logistic(1.0, 50.0, 10.0),

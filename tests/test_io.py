@@ -9,7 +9,6 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
-from figop_opt.models import dp
 from hypothesis import given, settings
 from strategies import instances
 
@@ -28,6 +27,7 @@ from figop_opt.io import (
     tsplib_distances,
     write_instance,
 )
+from figop_opt.models import dp
 
 BAD = Path(__file__).parent / "data" / "bad"
 

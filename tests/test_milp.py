@@ -6,41 +6,11 @@ import time
 from pathlib import Path
 
 import pytest
-from figop_opt.models import dp, milp
-from figop_opt.models.pwl import overestimator
-from test_dp import random_instance
 
 from figop_opt import Constant, Logistic, Termination, evaluate
 from figop_opt.generate import random_euclidean
-
-CASES = [
-    (n, mode, family, seed)
-    for n in (4, 5, 7)
-    for mode in ("free", "fixed", "closed")
-    for family in ("logistic", "exponential", "constant")
-    for seed in (0, 1)
-]
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize(("n", "mode", "family", "seed"), CASES)
-def test_milp_matches_dp(n: int, mode: str, family: str, seed: int) -> None:
-    """OPTIMAL answers equal the DP optimum within the certified tolerance, bounds are at
-    least the optimum, paths are feasible and scored by the evaluator."""
-    instance = random_instance(n, mode, family, 7919 * n + seed)
-    ref = dp.solve(instance)
-    res = milp.solve(instance, time_limit=60)
-    if ref.path is None:
-        assert res.path is None and res.status is Termination.INFEASIBLE
-        return
-    assert res.path is not None and res.objective is not None and res.bound is not None
-    assert evaluate(instance, res.path).feasible
-    assert res.objective == evaluate(instance, res.path).objective
-    assert res.bound >= ref.objective * (1 - 1e-12)
-    assert res.objective <= ref.objective * (1 + 1e-12) + 1e-12
-    if res.status is Termination.OPTIMAL:
-        assert res.gap is not None and res.gap <= 1e-4
-        assert res.objective >= ref.objective * (1 - 1e-4)
+from figop_opt.models import dp, milp
+from figop_opt.models.pwl import overestimator
 
 
 def test_overestimator_is_above_f_and_exact_at_points() -> None:

@@ -1,0 +1,437 @@
+"""Exact CP-SAT model for FIG-OP (OR-Tools), with a certified bound.
+
+The model
+---------
+``add_circuit`` over the root, the reachable nodes and the sink (the fixed end, or a
+dummy for a free end and a closed tour), with a self-loop literal per optional node
+(the node is skipped) and the arc sink -> root fixed.  Costs are integers: each action
+cost is scaled by ``scale`` and **rounded down**; arrival costs ``tau_v`` follow the
+arcs (``tau_j >= tau_i + floor(c_ij * scale)`` when arc ``(i, j)`` is used) and the
+budget holds on the rounded costs.  Every truly feasible path is therefore feasible in
+the model, and ``tau_v / scale`` is at most its true arrival cost.
+
+The reward of node ``v`` is bounded by ``r_v * PWL(tau_v / scale)`` with one boolean per
+segment of the piecewise-linear over-estimator of ``F`` (:mod:`figop_opt.models.pwl`),
+its coefficients scaled by ``reward_scale`` and **rounded up**.  Since ``PWL >= F`` and
+both are non-increasing, the model over-estimates every path's objective: CP-SAT's
+objective bound, divided by ``reward_scale``, bounds the true optimum.
+
+The path CP-SAT returns is scored by the evaluator with the true costs and ``F``; one
+that the rounding made look feasible but is over budget is excluded by a no-good cut in
+the next round.  Rounds refine the estimator at the arrival costs met, as in the MILP,
+until the certified gap is within ``tolerance`` or time runs out.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from ortools.sat.python import cp_model
+
+from figop_opt import __version__
+from figop_opt.evaluate import budget_limit, evaluate
+from figop_opt.instance import Instance
+from figop_opt.models import dp
+from figop_opt.models._common import Graph, best_of, build_graph, check_common
+from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
+from figop_opt.result import GAP_TINY, Result, Termination
+
+__all__ = ["CPSATParams", "map_status", "solve"]
+
+logger = logging.getLogger(__name__)
+
+#: Divisor of the reward lines' integer coefficients (see ``_build``).
+_SLOPE_DIV = 1000
+#: Largest budget in integer cost units the refinement may scale to.
+_MAX_UNITS = 2e9
+
+_STATUS: dict[Any, tuple[Termination, bool]] = {
+    # CP-SAT status -> (termination, has a solution)
+    cp_model.OPTIMAL: (Termination.OPTIMAL, True),
+    cp_model.FEASIBLE: (Termination.TIME_LIMIT, True),
+    cp_model.INFEASIBLE: (Termination.INFEASIBLE, False),
+    cp_model.MODEL_INVALID: (Termination.ERROR, False),
+    cp_model.UNKNOWN: (Termination.TIME_LIMIT, False),
+}
+
+
+def map_status(status: Any) -> tuple[Termination, bool]:
+    """The Result vocabulary's termination for a CP-SAT status, and whether a solution
+    comes with it.
+
+    Raises
+    ------
+    RuntimeError
+        For a status this module does not know, naming it.
+    """
+    try:
+        return _STATUS[status]
+    except (KeyError, TypeError, ValueError):
+        raise RuntimeError(f"unknown CP-SAT status {status!r}") from None
+
+
+@dataclass(frozen=True)
+class CPSATParams:
+    """Parameters of the CP-SAT model.
+
+    Attributes
+    ----------
+    scale
+        Integer units per cost unit, or None to choose ``10**k`` so that the budget is
+        about ``2e6`` units.  Multiplied by 10 (up to ``max_scale``) in a round that
+        finds nothing new to refine, since the rounding of costs is then the gap.
+    reward_scale
+        Integer units per objective unit, or None to choose one so that the largest
+        possible objective is about ``1e9`` units.
+    segments
+        Curvature-placed segments of the first over-estimator (``>= 1``).
+    tolerance
+        Certified relative gap at which the result is OPTIMAL.
+    max_rounds
+        Most refinement rounds.
+    workers
+        CP-SAT search workers.
+    log
+        Show CP-SAT's search log.
+    beam
+        Width of the DP beam search for the first incumbent and hint (0: none).
+    """
+
+    scale: float | None = None
+    reward_scale: float | None = None
+    segments: int = 16
+    tolerance: float = 1e-4
+    max_rounds: int = 25
+    workers: int = 2
+    log: bool = False
+    beam: int = 64
+
+    def __post_init__(self) -> None:
+        for name in ("scale", "reward_scale"):
+            v = getattr(self, name)
+            if v is not None and (
+                not isinstance(v, (int, float)) or not v > 0 or not math.isfinite(v)
+            ):
+                raise ValueError(f"CPSATParams.{name} must be None or positive, got {v!r}")
+        if (
+            isinstance(self.segments, bool)
+            or not isinstance(self.segments, int)
+            or self.segments < 1
+        ):
+            raise ValueError(
+                f"CPSATParams.segments (breakpoints) must be an int >= 1, got {self.segments!r}"
+            )
+        if not isinstance(self.tolerance, (int, float)) or not 0 <= self.tolerance < 1:
+            raise ValueError(f"CPSATParams.tolerance must be in [0, 1), got {self.tolerance!r}")
+        if (
+            isinstance(self.max_rounds, bool)
+            or not isinstance(self.max_rounds, int)
+            or self.max_rounds < 1
+        ):
+            raise ValueError(f"CPSATParams.max_rounds must be an int >= 1, got {self.max_rounds!r}")
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
+            raise ValueError(f"CPSATParams.workers must be an int >= 1, got {self.workers!r}")
+        if isinstance(self.beam, bool) or not isinstance(self.beam, int) or self.beam < 0:
+            raise ValueError(f"CPSATParams.beam must be an int >= 0, got {self.beam!r}")
+
+
+def _scales(instance: Instance, params: CPSATParams) -> tuple[float, float]:
+    scale = params.scale
+    if scale is None:
+        scale = 10.0 ** math.floor(math.log10(2e6 / instance.budget))
+    reward_scale = params.reward_scale
+    if reward_scale is None:
+        top = float(instance.rewards.sum()) * float(instance.frontload(0.0))
+        reward_scale = 10.0 ** math.floor(math.log10(1e9 / max(top, 1e-9)))
+    return float(scale), float(reward_scale)
+
+
+@dataclass
+class _Model:
+    model: cp_model.CpModel
+    arcs: dict[tuple[int, int], cp_model.IntVar]
+    visit: dict[int, cp_model.IntVar]
+
+
+def _build(
+    graph: Graph,
+    pwl: PiecewiseOverEstimator | None,
+    scale: float,
+    reward_scale: float,
+    nogoods: list[list[tuple[int, int]]],
+) -> _Model:
+    inst = graph.instance
+    root, sink = inst.root, graph.sink
+    nodes = list(graph.nodes)
+    ids = {v: k for k, v in enumerate([root, *nodes, sink])}
+    m = cp_model.CpModel()
+    arcs = {a: m.new_bool_var(f"x_{a[0]}_{a[1]}") for a in graph.arcs}
+    visit = {v: m.new_bool_var(f"y_{v}") for v in nodes}
+    circuit: list[tuple[int, int, Any]] = [(ids[i], ids[j], lit) for (i, j), lit in arcs.items()]
+    circuit += [(ids[v], ids[v], ~visit[v]) for v in nodes]
+    back = m.new_bool_var("back")
+    m.add(back == 1)
+    circuit.append((ids[sink], ids[root], back))
+    m.add_circuit(circuit)
+    icost = {a: math.floor(c * scale) for a, c in graph.cost.items()}
+    m.add(
+        sum(icost[a] * lit for a, lit in arcs.items())
+        <= math.floor(budget_limit(inst.budget) * scale)
+    )
+    timed = nodes + ([sink] if inst.end_mode == "fixed" else [])
+    tau: dict[int, cp_model.IntVar] = {}
+    # With a constant F arrival costs play no part: the circuit already excludes
+    # subtours and the budget is on the arcs, so the plain circuit model is exact.
+    for v in timed if pwl is not None else []:
+        hi = math.floor(graph.ub[v] * scale)
+        tau[v] = m.new_int_var(0, max(hi, 0), f"t_{v}")
+        lo = math.floor(graph.lb[v] * scale)
+        if v in visit:
+            m.add(tau[v] >= lo).only_enforce_if(visit[v])
+            m.add(tau[v] == 0).only_enforce_if(~visit[v])
+        else:
+            m.add(tau[v] >= lo)
+    for (i, j), lit in arcs.items():
+        if j not in tau:
+            continue
+        if i == root:
+            m.add(tau[j] >= icost[i, j]).only_enforce_if(lit)
+        else:
+            m.add(tau[j] >= tau[i] + icost[i, j]).only_enforce_if(lit)
+    f = inst.frontload
+    objective = []
+    for v in timed:
+        r = float(inst.rewards[v])
+        if r <= 0:
+            continue
+        on = visit.get(v)
+        cap = math.ceil(r * float(f(graph.lb[v])) * reward_scale) + 1
+        z = m.new_int_var(0, cap, f"z_{v}")
+        if on is not None:
+            m.add(z == 0).only_enforce_if(~on)
+        if pwl is None:
+            # F constant: the reward itself, rounded up.
+            value = math.ceil(r * float(f(0.0)) * reward_scale)
+            m.add(z <= value)
+        else:
+            segs = [
+                k
+                for k in range(pwl.segments)
+                if pwl.q[k] <= graph.ub[v] and pwl.q[k + 1] >= graph.lb[v]
+            ]
+            picks = []
+            for k in segs:
+                w = m.new_bool_var(f"w_{v}_{k}")
+                picks.append(w)
+                lo_t = math.ceil(pwl.q[k] * scale - 1e-9)
+                hi_t = math.floor(pwl.q[k + 1] * scale + 1e-9)
+                m.add(tau[v] >= lo_t).only_enforce_if(w)
+                m.add(tau[v] <= hi_t).only_enforce_if(w)
+                # D * z <= A + B * tau with A, B rounded up: the slope's rounding error,
+                # multiplied by tau, is divided by D; the extra D keeps the integer z
+                # from being rounded below the line.
+                a_int = math.ceil(r * pwl.alpha[k] * reward_scale * _SLOPE_DIV) + _SLOPE_DIV
+                b_int = math.ceil(r * pwl.beta[k] * reward_scale * _SLOPE_DIV / scale)
+                m.add(_SLOPE_DIV * z <= a_int + b_int * tau[v]).only_enforce_if(w)
+            if on is not None:
+                m.add(sum(picks) == on)
+            else:
+                m.add(sum(picks) == 1)
+        objective.append(z)
+    for hops in nogoods:
+        lits = [arcs[a] for a in hops if a in arcs]
+        if len(lits) == len(hops):
+            m.add_bool_or([~lit for lit in lits])
+    m.maximize(sum(objective))
+    return _Model(m, arcs, visit)
+
+
+def _hops(graph: Graph, path: Sequence[int]) -> list[tuple[int, int]]:
+    inst = graph.instance
+    nodes = list(path)
+    if inst.end_mode in ("closed", "fixed") and len(nodes) > 1:
+        nodes = nodes[:-1]
+    return list(zip(nodes, [*nodes[1:], graph.sink], strict=True))
+
+
+def solve(
+    instance: Instance,
+    *,
+    time_limit: float | None = 60.0,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: CPSATParams | None = None,
+) -> Result:
+    """Solve an instance with CP-SAT and certify the gap under the true costs and ``F``.
+
+    Parameters
+    ----------
+    instance
+        The instance (any end mode, any frontload family).
+    time_limit
+        Wall-clock seconds for the whole call, or None for none.
+    seed
+        CP-SAT's random seed.
+    initial
+        A path to hint; the result is never worse than it.
+    params
+        :class:`CPSATParams`.
+
+    Returns
+    -------
+    Result
+        ``stats`` reports the cost and reward scales used.
+    """
+    t0 = time.perf_counter()
+    check_common(instance, time_limit, initial)
+    params = CPSATParams() if params is None else params
+    if not isinstance(params, CPSATParams):
+        raise TypeError(f"params must be CPSATParams, got {type(params).__name__}")
+    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    graph = build_graph(instance)
+    scale, reward_scale = _scales(instance, params)
+    stats: dict[str, Any] = {
+        "scale": scale,
+        "reward_scale": reward_scale,
+        "rounds": [],
+        "build_time": 0.0,
+    }
+    start = None
+    if params.beam:
+        start = dp.beam_search(
+            instance, params.beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
+        )
+    best_path, best_value = best_of(instance, initial, start)
+    if not graph.arcs:
+        return Result.build(
+            instance,
+            None,
+            bound=None,
+            status=Termination.INFEASIBLE,
+            runtime=time.perf_counter() - t0,
+            solver="cpsat",
+            solver_version=_version(),
+            stats=stats,
+        )
+    f = instance.frontload
+    points = _arrivals(instance, best_path)
+    nogoods: list[list[tuple[int, int]]] = []
+    best_bound = math.inf
+    status = Termination.TIME_LIMIT
+    for _ in range(params.max_rounds):
+        if time.perf_counter() >= deadline:
+            status = Termination.TIME_LIMIT
+            break
+        tb = time.perf_counter()
+        pwl = (
+            None
+            if f.is_constant
+            else overestimator(
+                f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
+            )
+        )
+        built = _build(graph, pwl, scale, reward_scale, nogoods)
+        if best_path is not None:
+            for a in _hops(graph, best_path):
+                if a in built.arcs:
+                    built.model.add_hint(built.arcs[a], 1)
+        build = time.perf_counter() - tb
+        stats["build_time"] += build
+        solver = cp_model.CpSolver()
+        remaining = deadline - time.perf_counter()
+        if math.isfinite(remaining):
+            solver.parameters.max_time_in_seconds = max(remaining, 0.01)
+        solver.parameters.num_workers = params.workers
+        solver.parameters.random_seed = int(seed)
+        solver.parameters.log_search_progress = params.log
+        code = solver.solve(built.model)
+        term, has = map_status(code)
+        info: dict[str, Any] = {
+            "status": solver.status_name(code),
+            "build_time": build,
+            "segments": None if pwl is None else pwl.segments,
+        }
+        stats["rounds"].append(info)
+        if term is Termination.ERROR:
+            status = term
+            break
+        if term is Termination.INFEASIBLE:
+            # The relaxation has no feasible path, so the instance has none; with a
+            # feasible incumbent in hand that would be a modelling error.
+            status = Termination.INFEASIBLE if best_path is None else Termination.ERROR
+            break
+        cp_path = None
+        if has:
+            succ = {i: j for (i, j), lit in built.arcs.items() if solver.boolean_value(lit)}
+            cp_path = graph.to_path(succ)
+            if cp_path is not None and not evaluate(instance, cp_path).feasible:
+                nogoods.append(_hops(graph, cp_path))
+                info["rounding_infeasible"] = True
+        best_path, best_value = best_of(instance, best_path, cp_path)
+        bound = solver.best_objective_bound / reward_scale
+        if math.isfinite(bound):
+            best_bound = min(best_bound, max(bound, 0.0))
+        gap = _gap(best_value, best_bound)
+        info["certified_gap"] = gap
+        if gap is not None and gap <= params.tolerance:
+            status = Termination.OPTIMAL
+            break
+        if term is not Termination.OPTIMAL:
+            status = term
+            break
+        fresh = [
+            a
+            for a in _arrivals(instance, cp_path) + _arrivals(instance, best_path)
+            if all(abs(a - p) > 1e-9 for p in points)
+        ]
+        if not fresh and not info.get("rounding_infeasible"):
+            if scale * instance.budget * 10 > _MAX_UNITS:
+                status = Termination.ITERATION_LIMIT
+                break
+            scale *= 10.0
+            stats["scale"] = scale
+        points.extend(fresh)
+    else:
+        status = Termination.ITERATION_LIMIT
+    bound_out: float | None = None if not math.isfinite(best_bound) else best_bound
+    if bound_out is not None and best_path is not None and bound_out < best_value:
+        bound_out = best_value
+    if status is Termination.OPTIMAL and best_path is None:
+        status = Termination.INFEASIBLE
+        bound_out = None
+    stats["certified_gap"] = _gap(best_value, best_bound)
+    return Result.build(
+        instance,
+        best_path,
+        bound=bound_out,
+        status=status,
+        runtime=time.perf_counter() - t0,
+        solver="cpsat",
+        solver_version=_version(),
+        stats=stats,
+    )
+
+
+def _arrivals(instance: Instance, path: Sequence[int] | None) -> list[float]:
+    if path is None or len(path) < 2:
+        return []
+    idx = np.asarray(path, dtype=int)
+    return [float(a) for a in np.cumsum(instance.costs[idx[:-1], idx[1:]])]
+
+
+def _gap(value: float, bound: float) -> float | None:
+    if not math.isfinite(value) or not math.isfinite(bound):
+        return None
+    return max(0.0, (bound - value) / max(abs(bound), GAP_TINY))
+
+
+def _version() -> str:
+    from importlib.metadata import version
+
+    return f"figop-opt {__version__}, OR-Tools {version('ortools')}"

@@ -1,0 +1,73 @@
+"""Every exact model against the DP reference on seeded random instances (the full
+300-instance study is benchmarks/study_exact_vs_dp.py)."""
+
+from __future__ import annotations
+
+import pytest
+from test_dp import random_instance
+
+from figop_opt import Termination, evaluate
+from figop_opt.generate import random_euclidean
+from figop_opt.models import cpsat, dp, milp
+
+SOLVERS = {"milp": milp.solve, "cpsat": cpsat.solve}
+
+CASES = [
+    (name, n, mode, family, seed)
+    for name in SOLVERS
+    for n in (4, 5, 7)
+    for mode in ("free", "fixed", "closed")
+    for family in ("logistic", "exponential", "constant")
+    for seed in (0, 1)
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "n", "mode", "family", "seed"), CASES)
+def test_exact_matches_dp(name: str, n: int, mode: str, family: str, seed: int) -> None:
+    """OPTIMAL answers equal the DP optimum within the certified tolerance (1e-4), every
+    bound is at least the optimum, paths are feasible and scored by the evaluator."""
+    instance = random_instance(n, mode, family, 7919 * n + seed)
+    ref = dp.solve(instance)
+    res = SOLVERS[name](instance, time_limit=60)
+    if ref.path is None:
+        assert res.path is None and res.status is Termination.INFEASIBLE
+        return
+    assert res.path is not None and res.objective is not None and res.bound is not None
+    assert evaluate(instance, res.path).feasible
+    assert res.objective == evaluate(instance, res.path).objective
+    assert res.bound >= ref.objective * (1 - 1e-12)
+    assert res.objective <= ref.objective * (1 + 1e-12) + 1e-12
+    assert res.status is Termination.OPTIMAL
+    assert res.gap is not None and res.gap <= 1e-4
+    assert res.objective >= ref.objective * (1 - 1e-4)
+
+
+@pytest.mark.parametrize("name", list(SOLVERS))
+def test_warm_start_never_worse(name: str) -> None:
+    """Given a feasible path and almost no time, the result is at least that path."""
+    inst = random_euclidean(16, seed=3, budget=150.0)
+    start = [0, 1, 2, 3]
+    while not evaluate(inst, start).feasible:
+        start.pop()
+    base = evaluate(inst, start).objective
+    res = SOLVERS[name](inst, time_limit=0.3, initial=start)
+    assert res.objective is not None and res.objective >= base
+
+
+@pytest.mark.parametrize("name", list(SOLVERS))
+def test_short_time_limit_gives_valid_bound(name: str) -> None:
+    """Stopped by time: a feasible path and a bound at least the true optimum."""
+    inst = random_euclidean(20, seed=1, budget=250.0)
+    ref = dp.solve(inst)
+    res = SOLVERS[name](inst, time_limit=1.0)
+    assert res.status in (Termination.TIME_LIMIT, Termination.OPTIMAL)
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.bound is None or res.bound >= ref.objective * (1 - 1e-12)
+
+
+@pytest.mark.parametrize("name", list(SOLVERS))
+def test_negative_time_limit(name: str) -> None:
+    """A negative time limit raises ValueError naming it."""
+    with pytest.raises(ValueError, match="time_limit"):
+        SOLVERS[name](random_euclidean(4, seed=0), time_limit=-1.0)
