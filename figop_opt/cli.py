@@ -211,7 +211,7 @@ def _build_parser() -> _Parser:
 
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
     p.add_argument("--seed", type=_seed, default=0)
-    p.add_argument("--time-limit", type=_time_limit, default=10.0, metavar="S", help="per run")
+    p.add_argument("--time-limit", type=_time_limit, default=5.0, metavar="S", help="per run")
     return parser
 
 

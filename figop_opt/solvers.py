@@ -44,6 +44,12 @@ class SolverInfo:
 SOLVERS: dict[str, SolverInfo] = {
     info.name: info
     for info in (
+        SolverInfo(
+            "exact",
+            "figop_opt.models.portfolio",
+            True,
+            "exact portfolio: the measured-fastest exact method, then a fallback",
+        ),
         SolverInfo("dp", "figop_opt.models.dp", True, "label-setting DP, exact on the true F"),
         SolverInfo(
             "milp",

@@ -72,11 +72,14 @@ class DPParams:
         Width of the incumbent-finding beam pass; 0 skips it.
     chunk
         Labels expanded per vectorised block (memory versus overhead).
+    batch
+        Children collected before a dominance pass within a layer.
     """
 
     rtol: float = 1e-10
     beam: int = 256
     chunk: int = 20_000
+    batch: int = 2_000_000
 
     def __post_init__(self) -> None:
         if not (isinstance(self.rtol, (int, float)) and 0 <= self.rtol < 1e-3):
@@ -85,6 +88,8 @@ class DPParams:
             raise ValueError(f"DPParams.beam must be an int >= 0, got {self.beam!r}")
         if not (isinstance(self.chunk, int) and self.chunk >= 1):
             raise ValueError(f"DPParams.chunk must be an int >= 1, got {self.chunk!r}")
+        if not (isinstance(self.batch, int) and self.batch >= 1):
+            raise ValueError(f"DPParams.batch must be an int >= 1, got {self.batch!r}")
 
 
 @dataclass
@@ -300,8 +305,21 @@ class _Search:
             depth += 1
             self.peak = max(self.peak, len(children))
 
+    def reduce(self, parts: list[_Layer]) -> _Layer:
+        """The non-dominated labels of the union of ``parts``."""
+        layer = _Layer(
+            np.concatenate([p.mask for p in parts]),
+            np.concatenate([p.last for p in parts]),
+            np.concatenate([p.cost for p in parts]),
+            np.concatenate([p.reward for p in parts]),
+            np.concatenate([p.parent for p in parts]),
+            np.empty(0),
+        )
+        return layer.take(_nondominated(layer, self.inst.n))
+
     def expand(self, parents: _Layer, depth: int) -> _Layer:
         parts: list[_Layer] = []
+        pending = 0
         chunk = self.params.chunk
         for lo in range(0, len(parents), chunk):
             self.check_time()
@@ -335,17 +353,15 @@ class _Search:
                 self.offer(float(closing[k]), self.path_of(depth, int(c_parent[k]), int(c_last[k])))
             parts.append(_Layer(c_mask, c_last, c_cost, c_reward, c_parent, np.empty(0)))
             self.labels += pi.size
+            pending += pi.size
+            if pending > self.params.batch:
+                # Dominance in batches bounds memory and keeps time checks frequent.
+                parts = [self.reduce(parts)]
+                pending = len(parts[0])
+                self.check_time()
         if not parts:
             return _Layer.empty()
-        layer = _Layer(
-            np.concatenate([p.mask for p in parts]),
-            np.concatenate([p.last for p in parts]),
-            np.concatenate([p.cost for p in parts]),
-            np.concatenate([p.reward for p in parts]),
-            np.concatenate([p.parent for p in parts]),
-            np.empty(0),
-        )
-        layer = layer.take(_nondominated(layer, self.inst.n))
+        layer = self.reduce(parts)
         ub = np.empty(len(layer))
         # The bound holds an m x m block per label: keep a block near 32 MB.
         chunk = max(64, min(chunk, 4_000_000 // max(1, self.m * self.m)))

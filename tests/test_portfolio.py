@@ -1,0 +1,71 @@
+"""The exact portfolio: its measured choice, its fallback and its bad input."""
+
+from __future__ import annotations
+
+import pytest
+
+from figop_opt import Constant, Termination, evaluate
+from figop_opt.generate import random_euclidean
+from figop_opt.models import dp, portfolio, solve_exact
+
+
+def test_choice_follows_the_measurements() -> None:
+    """Frontloaded F: DP first; classic OP with many reachable nodes: CP-SAT first."""
+    assert portfolio.choose(random_euclidean(20, seed=0))[0] == "dp"
+    big_op = random_euclidean(40, seed=0, budget=300.0, frontload=Constant())
+    assert portfolio.choose(big_op)[0] == "cpsat"
+    assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
+        "cpsat"
+    ]
+
+
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+def test_auto_matches_dp(mode: str) -> None:
+    """auto proves the DP's optimum, with a feasible path and a valid bound."""
+    inst = random_euclidean(12, seed=2, budget=180.0, end_mode=mode)  # type: ignore[arg-type]
+    ref = dp.solve(inst)
+    res = solve_exact(inst, 30)
+    assert res.status is Termination.OPTIMAL and res.path is not None
+    assert evaluate(inst, res.path).feasible
+    assert res.objective == pytest.approx(ref.objective, rel=1e-9)
+    assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-12)
+
+
+def test_fallback_runs_the_second_method() -> None:
+    """When the first method stops on time, the second runs warm-started, and the bound
+    is the smaller of the two."""
+    inst = random_euclidean(24, seed=2, budget=250.0)
+    res = solve_exact(inst, 2.0, first_share=0.05)
+    runs = res.stats["runs"]
+    assert runs[0]["method"] == "dp"
+    if runs[0]["status"] != "optimal":
+        assert len(runs) == 2 and runs[1]["method"] == "cpsat"
+        bounds = [r["bound"] for r in runs if r["bound"] is not None]
+        assert res.bound == pytest.approx(min(bounds))
+
+
+def test_infeasible_instance() -> None:
+    """A fixed end out of reach is INFEASIBLE with no path."""
+    res = solve_exact(random_euclidean(6, seed=0, budget=0.1, end_mode="fixed"), 10)
+    assert res.status is Termination.INFEASIBLE and res.path is None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"method": "magic"}, "method must be"),
+        ({"first_share": 0.0}, "first_share"),
+        ({"time_limit": -2}, "time_limit"),
+    ],
+)
+def test_bad_arguments(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
+    """Bad arguments raise ValueError naming the parameter."""
+    args = {"time_limit": 5.0, **kwargs}
+    with pytest.raises(ValueError, match=fragment):
+        solve_exact(random_euclidean(5, seed=0), **args)
+
+
+def test_common_signature_rejects_unknown_params() -> None:
+    """portfolio.solve takes params method and first_share only."""
+    with pytest.raises(ValueError, match="unknown key 'speed'"):
+        portfolio.solve(random_euclidean(5, seed=0), params={"speed": 3})
