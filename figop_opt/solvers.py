@@ -63,6 +63,12 @@ SOLVERS: dict[str, SolverInfo] = {
             True,
             "OR-Tools CP-SAT circuit model, integer-scaled relaxation, certified",
         ),
+        SolverInfo(
+            "routing",
+            "figop_opt.models.routing",
+            False,
+            "OR-Tools routing library, node copies per arrival interval (anytime, no bound)",
+        ),
     )
 }
 

@@ -7,11 +7,13 @@ is a valid upper bound on the true optimum.
 - :mod:`figop_opt.models.dp`: the label-setting reference, exact on the true ``F``;
 - :mod:`figop_opt.models.milp`: Pyomo + HiGHS MILP, certified under the true ``F``;
 - :mod:`figop_opt.models.cpsat`: OR-Tools CP-SAT, certified under the true ``F``;
+- :mod:`figop_opt.models.routing`: the OR-Tools routing formulation (anytime, no
+  bound);
 - :func:`solve_exact` (:mod:`figop_opt.models.portfolio`): the fastest of them for the
   instance, with a fallback.
 """
 
-from figop_opt.models import cpsat, dp, milp, portfolio
+from figop_opt.models import cpsat, dp, milp, portfolio, routing
 from figop_opt.models.portfolio import solve_exact
 
-__all__ = ["cpsat", "dp", "milp", "portfolio", "solve_exact"]
+__all__ = ["cpsat", "dp", "milp", "portfolio", "routing", "solve_exact"]

@@ -1,0 +1,341 @@
+"""FIG-OP in the OR-Tools routing library (``pywrapcp``): an anytime solver.
+
+One vehicle starts at the root and ends at the sink (the fixed end, a copy of the root
+for a closed tour, a zero-cost dummy for a free end).  A cost dimension accumulates the
+action costs, **rounded up** to integers of ``1 / scale`` so that every route the
+library accepts is within the true budget, with capacity ``floor(budget * scale)``.
+
+The frontloading reward becomes a step function by duplicating each node into one
+copy per arrival-cost interval ``[a_k, a_{k+1})``; all copies of a node are in one
+disjunction (at most one is visited), each copy's cumul is allowed only inside its
+interval and it is paid ``r_v * F(a_{k+1})``, the lower ``F`` of the interval.  The
+library minimises arc costs plus the penalties of dropped disjunctions, so a node's
+penalty is ``r_v * F(0)`` and entering copy ``k`` costs ``r_v * (F(0) - F(a_{k+1}))``:
+minimising their sum maximises the step-function reward.  Intervals are placed where
+``F`` falls fastest (equal drops of ``F``).
+
+The route found is scored by the evaluator under the true costs and ``F``.  The
+library proves nothing, so ``bound`` is None and the status is never OPTIMAL.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib.metadata import version
+from typing import Any
+
+import numpy as np
+from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+from figop_opt import __version__
+from figop_opt.evaluate import evaluate
+from figop_opt.instance import Instance
+from figop_opt.models._common import best_of, build_graph, check_common
+from figop_opt.result import Result, Termination
+
+__all__ = ["RoutingParams", "map_status", "solve"]
+
+logger = logging.getLogger(__name__)
+
+_RS = routing_enums_pb2.RoutingSearchStatus
+#: Every routing search status and its meaning here: (termination, has a solution).
+_STATUS: dict[int, tuple[Termination, bool]] = {
+    _RS.ROUTING_NOT_SOLVED: (Termination.ERROR, False),
+    _RS.ROUTING_SUCCESS: (Termination.TIME_LIMIT, True),
+    _RS.ROUTING_PARTIAL_SUCCESS_LOCAL_OPTIMUM_NOT_REACHED: (Termination.TIME_LIMIT, True),
+    _RS.ROUTING_FAIL: (Termination.ERROR, False),
+    _RS.ROUTING_FAIL_TIMEOUT: (Termination.TIME_LIMIT, False),
+    _RS.ROUTING_INVALID: (Termination.ERROR, False),
+    _RS.ROUTING_INFEASIBLE: (Termination.INFEASIBLE, False),
+    _RS.ROUTING_OPTIMAL: (Termination.CONVERGED, True),
+}
+
+_FIRST = routing_enums_pb2.FirstSolutionStrategy
+_META = routing_enums_pb2.LocalSearchMetaheuristic
+
+
+def _names(enum: Any) -> dict[str, int]:
+    """Name -> value of a routing protobuf enum (its nested ``Value`` enum)."""
+    return {v.name: v.number for v in enum.DESCRIPTOR.enum_types[0].values}
+
+
+_FIRST_NAMES = _names(_FIRST)
+_META_NAMES = _names(_META)
+_STATUS_NAMES = {v: k for k, v in _names(_RS).items()}
+
+
+def map_status(status: int) -> tuple[Termination, bool]:
+    """The Result vocabulary's termination for a routing status, and whether a solution
+    comes with it.
+
+    Raises
+    ------
+    RuntimeError
+        For a status this module does not know, naming it.
+    """
+    try:
+        return _STATUS[int(status)]
+    except (KeyError, TypeError, ValueError):
+        raise RuntimeError(f"unknown OR-Tools routing status {status!r}") from None
+
+
+@dataclass(frozen=True)
+class RoutingParams:
+    """Parameters of the routing model.
+
+    Attributes
+    ----------
+    first_solution
+        A ``FirstSolutionStrategy`` name (default ``PATH_CHEAPEST_ARC``).
+    metaheuristic
+        A ``LocalSearchMetaheuristic`` name (default ``GUIDED_LOCAL_SEARCH``).
+    copies
+        Arrival-cost intervals per node (``>= 1``); 1 with a constant ``F``.
+    scale
+        Integer units per cost unit, or None for ``10**k`` with the budget near ``1e5``.
+    log
+        The library's search log.
+    """
+
+    first_solution: str = "PATH_CHEAPEST_ARC"
+    metaheuristic: str = "GUIDED_LOCAL_SEARCH"
+    copies: int = 6
+    scale: float | None = None
+    log: bool = False
+
+    def __post_init__(self) -> None:
+        if self.first_solution not in _FIRST_NAMES:
+            raise ValueError(
+                f"RoutingParams.first_solution must be one of {list(_FIRST_NAMES)}, "
+                f"got {self.first_solution!r}"
+            )
+        if self.metaheuristic not in _META_NAMES:
+            raise ValueError(
+                f"RoutingParams.metaheuristic must be one of {list(_META_NAMES)}, "
+                f"got {self.metaheuristic!r}"
+            )
+        if isinstance(self.copies, bool) or not isinstance(self.copies, int) or self.copies < 1:
+            raise ValueError(f"RoutingParams.copies must be an int >= 1, got {self.copies!r}")
+        if self.scale is not None and (
+            not isinstance(self.scale, (int, float)) or not self.scale > 0
+        ):
+            raise ValueError(f"RoutingParams.scale must be None or positive, got {self.scale!r}")
+
+
+def _intervals(instance: Instance, copies: int) -> list[float]:
+    """Interval ends ``a_0 = 0 < ... < a_K = budget``, with equal drops of ``F``."""
+    f = instance.frontload
+    b = instance.budget
+    if f.is_constant or copies == 1:
+        return [0.0, b]
+    grid = np.linspace(0.0, b, 2001)
+    drop = f(0.0) - f(grid)
+    levels = np.linspace(0.0, drop[-1], copies + 1)
+    ends = np.interp(levels, drop, grid)
+    ends[0], ends[-1] = 0.0, b
+    return [float(x) for x in np.unique(ends)]
+
+
+def solve(
+    instance: Instance,
+    *,
+    time_limit: float | None = 10.0,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: RoutingParams | None = None,
+) -> Result:
+    """Search FIG-OP routes with the OR-Tools routing library until the time limit.
+
+    Parameters
+    ----------
+    instance
+        The instance (any end mode, any frontload family).
+    time_limit
+        Seconds of search (the library needs one; None means 10 s).
+    seed
+        Unused by the library's deterministic search; accepted for the signature.
+    initial
+        A path to start the search from; the result is never worse than it.
+    params
+        :class:`RoutingParams`.
+
+    Returns
+    -------
+    Result
+        ``bound`` None; status TIME_LIMIT (or CONVERGED when the library reports it).
+    """
+    t0 = time.perf_counter()
+    check_common(instance, time_limit, initial)
+    params = RoutingParams() if params is None else params
+    if not isinstance(params, RoutingParams):
+        raise TypeError(f"params must be RoutingParams, got {type(params).__name__}")
+    limit_s = 10.0 if time_limit is None else float(time_limit)
+    graph = build_graph(instance)
+    stats: dict[str, Any] = {
+        "first_solution": params.first_solution,
+        "metaheuristic": params.metaheuristic,
+    }
+    if not graph.arcs:
+        return Result.build(
+            instance,
+            None,
+            bound=None,
+            status=Termination.INFEASIBLE,
+            runtime=time.perf_counter() - t0,
+            solver="routing",
+            solver_version=_version(),
+            stats=stats,
+        )
+    f = instance.frontload
+    scale = params.scale or 10.0 ** math.floor(math.log10(1e5 / instance.budget))
+    ends = _intervals(instance, params.copies)
+    mode = instance.end_mode
+    root = instance.root
+    # Routing nodes: 0 the root, then (node, interval) copies, then the sink.
+    copies: list[tuple[int, int]] = [
+        (v, k)
+        for v in graph.nodes
+        for k in range(len(ends) - 1)
+        if ends[k] <= graph.ub[v] and ends[k + 1] >= graph.lb[v]
+    ]
+    orig = [root] + [v for v, _ in copies] + [graph.sink if mode == "fixed" else -1]
+    sink_index = len(orig) - 1
+    manager = pywrapcp.RoutingIndexManager(len(orig), 1, [0], [sink_index])
+    routing = pywrapcp.RoutingModel(manager)
+    costs = instance.costs
+
+    def hop(i: int, j: int) -> float:
+        a, b = orig[i], orig[j]
+        if j == sink_index and mode != "fixed":
+            return 0.0 if mode == "free" else float(costs[a, root])
+        if a == b:
+            return 0.0
+        return float(costs[a, b])
+
+    n_r = len(orig)
+    transit = np.zeros((n_r, n_r), dtype=np.int64)
+    for i in range(n_r):
+        for j in range(n_r):
+            if i != j and i != sink_index and j != 0:
+                transit[i, j] = math.ceil(hop(i, j) * scale - 1e-9)
+    transit_list = transit.tolist()
+
+    def transit_cb(i: int, j: int) -> int:
+        value: int = transit_list[manager.IndexToNode(i)][manager.IndexToNode(j)]
+        return value
+
+    transit_idx = routing.RegisterTransitCallback(transit_cb)
+    capacity = math.floor(instance.budget * scale)
+    routing.AddDimension(transit_idx, 0, capacity, True, "cost")
+    dim = routing.GetDimensionOrDie("cost")
+    top = float(instance.rewards.sum()) * float(f(0.0))
+    reward_scale = 10.0 ** math.floor(math.log10(1e9 / max(top, 1e-9)))
+    f0 = float(f(0.0))
+    loss = np.zeros(n_r, dtype=np.int64)
+    for idx, (v, k) in enumerate(copies, start=1):
+        r = float(instance.rewards[v])
+        loss[idx] = round(r * (f0 - float(f(ends[k + 1]))) * reward_scale)
+        dim.CumulVar(manager.NodeToIndex(idx)).SetRange(
+            math.floor(ends[k] * scale), math.floor(ends[k + 1] * scale)
+        )
+    loss_list = loss.tolist()
+
+    def arc_cb(i: int, j: int) -> int:
+        value: int = loss_list[manager.IndexToNode(j)]
+        return value
+
+    routing.SetArcCostEvaluatorOfAllVehicles(routing.RegisterTransitCallback(arc_cb))
+    by_node: dict[int, list[int]] = {}
+    for idx, (v, _) in enumerate(copies, start=1):
+        by_node.setdefault(v, []).append(manager.NodeToIndex(idx))
+    for v, indices in by_node.items():
+        penalty = round(float(instance.rewards[v]) * f0 * reward_scale)
+        routing.AddDisjunction(indices, penalty, 1)
+
+    search = pywrapcp.DefaultRoutingSearchParameters()
+    search.first_solution_strategy = _FIRST_NAMES[params.first_solution]
+    search.local_search_metaheuristic = _META_NAMES[params.metaheuristic]
+    search.time_limit.FromMilliseconds(
+        max(1, int(1000 * max(0.0, limit_s - (time.perf_counter() - t0))))
+    )
+    search.log_search = params.log
+    start_assignment = None
+    warm, _ = best_of(instance, initial)
+    if warm is not None:
+        route = _route_of(warm, copies, ends, instance, mode)
+        if route:
+            routing.CloseModelWithParameters(search)
+            start_assignment = routing.ReadAssignmentFromRoutes([route], True)
+    solution = (
+        routing.SolveFromAssignmentWithParameters(start_assignment, search)
+        if start_assignment is not None
+        else routing.SolveWithParameters(search)
+    )
+    term, has = map_status(routing.status())
+    stats.update(
+        {
+            "status": _STATUS_NAMES.get(routing.status(), str(routing.status())),
+            "copies": len(ends) - 1,
+            "scale": scale,
+            "warm_start": start_assignment is not None,
+        }
+    )
+    path = None
+    if has and solution is not None:
+        nodes = [root]
+        index = routing.Start(0)
+        index = solution.Value(routing.NextVar(index))
+        while not routing.IsEnd(index):
+            nodes.append(orig[manager.IndexToNode(index)])
+            index = solution.Value(routing.NextVar(index))
+        if mode == "fixed":
+            nodes.append(graph.sink)
+        elif mode == "closed" and len(nodes) > 1:
+            nodes.append(root)
+        path = nodes if evaluate(instance, nodes).feasible else None
+    best, _ = best_of(instance, path, warm)
+    status = term
+    if best is None and term is not Termination.INFEASIBLE:
+        status = Termination.TIME_LIMIT if term is Termination.TIME_LIMIT else term
+    return Result.build(
+        instance,
+        best,
+        bound=None,
+        status=status,
+        runtime=time.perf_counter() - t0,
+        solver="routing",
+        solver_version=_version(),
+        stats=stats,
+    )
+
+
+def _route_of(
+    path: Sequence[int],
+    copies: list[tuple[int, int]],
+    ends: list[float],
+    instance: Instance,
+    mode: str,
+) -> list[int]:
+    """Routing node indices of a path's visits (the copy of each node's interval)."""
+    body = list(path[1:])
+    if mode in ("fixed", "closed") and body:
+        body = body[:-1]
+    idx = np.asarray(path, dtype=int)
+    arrive = np.concatenate(([0.0], np.cumsum(instance.costs[idx[:-1], idx[1:]])))
+    where = {(v, k): i for i, (v, k) in enumerate(copies, start=1)}
+    route = []
+    for pos, v in enumerate(body, start=1):
+        k = max(0, int(np.searchsorted(ends, arrive[pos], side="right")) - 1)
+        k = min(k, len(ends) - 2)
+        if (v, k) not in where:
+            return []
+        route.append(where[(v, k)])
+    return route
+
+
+def _version() -> str:
+    return f"figop-opt {__version__}, OR-Tools {version('ortools')}"

@@ -1,0 +1,79 @@
+"""The OR-Tools routing formulation: feasible, never above the optimum, no false proof."""
+
+from __future__ import annotations
+
+import pytest
+from test_dp import random_instance
+
+from figop_opt import Termination, evaluate
+from figop_opt.generate import random_euclidean
+from figop_opt.models import dp, routing
+
+CASES = [
+    (n, mode, family)
+    for n in (5, 8)
+    for mode in ("free", "fixed", "closed")
+    for family in ("logistic", "exponential", "constant")
+]
+
+
+@pytest.mark.parametrize(("n", "mode", "family"), CASES)
+def test_feasible_and_below_optimum(n: int, mode: str, family: str) -> None:
+    """Routes are feasible under the true costs, scored by the evaluator, at most the
+    DP optimum, and come with no bound and no OPTIMAL status."""
+    inst = random_instance(n, mode, family, 31 * n + len(mode))
+    ref = dp.solve(inst)
+    res = routing.solve(inst, time_limit=0.5)
+    assert res.bound is None and res.status is not Termination.OPTIMAL
+    if ref.path is None:
+        assert res.path is None
+        return
+    if res.path is not None:
+        ev = evaluate(inst, res.path)
+        assert ev.feasible and ev.objective == res.objective
+        assert res.objective is not None and res.objective <= ref.objective * (1 + 1e-12) + 1e-12
+
+
+def test_warm_start_never_worse() -> None:
+    """Started from the optimum, the result is the optimum."""
+    inst = random_euclidean(14, seed=4, budget=200.0)
+    ref = dp.solve(inst)
+    res = routing.solve(inst, time_limit=0.5, initial=ref.path)
+    assert res.objective == pytest.approx(ref.objective, rel=1e-12)
+    assert res.stats["warm_start"] is True
+
+
+def test_reports_strategies() -> None:
+    """The first-solution strategy and metaheuristic used are in the stats."""
+    res = routing.solve(
+        random_euclidean(8, seed=0),
+        time_limit=0.3,
+        params=routing.RoutingParams(
+            first_solution="PARALLEL_CHEAPEST_INSERTION", metaheuristic="TABU_SEARCH"
+        ),
+    )
+    assert res.stats["first_solution"] == "PARALLEL_CHEAPEST_INSERTION"
+    assert res.stats["metaheuristic"] == "TABU_SEARCH"
+
+
+def test_every_routing_status_is_mapped() -> None:
+    """Each routing status maps onto the Result vocabulary; an unknown one is an error."""
+    for code in range(8):
+        term, _ = routing.map_status(code)
+        assert isinstance(term, Termination)
+    with pytest.raises(RuntimeError, match="unknown OR-Tools routing status 42"):
+        routing.map_status(42)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"first_solution": "MAGIC"}, "first_solution"),
+        ({"metaheuristic": "X"}, "metaheuristic"),
+        ({"copies": 0}, "copies"),
+    ],
+)
+def test_bad_params(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
+    """Bad routing parameters raise ValueError naming the parameter."""
+    with pytest.raises(ValueError, match=fragment):
+        routing.RoutingParams(**kwargs)
