@@ -56,7 +56,7 @@ __all__ = ["MILPParams", "build_model", "map_termination", "solve"]
 
 logger = logging.getLogger(__name__)
 
-Formulation = Literal["mtz", "flow"]
+Formulation = Literal["auto", "mtz", "flow", "dfj"]
 
 #: Every Pyomo termination condition and what it means here.  ``None`` marks the
 #: conditions after which the round's solution and bound are used as they are.
@@ -99,7 +99,10 @@ class MILPParams:
     Attributes
     ----------
     formulation
-        ``"mtz"`` (big-M arrival costs) or ``"flow"`` (time-flow).
+        ``"mtz"`` (big-M arrival costs), ``"flow"`` (time-flow), ``"dfj"`` (constant
+        ``F`` only: no arrival costs, subtour-elimination cuts added in a loop) or
+        ``"auto"``: ``flow``, the fastest in total on the instances measured
+        (benchmarks/README.md), for a constant ``F`` as for the others.
     segments
         Curvature-placed segments of the first over-estimator (``>= 1``).
     tolerance
@@ -123,7 +126,7 @@ class MILPParams:
         Relative lift of the reported bound, against the solver's tolerances.
     """
 
-    formulation: Formulation = "mtz"
+    formulation: Formulation = "auto"
     segments: int = 16
     tolerance: float = 1e-4
     mip_gap: float = 1e-6
@@ -137,9 +140,10 @@ class MILPParams:
     solver_options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.formulation not in ("mtz", "flow"):
+        if self.formulation not in ("auto", "mtz", "flow", "dfj"):
             raise ValueError(
-                f"MILPParams.formulation must be 'mtz' or 'flow', got {self.formulation!r}"
+                "MILPParams.formulation must be 'auto', 'mtz', 'flow' or 'dfj', "
+                f"got {self.formulation!r}"
             )
         if (
             isinstance(self.segments, bool)
@@ -212,7 +216,12 @@ def build_model(
     m.two_cycle = pyo.Constraint(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
 
     inner = [a for a in arcs if a[1] in m.T]
-    if formulation == "mtz":
+    if formulation == "dfj":
+        if pwl is not None:
+            raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
+        # Subtours are cut in a loop (see solve); arrival costs are not needed.
+        m.gsec = pyo.ConstraintList()
+    elif formulation == "mtz":
 
         def mtz(mm: Any, i: int, j: int) -> Any:
             if i == root:
@@ -244,7 +253,7 @@ def build_model(
             m.T, rule=lambda mm, v: mm.t[v] == sum(mm.f[a] for a in in_arcs[v])
         )
 
-    if _zero_cycles(graph):
+    if formulation != "dfj" and _zero_cycles(graph):
         size = len(nodes)
         m.u = pyo.Var(m.N, bounds=(0.0, float(size)))
         m.u_low = pyo.Constraint(m.N, rule=lambda mm, v: mm.u[v] >= mm.y[v])
@@ -330,7 +339,7 @@ def _set_path_values(
     for v in model.N:
         model.y[v].set_value(1.0 if v in arrival else 0.0)
     for v in model.T:
-        model.t[v].set_value(arrival.get(v, 0.0))
+        model.t[v].set_value(arrival.get(v, 0.0))  # unused by dfj, harmless
     if hasattr(model, "u"):
         for pos, v in enumerate(nodes[1:], start=1):
             model.u[v].set_value(float(pos))
@@ -425,7 +434,12 @@ def solve(
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     graph = build_graph(instance)
     f = instance.frontload
-    stats: dict[str, Any] = {"formulation": params.formulation, "rounds": [], "build_time": 0.0}
+    formulation: Formulation = params.formulation
+    if formulation == "auto":
+        formulation = "flow"
+    if formulation == "dfj" and not f.is_constant:
+        raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
+    stats: dict[str, Any] = {"formulation": formulation, "rounds": [], "build_time": 0.0}
 
     start_path = (
         None
@@ -465,7 +479,7 @@ def solve(
                 f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
             )
         )
-        model = build_model(graph, pwl, params.formulation)
+        model = build_model(graph, pwl, formulation)
         if round_no == 0 and params.write_model:
             model.write(params.write_model, io_options={"symbolic_solver_labels": True})
         opt = SolverFactory("highs")
@@ -485,17 +499,41 @@ def solve(
             "mip_feasibility_tolerance": 1e-9,
             **params.solver_options,
         }
-        res = opt.solve(
-            model,
-            tee=params.log,
-            load_solutions=False,
-            raise_exception_on_nonoptimal_result=False,
-            time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
-            rel_gap=params.mip_gap,
-            threads=params.threads,
-            solver_options=options,
-        )
-        cond = map_termination(res.termination_condition)
+        cut_rounds = 0
+        while True:
+            res = opt.solve(
+                model,
+                tee=params.log,
+                load_solutions=False,
+                raise_exception_on_nonoptimal_result=False,
+                time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
+                rel_gap=params.mip_gap,
+                threads=params.threads,
+                solver_options=options,
+            )
+            cond = map_termination(res.termination_condition)
+            if formulation != "dfj" or res.solution_status not in (
+                PyoSolutionStatus.feasible,
+                PyoSolutionStatus.optimal,
+            ):
+                break
+            res.solution_loader.load_vars([model.x[a] for a in model.A])
+            succ = decode_successors(list(model.A), [pyo.value(model.x[a]) for a in model.A])
+            cycles = _subtours(succ, instance.root)
+            remaining = deadline - time.perf_counter()
+            if not cycles or cond is not Termination.OPTIMAL or remaining <= 0:
+                break
+            # Each optimum of the relaxed model bounds the true optimum.
+            if res.objective_bound is not None and math.isfinite(res.objective_bound):
+                raw_cut = max(float(res.objective_bound), 0.0) * (1.0 + params.bound_safety)
+                best_bound = min(best_bound, raw_cut)
+            for cycle in cycles:
+                inside = set(cycle)
+                entering = [a for a in model.A if a[1] in inside and a[0] not in inside]
+                for v in cycle:
+                    model.gsec.add(sum(model.x[a] for a in entering) >= model.y[v])
+            cut_rounds += 1
+        stats["subtour_rounds"] = stats.get("subtour_rounds", 0) + cut_rounds
         round_info: dict[str, Any] = {
             "segments": None if pwl is None else pwl.segments,
             "pwl_error": None if pwl is None else pwl.error,
@@ -564,6 +602,29 @@ def solve(
         solver_version=_version(),
         stats=stats,
     )
+
+
+def _subtours(succ: dict[int, int], root: int) -> list[list[int]]:
+    """The cycles of a successor map that the path from the root does not reach."""
+    on_path = {root}
+    node = root
+    while node in succ and succ[node] not in on_path:
+        node = succ[node]
+        on_path.add(node)
+    cycles: list[list[int]] = []
+    seen = set(on_path)
+    for start in succ:
+        if start in seen:
+            continue
+        cycle = [start]
+        seen.add(start)
+        node = succ[start]
+        while node != start and node not in seen:
+            cycle.append(node)
+            seen.add(node)
+            node = succ.get(node, start)
+        cycles.append(cycle)
+    return cycles
 
 
 def _arrivals(instance: Instance, path: Sequence[int] | None) -> list[float]:
