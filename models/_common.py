@@ -11,8 +11,17 @@ from numpy.typing import NDArray
 
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
+from figop_opt.result import GAP_TINY
 
-__all__ = ["Graph", "best_of", "build_graph", "check_common", "decode_successors"]
+__all__ = [
+    "Graph",
+    "arrivals",
+    "best_of",
+    "build_graph",
+    "certified_gap",
+    "check_common",
+    "decode_successors",
+]
 
 
 def check_common(instance: object, time_limit: object, initial: object) -> None:
@@ -64,6 +73,13 @@ class Graph:
     cost: dict[tuple[int, int], float]
     lb: dict[int, float]
     ub: dict[int, float]
+
+    def hops(self, path: Sequence[int]) -> list[tuple[int, int]]:
+        """The arcs of an instance path in this graph's sink convention."""
+        nodes = list(path)
+        if self.instance.end_mode in ("closed", "fixed") and len(nodes) > 1:
+            nodes = nodes[:-1]
+        return list(zip(nodes, [*nodes[1:], self.sink], strict=True))
 
     def to_path(self, successor: dict[int, int]) -> list[int] | None:
         """The instance path of a successor map starting at the root, or None if it
@@ -160,3 +176,18 @@ def best_of(instance: Instance, *paths: Sequence[int] | None) -> tuple[list[int]
         if ev.feasible and ev.objective > value:
             best, value = list(ev.path), ev.objective
     return best, value
+
+
+def arrivals(instance: Instance, path: Sequence[int] | None) -> list[float]:
+    """The accumulated cost at each node after the root of ``path`` (empty for None)."""
+    if path is None or len(path) < 2:
+        return []
+    idx = np.asarray(path, dtype=int)
+    return [float(a) for a in np.cumsum(instance.costs[idx[:-1], idx[1:]])]
+
+
+def certified_gap(value: float, bound: float) -> float | None:
+    """The gap of an objective and a bound as ``Result.gap`` computes it."""
+    if not math.isfinite(value) or not math.isfinite(bound):
+        return None
+    return max(0.0, (bound - value) / max(abs(bound), GAP_TINY))

@@ -31,16 +31,22 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 from ortools.sat.python import cp_model
 
 from figop_opt import __version__
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
 from figop_opt.models import dp
-from figop_opt.models._common import Graph, best_of, build_graph, check_common
+from figop_opt.models._common import (
+    Graph,
+    arrivals,
+    best_of,
+    build_graph,
+    certified_gap,
+    check_common,
+)
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
-from figop_opt.result import GAP_TINY, Result, Termination
+from figop_opt.result import Result, Termination
 
 __all__ = ["CPSATParams", "map_status", "solve"]
 
@@ -252,14 +258,6 @@ def _build(
     return _Model(m, arcs, visit)
 
 
-def _hops(graph: Graph, path: Sequence[int]) -> list[tuple[int, int]]:
-    inst = graph.instance
-    nodes = list(path)
-    if inst.end_mode in ("closed", "fixed") and len(nodes) > 1:
-        nodes = nodes[:-1]
-    return list(zip(nodes, [*nodes[1:], graph.sink], strict=True))
-
-
 def solve(
     instance: Instance,
     *,
@@ -320,7 +318,7 @@ def solve(
             stats=stats,
         )
     f = instance.frontload
-    points = _arrivals(instance, best_path)
+    points = arrivals(instance, best_path)
     nogoods: list[list[tuple[int, int]]] = []
     best_bound = math.inf
     status = Termination.TIME_LIMIT
@@ -338,7 +336,7 @@ def solve(
         )
         built = _build(graph, pwl, scale, reward_scale, nogoods)
         if best_path is not None:
-            for a in _hops(graph, best_path):
+            for a in graph.hops(best_path):
                 if a in built.arcs:
                     built.model.add_hint(built.arcs[a], 1)
         build = time.perf_counter() - tb
@@ -371,13 +369,13 @@ def solve(
             succ = {i: j for (i, j), lit in built.arcs.items() if solver.boolean_value(lit)}
             cp_path = graph.to_path(succ)
             if cp_path is not None and not evaluate(instance, cp_path).feasible:
-                nogoods.append(_hops(graph, cp_path))
+                nogoods.append(graph.hops(cp_path))
                 info["rounding_infeasible"] = True
         best_path, best_value = best_of(instance, best_path, cp_path)
         bound = solver.best_objective_bound / reward_scale
         if math.isfinite(bound):
             best_bound = min(best_bound, max(bound, 0.0))
-        gap = _gap(best_value, best_bound)
+        gap = certified_gap(best_value, best_bound)
         info["certified_gap"] = gap
         if gap is not None and gap <= params.tolerance:
             status = Termination.OPTIMAL
@@ -387,7 +385,7 @@ def solve(
             break
         fresh = [
             a
-            for a in _arrivals(instance, cp_path) + _arrivals(instance, best_path)
+            for a in arrivals(instance, cp_path) + arrivals(instance, best_path)
             if all(abs(a - p) > 1e-9 for p in points)
         ]
         if not fresh and not info.get("rounding_infeasible"):
@@ -405,7 +403,7 @@ def solve(
     if status is Termination.OPTIMAL and best_path is None:
         status = Termination.INFEASIBLE
         bound_out = None
-    stats["certified_gap"] = _gap(best_value, best_bound)
+    stats["certified_gap"] = certified_gap(best_value, best_bound)
     return Result.build(
         instance,
         best_path,
@@ -416,19 +414,6 @@ def solve(
         solver_version=_version(),
         stats=stats,
     )
-
-
-def _arrivals(instance: Instance, path: Sequence[int] | None) -> list[float]:
-    if path is None or len(path) < 2:
-        return []
-    idx = np.asarray(path, dtype=int)
-    return [float(a) for a in np.cumsum(instance.costs[idx[:-1], idx[1:]])]
-
-
-def _gap(value: float, bound: float) -> float | None:
-    if not math.isfinite(value) or not math.isfinite(bound):
-        return None
-    return max(0.0, (bound - value) / max(abs(bound), GAP_TINY))
 
 
 def _version() -> str:

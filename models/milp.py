@@ -48,9 +48,17 @@ from pyomo.contrib.solver.common.results import TerminationCondition as TC  # no
 from figop_opt import __version__
 from figop_opt.instance import Instance
 from figop_opt.models import dp
-from figop_opt.models._common import Graph, best_of, build_graph, check_common, decode_successors
+from figop_opt.models._common import (
+    Graph,
+    arrivals,
+    best_of,
+    build_graph,
+    certified_gap,
+    check_common,
+    decode_successors,
+)
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
-from figop_opt.result import GAP_TINY, Result, Termination
+from figop_opt.result import Result, Termination
 
 __all__ = ["MILPParams", "build_model", "map_termination", "solve"]
 
@@ -320,10 +328,8 @@ def _set_path_values(
     """Give every model variable its value on ``path``; False if the path uses an arc
     the model does not have."""
     inst = graph.instance
-    nodes = list(path)
-    if inst.end_mode in ("closed", "fixed") and len(nodes) > 1:
-        nodes = nodes[:-1]
-    hops = list(zip(nodes, [*nodes[1:], graph.sink], strict=True))
+    hops = graph.hops(path)
+    nodes = [hop[0] for hop in hops]
     if any(a not in model.A for a in hops):
         return False
     used = set(hops)
@@ -464,7 +470,7 @@ def solve(
         )
 
     # The first estimator is already exact at the incumbent's arrival costs.
-    points: list[float] = _arrivals(instance, best_path)
+    points: list[float] = arrivals(instance, best_path)
     constant = f.is_constant
     for round_no in range(params.max_rounds):
         remaining = deadline - time.perf_counter()
@@ -562,7 +568,7 @@ def solve(
         if raw is not None and math.isfinite(raw):
             # Rewards are non-negative, so the optimum is >= 0; the lift is relative.
             best_bound = min(best_bound, max(float(raw), 0.0) * (1.0 + params.bound_safety))
-        gap = _gap(best_value, best_bound)
+        gap = certified_gap(best_value, best_bound)
         round_info["true_objective"] = None if best_path is None else best_value
         round_info["certified_gap"] = gap
         logger.debug("milp round %d: %s", round_no, round_info)
@@ -576,7 +582,7 @@ def solve(
             # With F = 1 the model is exact: another round would repeat this one.
             status = Termination.ITERATION_LIMIT
             break
-        new = _arrivals(instance, milp_path) + _arrivals(instance, best_path)
+        new = arrivals(instance, milp_path) + arrivals(instance, best_path)
         fresh = [a for a in new if all(abs(a - p) > 1e-9 for p in points)]
         if not fresh:
             status = Termination.ITERATION_LIMIT
@@ -590,7 +596,7 @@ def solve(
         bound = best_value
     if status is Termination.INFEASIBLE and best_path is not None:
         status = Termination.ERROR
-    stats["certified_gap"] = _gap(best_value, best_bound)
+    stats["certified_gap"] = certified_gap(best_value, best_bound)
     stats["tolerance"] = params.tolerance
     return Result.build(
         instance,
@@ -625,21 +631,6 @@ def _subtours(succ: dict[int, int], root: int) -> list[list[int]]:
             node = succ.get(node, start)
         cycles.append(cycle)
     return cycles
-
-
-def _arrivals(instance: Instance, path: Sequence[int] | None) -> list[float]:
-    if path is None or len(path) < 2:
-        return []
-    idx = np.asarray(path, dtype=int)
-    arrive = np.cumsum(instance.costs[idx[:-1], idx[1:]])
-    return [float(a) for a in arrive]
-
-
-def _gap(value: float, bound: float) -> float | None:
-    """The certified gap as ``Result.gap`` computes it."""
-    if not math.isfinite(value) or not math.isfinite(bound):
-        return None
-    return max(0.0, (bound - value) / max(abs(bound), GAP_TINY))
 
 
 def _version() -> str:

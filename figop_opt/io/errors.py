@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-__all__ = ["FormatError"]
+import math
+
+__all__ = ["FormatError", "parse_number"]
 
 
 class FormatError(ValueError):
@@ -27,3 +29,16 @@ class FormatError(ValueError):
     def with_source(self, source: str) -> FormatError:
         """The same error, naming ``source`` as the file."""
         return FormatError(self.message, source=source, line=self.line)
+
+
+def parse_number(token: str, what: str, source: str, line: int) -> float:
+    """A finite float from a token of a file, or a FormatError naming file and line."""
+    try:
+        value = float(token)
+    except ValueError:
+        raise FormatError(
+            f"{what} must be a number, got {token!r}", source=source, line=line
+        ) from None
+    if not math.isfinite(value):
+        raise FormatError(f"{what} must be finite, got {token!r}", source=source, line=line)
+    return value

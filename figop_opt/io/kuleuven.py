@@ -6,28 +6,15 @@ distances are real Euclidean, and ``F = 1`` (the classic OP).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
-from figop_opt.io.errors import FormatError
+from figop_opt.io.errors import FormatError, parse_number
 
 __all__ = ["instance_from_kuleuven", "parse_kuleuven"]
-
-
-def _number(token: str, what: str, source: str, line: int) -> float:
-    try:
-        value = float(token)
-    except ValueError:
-        raise FormatError(
-            f"{what} must be a number, got {token!r}", source=source, line=line
-        ) from None
-    if not math.isfinite(value):
-        raise FormatError(f"{what} must be finite, got {token!r}", source=source, line=line)
-    return value
 
 
 def parse_kuleuven(text: str, source: str = "<string>") -> dict[str, Any]:
@@ -48,8 +35,8 @@ def parse_kuleuven(text: str, source: str = "<string>") -> dict[str, Any]:
         raise FormatError(
             f"header must be 'Tmax P', got {' '.join(head)!r}", source=source, line=no
         )
-    budget = _number(head[0], "Tmax", source, no)
-    paths = _number(head[1], "P", source, no)
+    budget = parse_number(head[0], "Tmax", source, no)
+    paths = parse_number(head[1], "P", source, no)
     if paths != 1:
         raise FormatError(
             f"only single-path instances (P = 1) are supported, got P = {head[1]}",
@@ -65,9 +52,9 @@ def parse_kuleuven(text: str, source: str = "<string>") -> dict[str, Any]:
                 source=source,
                 line=no,
             )
-        x = _number(parts[0], "x", source, no)
-        y = _number(parts[1], "y", source, no)
-        s = _number(parts[2], "score", source, no)
+        x = parse_number(parts[0], "x", source, no)
+        y = parse_number(parts[1], "y", source, no)
+        s = parse_number(parts[2], "score", source, no)
         coords.append((x, y))
         scores.append(s)
     if len(coords) < 2:

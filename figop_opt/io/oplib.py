@@ -9,7 +9,6 @@ score of a tour is ``evaluate(...).objective + rewards[root]``.
 
 from __future__ import annotations
 
-import math
 import re
 from typing import Any
 
@@ -18,7 +17,7 @@ from numpy.typing import NDArray
 
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
-from figop_opt.io.errors import FormatError
+from figop_opt.io.errors import FormatError, parse_number
 
 __all__ = [
     "instance_from_oplib",
@@ -40,18 +39,6 @@ def _int(token: str, what: str, source: str, line: int) -> int:
         raise FormatError(
             f"{what} must be an integer, got {token!r}", source=source, line=line
         ) from None
-
-
-def _float(token: str, what: str, source: str, line: int) -> float:
-    try:
-        value = float(token)
-    except ValueError:
-        raise FormatError(
-            f"{what} must be a number, got {token!r}", source=source, line=line
-        ) from None
-    if not math.isfinite(value):
-        raise FormatError(f"{what} must be finite, got {token!r}", source=source, line=line)
-    return value
 
 
 def _split(
@@ -141,7 +128,7 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
     if n < 1:
         raise FormatError(f"DIMENSION must be >= 1, got {n}", source=source, line=dim_line)
     limit_text, limit_line = _need(header, "COST_LIMIT", source)
-    cost_limit = _float(limit_text, "COST_LIMIT", source, limit_line)
+    cost_limit = parse_number(limit_text, "COST_LIMIT", source, limit_line)
     wtype, wline = _need(header, "EDGE_WEIGHT_TYPE", source)
     if wtype not in _WEIGHT_TYPES:
         raise FormatError(
@@ -167,7 +154,9 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
                 raise FormatError(
                     f"expected node id {len(out) + 1}, got {ident}", source=source, line=no
                 )
-            out.append([_float(tok, name.split("_")[1].lower(), source, no) for tok in parts[1:]])
+            out.append(
+                [parse_number(tok, name.split("_")[1].lower(), source, no) for tok in parts[1:]]
+            )
         if len(out) != n:
             raise FormatError(
                 f"{name} has {len(out)} node(s), DIMENSION says {n}: the file is truncated",
@@ -281,7 +270,7 @@ def parse_oplib_solution(text: str, source: str = "<string>") -> dict[str, Any]:
         if key not in header:
             return None
         value, no = header[key]
-        return _float(value, key, source, no)
+        return parse_number(value, key, source, no)
 
     nodes = number("ROUTE_NODES")
     if nodes is not None and int(nodes) != len(sequence):
