@@ -46,6 +46,7 @@ from pyomo.contrib.solver.common.results import SolutionStatus as PyoSolutionSta
 from pyomo.contrib.solver.common.results import TerminationCondition as TC  # noqa: N817
 
 from figop_opt import __version__
+from figop_opt.evaluate import budget_limit
 from figop_opt.instance import Instance
 from figop_opt.models import dp
 from figop_opt.models._common import (
@@ -239,8 +240,9 @@ def build_model(
         m.arrival = pyo.Constraint(inner, rule=mtz)
     else:
         # f_ij: the arrival cost at j when arc (i, j) is used, else 0.
-        limit = max(ub.values(), default=inst.budget)
-        head_ub = {a: ub.get(a[1], limit) for a in arcs}
+        # The sink is reached at the path's total cost: at most the budget.
+        limit = budget_limit(inst.budget)
+        head_ub = {a: ub[a[1]] if a[1] in m.N or a[1] in m.T else limit for a in arcs}
         m.f = pyo.Var(m.A, bounds=lambda _, i, j: (0.0, head_ub[i, j]))
         m.f_root = pyo.Constraint(
             out_arcs[root], rule=lambda mm, i, j: mm.f[i, j] == c[i, j] * mm.x[i, j]

@@ -110,3 +110,38 @@ def test_every_pyomo_termination_is_mapped() -> None:
         assert isinstance(milp.map_termination(cond), Termination)
     with pytest.raises(RuntimeError, match="unknown Pyomo/HiGHS termination condition 'banana'"):
         milp.map_termination("banana")
+
+
+@pytest.mark.parametrize("formulation", ["mtz", "flow"])
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+def test_optimal_path_is_feasible_in_the_model(formulation: str, mode: str) -> None:
+    """The relaxation is a relaxation: the DP's optimal path, with its arrival costs and
+    true rewards, satisfies every constraint and bound of the model, so the model's
+    optimum (and its bound) can never fall below the true optimum."""
+    import pyomo.environ as pyo
+    from test_dp import random_instance
+
+    from figop_opt.models._common import build_graph
+
+    for family in ("logistic", "exponential", "constant"):
+        for seed in range(4):
+            inst = random_instance(8, mode, family, 104729 * 8 + seed)
+            ref = dp.solve(inst)
+            if ref.path is None:
+                continue
+            graph = build_graph(inst)
+            f = inst.frontload
+            pwl = None if f.is_constant else overestimator(f, 0.0, inst.budget * 1.000001, 16)
+            model = milp.build_model(graph, pwl, formulation)  # type: ignore[arg-type]
+            assert milp._set_path_values(model, graph, pwl, ref.path)
+            for con in model.component_data_objects(pyo.Constraint, active=True):
+                body = pyo.value(con.body)
+                if con.lower is not None:
+                    assert body >= pyo.value(con.lower) - 1e-6, con.name
+                if con.upper is not None:
+                    assert body <= pyo.value(con.upper) + 1e-6, con.name
+            for var in model.component_data_objects(pyo.Var):
+                if var.value is not None:
+                    assert var.lb is None or var.value >= var.lb - 1e-6, var.name
+                    assert var.ub is None or var.value <= var.ub + 1e-6, var.name
+            assert pyo.value(model.obj) >= ref.objective * (1 - 1e-12)
