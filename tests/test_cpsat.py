@@ -61,3 +61,33 @@ def test_bad_params(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
     """Bad CP-SAT parameters raise ValueError naming the parameter."""
     with pytest.raises(ValueError, match=fragment):
         cpsat.CPSATParams(**kwargs)
+
+
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+def test_optimal_path_is_feasible_in_the_model(mode: str) -> None:
+    """The integer model is a relaxation: forced onto the DP's optimal path it stays
+    feasible and values that path at least at its true objective."""
+    from test_dp import random_instance
+
+    from figop_opt.models import dp
+    from figop_opt.models._common import build_graph
+    from figop_opt.models.pwl import overestimator
+
+    for family in ("logistic", "exponential", "constant"):
+        for seed in range(3):
+            inst = random_instance(8, mode, family, 104729 * 8 + seed)
+            ref = dp.solve(inst)
+            if ref.path is None:
+                continue
+            graph = build_graph(inst)
+            f = inst.frontload
+            pwl = None if f.is_constant else overestimator(f, 0.0, inst.budget * 1.000001, 16)
+            scale, reward_scale = cpsat._scales(inst, cpsat.CPSATParams())
+            built = cpsat._build(graph, pwl, scale, reward_scale, [])
+            for arc in graph.hops(ref.path):
+                built.model.add(built.arcs[arc] == 1)
+            solver = cp_model.CpSolver()
+            solver.parameters.max_time_in_seconds = 20
+            code = solver.solve(built.model)
+            assert code in (cp_model.OPTIMAL, cp_model.FEASIBLE)
+            assert solver.objective_value / reward_scale >= ref.objective * (1 - 1e-12)
