@@ -117,7 +117,9 @@ class MILPParams:
     tolerance
         Certified relative gap at which the result is OPTIMAL.
     mip_gap
-        HiGHS's relative MIP gap within one round.
+        HiGHS's relative MIP gap within one round; None for ``tolerance / 2``: the
+        estimator is exact at the incumbent's arrival costs, so HiGHS's own gap is
+        then nearly the certified one, and closing it further only costs time.
     max_rounds
         Most refinement rounds (``>= 1``).
     threads
@@ -138,7 +140,7 @@ class MILPParams:
     formulation: Formulation = "auto"
     segments: int = 16
     tolerance: float = 1e-4
-    mip_gap: float = 1e-6
+    mip_gap: float | None = None
     max_rounds: int = 25
     threads: int | None = None
     log: bool = False
@@ -164,6 +166,8 @@ class MILPParams:
             )
         for name in ("tolerance", "mip_gap", "bound_safety"):
             value = getattr(self, name)
+            if name == "mip_gap" and value is None:
+                continue
             if not isinstance(value, (int, float)) or not 0 <= value < 1:
                 raise ValueError(f"MILPParams.{name} must be in [0, 1), got {value!r}")
         if (
@@ -515,7 +519,7 @@ def solve(
                 load_solutions=False,
                 raise_exception_on_nonoptimal_result=False,
                 time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
-                rel_gap=params.mip_gap,
+                rel_gap=params.tolerance / 2 if params.mip_gap is None else params.mip_gap,
                 threads=params.threads,
                 solver_options=options,
             )
