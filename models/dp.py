@@ -51,7 +51,7 @@ from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
 from figop_opt.result import Result, Termination
 
-__all__ = ["DPParams", "beam_search", "solve"]
+__all__ = ["MAX_NODES", "DPParams", "TooManyNodesError", "beam_search", "solve"]
 
 logger = logging.getLogger(__name__)
 
@@ -124,6 +124,10 @@ class _TimeoutError(Exception):
     pass
 
 
+class TooManyNodesError(ValueError):
+    """The instance has more reachable nodes than a label's bitmask holds."""
+
+
 class _Search:
     """The layered search on one instance; ``run`` does one pass (beam or exact)."""
 
@@ -146,7 +150,7 @@ class _Search:
             tail_all = sp[:, self.end]
         reach = [v for v in others if sp[self.root, v] + tail_all[v] <= self.limit]
         if len(reach) > MAX_NODES:
-            raise ValueError(
+            raise TooManyNodesError(
                 f"instance.n: the DP handles at most {MAX_NODES} reachable nodes besides "
                 f"root and end, got {len(reach)}"
             )
@@ -435,11 +439,15 @@ def beam_search(
 ) -> tuple[int, ...] | None:
     """A good feasible path fast: the DP's layered search keeping ``width`` labels per
     layer (those of largest bound).  No optimality claim; the exact models use it as a
-    warm start.  None when no feasible path is met (a fixed end out of reach)."""
+    warm start.  None when no feasible path is met (a fixed end out of reach) or the
+    instance has more reachable nodes than a label's bitmask holds (``MAX_NODES``)."""
     if isinstance(width, bool) or not isinstance(width, int) or width < 1:
         raise ValueError(f"width must be an int >= 1, got {width!r}")
     deadline = None if time_limit is None else time.perf_counter() + float(time_limit)
-    search = _Search(instance, DPParams(beam=width), deadline)
+    try:
+        search = _Search(instance, DPParams(beam=width), deadline)
+    except TooManyNodesError:
+        return None
     with contextlib.suppress(_TimeoutError):
         search.run(beam=width)
     return search.best_path

@@ -69,3 +69,17 @@ def test_common_signature_rejects_unknown_params() -> None:
     """portfolio.solve takes params method and first_share only."""
     with pytest.raises(ValueError, match="unknown key 'speed'"):
         portfolio.solve(random_euclidean(5, seed=0), params={"speed": 3})
+
+
+def test_large_classic_op_beyond_the_dp() -> None:
+    """More reachable nodes than the DP holds: the DP refuses with a clear error, its
+    beam search steps aside, and CP-SAT, the MILP and the portfolio still answer."""
+    from figop_opt.models import cpsat, milp
+
+    inst = random_euclidean(70, seed=0, budget=150.0, frontload=Constant())
+    with pytest.raises(ValueError, match="at most 62 reachable nodes"):
+        dp.solve(inst)
+    assert dp.beam_search(inst) is None
+    for solve in (cpsat.solve, milp.solve, portfolio.solve):
+        res = solve(inst, time_limit=3.0)
+        assert res.path is not None and evaluate(inst, res.path).feasible
