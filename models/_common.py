@@ -21,6 +21,7 @@ __all__ = [
     "certified_gap",
     "check_common",
     "decode_successors",
+    "trivial_path",
 ]
 
 
@@ -191,3 +192,13 @@ def certified_gap(value: float, bound: float) -> float | None:
     if not math.isfinite(value) or not math.isfinite(bound):
         return None
     return max(0.0, (bound - value) / max(abs(bound), GAP_TINY))
+
+
+def trivial_path(instance: Instance) -> list[int] | None:
+    """The path that visits nothing: the root alone, or root then the fixed end when the
+    budget allows; a fallback incumbent so that a stopped solver still has a path."""
+    if instance.end_mode == "fixed":
+        assert instance.end is not None
+        path = [instance.root, instance.end]
+        return path if evaluate(instance, path).feasible else None
+    return [instance.root]

@@ -44,6 +44,7 @@ from figop_opt.models._common import (
     build_graph,
     certified_gap,
     check_common,
+    trivial_path,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import Result, Termination
@@ -305,7 +306,7 @@ def solve(
         start = dp.beam_search(
             instance, params.beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
         )
-    best_path, best_value = best_of(instance, initial, start)
+    best_path, best_value = best_of(instance, initial, start, trivial_path(instance))
     if not graph.arcs:
         return Result.build(
             instance,
@@ -372,7 +373,9 @@ def solve(
                 nogoods.append(graph.hops(cp_path))
                 info["rounding_infeasible"] = True
         best_path, best_value = best_of(instance, best_path, cp_path)
-        bound = solver.best_objective_bound / reward_scale
+        # CP-SAT's bound is trusted only with a solution in hand: stopped before it had
+        # one (UNKNOWN) it was seen to report 0, below the optimum.
+        bound = solver.best_objective_bound / reward_scale if has else math.inf
         if math.isfinite(bound):
             best_bound = min(best_bound, max(bound, 0.0))
         gap = certified_gap(best_value, best_bound)

@@ -57,6 +57,7 @@ from figop_opt.models._common import (
     certified_gap,
     check_common,
     decode_successors,
+    trivial_path,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import Result, Termination
@@ -460,7 +461,7 @@ def solve(
             instance, params.beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
         )
     )
-    best_path, best_value = best_of(instance, initial, start_path)
+    best_path, best_value = best_of(instance, initial, start_path, trivial_path(instance))
     best_bound = math.inf
     status = Termination.TIME_LIMIT
     if not graph.arcs:

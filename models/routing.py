@@ -34,7 +34,7 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 from figop_opt import __version__
 from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
-from figop_opt.models._common import best_of, build_graph, check_common
+from figop_opt.models._common import best_of, build_graph, check_common, trivial_path
 from figop_opt.result import Result, Termination
 
 __all__ = ["RoutingParams", "map_status", "solve"]
@@ -297,7 +297,7 @@ def solve(
         elif mode == "closed" and len(nodes) > 1:
             nodes.append(root)
         path = nodes if evaluate(instance, nodes).feasible else None
-    best, _ = best_of(instance, path, warm)
+    best, _ = best_of(instance, path, warm, trivial_path(instance))
     status = term
     if best is None and term is not Termination.INFEASIBLE:
         status = Termination.TIME_LIMIT if term is Termination.TIME_LIMIT else term
