@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -21,6 +22,7 @@ __all__ = [
     "certified_gap",
     "check_common",
     "decode_successors",
+    "first_incumbent",
     "trivial_path",
 ]
 
@@ -202,3 +204,18 @@ def trivial_path(instance: Instance) -> list[int] | None:
         path = [instance.root, instance.end]
         return path if evaluate(instance, path).feasible else None
     return [instance.root]
+
+
+def first_incumbent(
+    instance: Instance, initial: Sequence[int] | None, beam: int, deadline: float
+) -> tuple[list[int] | None, float]:
+    """The best of the caller's path, a DP beam search of width ``beam`` (0: none; at
+    most 5 s and never past ``deadline``) and the trivial path, with its objective."""
+    from figop_opt.models import dp  # late: dp is a sibling solver, not a base module
+
+    start = None
+    if beam:
+        start = dp.beam_search(
+            instance, beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
+        )
+    return best_of(instance, initial, start, trivial_path(instance))

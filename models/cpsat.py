@@ -36,7 +36,6 @@ from ortools.sat.python import cp_model
 from figop_opt import __version__
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
-from figop_opt.models import dp
 from figop_opt.models._common import (
     Graph,
     arrivals,
@@ -44,7 +43,7 @@ from figop_opt.models._common import (
     build_graph,
     certified_gap,
     check_common,
-    trivial_path,
+    first_incumbent,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import Result, Termination
@@ -301,12 +300,7 @@ def solve(
         "rounds": [],
         "build_time": 0.0,
     }
-    start = None
-    if params.beam:
-        start = dp.beam_search(
-            instance, params.beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
-        )
-    best_path, best_value = best_of(instance, initial, start, trivial_path(instance))
+    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline)
     if not graph.arcs:
         return Result.build(
             instance,

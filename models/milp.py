@@ -48,7 +48,6 @@ from pyomo.contrib.solver.common.results import TerminationCondition as TC  # no
 from figop_opt import __version__
 from figop_opt.evaluate import budget_limit
 from figop_opt.instance import Instance
-from figop_opt.models import dp
 from figop_opt.models._common import (
     Graph,
     arrivals,
@@ -57,7 +56,7 @@ from figop_opt.models._common import (
     certified_gap,
     check_common,
     decode_successors,
-    trivial_path,
+    first_incumbent,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import Result, Termination
@@ -454,14 +453,7 @@ def solve(
         raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
     stats: dict[str, Any] = {"formulation": formulation, "rounds": [], "build_time": 0.0}
 
-    start_path = (
-        None
-        if params.beam == 0
-        else dp.beam_search(
-            instance, params.beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
-        )
-    )
-    best_path, best_value = best_of(instance, initial, start_path, trivial_path(instance))
+    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline)
     best_bound = math.inf
     status = Termination.TIME_LIMIT
     if not graph.arcs:
