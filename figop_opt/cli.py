@@ -13,7 +13,7 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Literal, NoReturn
+from typing import Any, Literal, NoReturn
 
 from figop_opt import __version__
 from figop_opt.evaluate import evaluate
@@ -71,6 +71,10 @@ def _time_limit(text: str) -> float:
 
 def _seed(text: str) -> int:
     return _int(text, name="--seed", minimum=0)
+
+
+def _max_iterations(text: str) -> int:
+    return _int(text, name="--max-iterations", minimum=0)
 
 
 def _frontload(text: str) -> Frontload:
@@ -160,6 +164,13 @@ def _build_parser() -> _Parser:
     p.add_argument("--solver", default="dp", choices=sorted(SOLVERS), help="solver (default: dp)")
     stop = p.add_argument_group("stopping criteria")
     stop.add_argument("--time-limit", type=_time_limit, default=None, metavar="S", help="seconds")
+    stop.add_argument(
+        "--max-iterations",
+        type=_max_iterations,
+        default=None,
+        metavar="N",
+        help="outer iterations (heuristics only)",
+    )
     p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
     p.add_argument(
         "--output", "-o", default=None, metavar="FILE", help="write the result JSON here"
@@ -219,8 +230,13 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     _check_output(args.output)
     instance = _load(args.instance)
     solver = get_solver(args.solver)
+    kwargs: dict[str, Any] = {"time_limit": args.time_limit, "seed": args.seed}
+    if args.max_iterations is not None:
+        if solver.exact:
+            raise UsageError(f"--max-iterations applies to the heuristics, not to {args.solver}")
+        kwargs["max_iterations"] = args.max_iterations
     try:
-        result = solver.solve(instance, time_limit=args.time_limit, seed=args.seed)
+        result = solver.solve(instance, **kwargs)
     except (ValueError, TypeError, IndexError) as exc:
         raise UsageError(f"{args.solver}: {exc}") from None
     print(result.to_json() if args.json else result.summary())

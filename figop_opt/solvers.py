@@ -69,6 +69,14 @@ SOLVERS: dict[str, SolverInfo] = {
             False,
             "OR-Tools routing library, node copies per arrival interval (anytime, no bound)",
         ),
+        SolverInfo(
+            "gls", "figop_opt.heuristics.gls", False, "FIG-GLS, the paper's Algorithm 1 (fast)"
+        ),
+        SolverInfo("op", "figop_opt.heuristics.op", False, "OP baseline: GLS with F = 1"),
+        SolverInfo(
+            "exp", "figop_opt.heuristics.exp", False, "EXP baseline: GLS with 0.7 ** (a / 50)"
+        ),
+        SolverInfo("greedy", "figop_opt.heuristics.greedy", False, "nearest node first"),
     )
 }
 

@@ -1,0 +1,265 @@
+"""Pieces the heuristics share: argument checks, the compiled problem arrays, warm starts."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
+
+from figop_opt.evaluate import evaluate
+from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
+from figop_opt.instance import Instance, Key, _is_int
+
+__all__ = [
+    "Problem",
+    "WarmStart",
+    "check_args",
+    "initial_sequence",
+    "path_keys",
+    "problem_of",
+    "reach_end",
+    "to_path",
+]
+
+#: The kernels accept a total cost up to this fraction above the budget, a hundred times
+#: less than the evaluator's tolerance, so round-off never makes a returned path infeasible.
+_KERNEL_RTOL = 1e-11
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """The previous episode's plan, by node keys, for an instance whose nodes changed.
+
+    Attributes
+    ----------
+    keys
+        The previous path's node keys in order (the root's key may lead; it is skipped).
+        Keys the instance no longer has are dropped.
+    new
+        Keys of the nodes that appeared since the previous episode; they are inserted at
+        the front of the path (the paper's third change to GLS).  When None, the nodes
+        whose keys are absent from ``known`` are new.
+    known
+        Keys of every node of the previous episode's instance; used only when ``new`` is
+        None.  When both are None, no node is treated as new (the search still considers
+        every node for insertion).
+    """
+
+    keys: Sequence[Key]
+    new: Sequence[Key] | None = None
+    known: Sequence[Key] | None = field(default=None, repr=False)
+
+
+def check_args(
+    instance: object, time_limit: object, max_iterations: object, initial: object
+) -> None:
+    """Validate the arguments every heuristic ``solve`` shares.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Naming the argument and the value.
+    """
+    if not isinstance(instance, Instance):
+        raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
+    if time_limit is not None:
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
+            raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
+        if not (time_limit >= 0 and math.isfinite(time_limit)):
+            raise ValueError(f"time_limit must be >= 0 seconds and finite, got {time_limit!r}")
+    if max_iterations is not None:
+        if not _is_int(max_iterations):
+            raise TypeError(f"max_iterations must be an int, got {max_iterations!r}")
+        if max_iterations < 0:
+            raise ValueError(f"max_iterations must be >= 0, got {max_iterations!r}")
+    if (
+        initial is not None
+        and not isinstance(initial, WarmStart)
+        and (isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray)))
+    ):
+        raise TypeError(
+            f"initial must be a path (sequence of node indices) or a WarmStart, got {initial!r}"
+        )
+
+
+def frontload_code(f: Frontload) -> tuple[int, tuple[float, float, float]]:
+    """The kernels' code and parameters for a frontload function.
+
+    Raises
+    ------
+    TypeError
+        For a frontload type the kernels do not know.
+    """
+    if isinstance(f, Constant) or f.is_constant:
+        return 0, (0.0, 0.0, 1.0)
+    if isinstance(f, Logistic):
+        return 1, (f.k1, f.k2, f.k3)
+    if isinstance(f, Exponential):
+        return 2, (f.rate, 0.0, 1.0)
+    raise TypeError(
+        f"frontload must be a Logistic, Exponential or Constant, got {type(f).__name__}"
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """An instance as the compiled kernels see it.
+
+    Attributes
+    ----------
+    C, R
+        Costs and rewards (contiguous float64 copies; the root's reward and, for a fixed
+        end, the end's are held apart: they are never inserted).
+    par, ip
+        The kernels' float and int parameters (see :mod:`figop_opt.heuristics._kernels`).
+    used
+        True for the nodes that can never be inserted: the root and the tail.
+    tail
+        The fixed end, the root for a closed tour, -1 for a free end.
+    """
+
+    C: NDArray[np.float64]
+    R: NDArray[np.float64]
+    par: NDArray[np.float64]
+    ip: NDArray[np.int64]
+    used: NDArray[np.bool_]
+    root: int
+    tail: int
+
+    @property
+    def n(self) -> int:
+        return int(self.C.shape[0])
+
+
+def problem_of(instance: Instance) -> Problem:
+    """Build the kernels' arrays of an instance."""
+    kind, fpar = frontload_code(instance.frontload)
+    mode = instance.end_mode
+    root = instance.root
+    tail = -1 if mode == "free" else (root if mode == "closed" else int(instance.end or 0))
+    rewards = np.array(instance.rewards, dtype=np.float64)
+    tail_reward = float(rewards[tail]) if mode == "fixed" else 0.0
+    rewards[root] = 0.0
+    used = np.zeros(instance.n, dtype=np.bool_)
+    used[root] = True
+    if tail >= 0:
+        used[tail] = True
+        rewards[tail] = 0.0
+    limit = instance.budget * (1.0 + _KERNEL_RTOL)
+    par = np.array([*fpar, limit, tail_reward, 1.0], dtype=np.float64)
+    ip = np.array([kind, root, tail], dtype=np.int64)
+    costs = np.ascontiguousarray(instance.costs, dtype=np.float64).copy()
+    return Problem(costs, rewards, par, ip, used, root, tail)
+
+
+def to_path(problem: Problem, seq: Sequence[int] | NDArray[np.int64]) -> list[int]:
+    """The evaluator's path of a visited sequence: root, the sequence, then the tail."""
+    path = [problem.root, *(int(v) for v in seq)]
+    if problem.tail >= 0:
+        path.append(problem.tail)
+    return path
+
+
+def path_keys(instance: Instance, path: Sequence[int]) -> list[Key]:
+    """The keys of a path's nodes, to warm-start the next episode with :class:`WarmStart`.
+
+    Raises
+    ------
+    ValueError
+        If the instance has no keys.
+    IndexError
+        If a node index is out of range.
+    """
+    if instance.keys is None:
+        raise ValueError("instance has no keys: a warm start by keys needs Instance.keys")
+    out: list[Key] = []
+    for pos, v in enumerate(path):
+        if not _is_int(v):
+            raise TypeError(f"path[{pos}] must be an int node index, got {v!r}")
+        if not 0 <= int(v) < instance.n:
+            raise IndexError(f"path[{pos}] = {v} is not a node index in [0, {instance.n - 1}]")
+        out.append(instance.keys[int(v)])
+    return out
+
+
+def _sequence_from_indices(instance: Instance, problem: Problem, path: Sequence[int]) -> list[int]:
+    seq: list[int] = []
+    for pos, v in enumerate(path):
+        if not _is_int(v):
+            raise TypeError(f"initial[{pos}] must be an int node index, got {v!r}")
+        if not 0 <= int(v) < instance.n:
+            raise IndexError(f"initial[{pos}] = {v} is not a node index in [0, {instance.n - 1}]")
+        seq.append(int(v))
+    return [v for v in seq if not problem.used[v]]
+
+
+def _dedupe(seq: Sequence[int]) -> list[int]:
+    seen: set[int] = set()
+    out = []
+    for v in seq:
+        if v not in seen:
+            seen.add(v)
+            out.append(v)
+    return out
+
+
+def initial_sequence(
+    instance: Instance, problem: Problem, initial: Sequence[int] | WarmStart | None
+) -> list[int]:
+    """The visited sequence to start from, feasible.
+
+    A path of node indices keeps its nodes in order (root and tail stripped, repeats
+    dropped); a :class:`WarmStart` maps keys onto the instance, drops vanished ones and
+    puts the new nodes at the front, nearest to the root first.  Nodes are then cut from
+    the end until the path is within budget.
+
+    Raises
+    ------
+    TypeError, IndexError
+        For a path entry that is not a node index of the instance.
+    ValueError
+        For a WarmStart on an instance without keys.
+    """
+    if initial is None:
+        return []
+    if isinstance(initial, WarmStart):
+        if instance.keys is None:
+            raise ValueError("initial is a WarmStart but the instance has no keys")
+        lookup = {key: i for i, key in enumerate(instance.keys)}
+        old = [lookup[key] for key in initial.keys if key in lookup]
+        if initial.new is not None:
+            new = [lookup[key] for key in initial.new if key in lookup]
+        elif initial.known is not None:
+            known = set(initial.known)
+            new = [i for i, key in enumerate(instance.keys) if key not in known]
+        else:
+            new = []
+        new = [v for v in _dedupe(new) if not problem.used[v] and problem.R[v] > 0]
+        new.sort(key=lambda v: (problem.C[problem.root, v], v))
+        newset = set(new)
+        seq = new + [v for v in old if not problem.used[v] and v not in newset]
+    else:
+        seq = _sequence_from_indices(instance, problem, list(initial))
+    seq = _dedupe(seq)
+    while seq and not evaluate(instance, to_path(problem, seq)).feasible:
+        seq.pop()
+    return seq
+
+
+def reach_end(problem: Problem) -> list[int] | None:
+    """Intermediate nodes of a cheapest root-to-end path, when the direct arc is over
+    budget (non-metric costs), or None when no path reaches the end in budget."""
+    graph = csgraph_from_dense(problem.C, null_value=np.inf)
+    dist, pred = dijkstra(graph, indices=problem.root, return_predecessors=True)
+    if not dist[problem.tail] <= problem.par[3]:
+        return None
+    seq: list[int] = []
+    v = int(pred[problem.tail])
+    while v >= 0 and v != problem.root:
+        seq.append(v)
+        v = int(pred[v])
+    return seq[::-1]

@@ -1,0 +1,723 @@
+"""Compiled (numba) move kernels of FIG-GLS.
+
+A solution is ``seq[0:k]``: the visited nodes in order, without the root and without
+the path's *tail* (the fixed end, or the root again for a closed tour; none for a free
+end).  Every move builds a candidate in a scratch buffer and evaluates it from the first
+position it changes, starting from the prefix arrays of the current solution
+(``arr[i]``: arrival cost at ``seq[i]``; ``objp[i]``: objective collected up to and
+including ``seq[i]``), so a move costs the length of the changed suffix, not the path.
+
+Problem data are passed as ``C`` (costs), ``R`` (rewards), ``pen`` (the guided local
+search penalty of each node, in objective units), ``par`` (float parameters, see
+:data:`PAR`) and ``ip`` (integer parameters, see :data:`IP`).  Arrival costs are summed
+in path order, as the evaluator sums them, so a candidate accepted here has the
+evaluator's total cost; the driver still re-evaluates the final path.
+
+Acceptance is lexicographic: a candidate is better when its (augmented) objective is
+higher by more than ``EPS`` relative, or equal within it and its total cost lower.
+"""
+
+# ruff: noqa: N803  (C and R are the cost matrix and reward vector, as in the paper)
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["IP", "PAR"]
+
+#: Layout of ``par``: the three frontload parameters, the budget limit, the tail's reward,
+#: the exponent of the added cost in Insert's gain-per-cost ratio.
+PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha")
+#: Layout of ``ip``: frontload kind (0 constant, 1 logistic, 2 exponential), root, tail
+#: (-1 for a free end).
+IP = ("kind", "root", "tail")
+
+EPS = 1e-10
+
+
+@njit(cache=True, inline="always")
+def fval(a: float, par: np.ndarray, kind: int) -> float:
+    """F(a) for the frontload kind; the same formulas as :mod:`figop_opt.frontload`."""
+    if kind == 0:
+        return 1.0
+    if kind == 1:
+        x = (a - par[1]) / par[2]
+        if x >= 0.0:
+            e = math.exp(-x)
+            return float(1.0 + par[0] * e / (1.0 + e))
+        return float(1.0 + par[0] / (1.0 + math.exp(x)))
+    return math.exp(min(float(par[0]) * a, 709.0))
+
+
+@njit(cache=True)
+def prefix(seq, k, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
+    """Fill the prefix arrays of ``seq[0:k]``; return (objective, total cost, feasible)."""
+    kind, root, tail = ip[0], ip[1], ip[2]
+    a = 0.0
+    obj = 0.0
+    prev = root
+    for t in range(k):
+        v = seq[t]
+        a += C[prev, v]
+        obj += R[v] * fval(a, par, kind)
+        arr[t] = a
+        objp[t] = obj
+        prev = v
+    if tail >= 0:
+        a += C[prev, tail]
+        obj += par[4] * fval(a, par, kind)
+    return obj, a, a <= par[3]
+
+
+@njit(cache=True)
+def eval_from(cand, p, m, seq, arr, objp, C, R, par, ip):  # type: ignore[no-untyped-def]
+    """Evaluate ``cand[0:m]``, equal to ``seq`` before position ``p``.
+
+    Returns (feasible, objective, total cost); stops early once over the budget (costs
+    are non-negative, so arrival costs only grow).
+    """
+    kind, root, tail = ip[0], ip[1], ip[2]
+    limit = par[3]
+    if p == 0:
+        a = 0.0
+        obj = 0.0
+        prev = root
+    else:
+        a = arr[p - 1]
+        obj = objp[p - 1]
+        prev = seq[p - 1]
+    for t in range(p, m):
+        v = cand[t]
+        a += C[prev, v]
+        if a > limit:
+            return False, 0.0, a
+        obj += R[v] * fval(a, par, kind)
+        prev = v
+    if tail >= 0:
+        a += C[prev, tail]
+        if a > limit:
+            return False, 0.0, a
+        obj += par[4] * fval(a, par, kind)
+    return True, obj, a
+
+
+@njit(cache=True, inline="always")
+def better(obj1, cost1, obj0, cost0):  # type: ignore[no-untyped-def]
+    tol = EPS * (1.0 + abs(obj0))
+    if obj1 > obj0 + tol:
+        return True
+    return obj1 >= obj0 - tol and cost1 < cost0 - EPS * (1.0 + cost0)
+
+
+@njit(cache=True)
+def arc_sums(seq, k, C, root, fw, bw):  # type: ignore[no-untyped-def]
+    """Prefix sums of the arcs along root, seq[0:k]: ``fw[t]`` forward, ``bw[t]`` the
+    same arcs reversed, both over the first ``t`` arcs (so a segment's cost either way
+    is a difference of two entries)."""
+    fw[0] = 0.0
+    bw[0] = 0.0
+    prev = root
+    for t in range(1, k + 1):
+        v = seq[t - 1]
+        fw[t] = fw[t - 1] + C[prev, v]
+        bw[t] = bw[t - 1] + C[v, prev]
+        prev = v
+
+
+@njit(cache=True, inline="always")
+def link(C, u, v):  # type: ignore[no-untyped-def]
+    """Cost of the arc u -> v, 0 when there is nothing after u (v = -1)."""
+    return C[u, v] if v >= 0 else 0.0
+
+
+@njit(cache=True)
+def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[no-untyped-def]
+    """Reverse segments ``seq[i..j]`` while that improves (first improvement).
+
+    The new total cost comes from four arcs and the segment's reversed cost in O(1);
+    over-budget candidates are skipped, and when F is constant the cost decides alone,
+    so only the others are evaluated from ``i`` on.  Only positions from ``lo`` on
+    change.  Returns the number of moves made (at most ``cap``).
+    """
+    kind, root, tail = ip[0], ip[1], ip[2]
+    limit = par[3]
+    fw = np.empty(k + 1)
+    bw = np.empty(k + 1)
+    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    arc_sums(seq, k, C, root, fw, bw)
+    moves = 0
+    improved = True
+    while improved and moves < cap:
+        improved = False
+        for i in range(lo, k - 1):
+            before = root if i == 0 else seq[i - 1]
+            for j in range(i + 1, k):
+                after = seq[j + 1] if j + 1 < k else tail
+                c = (
+                    cost
+                    - C[before, seq[i]] - (fw[j + 1] - fw[i + 1]) - link(C, seq[j], after)
+                    + C[before, seq[j]] + (bw[j + 1] - bw[i + 1]) + link(C, seq[i], after)
+                )  # fmt: skip
+                if c > limit:
+                    continue
+                if kind == 0:
+                    if not c < cost - EPS * (1.0 + cost):
+                        continue
+                    o = obj
+                else:
+                    for t in range(i, j + 1):
+                        cand[t] = seq[j - (t - i)]
+                    for t in range(j + 1, k):
+                        cand[t] = seq[t]
+                    ok, o, c = eval_from(cand, i, k, seq, arr, objp, C, R, par, ip)
+                    if not (ok and better(o, c, obj, cost)):
+                        continue
+                for t in range(i, j + 1):
+                    cand[t] = seq[j - (t - i)]
+                for t in range(i, j + 1):
+                    seq[t] = cand[t]
+                obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+                arc_sums(seq, k, C, root, fw, bw)
+                moves += 1
+                improved = True
+    return moves
+
+
+@njit(cache=True)
+def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
+    """Move a segment of 1 to ``max_len`` nodes elsewhere, forward or reversed.
+
+    Total costs in O(1) as in :func:`two_opt`.  After a move the scan goes on with
+    the next segment start.  Only positions from ``lo`` on change.  Returns the number
+    of moves made (at most ``cap``).
+    """
+    kind, root, tail = ip[0], ip[1], ip[2]
+    limit = par[3]
+    fw = np.empty(k + 1)
+    bw = np.empty(k + 1)
+    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    arc_sums(seq, k, C, root, fw, bw)
+    ctol = EPS * (1.0 + cost)
+    moves = 0
+    improved = True
+    while improved and moves < cap:
+        improved = False
+        for seg in range(1, min(max_len, k - 1) + 1):
+            i = lo
+            while i < k - seg + 1 and moves < cap:
+                xa = seq[i]
+                xb = seq[i + seg - 1]
+                y0 = root if i == 0 else seq[i - 1]
+                z0 = seq[i + seg] if i + seg < k else tail
+                inner_f = fw[i + seg] - fw[i + 1]
+                inner_b = bw[i + seg] - bw[i + 1]
+                rem_cost = cost - C[y0, xa] - inner_f - link(C, xb, z0) + link(C, y0, z0)
+                r = 0
+                for t in range(k):
+                    if t < i or t >= i + seg:
+                        rem[r] = seq[t]
+                        r += 1
+                done = False
+                for j in range(lo, k - seg + 1):
+                    y = root if j == 0 else rem[j - 1]
+                    z = rem[j] if j < k - seg else tail
+                    for rev in range(2 if seg > 1 else 1):
+                        if j == i and rev == 0:
+                            continue
+                        if rev:
+                            add = C[y, xb] + inner_b + link(C, xa, z)
+                        else:
+                            add = C[y, xa] + inner_f + link(C, xb, z)
+                        c = rem_cost + add - link(C, y, z)
+                        if c > limit:
+                            continue
+                        if kind == 0 and not c < cost - ctol:
+                            continue
+                        p = min(i, j)
+                        for t in range(p, j):
+                            cand[t] = rem[t]
+                        for s in range(seg):
+                            cand[j + s] = seq[i + seg - 1 - s] if rev else seq[i + s]
+                        for t in range(j, k - seg):
+                            cand[t + seg] = rem[t]
+                        if kind != 0:
+                            ok, o, c = eval_from(cand, p, k, seq, arr, objp, C, R, par, ip)
+                            if not (ok and better(o, c, obj, cost)):
+                                continue
+                        for t in range(p, k):
+                            seq[t] = cand[t]
+                        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+                        arc_sums(seq, k, C, root, fw, bw)
+                        ctol = EPS * (1.0 + cost)
+                        moves += 1
+                        improved = True
+                        done = True
+                        break
+                    if done:
+                        break
+                i += 1
+    return moves
+
+
+@njit(cache=True)
+def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore[no-untyped-def]
+    """Exchange the positions of two visited nodes while that improves.
+
+    Forward: ``i`` from the front, ``j`` after it.  Backward: ``i`` from the back, ``j``
+    before it, so that a high-gain node late in the path is tried at earlier positions
+    first (frontloading); an exchange that keeps the objective is made only if it cuts
+    the total cost.  Returns the number of moves made (at most ``cap``).
+    """
+    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    moves = 0
+    improved = True
+    while improved and moves < cap:
+        improved = False
+        for ii in range(k):
+            i = k - 1 - ii if backward else ii
+            for jj in range(k - 1 - ii):
+                j = i - 1 - jj if backward else i + 1 + jj
+                p = min(i, j)
+                for t in range(p, k):
+                    cand[t] = seq[t]
+                cand[i] = seq[j]
+                cand[j] = seq[i]
+                ok, o, c = eval_from(cand, p, k, seq, arr, objp, C, R, par, ip)
+                if ok and better(o, c, obj, cost):
+                    seq[i], seq[j] = seq[j], seq[i]
+                    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+                    moves += 1
+                    improved = True
+    return moves
+
+
+@njit(cache=True, inline="always")
+def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
+    """Added cost of putting ``u`` between ``prev`` and ``nxt`` (-1: nothing after)."""
+    if nxt < 0:
+        return C[prev, u]
+    return C[prev, u] + C[u, nxt] - C[prev, nxt]
+
+
+@njit(cache=True)
+def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[no-untyped-def]
+    """Insert unvisited nodes while one gains: each time the (node, position) of the
+    largest augmented-objective gain per unit of added cost.  Returns the new length.
+
+    A candidate is scored only if its added cost fits the budget and the gain it could
+    at most bring (its own reward at its arrival: F never rises, so the nodes after it,
+    arriving later, only lose) can beat the best ratio so far.
+    """
+    n = C.shape[0]
+    kind, root, tail = ip[0], ip[1], ip[2]
+    limit = par[3]
+    while True:
+        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        tol = EPS * (1.0 + abs(obj))
+        ctol = EPS * (1.0 + cost)
+        best_ratio = -1.0
+        best_u = -1
+        best_p = -1
+        for u in range(n):
+            if used[u] or R[u] <= 0.0:
+                continue
+            for p in range(k + 1):
+                prev = root if p == 0 else seq[p - 1]
+                nxt = seq[p] if p < k else tail
+                d = arc_in(C, prev, u, nxt)
+                if cost + d > limit:
+                    continue
+                a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
+                ub = R[u] * fval(a_u, par, kind) - pen[u]
+                if ub <= tol:
+                    continue
+                if d >= 0.0 and ub / max(d, ctol) ** par[5] <= best_ratio:
+                    continue
+                if kind == 0:
+                    o = obj + R[u]
+                    c = cost + d
+                else:
+                    cand[p] = u
+                    for t in range(p, k):
+                        cand[t + 1] = seq[t]
+                    ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, C, R, par, ip)
+                    if not ok:
+                        continue
+                gain = o - pen[u] - obj
+                if gain <= tol:
+                    continue
+                ratio = gain / max(c - cost, ctol) ** par[5]
+                if ratio > best_ratio:
+                    best_ratio = ratio
+                    best_u = u
+                    best_p = p
+        if best_u < 0:
+            return k
+        for t in range(k, best_p, -1):
+            seq[t] = seq[t - 1]
+        seq[best_p] = best_u
+        used[best_u] = True
+        k += 1
+
+
+@njit(cache=True)
+def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # type: ignore[no-untyped-def]
+    """Replace a visited node by an unvisited one (at its best position) while that
+    raises the augmented objective; each time the best such exchange.
+
+    A candidate is scored only if its total cost, known from the four or six arcs it
+    changes, fits the budget.  Returns the number of exchanges made (at most ``cap``).
+    """
+    n = C.shape[0]
+    kind, root, tail = ip[0], ip[1], ip[2]
+    limit = par[3]
+    moves = 0
+    while moves < cap:
+        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        tol = EPS * (1.0 + abs(obj))
+        best_gain = tol
+        best_q = -1
+        best_u = -1
+        best_p = -1
+        for q in range(k):
+            v = seq[q]
+            a = root if q == 0 else seq[q - 1]
+            b = seq[q + 1] if q + 1 < k else tail
+            d_rem = -arc_in(C, a, v, b)
+            r = 0
+            for t in range(k):
+                if t != q:
+                    rem[r] = seq[t]
+                    r += 1
+            for u in range(n):
+                if used[u] or R[u] <= 0.0:
+                    continue
+                for p in range(k):
+                    prev = root if p == 0 else rem[p - 1]
+                    nxt = rem[p] if p < k - 1 else tail
+                    c = cost + d_rem + arc_in(C, prev, u, nxt)
+                    if c > limit:
+                        continue
+                    if kind == 0:
+                        o = obj - R[v] + R[u]
+                    else:
+                        s = min(p, q)
+                        for t in range(s, p):
+                            cand[t] = rem[t]
+                        cand[p] = u
+                        for t in range(p, k - 1):
+                            cand[t + 1] = rem[t]
+                        ok, o, c = eval_from(cand, s, k, seq, arr, objp, C, R, par, ip)
+                        if not ok:
+                            continue
+                    gain = o - pen[u] + pen[v] - obj
+                    if gain > best_gain:
+                        best_gain = gain
+                        best_q = q
+                        best_u = u
+                        best_p = p
+        if best_q < 0:
+            return moves
+        v = seq[best_q]
+        r = 0
+        for t in range(k):
+            if t != best_q:
+                rem[r] = seq[t]
+                r += 1
+        for t in range(best_p):
+            seq[t] = rem[t]
+        seq[best_p] = best_u
+        for t in range(best_p, k - 1):
+            seq[t + 1] = rem[t]
+        used[v] = False
+        used[best_u] = True
+        moves += 1
+    return moves
+
+
+@njit(cache=True)
+def local_search(  # type: ignore[no-untyped-def]
+    seq,
+    k,
+    used,
+    cand,
+    rem,
+    work,
+    arr,
+    objp,
+    C,
+    R,
+    pen,
+    par,
+    ip,
+    max_ls,
+    or_len,
+    refill_len,
+    squeeze_on,
+    repair_n,
+    cap,
+    best,
+    info,
+):
+    """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
+    Replace, repeated while the solution changes, at most ``max_ls`` times.
+
+    The best solution under the *true* objective seen after any move is kept in
+    ``best`` (``info[0]`` its objective, ``info[1]`` its length, ``info[2]`` its total
+    cost), so a good solution passed through while the penalties steer elsewhere is not
+    lost.  Returns (new length, passes made).
+    """
+    ls = 0
+    while ls < max_ls:
+        ls += 1
+        moves = 0
+        # Cheap neighbourhoods first; the compound moves only once these are exhausted.
+        for step in range(9):
+            if step == 6 and moves > 0:
+                break
+            if step == 0:
+                moves += two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
+            elif step == 1:
+                moves += or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
+            elif step == 2:
+                moves += swap(seq, k, cand, arr, objp, C, R, par, ip, False, cap)
+            elif step == 3:
+                moves += swap(seq, k, cand, arr, objp, C, R, par, ip, True, cap)
+            elif step == 4:
+                k2 = insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip)
+                moves += k2 - k
+                k = k2
+            elif step == 5:
+                moves += replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap)
+            elif step == 6:
+                if refill_len > 0:
+                    k, m = refill(
+                        seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, refill_len, cap
+                    )
+                    moves += m
+            elif step == 7:
+                if squeeze_on:
+                    k, m = squeeze(
+                        seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, cap
+                    )
+                    moves += m
+            elif repair_n > 0:
+                k, m = insert_repair(
+                    seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip,
+                    or_len, repair_n, cap,
+                )  # fmt: skip
+                moves += m
+            obj, cost, ok = prefix(seq, k, C, R, par, ip, arr, objp)
+            if ok and better(obj, cost, info[0], info[2]):
+                for t in range(k):
+                    best[t] = seq[t]
+                info[0] = obj
+                info[1] = k
+                info[2] = cost
+        if moves == 0:
+            break
+    return k, ls
+
+
+@njit(cache=True)
+def refill(  # type: ignore[no-untyped-def]
+    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap
+):
+    """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
+    with Insert; keep the best such result when it raises the augmented objective.
+
+    This is the Replace of a visited run by unvisited nodes, as many as then fit, so a
+    node that closes a dead end can give way to several.  Returns (new length, moves).
+    """
+    moves = 0
+    while moves < cap:
+        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        pens = 0.0
+        for t in range(k):
+            pens += pen[seq[t]]
+        best_aug = obj - pens
+        best_cost = cost
+        best_q = -1
+        best_len = 0
+        for q in range(k):
+            for si in range(max_len + 1):
+                # Runs of 1..max_len nodes, and the whole tail from q on.
+                seg = si + 1 if si < max_len else k - q
+                if q + seg > k or (si == max_len and seg <= max_len):
+                    continue
+                m = 0
+                for t in range(k):
+                    if t < q or t >= q + seg:
+                        wseq[m] = seq[t]
+                        m += 1
+                # The removed run stays marked used, so Insert cannot put it back.
+                filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
+                o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
+                wp = 0.0
+                for t in range(filled):
+                    wp += pen[wseq[t]]
+                for t in range(filled):
+                    used[wseq[t]] = False
+                for t in range(k):
+                    used[seq[t]] = True
+                if ok and better(o - wp, c, best_aug, best_cost):
+                    best_aug = o - wp
+                    best_cost = c
+                    best_q = q
+                    best_len = seg
+        if best_q < 0:
+            return k, moves
+        m = 0
+        for t in range(k):
+            if t < best_q or t >= best_q + best_len:
+                wseq[m] = seq[t]
+                m += 1
+            else:
+                used[seq[t]] = True
+        filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
+        for t in range(best_q, best_q + best_len):
+            used[seq[t]] = False
+        for t in range(filled):
+            seq[t] = wseq[t]
+        k = filled
+        moves += 1
+    return k, moves
+
+
+@njit(cache=True)
+def squeeze(  # type: ignore[no-untyped-def]
+    seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, cap
+):
+    """TSP for cost alone, then Insert into the budget it frees, then the frontloading
+    order moves; kept only if the result beats the current augmented objective.
+
+    The classic TSP step of GLS shortens the path at equal score; under a frontloading
+    F the shortest order may lose reward, so it is tried as one compound move instead
+    of being accepted on its own.  Returns (new length, 1 if the move was made else 0).
+    """
+    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    pens = 0.0
+    for t in range(k):
+        pens += pen[seq[t]]
+    ip0 = ip.copy()
+    ip0[0] = 0
+    for t in range(k):
+        work[t] = seq[t]
+    two_opt(work, k, cand, arr, objp, C, R, par, ip0, cap)
+    or_opt(work, k, cand, rem, arr, objp, C, R, par, ip0, or_len, cap)
+    _, c0, _ = prefix(work, k, C, R, par, ip0, arr, objp)
+    if c0 >= cost - EPS * (1.0 + cost):
+        return k, 0
+    wk = insert(work, k, used, cand, arr, objp, C, R, pen, par, ip)
+    if wk == k:
+        return k, 0
+    two_opt(work, wk, cand, arr, objp, C, R, par, ip, cap)
+    or_opt(work, wk, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
+    swap(work, wk, cand, arr, objp, C, R, par, ip, False, cap)
+    swap(work, wk, cand, arr, objp, C, R, par, ip, True, cap)
+    o, c, ok = prefix(work, wk, C, R, par, ip, arr, objp)
+    wp = 0.0
+    for t in range(wk):
+        wp += pen[work[t]]
+    if ok and better(o - wp, c, obj - pens, cost):
+        for t in range(wk):
+            seq[t] = work[t]
+        return wk, 1
+    for t in range(wk):
+        used[work[t]] = False
+    for t in range(k):
+        used[seq[t]] = True
+    return k, 0
+
+
+@njit(cache=True)
+def insert_repair(  # type: ignore[no-untyped-def]
+    seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, ncand, cap
+):
+    """Insert a node that does not fit, then shorten the path (TSP for cost alone)
+    until it does, then restore the frontloading order and fill what budget is left.
+
+    Tried for the ``ncand`` unvisited nodes of best reward per added cost whose
+    cheapest insertion is over budget; the best result is kept if it beats the current
+    augmented objective.  Returns (new length, 1 if a move was made else 0).
+    """
+    n = C.shape[0]
+    root, tail = ip[1], ip[2]
+    limit = par[3]
+    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    pens = 0.0
+    for t in range(k):
+        pens += pen[seq[t]]
+    # Candidates: cheapest position of each unvisited node, ranked by reward per cost.
+    score = np.full(n, -1.0)
+    where = np.zeros(n, dtype=np.int64)
+    for u in range(n):
+        if used[u] or R[u] <= 0.0 or not math.isfinite(pen[u]):
+            continue
+        best_d = np.inf
+        for p in range(k + 1):
+            prev = root if p == 0 else seq[p - 1]
+            nxt = seq[p] if p < k else tail
+            d = arc_in(C, prev, u, nxt)
+            if d < best_d:
+                best_d = d
+                where[u] = p
+        if cost + best_d > limit:
+            score[u] = R[u] / max(best_d, EPS)
+    order = np.argsort(-score)
+    ip0 = ip.copy()
+    ip0[0] = 0
+    par_free = par.copy()
+    par_free[3] = np.inf
+    best_aug = obj - pens
+    best_cost = cost
+    best_k = -1
+    out = np.zeros(n + 1, dtype=np.int64)
+    for r in range(min(ncand, n)):
+        u = order[r]
+        if score[u] < 0.0:
+            break
+        p = where[u]
+        for t in range(p):
+            work[t] = seq[t]
+        work[p] = u
+        for t in range(p, k):
+            work[t + 1] = seq[t]
+        m = k + 1
+        # Shorten only what comes after the new node: the frontloaded part before it
+        # keeps its order.
+        two_opt(work, m, cand, arr, objp, C, R, par_free, ip0, cap, p + 1)
+        or_opt(work, m, cand, rem, arr, objp, C, R, par_free, ip0, or_len, cap, p + 1)
+        ok = prefix(work, m, C, R, par, ip0, arr, objp)[2]
+        if not ok:
+            continue
+        used[u] = True
+        m2 = insert(work, m, used, cand, arr, objp, C, R, pen, par, ip)
+        two_opt(work, m2, cand, arr, objp, C, R, par, ip, cap)
+        or_opt(work, m2, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
+        swap(work, m2, cand, arr, objp, C, R, par, ip, False, cap)
+        swap(work, m2, cand, arr, objp, C, R, par, ip, True, cap)
+        o, c, ok = prefix(work, m2, C, R, par, ip, arr, objp)
+        wp = 0.0
+        for t in range(m2):
+            wp += pen[work[t]]
+        if ok and better(o - wp, c, best_aug, best_cost):
+            best_aug = o - wp
+            best_cost = c
+            best_k = m2
+            for t in range(m2):
+                out[t] = work[t]
+        for t in range(m2):
+            used[work[t]] = False
+        for t in range(k):
+            used[seq[t]] = True
+    if best_k < 0:
+        return k, 0
+    for t in range(k):
+        used[seq[t]] = False
+    for t in range(best_k):
+        seq[t] = out[t]
+        used[out[t]] = True
+    return best_k, 1

@@ -1,0 +1,59 @@
+"""The paper's GLS baselines: FIG-GLS run on another frontloading function.
+
+Each solves the instance with its own ``F`` and reports the path's objective under the
+instance's true ``F`` (so it can be compared with FIG-GLS on the same instance); the
+objective under its own ``F`` is in ``stats["own_objective"]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from figop_opt.frontload import Frontload
+from figop_opt.heuristics import gls
+from figop_opt.heuristics._common import WarmStart
+from figop_opt.instance import Instance
+from figop_opt.result import Result
+
+__all__ = ["solve_with"]
+
+
+def solve_with(
+    frontload: Frontload,
+    solver: str,
+    instance: Instance,
+    *,
+    time_limit: float | None,
+    max_iterations: int | None,
+    seed: int | np.random.Generator,
+    initial: Sequence[int] | WarmStart | None,
+    params: gls.GLSParams | Mapping[str, Any] | None,
+) -> Result:
+    """Run FIG-GLS on ``instance`` with ``frontload`` in place of its own ``F``."""
+    if not isinstance(instance, Instance):
+        raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
+    own = gls.run(
+        instance.replace(frontload=frontload),
+        time_limit=time_limit,
+        max_iterations=max_iterations,
+        seed=seed,
+        initial=initial,
+        params=params,
+        solver=solver,
+    )
+    stats = dict(own.stats)
+    stats["own_frontload"] = frontload.to_dict()
+    stats["own_objective"] = own.objective
+    return Result.build(
+        instance,
+        None if own.path is None else list(own.path),
+        bound=None,
+        status=own.status,
+        runtime=own.runtime,
+        solver=solver,
+        solver_version=own.solver_version,
+        stats=stats,
+    )

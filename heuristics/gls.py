@@ -1,0 +1,539 @@
+"""FIG-GLS: the frontloading Guided Local Search of the paper (its Algorithm 1).
+
+The search follows Algorithm 1 of Peltzer, Bouman et al. (IROS 2022), built on the
+Guided Local Search of Vansteenwegen et al. (EJOR 2009) for the orienteering problem:
+
+1. **Construct**: the previous episode's solution when one is given (``initial``: a
+   path, or a :class:`~figop_opt.heuristics.WarmStart` of node keys), with the newly
+   appeared nodes put at the front of the path (nearest to the root first) and the tail
+   cut until the path is within budget; then Insert fills it.  From scratch, Insert alone.
+2. **Local search** (at most ``max_ls`` passes while anything changes): TSP (2-opt
+   segment reversal and or-opt segment moves of up to ``or_opt_length`` nodes, forward
+   or reversed), Swap (exchange two visited nodes, scanning forward), BackwardSwap (the
+   same scanning from the back, so high-gain late nodes are tried earlier), Insert (the
+   unvisited node and position with the largest gain per unit of added cost), Replace
+   (a visited node for an unvisited one at its best position, best gain first).
+3. **Outer loop** (at most ``max_alg`` iterations): keep the best solution; when the
+   local search returns to it, Disturb once, and the second time run Swap and
+   BackwardSwap and return (the early return of Algorithm 1); Disturb also at
+   iteration ``max_alg / 2``.
+
+Choices where the papers leave a detail open (each measured in benchmarks/README.md):
+
+- *Objective everywhere*: every move is scored under the instance's own ``F`` from the
+  first position it changes (arrival costs from there on recomputed, the prefix kept).
+- *Acceptance*: lexicographic, a higher (augmented) objective, or the same within a
+  relative 1e-10 and a lower total cost.  For TSP this keeps the orienteering meaning
+  (cut cost at equal score) without letting a reordering lose frontloaded reward; for
+  Swap and BackwardSwap it is exactly the paper's rule.  All moves are first-improvement
+  except Insert and Replace, which take the best candidate.
+- *Guided local search penalties*: the features are the visited nodes.  After each local
+  search the visited node of largest utility ``detour / ((reward * F(arrival)) *
+  (1 + p))`` (the least efficient node, as GLS penalizes the costliest feature) gets
+  ``p += 1``; Insert and Replace then see the augmented objective ``objective -
+  penalty_weight * mean_reward * sum(p of visited nodes)``, which pushes the search off
+  the local optimum.  Order moves do not change the visited set, so penalties leave them
+  alone.  The best solution is judged by the true objective, after every move.
+- *Disturb*: removes a contiguous run of ``ceil(disturb_fraction * k)`` nodes starting at
+  a seeded random position.  "Disturbed before" is reset whenever the best improves.
+- *Restarts*: after Algorithm 1 returns, it is run again ``restarts`` more times from the
+  best solution, disturbed, with the penalties cleared (an extension of the paper's
+  single run; ``restarts=0`` is Algorithm 1 alone).
+
+The moves are compiled with numba (:mod:`figop_opt.heuristics._kernels`); the outer loop
+is Python and checks the stopping criteria once per iteration, so ``time_limit`` is met
+within one local search.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt import __version__
+from figop_opt._random import as_generator
+from figop_opt.evaluate import evaluate
+from figop_opt.heuristics import _kernels as kern
+from figop_opt.heuristics._common import (
+    Problem,
+    WarmStart,
+    check_args,
+    initial_sequence,
+    problem_of,
+    reach_end,
+    to_path,
+)
+from figop_opt.heuristics.stop import AnyOf, MaxIterations, MaxRuntime, StoppingCriterion
+from figop_opt.instance import Instance
+from figop_opt.result import Result, Termination
+
+__all__ = ["GLSParams", "solve"]
+
+logger = logging.getLogger(__name__)
+logger.addHandler(logging.NullHandler())
+
+
+#: Sizes (insertable nodes) up to which the automatic effort is "small" and "medium".
+SMALL, MEDIUM = 30, 100
+
+
+@dataclass(frozen=True)
+class GLSParams:
+    """Parameters of FIG-GLS.
+
+    Fields left at None are chosen by :meth:`resolve` from the instance's size (the
+    number of nodes that can be inserted) and whether the run is warm-started; the
+    choice was measured to keep the speed targets in benchmarks/README.md.
+
+    Attributes
+    ----------
+    max_alg
+        MaxAlg: iterations of the outer loop of Algorithm 1 (one local search each).
+    max_ls
+        MaxLs: passes of the local-search loop per iteration while the solution changes.
+    disturb_fraction
+        Share of the visited nodes that Disturb removes (a contiguous run), in (0, 1].
+    penalty_weight
+        Guided-local-search penalty per unit of ``p``, as a share of the mean positive
+        reward; 0 turns the penalties off.
+    or_opt_length
+        Longest segment that or-opt moves.  Auto: any length up to 30 nodes, else 3.
+    refill_length
+        Longest run Replace-by-refill removes (besides whole tails); 0 turns it off.
+        Auto: 2, or 1 above 100 nodes.
+    repair_candidates
+        Nodes tried by insert-and-repair per local search; 0 turns it off.  Auto: 5, or
+        0 above 100 nodes.
+    squeeze
+        Whether the compound TSP-then-Insert move runs.
+    reorder
+        Whether every other restart reverses a random run instead of removing one.
+    starts
+        Exponents of the added cost in Insert's ratio for the extra constructions of the
+        multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 30
+        nodes, (0.5, 2) up to 100, none above, and none when warm-started.
+    restarts
+        Further runs of Algorithm 1 from the disturbed best solution.  Auto: 8 up to 30
+        nodes, 2 up to 100, 0 above, and 0 when warm-started (the paper's single run).
+    move_cap
+        Most moves one move procedure makes per call (a guard against long chains of
+        tiny improvements).
+    """
+
+    max_alg: int = 20
+    max_ls: int = 10
+    disturb_fraction: float = 0.3
+    penalty_weight: float = 0.1
+    or_opt_length: int | None = None
+    refill_length: int | None = None
+    repair_candidates: int | None = None
+    squeeze: bool = True
+    reorder: bool = True
+    starts: tuple[float, ...] | None = None
+    restarts: int | None = None
+    move_cap: int = 10_000
+
+    def __post_init__(self) -> None:
+        optional = ("or_opt_length", "refill_length", "repair_candidates", "restarts")
+        for name in ("max_alg", "max_ls", "move_cap", *optional):
+            value = getattr(self, name)
+            if value is None and name in optional:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise TypeError(f"GLSParams.{name} must be an int, got {value!r}")
+            low = 0 if name in ("restarts", "refill_length", "repair_candidates") else 1
+            if value < low:
+                raise ValueError(f"GLSParams.{name} must be >= {low}, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        for name in ("disturb_fraction", "penalty_weight"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise TypeError(f"GLSParams.{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"GLSParams.{name} must be finite, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("squeeze", "reorder"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"GLSParams.{name} must be a bool, got {getattr(self, name)!r}")
+        if not 0.0 < self.disturb_fraction <= 1.0:
+            raise ValueError(
+                f"GLSParams.disturb_fraction must be in (0, 1], got {self.disturb_fraction!r}"
+            )
+        if self.penalty_weight < 0:
+            raise ValueError(f"GLSParams.penalty_weight must be >= 0, got {self.penalty_weight!r}")
+        given: object = self.starts
+        if given is not None:
+            if isinstance(given, (str, bytes)) or not isinstance(given, (Sequence, np.ndarray)):
+                raise TypeError(
+                    f"GLSParams.starts must be a sequence of numbers, got {self.starts!r}"
+                )
+            starts = []
+            for i, a in enumerate(given):
+                if isinstance(a, bool) or not isinstance(a, (int, float, np.number)):
+                    raise TypeError(f"GLSParams.starts[{i}] must be a number, got {a!r}")
+                if not (math.isfinite(a) and a >= 0):
+                    raise ValueError(f"GLSParams.starts[{i}] must be >= 0 and finite, got {a!r}")
+                starts.append(float(a))
+            object.__setattr__(self, "starts", tuple(starts))
+
+    def resolve(self, size: int, warm: bool) -> GLSParams:
+        """These parameters with every None field chosen for ``size`` insertable nodes
+        (and a warm start when ``warm``)."""
+        small, medium = size <= SMALL, size <= MEDIUM
+        auto: dict[str, Any] = {
+            "or_opt_length": max(3, size) if small else 3,
+            "refill_length": 2 if medium else 1,
+            "repair_candidates": 5 if medium else 0,
+            "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
+            "restarts": 0 if warm or not medium else (8 if small else 2),
+        }
+        return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> GLSParams:
+        """Parameters from a mapping; unknown names are a ValueError naming them."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(
+                f"unknown GLS parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(names))}"
+            )
+        return cls(**dict(data))
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> GLSParams:
+        """Parameters from a TOML file (top level, or a ``[gls]`` table)."""
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+        return cls.from_dict(data.get("gls", data))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _params(params: GLSParams | Mapping[str, Any] | None) -> GLSParams:
+    if params is None:
+        return GLSParams()
+    if isinstance(params, GLSParams):
+        return params
+    if isinstance(params, Mapping):
+        return GLSParams.from_dict(params)
+    raise TypeError(f"params must be a GLSParams or a mapping, got {type(params).__name__}")
+
+
+class _State:
+    """The current solution and the scratch buffers of the kernels."""
+
+    def __init__(self, problem: Problem, seq: Sequence[int]) -> None:
+        n = problem.n
+        self.p = problem
+        self.seq = np.zeros(n + 1, dtype=np.int64)
+        self.cand = np.zeros(n + 1, dtype=np.int64)
+        self.rem = np.zeros(n + 1, dtype=np.int64)
+        self.work = np.zeros(n + 1, dtype=np.int64)
+        self.arr = np.zeros(n + 1, dtype=np.float64)
+        self.objp = np.zeros(n + 1, dtype=np.float64)
+        self.used = problem.used.copy()
+        self.pen = np.zeros(n, dtype=np.float64)
+        self.k = len(seq)
+        self.seq[: self.k] = seq
+        self.used[self.seq[: self.k]] = True
+        self.best = np.zeros(n + 1, dtype=np.int64)
+        self.tabu = np.zeros(0, dtype=np.int64)
+        self.info = np.zeros(3, dtype=np.float64)
+        self.remember()
+
+    def evaluate(self) -> tuple[float, float, bool]:
+        p = self.p
+        obj, cost, ok = kern.prefix(self.seq, self.k, p.C, p.R, p.par, p.ip, self.arr, self.objp)
+        return float(obj), float(cost), bool(ok)
+
+    def remember(self) -> None:
+        """Make the current solution the best one."""
+        obj, cost, _ = self.evaluate()
+        self.best[: self.k] = self.seq[: self.k]
+        self.info[:] = (obj, self.k, cost)
+
+    @property
+    def best_seq(self) -> NDArray[np.int64]:
+        return self.best[: int(self.info[1])].copy()
+
+    def is_best(self) -> bool:
+        kb = int(self.info[1])
+        return kb == self.k and bool(np.array_equal(self.seq[: self.k], self.best[:kb]))
+
+    def load(self, seq: NDArray[np.int64]) -> None:
+        self.used[self.seq[: self.k]] = False
+        self.k = len(seq)
+        self.seq[: self.k] = seq
+        self.used[seq] = True
+
+    def insert(self) -> None:
+        p = self.p
+        self.k = int(
+            kern.insert(
+                self.seq, self.k, self.used, self.cand, self.arr, self.objp,
+                p.C, p.R, self.pen, p.par, p.ip,
+            )
+        )  # fmt: skip
+
+    def local_search(self, params: GLSParams) -> int:
+        p = self.p
+        # The nodes Disturb just removed may not come back in this local search.
+        saved = self.pen[self.tabu].copy()
+        self.pen[self.tabu] = np.inf
+        k, passes = kern.local_search(
+            self.seq, self.k, self.used, self.cand, self.rem, self.work, self.arr, self.objp,
+            p.C, p.R, self.pen, p.par, p.ip,
+            params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
+            params.repair_candidates, params.move_cap, self.best, self.info,
+        )  # fmt: skip
+        self.k = int(k)
+        self.pen[self.tabu] = saved
+        self.tabu = self.tabu[:0]
+        return int(passes)
+
+    def swaps(self, params: GLSParams) -> None:
+        p = self.p
+        for backward in (False, True):
+            kern.swap(
+                self.seq, self.k, self.cand, self.arr, self.objp,
+                p.C, p.R, p.par, p.ip, backward, params.move_cap,
+            )  # fmt: skip
+        obj, cost, ok = self.evaluate()
+        if ok and kern.better(obj, cost, self.info[0], self.info[2]):
+            self.remember()
+
+    def disturb(self, fraction: float, rng: np.random.Generator) -> None:
+        """Remove a random contiguous run of ``ceil(fraction * k)`` nodes; they may not
+        come back in the next local search."""
+        if self.k == 0:
+            return
+        size = min(self.k, max(1, math.ceil(fraction * self.k)))
+        start = int(rng.integers(0, self.k - size + 1))
+        removed = self.seq[start : start + size].copy()
+        self.seq[start : self.k - size] = self.seq[start + size : self.k]
+        self.k -= size
+        self.used[removed] = False
+        self.tabu = removed
+
+    def reorder(self, rng: np.random.Generator) -> None:
+        """Reverse a random run of the path, then cut the tail until it is in budget."""
+        if self.k < 3:
+            return
+        i, j = sorted(int(x) for x in rng.choice(self.k, size=2, replace=False))
+        self.seq[i : j + 1] = self.seq[i : j + 1][::-1].copy()
+        while self.k and not self.evaluate()[2]:
+            self.k -= 1
+            self.used[self.seq[self.k]] = False
+
+    def penalize(self, counts: NDArray[np.float64], unit: float) -> None:
+        """Add a GLS penalty to the visited node of largest utility."""
+        if self.k == 0 or unit <= 0:
+            return
+        p = self.p
+        self.evaluate()
+        seq = self.seq[: self.k]
+        prev = np.concatenate(([p.root], seq[:-1]))
+        nxt = np.concatenate((seq[1:], [p.tail]))
+        detour = p.C[prev, seq] - np.where(nxt >= 0, p.C[prev, np.maximum(nxt, 0)], 0.0)
+        detour = detour + np.where(nxt >= 0, p.C[seq, np.maximum(nxt, 0)], 0.0)
+        gained = np.diff(np.concatenate(([0.0], self.objp[: self.k])))
+        utility = np.maximum(detour, 0.0) / ((gained + 1e-12) * (1.0 + counts[seq]))
+        node = int(seq[int(np.argmax(utility))])
+        counts[node] += 1.0
+        self.pen[node] = unit * counts[node]
+
+
+def stopping(time_limit: float | None, max_iterations: int | None, start: float) -> AnyOf:
+    """The stopping criteria of a run: time limit and iteration limit, when given."""
+    criteria: list[StoppingCriterion] = []
+    if time_limit is not None:
+        criteria.append(MaxRuntime(time_limit, start))
+    if max_iterations is not None:
+        criteria.append(MaxIterations(max_iterations))
+    return AnyOf(*criteria)
+
+
+def run(
+    instance: Instance,
+    *,
+    time_limit: float | None,
+    max_iterations: int | None,
+    seed: int | np.random.Generator,
+    initial: Sequence[int] | WarmStart | None,
+    params: GLSParams | Mapping[str, Any] | None,
+    solver: str,
+) -> Result:
+    """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``."""
+    t0 = time.perf_counter()
+    check_args(instance, time_limit, max_iterations, initial)
+    problem = problem_of(instance)
+    size = int(np.count_nonzero(~problem.used & (problem.R > 0)))
+    prm = _params(params).resolve(size, warm=initial is not None)
+    rng = as_generator(seed)
+    stop = stopping(time_limit, max_iterations, t0)
+
+    seq = initial_sequence(instance, problem, initial)
+    if (
+        problem.tail >= 0
+        and problem.tail != problem.root
+        and not seq
+        and not evaluate(instance, to_path(problem, [])).feasible
+    ):
+        reach = reach_end(problem)
+        if reach is None:
+            return Result.build(
+                instance, None, bound=None, status=Termination.INFEASIBLE,
+                runtime=time.perf_counter() - t0, solver=solver,
+                solver_version=__version__, stats={"reason": "fixed end out of reach"},
+            )  # fmt: skip
+        seq = reach
+    state = _State(problem, seq)
+    start_objective = state.info[0]
+    state.insert()
+    state.remember()
+    stats: dict[str, Any] = {
+        "params": prm.to_dict(),
+        "initial_nodes": len(seq),
+        "initial_objective": float(start_objective),
+        "construct_objective": float(state.info[0]),
+        "iterations": 0,
+        "ls_passes": 0,
+        "disturbances": 0,
+        "penalties": 0,
+        "runs": 0,
+        "early_returns": 0,
+    }
+    positive = problem.R[problem.R > 0]
+    unit = prm.penalty_weight * (float(positive.mean()) if positive.size else 0.0)
+    counts = np.zeros(problem.n, dtype=np.float64)
+
+    status = Termination.CONVERGED
+    # Multi-start: constructions with other insertion criteria, one local search each.
+    assert prm.starts is not None and prm.restarts is not None  # resolved above
+    for alpha in prm.starts:
+        if stop(float(state.info[0])):
+            status = stop.reason() or Termination.CONVERGED
+            break
+        problem.par[5] = alpha
+        state.load(np.zeros(0, dtype=np.int64))
+        state.insert()
+        stats["iterations"] += 1
+        stats["ls_passes"] += state.local_search(prm)
+    problem.par[5] = 1.0
+    state.load(state.best_seq)
+    for run_no in range(prm.restarts + 1):
+        if status is not Termination.CONVERGED:
+            break
+        if run_no > 0:
+            state.pen[:] = 0.0
+            counts[:] = 0.0
+            state.load(state.best_seq)
+            if run_no % 2 == 0 and prm.reorder:
+                state.reorder(rng)
+            else:
+                state.disturb(prm.disturb_fraction, rng)
+            stats["disturbances"] += 1
+        stats["runs"] += 1
+        disturbed = False
+        best_before = state.info[0]
+        for alg in range(1, prm.max_alg + 1):
+            if stop(float(state.info[0])):
+                status = stop.reason() or Termination.CONVERGED
+                break
+            stats["iterations"] += 1
+            stats["ls_passes"] += state.local_search(prm)
+            if state.info[0] > best_before:
+                best_before = state.info[0]
+                disturbed = False
+            elif state.is_best():
+                if not disturbed:
+                    state.disturb(prm.disturb_fraction, rng)
+                    stats["disturbances"] += 1
+                    disturbed = True
+                else:
+                    state.swaps(prm)
+                    stats["early_returns"] += 1
+                    break
+            if alg == prm.max_alg // 2:
+                state.disturb(prm.disturb_fraction, rng)
+                stats["disturbances"] += 1
+            state.penalize(counts, unit)
+            stats["penalties"] += 1
+        if status is not Termination.CONVERGED:
+            break
+
+    path = to_path(problem, state.best_seq)
+    logger.debug("%s: %s", solver, stats)
+    return Result.build(
+        instance,
+        path,
+        bound=None,
+        status=status,
+        runtime=time.perf_counter() - t0,
+        solver=solver,
+        solver_version=__version__,
+        stats=stats,
+    )
+
+
+def solve(
+    instance: Instance,
+    *,
+    time_limit: float | None = None,
+    max_iterations: int | None = None,
+    seed: int | np.random.Generator = 0,
+    initial: Sequence[int] | WarmStart | None = None,
+    params: GLSParams | Mapping[str, Any] | None = None,
+) -> Result:
+    """Solve FIG-OP with FIG-GLS.
+
+    Parameters
+    ----------
+    instance
+        The instance; its ``frontload`` is the objective's ``F``.
+    time_limit
+        Seconds of wall time (checked once per outer iteration); None: no limit, the
+        search ends by itself.
+    max_iterations
+        Most outer iterations (local searches) over all runs; None: no limit.
+    seed
+        Seed or generator of the disturbances; same seed, same result.
+    initial
+        The previous solution: a path of node indices of this instance, or a
+        :class:`~figop_opt.heuristics.WarmStart` of node keys.  Its nodes are kept in
+        order, the tail cut to the budget; the result is never worse than it.
+    params
+        A :class:`GLSParams` or a mapping of its fields.
+
+    Returns
+    -------
+    Result
+        Status ``converged`` (the search ended by itself), ``time_limit`` or
+        ``iteration_limit``, or ``infeasible`` when a fixed end is out of reach; no
+        bound.  ``stats`` has the iteration, disturbance and penalty counts.
+
+    Raises
+    ------
+    TypeError, ValueError, IndexError
+        For bad arguments, naming them.
+    """
+    return run(
+        instance,
+        time_limit=time_limit,
+        max_iterations=max_iterations,
+        seed=seed,
+        initial=initial,
+        params=params,
+        solver="gls",
+    )

@@ -1,0 +1,99 @@
+"""The planner-facing helper the mission simulator calls once per planning episode."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal, get_args
+
+import numpy as np
+
+from figop_opt.heuristics._common import WarmStart
+from figop_opt.instance import Instance, Key
+from figop_opt.result import Result
+
+__all__ = ["METHODS", "Method", "plan"]
+
+Method = Literal["fig", "op", "exp", "greedy", "exact"]
+#: The planners :func:`plan` knows.
+METHODS: tuple[str, ...] = get_args(Method)
+
+
+def plan(
+    instance: Instance,
+    method: Method = "fig",
+    previous: Sequence[Key] | WarmStart | None = None,
+    *,
+    new_nodes: Sequence[Key] | None = None,
+    time_limit: float | None = None,
+    seed: int | np.random.Generator = 0,
+    params: Mapping[str, Any] | Any | None = None,
+) -> Result:
+    """Plan a path for one episode.
+
+    Parameters
+    ----------
+    instance
+        This episode's instance.
+    method
+        ``fig`` (FIG-GLS), ``op`` (GLS with ``F = 1``), ``exp`` (GLS with the paper's
+        exponential discount), ``greedy`` (nearest node first) or ``exact`` (the exact
+        portfolio, for instances with few nodes).
+    previous
+        The previous episode's plan: its node keys in order (see
+        :func:`~figop_opt.heuristics.path_keys`), or a
+        :class:`~figop_opt.heuristics.WarmStart`.  On an instance without keys, a
+        sequence is taken as node indices of this instance.
+    new_nodes
+        Keys (node indices without keys) of the nodes that appeared since the previous
+        episode; FIG-GLS puts them at the front of the warm-start path.
+    time_limit
+        Seconds; None: the method's own end (60 s for ``exact``).
+    seed
+        Seed of the randomized methods.
+    params
+        The method's parameters.
+
+    Returns
+    -------
+    Result
+        The plan; its objective is under the instance's ``F`` whatever the method.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method, naming the known ones.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    initial: Sequence[int] | WarmStart | None
+    if previous is None or isinstance(previous, WarmStart):
+        initial = previous
+        if initial is not None and new_nodes is not None:
+            initial = WarmStart(initial.keys, new=new_nodes, known=initial.known)
+    elif instance.keys is not None:
+        initial = WarmStart(list(previous), new=new_nodes)
+    else:
+        initial = [int(v) for v in previous]
+        if new_nodes is not None:
+            fresh = [int(v) for v in new_nodes]
+            initial = fresh + [v for v in initial if v not in set(fresh)]
+    if method == "exact":
+        from figop_opt.models import portfolio
+
+        start = None if isinstance(initial, WarmStart) else initial
+        if isinstance(initial, WarmStart):
+            from figop_opt.heuristics._common import initial_sequence, problem_of, to_path
+
+            problem = problem_of(instance)
+            start = to_path(problem, initial_sequence(instance, problem, initial))
+        exact_seed = seed if isinstance(seed, int) else int(seed.integers(2**31))
+        return portfolio.solve(
+            instance, time_limit=60.0 if time_limit is None else time_limit, seed=exact_seed,
+            initial=start, params=None if params is None else dict(params),
+        )  # fmt: skip
+    from figop_opt.heuristics import exp, gls, greedy, op
+
+    module = {"fig": gls, "op": op, "exp": exp, "greedy": greedy}[method]
+    return module.solve(  # type: ignore[no-any-return]
+        instance, time_limit=time_limit, seed=seed, initial=initial, params=params
+    )
