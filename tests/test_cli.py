@@ -92,6 +92,21 @@ def test_evaluate_infeasible_path_exits_1(
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("solver", ["gls", "op", "exp", "greedy"])
+def test_solve_with_a_heuristic(
+    solver: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """figop solve --solver gls|op|exp|greedy prints a feasible, bound-less result."""
+    inst_path = tmp_path / "i.json"
+    run(["random", "--nodes", "15", "--seed", "2", str(inst_path)], capsys)
+    code, out, _ = run(
+        ["solve", str(inst_path), "--solver", solver, "--json", "--max-iterations", "5"], capsys
+    )
+    assert code == 0
+    res = Result.from_json(out)
+    assert res.solver == solver and res.bound is None and res.path is not None
+
+
 def test_demo_runs_every_solver(capsys: pytest.CaptureFixture[str]) -> None:
     """demo prints a row per instance and solver; the DP proves each instance."""
     from figop_opt.cli import DEMO_CASES
@@ -128,6 +143,11 @@ BAD_ARGS = [
     (["random", "--nodes", "4", "--seed", "-2", "x.json"], "--seed must be >= 0, got '-2'"),
     (["random", "--nodes", "4", "nodir/x.json"], "directory 'nodir' does not exist"),
     (["solve", "{inst}", "--time-limit", "-3"], "--time-limit must be >= 0, got '-3'"),
+    (["solve", "{inst}", "--max-iterations", "-1"], "--max-iterations must be >= 0, got '-1'"),
+    (
+        ["solve", "{inst}", "--solver", "dp", "--max-iterations", "3"],
+        "--max-iterations applies to the heuristics, not to dp",
+    ),
     (["solve", "{inst}", "--solver", "magic"], "invalid choice: 'magic'"),
     (["evaluate", "{inst}", "--path", "0,a"], "--path must be comma-separated node indices"),
     (["validate", "{badfile}"], "line 3"),
