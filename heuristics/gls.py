@@ -8,37 +8,54 @@ Guided Local Search of Vansteenwegen et al. (EJOR 2009) for the orienteering pro
    appeared nodes put at the front of the path (nearest to the root first) and the tail
    cut until the path is within budget; then Insert fills it.  From scratch, Insert alone.
 2. **Local search** (at most ``max_ls`` passes while anything changes): TSP (2-opt
-   segment reversal and or-opt segment moves of up to ``or_opt_length`` nodes, forward
-   or reversed), Swap (exchange two visited nodes, scanning forward), BackwardSwap (the
-   same scanning from the back, so high-gain late nodes are tried earlier), Insert (the
-   unvisited node and position with the largest gain per unit of added cost), Replace
-   (a visited node for an unvisited one at its best position, best gain first).
+   segment reversal and or-opt segment moves, forward or reversed), Swap (exchange two
+   visited nodes, scanning forward), BackwardSwap (the same scanning from the back, so
+   high-gain late nodes are tried earlier), Insert (the unvisited node and position with
+   the largest gain per unit of added cost), Replace (a visited node for an unvisited
+   one at its best position, best gain first).
 3. **Outer loop** (at most ``max_alg`` iterations): keep the best solution; when the
    local search returns to it, Disturb once, and the second time run Swap and
    BackwardSwap and return (the early return of Algorithm 1); Disturb also at
-   iteration ``max_alg / 2``.
+   iteration ``max_alg / 2``.  Guided-local-search penalties after every iteration.
 
-Choices where the papers leave a detail open (each measured in benchmarks/README.md):
+Choices where the papers leave a detail open (each measured; see benchmarks/README.md):
 
 - *Objective everywhere*: every move is scored under the instance's own ``F`` from the
-  first position it changes (arrival costs from there on recomputed, the prefix kept).
+  first position it changes (arrival costs from there on recomputed, the prefix kept);
+  the new total cost of 2-opt, or-opt, Insert and Replace candidates is known in O(1)
+  first, so over-budget candidates cost nothing and, for ``F = 1``, the cost decides.
 - *Acceptance*: lexicographic, a higher (augmented) objective, or the same within a
-  relative 1e-10 and a lower total cost.  For TSP this keeps the orienteering meaning
-  (cut cost at equal score) without letting a reordering lose frontloaded reward; for
-  Swap and BackwardSwap it is exactly the paper's rule.  All moves are first-improvement
-  except Insert and Replace, which take the best candidate.
+  relative 1e-10 and a lower total cost.  For Swap and BackwardSwap this is exactly the
+  paper's rule; for TSP it keeps the orienteering meaning (cut cost at equal score)
+  without letting a reordering lose frontloaded reward.  Order moves are first
+  improvement, Insert and Replace take the best candidate.
+- *Cost-only TSP as a compound move* ("squeeze"): Vansteenwegen's TSP step shortens the
+  path at equal score; under a frontloading ``F`` the shortest order may lose reward, so
+  the cost-only 2-opt/or-opt is followed by Insert into the freed budget and the
+  frontloading order moves, and kept only if the whole beats the current solution.
+- *Replace, generalised* ("refill"): besides the 1-for-1 exchange, a run of up to
+  ``refill_length`` visited nodes, or the whole tail from a position on, is removed,
+  forbidden, and the path refilled by Insert; and "insert-and-repair" puts in a node
+  that does not fit and shortens only the part after it until it does.  The local
+  search runs these compound moves only when the cheap moves find nothing (variable
+  neighbourhood descent).
 - *Guided local search penalties*: the features are the visited nodes.  After each local
   search the visited node of largest utility ``detour / ((reward * F(arrival)) *
   (1 + p))`` (the least efficient node, as GLS penalizes the costliest feature) gets
   ``p += 1``; Insert and Replace then see the augmented objective ``objective -
-  penalty_weight * mean_reward * sum(p of visited nodes)``, which pushes the search off
-  the local optimum.  Order moves do not change the visited set, so penalties leave them
-  alone.  The best solution is judged by the true objective, after every move.
+  penalty_weight * mean_reward * sum(p of visited nodes)``.  Order moves do not change
+  the visited set, so penalties leave them alone.  The best solution is judged by the
+  true objective, after every move.
 - *Disturb*: removes a contiguous run of ``ceil(disturb_fraction * k)`` nodes starting at
-  a seeded random position.  "Disturbed before" is reset whenever the best improves.
-- *Restarts*: after Algorithm 1 returns, it is run again ``restarts`` more times from the
-  best solution, disturbed, with the penalties cleared (an extension of the paper's
-  single run; ``restarts=0`` is Algorithm 1 alone).
+  a seeded random position; they may not come back in the next local search (without
+  this the greedy Insert put the same nodes straight back).  "Disturbed before" is reset
+  whenever the best improves.
+- *Multi-start and restarts* (extensions of the paper's single run, scaled by the
+  instance's size in :meth:`GLSParams.resolve`): constructions with other exponents of
+  the added cost in Insert's ratio, one local search each, then Algorithm 1 from the
+  best, then ``restarts`` further runs of it from the best solution disturbed (every
+  other one by reversing a random run instead), penalties cleared.  A warm start runs
+  Algorithm 1 once, after one fresh construction.
 
 The moves are compiled with numba (:mod:`figop_opt.heuristics._kernels`); the outer loop
 is Python and checks the stopping criteria once per iteration, so ``time_limit`` is met
@@ -120,7 +137,9 @@ class GLSParams:
     starts
         Exponents of the added cost in Insert's ratio for the extra constructions of the
         multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 30
-        nodes, (0.5, 2) up to 100, none above, and none when warm-started.
+        nodes, (0.5, 2) up to 100, none above; when warm-started, one fresh
+        construction (1,) up to 100 nodes (measured on ten n = 50 replans: median
+        time 36.9 -> 19.7 ms, nine results equal, one 1.9 % lower).
     restarts
         Further runs of Algorithm 1 from the disturbed best solution.  Auto: 8 up to 30
         nodes, 2 up to 100, 0 above, and 0 when warm-started (the paper's single run).
@@ -193,7 +212,11 @@ class GLSParams:
             "or_opt_length": max(3, size) if small else 3,
             "refill_length": 2 if medium else 1,
             "repair_candidates": 5 if medium else 0,
-            "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
+            "starts": (
+                ((1.0,) if warm else (0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0))
+                if medium
+                else ()
+            ),
             "restarts": 0 if warm or not medium else (8 if small else 2),
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})

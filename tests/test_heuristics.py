@@ -65,7 +65,9 @@ def _check(instance: Instance, result, optimum: float | None) -> None:  # type: 
 
 
 @pytest.mark.parametrize(("n", "mode", "family", "seed"), CASES)
-def test_gls_feasible_and_never_above_the_optimum(n: int, mode: str, family: str, seed: int) -> None:
+def test_gls_feasible_and_never_above_the_optimum(
+    n: int, mode: str, family: str, seed: int
+) -> None:
     """FIG-GLS and greedy: feasible path, the evaluator's objective, at most the DP optimum;
     OP and EXP (every fifth case): the same, also on their own F against its optimum."""
     instance, optimum = _optimum(n, mode, family, seed)

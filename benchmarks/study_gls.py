@@ -1,0 +1,218 @@
+"""Solution-quality studies of FIG-GLS and its baselines (heuristics issue).
+
+Protocol, per mode (default params, seed 0, one run per instance unless stated):
+
+- ``quality``: ``figop random`` instances (``random_euclidean``, Logistic(1, 50, 10),
+  free end), n in 8, 10, ..., 20, budgets 150 and 250, seeds 0..S-1 (S = 36 gives 504).
+  FIG-GLS, OP-GLS and EXP-GLS each on the instance with *its own* F, against the DP's
+  proven optimum of that instance.  Gap = (optimum - objective) / optimum; "optimal"
+  means a gap under 1e-6.
+- ``classic``: every Tsiligirides and Chao file (F = 1, open path from point 1 to point
+  2): GLS's score next to CP-SAT's (proven optimum when its status is optimal).
+- ``oplib``: OPLib gen1..gen3 (closed tour, TSPLIB rounding): GLS's score (objective
+  plus the depot's score, as OPLib counts it) against the EA4OP score, with a 2 s limit.
+- ``routing``: ``figop random`` n = 20, 50, 100 (budget 150 and 250, seeds 0..S-1):
+  FIG-GLS and the OR-Tools routing formulation under the same time limit.
+
+Usage::
+
+    python benchmarks/study_gls.py quality --seeds 36
+    python benchmarks/study_gls.py classic --exact-limit 10,60,30
+    python benchmarks/study_gls.py oplib
+    python benchmarks/study_gls.py routing --seeds 10 --time-limit 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from _common import machine
+
+from figop_opt import Constant, Exponential, Logistic, evaluate
+from figop_opt.generate import random_euclidean
+from figop_opt.heuristics import gls
+from figop_opt.io import read_instance, read_oplib_solution
+from figop_opt.io.oplib import solution_path
+from figop_opt.models import cpsat, dp, routing
+
+OP_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "op"
+TINY = 1e-6
+
+
+def _gap(opt: float, obj: float) -> float:
+    return 0.0 if opt <= 0 else max(0.0, (opt - obj) / opt)
+
+
+def quality(seeds: int) -> None:
+    families = {
+        "FIG-GLS": Logistic(1.0, 50.0, 10.0),
+        "OP-GLS": Constant(),
+        "EXP-GLS": Exponential(0.7, 50.0),
+    }
+    rows: dict[str, list[tuple[float, float]]] = {k: [] for k in families}
+    per_n: dict[tuple[str, int], list[float]] = {}
+    count = 0
+    for n in range(8, 21, 2):
+        for budget in (150.0, 250.0):
+            for seed in range(seeds):
+                base = random_euclidean(n, seed=seed, budget=budget)
+                count += 1
+                for name, f in families.items():
+                    inst = base.replace(frontload=f)
+                    ref = dp.solve(inst, time_limit=600)
+                    assert ref.is_optimal and ref.objective is not None
+                    t0 = time.perf_counter()
+                    res = gls.solve(inst)
+                    wall = time.perf_counter() - t0
+                    assert evaluate(inst, res.path).feasible
+                    assert res.objective <= ref.objective * (1 + 1e-9) + 1e-9
+                    g = _gap(ref.objective, res.objective)
+                    rows[name].append((g, wall))
+                    per_n.setdefault((name, n), []).append(g)
+    print(f"machine: {machine()}")
+    print(f"{count} instances (n 8..20 step 2, budgets 150/250, seeds 0..{seeds - 1})\n")
+    print("| method | instances | optimal | mean gap | worst gap | median time | max time |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for name, vals in rows.items():
+        g = np.array([v[0] for v in vals])
+        t = np.array([v[1] for v in vals])
+        print(
+            f"| {name} | {len(g)} | {100 * np.mean(g < TINY):.1f} % | {100 * g.mean():.4f} % | "
+            f"{100 * g.max():.2f} % | {1e3 * np.median(t):.1f} ms | {1e3 * t.max():.0f} ms |"
+        )
+    print("\nOptimal share per n:")
+    print("| method | " + " | ".join(f"n={n}" for n in range(8, 21, 2)) + " |")
+    print("|---|" + "---:|" * 7)
+    for name in families:
+        cells = [
+            f"{100 * np.mean(np.array(per_n[(name, n)]) < TINY):.0f} %" for n in range(8, 21, 2)
+        ]
+        print(f"| {name} | " + " | ".join(cells) + " |")
+
+
+def classic(limits: list[float]) -> None:
+    sets = [
+        ("Tsiligirides_1", limits[0]),
+        ("Tsiligirides_2", limits[0]),
+        ("Tsiligirides_3", limits[0]),
+        ("ChaoSet_64", limits[1]),
+        ("ChaoSet_66", limits[2]),
+    ]
+    print(f"machine: {machine()}\n")
+    print("| set | budget | GLS score | GLS s | CP-SAT score | proven | equal |")
+    print("|---|---:|---:|---:|---:|:-:|:-:|")
+    summary: dict[str, list[int]] = {}
+    for name, limit in sets:
+        folder = OP_DATA / name
+        if not folder.is_dir():
+            print(f"| {name} | absent | | | | | |")
+            continue
+        for f in sorted(folder.glob("*.txt"), key=lambda p: read_instance(p).budget):
+            inst = read_instance(f)
+            t0 = time.perf_counter()
+            res = gls.solve(inst)
+            wall = time.perf_counter() - t0
+            ex = cpsat.solve(inst, time_limit=limit, initial=list(res.path))
+            proven = ex.is_optimal
+            equal = abs((ex.objective or 0.0) - res.objective) <= 1e-6 * max(1.0, res.objective)
+            s = summary.setdefault(name, [0, 0, 0])
+            s[0] += 1
+            s[1] += proven
+            s[2] += proven and equal
+            print(
+                f"| {name} | {inst.budget:g} | {res.objective:g} | {wall:.3f} | "
+                f"{ex.objective:g} | {'yes' if proven else 'no'} | {'yes' if equal else 'no'} |"
+            )
+    print("\n| set | budgets | proven by CP-SAT | GLS equal to the proven optimum |")
+    print("|---|---:|---:|---:|")
+    tot = [0, 0, 0]
+    for name, (b, p, e) in summary.items():
+        print(f"| {name} | {b} | {p} | {e} of {p} |")
+        tot = [tot[0] + b, tot[1] + p, tot[2] + e]
+    print(f"| all | {tot[0]} | {tot[1]} | {tot[2]} of {tot[1]} |")
+
+
+def oplib(limit: float) -> None:
+    print(f"machine: {machine()}\n")
+    print("| instance | EA4OP score | GLS score | gap | GLS s |")
+    print("|---|---:|---:|---:|---:|")
+    gaps, times = [], []
+    for gen in ("gen1", "gen2", "gen3"):
+        for f in sorted((OP_DATA / "OPLib" / gen).glob("*.oplib")):
+            inst = read_instance(f)
+            sol = read_oplib_solution(OP_DATA / "OPLib" / "ea4op" / gen / (f.stem + ".sol"))
+            ref_path = solution_path(sol, inst)
+            depot = float(inst.meta.get("depot_score", 0.0))
+            ref = evaluate(inst, ref_path).objective + depot
+            t0 = time.perf_counter()
+            res = gls.solve(inst, time_limit=limit)
+            wall = time.perf_counter() - t0
+            score = res.objective + depot
+            g = (ref - score) / ref
+            gaps.append(g)
+            times.append(wall)
+            print(f"| {f.stem} | {ref:g} | {score:g} | {100 * g:.2f} % | {wall:.2f} |")
+    print(
+        f"\n{len(gaps)} instances: mean gap {100 * statistics.mean(gaps):.3f} %, "
+        f"worst {100 * max(gaps):.2f} %, best {100 * min(gaps):.2f} %, "
+        f"median time {statistics.median(times):.2f} s, max {max(times):.2f} s"
+    )
+
+
+def versus_routing(seeds: int, limit: float) -> None:
+    print(f"machine: {machine()}\n")
+    print("| n | instances | GLS >= routing | GLS better | mean GLS - routing | GLS median s |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    for n in (20, 50, 100):
+        ge = better = 0
+        diffs, times = [], []
+        total = 0
+        for budget in (150.0, 250.0):
+            for seed in range(seeds):
+                inst = random_euclidean(n, seed=seed, budget=budget)
+                t0 = time.perf_counter()
+                res = gls.solve(inst, time_limit=limit)
+                times.append(time.perf_counter() - t0)
+                ref = routing.solve(inst, time_limit=limit)
+                other = ref.objective if ref.objective is not None else 0.0
+                total += 1
+                ge += res.objective >= other - 1e-9 * max(1.0, other)
+                better += res.objective > other + 1e-9 * max(1.0, other)
+                diffs.append(res.objective - other)
+        print(
+            f"| {n} | {total} | {ge} ({100 * ge / total:.0f} %) | {better} | "
+            f"{statistics.mean(diffs):+.3f} | {statistics.median(times):.3f} |"
+        )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="mode", required=True)
+    q = sub.add_parser("quality")
+    q.add_argument("--seeds", type=int, default=36)
+    c = sub.add_parser("classic")
+    c.add_argument("--exact-limit", default="10,60,30", help="Tsiligirides, Chao 64, Chao 66")
+    o = sub.add_parser("oplib")
+    o.add_argument("--time-limit", type=float, default=2.0)
+    r = sub.add_parser("routing")
+    r.add_argument("--seeds", type=int, default=10)
+    r.add_argument("--time-limit", type=float, default=2.0)
+    args = parser.parse_args()
+    if args.mode == "quality":
+        quality(args.seeds)
+    elif args.mode == "classic":
+        classic([float(x) for x in args.exact_limit.split(",")])
+    elif args.mode == "oplib":
+        oplib(args.time_limit)
+    else:
+        versus_routing(args.seeds, args.time_limit)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
