@@ -25,6 +25,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 import time
@@ -48,16 +49,18 @@ def _gap(opt: float, obj: float) -> float:
     return 0.0 if opt <= 0 else max(0.0, (opt - obj) / opt)
 
 
-def quality(seeds: int) -> None:
+def quality(seeds: int, sizes: list[int], methods: list[str]) -> None:
     families = {
         "FIG-GLS": Logistic(1.0, 50.0, 10.0),
         "OP-GLS": Constant(),
         "EXP-GLS": Exponential(0.7, 50.0),
     }
+    families = {k: v for k, v in families.items() if k in methods}
     rows: dict[str, list[tuple[float, float]]] = {k: [] for k in families}
     per_n: dict[tuple[str, int], list[float]] = {}
+    worst: list[tuple[float, str, int, float, int]] = []
     count = 0
-    for n in range(8, 21, 2):
+    for n in sizes:
         for budget in (150.0, 250.0):
             for seed in range(seeds):
                 base = random_euclidean(n, seed=seed, budget=budget)
@@ -73,9 +76,11 @@ def quality(seeds: int) -> None:
                     assert res.objective <= ref.objective * (1 + 1e-9) + 1e-9
                     g = _gap(ref.objective, res.objective)
                     rows[name].append((g, wall))
+                    if g >= TINY:
+                        worst.append((g, name, n, budget, seed))
                     per_n.setdefault((name, n), []).append(g)
     print(f"machine: {machine()}")
-    print(f"{count} instances (n 8..20 step 2, budgets 150/250, seeds 0..{seeds - 1})\n")
+    print(f"{count} instances (n {sizes}, budgets 150/250, seeds 0..{seeds - 1})\n")
     print("| method | instances | optimal | mean gap | worst gap | median time | max time |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     for name, vals in rows.items():
@@ -86,16 +91,17 @@ def quality(seeds: int) -> None:
             f"{100 * g.max():.2f} % | {1e3 * np.median(t):.1f} ms | {1e3 * t.max():.0f} ms |"
         )
     print("\nOptimal share per n:")
-    print("| method | " + " | ".join(f"n={n}" for n in range(8, 21, 2)) + " |")
-    print("|---|" + "---:|" * 7)
+    print("| method | " + " | ".join(f"n={n}" for n in sizes) + " |")
+    print("|---|" + "---:|" * len(sizes))
     for name in families:
-        cells = [
-            f"{100 * np.mean(np.array(per_n[(name, n)]) < TINY):.0f} %" for n in range(8, 21, 2)
-        ]
+        cells = [f"{100 * np.mean(np.array(per_n[(name, n)]) < TINY):.0f} %" for n in sizes]
         print(f"| {name} | " + " | ".join(cells) + " |")
+    print("\nLargest gaps (method, n, budget, seed):")
+    for g, name, n, budget, seed in sorted(worst, reverse=True)[:8]:
+        print(f"- {name} n={n} budget={budget:g} seed={seed}: {100 * g:.2f} %")
 
 
-def classic(limits: list[float]) -> None:
+def classic(limits: list[float], params: dict[str, object], cache: Path | None) -> None:
     sets = [
         ("Tsiligirides_1", limits[0]),
         ("Tsiligirides_2", limits[0]),
@@ -103,7 +109,10 @@ def classic(limits: list[float]) -> None:
         ("ChaoSet_64", limits[1]),
         ("ChaoSet_66", limits[2]),
     ]
-    print(f"machine: {machine()}\n")
+    known: dict[str, list[float]] = {}
+    if cache is not None and cache.exists():
+        known = json.loads(cache.read_text())
+    print(f"machine: {machine()}; GLS params {params or 'default'}\n")
     print("| set | budget | GLS score | GLS s | CP-SAT score | proven | equal |")
     print("|---|---:|---:|---:|---:|:-:|:-:|")
     summary: dict[str, list[int]] = {}
@@ -115,19 +124,24 @@ def classic(limits: list[float]) -> None:
         for f in sorted(folder.glob("*.txt"), key=lambda p: read_instance(p).budget):
             inst = read_instance(f)
             t0 = time.perf_counter()
-            res = gls.solve(inst)
+            res = gls.solve(inst, params=params or None)
             wall = time.perf_counter() - t0
-            ex = cpsat.solve(inst, time_limit=limit, initial=list(res.path))
-            proven = ex.is_optimal
-            equal = abs((ex.objective or 0.0) - res.objective) <= 1e-6 * max(1.0, res.objective)
+            key = f"{name}/{f.name}"
+            if key not in known:
+                ex = cpsat.solve(inst, time_limit=limit, initial=list(res.path))
+                known[key] = [float(ex.objective or 0.0), float(ex.is_optimal)]
+            ex_obj, proven = known[key][0], bool(known[key][1])
+            equal = abs(ex_obj - res.objective) <= 1e-6 * max(1.0, res.objective)
             s = summary.setdefault(name, [0, 0, 0])
             s[0] += 1
             s[1] += proven
             s[2] += proven and equal
             print(
                 f"| {name} | {inst.budget:g} | {res.objective:g} | {wall:.3f} | "
-                f"{ex.objective:g} | {'yes' if proven else 'no'} | {'yes' if equal else 'no'} |"
+                f"{ex_obj:g} | {'yes' if proven else 'no'} | {'yes' if equal else 'no'} |"
             )
+    if cache is not None:
+        cache.write_text(json.dumps(known, indent=1))
     print("\n| set | budgets | proven by CP-SAT | GLS equal to the proven optimum |")
     print("|---|---:|---:|---:|")
     tot = [0, 0, 0]
@@ -195,8 +209,12 @@ def main() -> int:
     sub = parser.add_subparsers(dest="mode", required=True)
     q = sub.add_parser("quality")
     q.add_argument("--seeds", type=int, default=36)
+    q.add_argument("--sizes", default="8,10,12,14,16,18,20")
+    q.add_argument("--methods", default="FIG-GLS,OP-GLS,EXP-GLS")
     c = sub.add_parser("classic")
     c.add_argument("--exact-limit", default="10,60,30", help="Tsiligirides, Chao 64, Chao 66")
+    c.add_argument("--params", default="{}", help="GLS params as JSON")
+    c.add_argument("--exact-cache", type=Path, default=None, help="JSON of CP-SAT results")
     o = sub.add_parser("oplib")
     o.add_argument("--time-limit", type=float, default=2.0)
     r = sub.add_parser("routing")
@@ -204,9 +222,13 @@ def main() -> int:
     r.add_argument("--time-limit", type=float, default=2.0)
     args = parser.parse_args()
     if args.mode == "quality":
-        quality(args.seeds)
+        quality(args.seeds, [int(x) for x in args.sizes.split(",")], args.methods.split(","))
     elif args.mode == "classic":
-        classic([float(x) for x in args.exact_limit.split(",")])
+        classic(
+            [float(x) for x in args.exact_limit.split(",")],
+            json.loads(args.params),
+            args.exact_cache,
+        )
     elif args.mode == "oplib":
         oplib(args.time_limit)
     else:

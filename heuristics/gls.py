@@ -272,6 +272,7 @@ class _State:
         self.used[self.seq[: self.k]] = True
         self.best = np.zeros(n + 1, dtype=np.int64)
         self.tabu = np.zeros(0, dtype=np.int64)
+        self.clock: MaxRuntime | None = None
         self.info = np.zeros(3, dtype=np.float64)
         self.remember()
 
@@ -310,6 +311,14 @@ class _State:
         )  # fmt: skip
 
     def local_search(self, params: GLSParams) -> int:
+        started = time.perf_counter()
+        passes = self._local_search(params)
+        if self.clock is not None:
+            # Stop before a search that would probably overrun the time limit.
+            self.clock.reserve = time.perf_counter() - started
+        return passes
+
+    def _local_search(self, params: GLSParams) -> int:
         p = self.p
         # The nodes Disturb just removed may not come back in this local search.
         saved = self.pen[self.tabu].copy()
@@ -422,6 +431,7 @@ def run(
             )  # fmt: skip
         seq = reach
     state = _State(problem, seq)
+    state.clock = next((c for c in stop.criteria if isinstance(c, MaxRuntime)), None)
     start_objective = state.info[0]
     state.insert()
     state.remember()
@@ -495,6 +505,11 @@ def run(
             stats["penalties"] += 1
         if status is not Termination.CONVERGED:
             break
+    if status is Termination.CONVERGED:
+        # The best was found under penalties; one plain local search from it.
+        state.pen[:] = 0.0
+        state.load(state.best_seq)
+        stats["ls_passes"] += state.local_search(prm)
 
     path = to_path(problem, state.best_seq)
     logger.debug("%s: %s", solver, stats)

@@ -53,7 +53,9 @@ class MaxIterations:
 
 
 class MaxRuntime:
-    """Stop once ``seconds`` of wall time have passed since ``start`` (perf_counter).
+    """Stop once ``seconds`` of wall time have passed since ``start`` (perf_counter),
+    or would have passed after ``reserve`` more seconds (the caller sets it to the
+    expected length of its next step, so that the limit is kept rather than overrun).
 
     Raises
     ------
@@ -67,9 +69,10 @@ class MaxRuntime:
         if not (seconds >= 0 and math.isfinite(seconds)):
             raise ValueError(f"time_limit must be >= 0 seconds and finite, got {seconds!r}")
         self.deadline = (time.perf_counter() if start is None else start) + float(seconds)
+        self.reserve = 0.0
 
     def __call__(self, best: float) -> bool:
-        return time.perf_counter() >= self.deadline
+        return time.perf_counter() + self.reserve >= self.deadline
 
 
 class AnyOf:
