@@ -314,8 +314,9 @@ class _State:
         started = time.perf_counter()
         passes = self._local_search(params)
         if self.clock is not None:
-            # Stop before a search that would probably overrun the time limit.
-            self.clock.reserve = time.perf_counter() - started
+            # Stop before a search that would probably overrun the time limit: reserve
+            # the longest local search so far.
+            self.clock.reserve = max(self.clock.reserve, time.perf_counter() - started)
         return passes
 
     def _local_search(self, params: GLSParams) -> int:
