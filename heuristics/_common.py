@@ -214,8 +214,9 @@ def initial_sequence(
 
     A path of node indices keeps its nodes in order (root and tail stripped, repeats
     dropped); a :class:`WarmStart` maps keys onto the instance, drops vanished ones and
-    puts the new nodes at the front, nearest to the root first.  Nodes are then cut from
-    the end until the path is within budget.
+    puts the new nodes at the front, nearest to the root first (all of them, or the
+    nearest few when that keeps a better objective within budget).  Nodes are then cut
+    from the end until the path is within budget.
 
     Raises
     ------
@@ -241,10 +242,25 @@ def initial_sequence(
         new = [v for v in _dedupe(new) if not problem.used[v] and problem.R[v] > 0]
         new.sort(key=lambda v: (problem.C[problem.root, v], v))
         newset = set(new)
-        seq = new + [v for v in old if not problem.used[v] and v not in newset]
-    else:
-        seq = _sequence_from_indices(instance, problem, list(initial))
-    seq = _dedupe(seq)
+        rest = _dedupe([v for v in old if not problem.used[v] and v not in newset])
+        # New nodes go to the front; when all of them would push most of the previous
+        # plan over the budget, fewer of them (the nearest) go first, whichever keeps
+        # the best objective: Insert then places the others where they fit.
+        best: list[int] = []
+        best_obj = -np.inf
+        for j in range(len(new), -1, -1):
+            cand = _cut(instance, problem, new[:j] + rest)
+            obj = evaluate(instance, to_path(problem, cand)).objective
+            if obj > best_obj:
+                best, best_obj = cand, obj
+        return best
+    seq = _sequence_from_indices(instance, problem, list(initial))
+    return _cut(instance, problem, _dedupe(seq))
+
+
+def _cut(instance: Instance, problem: Problem, seq: list[int]) -> list[int]:
+    """``seq`` with nodes cut from its end until the path is within budget."""
+    seq = list(seq)
     while seq and not evaluate(instance, to_path(problem, seq)).feasible:
         seq.pop()
     return seq

@@ -55,7 +55,8 @@ Choices where the papers leave a detail open (each measured; see benchmarks/READ
   the added cost in Insert's ratio, one local search each, then Algorithm 1 from the
   best, then ``restarts`` further runs of it from the best solution disturbed (every
   other one by reversing a random run instead), penalties cleared.  A warm start runs
-  Algorithm 1 once, after one fresh construction.
+  Algorithm 1 once, as the paper does (measured on ten n = 50 replans: never worse than
+  a cold solve, once 0.34 % better).
 
 The moves are compiled with numba (:mod:`figop_opt.heuristics._kernels`); the outer loop
 is Python and checks the stopping criteria once per iteration, so ``time_limit`` is met
@@ -115,6 +116,8 @@ class GLSParams:
     ----------
     max_alg
         MaxAlg: iterations of the outer loop of Algorithm 1 (one local search each).
+        Auto: 20, or 8 when warm-started (measured on ten n = 50 replans: the same
+        objectives as 20, median 23.7 -> 16.4 ms).
     max_ls
         MaxLs: passes of the local-search loop per iteration while the solution changes.
     disturb_fraction
@@ -137,9 +140,7 @@ class GLSParams:
     starts
         Exponents of the added cost in Insert's ratio for the extra constructions of the
         multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 30
-        nodes, (0.5, 2) up to 100, none above; when warm-started, one fresh
-        construction (1,) up to 100 nodes (measured on ten n = 50 replans: median
-        time 36.9 -> 19.7 ms, nine results equal, one 1.9 % lower).
+        nodes, (0.5, 2) up to 100, none above, and none when warm-started.
     restarts
         Further runs of Algorithm 1 from the disturbed best solution.  Auto: 8 up to 30
         nodes, 2 up to 100, 0 above, and 0 when warm-started (the paper's single run).
@@ -148,7 +149,7 @@ class GLSParams:
         tiny improvements).
     """
 
-    max_alg: int = 20
+    max_alg: int | None = None
     max_ls: int = 10
     disturb_fraction: float = 0.3
     penalty_weight: float = 0.1
@@ -162,8 +163,8 @@ class GLSParams:
     move_cap: int = 10_000
 
     def __post_init__(self) -> None:
-        optional = ("or_opt_length", "refill_length", "repair_candidates", "restarts")
-        for name in ("max_alg", "max_ls", "move_cap", *optional):
+        optional = ("max_alg", "or_opt_length", "refill_length", "repair_candidates", "restarts")
+        for name in ("max_ls", "move_cap", *optional):
             value = getattr(self, name)
             if value is None and name in optional:
                 continue
@@ -209,14 +210,11 @@ class GLSParams:
         (and a warm start when ``warm``)."""
         small, medium = size <= SMALL, size <= MEDIUM
         auto: dict[str, Any] = {
+            "max_alg": 8 if warm else 20,
             "or_opt_length": max(3, size) if small else 3,
             "refill_length": 2 if medium else 1,
             "repair_candidates": 5 if medium else 0,
-            "starts": (
-                ((1.0,) if warm else (0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0))
-                if medium
-                else ()
-            ),
+            "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
             "restarts": 0 if warm or not medium else (8 if small else 2),
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
@@ -455,6 +453,7 @@ def run(
     status = Termination.CONVERGED
     # Multi-start: constructions with other insertion criteria, one local search each.
     assert prm.starts is not None and prm.restarts is not None  # resolved above
+    assert prm.max_alg is not None
     for alpha in prm.starts:
         if stop(float(state.info[0])):
             status = stop.reason() or Termination.CONVERGED
