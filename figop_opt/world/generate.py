@@ -1,0 +1,203 @@
+"""Seeded generators of true worlds: ``maze`` and ``cave`` (``subway`` and ``mine`` are
+the next part of the world-model issue).
+
+Each returns a :class:`~figop_opt.world.grid.GridMap` whose free space is one connected
+region (anything not joined to the largest region is filled in), with the start in it;
+same arguments, same map (:meth:`GridMap.digest`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+
+from figop_opt._random import as_generator
+from figop_opt.world.grid import EIGHT, GridMap
+
+__all__ = ["GENERATOR_VERSION", "cave", "maze"]
+
+#: Bumped whenever a generator's output for the same arguments changes.
+GENERATOR_VERSION = 1
+
+
+def _positive(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be > 0 and finite, got {value!r}")
+    return v
+
+
+def _keep_largest(free: np.ndarray) -> np.ndarray:
+    labels, count = ndimage.label(free, structure=EIGHT)
+    if count == 0:
+        return free
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    out: np.ndarray = labels == int(np.argmax(sizes))
+    return out
+
+
+def maze(
+    seed: int | np.random.Generator = 0,
+    *,
+    size: tuple[float, float] = (100.0, 100.0),
+    corridor: float = 3.0,
+    wall: float = 1.0,
+    loops: float = 0.08,
+    resolution: float = 0.2,
+    risk: float = 0.0,
+) -> GridMap:
+    """A large irregular maze: a random spanning tree of passages (long branches, by a
+    depth-first carve), with a share ``loops`` of extra openings that close loops.
+
+    Parameters
+    ----------
+    seed
+        Seed or generator.
+    size
+        Width and height in metres (default 100 x 100 m, the paper's maze).
+    corridor
+        Corridor width in metres (every passage is at least this wide).
+    wall
+        Wall thickness in metres.
+    loops
+        Share of the remaining walls between adjacent passages that are opened.
+    resolution
+        Metres per cell.
+    risk
+        Largest traversal risk; each passage segment gets a uniform risk in [0, risk].
+
+    Raises
+    ------
+    ValueError
+        Naming a bad parameter.
+    """
+    rng = as_generator(seed)
+    width, height = (_positive("size", v) for v in size)
+    cw, ww, res = (
+        _positive("corridor", corridor),
+        _positive("wall", wall),
+        _positive("resolution", resolution),
+    )
+    if not 0 <= loops <= 1:
+        raise ValueError(f"loops must be in [0, 1], got {loops!r}")
+    if not 0 <= risk <= 1:
+        raise ValueError(f"risk must be in [0, 1], got {risk!r}")
+    c = max(1, math.ceil(cw / res))  # corridor cells
+    w = max(1, math.ceil(ww / res))  # wall cells
+    pitch = c + w
+    nx, ny = int((width / res - w) // pitch), int((height / res - w) // pitch)
+    if nx < 2 or ny < 2:
+        raise ValueError(f"size {size!r} is too small for corridor {cw} m and wall {ww} m")
+    rows, cols = ny * pitch + w, nx * pitch + w
+    free = np.zeros((rows, cols), dtype=bool)
+    riskmap = np.zeros((rows, cols))
+
+    def open_cell(i: int, j: int) -> None:
+        r, q = w + i * pitch, w + j * pitch
+        free[r : r + c, q : q + c] = True
+        riskmap[r : r + c, q : q + c] = rng.uniform(0, risk) if risk else 0.0
+
+    def open_between(i: int, j: int, i2: int, j2: int) -> None:
+        r, q = w + min(i, i2) * pitch, w + min(j, j2) * pitch
+        if i != i2:
+            free[r + c : r + pitch, q : q + c] = True
+        else:
+            free[r : r + c, q + c : q + pitch] = True
+
+    seen = np.zeros((ny, nx), dtype=bool)
+    stack = [(int(rng.integers(ny)), int(rng.integers(nx)))]
+    seen[stack[0]] = True
+    open_cell(*stack[0])
+    closed: list[tuple[int, int, int, int]] = []
+    while stack:
+        i, j = stack[-1]
+        nbrs = [
+            (i + di, j + dj)
+            for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+            if 0 <= i + di < ny and 0 <= j + dj < nx and not seen[i + di, j + dj]
+        ]
+        if not nbrs:
+            stack.pop()
+            continue
+        i2, j2 = nbrs[int(rng.integers(len(nbrs)))]
+        seen[i2, j2] = True
+        open_cell(i2, j2)
+        open_between(i, j, i2, j2)
+        stack.append((i2, j2))
+    for i in range(ny):
+        for j in range(nx):
+            for i2, j2 in ((i + 1, j), (i, j + 1)):
+                if i2 < ny and j2 < nx:
+                    closed.append((i, j, i2, j2))
+    for i, j, i2, j2 in closed:
+        if rng.random() < loops:
+            open_between(i, j, i2, j2)
+    free = _keep_largest(free)
+    return GridMap(
+        ~free,
+        res,
+        risk=np.where(free, riskmap, 0.0),
+        name="maze",
+        meta={
+            "generator": "maze",
+            "version": GENERATOR_VERSION,
+            "size": [width, height],
+            "corridor": cw,
+            "wall": ww,
+            "loops": loops,
+        },
+    )
+
+
+def cave(
+    seed: int | np.random.Generator = 0,
+    *,
+    size: tuple[float, float] = (80.0, 80.0),
+    fill: float = 0.45,
+    steps: int = 5,
+    cell: float = 1.0,
+    resolution: float = 0.2,
+) -> GridMap:
+    """Cellular-automaton caverns: rock drawn with probability ``fill`` on a lattice of
+    ``cell`` metres, smoothed ``steps`` times (a cell becomes rock with at least five
+    rock neighbours of nine), the largest cavern kept, then upscaled to ``resolution``.
+
+    Raises
+    ------
+    ValueError
+        Naming a bad parameter.
+    """
+    rng = as_generator(seed)
+    width, height = (_positive("size", v) for v in size)
+    res, cm = _positive("resolution", resolution), _positive("cell", cell)
+    if not 0 < fill < 1:
+        raise ValueError(f"fill must be in (0, 1), got {fill!r}")
+    if steps < 0:
+        raise ValueError(f"steps must be >= 0, got {steps!r}")
+    nx, ny = max(3, round(width / cm)), max(3, round(height / cm))
+    rock = rng.random((ny, nx)) < fill
+    for _ in range(int(steps)):
+        count = ndimage.convolve(
+            rock.astype(int), np.ones((3, 3), dtype=int), mode="constant", cval=1
+        )
+        rock = count >= 5
+    rock[0, :] = rock[-1, :] = rock[:, 0] = rock[:, -1] = True
+    free = _keep_largest(~rock)
+    if not free.any():
+        raise ValueError(f"fill {fill!r} left no cavern; lower it")
+    k = max(1, round(cm / res))
+    fine = np.kron(free, np.ones((k, k), dtype=bool))
+    return GridMap(
+        ~fine,
+        res,
+        name="cave",
+        meta={
+            "generator": "cave",
+            "version": GENERATOR_VERSION,
+            "size": [width, height],
+            "fill": fill,
+        },
+    )

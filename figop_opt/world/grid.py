@@ -1,0 +1,185 @@
+"""The grid map of the true world: occupancy, resolution, origin, traversal risk, start.
+
+Cell ``[row, col]`` covers ``x in origin_x + [col, col + 1) * resolution`` and
+``y in origin_y + [row, row + 1) * resolution`` (metres): row 0 is the lowest ``y``, so
+an image's top row is the array's last row (the loaders flip images).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+__all__ = ["GridMap"]
+
+#: 8-connectivity, the robot's motion model on the grid.
+EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def _finite_positive(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be > 0 and finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """An occupancy grid of the true world (immutable; arrays read-only).
+
+    Attributes
+    ----------
+    occupied
+        Boolean array ``(rows, cols)``: True where the cell is an obstacle.
+    resolution
+        Metres per cell, ``> 0``.
+    origin
+        World coordinates (m) of the lower-left corner of cell ``[0, 0]``.
+    risk
+        Traversal risk per cell in ``[0, 1]`` (slopes, roughness); zeros when omitted.
+    start
+        The robot's start position ``(x, y)`` in metres, in a free cell; None to pick the
+        free cell farthest from any obstacle in the largest free region.
+    name
+        What the map is (file name or generator).
+    meta
+        Provenance: generator, seed, parameters, source file.
+    """
+
+    occupied: NDArray[np.bool_]
+    resolution: float
+    origin: tuple[float, float] = (0.0, 0.0)
+    risk: NDArray[np.float64] | None = None
+    start: tuple[float, float] | None = None
+    name: str = ""
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        occ = np.asarray(self.occupied)
+        if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
+            raise ValueError(f"occupied must be a non-empty 2-D array, got shape {occ.shape}")
+        if occ.dtype != bool:
+            if not np.isin(occ, (0, 1)).all():
+                raise ValueError("occupied must be boolean (or 0/1)")
+            occ = occ.astype(bool)
+        occ = occ.copy()
+        occ.setflags(write=False)
+        object.__setattr__(self, "occupied", occ)
+        res = _finite_positive("resolution", self.resolution)
+        object.__setattr__(self, "resolution", res)
+        try:
+            ox, oy = (float(v) for v in self.origin)
+        except (TypeError, ValueError):
+            raise ValueError(f"origin must be two numbers (x, y), got {self.origin!r}") from None
+        if not (math.isfinite(ox) and math.isfinite(oy)):
+            raise ValueError(f"origin must be finite, got {self.origin!r}")
+        object.__setattr__(self, "origin", (ox, oy))
+        risk = np.zeros(occ.shape) if self.risk is None else np.array(self.risk, dtype=float)
+        if risk.shape != occ.shape:
+            raise ValueError(f"risk must have the map's shape {occ.shape}, got {risk.shape}")
+        if not (np.isfinite(risk).all() and (risk >= 0).all() and (risk <= 1).all()):
+            raise ValueError("risk must be in [0, 1] everywhere")
+        risk.setflags(write=False)
+        object.__setattr__(self, "risk", risk)
+        if not (~occ).any():
+            raise ValueError("the map has no free cell")
+        start = self._default_start() if self.start is None else self.start
+        try:
+            sx, sy = (float(v) for v in start)
+        except (TypeError, ValueError):
+            raise ValueError(f"start must be two numbers (x, y), got {start!r}") from None
+        cell = self.cell_of(sx, sy)
+        if cell is None:
+            raise ValueError(f"start {start!r} is outside the map")
+        if occ[cell]:
+            raise ValueError(f"start {start!r} is inside a wall (cell {cell})")
+        object.__setattr__(self, "start", (sx, sy))
+        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)``."""
+        return (int(self.occupied.shape[0]), int(self.occupied.shape[1]))
+
+    @property
+    def free(self) -> NDArray[np.bool_]:
+        """True where the cell is free."""
+        return ~self.occupied
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        """Width and height in metres."""
+        return (self.shape[1] * self.resolution, self.shape[0] * self.resolution)
+
+    def cell_of(self, x: float, y: float) -> tuple[int, int] | None:
+        """The ``(row, col)`` holding world point ``(x, y)``, or None outside the map."""
+        col = math.floor((x - self.origin[0]) / self.resolution)
+        row = math.floor((y - self.origin[1]) / self.resolution)
+        if 0 <= row < self.shape[0] and 0 <= col < self.shape[1]:
+            return (row, col)
+        return None
+
+    def centre_of(self, row: int, col: int) -> tuple[float, float]:
+        """World coordinates of a cell's centre."""
+        return (
+            self.origin[0] + (col + 0.5) * self.resolution,
+            self.origin[1] + (row + 0.5) * self.resolution,
+        )
+
+    def regions(self) -> tuple[NDArray[np.int32], int]:
+        """8-connected free regions: label array (0 = occupied) and their count."""
+        labels, count = ndimage.label(self.free, structure=EIGHT)
+        return labels.astype(np.int32), int(count)
+
+    def reachable(self) -> NDArray[np.bool_]:
+        """The free cells 8-connected to the start cell."""
+        labels, _ = self.regions()
+        cell = self.cell_of(*self.start)  # type: ignore[misc]
+        assert cell is not None
+        out: NDArray[np.bool_] = labels == labels[cell]
+        return out
+
+    def reachable_area(self) -> float:
+        """Area (m^2) of the free space reachable from the start."""
+        return float(self.reachable().sum()) * self.resolution**2
+
+    def corridor_width(self) -> float:
+        """The narrowest clear width (m) of the reachable free space's medial passages:
+        twice the smallest distance-to-wall found on its local maxima (an estimate of
+        the tightest corridor, as a distance transform sees it)."""
+        dist = ndimage.distance_transform_edt(self.free) * self.resolution
+        reach = self.reachable()
+        peaks = (dist == ndimage.maximum_filter(dist, size=3)) & reach
+        return float(2.0 * dist[peaks].min()) if peaks.any() else 0.0
+
+    def digest(self) -> str:
+        """SHA-256 of the occupancy, risk, resolution, origin and start: equal maps, equal
+        digests (the generators' same-seed check)."""
+        h = hashlib.sha256()
+        h.update(np.packbits(self.occupied).tobytes())
+        h.update(np.asarray(self.risk, dtype="<f8").tobytes())
+        h.update(repr((self.shape, self.resolution, self.origin, self.start)).encode())
+        return h.hexdigest()
+
+    def replace(self, **changes: Any) -> GridMap:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def _default_start(self) -> tuple[float, float]:
+        labels, _ = ndimage.label(~np.asarray(self.occupied), structure=EIGHT)
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        biggest = labels == int(np.argmax(sizes))
+        dist = ndimage.distance_transform_edt(biggest)
+        row, col = np.unravel_index(int(np.argmax(dist)), dist.shape)
+        return self.centre_of(int(row), int(col))

@@ -1,0 +1,366 @@
+"""Readers of real 2D maps into :class:`~figop_opt.world.grid.GridMap`.
+
+- ROS map_server: a YAML file (``image``, ``resolution``, ``origin``, ``negate``,
+  ``occupied_thresh``, ``free_thresh``) and its PGM; a cell is occupied when its
+  occupancy probability ``p`` (``(255 - v) / 255``, or ``v / 255`` with ``negate``) is
+  above ``occupied_thresh``, free when below ``free_thresh``, and unknown otherwise;
+  unknown cells are obstacles of the true world.
+- PNG (or any bitmap imageio reads) with a given resolution: dark pixels (luminance under
+  ``threshold``) are obstacles.
+- Moving AI ``.map`` grids (``type``/``height``/``width``/``map`` header, or the
+  ``MapHeight=``/``MapWidth=``/``MapData`` variant): ``.``, ``G`` and ``S`` are free.
+- The 24 x 24 mine topologies (0/1 text grids, 1 = tunnel), upscaled to tunnels of a
+  given width.
+
+Every malformed file raises :class:`~figop_opt.io.errors.FormatError` naming the file.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt.io.errors import FormatError
+from figop_opt.world.grid import GridMap
+
+__all__ = ["load_map", "load_mine24", "load_movingai", "load_pgm", "load_png", "load_ros_map"]
+
+PathLike = str | os.PathLike[str]
+
+
+def _read_bytes(path: PathLike) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{os.fspath(path)}: no such file") from None
+    except IsADirectoryError:
+        raise FormatError("is a directory, not a map file", source=os.fspath(path)) from None
+
+
+def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
+    """Pixel values of a P2 or P5 PGM scaled to [0, 255], top row first."""
+    tokens: list[bytes] = []
+    pos = 0
+    # Header: magic, width, height, maxval, with # comments; then one whitespace byte.
+    while len(tokens) < 4:
+        while pos < len(data) and data[pos : pos + 1].isspace():
+            pos += 1
+        if pos >= len(data):
+            raise FormatError("truncated PGM header", source=source)
+        if data[pos : pos + 1] == b"#":
+            end = data.find(b"\n", pos)
+            pos = len(data) if end < 0 else end + 1
+            continue
+        start = pos
+        while pos < len(data) and not data[pos : pos + 1].isspace():
+            pos += 1
+        tokens.append(data[start:pos])
+    magic = tokens[0]
+    if magic not in (b"P2", b"P5"):
+        raise FormatError(f"not a PGM file (magic {magic[:8]!r}, expected P2 or P5)", source=source)
+    try:
+        width, height, maxval = (int(t) for t in tokens[1:])
+    except ValueError:
+        raise FormatError(f"bad PGM header {tokens[1:]!r}", source=source) from None
+    if width < 1 or height < 1 or not 0 < maxval < 65536:
+        raise FormatError(f"bad PGM size {width}x{height} or maxval {maxval}", source=source)
+    if magic == b"P5":
+        body = data[pos + 1 :]
+        dtype = np.dtype(">u2") if maxval > 255 else np.dtype("u1")
+        need = width * height * dtype.itemsize
+        if len(body) < need:
+            raise FormatError(
+                f"truncated PGM data: {len(body)} bytes for {width}x{height}", source=source
+            )
+        pixels = np.frombuffer(body[:need], dtype=dtype).astype(float)
+    else:
+        try:
+            pixels = np.array(data[pos:].split(), dtype=float)
+        except ValueError:
+            raise FormatError("non-numeric P2 pixel data", source=source) from None
+        if pixels.size < width * height:
+            raise FormatError(f"truncated PGM data for {width}x{height}", source=source)
+        pixels = pixels[: width * height]
+    return pixels.reshape(height, width) * (255.0 / maxval)
+
+
+def _simple_yaml(text: str, source: str) -> dict[str, Any]:
+    """The ``key: value`` lines of a map_server YAML (scalars and one flat list)."""
+    out: dict[str, Any] = {}
+    for lineno, raw in enumerate(text.splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        key, sep, value = line.partition(":")
+        if not sep:
+            raise FormatError(
+                f"expected 'key: value', got {raw.strip()!r}", source=source, line=lineno
+            )
+        value = value.strip().strip("'\"")
+        if value.startswith("["):
+            if not value.endswith("]"):
+                raise FormatError(f"unclosed list for {key.strip()}", source=source, line=lineno)
+            try:
+                out[key.strip()] = [float(v) for v in value[1:-1].split(",") if v.strip()]
+            except ValueError:
+                raise FormatError(
+                    f"{key.strip()} must be numbers", source=source, line=lineno
+                ) from None
+        else:
+            out[key.strip()] = value
+    return out
+
+
+def _num(cfg: dict[str, Any], key: str, source: str, default: float | None = None) -> float:
+    if key not in cfg:
+        if default is None:
+            raise FormatError(f"missing {key}", source=source)
+        return default
+    try:
+        return float(cfg[key])
+    except (TypeError, ValueError):
+        raise FormatError(f"{key} must be a number, got {cfg[key]!r}", source=source) from None
+
+
+def load_pgm(
+    path: PathLike,
+    resolution: float,
+    *,
+    origin: tuple[float, float] = (0.0, 0.0),
+    negate: bool = False,
+    occupied_thresh: float = 0.65,
+    free_thresh: float = 0.196,
+    name: str | None = None,
+) -> GridMap:
+    """A PGM with map_server semantics (see the module docstring).
+
+    Raises
+    ------
+    FormatError
+        For a malformed PGM, naming the file.
+    ValueError
+        For a bad resolution or thresholds, naming the parameter.
+    """
+    source = os.fspath(path)
+    if not 0 <= free_thresh <= occupied_thresh <= 1:
+        raise ValueError(
+            f"thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1, "
+            f"got free_thresh={free_thresh!r}, occupied_thresh={occupied_thresh!r}"
+        )
+    pixels = _pgm(_read_bytes(path), source)
+    p = pixels / 255.0 if negate else (255.0 - pixels) / 255.0
+    free = p < free_thresh
+    occupied = ~free  # occupied and unknown: obstacles of the true world
+    return GridMap(
+        np.flipud(occupied),
+        resolution,
+        origin=origin,
+        name=name or Path(source).name,
+        meta={
+            "source": Path(source).name,
+            "format": "pgm",
+            "unknown_cells": int(((p >= free_thresh) & (p <= occupied_thresh)).sum()),
+        },
+    )
+
+
+def load_ros_map(path: PathLike) -> GridMap:
+    """A ROS map_server map from its YAML file (the PGM named by ``image``, beside it).
+
+    Raises
+    ------
+    FormatError
+        For a malformed YAML or PGM, naming the file.
+    """
+    source = os.fspath(path)
+    cfg = _simple_yaml(_read_bytes(path).decode("utf-8", errors="replace"), source)
+    if "image" not in cfg:
+        raise FormatError("missing image", source=source)
+    origin = cfg.get("origin", [0.0, 0.0])
+    if not isinstance(origin, list) or len(origin) < 2:
+        raise FormatError(f"origin must be a list [x, y, yaw], got {origin!r}", source=source)
+    resolution = _num(cfg, "resolution", source)
+    if resolution <= 0:
+        raise FormatError(f"resolution must be > 0, got {resolution!r}", source=source)
+    image = Path(source).parent / str(cfg["image"])
+    return load_pgm(
+        image,
+        resolution,
+        origin=(origin[0], origin[1]),
+        negate=_num(cfg, "negate", source, 0.0) != 0,
+        occupied_thresh=_num(cfg, "occupied_thresh", source, 0.65),
+        free_thresh=_num(cfg, "free_thresh", source, 0.196),
+        name=Path(source).stem,
+    )
+
+
+def load_png(path: PathLike, resolution: float, *, threshold: float = 0.5) -> GridMap:
+    """A bitmap: pixels darker than ``threshold`` (of full luminance) are obstacles;
+    transparent pixels are obstacles too.
+
+    Raises
+    ------
+    FormatError
+        When the file is not an image imageio can read.
+    """
+    import imageio.v3 as iio  # late: only this reader needs it
+
+    source = os.fspath(path)
+    _read_bytes(path)  # a clear error for a missing file
+    try:
+        img = np.asarray(iio.imread(source, plugin="pillow"), dtype=float)
+    except Exception as exc:  # imageio raises many kinds for a bad file
+        raise FormatError(f"not a readable image ({type(exc).__name__})", source=source) from None
+    alpha = None
+    if img.ndim == 3:
+        if img.shape[2] in (2, 4):
+            alpha = img[..., -1]
+            img = img[..., :-1]
+        img = (
+            img @ np.array([0.299, 0.587, 0.114])[: img.shape[2]]
+            if img.shape[2] == 3
+            else img[..., 0]
+        )
+    if img.ndim != 2:
+        raise FormatError(f"unexpected image shape {img.shape}", source=source)
+    top = 65535.0 if img.max() > 255 else 255.0
+    occupied = img < threshold * top
+    if alpha is not None:
+        occupied |= alpha < 0.5 * (65535.0 if alpha.max() > 255 else 255.0)
+    return GridMap(
+        np.flipud(occupied),
+        resolution,
+        name=Path(source).name,
+        meta={"source": Path(source).name, "format": "png", "threshold": threshold},
+    )
+
+
+def load_movingai(path: PathLike, resolution: float = 1.0) -> GridMap:
+    """A Moving AI benchmark grid; ``.``, ``G`` and ``S`` are free, the rest obstacles.
+
+    Raises
+    ------
+    FormatError
+        For a bad header or a grid of the wrong size, naming the file and line.
+    """
+    source = os.fspath(path)
+    lines = _read_bytes(path).decode("ascii", errors="replace").splitlines()
+    height = width = None
+    body_at = None
+    for i, line in enumerate(lines):
+        low = line.strip().lower()
+        if low.startswith("height") or low.startswith("mapheight"):
+            height = _header_int(line, source, i + 1)
+        elif low.startswith("width") or low.startswith("mapwidth"):
+            width = _header_int(line, source, i + 1)
+        elif low in ("map", "mapdata"):
+            body_at = i + 1
+            break
+    if height is None or width is None or body_at is None:
+        raise FormatError("missing height, width or map header", source=source)
+    rows = [ln.rstrip("\r") for ln in lines[body_at : body_at + height]]
+    if len(rows) < height:
+        raise FormatError(f"{len(rows)} grid rows, header says {height}", source=source)
+    for k, row in enumerate(rows):
+        if len(row) != width:
+            raise FormatError(
+                f"grid row of {len(row)} cells, header says {width}",
+                source=source,
+                line=body_at + k + 1,
+            )
+    grid = np.array([list(r) for r in rows])
+    occupied = ~np.isin(grid, [".", "G", "S"])
+    return GridMap(
+        np.flipud(occupied),
+        resolution,
+        name=Path(source).name,
+        meta={"source": Path(source).name, "format": "movingai"},
+    )
+
+
+def _header_int(line: str, source: str, lineno: int) -> int:
+    token = line.replace("=", " ").split()[-1]
+    try:
+        value = int(token)
+    except ValueError:
+        raise FormatError(
+            f"expected an integer in {line.strip()!r}", source=source, line=lineno
+        ) from None
+    if value < 1:
+        raise FormatError(f"size must be >= 1, got {value}", source=source, line=lineno)
+    return value
+
+
+def load_mine24(path: PathLike, *, tunnel_width: float = 4.0, resolution: float = 0.2) -> GridMap:
+    """A 24 x 24 mine topology (1 = tunnel), each grid cell upscaled to a square of
+    ``tunnel_width`` metres, so adjacent tunnel cells join into tunnels that wide.
+
+    Raises
+    ------
+    FormatError
+        For a grid that is not rows of 0/1 numbers of equal length.
+    ValueError
+        For a bad tunnel width or resolution, naming it.
+    """
+    source = os.fspath(path)
+    tw = float(tunnel_width)
+    if not tw > 0:
+        raise ValueError(f"tunnel_width must be > 0, got {tunnel_width!r}")
+    if not float(resolution) > 0:
+        raise ValueError(f"resolution must be > 0, got {resolution!r}")
+    rows = []
+    for lineno, line in enumerate(
+        _read_bytes(path).decode("ascii", errors="replace").splitlines(), 1
+    ):
+        if not line.strip():
+            continue
+        try:
+            vals = [float(t) for t in line.split()]
+        except ValueError:
+            raise FormatError("cells must be 0 or 1", source=source, line=lineno) from None
+        if any(v not in (0.0, 1.0) for v in vals):
+            raise FormatError("cells must be 0 or 1", source=source, line=lineno)
+        rows.append(vals)
+    if not rows or len({len(r) for r in rows}) != 1:
+        raise FormatError("rows of unequal length or no rows", source=source)
+    topo = np.array(rows) > 0.5
+    k = max(1, round(tw / resolution))
+    tunnels = np.kron(topo, np.ones((k, k), dtype=bool))
+    occupied = np.pad(~tunnels, k, constant_values=True)  # rock around the grid
+    return GridMap(
+        np.flipud(occupied),
+        resolution,
+        name=Path(source).name,
+        meta={"source": Path(source).name, "format": "mine24", "tunnel_width": tw},
+    )
+
+
+def load_map(path: PathLike, *, resolution: float | None = None, **options: Any) -> GridMap:
+    """Any supported map by its extension: ``.yaml`` (ROS), ``.pgm`` (its ``.yaml``
+    beside it, or ``resolution``), ``.png``/``.bmp``/``.gif`` (``resolution``, default
+    0.05 m), ``.map`` (Moving AI, ``resolution`` default 1 m), ``.txt`` (24 x 24 mine).
+
+    Raises
+    ------
+    ValueError
+        For an unknown extension, naming it.
+    """
+    p = Path(path)
+    ext = p.suffix.lower()
+    if ext in (".yaml", ".yml"):
+        return load_ros_map(p)
+    if ext == ".pgm":
+        if p.with_suffix(".yaml").exists() and resolution is None:
+            return load_ros_map(p.with_suffix(".yaml"))
+        return load_pgm(p, 0.05 if resolution is None else resolution, **options)
+    if ext in (".png", ".bmp", ".gif"):
+        return load_png(p, 0.05 if resolution is None else resolution, **options)
+    if ext == ".map":
+        return load_movingai(p, 1.0 if resolution is None else resolution)
+    if ext == ".txt":
+        return load_mine24(p, **({"resolution": resolution} if resolution else {}), **options)
+    raise ValueError(f"unknown map extension {ext!r} of {os.fspath(path)}")

@@ -1,0 +1,3 @@
+image: truncated.pgm
+resolution: fast
+origin: [0, 0, 0]

@@ -1,0 +1,2 @@
+image: truncated.pgm
+resolution 0.05

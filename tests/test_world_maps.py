@@ -1,0 +1,212 @@
+"""World maps: the GridMap type, the maze and cave generators, and the real-map readers
+(every file of ../shared/maps outside eval/ loads; malformed files name themselves)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import SHARED
+
+from figop_opt.io.errors import FormatError
+from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze
+
+BAD = Path(__file__).parent / "data" / "bad_maps"
+MAPS = SHARED / "maps"
+
+
+def test_gridmap_coordinates_round_trip() -> None:
+    """cell_of and centre_of agree; row 0 is the lowest y."""
+    occ = np.zeros((4, 6), dtype=bool)
+    g = GridMap(occ, 0.5, origin=(-1.0, 2.0))
+    assert g.size_m == (3.0, 2.0)
+    assert g.cell_of(*g.centre_of(3, 5)) == (3, 5)
+    assert g.cell_of(-1.0, 2.0) == (0, 0)
+    assert g.cell_of(-1.01, 2.0) is None
+    assert g.centre_of(0, 0) == (-0.75, 2.25)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "fragment"),
+    [
+        ({"resolution": 0.0}, ValueError, "resolution must be > 0"),
+        ({"resolution": -1}, ValueError, "resolution"),
+        ({"resolution": "1"}, TypeError, "resolution"),
+        ({"start": (0.5, 0.5)}, ValueError, "start .* inside a wall"),
+        ({"start": (50.0, 0.5)}, ValueError, "start .* outside the map"),
+        ({"risk": np.full((3, 3), 2.0)}, ValueError, "risk must be in"),
+        ({"risk": np.zeros((2, 2))}, ValueError, "risk must have the map's shape"),
+        ({"origin": (0.0, float("nan"))}, ValueError, "origin must be finite"),
+    ],
+)
+def test_gridmap_bad_input(kwargs, exc, fragment) -> None:  # type: ignore[no-untyped-def]
+    """Bad fields raise errors naming the field and the value."""
+    occ = np.zeros((3, 3), dtype=bool)
+    occ[0, 0] = True
+    args = {"resolution": 1.0, **kwargs}
+    with pytest.raises(exc, match=fragment):
+        GridMap(occ, **args)
+
+
+def test_gridmap_needs_free_space_and_is_read_only() -> None:
+    """A map without free cells is refused; its arrays cannot be written."""
+    with pytest.raises(ValueError, match="no free cell"):
+        GridMap(np.ones((2, 2), dtype=bool), 1.0)
+    g = GridMap(np.zeros((2, 2), dtype=bool), 1.0)
+    with pytest.raises(ValueError):
+        g.occupied[0, 0] = True
+
+
+@pytest.mark.parametrize("make", [maze, cave])
+def test_generators_same_seed_same_map(make) -> None:  # type: ignore[no-untyped-def]
+    """Same seed, same map (digest); another seed, another map."""
+    assert make(3).digest() == make(3).digest()
+    assert make(3).digest() != make(4).digest()
+
+
+@pytest.mark.parametrize("make", [maze, cave])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_generators_connected_with_free_start(make, seed: int) -> None:  # type: ignore[no-untyped-def]
+    """The free space is one 8-connected region and the start lies in it."""
+    g = make(seed)
+    _, count = g.regions()
+    assert count == 1
+    cell = g.cell_of(*g.start)
+    assert cell is not None and not g.occupied[cell]
+    assert g.reachable_area() == pytest.approx(g.free.sum() * g.resolution**2)
+
+
+@pytest.mark.parametrize("corridor", [2.0, 3.0, 5.0])
+def test_maze_corridors_at_least_the_requested_width(corridor: float) -> None:
+    """Every maze passage is at least ``corridor`` wide (to one cell of rounding)."""
+    g = maze(1, size=(60.0, 60.0), corridor=corridor)
+    assert g.corridor_width() >= corridor - g.resolution
+    assert g.size_m[0] <= 60.0 and g.size_m[1] <= 60.0
+
+
+def test_maze_default_is_about_100_m() -> None:
+    """The default maze is about 100 x 100 m with long passages and some loops."""
+    g = maze(0)
+    assert 90 <= g.size_m[0] <= 100 and 90 <= g.size_m[1] <= 100
+    assert g.meta["generator"] == "maze" and g.meta["version"] >= 1
+
+
+@pytest.mark.parametrize(
+    ("make", "kwargs", "fragment"),
+    [
+        (maze, {"corridor": -1.0}, "corridor must be > 0"),
+        (maze, {"resolution": 0.0}, "resolution must be > 0"),
+        (maze, {"size": (5.0, 5.0)}, "too small"),
+        (maze, {"loops": 2.0}, "loops must be in"),
+        (cave, {"fill": 1.0}, "fill must be in"),
+        (cave, {"steps": -1}, "steps must be >= 0"),
+    ],
+)
+def test_generator_bad_parameters(make, kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
+    """Bad generator parameters raise ValueError naming them."""
+    with pytest.raises(ValueError, match=fragment):
+        make(0, **kwargs)
+
+
+def _write_pgm(path: Path, pixels: np.ndarray) -> None:
+    h, w = pixels.shape
+    path.write_bytes(
+        b"P5\n# made by a test\n%d %d\n255\n" % (w, h) + pixels.astype(np.uint8).tobytes()
+    )
+
+
+def test_pgm_semantics_unknown_is_obstacle_and_rows_flip(tmp_path: Path) -> None:
+    """map_server trinary values: 254 free, 0 occupied, 205 unknown = obstacle; the
+    image's top row is the map's highest y; negate inverts; the YAML sets resolution and
+    origin."""
+    px = np.array([[254, 0, 205], [254, 254, 254]])
+    _write_pgm(tmp_path / "m.pgm", px)
+    g = load_pgm(tmp_path / "m.pgm", 0.5)
+    assert g.occupied.tolist() == [[False, False, False], [False, True, True]]
+    assert g.meta["unknown_cells"] == 1
+    neg = load_pgm(tmp_path / "m.pgm", 0.5, negate=True)
+    assert neg.occupied[1, 1] == np.False_ and neg.occupied[0, 0] == np.True_
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.25\norigin: [-1.5, 2.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    r = load_ros_map(tmp_path / "m.yaml")
+    assert r.resolution == 0.25 and r.origin == (-1.5, 2.0)
+    assert np.array_equal(r.occupied, g.occupied)
+
+
+BAD_FILES = [
+    ("bad_magic.pgm", "not a PGM file"),
+    ("truncated.pgm", "truncated PGM data"),
+    ("bad_header.pgm", "bad PGM header"),
+    ("missing_image.yaml", "missing image"),
+    ("bad_resolution.yaml", "resolution must be a number"),
+    ("no_colon.yaml", "expected 'key: value'"),
+    ("short_row.map", "grid row of 2 cells"),
+    ("no_height.map", "missing height"),
+    ("not_binary.txt", "cells must be 0 or 1"),
+    ("ragged.txt", "unequal length"),
+    ("garbage.png", "not a readable image"),
+]
+
+
+@pytest.mark.parametrize(("name", "fragment"), BAD_FILES)
+def test_malformed_map_files_name_the_file(name: str, fragment: str) -> None:
+    """Each malformed map file raises FormatError naming the file and the problem."""
+    with pytest.raises(FormatError, match=fragment) as info:
+        load_map(BAD / name, resolution=0.05) if name.endswith(".png") else load_map(BAD / name)
+    assert name in str(info.value)
+
+
+def test_missing_file_and_unknown_extension() -> None:
+    """A missing file is FileNotFoundError naming it; an unknown extension a ValueError."""
+    with pytest.raises(FileNotFoundError, match=r"nowhere\.yaml"):
+        load_map("nowhere.yaml")
+    with pytest.raises(ValueError, match=r"unknown map extension '\.xyz'"):
+        load_map("map.xyz")
+
+
+#: Resolutions of the files without a YAML (from ../shared/maps/README.md).
+RESOLUTION = {
+    "stage_willow-full.pgm": 0.1,
+    "intel_freiburg_radish.pgm": 0.05,
+    "dungeon_img_10000.png": 0.05,
+    "movingai_maze512-16-0.map": 0.2,
+}
+
+
+def _shared_maps() -> list[Path]:
+    if not MAPS.is_dir():
+        return []
+    out = []
+    for f in sorted(MAPS.iterdir()):
+        if f.is_dir() or f.suffix == ".md" or f.name.endswith("LICENCE.txt"):
+            continue
+        if f.suffix == ".pgm" and f.with_suffix(".yaml").exists():
+            continue  # read through its YAML
+        out.append(f)
+    return out
+
+
+@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
+@pytest.mark.parametrize("path", _shared_maps(), ids=lambda p: p.name)
+def test_every_shared_map_loads(path: Path) -> None:
+    """Every map of ../shared/maps (not eval/) loads, with free space around a free
+    start and a sensible reachable area."""
+    g = load_map(path, resolution=RESOLUTION.get(path.name))
+    cell = g.cell_of(*g.start)
+    assert cell is not None and not g.occupied[cell]
+    assert g.reachable_area() > 50.0  # square metres
+    assert g.free.mean() < 0.999  # walls were read
+
+
+@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
+def test_known_map_facts() -> None:
+    """nav2_depot keeps its YAML resolution and origin; the mine grid is upscaled to
+    tunnels of the requested width."""
+    depot = load_map(MAPS / "nav2_depot.yaml")
+    assert depot.resolution == 0.05 and depot.shape == (307, 604)
+    mine = load_map(MAPS / "mine_edgar_24x24.txt", resolution=0.5, tunnel_width=3.0)
+    assert mine.resolution == 0.5 and mine.shape == (26 * 6, 26 * 6)
+    assert mine.corridor_width() >= 3.0 - 0.5
