@@ -460,9 +460,13 @@ def local_search(  # type: ignore[no-untyped-def]
     cap,
     best,
     info,
+    compound=True,
 ):
     """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
     Replace, repeated while the solution changes, at most ``max_ls`` times.
+
+    With ``compound`` False the compound moves are skipped until a cheap move changes
+    the solution (the caller knows they found nothing from this solution last time).
 
     The best solution under the *true* objective seen after any move is kept in
     ``best`` (``info[0]`` its objective, ``info[1]`` its length, ``info[2]`` its total
@@ -470,12 +474,13 @@ def local_search(  # type: ignore[no-untyped-def]
     lost.  Returns (new length, passes made).
     """
     ls = 0
+    changed = False
     while ls < max_ls:
         ls += 1
         moves = 0
         # Cheap neighbourhoods first; the compound moves only once these are exhausted.
         for step in range(9):
-            if step == 6 and moves > 0:
+            if step == 6 and (moves > 0 or not (compound or changed)):
                 break
             if step == 0:
                 moves += two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
@@ -518,6 +523,7 @@ def local_search(  # type: ignore[no-untyped-def]
                 info[2] = cost
         if moves == 0:
             break
+        changed = True
     return k, ls
 
 
