@@ -1,6 +1,7 @@
-"""The FIG-OP world model, in progress: grid maps of true worlds, their generators and
-readers of real maps.  Sensing, the metric and topological maps, frontiers, clusters,
-multi-fidelity costs and missions are the remaining parts of the world-model issue."""
+"""The FIG-OP world model, in progress: grid maps of true worlds, their generators,
+readers of real maps and the LiDAR.  The metric and topological maps, frontiers, clusters,
+multi-fidelity costs and missions are the remaining parts of the world-model issue.
+The LiDAR and its coverage are in :mod:`figop_opt.world.sensing`."""
 
 from figop_opt.world.generate import GENERATOR_VERSION, cave, maze
 from figop_opt.world.grid import GridMap
@@ -12,10 +13,14 @@ from figop_opt.world.loaders import (
     load_png,
     load_ros_map,
 )
+from figop_opt.world.sensing import Coverage, Lidar, Scan
 
 __all__ = [
     "GENERATOR_VERSION",
+    "Coverage",
     "GridMap",
+    "Lidar",
+    "Scan",
     "cave",
     "load_map",
     "load_mine24",
