@@ -4,8 +4,9 @@ Rays leave the robot's position every ``angle_step`` degrees and are traced exac
 through the grid (every cell a ray crosses, from the crossings of grid lines; all rays
 at once, numpy); a ray stops at the first occupied (or out-of-map) cell, which it sees.
 Cells a ray enters within ``r_sense`` are the scan's line-of-sight footprint; free cells
-it enters between ``r_sense`` and ``r_long`` are *long-range evidence*: unreliable, so they count neither as coverage nor
-for the metric map, but the frontier-depth estimate uses them.
+it enters between ``r_sense`` and ``r_long`` are *long-range evidence*: unreliable, so
+they count neither as coverage nor for the metric map, but the frontier-depth estimate
+uses them.
 """
 
 from __future__ import annotations
