@@ -129,8 +129,9 @@ class GLSParams:
         Longest segment that or-opt moves.  Auto: any length up to 30 nodes, else 3.
     refill_length
         Longest run Replace-by-refill removes (besides whole tails); 0 turns it off.
-        Auto: 1 (measured on 480 development instances: the same optimal share as 2,
-        97.9 %, and faster).
+        Auto: 1 up to 30 nodes (measured on 480 development instances: the same optimal
+        share as 2, 97.9 %, and faster), 2 up to 100 (OPLib: 1 lost 0.7 % on average),
+        1 above.
     repair_candidates
         Nodes tried by insert-and-repair per local search; 0 turns it off.  Auto: 5, or
         0 above 100 nodes.
@@ -214,7 +215,7 @@ class GLSParams:
         auto: dict[str, Any] = {
             "max_alg": 8 if warm else 20,
             "or_opt_length": max(3, size) if small else 3,
-            "refill_length": 1,
+            "refill_length": 2 if medium and not small else 1,
             "repair_candidates": 5 if medium else 0,
             "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
             "restarts": 0 if warm or not medium else (8 if small else 2),
