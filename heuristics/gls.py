@@ -129,9 +129,9 @@ class GLSParams:
         Longest segment that or-opt moves.  Auto: any length up to 30 nodes, else 3.
     refill_length
         Longest run Replace-by-refill removes (besides whole tails); 0 turns it off.
-        Auto: 1 up to 30 nodes (measured on 480 development instances: the same optimal
-        share as 2, 97.9 %, and faster), 2 up to 100 (OPLib: 1 lost 0.7 % on average),
-        1 above.
+        Auto: 2 up to 100 nodes, 1 above.  (1 up to 30 nodes measured the same on 480
+        development instances, but together with ``skip_repeats`` the quality study's
+        worst FIG-GLS gap went from 2.15 % to 4.48 %; on OPLib 1 lost 0.7 % on average.)
     repair_candidates
         Nodes tried by insert-and-repair per local search; 0 turns it off.  Auto: 5, or
         0 above 100 nodes.
@@ -149,6 +149,10 @@ class GLSParams:
     move_cap
         Most moves one move procedure makes per call (a guard against long chains of
         tiny improvements).
+    skip_repeats
+        Skip the compound moves when a local search starts from the very solution they
+        last found nothing from (off by default: about 10 % faster at n = 20, but it
+        changes the search's path, and the quality study measured a worse worst case).
     """
 
     max_alg: int | None = None
@@ -163,7 +167,7 @@ class GLSParams:
     starts: tuple[float, ...] | None = None
     restarts: int | None = None
     move_cap: int = 10_000
-    skip_repeats: bool = True
+    skip_repeats: bool = False
 
     def __post_init__(self) -> None:
         optional = ("max_alg", "or_opt_length", "refill_length", "repair_candidates", "restarts")
@@ -215,7 +219,7 @@ class GLSParams:
         auto: dict[str, Any] = {
             "max_alg": 8 if warm else 20,
             "or_opt_length": max(3, size) if small else 3,
-            "refill_length": 2 if medium and not small else 1,
+            "refill_length": 2 if medium else 1,
             "repair_candidates": 5 if medium else 0,
             "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
             "restarts": 0 if warm or not medium else (8 if small else 2),
