@@ -10,7 +10,7 @@ import pytest
 from conftest import SHARED
 
 from figop_opt.io.errors import FormatError
-from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze
+from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine
 
 BAD = Path(__file__).parent / "data" / "bad_maps"
 MAPS = SHARED / "maps"
@@ -58,14 +58,14 @@ def test_gridmap_needs_free_space_and_is_read_only() -> None:
         g.occupied[0, 0] = True
 
 
-@pytest.mark.parametrize("make", [maze, cave])
+@pytest.mark.parametrize("make", [maze, cave, mine])
 def test_generators_same_seed_same_map(make) -> None:  # type: ignore[no-untyped-def]
     """Same seed, same map (digest); another seed, another map."""
     assert make(3).digest() == make(3).digest()
     assert make(3).digest() != make(4).digest()
 
 
-@pytest.mark.parametrize("make", [maze, cave])
+@pytest.mark.parametrize("make", [maze, cave, mine])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_generators_connected_with_free_start(make, seed: int) -> None:  # type: ignore[no-untyped-def]
     """The free space is one 8-connected region and the start lies in it."""
@@ -85,6 +85,13 @@ def test_maze_corridors_at_least_the_requested_width(corridor: float) -> None:
     assert g.size_m[0] <= 60.0 and g.size_m[1] <= 60.0
 
 
+@pytest.mark.parametrize("drift", [3.0, 5.0])
+def test_mine_drifts_at_least_the_requested_width(drift: float) -> None:
+    """Room-and-pillar drifts are at least ``drift`` wide: rough walls only widen them."""
+    g = mine(2, size=(80.0, 60.0), drift=drift, roughness=0.5)
+    assert g.corridor_width() >= drift - g.resolution
+
+
 def test_maze_default_is_about_100_m() -> None:
     """The default maze is about 100 x 100 m with long passages and some loops."""
     g = maze(0)
@@ -100,6 +107,10 @@ def test_maze_default_is_about_100_m() -> None:
         (maze, {"size": (5.0, 5.0)}, "too small"),
         (maze, {"loops": 2.0}, "loops must be in"),
         (cave, {"fill": 1.0}, "fill must be in"),
+        (mine, {"drift": 0.0}, "drift must be > 0"),
+        (mine, {"roughness": 9.0}, "roughness must be in"),
+        (mine, {"collapsed": 1.0}, "collapsed must be in"),
+        (mine, {"size": (10.0, 10.0)}, "too small"),
         (cave, {"steps": -1}, "steps must be >= 0"),
     ],
 )

@@ -3,7 +3,7 @@ readers of real maps and the LiDAR.  The metric and topological maps, frontiers,
 multi-fidelity costs and missions are the remaining parts of the world-model issue.
 The LiDAR and its coverage are in :mod:`figop_opt.world.sensing`."""
 
-from figop_opt.world.generate import GENERATOR_VERSION, cave, maze
+from figop_opt.world.generate import GENERATOR_VERSION, cave, maze, mine
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import (
     load_map,
@@ -29,4 +29,5 @@ __all__ = [
     "load_png",
     "load_ros_map",
     "maze",
+    "mine",
 ]

@@ -1,5 +1,5 @@
-"""Seeded generators of true worlds: ``maze`` and ``cave`` (``subway`` and ``mine`` are
-the next part of the world-model issue).
+"""Seeded generators of true worlds: ``maze``, ``cave`` and ``mine`` (``subway`` is the
+next part of the world-model issue).
 
 Each returns a :class:`~figop_opt.world.grid.GridMap` whose free space is one connected
 region (anything not joined to the largest region is filled in), with the start in it;
@@ -16,7 +16,7 @@ from scipy import ndimage
 from figop_opt._random import as_generator
 from figop_opt.world.grid import EIGHT, GridMap
 
-__all__ = ["GENERATOR_VERSION", "cave", "maze"]
+__all__ = ["GENERATOR_VERSION", "cave", "maze", "mine"]
 
 #: Bumped whenever a generator's output for the same arguments changes.
 GENERATOR_VERSION = 1
@@ -199,5 +199,89 @@ def cave(
             "version": GENERATOR_VERSION,
             "size": [width, height],
             "fill": fill,
+        },
+    )
+
+
+def mine(
+    seed: int | np.random.Generator = 0,
+    *,
+    size: tuple[float, float] = (150.0, 90.0),
+    drift: float = 5.0,
+    pillar: float = 10.0,
+    roughness: float = 0.8,
+    collapsed: float = 0.1,
+    resolution: float = 0.2,
+) -> GridMap:
+    """A room-and-pillar mine: a lattice of rock pillars whose gaps are the drifts
+    (along x) and crosscuts (along y), pillar sizes jittered by up to 20 %, walls made
+    irregular by eroding the rock up to ``roughness`` metres with smooth noise (so no
+    passage is narrower than ``drift``), and a share ``collapsed`` of the passages
+    between neighbouring pillars blocked by rock falls.
+
+    Raises
+    ------
+    ValueError
+        Naming a bad parameter.
+    """
+    rng = as_generator(seed)
+    width, height = (_positive("size", v) for v in size)
+    dw, pw, res = (
+        _positive("drift", drift),
+        _positive("pillar", pillar),
+        _positive("resolution", resolution),
+    )
+    if not 0 <= roughness <= dw:
+        raise ValueError(f"roughness must be in [0, drift], got {roughness!r}")
+    if not 0 <= collapsed < 1:
+        raise ValueError(f"collapsed must be in [0, 1), got {collapsed!r}")
+    pitch = pw + dw
+    margin = 2.0 * res  # solid rock around the workings
+    nx, ny = int((width - 2 * margin - dw) // pitch), int((height - 2 * margin - dw) // pitch)
+    if nx < 1 or ny < 1:
+        raise ValueError(f"size {size!r} is too small for pillar {pw} m and drift {dw} m")
+    rows, cols = math.ceil(height / res), math.ceil(width / res)
+    y, x = (np.arange(rows) + 0.5) * res, (np.arange(cols) + 0.5) * res
+    inner = (x[None, :] > margin) & (x[None, :] < margin + dw + nx * pitch)
+    inner = inner & (y[:, None] > margin) & (y[:, None] < margin + dw + ny * pitch)
+    rock = ~inner
+
+    def centre(i: int, j: int) -> tuple[float, float]:
+        return margin + dw + j * pitch + pw / 2, margin + dw + i * pitch + pw / 2
+
+    for i in range(ny):
+        for j in range(nx):
+            cx, cy = centre(i, j)
+            hx, hy = (pw / 2) * rng.uniform(0.8, 1.0, 2)
+            rock |= (np.abs(x[None, :] - cx) <= hx) & (np.abs(y[:, None] - cy) <= hy)
+    # Rock falls: close some passages between neighbouring pillars.
+    for i in range(ny):
+        for j in range(nx):
+            cx, cy = centre(i, j)
+            if j + 1 < nx and rng.random() < collapsed:
+                gx = cx + pitch / 2
+                rock |= (np.abs(x[None, :] - gx) <= pitch / 2) & (np.abs(y[:, None] - cy) <= pw / 4)
+            if i + 1 < ny and rng.random() < collapsed:
+                gy = cy + pitch / 2
+                rock |= (np.abs(y[:, None] - gy) <= pitch / 2) & (np.abs(x[None, :] - cx) <= pw / 4)
+    if roughness > 0:
+        depth = ndimage.distance_transform_edt(rock) * res  # into the rock
+        noise = ndimage.gaussian_filter(rng.random((rows, cols)), sigma=max(1.0, 1.5 / res))
+        noise = (noise - noise.min()) / max(float(np.ptp(noise)), 1e-12)
+        rock &= depth > roughness * noise  # erode only: passages get wider, never narrower
+    rock[0, :] = rock[-1, :] = rock[:, 0] = rock[:, -1] = True
+    free = _keep_largest(~rock)
+    return GridMap(
+        ~free,
+        res,
+        name="mine",
+        meta={
+            "generator": "mine",
+            "version": GENERATOR_VERSION,
+            "size": [width, height],
+            "drift": dw,
+            "pillar": pw,
+            "roughness": roughness,
+            "collapsed": collapsed,
         },
     )
