@@ -1,7 +1,7 @@
 """The FIG-OP world model, in progress: grid maps of true worlds, their generators,
-readers of real maps and the LiDAR.  The metric and topological maps, frontiers, clusters,
-multi-fidelity costs and missions are the remaining parts of the world-model issue.
-The LiDAR and its coverage are in :mod:`figop_opt.world.sensing`."""
+readers of real maps, the LiDAR and the rolling local metric map with its action cost
+``rho_l``.  The topological map, frontiers, clusters, multi-fidelity costs and missions
+are the remaining parts of the world-model issue."""
 
 from figop_opt.world.generate import GENERATOR_VERSION, cave, maze, mine
 from figop_opt.world.grid import GridMap
@@ -13,6 +13,7 @@ from figop_opt.world.loaders import (
     load_png,
     load_ros_map,
 )
+from figop_opt.world.metric import LocalMap
 from figop_opt.world.sensing import Coverage, Lidar, Scan
 
 __all__ = [
@@ -20,6 +21,7 @@ __all__ = [
     "Coverage",
     "GridMap",
     "Lidar",
+    "LocalMap",
     "Scan",
     "cave",
     "load_map",

@@ -1,0 +1,166 @@
+"""The rolling local metric map: the robot's belief near it, and its action cost ``rho_l``.
+
+A square window (default 40 x 40 m, the true map's resolution) centred on the robot
+holds, per cell, unknown / free / occupied and an estimated traversal risk: the true
+risk plus Gaussian noise re-drawn at every observation (clipped to [0, 1]), so that
+estimates fluctuate as the paper describes.  When the robot moves, the window rolls:
+cells that leave it are forgotten, cells that enter it are unknown.
+
+``rho_l(a, b)`` is the cost of the risk-weighted shortest 8-connected path on the
+belief: a step between two cells costs its length times ``1 + w * risk`` averaged over
+the two cells (scikit-image's ``MCP_Geometric``), unknown and occupied cells are
+impassable; one multi-target run per source.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+from skimage.graph import MCP_Geometric
+
+from figop_opt._random import as_generator
+from figop_opt.world.grid import GridMap
+from figop_opt.world.sensing import Scan
+
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "LocalMap"]
+
+UNKNOWN, FREE, OCCUPIED = 0, 1, 2
+
+
+class LocalMap:
+    """The robot-centred belief grid.
+
+    Parameters
+    ----------
+    world
+        The true map (its resolution and origin fix the cells).
+    size
+        Side of the square window in metres, ``> 0``.
+    risk_noise
+        Standard deviation of the risk estimate's noise, ``>= 0``.
+    risk_weight
+        ``w`` in ``1 + w * risk``, ``>= 0``.
+    seed
+        Seed of the noise.
+
+    Raises
+    ------
+    ValueError
+        Naming a bad parameter.
+    """
+
+    def __init__(
+        self,
+        world: GridMap,
+        *,
+        size: float = 40.0,
+        risk_noise: float = 0.1,
+        risk_weight: float = 5.0,
+        seed: int | np.random.Generator = 0,
+    ) -> None:
+        if not (math.isfinite(size) and size > 0):
+            raise ValueError(f"size must be > 0 and finite, got {size!r}")
+        if not (math.isfinite(risk_noise) and risk_noise >= 0):
+            raise ValueError(f"risk_noise must be >= 0 and finite, got {risk_noise!r}")
+        if not (math.isfinite(risk_weight) and risk_weight >= 0):
+            raise ValueError(f"risk_weight must be >= 0 and finite, got {risk_weight!r}")
+        self.world = world
+        self.cells = max(3, round(size / world.resolution))
+        self.risk_noise = float(risk_noise)
+        self.risk_weight = float(risk_weight)
+        self.rng = as_generator(seed)
+        self.state = np.zeros((self.cells, self.cells), dtype=np.int8)
+        self.risk = np.zeros((self.cells, self.cells))
+        self.corner = (0, 0)  # world cell of window cell (0, 0)
+        self.recentre(*world.start)  # type: ignore[misc]
+
+    def recentre(self, x: float, y: float) -> None:
+        """Roll the window so that ``(x, y)`` is at its centre; forget what leaves it."""
+        cell = self.world.cell_of(x, y)
+        if cell is None:
+            raise ValueError(f"({x!r}, {y!r}) is outside the map")
+        new = (cell[0] - self.cells // 2, cell[1] - self.cells // 2)
+        dr, dc = new[0] - self.corner[0], new[1] - self.corner[1]
+        if (dr, dc) == (0, 0):
+            return
+        state = np.zeros_like(self.state)
+        risk = np.zeros_like(self.risk)
+        n = self.cells
+        src_r = slice(max(0, dr), min(n, n + dr))
+        dst_r = slice(max(0, -dr), min(n, n - dr))
+        src_c = slice(max(0, dc), min(n, n + dc))
+        dst_c = slice(max(0, -dc), min(n, n - dc))
+        if src_r.start < src_r.stop and src_c.start < src_c.stop:
+            state[dst_r, dst_c] = self.state[src_r, src_c]
+            risk[dst_r, dst_c] = self.risk[src_r, src_c]
+        self.state, self.risk, self.corner = state, risk, new
+
+    def window(self, grid: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], tuple[slice, slice]]:
+        """The part of a world-shaped array under the window, and where it goes in it."""
+        rows, cols = self.world.shape
+        r0, c0 = self.corner
+        wr = slice(max(0, r0), min(rows, r0 + self.cells))
+        wc = slice(max(0, c0), min(cols, c0 + self.cells))
+        lr = slice(wr.start - r0, wr.stop - r0)
+        lc = slice(wc.start - c0, wc.stop - c0)
+        return grid[wr, wc], (lr, lc)
+
+    def integrate(self, scan: Scan) -> None:
+        """Mark what a scan saw (within ``r_sense``) and re-draw the risk estimates of the
+        cells it observed."""
+        free, (lr, lc) = self.window(scan.free)
+        occ, _ = self.window(scan.occupied)
+        truth, _ = self.window(np.asarray(self.world.risk))
+        seen = free | occ
+        block = self.state[lr, lc]
+        block[free] = FREE
+        block[occ] = OCCUPIED
+        est = self.risk[lr, lc]
+        noise = self.rng.normal(0.0, self.risk_noise, truth.shape) if self.risk_noise else 0.0
+        est[seen] = np.clip(truth + noise, 0.0, 1.0)[seen]
+
+    def local_cell(self, x: float, y: float) -> tuple[int, int] | None:
+        """The window cell of a world point, or None outside the window."""
+        cell = self.world.cell_of(x, y)
+        if cell is None:
+            return None
+        r, c = cell[0] - self.corner[0], cell[1] - self.corner[1]
+        if 0 <= r < self.cells and 0 <= c < self.cells:
+            return (r, c)
+        return None
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether ``(x, y)`` lies in the window on a cell known to be free."""
+        cell = self.local_cell(x, y)
+        return cell is not None and self.state[cell] == FREE
+
+    def step_costs(self) -> NDArray[np.float64]:
+        """Per-cell cost factor ``1 + w * risk`` (metres per metre) on known free cells,
+        infinite elsewhere."""
+        costs = (1.0 + self.risk_weight * self.risk) * self.world.resolution
+        return np.where(self.state == FREE, costs, np.inf)
+
+    def costs_from(
+        self, source: tuple[float, float], targets: list[tuple[float, float]]
+    ) -> NDArray[np.float64]:
+        """``rho_l`` from ``source`` to each target, in metres of risk-weighted path; inf
+        where a target is unreachable on the belief or outside the window.
+
+        Raises
+        ------
+        ValueError
+            If the source is not on a known free cell of the window.
+        """
+        start = self.local_cell(*source)
+        if start is None or self.state[start] != FREE:
+            raise ValueError(f"source {source!r} is not a known free cell of the local map")
+        mcp = MCP_Geometric(self.step_costs(), fully_connected=True)
+        cumulative, _ = mcp.find_costs([start])
+        out = np.full(len(targets), np.inf)
+        for i, target in enumerate(targets):
+            cell = self.local_cell(*target)
+            if cell is not None and self.state[cell] == FREE:
+                out[i] = float(cumulative[cell])
+        return out
