@@ -73,6 +73,8 @@ class LocalMap:
         self.rng = as_generator(seed)
         self.state = np.zeros((self.cells, self.cells), dtype=np.int8)
         self.risk = np.zeros((self.cells, self.cells))
+        #: Long-range evidence (free beyond r_sense) not yet known from reliable range.
+        self.long = np.zeros((self.cells, self.cells), dtype=bool)
         self.corner = (0, 0)  # world cell of window cell (0, 0)
         self.recentre(*world.start)  # type: ignore[misc]
 
@@ -87,6 +89,7 @@ class LocalMap:
             return
         state = np.zeros_like(self.state)
         risk = np.zeros_like(self.risk)
+        long = np.zeros_like(self.long)
         n = self.cells
         src_r = slice(max(0, dr), min(n, n + dr))
         dst_r = slice(max(0, -dr), min(n, n - dr))
@@ -95,7 +98,8 @@ class LocalMap:
         if src_r.start < src_r.stop and src_c.start < src_c.stop:
             state[dst_r, dst_c] = self.state[src_r, src_c]
             risk[dst_r, dst_c] = self.risk[src_r, src_c]
-        self.state, self.risk, self.corner = state, risk, new
+            long[dst_r, dst_c] = self.long[src_r, src_c]
+        self.state, self.risk, self.long, self.corner = state, risk, long, new
 
     def window(self, grid: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], tuple[slice, slice]]:
         """The part of a world-shaped array under the window, and where it goes in it."""
@@ -120,6 +124,9 @@ class LocalMap:
         est = self.risk[lr, lc]
         noise = self.rng.normal(0.0, self.risk_noise, truth.shape) if self.risk_noise else 0.0
         est[seen] = np.clip(truth + noise, 0.0, 1.0)[seen]
+        far, _ = self.window(scan.long_free)
+        self.long[lr, lc] |= far
+        self.long &= self.state == UNKNOWN
 
     def local_cell(self, x: float, y: float) -> tuple[int, int] | None:
         """The window cell of a world point, or None outside the window."""
