@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -10,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
 
+from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
 from figop_opt.instance import Instance, Key, _is_int
@@ -64,13 +64,7 @@ def check_args(
     TypeError, ValueError
         Naming the argument and the value.
     """
-    if not isinstance(instance, Instance):
-        raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
-    if time_limit is not None:
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
-            raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
-        if not (time_limit >= 0 and math.isfinite(time_limit)):
-            raise ValueError(f"time_limit must be >= 0 seconds and finite, got {time_limit!r}")
+    check_instance_and_time_limit(instance, time_limit)
     if max_iterations is not None:
         if not _is_int(max_iterations):
             raise TypeError(f"max_iterations must be an int, got {max_iterations!r}")

@@ -437,6 +437,33 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     return moves
 
 
+@njit(cache=True, inline="always")
+def penalty_of(pen, seq, k):  # type: ignore[no-untyped-def]
+    """The summed GLS penalty of the nodes ``seq[0:k]``."""
+    total = 0.0
+    for t in range(k):
+        total += pen[seq[t]]
+    return total
+
+
+@njit(cache=True, inline="always")
+def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
+    """Undo a trial's marks: ``old[0:m]`` unused, then ``seq[0:k]`` used again."""
+    for t in range(m):
+        used[old[t]] = False
+    for t in range(k):
+        used[seq[t]] = True
+
+
+@njit(cache=True)
+def order_moves(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap):  # type: ignore[no-untyped-def]
+    """2-opt, or-opt, Swap and BackwardSwap once each under the true F."""
+    two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
+    or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
+    swap(seq, k, cand, arr, objp, C, R, par, ip, False, cap)
+    swap(seq, k, cand, arr, objp, C, R, par, ip, True, cap)
+
+
 @njit(cache=True)
 def local_search(  # type: ignore[no-untyped-def]
     seq,
@@ -540,9 +567,7 @@ def refill(  # type: ignore[no-untyped-def]
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
-        pens = 0.0
-        for t in range(k):
-            pens += pen[seq[t]]
+        pens = penalty_of(pen, seq, k)
         best_aug = obj - pens
         best_cost = cost
         best_q = -1
@@ -561,13 +586,8 @@ def refill(  # type: ignore[no-untyped-def]
                 # The removed run stays marked used, so Insert cannot put it back.
                 filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
                 o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
-                wp = 0.0
-                for t in range(filled):
-                    wp += pen[wseq[t]]
-                for t in range(filled):
-                    used[wseq[t]] = False
-                for t in range(k):
-                    used[seq[t]] = True
+                wp = penalty_of(pen, wseq, filled)
+                mark_used(used, wseq, filled, seq, k)
                 if ok and better(o - wp, c, best_aug, best_cost):
                     best_aug = o - wp
                     best_cost = c
@@ -604,9 +624,7 @@ def squeeze(  # type: ignore[no-untyped-def]
     of being accepted on its own.  Returns (new length, 1 if the move was made else 0).
     """
     obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
-    pens = 0.0
-    for t in range(k):
-        pens += pen[seq[t]]
+    pens = penalty_of(pen, seq, k)
     ip0 = ip.copy()
     ip0[0] = 0
     for t in range(k):
@@ -619,22 +637,14 @@ def squeeze(  # type: ignore[no-untyped-def]
     wk = insert(work, k, used, cand, arr, objp, C, R, pen, par, ip)
     if wk == k:
         return k, 0
-    two_opt(work, wk, cand, arr, objp, C, R, par, ip, cap)
-    or_opt(work, wk, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
-    swap(work, wk, cand, arr, objp, C, R, par, ip, False, cap)
-    swap(work, wk, cand, arr, objp, C, R, par, ip, True, cap)
+    order_moves(work, wk, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
     o, c, ok = prefix(work, wk, C, R, par, ip, arr, objp)
-    wp = 0.0
-    for t in range(wk):
-        wp += pen[work[t]]
+    wp = penalty_of(pen, work, wk)
     if ok and better(o - wp, c, obj - pens, cost):
         for t in range(wk):
             seq[t] = work[t]
         return wk, 1
-    for t in range(wk):
-        used[work[t]] = False
-    for t in range(k):
-        used[seq[t]] = True
+    mark_used(used, work, wk, seq, k)
     return k, 0
 
 
@@ -653,9 +663,7 @@ def insert_repair(  # type: ignore[no-untyped-def]
     root, tail = ip[1], ip[2]
     limit = par[3]
     obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
-    pens = 0.0
-    for t in range(k):
-        pens += pen[seq[t]]
+    pens = penalty_of(pen, seq, k)
     # Candidates: cheapest position of each unvisited node, ranked by reward per cost.
     score = np.full(n, -1.0)
     where = np.zeros(n, dtype=np.int64)
@@ -701,24 +709,16 @@ def insert_repair(  # type: ignore[no-untyped-def]
             continue
         used[u] = True
         m2 = insert(work, m, used, cand, arr, objp, C, R, pen, par, ip)
-        two_opt(work, m2, cand, arr, objp, C, R, par, ip, cap)
-        or_opt(work, m2, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
-        swap(work, m2, cand, arr, objp, C, R, par, ip, False, cap)
-        swap(work, m2, cand, arr, objp, C, R, par, ip, True, cap)
+        order_moves(work, m2, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
         o, c, ok = prefix(work, m2, C, R, par, ip, arr, objp)
-        wp = 0.0
-        for t in range(m2):
-            wp += pen[work[t]]
+        wp = penalty_of(pen, work, m2)
         if ok and better(o - wp, c, best_aug, best_cost):
             best_aug = o - wp
             best_cost = c
             best_k = m2
             for t in range(m2):
                 out[t] = work[t]
-        for t in range(m2):
-            used[work[t]] = False
-        for t in range(k):
-            used[seq[t]] = True
+        mark_used(used, work, m2, seq, k)
     if best_k < 0:
         return k, 0
     for t in range(k):

@@ -78,14 +78,15 @@ def plan(
             fresh = [int(v) for v in new_nodes]
             initial = fresh + [v for v in initial if v not in set(fresh)]
     if method == "exact":
+        from figop_opt.heuristics._common import initial_sequence, problem_of, to_path
         from figop_opt.models import portfolio
 
-        start = None if isinstance(initial, WarmStart) else initial
+        start: Sequence[int] | None
         if isinstance(initial, WarmStart):
-            from figop_opt.heuristics._common import initial_sequence, problem_of, to_path
-
             problem = problem_of(instance)
             start = to_path(problem, initial_sequence(instance, problem, initial))
+        else:
+            start = initial
         exact_seed = seed if isinstance(seed, int) else int(seed.integers(2**31))
         return portfolio.solve(
             instance, time_limit=60.0 if time_limit is None else time_limit, seed=exact_seed,

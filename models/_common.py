@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
 from figop_opt.result import GAP_TINY
@@ -35,13 +36,7 @@ def check_common(instance: object, time_limit: object, initial: object) -> None:
     TypeError, ValueError
         Naming the argument.
     """
-    if not isinstance(instance, Instance):
-        raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
-    if time_limit is not None:
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
-            raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
-        if not (time_limit >= 0 and math.isfinite(time_limit)):
-            raise ValueError(f"time_limit must be >= 0 seconds and finite, got {time_limit!r}")
+    check_instance_and_time_limit(instance, time_limit)
     if initial is not None and (
         isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray))
     ):
