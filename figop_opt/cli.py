@@ -223,6 +223,10 @@ def _build_parser() -> _Parser:
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
     p.add_argument("--seed", type=_seed, default=0)
     p.add_argument("--time-limit", type=_time_limit, default=5.0, metavar="S", help="per run")
+
+    from figop_opt import _cli_world  # imports this module back: only once it is loaded
+
+    _cli_world.add_parsers(sub)
     return parser
 
 
@@ -393,8 +397,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
         stream=sys.stderr,
     )
+    from figop_opt._cli_world import COMMANDS as WORLD_COMMANDS
+
     try:
-        return _COMMANDS[args.command](args)
+        return {**_COMMANDS, **WORLD_COMMANDS}[args.command](args)
     except UsageError as exc:
         print(f"figop: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -10,7 +10,7 @@ import pytest
 from conftest import SHARED
 
 from figop_opt.io.errors import FormatError
-from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine
+from figop_opt.world import subway, GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine
 
 BAD = Path(__file__).parent / "data" / "bad_maps"
 MAPS = SHARED / "maps"
@@ -58,14 +58,14 @@ def test_gridmap_needs_free_space_and_is_read_only() -> None:
         g.occupied[0, 0] = True
 
 
-@pytest.mark.parametrize("make", [maze, cave, mine])
+@pytest.mark.parametrize("make", [maze, subway, cave, mine])
 def test_generators_same_seed_same_map(make) -> None:  # type: ignore[no-untyped-def]
     """Same seed, same map (digest); another seed, another map."""
     assert make(3).digest() == make(3).digest()
     assert make(3).digest() != make(4).digest()
 
 
-@pytest.mark.parametrize("make", [maze, cave, mine])
+@pytest.mark.parametrize("make", [maze, subway, cave, mine])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_generators_connected_with_free_start(make, seed: int) -> None:  # type: ignore[no-untyped-def]
     """The free space is one 8-connected region and the start lies in it."""
@@ -92,6 +92,25 @@ def test_mine_drifts_at_least_the_requested_width(drift: float) -> None:
     assert g.corridor_width() >= drift - g.resolution
 
 
+@pytest.mark.parametrize("corridor", [2.0, 3.0, 4.0])
+def test_subway_corridors_at_least_the_requested_width(corridor: float) -> None:
+    """Every subway corridor, door, stairwell and pillar clearance is at least
+    ``corridor`` wide (to one cell of rounding)."""
+    g = subway(1, corridor=corridor, platform=2 * corridor + 1.5)
+    assert g.corridor_width() >= corridor - g.resolution
+
+
+def test_subway_default_is_a_station_of_about_150_by_80_m() -> None:
+    """The default station is about 150 x 80 m, starts on a platform, has stairwells
+    (risk) and scales to 1 km as one connected station."""
+    g = subway(0)
+    assert 145 <= g.size_m[0] <= 150 and 75 <= g.size_m[1] <= 80
+    assert g.meta["generator"] == "subway" and np.asarray(g.risk).max() == pytest.approx(0.3)
+    assert g.start[1] < 12.0
+    long = subway(0, size=(1000.0, 80.0))
+    assert long.regions()[1] == 1 and long.size_m[0] > 990
+
+
 def test_maze_default_is_about_100_m() -> None:
     """The default maze is about 100 x 100 m with long passages and some loops."""
     g = maze(0)
@@ -112,6 +131,10 @@ def test_maze_default_is_about_100_m() -> None:
         (mine, {"collapsed": 1.0}, "collapsed must be in"),
         (mine, {"size": (10.0, 10.0)}, "too small"),
         (cave, {"steps": -1}, "steps must be >= 0"),
+        (subway, {"corridor": 0.0}, "corridor must be > 0"),
+        (subway, {"platform": 5.0}, "platform must be >="),
+        (subway, {"stairs_risk": 2.0}, "stairs_risk must be in"),
+        (subway, {"size": (30.0, 30.0)}, "too small"),
     ],
 )
 def test_generator_bad_parameters(make, kwargs, fragment) -> None:  # type: ignore[no-untyped-def]

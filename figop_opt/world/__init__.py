@@ -5,7 +5,7 @@ clusters, multi-fidelity costs and missions are the remaining parts of the world
 issue."""
 
 from figop_opt.world.frontiers import FrontierDetector, Segment, frontier_cells
-from figop_opt.world.generate import GENERATOR_VERSION, cave, maze, mine
+from figop_opt.world.generate import GENERATOR_VERSION, cave, maze, mine, subway
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import (
     load_map,
@@ -37,4 +37,5 @@ __all__ = [
     "load_ros_map",
     "maze",
     "mine",
+    "subway",
 ]

@@ -25,9 +25,17 @@ from figop_opt.world.metric import FREE, UNKNOWN, LocalMap
 __all__ = ["FrontierDetector", "Segment", "frontier_cells"]
 
 
-def frontier_cells(state: NDArray[np.int8]) -> NDArray[np.bool_]:
-    """Known free cells with an unknown 8-neighbour (cells off the grid do not count)."""
+def frontier_cells(
+    state: NDArray[np.int8], seen: NDArray[np.bool_] | None = None
+) -> NDArray[np.bool_]:
+    """Known free cells with an unknown 8-neighbour (cells off the grid do not count).
+
+    ``seen`` (same shape) marks cells the robot has observed before: an unknown cell it
+    has seen is one the rolling map forgot, not unexplored space, and makes no frontier.
+    """
     unknown = state == UNKNOWN
+    if seen is not None:
+        unknown &= ~seen
     near = ndimage.binary_dilation(unknown, structure=EIGHT)
     out: NDArray[np.bool_] = (state == FREE) & near
     return out
@@ -81,35 +89,52 @@ class FrontierDetector:
             raise ValueError(f"depth_scale must be > 0, got {depth_scale!r}")
         self.min_length = float(min_length)
         self.depth_scale = float(depth_scale)
+        # Kept in world cells, so that the window may roll between updates.
+        self.world_mask: NDArray[np.bool_] | None = None
         self.mask: NDArray[np.bool_] | None = None
-        self.corner: tuple[int, int] | None = None
 
     def update(
-        self, local: LocalMap, region: tuple[slice, slice] | None = None
+        self,
+        local: LocalMap,
+        region: tuple[slice, slice] | None = None,
+        seen: NDArray[np.bool_] | None = None,
     ) -> NDArray[np.bool_]:
-        """Re-examine ``region`` (window indices; None: everything) and return the
-        frontier mask of the whole window."""
-        if self.mask is None or self.corner != local.corner or region is None:
-            self.mask = frontier_cells(local.state)
-        else:
-            rows, cols = region
-            r0, r1 = max(0, rows.start - 1), min(local.cells, rows.stop + 1)
-            c0, c1 = max(0, cols.start - 1), min(local.cells, cols.stop + 1)
-            pad = (
-                slice(max(0, r0 - 1), min(local.cells, r1 + 1)),
-                slice(max(0, c0 - 1), min(local.cells, c1 + 1)),
-            )
-            sub = frontier_cells(local.state[pad])
-            self.mask[r0:r1, c0:c1] = sub[
-                r0 - pad[0].start : r1 - pad[0].start, c0 - pad[1].start : c1 - pad[1].start
-            ]
-        self.corner = local.corner
+        """Re-examine ``region`` (window indices; None: the whole window) and return the
+        frontier mask of the whole window.
+
+        ``seen`` is the world-shaped mask of cells observed so far (see
+        :func:`frontier_cells`).  Cells outside ``region`` keep their last state unless
+        they stopped being known free.
+        """
+        n = local.cells
+        # World cells, padded by one window on every side (a window may overhang).
+        shape = (local.world.shape[0] + 2 * n, local.world.shape[1] + 2 * n)
+        if self.world_mask is None or self.world_mask.shape != shape:
+            self.world_mask = np.zeros(shape, dtype=bool)
+            region = None
+        rows, cols = region if region is not None else (slice(0, n), slice(0, n))
+        r0, r1 = max(0, rows.start - 1), min(n, rows.stop + 1)
+        c0, c1 = max(0, cols.start - 1), min(n, cols.stop + 1)
+        p0, p1 = max(0, r0 - 1), min(n, r1 + 1)
+        q0, q1 = max(0, c0 - 1), min(n, c1 + 1)
+        sub_seen = None
+        if seen is not None:
+            sub_seen = _window_of(seen, local, (slice(p0, p1), slice(q0, q1)))
+        sub = frontier_cells(local.state[p0:p1, q0:q1], sub_seen)
+        wr, wc = local.corner[0] + n, local.corner[1] + n
+        self.world_mask[wr + r0 : wr + r1, wc + c0 : wc + c1] = sub[
+            r0 - p0 : r1 - p0, c0 - q0 : c1 - q0
+        ]
+        inside = self.world_mask[wr : wr + n, wc : wc + n]
+        self.mask = inside & (local.state == FREE)
         return self.mask
 
     def segments(self, local: LocalMap) -> list[Segment]:
         """The frontier segments of the window with their information gain, largest
         gain first."""
         mask = self.update(local) if self.mask is None else self.mask
+        if mask.shape != local.state.shape:
+            mask = self.update(local)
         res = local.world.resolution
         labels, count = ndimage.label(mask, structure=EIGHT)
         long_labels, _ = ndimage.label(local.long, structure=EIGHT)
@@ -137,3 +162,19 @@ class FrontierDetector:
             )
         out.sort(key=lambda s: -s.ig)
         return out
+
+
+def _window_of(
+    world_array: NDArray[np.bool_], local: LocalMap, region: tuple[slice, slice]
+) -> NDArray[np.bool_]:
+    """The window-indexed block ``region`` of a world-shaped boolean array (False off
+    the map)."""
+    rows, cols = region
+    out = np.zeros((rows.stop - rows.start, cols.stop - cols.start), dtype=bool)
+    r0, c0 = rows.start + local.corner[0], cols.start + local.corner[1]
+    rows_w, cols_w = world_array.shape
+    a0, b0 = max(0, -r0), max(0, -c0)
+    a1, b1 = min(out.shape[0], rows_w - r0), min(out.shape[1], cols_w - c0)
+    if a1 > a0 and b1 > b0:
+        out[a0:a1, b0:b1] = world_array[r0 + a0 : r0 + a1, c0 + b0 : c0 + b1]
+    return out

@@ -1,5 +1,4 @@
-"""Seeded generators of true worlds: ``maze``, ``cave`` and ``mine`` (``subway`` is the
-next part of the world-model issue).
+"""Seeded generators of true worlds: ``maze``, ``subway``, ``mine`` and ``cave``.
 
 Each returns a :class:`~figop_opt.world.grid.GridMap` whose free space is one connected
 region (anything not joined to the largest region is filled in), with the start in it;
@@ -16,7 +15,7 @@ from scipy import ndimage
 from figop_opt._random import as_generator
 from figop_opt.world.grid import EIGHT, GridMap
 
-__all__ = ["GENERATOR_VERSION", "cave", "maze", "mine"]
+__all__ = ["GENERATOR_VERSION", "cave", "maze", "mine", "subway"]
 
 #: Bumped whenever a generator's output for the same arguments changes.
 GENERATOR_VERSION = 1
@@ -283,5 +282,191 @@ def mine(
             "pillar": pw,
             "roughness": roughness,
             "collapsed": collapsed,
+        },
+    )
+
+
+def _chamfered(free: np.ndarray, r0: int, r1: int, c0: int, c1: int, cut: int) -> None:
+    """Open the rectangle rows [r0, r1), cols [c0, c1) with its corners cut at 45 degrees
+    by ``cut`` cells (an octagonal room: obtuse corners only)."""
+    rr, cc = np.ogrid[r0:r1, c0:c1]
+    d = np.minimum.reduce(
+        [
+            (rr - r0) + (cc - c0),
+            (rr - r0) + (c1 - 1 - cc),
+            (r1 - 1 - rr) + (cc - c0),
+            (r1 - 1 - rr) + (c1 - 1 - cc),
+        ]
+    )
+    free[r0:r1, c0:c1] |= d >= cut
+
+
+def subway(
+    seed: int | np.random.Generator = 0,
+    *,
+    size: tuple[float, float] = (150.0, 80.0),
+    corridor: float = 3.0,
+    platform: float = 8.0,
+    pillar: float = 1.0,
+    stairs_risk: float = 0.3,
+    resolution: float = 0.2,
+) -> GridMap:
+    """A subway station of interconnected polygonal rooms.
+
+    Two side platforms (with a row of pillars each) run along the station on either
+    side of the track bed and are joined by cross passages at both ends of the tracks.
+    Above them, one concourse per 75 m of length (an octagonal hall with its own
+    pillars) is reached from the upper platform by two dog-leg stairwells (traversal risk
+    ``stairs_risk``: the steps are the rough ground of the paper's local planner) and
+    opens onto a long mezzanine corridor; ticket halls, service rooms and exits of random
+    size hang below and above that corridor behind doors ``corridor`` wide.  The robot
+    starts on the lower platform.
+
+    Parameters
+    ----------
+    seed
+        Seed or generator.
+    size
+        Length and depth in metres (default 150 x 80 m, the paper's station).
+    corridor
+        Width of every corridor, door and stairwell, and the least clearance around
+        pillars (m).
+    platform
+        Platform width (m), at least ``2 * corridor + pillar``.
+    pillar
+        Side of the square pillars (m).
+    stairs_risk
+        Traversal risk in [0, 1] on the stairwells.
+    resolution
+        Metres per cell.
+
+    Raises
+    ------
+    ValueError
+        Naming a bad parameter.
+    """
+    rng = as_generator(seed)
+    width, height = (_positive("size", v) for v in size)
+    cw, pw, pl, res = (
+        _positive("corridor", corridor),
+        _positive("platform", platform),
+        _positive("pillar", pillar),
+        _positive("resolution", resolution),
+    )
+    if pw < 2 * cw + pl:
+        raise ValueError(
+            f"platform must be >= 2 * corridor + pillar = {2 * cw + pl}, got {platform!r}"
+        )
+    if not 0 <= stairs_risk <= 1:
+        raise ValueError(f"stairs_risk must be in [0, 1], got {stairs_risk!r}")
+
+    def cells(metres: float) -> int:
+        return max(1, math.ceil(metres / res))
+
+    c, m, track, wall = cells(cw), cells(2.0), cells(12.0), cells(0.6)
+    p, pil = cells(pw), cells(pl)
+    upper_rooms = cells(10.0)
+    rows, cols = math.ceil(height / res), math.ceil(width / res)
+    # Rows from the bottom: margin, platform A, tracks, platform B, stairs, concourse /
+    # mezzanine corridor, rooms above it, margin.
+    a0, a1 = m, m + p
+    b0, b1 = a1 + track, a1 + track + p
+    mezz0 = rows - m - upper_rooms - c
+    stair_min = cells(6.0)
+    if cols < 2 * m + cells(40.0) or mezz0 - b1 < stair_min + cells(10.0):
+        least = (
+            (2 * m + cells(40.0)) * res,
+            (2 * m + 2 * p + track + stair_min + cells(10.0) + c + upper_rooms) * res,
+        )
+        raise ValueError(
+            f"size {size!r} is too small for a station: at least {least[0]:g} x {least[1]:g} m"
+        )
+    free = np.zeros((rows, cols), dtype=bool)
+    risk = np.zeros((rows, cols))
+    # Platforms, joined around both ends of the track bed.
+    free[a0:a1, m : cols - m] = True
+    free[b0:b1, m : cols - m] = True
+    free[a0:b1, m : m + c + 1] = True
+    free[a0:b1, cols - m - c - 1 : cols - m] = True
+    spacing = cells(8.0)
+    for r0 in (a0, b0):
+        pr = r0 + (p - pil) // 2
+        for q in range(m + c + 1 + spacing // 2, cols - m - c - 1 - pil, spacing):
+            free[pr : pr + pil, q : q + pil] = False
+    # The mezzanine corridor along the whole station.
+    free[mezz0 : mezz0 + c, m : cols - m] = True
+    # Concourses with stairwells down to platform B.
+    count = max(1, round(width / 75.0))
+    slot = (cols - 2 * m) / count
+    halls: list[tuple[int, int]] = []
+    for k in range(count):
+        hw = cells(float(rng.uniform(30.0, 42.0)))
+        hw = min(hw, int(slot) - 2 * cells(4.0))
+        centre = m + int((k + 0.5) * slot)
+        q0, q1 = centre - hw // 2, centre + hw // 2
+        h0 = b1 + stair_min + int(rng.integers(0, cells(4.0) + 1))
+        hcut = cells(float(rng.uniform(2.0, 5.0)))
+        _chamfered(free, h0, mezz0 + c, q0, q1, hcut)
+        halls.append((q0, q1))
+        for pq in range(q0 + c + pil, q1 - c - 2 * pil, cells(10.0)):  # hall pillars
+            for pr in range(h0 + c + pil, mezz0 - c - pil, cells(10.0)):
+                if free[pr - c - 1 : pr + pil + c + 1, pq - c - 1 : pq + pil + c + 1].all():
+                    free[pr : pr + pil, pq : pq + pil] = False
+        for side in (0, 1):
+            inset = hcut + cells(float(rng.uniform(1.0, 4.0)))
+            q = q0 + inset if side == 0 else q1 - inset - c
+            mid = (b1 + h0) // 2
+            jog = cells(float(rng.uniform(3.0, 6.0))) * (1 if side == 0 else -1)
+            seg = [
+                (mid, h0 + 1, q, q + c),
+                (b1 - 1, mid + c, q + jog, q + jog + c),
+                (mid, mid + c, min(q, q + jog), max(q, q + jog) + c),
+            ]
+            for r0, r1, s0, s1 in seg:
+                free[r0:r1, s0:s1] = True
+                risk[r0:r1, s0:s1] = stairs_risk
+    # Rooms below and above the mezzanine, outside the halls, each behind one door.
+    for below in (True, False):
+        q = m + int(rng.integers(0, cells(3.0) + 1))
+        while q < cols - m - cells(8.0):
+            rw = cells(float(rng.uniform(8.0, 16.0)))
+            q1 = min(q + rw, cols - m)
+            if any(q < h1 + wall and q1 > h0 - wall for h0, h1 in halls):
+                q = max(h1 for h0, h1 in halls if q < h1 + wall and q1 > h0 - wall) + wall
+                continue
+            if below:
+                depth = cells(float(rng.uniform(6.0, 14.0)))
+                r1 = mezz0 - wall
+                r0 = max(b1 + wall + c, r1 - depth)
+            else:
+                r0 = mezz0 + c + wall
+                r1 = rows - m
+            cut = cells(float(rng.uniform(0.0, 2.5)))
+            if q1 - q >= 2 * (c + cut) and r1 - r0 >= 2 * (c + cut):
+                _chamfered(free, r0, r1, q, q1, cut)
+                door = q + cut + int(rng.integers(0, q1 - q - 2 * cut - c + 1))
+                free[(r1 if below else mezz0 + c) : (mezz0 if below else r0), door : door + c] = (
+                    True
+                )
+            q = q1 + wall + int(rng.integers(0, cells(3.0) + 1))
+    free = _keep_largest(free)
+    start_cols = np.flatnonzero(free[a0 + (p - pil) // 2 - c // 2 - 1, :])
+    sr = a0 + (p - pil) // 2 - c // 2 - 1
+    sc = int(start_cols[int(rng.integers(len(start_cols)))])
+    start = ((sc + 0.5) * res, (sr + 0.5) * res)
+    return GridMap(
+        ~free,
+        res,
+        risk=np.where(free, risk, 0.0),
+        start=start,
+        name="subway",
+        meta={
+            "generator": "subway",
+            "version": GENERATOR_VERSION,
+            "size": [width, height],
+            "corridor": cw,
+            "platform": pw,
+            "pillar": pl,
+            "stairs_risk": stairs_risk,
         },
     )

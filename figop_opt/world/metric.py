@@ -76,6 +76,7 @@ class LocalMap:
         #: Long-range evidence (free beyond r_sense) not yet known from reliable range.
         self.long = np.zeros((self.cells, self.cells), dtype=bool)
         self.corner = (0, 0)  # world cell of window cell (0, 0)
+        self._mcp: MCP_Geometric | None = None  # the planner on the current belief
         self.recentre(*world.start)  # type: ignore[misc]
 
     def recentre(self, x: float, y: float) -> None:
@@ -100,6 +101,7 @@ class LocalMap:
             risk[dst_r, dst_c] = self.risk[src_r, src_c]
             long[dst_r, dst_c] = self.long[src_r, src_c]
         self.state, self.risk, self.long, self.corner = state, risk, long, new
+        self._mcp = None
 
     def window(self, grid: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], tuple[slice, slice]]:
         """The part of a world-shaped array under the window, and where it goes in it."""
@@ -127,6 +129,7 @@ class LocalMap:
         far, _ = self.window(scan.long_free)
         self.long[lr, lc] |= far
         self.long &= self.state == UNKNOWN
+        self._mcp = None
 
     def local_cell(self, x: float, y: float) -> tuple[int, int] | None:
         """The window cell of a world point, or None outside the window."""
@@ -149,6 +152,50 @@ class LocalMap:
         costs = (1.0 + self.risk_weight * self.risk) * self.world.resolution
         return np.where(self.state == FREE, costs, np.inf)
 
+    def to_world(self, cell: tuple[int, int]) -> tuple[int, int]:
+        """The world cell of a window cell."""
+        return (cell[0] + self.corner[0], cell[1] + self.corner[1])
+
+    def from_world(self, cell: tuple[int, int]) -> tuple[int, int] | None:
+        """The window cell of a world cell, or None outside the window."""
+        r, c = cell[0] - self.corner[0], cell[1] - self.corner[1]
+        if 0 <= r < self.cells and 0 <= c < self.cells:
+            return (r, c)
+        return None
+
+    def is_free(self, cell: tuple[int, int] | None) -> bool:
+        """Whether a window cell (None: outside) is known free."""
+        return cell is not None and bool(self.state[cell] == FREE)
+
+    def _planner(self) -> MCP_Geometric:
+        # Building the graph costs more than a bounded search: one per belief update.
+        if self._mcp is None:
+            self._mcp = MCP_Geometric(self.step_costs(), fully_connected=True)
+        return self._mcp
+
+    def search(
+        self, source: tuple[int, int], targets: list[tuple[int, int]]
+    ) -> NDArray[np.float64]:
+        """``rho_l`` from one known free window cell to window cells (one multi-target
+        run, stopped once every reachable target is settled); inf where unreachable.
+        :meth:`path` may follow right after, to any of the targets."""
+        ends = [t for t in targets if self.is_free(t)]
+        out = np.full(len(targets), np.inf)
+        if not self.is_free(source) or not ends:
+            return out
+        cumulative, _ = self._planner().find_costs([source], ends=ends)
+        for i, t in enumerate(targets):
+            if self.is_free(t):
+                out[i] = float(cumulative[t])
+        return out
+
+    def path(self, target: tuple[int, int]) -> NDArray[np.intp]:
+        """World cells of the least-cost path of the last :meth:`search` to ``target``
+        (which it must have reached), source first."""
+        cells = np.asarray(self._planner().traceback(target), dtype=np.intp).reshape(-1, 2)
+        out: NDArray[np.intp] = cells + np.asarray(self.corner, dtype=np.intp)
+        return out
+
     def costs_from(
         self, source: tuple[float, float], targets: list[tuple[float, float]]
     ) -> NDArray[np.float64]:
@@ -163,11 +210,9 @@ class LocalMap:
         start = self.local_cell(*source)
         if start is None or self.state[start] != FREE:
             raise ValueError(f"source {source!r} is not a known free cell of the local map")
-        mcp = MCP_Geometric(self.step_costs(), fully_connected=True)
-        cumulative, _ = mcp.find_costs([start])
+        cells = [self.local_cell(*t) for t in targets]
         out = np.full(len(targets), np.inf)
-        for i, target in enumerate(targets):
-            cell = self.local_cell(*target)
-            if cell is not None and self.state[cell] == FREE:
-                out[i] = float(cumulative[cell])
+        inside = [i for i, c in enumerate(cells) if c is not None]
+        if inside:
+            out[inside] = self.search(start, [cells[i] for i in inside])  # type: ignore[misc]
         return out

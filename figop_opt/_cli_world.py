@@ -1,0 +1,227 @@
+"""The world-model commands of ``figop``: ``generate``, ``mission`` and ``show``.
+
+Kept apart from :mod:`figop_opt.cli` (which imports this module when it builds its
+parser) so that neither file grows past a readable size.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from figop_opt.cli import UsageError, _check_output, _frontload, _int, _number, _seed
+from figop_opt.frontload import Logistic
+from figop_opt.instance import Instance
+from figop_opt.instance_set import write_instance_set
+from figop_opt.io import atomic_write_text
+from figop_opt.world import GridMap, cave, load_map, maze, mine, subway
+from figop_opt.world.explorer import World
+from figop_opt.world.mission import (
+    MissionTrace,
+    Planner,
+    method_planner,
+    nearest_frontier,
+    run_mission,
+)
+
+__all__ = ["COMMANDS", "add_parsers"]
+
+logger = logging.getLogger("figop_opt.cli")
+
+GENERATORS = {"maze": maze, "subway": subway, "mine": mine, "cave": cave}
+PLANNERS = ("nearest", "fig", "op", "exp", "greedy")
+
+
+def _positive(name: str) -> Any:
+    return lambda t: _number(t, name=name, minimum=0.0, strict=True)
+
+
+def _add_world_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--map",
+        default="maze",
+        help="maze, subway, mine, cave (generated from --seed) or a map file "
+        "(.yaml, .pgm, .png, .map, mine .txt); default maze",
+    )
+    p.add_argument("--seed", type=_seed, default=0, help="map and noise seed (default 0)")
+    p.add_argument(
+        "--resolution",
+        type=_positive("--resolution"),
+        default=None,
+        help="metres per cell (generators: 0.2; required for .png and .map files)",
+    )
+    p.add_argument(
+        "--planner", choices=PLANNERS, default="nearest", help="planner (default nearest)"
+    )
+    p.add_argument("--fidelity", choices=("multi", "low"), default="multi")
+    p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
+    p.add_argument("--speed", type=_positive("--speed"), default=1.0, help="m/s")
+    p.add_argument("--replan", type=_positive("--replan"), default=2.0, help="replan period, s")
+    p.add_argument("--horizon", type=_positive("--horizon"), default=200.0, help="budget cap")
+    p.add_argument(
+        "--frontload",
+        type=_frontload,
+        default=Logistic(1.0, 50.0, 10.0),
+        help="the instances' F (default logistic:1,50,10)",
+    )
+
+
+def add_parsers(sub: Any) -> None:
+    """Add ``generate``, ``mission`` and ``show`` to the ``figop`` subparsers."""
+    p = sub.add_parser(
+        "generate", help="run an exploration mission and write instance snapshots + manifest"
+    )
+    _add_world_args(p)
+    p.add_argument(
+        "--snapshots",
+        type=lambda t: _int(t, name="--snapshots", minimum=1),
+        default=10,
+        help="instances to write (default 10)",
+    )
+    p.add_argument(
+        "--every",
+        type=lambda t: _int(t, name="--every", minimum=1),
+        default=10,
+        help="planning episodes between snapshots (default 10)",
+    )
+    p.add_argument("--out", required=True, help="output folder (created if missing)")
+
+    p = sub.add_parser("mission", help="run an exploration mission and write its trace JSON")
+    _add_world_args(p)
+    p.add_argument("--out", required=True, help="trace JSON file")
+
+    p = sub.add_parser("show", help="PNG of the world model at a mission time, and coverage")
+    _add_world_args(p)
+    p.add_argument(
+        "--time",
+        type=lambda t: _number(t, name="--time", minimum=0.0),
+        default=120.0,
+        help="mission time of the picture (s, default 120)",
+    )
+    p.add_argument("--out", required=True, help="world PNG file")
+    p.add_argument("--coverage", default=None, help="also write the coverage curve PNG here")
+
+
+def _world_map(args: argparse.Namespace) -> GridMap:
+    name = args.map
+    try:
+        if name in GENERATORS:
+            kwargs = {} if args.resolution is None else {"resolution": args.resolution}
+            return GENERATORS[name](args.seed, **kwargs)  # type: ignore[no-any-return]
+        if not Path(name).exists():
+            raise UsageError(
+                f"--map: {name!r} is neither a generator ({', '.join(GENERATORS)}) nor a file"
+            )
+        return load_map(name, resolution=args.resolution)
+    except ValueError as exc:
+        raise UsageError(f"--map {name}: {exc}") from None
+
+
+def _planner(args: argparse.Namespace) -> Planner:
+    if args.planner == "nearest":
+        return nearest_frontier
+    return method_planner(args.planner, seed=args.seed)
+
+
+def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> MissionTrace:
+    try:
+        return run_mission(
+            grid,
+            _planner(args),
+            duration=args.duration,
+            speed=args.speed,
+            replan_period=args.replan,
+            horizon=args.horizon,
+            fidelity=args.fidelity,
+            frontload=args.frontload,
+            seed=args.seed,
+            on_episode=hook,
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _cmd_generate(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: exists and is not a directory")
+    grid = _world_map(args)
+    snaps: list[tuple[str, Instance]] = []
+
+    def hook(world: World, inst: Instance, episode: int) -> bool:
+        if episode % args.every == 0 and inst.n > 1:
+            snaps.append((f"{grid.name}-s{args.seed}-t{round(world.time):05d}", inst))
+        return len(snaps) >= args.snapshots
+
+    trace = _mission(args, grid, hook)
+    if not snaps:
+        raise UsageError(f"the mission ended ({trace.end_reason}) before any snapshot")
+    manifest = write_instance_set(
+        snaps,
+        out,
+        name=out.name,
+        description=(
+            f"FIG-OP instances from an exploration mission on {grid.name} (seed {args.seed}, "
+            f"planner {args.planner}, fidelity {args.fidelity}), one every {args.every} "
+            "planning episodes"
+        ),
+    )
+    if len(snaps) < args.snapshots:
+        logger.warning(
+            "the mission ended (%s) after %d of %d snapshots",
+            trace.end_reason,
+            len(snaps),
+            args.snapshots,
+        )
+    print(f"wrote {len(snaps)} instances and {manifest}")
+    return 0
+
+
+def _cmd_mission(args: argparse.Namespace) -> int:
+    _check_output(args.out)
+    grid = _world_map(args)
+    trace = _mission(args, grid)
+    atomic_write_text(Path(args.out), trace.to_json() + "\n")
+    t95 = trace.time_to(0.95)
+    print(
+        f"{grid.name}: ended at {trace.end_time:.0f} s ({trace.end_reason}), covered "
+        f"{trace.final_free_coverage:.0f} of {trace.reachable_area:.0f} m^2 "
+        f"({100 * trace.final_free_coverage / trace.reachable_area:.1f} %), "
+        f"time to 95 %: {'-' if t95 is None else f'{t95:.0f} s'}, "
+        f"wall {trace.wall_time:.1f} s; trace in {args.out}"
+    )
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    _check_output(args.out)
+    _check_output(args.coverage)
+    from figop_opt.world.render import render_coverage, render_world
+
+    grid = _world_map(args)
+    seen: dict[str, Any] = {}
+
+    def hook(world: World, inst: Instance, episode: int) -> bool:
+        seen["world"], seen["instance"] = world, inst
+        return world.time >= args.time
+
+    trace = _mission(args, grid, hook)
+    world, inst = seen["world"], seen["instance"]
+    keys: list[str] = []
+    if inst.n > 1:
+        plan = _planner(args)(inst, None)
+        keys = [str(inst.keys[v]) for v in plan]
+    render_world(world, args.out, plan=keys)
+    written = [args.out]
+    if args.coverage is not None:
+        render_coverage(trace, args.coverage)
+        written.append(args.coverage)
+    print(f"wrote {', '.join(written)}")
+    logger.info("instance at the picture: %s", json.dumps({"n": inst.n, "budget": inst.budget}))
+    return 0
+
+
+COMMANDS = {"generate": _cmd_generate, "mission": _cmd_mission, "show": _cmd_show}

@@ -1,0 +1,389 @@
+"""The robot's world model during exploration, and the FIG-OP instance of a moment.
+
+:class:`World` holds the true map (for the simulated LiDAR only), the robot's pose and
+mission clock, the rolling :class:`~figop_opt.world.metric.LocalMap`, the frontier
+detector, the :class:`~figop_opt.world.topo.TopologicalMap`, the frontier clusters and
+the coverage.  :meth:`World.observe` senses and updates the maps after every motion step;
+:meth:`World.refresh` updates the frontier nodes and clusters before a planning episode;
+:meth:`World.to_instance` builds the episode's :class:`~figop_opt.instance.Instance`.
+
+Multi-fidelity action cost (the paper's equation): between two nodes (the robot and the
+clusters' representative frontier nodes) it is ``rho_l`` when both lie on known free
+cells of the local map, and ``rho_g`` (shortest path on the topological map) otherwise;
+the robot enters the topological map through the nodes near it, by ``rho_l``.  Where
+``rho_l`` is infinite although both ends are in the window (the connection runs outside
+it), ``rho_g`` is used.  The low-fidelity mode (FIG-LF) uses ``rho_g`` everywhere.  A
+cluster the robot cannot reach on its maps is left out of the instance.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt.frontload import Frontload, Logistic
+from figop_opt.instance import Instance
+from figop_opt.world.clusters import Cluster, ClusterTracker
+from figop_opt.world.frontiers import FrontierDetector
+from figop_opt.world.generate import GENERATOR_VERSION
+from figop_opt.world.grid import GridMap
+from figop_opt.world.metric import LocalMap
+from figop_opt.world.sensing import Coverage, Lidar
+from figop_opt.world.topo import TopologicalMap
+
+__all__ = ["Fidelity", "World", "WorldParams"]
+
+logger = logging.getLogger(__name__)
+
+Fidelity = Literal["multi", "low"]
+
+
+def _check(name: str, value: object, *, minimum: float = 0.0, strict: bool = True) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    if not ok:
+        raise ValueError(f"{name} must be {'>' if strict else '>='} {minimum:g}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Parameters of the world model (metres, seconds).
+
+    Attributes
+    ----------
+    lidar
+        The sensor (``r_sense`` 10 m, ``r_long`` 30 m, 1 degree).
+    local_size
+        Side of the rolling local map (m).
+    risk_noise, risk_weight
+        Noise of the risk estimate and ``w`` of the local planner's ``1 + w * risk``.
+    spacing, radius, match
+        Breadcrumb spacing, neighbourhood radius of the topological map, frontier
+        matching distance (m).
+    eps
+        DBSCAN neighbourhood of the frontier clusters (m).
+    min_frontier, depth_scale
+        Shortest frontier segment kept (m) and the depth at which a frontier's IG
+        doubles (m).
+    """
+
+    lidar: Lidar = field(default_factory=Lidar)
+    local_size: float = 40.0
+    risk_noise: float = 0.1
+    risk_weight: float = 5.0
+    spacing: float = 2.0
+    radius: float = 10.0
+    match: float = 1.0
+    eps: float = 3.0
+    min_frontier: float = 1.0
+    depth_scale: float = 10.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.lidar, Lidar):
+            raise TypeError(f"lidar must be a Lidar, got {self.lidar!r}")
+        for name in ("local_size", "spacing", "radius", "eps", "depth_scale"):
+            _check(name, getattr(self, name))
+        for name in ("risk_noise", "risk_weight", "match", "min_frontier"):
+            _check(name, getattr(self, name), strict=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the lidar as its three numbers)."""
+        out: dict[str, Any] = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        lidar = self.lidar
+        out["lidar"] = {
+            "r_sense": lidar.r_sense,
+            "r_long": lidar.r_long,
+            "angle_step": lidar.angle_step,
+        }
+        return out
+
+
+class World:
+    """A robot exploring a true map.
+
+    Parameters
+    ----------
+    true_map
+        The world; the robot starts at ``true_map.start``.
+    params
+        World-model parameters.
+    speed
+        Robot speed (m/s), ``> 0``.
+    duration
+        Mission time budget (s), ``> 0``.
+    seed
+        Seed of the risk-estimate noise.
+
+    Raises
+    ------
+    ValueError
+        Naming a bad parameter.
+    """
+
+    def __init__(
+        self,
+        true_map: GridMap,
+        params: WorldParams | None = None,
+        *,
+        speed: float = 1.0,
+        duration: float = 1800.0,
+        seed: int = 0,
+    ) -> None:
+        if not isinstance(true_map, GridMap):
+            raise TypeError(f"true_map must be a GridMap, got {type(true_map).__name__}")
+        _check("speed", speed)
+        _check("duration", duration)
+        self.params = params if params is not None else WorldParams()
+        p = self.params
+        self.map = true_map
+        self.speed, self.duration, self.seed = float(speed), float(duration), int(seed)
+        self.local = LocalMap(
+            true_map,
+            size=p.local_size,
+            risk_noise=p.risk_noise,
+            risk_weight=p.risk_weight,
+            seed=seed,
+        )
+        self.detector = FrontierDetector(min_length=p.min_frontier, depth_scale=p.depth_scale)
+        self.topo = TopologicalMap(spacing=p.spacing, radius=p.radius, match=p.match)
+        self.tracker = ClusterTracker(p.eps)
+        self.coverage = Coverage(true_map)
+        assert true_map.start is not None
+        self.pose: tuple[float, float] = (float(true_map.start[0]), float(true_map.start[1]))
+        self.time = 0.0
+        self.travelled = 0.0
+        self.clusters: list[Cluster] = []
+        #: Frontier nodes reached without their frontier going away (unobservable).
+        self.exhausted: set[int] = set()
+        self.observe()
+
+    # -- sensing and maps ----------------------------------------------------------------
+    def observe(self) -> None:
+        """Scan at the pose; update coverage, the local map, frontiers and breadcrumbs."""
+        x, y = self.pose
+        self.local.recentre(x, y)
+        scan = self.params.lidar.scan(self.map, x, y)
+        self.local.integrate(scan)
+        self.coverage.add(scan)
+        r0, c0 = self.local.corner
+        reach = math.ceil(self.params.lidar.r_sense / self.map.resolution) + 2
+        sr, sc = scan.origin[0] - r0, scan.origin[1] - c0
+        n = self.local.cells
+        region = (
+            slice(max(0, sr - reach), min(n, sr + reach + 1)),
+            slice(max(0, sc - reach), min(n, sc + reach + 1)),
+        )
+        self.detector.update(self.local, region, self.coverage.seen)
+        self.topo.drop_breadcrumb(self.local, x, y)
+
+    def refresh(self) -> list[Cluster]:
+        """Update the frontier nodes from the current segments and re-cluster them."""
+        segments = self.detector.segments(self.local)
+        self.topo.update_frontiers(self.local, segments)
+        g = self.topo.graph
+        self.exhausted &= set(g.nodes)
+        nodes = [v for v in self.topo.nodes_of("frontier") if v not in self.exhausted]
+        self.clusters = self.tracker.update(
+            nodes, [g.nodes[v]["pos"] for v in nodes], [g.nodes[v]["ig"] for v in nodes]
+        )
+        return self.clusters
+
+    # -- costs ------------------------------------------------------------------------------
+    def _robot_cell(self) -> tuple[int, int]:
+        cell = self.map.cell_of(*self.pose)
+        assert cell is not None
+        return cell
+
+    def _entry(self) -> dict[int, float]:
+        """rho_l from the robot to the topological nodes near it (its way into the map)."""
+        local = self.local
+        here = local.from_world(self._robot_cell())
+        assert here is not None
+        radius = self.params.radius
+        near = [
+            v
+            for v, p in self.topo.graph.nodes(data="pos")
+            if math.dist(p, self.pose) <= radius or v == self.topo.last_crumb
+        ]
+        cells = [local.from_world(self.topo.cell(v)) for v in near]
+        ok = [i for i, c in enumerate(cells) if local.is_free(c)]
+        costs = local.search(here, [cells[i] for i in ok])  # type: ignore[misc]
+        return {near[i]: float(c) for i, c in zip(ok, costs, strict=True) if math.isfinite(c)}
+
+    def cost_matrix(
+        self, fidelity: Fidelity = "multi", clusters: list[Cluster] | None = None
+    ) -> NDArray[np.float64]:
+        """Action costs between the robot (index 0) and the clusters (1..n), metres of
+        risk-weighted path; inf where a node is unreachable."""
+        if fidelity not in ("multi", "low"):
+            raise ValueError(f"fidelity must be 'multi' or 'low', got {fidelity!r}")
+        clusters = self.clusters if clusters is None else clusters
+        n = len(clusters) + 1
+        local = self.local
+        cells = [self._robot_cell()] + [self.topo.cell(c.representative) for c in clusters]
+        window = [local.from_world(c) for c in cells]
+        costs = np.full((n, n), np.inf)
+        np.fill_diagonal(costs, 0.0)
+        if fidelity == "multi":
+            inside = [i for i in range(n) if local.is_free(window[i])]
+            for a, i in enumerate(inside):
+                rest = inside[a + 1 :]
+                if rest:
+                    row = local.search(window[i], [window[j] for j in rest])  # type: ignore[arg-type, misc]
+                    costs[i, rest] = row
+                    costs[rest, i] = row
+        missing = ~np.isfinite(costs)
+        if missing.any():
+            sources = [-1] + [c.representative for c in clusters]
+            need = sorted({int(i) for i in np.flatnonzero(missing.any(axis=1))})
+            dist, order, _ = self.topo.shortest([sources[i] for i in need], self._entry())
+            col = {v: k for k, v in enumerate(order)}
+            targets = [col[s] for s in sources]
+            for a, i in enumerate(need):
+                row = dist[a, targets]
+                costs[i, missing[i]] = row[missing[i]]
+            # rho_g is symmetric; keep the matrix so whichever side was computed.
+            costs = np.minimum(costs, costs.T)
+        return costs
+
+    # -- the instance -------------------------------------------------------------------
+    def budget(self, horizon: float) -> float:
+        """min(horizon, distance the robot can still travel in the remaining time)."""
+        return min(float(horizon), self.speed * (self.duration - self.time))
+
+    def to_instance(
+        self,
+        fidelity: Fidelity = "multi",
+        horizon: float = 200.0,
+        frontload: Frontload | None = None,
+    ) -> Instance:
+        """The FIG-OP instance of this moment: root = the robot, nodes = the clusters
+        reachable on the maps (unreachable ones left out), rewards = their IG, coords =
+        their centroids, keys = their keys (``"robot"`` for the root).
+
+        Raises
+        ------
+        ValueError
+            If ``horizon`` is not positive, the fidelity is unknown, or the mission time is
+            over.
+        """
+        _check("horizon", horizon)
+        if self.time >= self.duration:
+            raise ValueError(f"mission time is over: time {self.time} >= duration {self.duration}")
+        costs = self.cost_matrix(fidelity)
+        keep = [0] + [
+            i
+            for i in range(1, costs.shape[0])
+            if np.isfinite(costs[0, i]) and np.isfinite(costs[i, 0])
+        ]
+        if len(keep) < costs.shape[0]:
+            logger.info(
+                "%d cluster(s) unreachable on the maps, left out", costs.shape[0] - len(keep)
+            )
+        costs = costs[np.ix_(keep, keep)]
+        # Two clusters joined only through the robot's position: go through it.
+        if not np.isfinite(costs).all():
+            via = costs[:, [0]] + costs[[0], :]
+            costs = np.where(np.isfinite(costs), costs, via)
+        chosen = [self.clusters[i - 1] for i in keep[1:]]
+        rc = self._robot_cell()
+        anchors = [list(self.map.centre_of(*rc))] + [
+            list(self.topo.pos(c.representative)) for c in chosen
+        ]
+        meta = {
+            "generator": "figop_opt.world",
+            "map": self.map.name,
+            "map_meta": dict(self.map.meta),
+            "map_digest": self.map.digest(),
+            "seed": self.seed,
+            "mission_time": self.time,
+            "robot_pose": list(self.pose),
+            "fidelity": fidelity,
+            "generator_version": GENERATOR_VERSION,
+            "anchors": anchors,
+            "world_params": self.params.to_dict(),
+        }
+        return Instance(
+            costs=costs,
+            rewards=np.asarray([0.0] + [c.ig for c in chosen]),
+            budget=self.budget(horizon),
+            root=0,
+            end=None,
+            frontload=frontload if frontload is not None else Logistic(),
+            coords=np.asarray([list(self.pose)] + [list(c.centroid) for c in chosen]),
+            keys=("robot", *(c.key for c in chosen)),
+            meta=meta,
+        )
+
+    # -- motion ---------------------------------------------------------------------------
+    def cluster_of(self, key: str) -> Cluster:
+        """The current cluster with this key.
+
+        Raises
+        ------
+        KeyError
+            If no current cluster has it.
+        """
+        for c in self.clusters:
+            if c.key == key:
+                return c
+        raise KeyError(f"no current cluster has key {key!r}")
+
+    def route(self, cluster: Cluster) -> NDArray[np.intp]:
+        """World cells from the robot to the cluster's representative frontier node: the
+        metric path when it lies on the local map, else topological waypoints joined by
+        their stored edge paths.  Empty when the robot cannot reach it."""
+        local = self.local
+        here = local.from_world(self._robot_cell())
+        target = self.topo.cell(cluster.representative)
+        there = local.from_world(target)
+        assert here is not None
+        if local.is_free(there):
+            cost = local.search(here, [there])  # type: ignore[list-item]
+            if math.isfinite(cost[0]):
+                return local.path(there)  # type: ignore[arg-type]
+        entry = self._entry()
+        if not entry:
+            return np.zeros((0, 2), dtype=np.intp)
+        _, order, pred = self.topo.shortest([-1], entry)
+        nodes = self.topo.route(order, pred[0], cluster.representative)
+        if len(nodes) < 2 or nodes[0] != -1:
+            return np.zeros((0, 2), dtype=np.intp)
+        local.search(here, [local.from_world(self.topo.cell(nodes[1]))])  # type: ignore[list-item]
+        parts = [local.path(local.from_world(self.topo.cell(nodes[1])))]  # type: ignore[arg-type]
+        for u, v in itertools.pairwise(nodes[1:]):
+            parts.append(self.topo.edge_cells(u, v)[1:])
+        return np.concatenate(parts)
+
+    def advance(self, path: NDArray[np.intp], distance: float) -> tuple[NDArray[np.intp], float]:
+        """Drive up to ``distance`` metres along a path of world cells (cell centres, the
+        robot's cell first); return the rest of the path and the distance driven."""
+        res = self.map.resolution
+        pts = (path[:, ::-1] + 0.5) * res + np.asarray(self.map.origin)
+        driven = 0.0
+        k = 1
+        pose = np.asarray(self.pose)
+        while k < len(pts) and driven < distance:
+            step = float(np.hypot(*(pts[k] - pose)))
+            if driven + step <= distance:
+                pose, driven, k = pts[k], driven + step, k + 1
+            else:
+                frac = (distance - driven) / step
+                pose = pose + frac * (pts[k] - pose)
+                driven = distance
+        # Stay inside free space: between two centres of an 8-connected free path the
+        # segment lies in those two cells (or their shared corner).
+        cell = self.map.cell_of(float(pose[0]), float(pose[1]))
+        if cell is None or self.map.occupied[cell]:
+            pose = pts[k - 1]
+        self.pose = (float(pose[0]), float(pose[1]))
+        self.travelled += driven
+        rest = path[k - 1 :]
+        return rest, driven

@@ -1,0 +1,198 @@
+"""Pictures of the world model and of mission traces (matplotlib, Agg backend).
+
+:func:`render_world` draws the true map faded, the robot's belief on the local map,
+the frontier segments, the clusters with their IG, the topological graph, the robot and
+its planned path; :func:`render_coverage` draws coverage versus time of one or more
+traces.  Both write a PNG and return its path.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from figop_opt.world.explorer import World
+from figop_opt.world.metric import FREE, OCCUPIED
+from figop_opt.world.mission import MissionTrace
+
+__all__ = ["render_coverage", "render_world"]
+
+
+def _figure(width: float, height: float):  # type: ignore[no-untyped-def]
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), dpi=100)
+
+
+def render_world(
+    world: World,
+    path: str | os.PathLike[str],
+    *,
+    plan: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Path:
+    """Write a PNG of the world model.
+
+    Parameters
+    ----------
+    world
+        The world to draw.
+    path
+        Output file (``.png``).
+    plan
+        Planned path as node keys (``"robot"`` then cluster keys), drawn as a polyline
+        through the cluster centroids.
+    title
+        Figure title; the map name and mission time by default.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    g = world.map
+    w, h = g.size_m
+    ox, oy = g.origin
+    fig = _figure(min(16.0, 3 + 10 * w / max(w, h)), min(12.0, 1 + 10 * h / max(w, h)))
+    ax = fig.add_subplot(1, 1, 1)
+    extent = (ox, ox + w, oy, oy + h)
+    ax.imshow(
+        np.where(g.occupied, 0.55, 0.95),
+        cmap="gray",
+        vmin=0,
+        vmax=1,
+        origin="lower",
+        extent=extent,
+        alpha=0.5,
+        interpolation="nearest",
+    )
+    seen = world.coverage.seen & g.free
+    ax.imshow(
+        np.ma.masked_where(~seen, seen),
+        cmap="Greens",
+        vmin=0,
+        vmax=3,
+        origin="lower",
+        extent=extent,
+        alpha=0.35,
+        interpolation="nearest",
+    )
+    local = world.local
+    res = g.resolution
+    r0, c0 = local.corner
+    lext = (
+        ox + c0 * res,
+        ox + (c0 + local.cells) * res,
+        oy + r0 * res,
+        oy + (r0 + local.cells) * res,
+    )
+    belief = np.full(local.state.shape, np.nan)
+    belief[local.state == FREE] = 1.0
+    belief[local.state == OCCUPIED] = 0.0
+    ax.imshow(
+        np.ma.masked_invalid(belief),
+        cmap="bone",
+        vmin=-0.2,
+        vmax=1.2,
+        origin="lower",
+        extent=lext,
+        alpha=0.8,
+        interpolation="nearest",
+    )
+    ax.add_patch(_rect(lext))
+    if world.detector.mask is not None:
+        rr, cc = np.nonzero(world.detector.mask)
+        ax.scatter(
+            ox + (cc + c0 + 0.5) * res,
+            oy + (rr + r0 + 0.5) * res,
+            s=1,
+            c="orange",
+            label="frontier cells",
+        )
+    graph = world.topo.graph
+    for u, v in graph.edges():
+        (x1, y1), (x2, y2) = graph.nodes[u]["pos"], graph.nodes[v]["pos"]
+        ax.plot([x1, x2], [y1, y2], color="tab:blue", lw=0.4, alpha=0.5)
+    crumbs = np.asarray([graph.nodes[v]["pos"] for v in world.topo.nodes_of("breadcrumb")])
+    if crumbs.size:
+        ax.scatter(crumbs[:, 0], crumbs[:, 1], s=3, c="tab:blue", label="breadcrumbs")
+    if world.clusters:
+        cen = np.asarray([c.centroid for c in world.clusters])
+        ig = np.asarray([c.ig for c in world.clusters])
+        ax.scatter(
+            cen[:, 0],
+            cen[:, 1],
+            s=20 + 200 * ig / ig.max(),
+            facecolors="none",
+            edgecolors="red",
+            label="clusters (size: IG)",
+        )
+        for c in world.clusters:
+            ax.annotate(
+                f"{c.key}: {c.ig:.0f}",
+                c.centroid,
+                fontsize=6,
+                color="darkred",
+                xytext=(3, 3),
+                textcoords="offset points",
+            )
+    if plan:
+        where = {c.key: c.centroid for c in world.clusters}
+        pts = [world.pose] + [where[k] for k in plan[1:] if k in where]
+        xy = np.asarray(pts)
+        ax.plot(xy[:, 0], xy[:, 1], "-o", color="magenta", ms=3, lw=1.2, label="plan")
+    ax.plot(*world.pose, marker="*", color="black", ms=12, label="robot")
+    ax.set_xlim(ox, ox + w)
+    ax.set_ylim(oy, oy + h)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(
+        title
+        or f"{g.name}: t = {world.time:.0f} s, {len(world.clusters)} clusters, "
+        f"coverage {world.coverage.free_area:.0f} m²"
+    )
+    ax.legend(loc="upper right", fontsize=6, markerscale=1.5)
+    out = Path(path)
+    fig.savefig(out, bbox_inches="tight")
+    return out
+
+
+def _rect(ext: tuple[float, float, float, float]):  # type: ignore[no-untyped-def]
+    from matplotlib.patches import Rectangle
+
+    return Rectangle(
+        (ext[0], ext[2]), ext[1] - ext[0], ext[3] - ext[2], fill=False, ec="black", lw=0.8, ls="--"
+    )
+
+
+def render_coverage(
+    traces: Sequence[MissionTrace] | MissionTrace,
+    path: str | os.PathLike[str],
+    *,
+    labels: Sequence[str] | None = None,
+) -> Path:
+    """Write a PNG of covered free area (share of the reachable area) versus mission
+    time for one or more traces."""
+    items = [traces] if isinstance(traces, MissionTrace) else list(traces)
+    if labels is not None and len(labels) != len(items):
+        raise ValueError(f"labels has {len(labels)} entries for {len(items)} traces")
+    fig = _figure(7.0, 4.0)
+    ax = fig.add_subplot(1, 1, 1)
+    for k, tr in enumerate(items):
+        share = 100 * tr.free_coverages() / tr.reachable_area
+        ax.step(tr.times(), share, where="post", label=labels[k] if labels else tr.map_name)
+    ax.set_xlabel("mission time (s)")
+    ax.set_ylabel("covered free area (% of reachable)")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    out = Path(path)
+    fig.savefig(out, bbox_inches="tight")
+    return out

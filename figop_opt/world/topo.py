@@ -1,0 +1,264 @@
+"""The global topological map: breadcrumbs in the robot's wake and frontier nodes.
+
+A :class:`networkx.Graph` whose nodes carry ``kind`` (``"breadcrumb"`` or
+``"frontier"``), ``pos`` (world metres) and ``cell`` (world cell), and frontier nodes
+also ``ig``.  A breadcrumb is dropped whenever the robot is ``spacing`` metres from every
+existing one (retracing old ground adds none).  Every new node is joined to the nodes
+within ``radius`` that lie on known free cells of the local map, and always to the
+latest breadcrumb, by the local planner's cost ``rho_l`` (edge attribute ``weight``) and
+the grid path it found (``cells``, world cells from the lower-numbered end): weighted
+once, at creation, never updated afterwards, as in the paper.  ``rho_g`` is the shortest
+path on this graph (Dijkstra, with ``scipy.sparse.csgraph`` on the graph's adjacency).
+
+Frontier nodes follow the frontier segments of the local map: a node whose anchor cell
+is a known free cell of the window (``match`` + 2 m from its edge) is kept while a
+segment passes within ``match`` metres of it (its IG refreshed), and removed otherwise
+(its frontier has been explored); a segment that keeps no node gets a new one.  Other
+frontier nodes are remembered as they were.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from figop_opt.world.frontiers import Segment
+from figop_opt.world.metric import LocalMap
+
+__all__ = ["FrontierChange", "TopologicalMap"]
+
+logger = logging.getLogger(__name__)
+
+#: Edge weights are clamped to this (m) so that coincident nodes stay joined in the
+#: sparse adjacency, where a zero entry means "no edge".
+_TINY = 1e-9
+
+
+@dataclass(frozen=True)
+class FrontierChange:
+    """What one frontier update did: node ids added, removed and kept."""
+
+    added: tuple[int, ...]
+    removed: tuple[int, ...]
+    kept: tuple[int, ...]
+
+
+class TopologicalMap:
+    """Breadcrumbs and frontier nodes joined by local-planner edges.
+
+    Parameters
+    ----------
+    spacing
+        Distance (m) between breadcrumbs, ``> 0``.
+    radius
+        Neighbourhood radius (m) within which a new node is joined to others, ``> 0``.
+    match
+        Distance (m) within which a frontier segment keeps an existing frontier node,
+        ``>= 0``.
+
+    Raises
+    ------
+    ValueError
+        Naming a bad parameter.
+    """
+
+    def __init__(self, *, spacing: float = 2.0, radius: float = 10.0, match: float = 1.0) -> None:
+        for name, value, strict in (
+            ("spacing", spacing, True),
+            ("radius", radius, True),
+            ("match", match, False),
+        ):
+            ok = math.isfinite(value) and (value > 0 if strict else value >= 0)
+            if not ok:
+                raise ValueError(f"{name} must be {'> 0' if strict else '>= 0'}, got {value!r}")
+        self.spacing, self.radius, self.match = float(spacing), float(radius), float(match)
+        self.graph = nx.Graph()
+        self.last_crumb: int | None = None
+        self._next = 0
+
+    # -- nodes -------------------------------------------------------------------------
+    def nodes_of(self, kind: str) -> list[int]:
+        """Ids of the nodes of one kind, in creation order."""
+        return [v for v, k in self.graph.nodes(data="kind") if k == kind]
+
+    def pos(self, node: int) -> tuple[float, float]:
+        """World position (m) of a node."""
+        out: tuple[float, float] = self.graph.nodes[node]["pos"]
+        return out
+
+    def cell(self, node: int) -> tuple[int, int]:
+        """World cell of a node."""
+        out: tuple[int, int] = self.graph.nodes[node]["cell"]
+        return out
+
+    def _add(self, kind: str, cell: tuple[int, int], local: LocalMap, **attrs: float) -> int | None:
+        """Add a node at a world cell and join it; None (nothing added) if it reaches no
+        node of the graph (the first node excepted)."""
+        window = local.from_world(cell)
+        if not local.is_free(window):
+            return None
+        assert window is not None
+        pos = local.world.centre_of(*cell)
+        others = [
+            v
+            for v, p in self.graph.nodes(data="pos")
+            if math.dist(p, pos) <= self.radius or v == self.last_crumb
+        ]
+        cells = [local.from_world(self.cell(v)) for v in others]
+        usable = [i for i, c in enumerate(cells) if local.is_free(c)]
+        costs = local.search(window, [cells[i] for i in usable])  # type: ignore[misc]
+        edges = []
+        for i, cost in zip(usable, costs, strict=True):
+            if math.isfinite(cost):
+                path = local.path(cells[i])  # type: ignore[arg-type]
+                edges.append((others[i], max(float(cost), _TINY), path))
+        if self.graph.number_of_nodes() and not edges:
+            return None
+        node = self._next
+        self._next += 1
+        self.graph.add_node(node, kind=kind, pos=pos, cell=cell, **attrs)
+        for other, cost, path in edges:
+            # ``cells`` runs from the lower id to the higher: the new node is the higher.
+            self.graph.add_edge(other, node, weight=cost, cells=path[::-1])
+        return node
+
+    def drop_breadcrumb(self, local: LocalMap, x: float, y: float) -> int | None:
+        """Drop a breadcrumb at the robot's position if it is ``spacing`` from every
+        breadcrumb (or there is none); return its id, or None."""
+        crumbs = self.nodes_of("breadcrumb")
+        if crumbs:
+            pts = np.asarray([self.pos(v) for v in crumbs])
+            d = np.hypot(pts[:, 0] - x, pts[:, 1] - y)
+            near = int(np.argmin(d))
+            if d[near] < self.spacing:
+                # Retracing old ground: the nearest crumb is the robot's way in.
+                self.last_crumb = crumbs[near]
+                return None
+        cell = local.world.cell_of(x, y)
+        if cell is None:
+            raise ValueError(f"robot position ({x!r}, {y!r}) is outside the map")
+        node = self._add("breadcrumb", cell, local)
+        if node is not None:
+            self.last_crumb = node
+        return node
+
+    def update_frontiers(self, local: LocalMap, segments: list[Segment]) -> FrontierChange:
+        """Follow the local map's frontier segments (see the module docstring)."""
+        res = local.world.resolution
+        world_cells = [s.cells + np.asarray(local.corner) for s in segments]
+        # Only a node whose own cell the local map knows (again), away from the window's
+        # edge (where its segment may be cut off), can be checked; others are kept.
+        edge = math.ceil((self.match + 2.0) / res)
+        checkable = []
+        for v in self.nodes_of("frontier"):
+            wc = local.from_world(self.cell(v))
+            if (
+                wc is not None
+                and edge <= min(wc)
+                and max(wc) < local.cells - edge
+                and local.is_free(wc)
+            ):
+                checkable.append(v)
+        taken: dict[int, tuple[float, int]] = {}  # segment -> (distance, node)
+        removed = []
+        for v in checkable:
+            here = np.asarray(self.cell(v))
+            best, best_d = -1, math.inf
+            for k, wc in enumerate(world_cells):
+                d = float(np.sqrt(((wc - here) ** 2).sum(axis=1).min())) * res
+                if d < best_d:
+                    best, best_d = k, d
+            if (
+                best >= 0
+                and best_d <= self.match
+                and (best not in taken or best_d < taken[best][0])
+            ):
+                if best in taken:
+                    removed.append(taken[best][1])
+                taken[best] = (best_d, v)
+            else:
+                removed.append(v)
+        for v in removed:
+            self.graph.remove_node(v)
+        kept = []
+        for k, (_, v) in taken.items():
+            self.graph.nodes[v]["ig"] = segments[k].ig
+            kept.append(v)
+        added = []
+        for k, seg in enumerate(segments):
+            if k in taken:
+                continue
+            centre = np.asarray(seg.centroid)
+            pts = np.asarray([local.world.centre_of(*c) for c in world_cells[k]])
+            anchor = world_cells[k][int(np.argmin(((pts - centre) ** 2).sum(axis=1)))]
+            node = self._add("frontier", (int(anchor[0]), int(anchor[1])), local, ig=seg.ig)
+            if node is None:
+                logger.debug("frontier segment at %s reaches no node; skipped", seg.centroid)
+            else:
+                added.append(node)
+        return FrontierChange(tuple(added), tuple(removed), tuple(sorted(kept)))
+
+    # -- rho_g ---------------------------------------------------------------------------
+    def shortest(
+        self, sources: list[int], extra: dict[int, float] | None = None
+    ) -> tuple[NDArray[np.float64], list[int], NDArray[np.int32]]:
+        """``rho_g`` from each source to every node.
+
+        Parameters
+        ----------
+        sources
+            Node ids; ``-1`` stands for a virtual node joined to the nodes of ``extra``
+            (``{node: cost}``), the robot's position.
+        extra
+            Edges of the virtual node.
+
+        Returns
+        -------
+        distances, order, predecessors
+            ``distances[s, k]`` from ``sources[s]`` to node ``order[k]`` (the virtual
+            node last, if any); predecessors as indices into ``order`` (-9999: none).
+        """
+        order = list(self.graph.nodes)
+        index = {v: k for k, v in enumerate(order)}
+        rows, cols, vals = [], [], []
+        for u, v, w in self.graph.edges(data="weight"):
+            rows += [index[u], index[v]]
+            cols += [index[v], index[u]]
+            vals += [w, w]
+        size = len(order)
+        if extra is not None:
+            for v, w in extra.items():
+                rows += [size, index[v]]
+                cols += [index[v], size]
+                vals += [max(w, _TINY)] * 2
+            size += 1
+            index[-1] = len(order)
+            order = [*order, -1]
+        adj = csr_matrix((vals, (rows, cols)), shape=(size, size))
+        dist, pred = dijkstra(
+            adj, directed=False, indices=[index[s] for s in sources], return_predecessors=True
+        )
+        return np.atleast_2d(dist), order, np.atleast_2d(pred)
+
+    def route(self, order: list[int], pred: NDArray[np.int32], target: int) -> list[int]:
+        """The node sequence from the source of ``pred`` (a row of :meth:`shortest`'s
+        predecessors) to ``target``, source first."""
+        index = {v: k for k, v in enumerate(order)}
+        out = [target]
+        k = index[target]
+        while pred[k] >= 0:
+            k = int(pred[k])
+            out.append(order[k])
+        return out[::-1]
+
+    def edge_cells(self, u: int, v: int) -> NDArray[np.intp]:
+        """World cells of the edge's grid path from ``u`` to ``v``."""
+        cells: NDArray[np.intp] = self.graph.edges[u, v]["cells"]
+        return cells if u < v else cells[::-1]

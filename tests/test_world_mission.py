@@ -1,0 +1,191 @@
+"""Whole missions: every generator and two real maps run to the end without error, a
+small maze gets explored to at least 90 % of its reachable free area, the trace's
+figures are consistent, FIG-GLS plugs in as a planner, and the world commands of the
+command line (generate: same arguments, same bytes; show; mission; bad input)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import SHARED
+
+from figop_opt.cli import main
+from figop_opt.instance_set import read_instance_set
+from figop_opt.world import GridMap, cave, load_map, load_mine24, maze, mine, subway
+from figop_opt.world.mission import (
+    MissionTrace,
+    method_planner,
+    nearest_frontier,
+    run_mission,
+)
+
+MAPS = SHARED / "maps"
+
+
+def _check_trace(trace: MissionTrace, grid: GridMap) -> None:
+    cov = trace.free_coverages()
+    assert np.all(np.diff(cov) >= 0)  # coverage only grows
+    assert trace.final_free_coverage <= grid.reachable_area() + 1e-6
+    assert trace.end_reason in ("time", "no frontier", "no reachable frontier")
+    assert trace.end_time <= trace.duration + 1e-9
+    for e in trace.episodes:
+        assert e.planning_time >= 0 and e.update_time >= 0
+        cell = grid.cell_of(*e.pose)
+        assert cell is not None and not grid.occupied[cell]  # the robot stays in free space
+    json.loads(trace.to_json())
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: maze(1, size=(40.0, 40.0)),
+        lambda: subway(1, size=(70.0, 64.0)),
+        lambda: mine(1, size=(60.0, 50.0)),
+        lambda: cave(1, size=(40.0, 40.0)),
+    ],
+    ids=["maze", "subway", "mine", "cave"],
+)
+def test_mission_on_each_generator_runs_to_the_end(make) -> None:  # type: ignore[no-untyped-def]
+    """A short mission on every generator ends without error, with a consistent trace."""
+    grid = make()
+    trace = run_mission(grid, duration=150.0)
+    assert trace.episodes and trace.travelled > 0
+    _check_trace(trace, grid)
+
+
+@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
+@pytest.mark.parametrize(
+    "load",
+    [
+        lambda: load_map(MAPS / "explorebench_loop_with_corridor.yaml"),
+        lambda: load_mine24(MAPS / "mine_edgar_24x24.txt"),
+    ],
+    ids=["explorebench_loop", "mine_edgar"],
+)
+def test_mission_on_real_maps_runs_to_the_end(load) -> None:  # type: ignore[no-untyped-def]
+    """Missions on two real maps end without error."""
+    grid = load()
+    trace = run_mission(grid, duration=120.0)
+    _check_trace(trace, grid)
+
+
+@pytest.mark.slow
+def test_small_maze_explored_to_90_percent() -> None:
+    """Given enough time the nearest-frontier planner explores at least 90 % of the
+    reachable free area of a small maze, and the trace's figures agree."""
+    grid = maze(0, size=(40.0, 40.0))
+    trace = run_mission(grid, nearest_frontier, duration=1200.0)
+    _check_trace(trace, grid)
+    share = trace.final_free_coverage / grid.reachable_area()
+    assert share >= 0.90
+    t90 = trace.time_to(0.9)
+    assert t90 is not None and t90 <= trace.end_time
+    assert trace.coverage_at(t90) >= 0.9 * grid.reachable_area()
+    assert trace.coverage_at(0.0) == trace.episodes[0].free_coverage
+    assert trace.coverage_rate() == pytest.approx(trace.final_free_coverage / trace.end_time)
+    turns = trace.heading_changes()
+    assert turns.size > 0 and np.all((turns >= 0) & (turns <= math.pi + 1e-12))
+
+
+def test_fig_gls_plugs_in_as_a_planner_with_warm_starts() -> None:
+    """FIG-GLS runs as the mission's planner, receiving the previous plan's keys."""
+    calls: list[object] = []
+    fig = method_planner("fig", seed=0)
+
+    def spy(instance, previous):  # type: ignore[no-untyped-def]
+        calls.append(previous)
+        return fig(instance, previous)
+
+    grid = maze(1, size=(40.0, 40.0))
+    trace = run_mission(grid, spy, duration=40.0)
+    _check_trace(trace, grid)
+    assert calls[0] is None and any(c is not None for c in calls[1:])
+    assert all(e.objective is None or e.objective >= 0 for e in trace.episodes)
+    with pytest.raises(ValueError, match="method must be one of"):
+        method_planner("best")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"speed": -1.0}, "speed must be > 0"),
+        ({"duration": 0.0}, "duration must be > 0"),
+        ({"replan_period": 0.0}, "replan_period must be > 0"),
+        ({"step": -2.0}, "step must be > 0"),
+        ({"horizon": float("inf")}, "horizon must be > 0"),
+        ({"fidelity": "mid"}, "fidelity must be"),
+    ],
+)
+def test_mission_bad_parameters(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
+    """Bad mission parameters raise ValueError naming them."""
+    with pytest.raises(ValueError, match=fragment):
+        run_mission(maze(0, size=(30.0, 30.0)), **kwargs)
+
+
+def test_sensor_map_and_start_bad_parameters() -> None:
+    """r_sense <= 0, resolution <= 0 and a start inside a wall name their parameter."""
+    from figop_opt.world import Lidar
+
+    with pytest.raises(ValueError, match="r_sense"):
+        Lidar(r_sense=0.0)
+    with pytest.raises(ValueError, match="resolution"):
+        maze(0, resolution=0.0)
+    occ = np.zeros((10, 10), dtype=bool)
+    occ[5, 5] = True
+    with pytest.raises(ValueError, match="start"):
+        GridMap(occ, 1.0, start=(5.5, 5.5))
+
+
+def test_cli_generate_same_arguments_same_bytes(tmp_path: Path) -> None:
+    """`figop generate` writes the snapshots and a manifest that checks; running it
+    again with the same arguments gives the same bytes."""
+    args = ["generate", "--map", "maze", "--seed", "2", "--snapshots", "3", "--every", "4"]
+    out = tmp_path / "set"
+    assert main([*args, "--out", str(out)]) == 0
+    first = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+    assert main([*args, "--out", str(out)]) == 0
+    second = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+    assert first == second and len(first) == 4
+    entries = read_instance_set(out / "manifest.json")
+    assert len(entries) == 3
+    for entry, inst in entries:
+        assert entry["meta"]["map"] == "maze" and inst.n == entry["n"] > 1
+        assert np.isfinite(inst.costs).all()
+
+
+def test_cli_show_and_mission_write_their_files(tmp_path: Path) -> None:
+    """`figop show` writes the world and coverage PNGs; `figop mission` the trace."""
+    png, cov = tmp_path / "w.png", tmp_path / "c.png"
+    assert main(["show", "--map", "maze", "--time", "20", "--out", str(png),
+                 "--coverage", str(cov)]) == 0
+    for p in (png, cov):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    trace = tmp_path / "t.json"
+    assert main(["mission", "--map", "cave", "--duration", "30", "--out", str(trace)]) == 0
+    data = json.loads(trace.read_text())
+    assert data["map_name"] == "cave" and data["episodes"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["generate", "--map", "nowhere", "--out", "X"], "neither a generator"),
+        (["mission", "--speed", "-1", "--out", "X"], "--speed must be > 0"),
+        (["show", "--map", "maze", "--resolution", "0", "--out", "X"], "--resolution"),
+        (["generate", "--snapshots", "0", "--out", "X"], "--snapshots"),
+    ],
+)
+def test_cli_world_bad_input_one_line(argv, fragment, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """Bad input: one line on stderr naming the problem, exit status 2, nothing written."""
+    argv = [str(tmp_path / a) if a == "X" else a for a in argv]
+    with pytest.raises(SystemExit) as exc:
+        code = main(argv)
+        raise SystemExit(code)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert fragment in err and len(err.splitlines()) == 1
+    assert not any(tmp_path.iterdir())
