@@ -110,8 +110,12 @@ class Episode:
         Covered area of the true free space (m^2).
     clusters
         Number of clusters in the instance (robot excluded).
+    sense_time
+        Wall time (s) of the sensing and map updates of the motion steps since the
+        previous episode.
     update_time
-        Wall time (s) of the world refresh and instance build.
+        Wall time (s) of the world refresh (frontier nodes, clusters) and instance build
+        (cost matrix).
     planning_time
         Wall time (s) of the planner call.
     target
@@ -127,6 +131,7 @@ class Episode:
     coverage: float
     free_coverage: float
     clusters: int
+    sense_time: float
     update_time: float
     planning_time: float
     target: str | None
@@ -295,6 +300,7 @@ def run_mission(
     route = np.zeros((0, 2), dtype=np.intp)
     route_key: str | None = None
     route_node = -1
+    sensing = 0.0
     episode = 0
     reason = "time"
     while world.time < duration - 1e-9:
@@ -327,6 +333,7 @@ def run_mission(
                 world.coverage.area,
                 world.coverage.free_area,
                 inst.n - 1,
+                sensing,
                 t1 - t0,
                 t2 - t1,
                 None if target is None else str(inst.keys[target]),
@@ -335,8 +342,14 @@ def run_mission(
             )
         )
         episode += 1
+        sensing = 0.0
         if target is None:
-            reason = "no frontier" if inst.n == 1 else "no reachable frontier"
+            if inst.n == 1:
+                reason = "no frontier"
+            elif inst.budget < horizon:
+                reason = "time"  # what is left of the mission reaches no frontier
+            else:
+                reason = "no reachable frontier"
             break
         previous = [inst.keys[v] for v in path]
         cluster = world.cluster_of(str(inst.keys[target]))
@@ -355,7 +368,9 @@ def run_mission(
             route, _ = world.advance(route, speed * dt)
             world.time += dt
             since += dt
+            ts = time.perf_counter()
             world.observe()
+            sensing += time.perf_counter() - ts
             if len(route) <= 1:
                 break
         if len(route) <= 1:
