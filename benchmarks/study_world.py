@@ -40,7 +40,19 @@ def _episode_times(trace: MissionTrace) -> tuple[np.ndarray, np.ndarray]:
     return total, clusters
 
 
-def _row(name: str, total: np.ndarray, clusters: np.ndarray, wall: float, trace: MissionTrace) -> str:
+def _timed(
+    grid: GridMap, duration: float, seed: int
+) -> tuple[np.ndarray, np.ndarray, float, MissionTrace]:
+    t0 = time.perf_counter()
+    trace = run_mission(grid, duration=duration, seed=seed)
+    wall = time.perf_counter() - t0
+    total, clusters = _episode_times(trace)
+    return total, clusters, wall, trace
+
+
+def _row(
+    name: str, total: np.ndarray, clusters: np.ndarray, wall: float, trace: MissionTrace
+) -> str:
     share = 100 * trace.final_free_coverage / trace.reachable_area
     return (
         f"| {name} | {len(total)} | {1000 * np.median(total):.1f} | "
@@ -60,49 +72,53 @@ def episode_and_mission(seeds: list[int]) -> None:
     all_t, all_c, walls = [], [], []
     for seed in seeds:
         grid = maze(seed)
-        t0 = time.perf_counter()
-        trace = run_mission(grid, duration=1800.0, seed=seed)
-        wall = time.perf_counter() - t0
-        total, clusters = _episode_times(trace)
+        total, clusters, wall, trace = _timed(grid, 1800.0, seed)
         all_t.append(total)
         all_c.append(clusters)
         walls.append(wall)
         print(_row(f"maze seed {seed}", total, clusters, wall, trace), flush=True)
     t, c = np.concatenate(all_t), np.concatenate(all_c)
-    print(f"\nall episodes: median {1000 * np.median(t):.1f} ms, p90 {1000 * np.percentile(t, 90):.1f}"
-          f" ms, max {1000 * t.max():.1f} ms; median mission wall {statistics.median(walls):.1f} s")
+    print(
+        f"\nall episodes: median {1000 * np.median(t):.1f} ms, "
+        f"p90 {1000 * np.percentile(t, 90):.1f} ms, max {1000 * t.max():.1f} ms; "
+        f"median mission wall {statistics.median(walls):.1f} s"
+    )
     print("\n| clusters | episodes | median ms | p90 ms |\n|---|---|---|---|")
     for lo, hi in ((0, 10), (11, 20), (21, 30), (31, 40), (41, 10**6)):
         sel = (c >= lo) & (c <= hi)
         if sel.any():
             label = f"{lo}-{hi}" if hi < 10**6 else f">{lo - 1}"
-            print(f"| {label} | {sel.sum()} | {1000 * np.median(t[sel]):.1f} | "
-                  f"{1000 * np.percentile(t[sel], 90):.1f} |")
+            print(
+                f"| {label} | {sel.sum()} | {1000 * np.median(t[sel]):.1f} | "
+                f"{1000 * np.percentile(t[sel], 90):.1f} |"
+            )
 
 
 def scale(seeds: list[int]) -> None:
     makers: list[tuple[str, Callable[[int], GridMap]]] = [("maze 100 m (default)", maze)]
     for length in (150.0, 300.0, 600.0, 1000.0):
-        makers.append((f"subway {length:g} m", lambda s, L=length: subway(s, size=(L, 80.0))))
+        makers.append(
+            (f"subway {length:g} m", lambda s, length=length: subway(s, size=(length, 80.0)))
+        )
     for length in (150.0, 300.0, 600.0, 1000.0):
-        makers.append((f"mine {length:g} m", lambda s, L=length: mine(s, size=(L, 90.0))))
+        makers.append((f"mine {length:g} m", lambda s, length=length: mine(s, size=(length, 90.0))))
     print(HEADER.replace("mission wall s", "600 s mission wall s"))
     base = None
     for name, make in makers:
         ts, cs = [], []
         for seed in seeds:
             grid = make(seed)
-            t0 = time.perf_counter()
-            trace = run_mission(grid, duration=600.0, seed=seed)
-            wall = time.perf_counter() - t0
-            total, clusters = _episode_times(trace)
+            total, clusters, wall, trace = _timed(grid, 600.0, seed)
             ts.append(total)
             cs.append(clusters)
         t, c = np.concatenate(ts), np.concatenate(cs)
         med = float(np.median(t))
         base = med if base is None else base
-        print(_row(f"{name} ({grid.shape[0]}x{grid.shape[1]} cells)", t, c, wall, trace)
-              + f" ratio {med / base:.2f}", flush=True)
+        print(
+            _row(f"{name} ({grid.shape[0]}x{grid.shape[1]} cells)", t, c, wall, trace)
+            + f" ratio {med / base:.2f}",
+            flush=True,
+        )
 
 
 def main() -> None:
@@ -111,7 +127,9 @@ def main() -> None:
     parser.add_argument("--seeds", default="0,1,2")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
-    print(f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}"
+    )
     if args.mode in ("episode", "mission"):
         episode_and_mission(seeds)
     else:

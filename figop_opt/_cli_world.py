@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,12 @@ __all__ = ["COMMANDS", "add_parsers"]
 
 logger = logging.getLogger("figop_opt.cli")
 
-GENERATORS = {"maze": maze, "subway": subway, "mine": mine, "cave": cave}
+GENERATORS: dict[str, Callable[..., GridMap]] = {
+    "maze": maze,
+    "subway": subway,
+    "mine": mine,
+    "cave": cave,
+}
 PLANNERS = ("nearest", "fig", "op", "exp", "greedy")
 
 
@@ -110,7 +116,7 @@ def _world_map(args: argparse.Namespace) -> GridMap:
     try:
         if name in GENERATORS:
             kwargs = {} if args.resolution is None else {"resolution": args.resolution}
-            return GENERATORS[name](args.seed, **kwargs)  # type: ignore[no-any-return]
+            return GENERATORS[name](args.seed, **kwargs)
         if not Path(name).exists():
             raise UsageError(
                 f"--map: {name!r} is neither a generator ({', '.join(GENERATORS)}) nor a file"
@@ -154,7 +160,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     def hook(world: World, inst: Instance, episode: int) -> bool:
         if episode % args.every == 0 and inst.n > 1:
             snaps.append((f"{grid.name}-s{args.seed}-t{round(world.time):05d}", inst))
-        return len(snaps) >= args.snapshots
+        return len(snaps) >= int(args.snapshots)
 
     trace = _mission(args, grid, hook)
     if not snaps:
@@ -206,7 +212,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
     def hook(world: World, inst: Instance, episode: int) -> bool:
         seen["world"], seen["instance"] = world, inst
-        return world.time >= args.time
+        return world.time >= float(args.time)
 
     trace = _mission(args, grid, hook)
     world, inst = seen["world"], seen["instance"]

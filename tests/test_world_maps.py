@@ -10,7 +10,7 @@ import pytest
 from conftest import SHARED
 
 from figop_opt.io.errors import FormatError
-from figop_opt.world import subway, GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine
+from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine, subway
 
 BAD = Path(__file__).parent / "data" / "bad_maps"
 MAPS = SHARED / "maps"

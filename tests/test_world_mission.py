@@ -160,8 +160,10 @@ def test_cli_generate_same_arguments_same_bytes(tmp_path: Path) -> None:
 def test_cli_show_and_mission_write_their_files(tmp_path: Path) -> None:
     """`figop show` writes the world and coverage PNGs; `figop mission` the trace."""
     png, cov = tmp_path / "w.png", tmp_path / "c.png"
-    assert main(["show", "--map", "maze", "--time", "20", "--out", str(png),
-                 "--coverage", str(cov)]) == 0
+    assert (
+        main(["show", "--map", "maze", "--time", "20", "--out", str(png), "--coverage", str(cov)])
+        == 0
+    )
     for p in (png, cov):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     trace = tmp_path / "t.json"

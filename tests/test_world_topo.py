@@ -5,6 +5,7 @@ costs finite, zero on the diagonal, never below the straight line, its budget an
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import networkx as nx
@@ -47,7 +48,7 @@ def test_breadcrumbs_at_their_spacing_and_edges_weighted_once() -> None:
     assert np.all(gaps >= 2.0 - 1e-9) and np.all(gaps <= 2.0 + 0.5 + 0.2 + 1e-9)
     assert len(crumbs) >= 4
     g = world.topo.graph
-    for u, v in zip(crumbs, crumbs[1:], strict=False):
+    for u, v in itertools.pairwise(crumbs):
         assert g.has_edge(u, v)
         assert g.edges[u, v]["weight"] >= math.dist(world.topo.pos(u), world.topo.pos(v)) - 1e-9
     before = {(u, v): w for u, v, w in g.edges(data="weight")}
