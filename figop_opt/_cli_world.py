@@ -99,15 +99,22 @@ def add_parsers(sub: Any) -> None:
     _add_world_args(p)
     p.add_argument("--out", required=True, help="trace JSON file")
 
-    p = sub.add_parser("show", help="PNG of the world model at a mission time, and coverage")
+    p = sub.add_parser("show", help="PNG of the world model at a mission time, and coverage curves")
     _add_world_args(p)
+    p.add_argument(
+        "--trace",
+        nargs="+",
+        default=None,
+        metavar="TRACE",
+        help="draw only the coverage curves of these trace files (from figop mission)",
+    )
     p.add_argument(
         "--time",
         type=lambda t: _number(t, name="--time", minimum=0.0),
         default=120.0,
         help="mission time of the picture (s, default 120)",
     )
-    p.add_argument("--out", required=True, help="world PNG file")
+    p.add_argument("--out", required=True, help="world PNG file (coverage PNG with --trace)")
     p.add_argument("--coverage", default=None, help="also write the coverage curve PNG here")
 
 
@@ -207,6 +214,16 @@ def _cmd_show(args: argparse.Namespace) -> int:
     _check_output(args.coverage)
     from figop_opt.world.render import render_coverage, render_world
 
+    if args.trace is not None:
+        traces = []
+        for file in args.trace:
+            try:
+                traces.append(MissionTrace.from_json(Path(file).read_text(encoding="utf-8")))
+            except ValueError as exc:
+                raise UsageError(f"{file}: {exc}") from None
+        render_coverage(traces, args.out, labels=[Path(f).stem for f in args.trace])
+        print(f"wrote {args.out}")
+        return 0
     grid = _world_map(args)
     seen: dict[str, Any] = {}
 

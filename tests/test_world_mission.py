@@ -170,6 +170,26 @@ def test_cli_show_and_mission_write_their_files(tmp_path: Path) -> None:
     assert main(["mission", "--map", "cave", "--duration", "30", "--out", str(trace)]) == 0
     data = json.loads(trace.read_text())
     assert data["map_name"] == "cave" and data["episodes"]
+    back = MissionTrace.from_json(trace.read_text())
+    assert json.loads(back.to_json()) == data  # the round trip keeps every figure
+    curves = tmp_path / "curves.png"
+    assert main(["show", "--trace", str(trace), str(trace), "--out", str(curves)]) == 0
+    assert curves.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_trace_reader_names_the_bad_field(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """A malformed trace file gives a ValueError naming the field, and one line on the
+    command line."""
+    with pytest.raises(ValueError, match="'map_digest' is missing"):
+        MissionTrace.from_dict({"map_name": "x"})
+    with pytest.raises(ValueError, match="not JSON"):
+        MissionTrace.from_json("{")
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"map_name": 1}')
+    assert main(["show", "--trace", str(bad), "--out", str(tmp_path / "c.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "bad.json" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "c.png").exists()
 
 
 @pytest.mark.parametrize(

@@ -220,6 +220,42 @@ class MissionTrace:
         """JSON text."""
         return json.dumps(self.to_dict(), indent=1)
 
+    @classmethod
+    def from_dict(cls, data: Any) -> MissionTrace:
+        """The trace of :meth:`to_dict`'s output.
+
+        Raises
+        ------
+        ValueError
+            Naming the first missing or malformed field.
+        """
+        if not isinstance(data, dict):
+            raise ValueError(f"a mission trace must be a JSON object, got {type(data).__name__}")
+        names = [f for f in cls.__dataclass_fields__ if f != "episodes"]
+        missing = [f for f in [*names, "episodes"] if f not in data]
+        if missing:
+            raise ValueError(f"mission trace: field {missing[0]!r} is missing")
+        if not isinstance(data["episodes"], list):
+            raise ValueError("mission trace: field 'episodes' must be a list")
+        fields = list(Episode.__dataclass_fields__)
+        episodes = []
+        for k, e in enumerate(data["episodes"]):
+            if not isinstance(e, dict) or set(fields) - set(e):
+                raise ValueError(f"mission trace: episodes[{k}] lacks fields of {fields}")
+            row = {f: e[f] for f in fields}
+            row["pose"] = tuple(row["pose"])
+            episodes.append(Episode(**row))
+        return cls(**{f: data[f] for f in names}, episodes=episodes)
+
+    @classmethod
+    def from_json(cls, text: str) -> MissionTrace:
+        """The trace of :meth:`to_json`'s text (ValueError if it is not one)."""
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"mission trace: not JSON: {exc}") from None
+        return cls.from_dict(data)
+
 
 def _positive(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
