@@ -60,6 +60,13 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         help="metres per cell (generators: 0.2; required for .png and .map files)",
     )
     p.add_argument(
+        "--coarsen",
+        type=lambda t: _int(t, name="--coarsen", minimum=1),
+        default=1,
+        metavar="K",
+        help="merge K x K cells (any occupied -> occupied): for fine real maps",
+    )
+    p.add_argument(
         "--planner", choices=PLANNERS, default="nearest", help="planner (default nearest)"
     )
     p.add_argument("--fidelity", choices=("multi", "low"), default="multi")
@@ -123,12 +130,12 @@ def _world_map(args: argparse.Namespace) -> GridMap:
     try:
         if name in GENERATORS:
             kwargs = {} if args.resolution is None else {"resolution": args.resolution}
-            return GENERATORS[name](args.seed, **kwargs)
+            return GENERATORS[name](args.seed, **kwargs).coarsened(args.coarsen)
         if not Path(name).exists():
             raise UsageError(
                 f"--map: {name!r} is neither a generator ({', '.join(GENERATORS)}) nor a file"
             )
-        return load_map(name, resolution=args.resolution)
+        return load_map(name, resolution=args.resolution).coarsened(args.coarsen)
     except ValueError as exc:
         raise UsageError(f"--map {name}: {exc}") from None
 

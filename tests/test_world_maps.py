@@ -244,3 +244,22 @@ def test_known_map_facts() -> None:
     mine = load_map(MAPS / "mine_edgar_24x24.txt", resolution=0.5, tunnel_width=3.0)
     assert mine.resolution == 0.5 and mine.shape == (26 * 6, 26 * 6)
     assert mine.corridor_width() >= 3.0 - 0.5
+
+
+@pytest.mark.parametrize("factor", [1, 2, 3])
+def test_coarsened_map_never_frees_a_wall(factor: int) -> None:
+    """A coarse cell is free only when all its fine cells are; resolution and start
+    follow; the free area can only shrink."""
+    g = maze(4, size=(30.0, 30.0), resolution=0.1, risk=0.5)
+    c = g.coarsened(factor)
+    assert c.resolution == pytest.approx(0.1 * factor)
+    rows, cols = c.shape
+    for r, q in np.argwhere(~c.occupied)[:: max(1, factor * 7)]:
+        block = g.occupied[r * factor : (r + 1) * factor, q * factor : (q + 1) * factor]
+        assert not block.any()
+    cell = c.cell_of(*c.start)
+    assert cell is not None and not c.occupied[cell]
+    assert c.free.sum() * c.resolution**2 <= g.free.sum() * g.resolution**2 + 1e-9
+    assert np.asarray(c.risk).max() <= 0.5
+    with pytest.raises(ValueError, match="factor must be an integer"):
+        g.coarsened(0)

@@ -171,6 +171,42 @@ class GridMap:
         h.update(repr((self.shape, self.resolution, self.origin, self.start)).encode())
         return h.hexdigest()
 
+    def coarsened(self, factor: int) -> GridMap:
+        """The map at ``factor`` times the cell size: a coarse cell is occupied when any
+        of its fine cells is (passages never widen), its risk is their largest, and the
+        start moves to the nearest free coarse cell.  For fine real maps, whose local
+        map would otherwise have many times the cells of the 0.2 m generators.
+
+        Raises
+        ------
+        ValueError
+            If ``factor`` is not an integer >= 1, or nothing free is left.
+        """
+        if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
+            raise ValueError(f"factor must be an integer >= 1, got {factor!r}")
+        k = int(factor)
+        if k == 1:
+            return self
+        rows, cols = -(-self.shape[0] // k) * k, -(-self.shape[1] // k) * k
+        occ = np.ones((rows, cols), dtype=bool)
+        occ[: self.shape[0], : self.shape[1]] = self.occupied
+        risk = np.zeros((rows, cols))
+        risk[: self.shape[0], : self.shape[1]] = self.risk
+        occ_c = occ.reshape(rows // k, k, cols // k, k).any(axis=(1, 3))
+        risk_c = risk.reshape(rows // k, k, cols // k, k).max(axis=(1, 3))
+        if occ_c.all():
+            raise ValueError(f"factor {k} leaves no free cell")
+        res = self.resolution * k
+        assert self.start is not None
+        sr = min(int((self.start[1] - self.origin[1]) // res), occ_c.shape[0] - 1)
+        sc = min(int((self.start[0] - self.origin[0]) // res), occ_c.shape[1] - 1)
+        if occ_c[sr, sc]:
+            free = np.argwhere(~occ_c)
+            sr, sc = free[int(np.argmin(((free - (sr, sc)) ** 2).sum(axis=1)))]
+        start = (self.origin[0] + (sc + 0.5) * res, self.origin[1] + (sr + 0.5) * res)
+        meta = {**self.meta, "coarsened_from": self.resolution}
+        return GridMap(occ_c, res, self.origin, risk_c, start, self.name, meta)
+
     def replace(self, **changes: Any) -> GridMap:
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
