@@ -253,7 +253,6 @@ def test_coarsened_map_never_frees_a_wall(factor: int) -> None:
     g = maze(4, size=(30.0, 30.0), resolution=0.1, risk=0.5)
     c = g.coarsened(factor)
     assert c.resolution == pytest.approx(0.1 * factor)
-    rows, cols = c.shape
     for r, q in np.argwhere(~c.occupied)[:: max(1, factor * 7)]:
         block = g.occupied[r * factor : (r + 1) * factor, q * factor : (q + 1) * factor]
         assert not block.any()
