@@ -22,6 +22,7 @@ __all__ = [
     "build_graph",
     "certified_gap",
     "check_common",
+    "conflicting_pairs",
     "decode_successors",
     "first_incumbent",
     "trivial_path",
@@ -154,6 +155,25 @@ def build_graph(instance: Instance) -> Graph:
         lb[sink] = float(sp[root, sink])
         ub[sink] = float(limit)
     return Graph(instance, nodes, sink, tuple(arcs), cost, lb, ub)
+
+
+def conflicting_pairs(graph: Graph) -> list[tuple[int, int]]:
+    """Pairs of optional nodes no feasible path visits both: in either order, the
+    earliest arrival at the first, the shortest path between them and the least cost
+    from the second to the end exceed the budget (``lb_i + sp_ij > ub_j`` both ways).
+    Valid for every ``F``; tight budgets make many (the classic OP sets)."""
+    sp = graph.instance.shortest_paths
+    nodes = np.asarray(graph.nodes, dtype=np.intp)
+    if nodes.size < 2:
+        return []
+    lb = np.asarray([graph.lb[v] for v in graph.nodes])
+    ub = np.asarray([graph.ub[v] for v in graph.nodes])
+    d = sp[np.ix_(nodes, nodes)]
+    slack = 1e-9 * max(1.0, float(graph.instance.budget))
+    out_of_reach = lb[:, None] + d > ub[None, :] + slack  # i then j impossible
+    both = out_of_reach & out_of_reach.T
+    rows, cols = np.nonzero(np.triu(both, k=1))
+    return [(int(nodes[a]), int(nodes[b])) for a, b in zip(rows, cols, strict=True)]
 
 
 def decode_successors(

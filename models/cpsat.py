@@ -43,6 +43,7 @@ from figop_opt.models._common import (
     build_graph,
     certified_gap,
     check_common,
+    conflicting_pairs,
     first_incumbent,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
@@ -102,11 +103,20 @@ class CPSATParams:
     max_rounds
         Most refinement rounds.
     workers
-        CP-SAT search workers.
+        CP-SAT search workers, or None: 8 for a constant ``F`` (the plain circuit model,
+        whose bound the portfolio's extra workers close: Chao 64 budget 30 proved in
+        24 s with 8 where 2 stalled at 60 s, on 2 cores), 2 otherwise (8 measured no
+        faster on logistic instances, n = 10 and 15).
+    linearization_level
+        CP-SAT's ``linearization_level``, or None: 2 (circuit cuts in the LP) for a
+        constant ``F``, CP-SAT's default otherwise.
     log
         Show CP-SAT's search log.
     beam
         Width of the DP beam search for the first incumbent and hint (0: none).
+    pair_cuts
+        Forbid visiting both nodes of each pair no feasible path can hold (see
+        :func:`~figop_opt.models._common.conflicting_pairs`).
     """
 
     scale: float | None = None
@@ -114,9 +124,11 @@ class CPSATParams:
     segments: int = 16
     tolerance: float = 1e-4
     max_rounds: int = 25
-    workers: int = 2
+    workers: int | None = None
     log: bool = False
     beam: int = 64
+    pair_cuts: bool = True
+    linearization_level: int | None = None
 
     def __post_init__(self) -> None:
         for name in ("scale", "reward_scale"):
@@ -141,10 +153,18 @@ class CPSATParams:
             or self.max_rounds < 1
         ):
             raise ValueError(f"CPSATParams.max_rounds must be an int >= 1, got {self.max_rounds!r}")
-        if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
-            raise ValueError(f"CPSATParams.workers must be an int >= 1, got {self.workers!r}")
+        w = self.workers
+        if w is not None and (isinstance(w, bool) or not isinstance(w, int) or w < 1):
+            raise ValueError(f"CPSATParams.workers must be None or an int >= 1, got {w!r}")
+        lin = self.linearization_level
+        if lin is not None and (isinstance(lin, bool) or not isinstance(lin, int) or lin < 0):
+            raise ValueError(
+                f"CPSATParams.linearization_level must be None or an int >= 0, got {lin!r}"
+            )
         if isinstance(self.beam, bool) or not isinstance(self.beam, int) or self.beam < 0:
             raise ValueError(f"CPSATParams.beam must be an int >= 0, got {self.beam!r}")
+        if not isinstance(self.pair_cuts, bool):
+            raise TypeError(f"CPSATParams.pair_cuts must be a bool, got {self.pair_cuts!r}")
 
 
 def _scales(instance: Instance, params: CPSATParams) -> tuple[float, float]:
@@ -171,6 +191,7 @@ def _build(
     scale: float,
     reward_scale: float,
     nogoods: list[list[tuple[int, int]]],
+    pair_cuts: bool = True,
 ) -> _Model:
     inst = graph.instance
     root, sink = inst.root, graph.sink
@@ -250,6 +271,9 @@ def _build(
             else:
                 m.add(sum(picks) == 1)
         objective.append(z)
+    if pair_cuts:
+        for i, j in conflicting_pairs(graph):
+            m.add_bool_or([~visit[i], ~visit[j]])
     for hops in nogoods:
         lits = [arcs[a] for a in hops if a in arcs]
         if len(lits) == len(hops):
@@ -294,9 +318,16 @@ def solve(
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     graph = build_graph(instance)
     scale, reward_scale = _scales(instance, params)
+    constant = instance.frontload.is_constant
+    workers = params.workers if params.workers is not None else (8 if constant else 2)
+    lin = params.linearization_level
+    if lin is None and constant:
+        lin = 2
     stats: dict[str, Any] = {
         "scale": scale,
         "reward_scale": reward_scale,
+        "workers": workers,
+        "linearization_level": lin,
         "rounds": [],
         "build_time": 0.0,
     }
@@ -329,7 +360,7 @@ def solve(
                 f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
             )
         )
-        built = _build(graph, pwl, scale, reward_scale, nogoods)
+        built = _build(graph, pwl, scale, reward_scale, nogoods, params.pair_cuts)
         if best_path is not None:
             for a in graph.hops(best_path):
                 if a in built.arcs:
@@ -340,7 +371,9 @@ def solve(
         remaining = deadline - time.perf_counter()
         if math.isfinite(remaining):
             solver.parameters.max_time_in_seconds = max(remaining, 0.01)
-        solver.parameters.num_workers = params.workers
+        solver.parameters.num_workers = workers
+        if lin is not None:
+            solver.parameters.linearization_level = lin
         solver.parameters.random_seed = int(seed)
         solver.parameters.log_search_progress = params.log
         code = solver.solve(built.model)

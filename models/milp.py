@@ -55,6 +55,7 @@ from figop_opt.models._common import (
     build_graph,
     certified_gap,
     check_common,
+    conflicting_pairs,
     decode_successors,
     first_incumbent,
 )
@@ -135,6 +136,9 @@ class MILPParams:
         Width of the beam search that finds the first incumbent (0: none).
     bound_safety
         Relative lift of the reported bound, against the solver's tolerances.
+    pair_cuts
+        Add ``y_i + y_j <= 1`` for each pair no feasible path can hold (see
+        :func:`~figop_opt.models._common.conflicting_pairs`).
     """
 
     formulation: Formulation = "auto"
@@ -149,8 +153,11 @@ class MILPParams:
     beam: int = 64
     bound_safety: float = 1e-9
     solver_options: dict[str, Any] = field(default_factory=dict)
+    pair_cuts: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.pair_cuts, bool):
+            raise TypeError(f"MILPParams.pair_cuts must be a bool, got {self.pair_cuts!r}")
         if self.formulation not in ("auto", "mtz", "flow", "dfj"):
             raise ValueError(
                 "MILPParams.formulation must be 'auto', 'mtz', 'flow' or 'dfj', "
@@ -190,7 +197,10 @@ def _zero_cycles(graph: Graph) -> bool:
 
 
 def build_model(
-    graph: Graph, pwl: PiecewiseOverEstimator | None, formulation: Formulation = "mtz"
+    graph: Graph,
+    pwl: PiecewiseOverEstimator | None,
+    formulation: Formulation = "mtz",
+    pair_cuts: bool = True,
 ) -> pyo.ConcreteModel:
     """The Pyomo model of an instance's graph with a given over-estimator of ``F``.
 
@@ -227,6 +237,11 @@ def build_model(
     m.t_high = pyo.Constraint(m.N, rule=lambda mm, v: mm.t[v] <= ub[v] * mm.y[v])
     two = [(i, j) for (i, j) in arcs if i in m.N and j in m.N and (j, i) in m.A and i < j]
     m.two_cycle = pyo.Constraint(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
+    if pair_cuts:
+        pairs = conflicting_pairs(graph)
+        m.pairs = pyo.Constraint(
+            range(len(pairs)), rule=lambda mm, k: mm.y[pairs[k][0]] + mm.y[pairs[k][1]] <= 1
+        )
 
     inner = [a for a in arcs if a[1] in m.T]
     if formulation == "dfj":
@@ -484,7 +499,7 @@ def solve(
                 f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
             )
         )
-        model = build_model(graph, pwl, formulation)
+        model = build_model(graph, pwl, formulation, params.pair_cuts)
         if round_no == 0 and params.write_model:
             model.write(params.write_model, io_options={"symbolic_solver_labels": True})
         opt = SolverFactory("highs")

@@ -91,3 +91,32 @@ def test_optimal_path_is_feasible_in_the_model(mode: str) -> None:
             code = solver.solve(built.model)
             assert code in (cp_model.OPTIMAL, cp_model.FEASIBLE)
             assert solver.objective_value / reward_scale >= ref.objective * (1 - 1e-12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("end", ["free", "fixed", "closed"])
+def test_conflicting_pairs_are_never_visited_together(seed: int, end: str) -> None:
+    """No feasible path (all enumerated) visits both nodes of a conflicting pair, and
+    tight budgets do produce pairs."""
+    import itertools
+
+    from figop_opt.evaluate import evaluate
+    from figop_opt.generate import random_euclidean
+    from figop_opt.models._common import build_graph, conflicting_pairs
+
+    inst = random_euclidean(7, seed=seed, budget=90.0, end_mode=end)  # type: ignore[arg-type]
+    pairs = conflicting_pairs(build_graph(inst))
+    others = [v for v in range(inst.n) if v != inst.root and v != inst.end]
+    for k in range(1, len(others) + 1):
+        for order in itertools.permutations(others, k):
+            path = [inst.root, *order]
+            if inst.end_mode == "fixed":
+                path.append(inst.end)  # type: ignore[arg-type]
+            elif inst.end_mode == "closed":
+                path.append(inst.root)
+            if evaluate(inst, path).feasible:
+                visited = set(order)
+                assert not any(i in visited and j in visited for i, j in pairs)
+    if seed == 0 and end == "free":
+        tight = random_euclidean(12, seed=seed, budget=60.0)
+        assert conflicting_pairs(build_graph(tight))
