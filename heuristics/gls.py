@@ -146,6 +146,9 @@ class GLSParams:
     restarts
         Further runs of Algorithm 1 from the disturbed best solution.  Auto: 8 up to 30
         nodes, 2 up to 100, 0 above, and 0 when warm-started (the paper's single run).
+    patience
+        Stop the restarts after this many in a row that do not improve the best (None:
+        run them all).
     move_cap
         Most moves one move procedure makes per call (a guard against long chains of
         tiny improvements).
@@ -166,11 +169,19 @@ class GLSParams:
     reorder: bool = True
     starts: tuple[float, ...] | None = None
     restarts: int | None = None
+    patience: int | None = None
     move_cap: int = 10_000
     skip_repeats: bool = False
 
     def __post_init__(self) -> None:
-        optional = ("max_alg", "or_opt_length", "refill_length", "repair_candidates", "restarts")
+        optional = (
+            "max_alg",
+            "or_opt_length",
+            "refill_length",
+            "repair_candidates",
+            "restarts",
+            "patience",
+        )
         for name in ("max_ls", "move_cap", *optional):
             value = getattr(self, name)
             if value is None and name in optional:
@@ -481,9 +492,13 @@ def run(
         stats["ls_passes"] += state.local_search(prm)
     problem.par[5] = 1.0
     state.load(state.best_seq)
+    stale = 0
     for run_no in range(prm.restarts + 1):
         if status is not Termination.CONVERGED:
             break
+        if prm.patience is not None and stale >= prm.patience:
+            break
+        run_best = float(state.info[0])
         if run_no > 0:
             state.pen[:] = 0.0
             counts[:] = 0.0
@@ -521,6 +536,7 @@ def run(
             stats["penalties"] += 1
         if status is not Termination.CONVERGED:
             break
+        stale = 0 if float(state.info[0]) > run_best else stale + 1
     if status is Termination.CONVERGED:
         # The best was found under penalties; one plain local search from it.
         state.pen[:] = 0.0

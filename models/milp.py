@@ -138,7 +138,8 @@ class MILPParams:
         Relative lift of the reported bound, against the solver's tolerances.
     pair_cuts
         Add ``y_i + y_j <= 1`` for each pair no feasible path can hold (see
-        :func:`~figop_opt.models._common.conflicting_pairs`).
+        :func:`~figop_opt.models._common.conflicting_pairs`).  Off by default: no
+        measured gain at n = 20, budget 150 (0 to 9 pairs; benchmarks/README.md).
     """
 
     formulation: Formulation = "auto"
@@ -153,7 +154,7 @@ class MILPParams:
     beam: int = 64
     bound_safety: float = 1e-9
     solver_options: dict[str, Any] = field(default_factory=dict)
-    pair_cuts: bool = True
+    pair_cuts: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.pair_cuts, bool):
@@ -200,7 +201,7 @@ def build_model(
     graph: Graph,
     pwl: PiecewiseOverEstimator | None,
     formulation: Formulation = "mtz",
-    pair_cuts: bool = True,
+    pair_cuts: bool = False,
 ) -> pyo.ConcreteModel:
     """The Pyomo model of an instance's graph with a given over-estimator of ``F``.
 

@@ -145,3 +145,14 @@ def test_optimal_path_is_feasible_in_the_model(formulation: str, mode: str) -> N
                     assert var.lb is None or var.value >= var.lb - 1e-6, var.name
                     assert var.ub is None or var.value <= var.ub + 1e-6, var.name
             assert pyo.value(model.obj) >= ref.objective * (1 - 1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_pair_cuts_keep_the_optimum(seed: int) -> None:
+    """With the conflicting-pair cuts on, the MILP still proves the DP's optimum on
+    tight-budget instances (where the cuts exist)."""
+    inst = random_euclidean(9, seed=seed, budget=70.0)
+    ref = dp.solve(inst)
+    res = milp.solve(inst, time_limit=60, params=milp.MILPParams(pair_cuts=True))
+    assert res.is_optimal and res.objective == pytest.approx(ref.objective, rel=1e-4)
+    assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-9)
