@@ -284,12 +284,26 @@ def test_params_from_toml(tmp_path) -> None:  # type: ignore[no-untyped-def]
     assert r.or_opt_length == 3 and r.restarts == 1
 
 
+def test_patience_stops_restarts_early_and_stays_feasible() -> None:
+    """With patience 1 the restarts stop after the first run that does not improve:
+    fewer runs than the default, a feasible path, never above the DP optimum."""
+    from figop_opt.models import dp
+
+    inst = random_euclidean(12, seed=4, budget=150.0)
+    full = gls.solve(inst)
+    quick = gls.solve(inst, params={"patience": 1})
+    assert quick.stats["runs"] < full.stats["runs"]
+    assert evaluate(inst, quick.path).feasible
+    assert quick.objective <= dp.solve(inst).objective * (1 + 1e-9)  # type: ignore[operator]
+
+
 @pytest.mark.parametrize(
     ("params", "exc", "fragment"),
     [
         ({"max_alg": 0}, ValueError, "GLSParams.max_alg"),
         ({"max_ls": 1.5}, TypeError, "GLSParams.max_ls"),
         ({"restarts": -1}, ValueError, "GLSParams.restarts"),
+        ({"patience": 0}, ValueError, "GLSParams.patience"),
         ({"disturb_fraction": 0.0}, ValueError, "GLSParams.disturb_fraction"),
         ({"disturb_fraction": 2}, ValueError, "GLSParams.disturb_fraction"),
         ({"penalty_weight": -1}, ValueError, "GLSParams.penalty_weight"),
