@@ -192,7 +192,9 @@ class GridMap:
         occ[: self.shape[0], : self.shape[1]] = self.occupied
         risk = np.zeros((rows, cols))
         risk[: self.shape[0], : self.shape[1]] = self.risk
-        occ_c = occ.reshape(rows // k, k, cols // k, k).any(axis=(1, 3))
+        occ_c: NDArray[np.bool_] = np.asarray(
+            occ.reshape(rows // k, k, cols // k, k).any(axis=(1, 3))
+        )
         risk_c = risk.reshape(rows // k, k, cols // k, k).max(axis=(1, 3))
         if occ_c.all():
             raise ValueError(f"factor {k} leaves no free cell")
