@@ -15,7 +15,7 @@ from figop_opt.world.metric import FREE, OCCUPIED, UNKNOWN, LocalMap
 def _room() -> LocalMap:
     """A 20 x 20 cell room walled in, with two 4-cell gaps into the unknown: on the left
     a long corridor is seen at long range, on the right a shallow alcove."""
-    world = GridMap(np.zeros((60, 60), dtype=bool), 0.5)
+    world = GridMap(np.zeros((120, 120), dtype=bool), 0.5, start=(30.0, 30.0))  # window inside
     local = LocalMap(world, size=30.0, risk_noise=0.0)
     local.state[:, :] = UNKNOWN
     local.state[19:41, 19:41] = OCCUPIED
@@ -78,3 +78,15 @@ def test_bad_parameters(kwargs, fragment) -> None:  # type: ignore[no-untyped-de
     """Bad parameters raise ValueError naming them."""
     with pytest.raises(ValueError, match=fragment):
         FrontierDetector(**kwargs)
+
+
+def test_the_map_border_makes_no_frontier() -> None:
+    """Free cells on the map's edge, next to window cells off the map, are not
+    frontiers: there is nothing to explore beyond the map."""
+    world = GridMap(np.zeros((40, 40), dtype=bool), 0.5, start=(1.0, 1.0))
+    local = LocalMap(world, size=20.0, risk_noise=0.0)  # overhangs the map's corner
+    r0, c0 = local.corner
+    inside = np.zeros_like(local.state, dtype=bool)
+    inside[max(0, -r0) :, max(0, -c0) :] = True
+    local.state[inside] = FREE
+    assert not FrontierDetector().update(local).any()

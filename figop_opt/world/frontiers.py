@@ -117,9 +117,12 @@ class FrontierDetector:
         c0, c1 = max(0, cols.start - 1), min(n, cols.stop + 1)
         p0, p1 = max(0, r0 - 1), min(n, r1 + 1)
         q0, q1 = max(0, c0 - 1), min(n, c1 + 1)
-        sub_seen = None
+        # Off the map nothing is there to explore: those window cells count as seen
+        # (with or without a ``seen`` mask), so the map's border makes no frontier.
+        block = (slice(p0, p1), slice(q0, q1))
+        sub_seen = ~_window_of(np.ones(local.world.shape, dtype=bool), local, block)
         if seen is not None:
-            sub_seen = _window_of(seen, local, (slice(p0, p1), slice(q0, q1)))
+            sub_seen |= _window_of(seen, local, block)
         sub = frontier_cells(local.state[p0:p1, q0:q1], sub_seen)
         wr, wc = local.corner[0] + n, local.corner[1] + n
         self.world_mask[wr + r0 : wr + r1, wc + c0 : wc + c1] = sub[
