@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import SHARED
+from test_world_maps import RESOLUTION, _shared_maps
 
 from figop_opt.cli import main
 from figop_opt.instance_set import read_instance_set
@@ -71,6 +72,18 @@ def test_mission_on_real_maps_runs_to_the_end(load) -> None:  # type: ignore[no-
     grid = load()
     trace = run_mission(grid, duration=120.0)
     _check_trace(trace, grid)
+
+
+@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
+@pytest.mark.parametrize("path", _shared_maps(), ids=lambda p: p.name)
+def test_short_mission_on_every_shared_map(path: Path) -> None:
+    """Every map of ../shared/maps (not eval/), coarsened to about 0.2 m cells, carries
+    a short mission without error; the robot moves and keeps to free cells."""
+    grid = load_map(path, resolution=RESOLUTION.get(path.name))
+    grid = grid.coarsened(max(1, round(0.2 / grid.resolution)))
+    trace = run_mission(grid, duration=40.0)
+    _check_trace(trace, grid)
+    assert trace.travelled > 0 or trace.end_reason == "no frontier"
 
 
 @pytest.mark.slow
