@@ -1,9 +1,12 @@
-"""The FIG-OP world model, in progress: grid maps of true worlds, their generators,
-readers of real maps, the LiDAR, the rolling local metric map with its action cost
-``rho_l``, and frontier segments with their information gain.  The topological map,
-clusters, multi-fidelity costs and missions are the remaining parts of the world-model
-issue."""
+"""The FIG-OP world model: grid maps of true worlds, their generators, readers of real
+maps, the LiDAR, the rolling local metric map with its action cost ``rho_l``, frontier
+segments with their information gain, the topological map with ``rho_g``, frontier
+clusters with stable keys, the :class:`World` that turns a moment of an exploration run
+into an :class:`~figop_opt.instance.Instance`, receding-horizon missions and their
+pictures."""
 
+from figop_opt.world.clusters import Cluster, ClusterTracker
+from figop_opt.world.explorer import World, WorldParams
 from figop_opt.world.frontiers import FrontierDetector, Segment, frontier_cells
 from figop_opt.world.generate import GENERATOR_VERSION, cave, maze, mine, subway
 from figop_opt.world.grid import GridMap
@@ -16,17 +19,33 @@ from figop_opt.world.loaders import (
     load_ros_map,
 )
 from figop_opt.world.metric import LocalMap
+from figop_opt.world.mission import (
+    Episode,
+    MissionTrace,
+    method_planner,
+    nearest_frontier,
+    run_mission,
+)
+from figop_opt.world.render import render_coverage, render_world
 from figop_opt.world.sensing import Coverage, Lidar, Scan
+from figop_opt.world.topo import TopologicalMap
 
 __all__ = [
     "GENERATOR_VERSION",
+    "Cluster",
+    "ClusterTracker",
     "Coverage",
+    "Episode",
     "FrontierDetector",
     "GridMap",
     "Lidar",
     "LocalMap",
+    "MissionTrace",
     "Scan",
     "Segment",
+    "TopologicalMap",
+    "World",
+    "WorldParams",
     "cave",
     "frontier_cells",
     "load_map",
@@ -36,6 +55,11 @@ __all__ = [
     "load_png",
     "load_ros_map",
     "maze",
+    "method_planner",
     "mine",
+    "nearest_frontier",
+    "render_coverage",
+    "render_world",
+    "run_mission",
     "subway",
 ]
