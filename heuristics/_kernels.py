@@ -446,6 +446,24 @@ def penalty_of(pen, seq, k):  # type: ignore[no-untyped-def]
     return total
 
 
+@njit(cache=True)
+def penalty_node(seq, k, C, root, tail, objp, counts):  # type: ignore[no-untyped-def]
+    """The visited node of largest GLS utility: its detour (cost saved by skipping it)
+    over its objective gain times one plus its penalty count; first of the largest."""
+    best, node = -1.0, -1
+    for t in range(k):
+        s = seq[t]
+        prev = root if t == 0 else seq[t - 1]
+        nxt = seq[t + 1] if t + 1 < k else tail
+        detour = C[prev, s] - (C[prev, nxt] if nxt >= 0 else 0.0)
+        detour = detour + (C[s, nxt] if nxt >= 0 else 0.0)
+        gained = objp[t] - (objp[t - 1] if t > 0 else 0.0)
+        utility = max(detour, 0.0) / ((gained + 1e-12) * (1.0 + counts[s]))
+        if utility > best or node < 0:
+            best, node = utility, s
+    return node
+
+
 @njit(cache=True, inline="always")
 def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
     """Undo a trial's marks: ``old[0:m]`` unused, then ``seq[0:k]`` used again."""

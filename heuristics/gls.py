@@ -400,14 +400,7 @@ class _State:
             return
         p = self.p
         self.evaluate()
-        seq = self.seq[: self.k]
-        prev = np.concatenate(([p.root], seq[:-1]))
-        nxt = np.concatenate((seq[1:], [p.tail]))
-        detour = p.C[prev, seq] - np.where(nxt >= 0, p.C[prev, np.maximum(nxt, 0)], 0.0)
-        detour = detour + np.where(nxt >= 0, p.C[seq, np.maximum(nxt, 0)], 0.0)
-        gained = np.diff(np.concatenate(([0.0], self.objp[: self.k])))
-        utility = np.maximum(detour, 0.0) / ((gained + 1e-12) * (1.0 + counts[seq]))
-        node = int(seq[int(np.argmax(utility))])
+        node = int(kern.penalty_node(self.seq, self.k, p.C, p.root, p.tail, self.objp, counts))
         counts[node] += 1.0
         self.pen[node] = unit * counts[node]
 
