@@ -44,7 +44,9 @@ logger = logging.getLogger(__name__)
 Fidelity = Literal["multi", "low"]
 
 
-def _check(name: str, value: object, *, minimum: float = 0.0, strict: bool = True) -> None:
+def check_number(name: str, value: object, *, minimum: float = 0.0, strict: bool = True) -> None:
+    """TypeError unless ``value`` is a number, ValueError unless it is finite and above
+    ``minimum`` (at least, when not ``strict``); both name ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TypeError(f"{name} must be a number, got {value!r}")
     ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
@@ -89,9 +91,9 @@ class WorldParams:
         if not isinstance(self.lidar, Lidar):
             raise TypeError(f"lidar must be a Lidar, got {self.lidar!r}")
         for name in ("local_size", "spacing", "radius", "eps", "depth_scale"):
-            _check(name, getattr(self, name))
+            check_number(name, getattr(self, name))
         for name in ("risk_noise", "risk_weight", "match", "min_frontier"):
-            _check(name, getattr(self, name), strict=False)
+            check_number(name, getattr(self, name), strict=False)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (the lidar as its three numbers)."""
@@ -138,8 +140,8 @@ class World:
     ) -> None:
         if not isinstance(true_map, GridMap):
             raise TypeError(f"true_map must be a GridMap, got {type(true_map).__name__}")
-        _check("speed", speed)
-        _check("duration", duration)
+        check_number("speed", speed)
+        check_number("duration", duration)
         self.params = params if params is not None else WorldParams()
         p = self.params
         self.map = true_map
@@ -203,19 +205,9 @@ class World:
 
     def _entry(self) -> dict[int, float]:
         """rho_l from the robot to the topological nodes near it (its way into the map)."""
-        local = self.local
-        here = local.from_world(self._robot_cell())
+        here = self.local.from_world(self._robot_cell())
         assert here is not None
-        radius = self.params.radius
-        near = [
-            v
-            for v, p in self.topo.graph.nodes(data="pos")
-            if math.dist(p, self.pose) <= radius or v == self.topo.last_crumb
-        ]
-        cells = [local.from_world(self.topo.cell(v)) for v in near]
-        ok = [i for i, c in enumerate(cells) if local.is_free(c)]
-        costs = local.search(here, [cells[i] for i in ok])  # type: ignore[misc]
-        return {near[i]: float(c) for i, c in zip(ok, costs, strict=True) if math.isfinite(c)}
+        return self.topo.reach(self.local, here, self.pose)
 
     def cost_matrix(
         self, fidelity: Fidelity = "multi", clusters: list[Cluster] | None = None
@@ -274,7 +266,7 @@ class World:
             If ``horizon`` is not positive, the fidelity is unknown, or the mission time is
             over.
         """
-        _check("horizon", horizon)
+        check_number("horizon", horizon)
         if self.time >= self.duration:
             raise ValueError(f"mission time is over: time {self.time} >= duration {self.duration}")
         costs = self.cost_matrix(fidelity)
@@ -287,11 +279,9 @@ class World:
             logger.info(
                 "%d cluster(s) unreachable on the maps, left out", costs.shape[0] - len(keep)
             )
+        # Every kept cluster is joined to the robot's entry into the topological map,
+        # through which rho_g also joins any two of them: the matrix is now finite.
         costs = costs[np.ix_(keep, keep)]
-        # Two clusters joined only through the robot's position: go through it.
-        if not np.isfinite(costs).all():
-            via = costs[:, [0]] + costs[[0], :]
-            costs = np.where(np.isfinite(costs), costs, via)
         chosen = [self.clusters[i - 1] for i in keep[1:]]
         rc = self._robot_cell()
         anchors = [list(self.map.centre_of(*rc))] + [

@@ -120,7 +120,7 @@ class FrontierDetector:
         # Off the map nothing is there to explore: those window cells count as seen
         # (with or without a ``seen`` mask), so the map's border makes no frontier.
         block = (slice(p0, p1), slice(q0, q1))
-        sub_seen = ~_window_of(np.ones(local.world.shape, dtype=bool), local, block)
+        sub_seen = ~_on_map(local, block)
         if seen is not None:
             sub_seen |= _window_of(seen, local, block)
         sub = frontier_cells(local.state[p0:p1, q0:q1], sub_seen)
@@ -165,6 +165,16 @@ class FrontierDetector:
             )
         out.sort(key=lambda s: -s.ig)
         return out
+
+
+def _on_map(local: LocalMap, region: tuple[slice, slice]) -> NDArray[np.bool_]:
+    """True where the window-indexed block ``region`` lies on the map."""
+    rows, cols = region
+    r = np.arange(rows.start, rows.stop) + local.corner[0]
+    c = np.arange(cols.start, cols.stop) + local.corner[1]
+    rows_w, cols_w = local.world.shape
+    out: NDArray[np.bool_] = ((r >= 0) & (r < rows_w))[:, None] & ((c >= 0) & (c < cols_w))[None, :]
+    return out
 
 
 def _window_of(

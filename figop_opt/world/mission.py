@@ -28,9 +28,10 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Frontload
 from figop_opt.instance import Instance, Key
-from figop_opt.world.explorer import Fidelity, World, WorldParams
+from figop_opt.world.explorer import Fidelity, World, WorldParams, check_number
 from figop_opt.world.grid import GridMap
 
 if TYPE_CHECKING:
@@ -258,10 +259,7 @@ class MissionTrace:
 
 
 def _positive(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"{name} must be a number, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be > 0, got {value!r}")
+    check_number(name, value)
     return float(value)
 
 
@@ -356,8 +354,6 @@ def run_mission(
         target = path[1] if len(path) > 1 else None
         heading = objective = None
         if target is not None:
-            from figop_opt.evaluate import evaluate
-
             objective = evaluate(inst, path).objective
             cx, cy = inst.coords[target]  # type: ignore[index]
             heading = math.atan2(cy - world.pose[1], cx - world.pose[0])
@@ -413,8 +409,7 @@ def run_mission(
             # Reached: a frontier still there after looking from its own cell cannot be
             # observed from here (the rays cannot see its unknown side).
             world.refresh()
-            alive = set(world.topo.graph.nodes)
-            if cluster.representative in alive:
+            if cluster.representative in world.topo.graph:
                 world.exhausted.add(cluster.representative)
     trace.end_time = world.time
     trace.end_reason = reason

@@ -98,6 +98,22 @@ class TopologicalMap:
         out: tuple[int, int] = self.graph.nodes[node]["cell"]
         return out
 
+    def reach(
+        self, local: LocalMap, source: tuple[int, int], pos: tuple[float, float]
+    ) -> dict[int, float]:
+        """``rho_l`` from a known free window cell (at world position ``pos``) to the
+        nodes within ``radius`` of ``pos`` and the latest breadcrumb, those it reaches
+        on the local map only; one search, so :meth:`LocalMap.path` may follow."""
+        near = [
+            v
+            for v, p in self.graph.nodes(data="pos")
+            if math.dist(p, pos) <= self.radius or v == self.last_crumb
+        ]
+        cells = [local.from_world(self.cell(v)) for v in near]
+        usable = [i for i, c in enumerate(cells) if local.is_free(c)]
+        costs = local.search(source, [cells[i] for i in usable])  # type: ignore[misc]
+        return {near[i]: float(c) for i, c in zip(usable, costs, strict=True) if math.isfinite(c)}
+
     def _add(self, kind: str, cell: tuple[int, int], local: LocalMap, **attrs: float) -> int | None:
         """Add a node at a world cell and join it; None (nothing added) if it reaches no
         node of the graph (the first node excepted)."""
@@ -106,19 +122,10 @@ class TopologicalMap:
             return None
         assert window is not None
         pos = local.world.centre_of(*cell)
-        others = [
-            v
-            for v, p in self.graph.nodes(data="pos")
-            if math.dist(p, pos) <= self.radius or v == self.last_crumb
+        edges = [
+            (other, max(cost, _TINY), local.path(local.from_world(self.cell(other))))  # type: ignore[arg-type]
+            for other, cost in self.reach(local, window, pos).items()
         ]
-        cells = [local.from_world(self.cell(v)) for v in others]
-        usable = [i for i, c in enumerate(cells) if local.is_free(c)]
-        costs = local.search(window, [cells[i] for i in usable])  # type: ignore[misc]
-        edges = []
-        for i, cost in zip(usable, costs, strict=True):
-            if math.isfinite(cost):
-                path = local.path(cells[i])  # type: ignore[arg-type]
-                edges.append((others[i], max(float(cost), _TINY), path))
         if self.graph.number_of_nodes() and not edges:
             return None
         node = self._next
