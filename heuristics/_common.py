@@ -129,6 +129,16 @@ class Problem:
         return int(self.C.shape[0])
 
 
+def _is_metric(costs: NDArray[np.float64]) -> bool:
+    """Whether ``costs`` obey the triangle inequality ``c[i, k] <= c[i, j] + c[j, k]``
+    (to a relative 1e-12), checked one middle node ``j`` at a time."""
+    for j in range(costs.shape[0]):
+        via = costs[:, j, None] + costs[None, j, :]
+        if np.any(costs > via * (1.0 + 1e-12) + 1e-12):
+            return False
+    return True
+
+
 def problem_of(instance: Instance) -> Problem:
     """Build the kernels' arrays of an instance."""
     kind, fpar = frontload_code(instance.frontload)
@@ -145,8 +155,8 @@ def problem_of(instance: Instance) -> Problem:
         rewards[tail] = 0.0
     limit = instance.budget * (1.0 + _KERNEL_RTOL)
     par = np.array([*fpar, limit, tail_reward, 1.0], dtype=np.float64)
-    ip = np.array([kind, root, tail], dtype=np.int64)
     costs = np.ascontiguousarray(instance.costs, dtype=np.float64).copy()
+    ip = np.array([kind, root, tail, int(_is_metric(costs))], dtype=np.int64)
     return Problem(costs, rewards, par, ip, used, root, tail)
 
 

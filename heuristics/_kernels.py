@@ -31,13 +31,13 @@ __all__ = ["IP", "PAR"]
 #: the exponent of the added cost in Insert's gain-per-cost ratio.
 PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha")
 #: Layout of ``ip``: frontload kind (0 constant, 1 logistic, 2 exponential), root, tail
-#: (-1 for a free end).
-IP = ("kind", "root", "tail")
+#: (-1 for a free end), 1 when the costs obey the triangle inequality (else 0).
+IP = ("kind", "root", "tail", "metric")
 
 EPS = 1e-10
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def fval(a: float, par: np.ndarray, kind: int) -> float:
     """F(a) for the frontload kind; the same formulas as :mod:`figop_opt.frontload`."""
     if kind == 0:
@@ -51,7 +51,7 @@ def fval(a: float, par: np.ndarray, kind: int) -> float:
     return math.exp(min(float(par[0]) * a, 709.0))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def prefix(seq, k, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
     """Fill the prefix arrays of ``seq[0:k]``; return (objective, total cost, feasible)."""
     kind, root, tail = ip[0], ip[1], ip[2]
@@ -71,7 +71,7 @@ def prefix(seq, k, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
     return obj, a, a <= par[3]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def eval_from(cand, p, m, seq, arr, objp, C, R, par, ip):  # type: ignore[no-untyped-def]
     """Evaluate ``cand[0:m]``, equal to ``seq`` before position ``p``.
 
@@ -103,7 +103,7 @@ def eval_from(cand, p, m, seq, arr, objp, C, R, par, ip):  # type: ignore[no-unt
     return True, obj, a
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def better(obj1, cost1, obj0, cost0):  # type: ignore[no-untyped-def]
     tol = EPS * (1.0 + abs(obj0))
     if obj1 > obj0 + tol:
@@ -111,7 +111,7 @@ def better(obj1, cost1, obj0, cost0):  # type: ignore[no-untyped-def]
     return obj1 >= obj0 - tol and cost1 < cost0 - EPS * (1.0 + cost0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def arc_sums(seq, k, C, root, fw, bw):  # type: ignore[no-untyped-def]
     """Prefix sums of the arcs along root, seq[0:k]: ``fw[t]`` forward, ``bw[t]`` the
     same arcs reversed, both over the first ``t`` arcs (so a segment's cost either way
@@ -126,13 +126,13 @@ def arc_sums(seq, k, C, root, fw, bw):  # type: ignore[no-untyped-def]
         prev = v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def link(C, u, v):  # type: ignore[no-untyped-def]
     """Cost of the arc u -> v, 0 when there is nothing after u (v = -1)."""
     return C[u, v] if v >= 0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[no-untyped-def]
     """Reverse segments ``seq[i..j]`` while that improves (first improvement).
 
@@ -185,7 +185,7 @@ def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[
     return moves
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
     """Move a segment of 1 to ``max_len`` nodes elsewhere, forward or reversed.
 
@@ -261,7 +261,7 @@ def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # 
     return moves
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore[no-untyped-def]
     """Exchange the positions of two visited nodes while that improves.
 
@@ -293,7 +293,7 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
     return moves
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
     """Added cost of putting ``u`` between ``prev`` and ``nxt`` (-1: nothing after)."""
     if nxt < 0:
@@ -301,7 +301,7 @@ def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
     return C[prev, u] + C[u, nxt] - C[prev, nxt]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains: each time the (node, position) of the
     largest augmented-objective gain per unit of added cost.  Returns the new length.
@@ -362,7 +362,7 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
         k += 1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange.
@@ -437,7 +437,7 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     return moves
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def penalty_of(pen, seq, k):  # type: ignore[no-untyped-def]
     """The summed GLS penalty of the nodes ``seq[0:k]``."""
     total = 0.0
@@ -446,7 +446,7 @@ def penalty_of(pen, seq, k):  # type: ignore[no-untyped-def]
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def penalty_node(seq, k, C, root, tail, objp, counts):  # type: ignore[no-untyped-def]
     """The visited node of largest GLS utility: its detour (cost saved by skipping it)
     over its objective gain times one plus its penalty count; first of the largest."""
@@ -464,7 +464,7 @@ def penalty_node(seq, k, C, root, tail, objp, counts):  # type: ignore[no-untype
     return node
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
     """Undo a trial's marks: ``old[0:m]`` unused, then ``seq[0:k]`` used again."""
     for t in range(m):
@@ -473,7 +473,7 @@ def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
         used[seq[t]] = True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def order_moves(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap):  # type: ignore[no-untyped-def]
     """2-opt, or-opt, Swap and BackwardSwap once each under the true F."""
     two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
@@ -482,7 +482,7 @@ def order_moves(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap):  # ty
     swap(seq, k, cand, arr, objp, C, R, par, ip, True, cap)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def local_search(  # type: ignore[no-untyped-def]
     seq,
     k,
@@ -572,7 +572,42 @@ def local_search(  # type: ignore[no-untyped-def]
     return k, ls
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
+def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip):  # type: ignore[no-untyped-def]
+    """An upper bound on the augmented objective of any path that Insert can make from
+    ``wseq[0:m]`` (valid when the costs obey the triangle inequality).
+
+    Insert keeps the order of ``wseq`` and only adds nodes.  With the triangle
+    inequality an added node never makes a later node arrive earlier, and F never
+    rises, so the nodes of ``wseq`` gain nothing; an added node ``u`` is in the final
+    path only if it alone fits (the final path, shortcut to ``wseq`` plus ``u``, costs
+    at least ``wseq`` with ``u`` at a position) and then arrives no earlier than at its
+    earliest position that fits.  The bound is ``wseq``'s augmented objective plus,
+    for every such node, its reward at that earliest arrival less its penalty.
+    """
+    n = C.shape[0]
+    kind, root, tail = ip[0], ip[1], ip[2]
+    limit = par[3] * (1.0 + 1e-12) + 1e-12
+    obj, cost, _ = prefix(wseq, m, C, R, par, ip, arr, objp)
+    bound = obj - penalty_of(pen, wseq, m)
+    for u in range(n):
+        if used[u] or R[u] <= 0.0 or not math.isfinite(pen[u]):
+            continue
+        earliest = np.inf
+        for p in range(m + 1):
+            prev = root if p == 0 else wseq[p - 1]
+            nxt = wseq[p] if p < m else tail
+            if cost + arc_in(C, prev, u, nxt) <= limit:
+                earliest = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
+                break  # with the triangle inequality the first fit arrives earliest
+        if earliest < np.inf:
+            gain = R[u] * fval(earliest, par, kind) - pen[u]
+            if gain > 0.0:
+                bound += gain
+    return bound
+
+
+@njit(cache=True, nogil=True)
 def refill(  # type: ignore[no-untyped-def]
     seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap
 ):
@@ -601,6 +636,10 @@ def refill(  # type: ignore[no-untyped-def]
                     if t < q or t >= q + seg:
                         wseq[m] = seq[t]
                         m += 1
+                if ip[3] == 1 and refill_bound(
+                    wseq, m, used, arr, objp, C, R, pen, par, ip
+                ) < best_aug - EPS * 100.0 * (1.0 + abs(best_aug)):
+                    continue  # no refill of this run can beat the best
                 # The removed run stays marked used, so Insert cannot put it back.
                 filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
                 o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
@@ -630,7 +669,7 @@ def refill(  # type: ignore[no-untyped-def]
     return k, moves
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def squeeze(  # type: ignore[no-untyped-def]
     seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, cap
 ):
@@ -666,7 +705,7 @@ def squeeze(  # type: ignore[no-untyped-def]
     return k, 0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def insert_repair(  # type: ignore[no-untyped-def]
     seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, ncand, cap
 ):

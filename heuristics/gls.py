@@ -57,6 +57,15 @@ Choices where the papers leave a detail open (each measured; see benchmarks/READ
   other one by reversing a random run instead), penalties cleared.  A warm start runs
   Algorithm 1 once, as the paper does (measured on ten n = 50 replans: never worse than
   a cold solve, once 0.34 % better).
+- *Chains*: the constructions and the restarts are dealt round robin to ``chains``
+  (2) independent chains, each restarting from its own best with its own seeded
+  generator; the best of the chains is kept (the earlier chain on a tie).  The chains
+  run on up to two threads (the kernels release the GIL), and the result does not
+  depend on how many: one thread runs them one after another.
+- *Refill bound*: with costs that obey the triangle inequality, a removal whose refill
+  cannot beat the best (its remaining objective plus, for every node that alone still
+  fits, its reward at the earliest arrival it could have) is skipped; the search is the
+  same with and without it (tested).
 
 The moves are compiled with numba (:mod:`figop_opt.heuristics._kernels`); the outer loop
 is Python and checks the stopping criteria once per iteration, so ``time_limit`` is met
@@ -67,9 +76,12 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import threading
 import time
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -147,8 +159,16 @@ class GLSParams:
         Further runs of Algorithm 1 from the disturbed best solution.  Auto: 8 up to 30
         nodes, 2 up to 100, 0 above, and 0 when warm-started (the paper's single run).
     patience
-        Stop the restarts after this many in a row that do not improve the best (None:
-        run them all).
+        Stop a chain's restarts after this many in a row that do not improve its best
+        (None: run them all).
+    chains
+        Independent chains the multi-start constructions and the restarts are dealt to
+        (round robin); each chain restarts from its own best and the best of all is
+        kept.  Part of the algorithm: the result depends on it, not on ``threads``.
+    threads
+        Threads the chains run on (the kernels release the GIL).  Auto: up to 2, as
+        many as the process may use.  With ``max_iterations`` the chains run one after
+        another, so that an iteration limit gives the same result everywhere.
     move_cap
         Most moves one move procedure makes per call (a guard against long chains of
         tiny improvements).
@@ -170,6 +190,8 @@ class GLSParams:
     starts: tuple[float, ...] | None = None
     restarts: int | None = None
     patience: int | None = None
+    chains: int = 2
+    threads: int | None = None
     move_cap: int = 10_000
     skip_repeats: bool = False
 
@@ -181,8 +203,9 @@ class GLSParams:
             "repair_candidates",
             "restarts",
             "patience",
+            "threads",
         )
-        for name in ("max_ls", "move_cap", *optional):
+        for name in ("max_ls", "move_cap", "chains", *optional):
             value = getattr(self, name)
             if value is None and name in optional:
                 continue
@@ -234,6 +257,7 @@ class GLSParams:
             "repair_candidates": 5 if medium else 0,
             "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
             "restarts": 0 if warm or not medium else (8 if small else 2),
+            "threads": min(2, _cpus()),
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
 
@@ -394,6 +418,19 @@ class _State:
             self.k -= 1
             self.used[self.seq[self.k]] = False
 
+    def fork(self) -> _State:
+        """A new state at this one's best, with its own problem parameters (the
+        multi-start changes Insert's exponent) and buffers, for another chain."""
+        other = _State(replace(self.p, par=self.p.par.copy()), self.best_seq.tolist())
+        other.clock = self.clock
+        return other
+
+    def adopt_best(self, other: _State) -> None:
+        """Take ``other``'s best solution as this one's best."""
+        kb = int(other.info[1])
+        self.best[:kb] = other.best[:kb]
+        self.info[:] = other.info
+
     def penalize(self, counts: NDArray[np.float64], unit: float) -> None:
         """Add a GLS penalty to the visited node of largest utility."""
         if self.k == 0 or unit <= 0:
@@ -468,68 +505,27 @@ def run(
     }
     positive = problem.R[problem.R > 0]
     unit = prm.penalty_weight * (float(positive.mean()) if positive.size else 0.0)
-    counts = np.zeros(problem.n, dtype=np.float64)
 
-    status = Termination.CONVERGED
-    # Multi-start: constructions with other insertion criteria, one local search each.
     assert prm.starts is not None and prm.restarts is not None  # resolved above
-    assert prm.max_alg is not None
-    for alpha in prm.starts:
-        if stop(float(state.info[0])):
-            status = stop.reason() or Termination.CONVERGED
-            break
-        problem.par[5] = alpha
-        state.load(np.zeros(0, dtype=np.int64))
-        state.insert()
-        stats["iterations"] += 1
-        stats["ls_passes"] += state.local_search(prm)
+    assert prm.max_alg is not None and prm.chains is not None and prm.threads is not None
+    # With an iteration limit the chains share one counter: run them one after another,
+    # so that the result stays the same on any machine.
+    threads = 1 if max_iterations is not None else prm.threads
+    chains = min(prm.chains, max(prm.restarts, 1))
+
+    # The chains: each runs its share of the constructions (round robin), Algorithm 1
+    # once from its best, and its share of the restarts; the best of all is kept.
+    forks = [state] + [state.fork() for _ in range(chains - 1)]
+    rngs = [rng, *_children(rng, chains - 1)]
+    tasks = []
+    for c in range(chains):
+        share, alphas = len(range(c, prm.restarts, chains)), prm.starts[c::chains]
+        tasks.append(_task(_chain, forks[c], alphas, share, prm, stop, rngs[c], unit))
+    done = _in_parallel(tasks, threads)
+    status = _merge(state, forks, done, stats)
     problem.par[5] = 1.0
-    state.load(state.best_seq)
-    stale = 0
-    for run_no in range(prm.restarts + 1):
-        if status is not Termination.CONVERGED:
-            break
-        if prm.patience is not None and stale >= prm.patience:
-            break
-        run_best = float(state.info[0])
-        if run_no > 0:
-            state.pen[:] = 0.0
-            counts[:] = 0.0
-            state.load(state.best_seq)
-            if run_no % 2 == 0 and prm.reorder:
-                state.reorder(rng)
-            else:
-                state.disturb(prm.disturb_fraction, rng)
-            stats["disturbances"] += 1
-        stats["runs"] += 1
-        disturbed = False
-        best_before = state.info[0]
-        for alg in range(1, prm.max_alg + 1):
-            if stop(float(state.info[0])):
-                status = stop.reason() or Termination.CONVERGED
-                break
-            stats["iterations"] += 1
-            stats["ls_passes"] += state.local_search(prm)
-            if state.info[0] > best_before:
-                best_before = state.info[0]
-                disturbed = False
-            elif state.is_best():
-                if not disturbed:
-                    state.disturb(prm.disturb_fraction, rng)
-                    stats["disturbances"] += 1
-                    disturbed = True
-                else:
-                    state.swaps(prm)
-                    stats["early_returns"] += 1
-                    break
-            if alg == prm.max_alg // 2:
-                state.disturb(prm.disturb_fraction, rng)
-                stats["disturbances"] += 1
-            state.penalize(counts, unit)
-            stats["penalties"] += 1
-        if status is not Termination.CONVERGED:
-            break
-        stale = 0 if float(state.info[0]) > run_best else stale + 1
+    stats["chains"] = chains
+    stats["threads"] = threads
     if status is Termination.CONVERGED:
         # The best was found under penalties; one plain local search from it.
         state.pen[:] = 0.0
@@ -548,6 +544,167 @@ def run(
         solver_version=__version__,
         stats=stats,
     )
+
+
+def _cpus() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+_Stats = dict[str, int]
+_Task = Callable[[], tuple[Termination, _Stats]]
+
+
+def _task(fn: Callable[..., tuple[Termination, _Stats]], *args: Any) -> _Task:
+    """``fn(*args)`` as a callable of no arguments."""
+    return lambda: fn(*args)
+
+
+def _add(total: dict[str, Any], part: _Stats) -> None:
+    for key, value in part.items():
+        total[key] = total.get(key, 0) + value
+
+
+_POOL: tuple[ThreadPoolExecutor, int] | None = None  # the pool and its size
+_POOL_LOCK = threading.Lock()
+
+
+def _in_parallel(tasks: list[_Task], threads: int) -> list[tuple[Termination, _Stats]]:
+    """Run ``tasks`` (the first in this thread), on up to ``threads`` threads; the
+    kernels release the GIL, so the chains of a search run side by side."""
+    global _POOL
+    if threads <= 1 or len(tasks) <= 1:
+        return [task() for task in tasks]
+    with _POOL_LOCK:
+        if _POOL is None or _POOL[1] < threads - 1:
+            pool = ThreadPoolExecutor(max_workers=threads - 1, thread_name_prefix="figop-gls")
+            _POOL = (pool, threads - 1)
+        pool = _POOL[0]
+    rest = tasks[1:]
+    futures = [pool.submit(task) for task in rest[: threads - 1]]
+    first = [tasks[0]()] + [task() for task in rest[threads - 1 :]]
+    return first[:1] + [f.result() for f in futures] + first[1:]
+
+
+def _merge(
+    state: _State,
+    forks: list[_State],
+    done: list[tuple[Termination, _Stats]],
+    stats: dict[str, Any],
+) -> Termination:
+    """Make ``state``'s best the best of the chains' (the earlier chain on a tie) and
+    add up their counts; the first status that is not CONVERGED, else CONVERGED."""
+    status = Termination.CONVERGED
+    for fork, (st, part) in zip(forks, done, strict=True):
+        _add(stats, part)
+        if status is Termination.CONVERGED:
+            status = st
+        if fork is not state and kern.better(
+            fork.info[0], fork.info[2], state.info[0], state.info[2]
+        ):
+            state.adopt_best(fork)
+    return status
+
+
+def _algorithm1(
+    state: _State,
+    prm: GLSParams,
+    stop: AnyOf,
+    rng: np.random.Generator,
+    counts: NDArray[np.float64],
+    unit: float,
+) -> tuple[Termination, bool, _Stats]:
+    """One run of Algorithm 1 from the current solution; (status, whether the run
+    improved the best, counts)."""
+    assert prm.max_alg is not None
+    st: _Stats = {"iterations": 0, "ls_passes": 0, "disturbances": 0, "penalties": 0,
+                  "early_returns": 0}  # fmt: skip
+    run_best = float(state.info[0])
+    disturbed = False
+    best_before = state.info[0]
+    for alg in range(1, prm.max_alg + 1):
+        if stop(float(state.info[0])):
+            return stop.reason() or Termination.CONVERGED, False, st
+        st["iterations"] += 1
+        st["ls_passes"] += state.local_search(prm)
+        if state.info[0] > best_before:
+            best_before = state.info[0]
+            disturbed = False
+        elif state.is_best():
+            if not disturbed:
+                state.disturb(prm.disturb_fraction, rng)
+                st["disturbances"] += 1
+                disturbed = True
+            else:
+                state.swaps(prm)
+                st["early_returns"] += 1
+                break
+        if alg == prm.max_alg // 2:
+            state.disturb(prm.disturb_fraction, rng)
+            st["disturbances"] += 1
+        state.penalize(counts, unit)
+        st["penalties"] += 1
+    return Termination.CONVERGED, float(state.info[0]) > run_best, st
+
+
+def _children(rng: np.random.Generator, count: int) -> list[np.random.Generator]:
+    """``count`` independent generators derived from ``rng`` (spawned, so ``rng``'s own
+    stream is unchanged; drawn from it when it cannot spawn)."""
+    if count <= 0:
+        return []
+    try:
+        return list(rng.spawn(count))
+    except (TypeError, ValueError, AttributeError):
+        return [np.random.default_rng(int(s)) for s in rng.integers(0, 2**63 - 1, size=count)]
+
+
+def _chain(
+    state: _State,
+    alphas: Sequence[float],
+    restarts: int,
+    prm: GLSParams,
+    stop: AnyOf,
+    rng: np.random.Generator,
+    unit: float,
+) -> tuple[Termination, _Stats]:
+    """One chain: constructions with the given Insert exponents (one local search
+    each), Algorithm 1 from the chain's best, then ``restarts`` runs of it from the
+    chain's best disturbed (the 1st, 3rd, ...) or with a run reversed (the 2nd, 4th,
+    ...), penalties cleared each time."""
+    st: _Stats = {"iterations": 0, "ls_passes": 0, "runs": 0, "disturbances": 0}
+    for alpha in alphas:
+        if stop(float(state.info[0])):
+            return stop.reason() or Termination.CONVERGED, st
+        state.p.par[5] = alpha
+        state.load(np.zeros(0, dtype=np.int64))
+        state.insert()
+        st["iterations"] += 1
+        st["ls_passes"] += state.local_search(prm)
+    state.p.par[5] = 1.0
+    counts = np.zeros(state.p.n, dtype=np.float64)
+    stale = 0
+    for i in range(restarts + 1):
+        if prm.patience is not None and stale >= prm.patience:
+            break
+        state.pen[:] = 0.0
+        counts[:] = 0.0
+        state.load(state.best_seq)
+        if i > 0:
+            if i % 2 == 0 and prm.reorder:
+                state.reorder(rng)
+            else:
+                state.disturb(prm.disturb_fraction, rng)
+            st["disturbances"] += 1
+        st["runs"] += 1
+        status, improved, part = _algorithm1(state, prm, stop, rng, counts, unit)
+        _add(st, part)
+        if status is not Termination.CONVERGED:
+            return status, st
+        stale = 0 if improved else stale + 1
+    return Termination.CONVERGED, st
 
 
 def solve(

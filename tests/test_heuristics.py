@@ -212,6 +212,73 @@ def test_same_seed_same_result() -> None:
     assert all(np.isfinite(other))
 
 
+@pytest.mark.parametrize(
+    ("n", "end", "frontload"),
+    [
+        (12, None, Logistic(1.0, 50.0, 10.0)),
+        (25, "fixed", Exponential(0.7, 50.0)),
+        (40, "closed", Constant()),
+        (60, None, Logistic(1.0, 50.0, 10.0)),
+    ],
+)
+def test_threads_do_not_change_the_result(n: int, end: str | None, frontload: object) -> None:
+    """The chains are part of the algorithm, the threads only run them: one thread and
+    two give the same path, objective and counts."""
+    inst = random_euclidean(n, seed=n, budget=250.0).replace(frontload=frontload)
+    if end == "fixed":
+        inst = inst.replace(end=n - 1)
+    elif end == "closed":
+        inst = inst.replace(end=inst.root)
+    one = gls.solve(inst, seed=1, params={"threads": 1})
+    two = gls.solve(inst, seed=1, params={"threads": 2})
+    assert one.path == two.path and one.objective == two.objective
+    for key in ("iterations", "ls_passes", "disturbances", "penalties", "runs"):
+        assert one.stats[key] == two.stats[key], key
+    assert one.stats["chains"] == two.stats["chains"] == 2
+    assert (one.stats["threads"], two.stats["threads"]) == (1, 2)
+
+
+def test_one_chain_and_iteration_limits() -> None:
+    """chains = 1 is the single sequence of restarts; with an iteration limit the chains
+    run one after another (one thread), the limit holds and the result repeats."""
+    inst = random_euclidean(20, seed=3, budget=250.0)
+    single = gls.solve(inst, params={"chains": 1})
+    assert single.stats["chains"] == 1 and evaluate(inst, single.path).feasible
+    a = gls.solve(inst, max_iterations=30)
+    b = gls.solve(inst, max_iterations=30)
+    assert a.stats["threads"] == 1 and a.stats["iterations"] <= 30
+    assert a.path == b.path and a.status is Termination.ITERATION_LIMIT
+
+
+def test_refill_bound_prunes_only_what_cannot_win(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Refill skips a removal whose bound cannot beat the best (metric costs only):
+    with the bound switched off the searches are the same."""
+    from figop_opt.heuristics import _common
+
+    cases = [
+        random_euclidean(n, seed=s, budget=b).replace(frontload=f)
+        for n, s, b in [(10, 31, 150.0), (20, 2, 250.0), (45, 4, 150.0)]
+        for f in (Logistic(1.0, 50.0, 10.0), Exponential(0.7, 50.0), Constant())
+    ]
+    assert all(_common.problem_of(inst).ip[3] == 1 for inst in cases)
+    with_bound = [gls.solve(inst) for inst in cases]
+    monkeypatch.setattr(_common, "_is_metric", lambda costs: False)
+    assert all(_common.problem_of(inst).ip[3] == 0 for inst in cases)
+    without = [gls.solve(inst) for inst in cases]
+    for a, b in zip(with_bound, without, strict=True):
+        assert a.path == b.path and a.stats["iterations"] == b.stats["iterations"]
+
+
+def test_metric_check() -> None:
+    """The triangle-inequality check behind the refill bound: Euclidean costs pass, a
+    shortcut-violating matrix fails."""
+    from figop_opt.heuristics._common import _is_metric
+
+    assert _is_metric(random_euclidean(15, seed=0).costs.copy())
+    bad = np.array([[0.0, 1.0, 5.0], [1.0, 0.0, 1.0], [5.0, 1.0, 0.0]])
+    assert not _is_metric(bad)
+
+
 def test_generator_seed_is_accepted() -> None:
     """A numpy Generator works as the seed, as an int does."""
     inst = random_euclidean(15, seed=5)
@@ -311,6 +378,10 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"squeeze": 1}, TypeError, "GLSParams.squeeze"),
         ({"starts": "abc"}, TypeError, "GLSParams.starts"),
         ({"starts": [-1.0]}, ValueError, "GLSParams.starts[0]"),
+        ({"chains": 0}, ValueError, "GLSParams.chains"),
+        ({"chains": 2.0}, TypeError, "GLSParams.chains"),
+        ({"threads": 0}, ValueError, "GLSParams.threads"),
+        ({"threads": "2"}, TypeError, "GLSParams.threads"),
         ({"nonsense": 1}, ValueError, "nonsense"),
     ],
 )
