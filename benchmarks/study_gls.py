@@ -49,7 +49,13 @@ def _gap(opt: float, obj: float) -> float:
     return 0.0 if opt <= 0 else max(0.0, (opt - obj) / opt)
 
 
-def quality(seeds: int, sizes: list[int], methods: list[str]) -> None:
+def quality(
+    seeds: int,
+    sizes: list[int],
+    methods: list[str],
+    params: dict[str, object] | None = None,
+    cache: Path | None = None,
+) -> None:
     families = {
         "FIG-GLS": Logistic(1.0, 50.0, 10.0),
         "OP-GLS": Constant(),
@@ -60,6 +66,10 @@ def quality(seeds: int, sizes: list[int], methods: list[str]) -> None:
     per_n: dict[tuple[str, int], list[float]] = {}
     worst: list[tuple[float, str, int, float, int]] = []
     count = 0
+    # The DP's proven optima, kept between runs when a cache file is given.
+    optima: dict[str, float] = {}
+    if cache is not None and cache.exists():
+        optima = json.loads(cache.read_text())
     for n in sizes:
         for budget in (150.0, 250.0):
             for seed in range(seeds):
@@ -67,19 +77,25 @@ def quality(seeds: int, sizes: list[int], methods: list[str]) -> None:
                 count += 1
                 for name, f in families.items():
                     inst = base.replace(frontload=f)
-                    ref = dp.solve(inst, time_limit=600)
-                    assert ref.is_optimal and ref.objective is not None
+                    key = f"{name}/{n}/{budget:g}/{seed}"
+                    if key not in optima:
+                        ref = dp.solve(inst, time_limit=600)
+                        assert ref.is_optimal and ref.objective is not None
+                        optima[key] = ref.objective
+                    opt = optima[key]
                     t0 = time.perf_counter()
-                    res = gls.solve(inst)
+                    res = gls.solve(inst, params=params or None)
                     wall = time.perf_counter() - t0
                     assert evaluate(inst, res.path).feasible
-                    assert res.objective <= ref.objective * (1 + 1e-9) + 1e-9
-                    g = _gap(ref.objective, res.objective)
+                    assert res.objective <= opt * (1 + 1e-9) + 1e-9
+                    g = _gap(opt, res.objective)
                     rows[name].append((g, wall))
                     if g >= TINY:
                         worst.append((g, name, n, budget, seed))
                     per_n.setdefault((name, n), []).append(g)
-    print(f"machine: {machine()}")
+    if cache is not None:
+        cache.write_text(json.dumps(optima))
+    print(f"machine: {machine()}; GLS params {params or 'default'}")
     print(f"{count} instances (n {sizes}, budgets 150/250, seeds 0..{seeds - 1})\n")
     print("| method | instances | optimal | mean gap | worst gap | median time | max time |")
     print("|---|---:|---:|---:|---:|---:|---:|")
@@ -211,6 +227,8 @@ def main() -> int:
     q.add_argument("--seeds", type=int, default=36)
     q.add_argument("--sizes", default="8,10,12,14,16,18,20")
     q.add_argument("--methods", default="FIG-GLS,OP-GLS,EXP-GLS")
+    q.add_argument("--params", default="{}", help="GLS params as JSON")
+    q.add_argument("--dp-cache", type=Path, default=None, help="JSON of the DP optima")
     c = sub.add_parser("classic")
     c.add_argument("--exact-limit", default="10,60,30", help="Tsiligirides, Chao 64, Chao 66")
     c.add_argument("--params", default="{}", help="GLS params as JSON")
@@ -222,7 +240,13 @@ def main() -> int:
     r.add_argument("--time-limit", type=float, default=2.0)
     args = parser.parse_args()
     if args.mode == "quality":
-        quality(args.seeds, [int(x) for x in args.sizes.split(",")], args.methods.split(","))
+        quality(
+            args.seeds,
+            [int(x) for x in args.sizes.split(",")],
+            args.methods.split(","),
+            json.loads(args.params),
+            args.dp_cache,
+        )
     elif args.mode == "classic":
         classic(
             [float(x) for x in args.exact_limit.split(",")],

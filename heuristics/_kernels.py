@@ -506,6 +506,7 @@ def local_search(  # type: ignore[no-untyped-def]
     best,
     info,
     compound=True,
+    flip_len=0,
 ):
     """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
     Replace, repeated while the solution changes, at most ``max_ls`` times.
@@ -524,7 +525,7 @@ def local_search(  # type: ignore[no-untyped-def]
         ls += 1
         moves = 0
         # Cheap neighbourhoods first; the compound moves only once these are exhausted.
-        for step in range(9):
+        for step in range(10):
             if step == 6 and (moves > 0 or not (compound or changed)):
                 break
             if step == 0:
@@ -553,11 +554,17 @@ def local_search(  # type: ignore[no-untyped-def]
                         seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, cap
                     )
                     moves += m
-            elif repair_n > 0:
-                k, m = insert_repair(
-                    seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip,
-                    or_len, repair_n, cap,
-                )  # fmt: skip
+            elif step == 8:
+                if repair_n > 0:
+                    k, m = insert_repair(
+                        seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip,
+                        or_len, repair_n, cap,
+                    )  # fmt: skip
+                    moves += m
+            elif flip_len > 0:
+                k, m = flip_refill(
+                    seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, flip_len, cap
+                )
                 moves += m
             obj, cost, ok = prefix(seq, k, C, R, par, ip, arr, objp)
             if ok and better(obj, cost, info[0], info[2]):
@@ -665,6 +672,83 @@ def refill(  # type: ignore[no-untyped-def]
         for t in range(filled):
             seq[t] = wseq[t]
         k = filled
+        moves += 1
+    return k, moves
+
+
+@njit(cache=True, nogil=True)
+def flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
+    """Build ``seq`` with ``seq[i..j]`` reversed in ``wseq``, the nodes after ``j`` kept
+    (``keep``; the tail cut from the end until the path is within budget) or dropped;
+    the nodes left out are marked unused.  Returns the length, -1 if the reversed part
+    alone is over budget."""
+    m = 0
+    for t in range(i):
+        wseq[m] = seq[t]
+        m += 1
+    for t in range(j, i - 1, -1):
+        wseq[m] = seq[t]
+        m += 1
+    if keep:
+        for t in range(j + 1, k):
+            wseq[m] = seq[t]
+            m += 1
+    else:
+        for t in range(j + 1, k):
+            used[seq[t]] = False
+    while not prefix(wseq, m, C, R, par, ip, arr, objp)[2]:
+        if m <= j + 1:
+            return -1
+        m -= 1
+        used[wseq[m]] = False
+    return m
+
+
+@njit(cache=True, nogil=True)
+def flip_refill(  # type: ignore[no-untyped-def]
+    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap
+):
+    """Reverse a run of 2 to ``max_len + 1`` visited nodes, keep what follows (cut to
+    the budget) or drop it, and refill the path with Insert; keep the best such result
+    when it raises the augmented objective.
+
+    A frontloading local optimum can visit a run of nodes in the order that suits the
+    rest of the path, where the better path takes the run the other way round and
+    continues elsewhere, and every path between the two is over budget or worse.
+    Returns (new length, moves).
+    """
+    moves = 0
+    while moves < cap:
+        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        best_aug = obj - penalty_of(pen, seq, k)
+        best_cost = cost
+        best = (-1, -1, False)
+        for i in range(k - 1):
+            for j in range(i + 1, min(k, i + max_len + 1)):
+                for keep in (True, False):
+                    if not keep and j == k - 1:
+                        continue  # nothing after j to drop
+                    m = flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp)
+                    filled = max(m, 0)
+                    if m > 0 and not (
+                        ip[3] == 1
+                        and refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip)
+                        < best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
+                    ):
+                        filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
+                        o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
+                        wp = penalty_of(pen, wseq, filled)
+                        if ok and better(o - wp, c, best_aug, best_cost):
+                            best_aug = o - wp
+                            best_cost = c
+                            best = (i, j, keep)
+                    mark_used(used, wseq, filled, seq, k)
+        if best[0] < 0:
+            return k, moves
+        m = flip_build(seq, k, best[0], best[1], best[2], used, wseq, C, R, par, ip, arr, objp)
+        k = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
+        for t in range(k):
+            seq[t] = wseq[t]
         moves += 1
     return k, moves
 

@@ -36,9 +36,16 @@ Choices where the papers leave a detail open (each measured; see benchmarks/READ
 - *Replace, generalised* ("refill"): besides the 1-for-1 exchange, a run of up to
   ``refill_length`` visited nodes, or the whole tail from a position on, is removed,
   forbidden, and the path refilled by Insert; and "insert-and-repair" puts in a node
-  that does not fit and shortens only the part after it until it does.  The local
-  search runs these compound moves only when the cheap moves find nothing (variable
-  neighbourhood descent).
+  that does not fit and shortens only the part after it until it does.
+- *Reverse and refill* ("flip", up to 30 nodes): a run of 2 to ``flip_length + 1``
+  visited nodes is reversed, what follows it kept (cut to the budget) or dropped, and
+  the path refilled by Insert.  Frontloading makes local optima that take a run in the
+  order that suits the rest of the path, where the optimum takes it the other way
+  round and goes on elsewhere; every path between the two is worse or over budget, so
+  no single move crosses (measured: on the 504 quality instances the worst gaps went
+  from 2.15 / 1.97 / 3.20 % to 0.68 / 1.84 / 0.09 % for FIG / OP / EXP, and four
+  restarts instead of eight kept those figures).  The local search runs these compound
+  moves only when the cheap moves find nothing (variable neighbourhood descent).
 - *Guided local search penalties*: the features are the visited nodes.  After each local
   search the visited node of largest utility ``detour / ((reward * F(arrival)) *
   (1 + p))`` (the least efficient node, as GLS penalizes the costliest feature) gets
@@ -147,6 +154,11 @@ class GLSParams:
     repair_candidates
         Nodes tried by insert-and-repair per local search; 0 turns it off.  Auto: 5, or
         0 above 100 nodes.
+    flip_length
+        Reverse-and-refill reverses runs of 2 to ``flip_length + 1`` visited nodes; 0
+        turns it off.  Auto:
+        6 up to 30 nodes (6 and any length measured the same on the quality study), 0
+        above (at n = 50 it doubled the time and changed no objective of five instances).
     squeeze
         Whether the compound TSP-then-Insert move runs.
     reorder
@@ -156,7 +168,7 @@ class GLSParams:
         multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 30
         nodes, (0.5, 2) up to 100, none above, and none when warm-started.
     restarts
-        Further runs of Algorithm 1 from the disturbed best solution.  Auto: 8 up to 30
+        Further runs of Algorithm 1 from the disturbed best solution.  Auto: 4 up to 30
         nodes, 2 up to 100, 0 above, and 0 when warm-started (the paper's single run).
     patience
         Stop a chain's restarts after this many in a row that do not improve its best
@@ -185,6 +197,7 @@ class GLSParams:
     or_opt_length: int | None = None
     refill_length: int | None = None
     repair_candidates: int | None = None
+    flip_length: int | None = None
     squeeze: bool = True
     reorder: bool = True
     starts: tuple[float, ...] | None = None
@@ -201,6 +214,7 @@ class GLSParams:
             "or_opt_length",
             "refill_length",
             "repair_candidates",
+            "flip_length",
             "restarts",
             "patience",
             "threads",
@@ -211,7 +225,8 @@ class GLSParams:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
                 raise TypeError(f"GLSParams.{name} must be an int, got {value!r}")
-            low = 0 if name in ("restarts", "refill_length", "repair_candidates") else 1
+            zero_ok = ("restarts", "refill_length", "repair_candidates", "flip_length")
+            low = 0 if name in zero_ok else 1
             if value < low:
                 raise ValueError(f"GLSParams.{name} must be >= {low}, got {value!r}")
             object.__setattr__(self, name, int(value))
@@ -256,7 +271,8 @@ class GLSParams:
             "refill_length": 2 if medium else 1,
             "repair_candidates": 5 if medium else 0,
             "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
-            "restarts": 0 if warm or not medium else (8 if small else 2),
+            "flip_length": 6 if small else 0,
+            "restarts": 0 if warm or not medium else (4 if small else 2),
             "threads": min(2, _cpus()),
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
@@ -377,6 +393,7 @@ class _State:
             p.C, p.R, self.pen, p.par, p.ip,
             params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
             params.repair_candidates, params.move_cap, self.best, self.info, not same,
+            params.flip_length,
         )  # fmt: skip
         self.k = int(k)
         self.last = self.seq[: self.k].copy()

@@ -269,6 +269,29 @@ def test_refill_bound_prunes_only_what_cannot_win(monkeypatch) -> None:  # type:
         assert a.path == b.path and a.stats["iterations"] == b.stats["iterations"]
 
 
+@pytest.mark.parametrize(
+    ("n", "budget", "seed", "frontload"),
+    [
+        (10, 150.0, 31, Exponential(0.7, 50.0)),
+        (10, 150.0, 31, Logistic(1.0, 50.0, 10.0)),
+        (16, 150.0, 27, Logistic(1.0, 50.0, 10.0)),
+    ],
+)
+def test_flip_refill_leaves_a_reversed_start_trap(
+    n: int, budget: float, seed: int, frontload: object
+) -> None:
+    """Instances whose optimum takes the first (or a middle) run of the local optimum
+    the other way round and then goes elsewhere: with the reversal-and-refill move
+    every seed finds the DP optimum (without it, seeds failed on all three)."""
+    inst = random_euclidean(n, seed=seed, budget=budget).replace(frontload=frontload)
+    opt = dp.solve(inst).objective
+    assert opt is not None
+    for s in range(3):
+        res = gls.solve(inst, seed=s)
+        assert res.stats["params"]["flip_length"] > 0
+        assert res.objective == pytest.approx(opt, rel=1e-9)
+
+
 def test_metric_check() -> None:
     """The triangle-inequality check behind the refill bound: Euclidean costs pass, a
     shortcut-violating matrix fails."""
@@ -379,6 +402,8 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"starts": "abc"}, TypeError, "GLSParams.starts"),
         ({"starts": [-1.0]}, ValueError, "GLSParams.starts[0]"),
         ({"chains": 0}, ValueError, "GLSParams.chains"),
+        ({"flip_length": -1}, ValueError, "GLSParams.flip_length"),
+        ({"flip_length": 1.5}, TypeError, "GLSParams.flip_length"),
         ({"chains": 2.0}, TypeError, "GLSParams.chains"),
         ({"threads": 0}, ValueError, "GLSParams.threads"),
         ({"threads": "2"}, TypeError, "GLSParams.threads"),
