@@ -615,6 +615,17 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip):  # type: ignore[
 
 
 @njit(cache=True, nogil=True)
+def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug):  # type: ignore[no-untyped-def]
+    """Whether no Insert refill of ``wseq[0:m]`` can beat the augmented objective
+    ``best_aug`` (by :func:`refill_bound`, so only with the triangle inequality; with
+    a margin far above rounding)."""
+    if ip[3] != 1:
+        return False
+    bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip)
+    return bound < best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
+
+
+@njit(cache=True, nogil=True)
 def refill(  # type: ignore[no-untyped-def]
     seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap
 ):
@@ -643,9 +654,7 @@ def refill(  # type: ignore[no-untyped-def]
                     if t < q or t >= q + seg:
                         wseq[m] = seq[t]
                         m += 1
-                if ip[3] == 1 and refill_bound(
-                    wseq, m, used, arr, objp, C, R, pen, par, ip
-                ) < best_aug - EPS * 100.0 * (1.0 + abs(best_aug)):
+                if cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug):
                     continue  # no refill of this run can beat the best
                 # The removed run stays marked used, so Insert cannot put it back.
                 filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
@@ -730,10 +739,8 @@ def flip_refill(  # type: ignore[no-untyped-def]
                         continue  # nothing after j to drop
                     m = flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp)
                     filled = max(m, 0)
-                    if m > 0 and not (
-                        ip[3] == 1
-                        and refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip)
-                        < best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
+                    if m > 0 and not cannot_win(
+                        wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug
                     ):
                         filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
                         o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
