@@ -130,13 +130,11 @@ class Problem:
 
 
 def _is_metric(costs: NDArray[np.float64]) -> bool:
-    """Whether ``costs`` obey the triangle inequality ``c[i, k] <= c[i, j] + c[j, k]``
-    (to a relative 1e-12), checked one middle node ``j`` at a time."""
-    for j in range(costs.shape[0]):
-        via = costs[:, j, None] + costs[None, j, :]
-        if np.any(costs > via * (1.0 + 1e-12) + 1e-12):
-            return False
-    return True
+    """Whether ``costs`` obey the triangle inequality (to a relative 1e-12): the refill
+    bound of the kernels needs it."""
+    from figop_opt.heuristics import _kernels  # late: importing numba is slow
+
+    return bool(_kernels.is_metric(costs))
 
 
 def problem_of(instance: Instance) -> Problem:

@@ -293,6 +293,20 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
     return moves
 
 
+@njit(cache=True, nogil=True)
+def is_metric(C):  # type: ignore[no-untyped-def]
+    """Whether ``C`` obeys the triangle inequality ``C[i, k] <= C[i, j] + C[j, k]`` (to
+    a relative 1e-12); stops at the first violation."""
+    n = C.shape[0]
+    for i in range(n):
+        for j in range(n):
+            cij = C[i, j]
+            for k in range(n):
+                if C[i, k] > (cij + C[j, k]) * (1.0 + 1e-12) + 1e-12:
+                    return False
+    return True
+
+
 @njit(cache=True, nogil=True, inline="always")
 def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
     """Added cost of putting ``u`` between ``prev`` and ``nxt`` (-1: nothing after)."""
