@@ -15,6 +15,18 @@ free end), visit binaries ``y_i``, arrival costs ``t_i``:
   which arrival costs alone cannot cut;
 - ``sp(root, i) y_i <= t_i <= (budget - sp(i, end)) y_i``, 2-cycle cuts
   ``x_ij + x_ji <= y_i``, the reward cap ``z_i <= r_i F(sp(root, i)) y_i``;
+- path prefixes (``MILPParams.prefixes``, not for a constant ``F``): every elementary
+  path from the root whose nodes all arrive by a horizon ``H`` is enumerated, with a
+  weight ``lambda_p`` (they sum to one).  Every path has one *maximal* prefix (its nodes
+  arriving by ``H``); the model ties the weights to the arcs
+  (``sum_{p uses a} lambda_p <= x_a``), forbids leaving a prefix's last node by an arc
+  that arrives by ``H`` (the prefix would not be maximal), and bounds each node's reward
+  and arrival by ``z_i <= r_i (sum_{p visits i} lambda_p F(a_p(i)) + F(H) (y_i -
+  sum_{p visits i} lambda_p))`` and ``t_i >= sum_{p visits i} lambda_p a_p(i) + H (y_i -
+  sum_{p visits i} lambda_p)``: the rewards before ``H``, where ``F`` changes most, are
+  exact in the relaxation too, instead of letting fractional nodes arrive early.
+  ``H`` is the largest horizon (up to where ``F`` has made 99 % of its drop on the
+  budget) with at most ``prefixes`` prefixes;
 - the reward ``z_i <= r_i * PWL(t_i)`` by a multiple-choice formulation: a binary per
   segment of a piecewise-linear over-estimator of ``F`` (:mod:`figop_opt.models.pwl`),
   never SOS2 (Pyomo's HiGHS interface has none).  ``Constant`` F needs no segments.
@@ -32,6 +44,8 @@ by ``bound_safety`` (relative) against HiGHS's feasibility tolerances.
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import logging
 import math
 import time
@@ -47,6 +61,7 @@ from pyomo.contrib.solver.common.results import TerminationCondition as TC  # no
 
 from figop_opt import __version__
 from figop_opt.evaluate import budget_limit
+from figop_opt.frontload import Frontload
 from figop_opt.instance import Instance
 from figop_opt.models._common import (
     Graph,
@@ -62,7 +77,15 @@ from figop_opt.models._common import (
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import Result, Termination
 
-__all__ = ["MILPParams", "build_model", "map_termination", "solve"]
+__all__ = [
+    "MILPParams",
+    "Prefixes",
+    "build_model",
+    "enumerate_prefixes",
+    "flat_horizon",
+    "map_termination",
+    "solve",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -140,6 +163,15 @@ class MILPParams:
         Add ``y_i + y_j <= 1`` for each pair no feasible path can hold (see
         :func:`~figop_opt.models._common.conflicting_pairs`).  Off by default: no
         measured gain at n = 20, budget 150 (0 to 9 pairs; benchmarks/README.md).
+    prefixes
+        Most path prefixes to enumerate (0: none; see the module docstring).  Ignored
+        for a constant ``F``, whose rewards do not depend on arrival.
+    cut_rounds
+        Rounds of connectivity cuts at the root LP (0: none): the LP relaxation is
+        solved, ``x(in(S)) >= y_u`` is added for every node ``u`` of each set ``S``
+        (without the root) that a max-flow from the root finds under-supplied, and again
+        until none is violated or the rounds are spent.  Kept for the later refinement
+        rounds.  Not for ``dfj``, which cuts integer subtours itself.
     """
 
     formulation: Formulation = "auto"
@@ -155,8 +187,22 @@ class MILPParams:
     bound_safety: float = 1e-9
     solver_options: dict[str, Any] = field(default_factory=dict)
     pair_cuts: bool = False
+    prefixes: int = 1000
+    cut_rounds: int = 30
 
     def __post_init__(self) -> None:
+        if (
+            isinstance(self.cut_rounds, bool)
+            or not isinstance(self.cut_rounds, int)
+            or self.cut_rounds < 0
+        ):
+            raise ValueError(f"MILPParams.cut_rounds must be an int >= 0, got {self.cut_rounds!r}")
+        if (
+            isinstance(self.prefixes, bool)
+            or not isinstance(self.prefixes, int)
+            or self.prefixes < 0
+        ):
+            raise ValueError(f"MILPParams.prefixes must be an int >= 0, got {self.prefixes!r}")
         if not isinstance(self.pair_cuts, bool):
             raise TypeError(f"MILPParams.pair_cuts must be a bool, got {self.pair_cuts!r}")
         if self.formulation not in ("auto", "mtz", "flow", "dfj"):
@@ -197,15 +243,107 @@ def _zero_cycles(graph: Graph) -> bool:
     return any(graph.cost[a] <= 0.0 for a in graph.arcs if a[0] in nodes and a[1] in nodes)
 
 
+@dataclass(frozen=True)
+class Prefixes:
+    """The enumerated path prefixes: every elementary path from the root whose nodes
+    all arrive by ``horizon``.
+
+    Attributes
+    ----------
+    horizon
+        ``H``: every path's nodes arriving by ``H`` form one of the prefixes.
+    nodes, arrivals
+        Per prefix, its optional nodes in order and their arrival costs (the first
+        prefix is the empty one, the root alone).
+    """
+
+    horizon: float
+    nodes: tuple[tuple[int, ...], ...]
+    arrivals: tuple[tuple[float, ...], ...]
+
+    def last(self, p: int, root: int) -> tuple[int, float]:
+        """Prefix ``p``'s last node (the root for the empty prefix) and its arrival."""
+        return (self.nodes[p][-1], self.arrivals[p][-1]) if self.nodes[p] else (root, 0.0)
+
+    def maximal(self, graph: Graph, path: Sequence[int]) -> int | None:
+        """The index of ``path``'s maximal prefix, or None if it is not enumerated."""
+        nodes: list[int] = []
+        acc = 0.0
+        optional = set(graph.nodes)
+        for i, j in graph.hops(path):
+            acc += graph.cost[i, j]
+            if j not in optional or acc > self.horizon:
+                break
+            nodes.append(j)
+        key = tuple(nodes)
+        return next((p for p, ns in enumerate(self.nodes) if ns == key), None)
+
+
+def flat_horizon(f: Frontload, budget: float, share: float = 0.99) -> float:
+    """The cost by which ``F`` has made ``share`` of its drop on ``[0, budget]``."""
+    lo_f, hi_f = f.value_range(0.0, budget)
+    target = hi_f - share * (hi_f - lo_f)
+    lo, hi = 0.0, float(budget)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if f(mid) <= target:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def enumerate_prefixes(graph: Graph, most: int, horizon: float) -> Prefixes:
+    """Path prefixes in order of their last arrival, up to ``most`` of them and up to
+    ``horizon``; the returned horizon is the largest at which the set is complete.
+
+    A prefix is extended only by arcs of the (budget-pruned) graph to optional nodes it
+    does not hold, arriving no later than the node's latest possible arrival.
+    """
+    inst = graph.instance
+    root = inst.root
+    optional = set(graph.nodes)
+    succ: dict[int, list[int]] = {}
+    for i, j in graph.arcs:
+        if j in optional:
+            succ.setdefault(i, []).append(j)
+    heap: list[tuple[float, int, tuple[int, ...], tuple[float, ...]]] = [(0.0, 0, (), ())]
+    count = 1
+    nodes: list[tuple[int, ...]] = []
+    times: list[tuple[float, ...]] = []
+    limit = float(horizon)
+    while heap:
+        t, _, ns, ts = heapq.heappop(heap)
+        if len(nodes) >= most:
+            # Complete up to (not including) t: drop the ties of t already taken.
+            while len(nodes) > 1 and times[-1][-1] >= t:
+                nodes.pop()
+                times.pop()
+            limit = math.nextafter(t, -math.inf)
+            break
+        nodes.append(ns)
+        times.append(ts)
+        v = ns[-1] if ns else root
+        held = set(ns)
+        for j in succ.get(v, []):
+            tj = t + graph.cost[v, j]
+            if j not in held and tj <= horizon and tj <= graph.ub[j]:
+                heapq.heappush(heap, (tj, count, (*ns, j), (*ts, tj)))
+                count += 1
+    return Prefixes(limit, tuple(nodes), tuple(times))
+
+
 def build_model(
     graph: Graph,
     pwl: PiecewiseOverEstimator | None,
     formulation: Formulation = "mtz",
     pair_cuts: bool = False,
+    prefixes: Prefixes | None = None,
 ) -> pyo.ConcreteModel:
     """The Pyomo model of an instance's graph with a given over-estimator of ``F``.
 
-    ``pwl`` None means a constant ``F`` (reward ``r_i y_i``).
+    ``pwl`` None means a constant ``F`` (reward ``r_i y_i``); ``prefixes`` adds the
+    path-prefix weights (see the module docstring).
     """
     inst = graph.instance
     root, sink = inst.root, graph.sink
@@ -340,8 +478,175 @@ def build_model(
         m.gain = pyo.Constraint(
             m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v]) * value * visited(mm, v)
         )
+    if prefixes is not None and formulation != "dfj":
+        _add_prefixes(m, graph, prefixes)
+        m._prefixes = prefixes
     m.obj = pyo.Objective(expr=sum(m.z[v] for v in m.R), sense=pyo.maximize)
     return m
+
+
+def _add_prefixes(m: pyo.ConcreteModel, graph: Graph, pre: Prefixes) -> None:
+    """The prefix weights and their links to arcs, rewards and arrival costs."""
+    inst = graph.instance
+    f = inst.frontload
+    root = inst.root
+    horizon = pre.horizon
+    optional = set(graph.nodes)
+    by_arc: dict[tuple[int, int], list[int]] = {}
+    by_node: dict[int, list[tuple[int, float]]] = {}
+    by_last: dict[int, list[int]] = {}
+    for p, (ns, ts) in enumerate(zip(pre.nodes, pre.arrivals, strict=True)):
+        seq = (root, *ns)
+        for a in itertools.pairwise(seq):
+            by_arc.setdefault(a, []).append(p)
+        for v, tv in zip(ns, ts, strict=True):
+            by_node.setdefault(v, []).append((p, tv))
+        by_last.setdefault(pre.last(p, root)[0], []).append(p)
+    m.P = pyo.RangeSet(0, len(pre.nodes) - 1)
+    m.lam = pyo.Var(m.P, bounds=(0.0, 1.0))
+    m.lam_one = pyo.Constraint(expr=sum(m.lam[p] for p in m.P) == 1)
+    m.lam_arc = pyo.Constraint(
+        list(by_arc), rule=lambda mm, i, j: sum(mm.lam[p] for p in by_arc[i, j]) <= mm.x[i, j]
+    )
+    fh = float(f(horizon))
+
+    def early(mm: Any, v: int) -> Any:
+        return sum(mm.lam[p] for p, _ in by_node.get(v, []))
+
+    m.lam_node = pyo.Constraint(
+        [v for v in graph.nodes if v in by_node], rule=lambda mm, v: early(mm, v) <= mm.y[v]
+    )
+    m.lam_gain = pyo.Constraint(
+        [v for v in m.R if v in optional],
+        rule=lambda mm, v: (
+            mm.z[v]
+            <= float(inst.rewards[v])
+            * (
+                sum(float(f(tv)) * mm.lam[p] for p, tv in by_node.get(v, []))
+                + fh * (mm.y[v] - early(mm, v))
+            )
+        ),
+    )
+    m.lam_time = pyo.Constraint(
+        list(graph.nodes),
+        rule=lambda mm, v: (
+            mm.t[v]
+            >= sum(tv * mm.lam[p] for p, tv in by_node.get(v, []))
+            + horizon * (mm.y[v] - early(mm, v))
+        ),
+    )
+    # A prefix is maximal: the path leaves its last node by an arc arriving after H.
+    leave = []
+    for i, j in graph.arcs:
+        if j not in optional:
+            continue
+        bad = [p for p in by_last.get(i, []) if pre.last(p, root)[1] + graph.cost[i, j] <= horizon]
+        if bad:
+            leave.append(((i, j), bad))
+    m.lam_leave = pyo.Constraint(
+        range(len(leave)),
+        rule=lambda mm, k: sum(mm.lam[p] for p in leave[k][1]) <= 1 - mm.x[leave[k][0]],
+    )
+
+
+Cut = tuple[tuple[tuple[int, int], ...], int]
+
+
+def _add_cuts(model: pyo.ConcreteModel, cuts: Sequence[Cut]) -> None:
+    if not hasattr(model, "conn"):
+        model.conn = pyo.ConstraintList()
+    for entering, u in cuts:
+        model.conn.add(sum(model.x[a] for a in entering) >= model.y[u])
+
+
+def connectivity_cuts(
+    graph: Graph, x: dict[tuple[int, int], float], y: dict[int, float], tol: float = 1e-4
+) -> list[Cut]:
+    """Connectivity cuts ``x(in(S)) >= y_u`` that a fractional point violates.
+
+    For each node ``u`` with ``y_u > tol`` a max-flow from the root to ``u`` on the
+    capacities ``x`` gives a minimum cut; its far side ``S`` (the nodes the residual
+    graph does not reach) yields a cut for each of its nodes that it violates by more
+    than ``tol``.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
+
+    root = graph.instance.root
+    order = [root, *graph.nodes, graph.sink]
+    ids = {v: k for k, v in enumerate(order)}
+    arcs = list(graph.arcs)
+    scale = 1e6
+    cap = np.array([max(x[a], 0.0) for a in arcs])
+    icap = np.floor(cap * scale).astype(np.int32)
+    keep = icap > 0
+    tail = np.array([ids[a[0]] for a in arcs], dtype=np.int32)
+    head = np.array([ids[a[1]] for a in arcs], dtype=np.int32)
+    size = len(order)
+    net = csr_matrix((icap[keep], (tail[keep], head[keep])), shape=(size, size))
+    found: list[Cut] = []
+    seen: set[bytes] = set()
+    for u in graph.nodes:
+        if y[u] <= tol:
+            continue
+        flow = maximum_flow(net, ids[root], ids[u])
+        if flow.flow_value >= (y[u] - tol) * scale:
+            continue
+        residual = (net - flow.flow).tocsr()
+        residual.data = (residual.data > 0).astype(np.int8)
+        residual.eliminate_zeros()
+        reach = breadth_first_order(residual, ids[root], directed=True, return_predecessors=False)
+        far = np.ones(size, dtype=bool)
+        far[reach] = False
+        key = far.tobytes()
+        if not far[ids[u]] or key in seen:
+            continue
+        seen.add(key)
+        entering = tuple(a for k, a in enumerate(arcs) if far[head[k]] and not far[tail[k]])
+        inflow = sum(x[a] for a in entering)
+        for v in graph.nodes:
+            if far[ids[v]] and inflow < y[v] - tol:
+                found.append((entering, v))
+    return found
+
+
+def _root_cuts(
+    model: pyo.ConcreteModel, graph: Graph, rounds: int, deadline: float
+) -> tuple[list[Cut], float | None]:
+    """Separate connectivity cuts on the LP relaxation in rounds; the cuts found and
+    the last LP value (None if no LP was solved)."""
+    binaries = [v for v in model.component_data_objects(pyo.Var) if v.is_binary()]
+    for var in binaries:
+        var.domain = pyo.UnitInterval
+    found: list[Cut] = []
+    value = None
+    opt = SolverFactory("highs")  # persistent: later rounds only add the new rows
+    try:
+        for _ in range(rounds):
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                break
+            res = opt.solve(
+                model,
+                load_solutions=False,
+                raise_exception_on_nonoptimal_result=False,
+                time_limit=None if math.isinf(remaining) else remaining,
+            )
+            if res.termination_condition is not TC.convergenceCriteriaSatisfied:
+                break
+            value = res.incumbent_objective
+            res.solution_loader.load_vars([*model.x.values(), *model.y.values()])
+            x = {a: float(pyo.value(model.x[a])) for a in model.A}
+            y = {v: float(pyo.value(model.y[v])) for v in model.N}
+            cuts = connectivity_cuts(graph, x, y)
+            if not cuts:
+                break
+            _add_cuts(model, cuts)
+            found.extend(cuts)
+    finally:
+        for var in binaries:
+            var.domain = pyo.Binary
+    return found, value
 
 
 def _set_path_values(
@@ -374,6 +679,12 @@ def _set_path_values(
         for v in model.N:
             if v not in arrival:
                 model.u[v].set_value(0.0)
+    if hasattr(model, "lam"):
+        pick = model._prefixes.maximal(graph, path)
+        if pick is None:
+            return False
+        for p in model.P:
+            model.lam[p].set_value(1.0 if p == pick else 0.0)
     f = inst.frontload
     for v in model.R:
         a = arrival.get(v)
@@ -484,6 +795,17 @@ def solve(
             stats=stats,
         )
 
+    prefixes = None
+    if params.prefixes > 0 and not f.is_constant and formulation != "dfj":
+        tp = time.perf_counter()
+        prefixes = enumerate_prefixes(
+            graph, params.prefixes, flat_horizon(f, float(instance.budget))
+        )
+        stats["build_time"] += time.perf_counter() - tp
+        stats["prefixes"] = len(prefixes.nodes)
+        stats["prefix_horizon"] = prefixes.horizon
+
+    cuts: list[Cut] = []
     # The first estimator is already exact at the incumbent's arrival costs.
     points: list[float] = arrivals(instance, best_path)
     constant = f.is_constant
@@ -500,7 +822,16 @@ def solve(
                 f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
             )
         )
-        model = build_model(graph, pwl, formulation, params.pair_cuts)
+        model = build_model(graph, pwl, formulation, params.pair_cuts, prefixes)
+        if formulation != "dfj" and params.cut_rounds > 0:
+            if round_no == 0:
+                tc = time.perf_counter()
+                cuts, root_lp = _root_cuts(model, graph, params.cut_rounds, deadline)
+                stats["root_cuts"] = len(cuts)
+                stats["root_lp"] = root_lp
+                stats["root_cut_time"] = time.perf_counter() - tc
+            else:
+                _add_cuts(model, cuts)
         if round_no == 0 and params.write_model:
             model.write(params.write_model, io_options={"symbolic_solver_labels": True})
         opt = SolverFactory("highs")
@@ -509,7 +840,7 @@ def solve(
             and best_path is not None
             and _set_warm_start(opt, model, graph, pwl, best_path)
         )
-        build = time.perf_counter() - tb
+        build = time.perf_counter() - tb - stats.get("root_cut_time", 0.0) * (round_no == 0)
         stats["build_time"] += build
         remaining = deadline - time.perf_counter()
         if remaining <= 0:

@@ -87,6 +87,9 @@ def test_flow_formulation_agrees() -> None:
         ({"tolerance": -1.0}, "tolerance"),
         ({"max_rounds": 0}, "max_rounds"),
         ({"threads": 0}, "threads"),
+        ({"prefixes": -1}, "prefixes"),
+        ({"prefixes": 2.5}, "prefixes"),
+        ({"cut_rounds": -1}, "cut_rounds"),
     ],
 )
 def test_bad_params(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
@@ -112,9 +115,10 @@ def test_every_pyomo_termination_is_mapped() -> None:
         milp.map_termination("banana")
 
 
+@pytest.mark.parametrize("most", [0, 1, 7, 1000])
 @pytest.mark.parametrize("formulation", ["mtz", "flow"])
 @pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
-def test_optimal_path_is_feasible_in_the_model(formulation: str, mode: str) -> None:
+def test_optimal_path_is_feasible_in_the_model(formulation: str, mode: str, most: int) -> None:
     """The relaxation is a relaxation: the DP's optimal path, with its arrival costs and
     true rewards, satisfies every constraint and bound of the model, so the model's
     optimum (and its bound) can never fall below the true optimum."""
@@ -132,7 +136,12 @@ def test_optimal_path_is_feasible_in_the_model(formulation: str, mode: str) -> N
             graph = build_graph(inst)
             f = inst.frontload
             pwl = None if f.is_constant else overestimator(f, 0.0, inst.budget * 1.000001, 16)
-            model = milp.build_model(graph, pwl, formulation)  # type: ignore[arg-type]
+            pre = None
+            if most and pwl is not None:
+                pre = milp.enumerate_prefixes(graph, most, milp.flat_horizon(f, inst.budget))
+            model = milp.build_model(graph, pwl, formulation, prefixes=pre)  # type: ignore[arg-type]
+            if most == 1000:  # with the root LP's connectivity cuts too
+                milp._root_cuts(model, graph, 10, float("inf"))
             assert milp._set_path_values(model, graph, pwl, ref.path)
             for con in model.component_data_objects(pyo.Constraint, active=True):
                 body = pyo.value(con.body)
@@ -156,3 +165,128 @@ def test_pair_cuts_keep_the_optimum(seed: int) -> None:
     res = milp.solve(inst, time_limit=60, params=milp.MILPParams(pair_cuts=True))
     assert res.is_optimal and res.objective == pytest.approx(ref.objective, rel=1e-4)
     assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-9)
+
+
+def _all_prefixes(graph, horizon: float) -> set[tuple[int, ...]]:  # type: ignore[no-untyped-def]
+    """Brute force: every elementary prefix whose arrivals are all within ``horizon``
+    and within each node's latest arrival."""
+    inst = graph.instance
+    optional = set(graph.nodes)
+    found = set()
+    stack: list[tuple[tuple[int, ...], int, float]] = [((), inst.root, 0.0)]
+    while stack:
+        ns, v, t = stack.pop()
+        found.add(ns)
+        for i, j in graph.arcs:
+            if i == v and j in optional and j not in ns:
+                tj = t + graph.cost[i, j]
+                if tj <= horizon and tj <= graph.ub[j]:
+                    stack.append(((*ns, j), j, tj))
+    return found
+
+
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+@pytest.mark.parametrize("most", [1, 5, 40, 10**6])
+def test_prefixes_are_complete_up_to_their_horizon(mode: str, most: int) -> None:
+    """At most ``most`` prefixes, and every prefix arriving by the returned horizon is
+    among them (the relaxation's validity rests on it); arrivals are the path's."""
+    from figop_opt.models._common import build_graph
+
+    for seed in range(3):
+        inst = random_euclidean(9, seed=seed, budget=150.0, end_mode=mode)
+        graph = build_graph(inst)
+        cap = milp.flat_horizon(inst.frontload, inst.budget)
+        pre = milp.enumerate_prefixes(graph, most, cap)
+        assert 1 <= len(pre.nodes) <= most and pre.nodes[0] == ()
+        assert pre.horizon <= cap
+        assert set(pre.nodes) == _all_prefixes(graph, pre.horizon)
+        assert len(set(pre.nodes)) == len(pre.nodes)
+        for ns, ts in zip(pre.nodes, pre.arrivals, strict=True):
+            if ns:
+                ev = evaluate(inst, [inst.root, *ns])
+                assert list(ev.arrival[1:]) == pytest.approx(list(ts))
+        if most == 10**6:
+            assert pre.horizon == cap
+
+
+def test_flat_horizon() -> None:
+    """The horizon is where F has made 99 % of its drop on the budget."""
+    f = Logistic(1, 50, 10)
+    h = milp.flat_horizon(f, 150.0)
+    lo, hi = f(150.0), f(0.0)
+    assert f(h) == pytest.approx(hi - 0.99 * (hi - lo), rel=1e-9)
+    assert 50.0 < h < 150.0
+
+
+@pytest.mark.parametrize("most", [1, 3, 30])
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+def test_truncated_prefixes_keep_the_optimum(mode: str, most: int) -> None:
+    """With few prefixes (a short horizon) the MILP still proves the DP's optimum with
+    a valid bound, for every end mode and a non-constant F."""
+    from test_dp import random_instance
+
+    for family in ("logistic", "exponential"):
+        inst = random_instance(7, mode, family, 31 * most + 7)
+        ref = dp.solve(inst)
+        res = milp.solve(inst, time_limit=60, params=milp.MILPParams(prefixes=most))
+        if ref.path is None:
+            assert res.path is None
+            continue
+        assert res.is_optimal and res.objective == pytest.approx(ref.objective, rel=1e-4)
+        assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-12)
+        assert res.stats["prefixes"] <= most
+
+
+def test_prefix_warm_start_is_accepted() -> None:
+    """The warm start sets the prefix weights: HiGHS accepts it (the incumbent's value
+    is the first round's MILP objective at the least)."""
+    inst = random_euclidean(12, seed=5, budget=150.0)
+    res = milp.solve(inst, time_limit=30, params=milp.MILPParams(prefixes=50))
+    assert res.stats["rounds"][0]["warm_start"] is True
+    assert res.is_optimal
+
+
+def test_prefixes_skipped_for_constant_f() -> None:
+    """A constant F gains nothing from exact early rewards: no prefixes are built."""
+    inst = random_euclidean(8, seed=2, budget=150.0, frontload=Constant())
+    res = milp.solve(inst, time_limit=30)
+    assert "prefixes" not in res.stats
+
+
+def test_connectivity_cuts_cut_a_fractional_cycle() -> None:
+    """A point with a cycle fed by too little flow from the root gets the cuts
+    ``x(in(S)) >= y_u`` for the cycle's nodes; a path gets none."""
+    from figop_opt.models._common import build_graph
+
+    inst = random_euclidean(6, seed=0, budget=1000.0)
+    graph = build_graph(inst)
+    x = {a: 0.0 for a in graph.arcs}
+    y = {v: 0.0 for v in graph.nodes}
+    sink = graph.sink
+    # 0 -> 1 -> sink with weight 1; the cycle 2 -> 3 -> 2 with weight 1 and no inflow.
+    for a in [(0, 1), (1, sink), (2, 3), (3, 2)]:
+        x[a] = 1.0
+    y.update({1: 1.0, 2: 1.0, 3: 1.0})
+    cuts = milp.connectivity_cuts(graph, x, y)
+    assert {u for _, u in cuts} == {2, 3}
+    for entering, _ in cuts:
+        # S: every node the root does not reach (2, 3 and the unused 4, 5).
+        assert all(a[0] in (0, 1, sink) and a[1] not in (0, 1, sink) for a in entering)
+        assert {a[1] for a in entering} >= {2, 3}
+        assert sum(x[a] for a in entering) == 0.0
+    y.update({2: 0.0, 3: 0.0})
+    x.update({(2, 3): 0.0, (3, 2): 0.0})
+    assert milp.connectivity_cuts(graph, x, y) == []
+
+
+def test_root_cuts_keep_the_optimum_and_report() -> None:
+    """With and without the root cuts the MILP proves the DP's optimum; the cuts and
+    the root LP value are reported, the LP value at least the optimum."""
+    inst = random_euclidean(11, seed=4, budget=150.0)
+    ref = dp.solve(inst)
+    with_cuts = milp.solve(inst, time_limit=60)
+    without = milp.solve(inst, time_limit=60, params=milp.MILPParams(cut_rounds=0))
+    for res in (with_cuts, without):
+        assert res.is_optimal and res.objective == pytest.approx(ref.objective, rel=1e-4)
+    assert "root_cuts" not in without.stats
+    assert with_cuts.stats["root_lp"] >= ref.objective * (1 - 1e-9)
