@@ -48,6 +48,7 @@ def main() -> int:
         m: {"runs": 0, "optimal": 0, "wrong": 0, "bad_bound": 0, "infeasible_path": 0, "times": []}
         for m in methods
     }
+    missed: list[str] = []
     for n, mode, fam, seed in cases:
         inst = random_instance(n, mode, fam, 104729 * n + seed)
         ref = dp.solve(inst)
@@ -66,6 +67,11 @@ def main() -> int:
                 continue
             if res.bound is not None and res.bound < ref.objective * (1 - 1e-12):
                 t["bad_bound"] += 1
+            if res.status is not Termination.OPTIMAL:
+                missed.append(
+                    f"# {name} not OPTIMAL: n = {n}, {mode}, {fam}, seed {seed}: "
+                    f"{res.status.name}, gap {res.gap}, {wall:.1f} s"
+                )
             if res.status is Termination.OPTIMAL:
                 t["optimal"] += 1
                 if res.objective is None or res.objective < ref.objective * (1 - 1e-4):
@@ -83,6 +89,8 @@ def main() -> int:
             f"| {name} | {t['runs']} | {t['optimal']} | {t['wrong']} | {t['bad_bound']} | "
             f"{t['infeasible_path']} | {median(t['times']):.2f} | {max(t['times']):.2f} |"
         )
+    for line in missed:
+        print(line)
     bad = sum(t["wrong"] + t["bad_bound"] + t["infeasible_path"] for t in tally.values())
     return 1 if bad else 0
 

@@ -29,7 +29,11 @@ free end), visit binaries ``y_i``, arrival costs ``t_i``:
   budget) with at most ``prefixes`` prefixes;
 - the reward ``z_i <= r_i * PWL(t_i)`` by a multiple-choice formulation: a binary per
   segment of a piecewise-linear over-estimator of ``F`` (:mod:`figop_opt.models.pwl`),
-  never SOS2 (Pyomo's HiGHS interface has none).  ``Constant`` F needs no segments.
+  never SOS2 (Pyomo's HiGHS interface has none).  ``Constant`` F needs no segments;
+- connectivity cuts ``x(in(S)) >= y_u`` (``u`` in ``S``, the root outside), separated
+  on the LP relaxation by max-flow before the branch and bound
+  (``MILPParams.cut_rounds``): HiGHS has no lazy-constraint callback, so they are
+  added as rows at the root.  Valid for every path, so the model stays a relaxation.
 
 Certification
 -------------
@@ -826,7 +830,9 @@ def solve(
         if formulation != "dfj" and params.cut_rounds > 0:
             if round_no == 0:
                 tc = time.perf_counter()
-                cuts, root_lp = _root_cuts(model, graph, params.cut_rounds, deadline)
+                # At most a quarter of the time left goes to the root cuts.
+                cut_deadline = tc + 0.25 * (deadline - tc)
+                cuts, root_lp = _root_cuts(model, graph, params.cut_rounds, cut_deadline)
                 stats["root_cuts"] = len(cuts)
                 stats["root_lp"] = root_lp
                 stats["root_cut_time"] = time.perf_counter() - tc
@@ -863,6 +869,16 @@ def solve(
                 threads=params.threads,
                 solver_options=options,
             )
+            if warm and _start_misread(model, res):
+                # HiGHS mis-mapped the start into its presolved space (its reported
+                # incumbent value is not its solution's): solve again without it.
+                logger.warning("milp: HiGHS misread the warm start; solving without it")
+                stats["warm_start_misread"] = True
+                opt = SolverFactory("highs")
+                warm = False
+                remaining = deadline - time.perf_counter()
+                if remaining > 0:
+                    continue
             cond = map_termination(res.termination_condition)
             if formulation != "dfj" or res.solution_status not in (
                 PyoSolutionStatus.feasible,
@@ -954,6 +970,18 @@ def solve(
         solver_version=_version(),
         stats=stats,
     )
+
+
+def _start_misread(model: pyo.ConcreteModel, res: Any) -> bool:
+    """Whether HiGHS's incumbent value disagrees with the objective of its solution."""
+    if res.solution_status not in (PyoSolutionStatus.feasible, PyoSolutionStatus.optimal):
+        return False
+    claimed = res.incumbent_objective
+    if claimed is None or not math.isfinite(claimed):
+        return False
+    res.solution_loader.load_vars(list(model.z.values()))
+    actual = sum(float(pyo.value(v)) for v in model.z.values())
+    return abs(actual - claimed) > 1e-6 * max(1.0, abs(claimed))
 
 
 def _subtours(succ: dict[int, int], root: int) -> list[list[int]]:

@@ -290,3 +290,15 @@ def test_root_cuts_keep_the_optimum_and_report() -> None:
         assert res.is_optimal and res.objective == pytest.approx(ref.objective, rel=1e-4)
     assert "root_cuts" not in without.stats
     assert with_cuts.stats["root_lp"] >= ref.objective * (1 - 1e-9)
+
+
+def test_warm_start_misread_by_highs_is_solved_again() -> None:
+    """HiGHS 1.16 maps this instance's warm start wrongly into its presolved space
+    (its incumbent value 19.364 is not its solution's 19.191) and then stops there; the
+    round is solved again without the start and proves the DP's optimum."""
+    from test_dp import random_instance
+
+    inst = random_instance(5, "fixed", "exponential", 104729 * 5 + 4)
+    ref = dp.solve(inst)
+    res = milp.solve(inst, time_limit=60)
+    assert res.is_optimal and res.objective == pytest.approx(ref.objective, rel=1e-4)
