@@ -195,18 +195,10 @@ class MILPParams:
     cut_rounds: int = 30
 
     def __post_init__(self) -> None:
-        if (
-            isinstance(self.cut_rounds, bool)
-            or not isinstance(self.cut_rounds, int)
-            or self.cut_rounds < 0
-        ):
-            raise ValueError(f"MILPParams.cut_rounds must be an int >= 0, got {self.cut_rounds!r}")
-        if (
-            isinstance(self.prefixes, bool)
-            or not isinstance(self.prefixes, int)
-            or self.prefixes < 0
-        ):
-            raise ValueError(f"MILPParams.prefixes must be an int >= 0, got {self.prefixes!r}")
+        for name, least in (("cut_rounds", 0), ("prefixes", 0), ("max_rounds", 1), ("beam", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"MILPParams.{name} must be an int >= {least}, got {value!r}")
         if not isinstance(self.pair_cuts, bool):
             raise TypeError(f"MILPParams.pair_cuts must be a bool, got {self.pair_cuts!r}")
         if self.formulation not in ("auto", "mtz", "flow", "dfj"):
@@ -228,18 +220,10 @@ class MILPParams:
                 continue
             if not isinstance(value, (int, float)) or not 0 <= value < 1:
                 raise ValueError(f"MILPParams.{name} must be in [0, 1), got {value!r}")
-        if (
-            isinstance(self.max_rounds, bool)
-            or not isinstance(self.max_rounds, int)
-            or self.max_rounds < 1
-        ):
-            raise ValueError(f"MILPParams.max_rounds must be an int >= 1, got {self.max_rounds!r}")
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise ValueError(
                 f"MILPParams.threads must be None or an int >= 1, got {self.threads!r}"
             )
-        if isinstance(self.beam, bool) or not isinstance(self.beam, int) or self.beam < 0:
-            raise ValueError(f"MILPParams.beam must be an int >= 0, got {self.beam!r}")
 
 
 def _zero_cycles(graph: Graph) -> bool:
@@ -976,9 +960,9 @@ def _start_misread(model: pyo.ConcreteModel, res: Any) -> bool:
     """Whether HiGHS's incumbent value disagrees with the objective of its solution."""
     if res.solution_status not in (PyoSolutionStatus.feasible, PyoSolutionStatus.optimal):
         return False
-    claimed = res.incumbent_objective
-    if claimed is None or not math.isfinite(claimed):
+    if res.incumbent_objective is None or not math.isfinite(res.incumbent_objective):
         return False
+    claimed = float(res.incumbent_objective)
     res.solution_loader.load_vars(list(model.z.values()))
     actual = sum(float(pyo.value(v)) for v in model.z.values())
     return abs(actual - claimed) > 1e-6 * max(1.0, abs(claimed))
