@@ -225,7 +225,11 @@ def first_incumbent(
     instance: Instance, initial: Sequence[int] | None, beam: int, deadline: float
 ) -> tuple[list[int] | None, float]:
     """The best of the caller's path, a DP beam search of width ``beam`` (0: none; at
-    most 5 s and never past ``deadline``) and the trivial path, with its objective."""
+    most 5 s and never past ``deadline``) and the trivial path, with its objective.
+
+    When the beam search cannot run (more reachable nodes than the DP's bit sets hold),
+    FIG-GLS gives the start instead (at most 2 s, a tenth of the time left).
+    """
     from figop_opt.models import dp  # late: dp is a sibling solver, not a base module
 
     start = None
@@ -233,4 +237,11 @@ def first_incumbent(
         start = dp.beam_search(
             instance, beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
         )
+        if start is None and len(build_graph(instance).nodes) > dp.MAX_NODES:
+            from figop_opt.heuristics import gls  # late: the heuristics build on models
+
+            share = max(0.0, min(2.0, 0.1 * (deadline - time.perf_counter())))
+            if share > 0:
+                found = gls.solve(instance, time_limit=share).path
+                start = None if found is None else tuple(found)
     return best_of(instance, initial, start, trivial_path(instance))

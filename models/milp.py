@@ -769,7 +769,11 @@ def solve(
     stats: dict[str, Any] = {"formulation": formulation, "rounds": [], "build_time": 0.0}
 
     best_path, best_value = first_incumbent(instance, initial, params.beam, deadline)
-    best_bound = math.inf
+    # Every node at its earliest arrival: a bound that holds whatever HiGHS reaches.
+    timed = [*graph.nodes, *([graph.sink] if instance.end_mode == "fixed" else [])]
+    best_bound = sum(
+        float(instance.rewards[v]) * float(f(graph.lb[v])) for v in timed if v in graph.lb
+    ) * (1.0 + params.bound_safety)
     status = Termination.TIME_LIMIT
     if not graph.arcs:
         return Result.build(
@@ -942,6 +946,8 @@ def solve(
         bound = best_value
     if status is Termination.INFEASIBLE and best_path is not None:
         status = Termination.ERROR
+    if status is Termination.INFEASIBLE:
+        bound = None
     stats["certified_gap"] = certified_gap(best_value, best_bound)
     stats["tolerance"] = params.tolerance
     return Result.build(

@@ -302,3 +302,18 @@ def test_warm_start_misread_by_highs_is_solved_again() -> None:
     ref = dp.solve(inst)
     res = milp.solve(inst, time_limit=60)
     assert res.is_optimal and res.objective == pytest.approx(ref.objective, rel=1e-4)
+
+
+def test_large_instance_gets_a_heuristic_start_and_a_bound() -> None:
+    """Beyond the DP beam's 62 nodes FIG-GLS gives the start; stopped by time, the MILP
+    still reports a valid bound (at worst every node at its earliest arrival)."""
+    import math
+
+    from figop_opt.models._common import first_incumbent
+
+    inst = random_euclidean(70, seed=0, budget=250.0)
+    path, value = first_incumbent(inst, None, 64, time.perf_counter() + 20.0)
+    assert path is not None and len(path) > 2 and value > 0
+    res = milp.solve(inst, time_limit=3.0)
+    assert res.objective is not None and res.objective >= value * (1 - 1e-12)
+    assert res.bound is not None and math.isfinite(res.bound) and res.bound >= res.objective
