@@ -73,6 +73,12 @@ class Graph:
     lb: dict[int, float]
     ub: dict[int, float]
 
+    @property
+    def timed(self) -> list[int]:
+        """The nodes whose arrival a path pays for: the optional nodes, and the fixed
+        end."""
+        return [*self.nodes, *([self.sink] if self.instance.end_mode == "fixed" else [])]
+
     def hops(self, path: Sequence[int]) -> list[tuple[int, int]]:
         """The arcs of an instance path in this graph's sink convention."""
         nodes = list(path)
@@ -222,13 +228,18 @@ def trivial_path(instance: Instance) -> list[int] | None:
 
 
 def first_incumbent(
-    instance: Instance, initial: Sequence[int] | None, beam: int, deadline: float
+    instance: Instance,
+    initial: Sequence[int] | None,
+    beam: int,
+    deadline: float,
+    graph: Graph | None = None,
 ) -> tuple[list[int] | None, float]:
     """The best of the caller's path, a DP beam search of width ``beam`` (0: none; at
     most 5 s and never past ``deadline``) and the trivial path, with its objective.
 
     When the beam search cannot run (more reachable nodes than the DP's bit sets hold),
-    FIG-GLS gives the start instead (at most 2 s, a tenth of the time left).
+    FIG-GLS gives the start instead (at most 2 s, a tenth of the time left).  ``graph``
+    is the instance's :func:`build_graph`, if the caller has it.
     """
     from figop_opt.models import dp  # late: dp is a sibling solver, not a base module
 
@@ -237,7 +248,9 @@ def first_incumbent(
         start = dp.beam_search(
             instance, beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
         )
-        if start is None and len(build_graph(instance).nodes) > dp.MAX_NODES:
+        if graph is None:
+            graph = build_graph(instance)
+        if start is None and len(graph.nodes) > dp.MAX_NODES:
             from figop_opt.heuristics import gls  # late: the heuristics build on models
 
             share = max(0.0, min(2.0, 0.1 * (deadline - time.perf_counter())))

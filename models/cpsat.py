@@ -211,7 +211,7 @@ def _build(
         sum(icost[a] * lit for a, lit in arcs.items())
         <= math.floor(budget_limit(inst.budget) * scale)
     )
-    timed = nodes + ([sink] if inst.end_mode == "fixed" else [])
+    timed = graph.timed
     tau: dict[int, cp_model.IntVar] = {}
     # With a constant F arrival costs play no part: the circuit already excludes
     # subtours and the budget is on the arcs, so the plain circuit model is exact.
@@ -331,7 +331,7 @@ def solve(
         "rounds": [],
         "build_time": 0.0,
     }
-    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline)
+    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
     if not graph.arcs:
         return Result.build(
             instance,

@@ -336,7 +336,7 @@ def build_model(
     inst = graph.instance
     root, sink = inst.root, graph.sink
     nodes = list(graph.nodes)
-    timed = nodes + ([sink] if inst.end_mode == "fixed" else [])
+    timed = graph.timed
     rewarded = [v for v in timed if inst.rewards[v] > 0]
     arcs = list(graph.arcs)
     m = pyo.ConcreteModel(name="figop")
@@ -768,11 +768,10 @@ def solve(
         raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
     stats: dict[str, Any] = {"formulation": formulation, "rounds": [], "build_time": 0.0}
 
-    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline)
+    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
     # Every node at its earliest arrival: a bound that holds whatever HiGHS reaches.
-    timed = [*graph.nodes, *([graph.sink] if instance.end_mode == "fixed" else [])]
     best_bound = sum(
-        float(instance.rewards[v]) * float(f(graph.lb[v])) for v in timed if v in graph.lb
+        float(instance.rewards[v]) * float(f(graph.lb[v])) for v in graph.timed if v in graph.lb
     ) * (1.0 + params.bound_safety)
     status = Termination.TIME_LIMIT
     if not graph.arcs:
