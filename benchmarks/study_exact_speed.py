@@ -22,11 +22,12 @@ from _common import machine, median
 
 from figop_opt.generate import random_euclidean
 from figop_opt.io import read_instance
-from figop_opt.models import cpsat, dp, milp, portfolio, routing
+from figop_opt.models import cpsat, dp, dssr, milp, portfolio, routing
 
 METHODS = {
     "exact": portfolio.solve,
     "dp": dp.solve,
+    "dssr": dssr.solve,
     "milp": milp.solve,
     "cpsat": cpsat.solve,
     "routing": routing.solve,
@@ -49,6 +50,9 @@ def main() -> int:
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--classic", action="store_true")
     parser.add_argument(
+        "--detail", action="store_true", help="classic: one comment line per instance"
+    )
+    parser.add_argument(
         "--sets", default="Tsiligirides_1,Tsiligirides_2,Tsiligirides_3,ChaoSet_64,ChaoSet_66"
     )
     args = parser.parse_args()
@@ -67,9 +71,20 @@ def main() -> int:
             for m in methods:
                 times, proved = [], 0
                 for f in files:
-                    wall, ok, _ = run(m, read_instance(f), args.time_limit)
+                    wall, ok, res = run(m, read_instance(f), args.time_limit)
                     times.append(wall if ok else args.time_limit)
                     proved += ok
+                    if args.detail:
+                        steps = ", ".join(
+                            f"{r['method']} {r['status']} {r['runtime']:.1f} s"
+                            for r in res.stats.get("runs", [])  # type: ignore[attr-defined]
+                        )
+                        print(
+                            f"# {name}/{f.name} {m}: {res.status.name} "  # type: ignore[attr-defined]
+                            f"{res.objective} bound {res.bound} {wall:.2f} s"  # type: ignore[attr-defined]
+                            + (f" ({steps})" if steps else ""),
+                            flush=True,
+                        )
                 cells.append(f"{proved}/{len(files)} | {median(times):.2f} | {max(times):.2f}")
             print(f"| {name} | {len(files)} | " + " | ".join(cells) + " |", flush=True)
         return 0

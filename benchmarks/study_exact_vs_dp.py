@@ -25,9 +25,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from test_dp import random_instance
 
 from figop_opt import Termination, evaluate
-from figop_opt.models import cpsat, dp, milp, portfolio
+from figop_opt.models import cpsat, dp, dssr, milp, portfolio
 
-METHODS = {"milp": milp.solve, "cpsat": cpsat.solve, "exact": portfolio.solve}
+METHODS = {
+    "milp": milp.solve,
+    "cpsat": cpsat.solve,
+    "dssr": dssr.solve,
+    "exact": portfolio.solve,
+}
 
 
 def main() -> int:

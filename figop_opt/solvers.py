@@ -52,6 +52,12 @@ SOLVERS: dict[str, SolverInfo] = {
         ),
         SolverInfo("dp", "figop_opt.models.dp", True, "label-setting DP, exact on the true F"),
         SolverInfo(
+            "dssr",
+            "figop_opt.models.dssr",
+            True,
+            "ng-route label search with decremental state-space relaxation, exact",
+        ),
+        SolverInfo(
             "milp",
             "figop_opt.models.milp",
             True,

@@ -5,6 +5,8 @@ returning a :class:`figop_opt.Result` whose objective is the evaluator's and who
 is a valid upper bound on the true optimum.
 
 - :mod:`figop_opt.models.dp`: the label-setting reference, exact on the true ``F``;
+- :mod:`figop_opt.models.dssr`: an ng-route label search with decremental state-space
+  relaxation, exact on the true ``F``, the fastest on the classic OP sets;
 - :mod:`figop_opt.models.milp`: Pyomo + HiGHS MILP, certified under the true ``F``;
 - :mod:`figop_opt.models.cpsat`: OR-Tools CP-SAT, certified under the true ``F``;
 - :mod:`figop_opt.models.routing`: the OR-Tools routing formulation (anytime, no
@@ -13,7 +15,7 @@ is a valid upper bound on the true optimum.
   instance, with a fallback.
 """
 
-from figop_opt.models import cpsat, dp, milp, portfolio, routing
+from figop_opt.models import cpsat, dp, dssr, milp, portfolio, routing
 from figop_opt.models.portfolio import solve_exact
 
-__all__ = ["cpsat", "dp", "milp", "portfolio", "routing", "solve_exact"]
+__all__ = ["cpsat", "dp", "dssr", "milp", "portfolio", "routing", "solve_exact"]

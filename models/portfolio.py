@@ -3,13 +3,18 @@
 The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
 
 - with a frontloading ``F`` (logistic, exponential) the DP proves every ``figop random``
-  instance up to n = 30 in well under the time the MILP or CP-SAT need at n = 15;
-- with a constant ``F`` (the classic OP) and more than about 28 reachable nodes, the
-  CP-SAT circuit model beats the DP (Tsiligirides sets 1 and 3 at large budgets,
-  Chao); the DP holds at most 62 reachable nodes at all.
+  instance up to n = 30, budget 150, in well under the time the MILP or CP-SAT need at
+  n = 15; where it does not finish (n = 30, budget 250), the ng-route / DSSR label
+  search (:mod:`figop_opt.models.dssr`) is the fallback;
+- with a constant ``F`` (the classic OP) CP-SAT goes first for a tenth of the time
+  (it proves the long Tsiligirides and Chao budgets in about a second, where the labels
+  grow too many), then the label search for a third of the rest (the tight Chao
+  budgets where CP-SAT's bound stalls take it seconds), then CP-SAT again with all
+  that is left (Chao 64 budgets 55 to 80 need 7 to 20 s of it);
+- beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone.
 
-The first method gets ``first_share`` of the time; if it does not prove the optimum,
-the second runs with the rest, warm-started from the first's path.  The answer is the
+Each stage gets its share of the time left (:func:`shares`); if it does not prove the
+optimum, the next runs warm-started from the best path so far.  The answer is the
 better path and the smaller of the two valid bounds.
 """
 
@@ -21,30 +26,45 @@ from typing import Any
 
 from figop_opt import __version__
 from figop_opt.instance import Instance
-from figop_opt.models import cpsat, dp, milp
+from figop_opt.models import cpsat, dp, dssr, milp
 from figop_opt.models._common import build_graph, check_common
 from figop_opt.result import GAP_TINY, Result, Termination
 
-__all__ = ["METHODS", "choose", "solve", "solve_exact"]
+__all__ = ["METHODS", "choose", "shares", "solve", "solve_exact"]
 
 METHODS: dict[str, Callable[..., Result]] = {
     "dp": dp.solve,
+    "dssr": dssr.solve,
     "cpsat": cpsat.solve,
     "milp": milp.solve,
 }
-
-#: Reachable nodes above which the classic OP goes to CP-SAT first (measured).
-CONSTANT_F_DP_LIMIT = 28
 
 
 def choose(instance: Instance) -> list[str]:
     """The methods ``auto`` runs on ``instance``, in order."""
     reachable = len(build_graph(instance).nodes)
-    if reachable > dp.MAX_NODES:
+    if reachable > dssr.MAX_NODES:
         return ["cpsat"]
-    if instance.frontload.is_constant and reachable > CONSTANT_F_DP_LIMIT:
-        return ["cpsat", "dp"]
-    return ["dp", "cpsat"]
+    if instance.frontload.is_constant:
+        return ["cpsat", "dssr", "cpsat"]
+    if reachable > dp.MAX_NODES:
+        return ["dssr", "cpsat"]
+    return ["dp", "dssr"]
+
+
+def shares(order: Sequence[str], first_share: float | None = None) -> list[float]:
+    """The share of the time left each stage of ``order`` gets (the last: all of it).
+
+    ``first_share`` overrides the first stage's; the measured defaults are 0.1, 1/3, 1
+    for the classic OP's three stages and 0.6 for every stage but the last otherwise.
+    """
+    base = [0.1, 1 / 3, 1.0] if list(order) == ["cpsat", "dssr", "cpsat"] else None
+    if base is None:
+        base = [0.6] * (len(order) - 1) + [1.0]
+    if first_share is not None and len(base) > 1:
+        base[0] = float(first_share)
+    base[-1] = 1.0
+    return base
 
 
 def solve_exact(
@@ -54,7 +74,7 @@ def solve_exact(
     *,
     seed: int = 0,
     initial: Sequence[int] | None = None,
-    first_share: float = 0.6,
+    first_share: float | None = None,
 ) -> Result:
     """Solve exactly with the method fit for the instance.
 
@@ -65,13 +85,15 @@ def solve_exact(
     time_limit
         Seconds for the whole call, or None.
     method
-        ``"auto"`` (see the module docstring) or one of ``dp``, ``cpsat``, ``milp``.
+        ``"auto"`` (see the module docstring) or one of ``dp``, ``dssr``, ``cpsat``,
+        ``milp``.
     seed
         Passed to the methods.
     initial
         A warm-start path.
     first_share
-        Share of the time the first method of ``auto`` gets, in (0, 1].
+        Share of the time the first stage of ``auto`` gets, in (0, 1], or None for the
+        measured default (:func:`shares`).
 
     Raises
     ------
@@ -82,16 +104,19 @@ def solve_exact(
     check_common(instance, time_limit, initial)
     if method != "auto" and method not in METHODS:
         raise ValueError(f"method must be 'auto' or one of {', '.join(METHODS)}, got {method!r}")
-    if not isinstance(first_share, (int, float)) or not 0 < first_share <= 1:
-        raise ValueError(f"first_share must be in (0, 1], got {first_share!r}")
+    if first_share is not None and (
+        not isinstance(first_share, (int, float)) or not 0 < first_share <= 1
+    ):
+        raise ValueError(f"first_share must be in (0, 1] or None, got {first_share!r}")
     order = choose(instance) if method == "auto" else [method]
+    portions = shares(order, first_share)
     runs: list[dict[str, Any]] = []
     best: Result | None = None
     bound: float | None = None
     path = None if initial is None else list(initial)
     for k, name in enumerate(order):
         left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - t0))
-        share = left if left is None or k == len(order) - 1 else left * first_share
+        share = left if left is None else left * portions[k]
         res = METHODS[name](instance, time_limit=share, seed=seed, initial=path)
         runs.append(
             {
@@ -111,6 +136,12 @@ def solve_exact(
         best = best or res
         path = None if best.path is None else list(best.path)
         if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
+            break
+        if (
+            bound is not None
+            and best.objective is not None
+            and max(0.0, (bound - best.objective) / max(abs(bound), GAP_TINY)) <= 1e-4
+        ):
             break
     assert best is not None
     infeasible = any(r["status"] == Termination.INFEASIBLE.value for r in runs)

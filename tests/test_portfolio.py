@@ -10,10 +10,13 @@ from figop_opt.models import dp, portfolio, solve_exact
 
 
 def test_choice_follows_the_measurements() -> None:
-    """Frontloaded F: DP first; classic OP with many reachable nodes: CP-SAT first."""
-    assert portfolio.choose(random_euclidean(20, seed=0))[0] == "dp"
+    """Frontloaded F: the DP, then the label search; classic OP: CP-SAT briefly, the label
+    search, CP-SAT again; beyond the labels' 64 nodes: CP-SAT."""
+    assert portfolio.choose(random_euclidean(20, seed=0)) == ["dp", "dssr"]
     big_op = random_euclidean(40, seed=0, budget=300.0, frontload=Constant())
-    assert portfolio.choose(big_op)[0] == "cpsat"
+    assert portfolio.choose(big_op) == ["cpsat", "dssr", "cpsat"]
+    assert portfolio.shares(["cpsat", "dssr", "cpsat"]) == pytest.approx([0.1, 1 / 3, 1.0])
+    assert portfolio.shares(["dp", "dssr"], first_share=0.2) == [0.2, 1.0]
     assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
         "cpsat"
     ]
@@ -39,7 +42,7 @@ def test_fallback_runs_the_second_method() -> None:
     runs = res.stats["runs"]
     assert runs[0]["method"] == "dp"
     if runs[0]["status"] != "optimal":
-        assert len(runs) == 2 and runs[1]["method"] == "cpsat"
+        assert len(runs) == 2 and runs[1]["method"] == "dssr"
         bounds = [r["bound"] for r in runs if r["bound"] is not None]
         assert res.bound == pytest.approx(min(bounds))
 

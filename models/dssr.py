@@ -1,0 +1,998 @@
+"""Exact label search with ng-route relaxation and decremental state-space relaxation.
+
+An exact combinatorial search on the true costs and the true ``F`` (no rounding, no
+approximation of ``F``), for every end mode and every frontload family.  It is the
+method of choice for the classic OP at 30 to 64 optional nodes, where the MILP's and
+CP-SAT's linear relaxations stay 5-30 % above the optimum (``benchmarks/README.md``).
+
+The relaxation
+--------------
+A *label* is a partial route from the root: its last node, its cost, its value
+(``sum r_v F(arrival of v)``) and a *memory*, the set of nodes it may not visit next.
+An ng-route (Baldacci, Mingozzi and Roberti 2011) remembers a node only while it stays
+among the ``ng_size`` nearest nodes of every node visited since: extending to ``k``
+keeps ``memory & N(k)`` and adds ``k``.  Every elementary path is an ng-route, so the
+best ng-route within the budget bounds the optimum; the relaxation lets a route revisit
+a node once it has gone far enough away.  Decremental state-space relaxation (Righini
+and Salani 2008) then adds the nodes a best route revisits to a set ``Theta`` that
+every memory keeps, and searches again; a round whose best route is elementary has
+found the optimum, and ``Theta`` grows in every other round, so there are at most as
+many rounds as nodes.
+
+The search
+----------
+Labels are settled in buckets of their exact cost (bucket width: the smallest
+positive arc cost), so a label is extended after every label that could dominate it
+among cheaper ones.  Label ``A`` dominates ``B`` at the same node when ``A`` costs no
+more, is worth no less and remembers a subset of ``B``'s memory: every ng-completion
+of ``B`` completes ``A`` and earns at least as much, since ``F`` is non-increasing.
+(The check is made on equal memories, which is exact but not exhaustive.)
+
+**Bounding.** A dynamic programme over walks (any node sequence, revisits allowed) on a
+grid of ``bound_steps`` cost steps gives ``W(t, v)``, the most a walk from ``v`` at time
+step ``t`` can earn before the end; costs are floored onto the grid and ``F`` is taken at
+the floored arrival, so ``W`` bounds every completion.  A label whose value plus ``W``
+does not exceed the pruning threshold is dropped: the incumbent times
+``1 + tolerance``, or, when every path's value is a multiple of a grain ``g`` (a
+constant ``F`` and integer rewards, as in the classic OP sets), the incumbent plus
+``g``.
+
+The bound need only hold for *elementary* completions: following an elementary path
+``P`` through the search, each of its prefixes is either kept, or dominated by a label
+that ``P``'s (elementary) suffix completes at least as well, or pruned by a bound on
+that suffix.  So the walk bound may price every visit: with ``lambda >= 0``, an
+elementary path earns at most ``W_lambda + sum(lambda)``, and subgradient steps on the
+root's bound set the prices (:func:`lagrangian_bound`).  The same forward and backward
+tables bound every elementary path through an arc; arcs whose bound does not exceed
+the threshold are dropped.  Both are computed when a first round with the plain walk
+bound makes more than ``probe`` labels (small instances never pay for them).
+
+**Certificate.** After a round, every path is either an ng-route the round kept
+(at most its best value) or was pruned (at most the threshold), so the larger of the
+two bounds the optimum.  With a grain, a bound is rounded down to a multiple of it.
+Stopped by time, the bound also covers the labels still open (their value plus ``W``).
+
+The memory of a label is a 64-bit set: the search holds at most 64 optional nodes.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt import __version__
+from figop_opt.evaluate import budget_limit
+from figop_opt.instance import Instance
+from figop_opt.models._common import (
+    Graph,
+    best_of,
+    build_graph,
+    certified_gap,
+    check_common,
+    first_incumbent,
+)
+from figop_opt.result import Result, Termination
+
+__all__ = ["MAX_NODES", "DSSRParams", "TooManyNodesError", "solve", "value_grain", "walk_bound"]
+
+logger = logging.getLogger(__name__)
+
+#: Most optional nodes a label's memory (one 64-bit word) holds.
+MAX_NODES = 64
+#: Labels extended at a time (between two looks at the clock).
+_CHUNK = 20_000
+
+_ONE = np.uint64(1)
+
+
+class TooManyNodesError(ValueError):
+    """The instance has more reachable optional nodes than a label's memory holds."""
+
+
+class _TimeoutError(Exception):
+    pass
+
+
+class _GiveUpError(Exception):
+    pass
+
+
+@dataclass(frozen=True)
+class DSSRParams:
+    """Parameters of the label search.
+
+    Attributes
+    ----------
+    ng_size
+        Nearest nodes in each node's ng-neighbourhood (``>= 0``; 0 leaves only
+        ``Theta`` and the last node in memory).
+    tolerance
+        Certified relative gap at which the result is OPTIMAL (and the pruning slack).
+    max_rounds
+        Most DSSR rounds.
+    bound_steps
+        Cost steps of the walk bound's grid over the budget (``>= 1``).
+    beam
+        Width of the DP beam search for the first incumbent (0: none).
+    lagrange_iterations
+        Most subgradient steps pricing the visits in the completion bound (0: the plain
+        walk bound).
+    grow
+        Nodes added to ``Theta`` per round, at least: the repeated nodes of the best
+        routes, best first, until there are this many.
+    heuristic
+        Improve the first incumbent (whose value sets the pruning threshold) with
+        FIG-GLS: run to its own end when 20 s or more are left, else for a twentieth
+        of the time left.
+    probe
+        Labels a first round may make with the plain walk bound and every arc; beyond
+        it, the round stops, the Lagrangian bound and the arc elimination are computed
+        and the search starts again (0: compute them at once).
+    grain
+        Use the grain of the objective (a constant ``F`` and integer rewards: every
+        value a multiple of ``F * gcd``) to prune and to round the bound down.
+    """
+
+    ng_size: int = 8
+    tolerance: float = 1e-4
+    max_rounds: int = 64
+    bound_steps: int = 400
+    beam: int = 64
+    lagrange_iterations: int = 60
+    grow: int = 1
+    heuristic: bool = True
+    probe: int = 50_000
+    grain: bool = True
+
+    def __post_init__(self) -> None:
+        for name, least in (
+            ("ng_size", 0),
+            ("max_rounds", 1),
+            ("bound_steps", 1),
+            ("beam", 0),
+            ("lagrange_iterations", 0),
+            ("grow", 1),
+            ("probe", 0),
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < least:
+                raise ValueError(f"DSSRParams.{name} must be an int >= {least}, got {v!r}")
+        if not isinstance(self.tolerance, (int, float)) or not 0 <= self.tolerance < 1:
+            raise ValueError(f"DSSRParams.tolerance must be in [0, 1), got {self.tolerance!r}")
+        for flag in ("grain", "heuristic"):
+            if not isinstance(getattr(self, flag), bool):
+                raise TypeError(f"DSSRParams.{flag} must be a bool, got {getattr(self, flag)!r}")
+
+
+def value_grain(instance: Instance) -> float | None:
+    """The grain of the objective: ``F * gcd(rewards)`` when ``F`` is constant and every
+    reward is an integer (so every path's value is a multiple of it), else None."""
+    f = instance.frontload
+    if not f.is_constant:
+        return None
+    r = np.asarray(instance.rewards, dtype=float)
+    ints = np.rint(r)
+    if not np.all(np.abs(r - ints) <= 1e-9 * np.maximum(1.0, np.abs(r))) or np.any(
+        np.abs(ints) > 2**52
+    ):
+        return None
+    g = int(np.gcd.reduce(np.abs(ints).astype(np.int64)))
+    f0 = float(f(0.0))
+    if g == 0 or not f0 > 0:
+        return None
+    return g * f0
+
+
+@dataclass(frozen=True)
+class _Net:
+    """The arc arrays of a graph, with the rewards and the end distances."""
+
+    size: int
+    tail_of: NDArray[np.intp]
+    head_of: NDArray[np.intp]
+    cost_of: NDArray[np.float64]
+    reward: NDArray[np.float64]
+    to_end: NDArray[np.float64]
+    limit: float
+
+
+def _net(graph: Graph) -> _Net:
+    inst = graph.instance
+    size = inst.n + 1
+    arcs = sorted(graph.arcs)
+    reward = np.zeros(size)
+    for v in graph.nodes:
+        reward[v] = float(inst.rewards[v])
+    if inst.end_mode == "fixed":
+        reward[graph.sink] = float(inst.rewards[graph.sink])
+    limit = budget_limit(inst.budget)
+    to_end = np.zeros(size)
+    for v in graph.nodes:
+        to_end[v] = limit - graph.ub[v]
+    return _Net(
+        size,
+        np.array([a[0] for a in arcs], dtype=np.intp),
+        np.array([a[1] for a in arcs], dtype=np.intp),
+        np.array([graph.cost[a] for a in arcs], dtype=float),
+        reward,
+        to_end,
+        limit,
+    )
+
+
+class _WalkDP:
+    """Walks to the end on a grid of cost steps (see :func:`walk_bound`)."""
+
+    def __init__(self, graph: Graph, steps: int) -> None:
+        net = _net(graph)
+        self.sink = graph.sink
+        self.size = net.size
+        self.limit = net.limit
+        if not net.limit > 0:
+            self.step, self.last = 1.0, 0
+        else:
+            self.step = net.limit / steps
+            self.last = math.floor(net.limit / self.step + 1e-6)
+        ticks = np.floor(net.cost_of / self.step - 1e-9).clip(min=0).astype(np.intp)
+        self.grid = np.asarray(
+            graph.instance.frontload(np.arange(self.last + 1) * self.step), dtype=float
+        )
+        order = np.lexsort((net.head_of, net.tail_of))
+        self.order = order
+        self.tail_of = net.tail_of[order]
+        self.head_of = net.head_of[order]
+        self.ticks = ticks[order]
+        self.starts = np.flatnonzero(np.r_[True, self.tail_of[1:] != self.tail_of[:-1]])
+        self.owners = self.tail_of[self.starts]
+        self.gain = net.reward[self.head_of]
+        self.by_head = np.lexsort((self.tail_of, self.head_of))
+        # Zero-step arcs between optional nodes make a layer depend on itself.
+        self.loops = bool(np.any((self.ticks == 0) & (self.head_of != self.sink)))
+
+    def solve(
+        self, penalty: NDArray[np.float64] | None = None, choice: bool = False
+    ) -> tuple[NDArray[np.float64], NDArray[np.intp] | None]:
+        """``W`` with each visit of ``v`` paying ``penalty[v]``; with ``choice``, also the
+        arc (index into the sorted arcs) each ``W[t, v]`` takes."""
+        last, sink, owners = self.last, self.sink, self.owners
+        w = np.full((last + 1, self.size), -np.inf)
+        pick = np.full((last + 1, self.size), -1, dtype=np.intp) if choice else None
+        if not self.limit > 0:
+            w[:, :] = np.inf
+            w[:, sink] = 0.0
+            return w, pick
+        pen = 0.0 if penalty is None else penalty[self.head_of]
+        idx = np.arange(self.head_of.size)
+        for t in range(last, -1, -1):
+            w[t, sink] = 0.0
+            land = t + self.ticks
+            ok = land <= last
+            at = np.minimum(land, last)
+            earn = self.gain * self.grid[at] - pen
+            for rounds in range(self.size + 1):
+                cand = np.where(ok, earn + w[at, self.head_of], -np.inf)
+                best = np.maximum.reduceat(cand, self.starts)
+                before = w[t, owners].copy()
+                w[t, owners] = np.maximum(before, best)
+                w[t, sink] = 0.0
+                if pick is not None:
+                    hit = np.where(
+                        cand == np.repeat(best, np.diff(np.r_[self.starts, idx.size])),
+                        idx,
+                        idx.size,
+                    )
+                    arg = np.minimum.reduceat(hit, self.starts)
+                    better = best > before
+                    pick[t, owners[better]] = arg[better]
+                if not self.loops or np.array_equal(w[t, owners], before):
+                    break
+                if rounds == self.size:
+                    grew = w[t, owners] > before
+                    w[t, owners[grew]] = np.inf
+        return w, pick
+
+    def forward(self, root: int, penalty: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """``P[t, v]``: the most a walk from the root earns up to and including its
+        arrival at ``v`` at step ``t`` (floored arc steps, ``F`` at the floored
+        arrivals), each visit paying ``penalty``; +inf where zero-cost cycles make it
+        unbounded."""
+        last = self.last
+        p = np.full((last + 1, self.size), -np.inf)
+        p[0, root] = 0.0
+        if not self.limit > 0:
+            p[:, :] = np.inf
+            return p
+        order = self.by_head
+        tail_of, head_of, ticks = self.tail_of[order], self.head_of[order], self.ticks[order]
+        gain = self.gain[order] - (0.0 if penalty is None else penalty[head_of])
+        starts = np.flatnonzero(np.r_[True, head_of[1:] != head_of[:-1]])
+        owners = head_of[starts]
+        for t in range(last + 1):
+            src = t - ticks
+            ok = src >= 0
+            at = np.maximum(src, 0)
+            earn = gain * self.grid[t]
+            for rounds in range(self.size + 1):
+                cand = np.where(ok, p[at, tail_of] + earn, -np.inf)
+                best = np.maximum.reduceat(cand, starts)
+                before = p[t, owners].copy()
+                p[t, owners] = np.maximum(before, best)
+                if not self.loops or np.array_equal(p[t, owners], before):
+                    break
+                if rounds == self.size:
+                    grew = p[t, owners] > before
+                    p[t, owners[grew]] = np.inf
+        return p
+
+    def arc_bounds(
+        self,
+        root: int,
+        penalty: NDArray[np.float64] | None = None,
+        w: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64]:
+        """For every arc (in the order of the graph's sorted arcs), a bound on every
+        elementary path that uses it: the best walk to its tail, the arc, and the best
+        walk on from its head, with the prices added back."""
+        if w is None:
+            w, _ = self.solve(penalty)
+        p = self.forward(root, penalty)
+        steps = np.arange(self.last + 1)[:, None]
+        land = steps + self.ticks[None, :]
+        ok = land <= self.last
+        land = np.minimum(land, self.last)
+        pen = 0.0 if penalty is None else penalty[self.head_of]
+        via = p[:, self.tail_of] + self.gain * self.grid[land] - pen + w[land, self.head_of]
+        out: NDArray[np.float64] = np.where(ok, via, -np.inf).max(axis=0)
+        if penalty is not None:
+            out = out + float(penalty.sum())
+        back = np.empty_like(out)
+        back[self.order] = out
+        return back
+
+    def trace(self, pick: NDArray[np.intp], start: int) -> list[int]:
+        """The nodes (after ``start``) of the walk ``pick`` takes from step 0."""
+        t, v, seq = 0, start, []
+        for _ in range((self.last + 1) * self.size):
+            a = int(pick[t, v])
+            if a < 0:
+                break
+            v = int(self.head_of[a])
+            t += int(self.ticks[a])
+            if v == self.sink:
+                break
+            seq.append(v)
+        return seq
+
+
+def walk_bound(graph: Graph, steps: int) -> tuple[NDArray[np.float64], float]:
+    """The walk bound ``W[t, v]`` and its step.
+
+    ``W[t, v]`` is the most a walk (revisits allowed) from ``v``, standing at time step
+    ``t``, earns by the end: arc costs are floored to steps of ``limit / steps``, ``F``
+    is taken at the floored arrival, the last step is the budget's.  Every route from a
+    label at ``v`` of cost ``a`` earns at most ``W[floor(a / step), v]`` more; -inf
+    where the end cannot be reached, +inf where zero-cost cycles make it unbounded.
+    """
+    dp = _WalkDP(graph, steps)
+    w, _ = dp.solve()
+    return w, dp.step
+
+
+def lagrangian_bound(
+    graph: Graph, steps: int, target: float, iterations: int, deadline: float = math.inf
+) -> tuple[NDArray[np.float64], float, float, NDArray[np.float64] | None]:
+    """A walk bound with a price on every visit, for elementary completions.
+
+    An elementary path from ``v`` earns at most ``W_lambda[t, v] + sum(lambda)`` for
+    any ``lambda >= 0`` (each node it visits pays its price once, and the prices of the
+    others are added back).  The prices are set by subgradient steps on the bound at the
+    root (Polyak's rule towards ``target``, the pruning threshold), at most
+    ``iterations`` of them; the best one is kept.
+
+    Returns
+    -------
+    tuple
+        ``W_lambda + sum(lambda)`` (a table like :func:`walk_bound`'s), its step, its
+        value at the root and the prices (None when none were tried).
+    """
+    dp = _WalkDP(graph, steps)
+    inst = graph.instance
+    root = inst.root
+    free = np.zeros(dp.size, dtype=bool)
+    free[list(graph.nodes)] = True
+    lam = np.zeros(dp.size)
+    best_w, _ = dp.solve()
+    best = float(best_w[0, root])
+    if dp.loops or not math.isfinite(best):
+        return best_w, dp.step, best, None
+    best_lam = lam.copy()
+    mu = 2.0
+    stale = 0
+    for _ in range(iterations):
+        if best <= target or time.perf_counter() > deadline:
+            break
+        w, pick = dp.solve(lam, choice=True)
+        total = float(lam.sum())
+        value = float(w[0, root]) + total
+        if value < best:
+            best, best_w, best_lam, stale = value, w + total, lam.copy(), 0
+        else:
+            stale += 1
+            if stale >= 4:
+                mu, stale = mu / 2, 0
+        assert pick is not None
+        visits = np.bincount(np.asarray(dp.trace(pick, root), dtype=np.intp), minlength=dp.size)
+        grad = np.where(free, 1.0 - visits, 0.0)
+        norm = float(grad @ grad)
+        if norm == 0 or mu < 1e-4:
+            break
+        lam = np.maximum(0.0, lam - mu * (value - target) / norm * grad)
+    return best_w, dp.step, best, best_lam
+
+
+@dataclass
+class _Round:
+    """What one DSSR round found."""
+
+    routes: list[tuple[float, list[int]]]
+    labels: int
+    open_bound: float
+
+
+class _Search:
+    def __init__(self, graph: Graph, params: DSSRParams, deadline: float) -> None:
+        self.graph = graph
+        self.inst = graph.instance
+        self.params = params
+        self.deadline = deadline
+        nodes = list(graph.nodes)
+        if len(nodes) > MAX_NODES:
+            raise TooManyNodesError(
+                f"instance.n: the label search holds at most {MAX_NODES} reachable optional "
+                f"nodes, got {len(nodes)}"
+            )
+        self.net = _net(graph)
+        net = self.net
+        self.bit = {v: k for k, v in enumerate(nodes)}
+        self.selfbit = np.zeros(net.size, dtype=np.uint64)
+        for v, k in self.bit.items():
+            self.selfbit[v] = _ONE << np.uint64(k)
+        # ng-neighbourhoods: the nearest nodes, and every node at zero distance (so that
+        # no zero-cost cycle can be walked).
+        c = self.inst.costs
+        sp = self.inst.shortest_paths
+        self.near = np.zeros(net.size, dtype=np.uint64)
+        for v in nodes:
+            ranked = sorted((u for u in nodes if u != v), key=lambda u: (c[v, u], u))
+            mask = self.selfbit[v]
+            for u in ranked[: params.ng_size]:
+                mask |= self.selfbit[u]
+            for u in nodes:
+                if sp[v, u] == 0 or sp[u, v] == 0:
+                    mask |= self.selfbit[u]
+            self.near[v] = mask
+        self._use_arcs(np.ones(net.tail_of.size, dtype=bool))
+        positive = net.cost_of[net.cost_of > 0]
+        floor = net.limit / 1e5 if net.limit > 0 else 1.0
+        self.width = max(float(positive.min()) if positive.size else floor, floor)
+        self.w, self.step = walk_bound(graph, params.bound_steps)
+        self.lagrangian: float | None = None
+        self.labels_total = 0
+
+    def tighten(self, target: float) -> None:
+        """Take the smaller of the walk bound and its Lagrangian version (see
+        :func:`lagrangian_bound`) as the completion bound, and drop every arc no
+        elementary path worth more than ``target`` can use."""
+        if not self.root_bound() > target:
+            return
+        inst, params = self.inst, self.params
+        walks = _WalkDP(self.graph, params.bound_steps)
+        bounds = walks.arc_bounds(inst.root, None, self.w)
+        if params.lagrange_iterations:
+            priced, _, value, lam = lagrangian_bound(
+                self.graph, params.bound_steps, target, params.lagrange_iterations, self.deadline
+            )
+            self.lagrangian = value
+            self.w = np.minimum(self.w, priced)
+            if lam is not None:
+                bounds = np.minimum(bounds, walks.arc_bounds(inst.root, lam))
+        self._use_arcs(bounds > target)
+
+    def _use_arcs(self, keep: NDArray[np.bool_]) -> None:
+        net = self.net
+        tails = net.tail_of[keep]
+        order = np.argsort(tails, kind="stable")
+        self.head = net.head_of[keep][order]
+        self.cost = net.cost_of[keep][order]
+        self.deg = np.bincount(tails, minlength=net.size)
+        self.ptr = np.r_[0, np.cumsum(self.deg)].astype(np.intp)
+        self.arcs_kept = int(keep.sum())
+
+    def root_bound(self) -> float:
+        return float(self.w[0, self.inst.root])
+
+    def ub(self, node: NDArray[np.intp], cost: NDArray[np.float64]) -> NDArray[np.float64]:
+        t = np.floor(cost / self.step - 1e-9).clip(0, self.w.shape[0] - 1).astype(np.intp)
+        return self.w[t, node]
+
+    def run(self, theta: set[int], threshold: float, most: float = math.inf) -> _Round | None:
+        """One search with ``theta`` remembered everywhere; keeps the routes worth more
+        than ``threshold``.  Past ``most`` labels it gives up and returns None."""
+        inst, graph = self.inst, self.graph
+        sink = graph.sink
+        keep_all = np.uint64(0)
+        for v in theta:
+            keep_all |= self.selfbit[v]
+        near = self.near | keep_all
+        near[sink] = 0
+        buckets: dict[int, list[tuple[NDArray[Any], ...]]] = {}
+
+        def push(
+            node: NDArray[np.intp],
+            mem: NDArray[np.uint64],
+            cost: NDArray[np.float64],
+            val: NDArray[np.float64],
+            parent: NDArray[np.intp],
+        ) -> None:
+            key = np.floor(cost / self.width).astype(np.int64)
+            if key.size and key.min() == key.max():
+                buckets.setdefault(int(key[0]), []).append((node, mem, cost, val, parent))
+                return
+            order = np.argsort(key, kind="stable")
+            key = key[order]
+            cuts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+            bounds = [*cuts[1:], key.size]
+            for lo, hi in zip(cuts, bounds, strict=True):
+                sel = order[lo:hi]
+                buckets.setdefault(int(key[lo]), []).append(
+                    (node[sel], mem[sel], cost[sel], val[sel], parent[sel])
+                )
+
+        push(
+            np.array([inst.root], dtype=np.intp),
+            np.zeros(1, dtype=np.uint64),
+            np.zeros(1),
+            np.zeros(1),
+            np.array([-1], dtype=np.intp),
+        )
+        table = _Table()
+        stored_node: list[NDArray[np.intp]] = []
+        stored_parent: list[NDArray[np.intp]] = []
+        stored = 0
+        done_val: list[float] = []
+        done_id: list[int] = []
+        labels = 0
+        try:
+            while buckets:
+                if time.perf_counter() > self.deadline:
+                    raise _TimeoutError
+                key = min(buckets)
+                parts = buckets.pop(key)
+                node, mem, cost, val, parent = (
+                    np.concatenate(col) for col in zip(*parts, strict=True)
+                )
+                # Pareto filter within the bucket, per (node, memory): sorted by cost, a
+                # label is kept only if it is worth more than every cheaper one.
+                order = np.lexsort((-val, cost, mem, node))
+                node, mem, cost, val, parent = (
+                    node[order],
+                    mem[order],
+                    cost[order],
+                    val[order],
+                    parent[order],
+                )
+                first = np.r_[True, (node[1:] != node[:-1]) | (mem[1:] != mem[:-1])]
+                keep = val > _previous_max(val, first)
+                # Against cheaper labels of earlier buckets (and earlier passes).
+                group = np.cumsum(first) - 1
+                cand = np.flatnonzero(keep)
+                slots = table.find(node[cand], mem[cand])
+                known = slots >= 0
+                ks = slots[known]
+                beaten = (table.val[ks] >= val[cand[known]]) & (table.cost[ks] <= cost[cand[known]])
+                keep[cand[known][beaten]] = False
+                # Remember each key's most valuable label (the last kept of its group).
+                kept = np.flatnonzero(keep)
+                if kept.size:
+                    g = group[kept]
+                    last = kept[np.r_[g[1:] != g[:-1], True]]
+                    table.offer(node[last], mem[last], val[last], cost[last])
+                node, mem, cost, val, parent = (
+                    node[keep],
+                    mem[keep],
+                    cost[keep],
+                    val[keep],
+                    parent[keep],
+                )
+                ids = np.arange(stored, stored + node.size, dtype=np.intp)
+                stored += node.size
+                stored_node.append(node)
+                stored_parent.append(parent)
+                labels += node.size
+                if labels > most:
+                    raise _GiveUpError
+                end = node == sink
+                done_val.extend(val[end].tolist())
+                done_id.extend(ids[end].tolist())
+                go = ~end
+                node, mem, cost, val, ids = node[go], mem[go], cost[go], val[go], ids[go]
+                if not node.size:
+                    continue
+                for lo in range(0, node.size, _CHUNK):
+                    if lo and time.perf_counter() > self.deadline:
+                        # The rest of the bucket is settled but not extended: it stays
+                        # open, and the bound covers it.
+                        rest = slice(lo, None)
+                        buckets[key] = [(node[rest], mem[rest], cost[rest], val[rest], ids[rest])]
+                        raise _TimeoutError
+                    part = slice(lo, lo + _CHUNK)
+                    self._extend(
+                        node[part],
+                        mem[part],
+                        cost[part],
+                        val[part],
+                        ids[part],
+                        near,
+                        threshold,
+                        push,
+                    )
+        except _GiveUpError:
+            self.labels_total += labels
+            return None
+        except _TimeoutError:
+            open_bound = -np.inf
+            for parts in buckets.values():
+                for node, _mem, cost, val, _parent in parts:
+                    if node.size:
+                        open_bound = max(open_bound, float(np.max(val + self.ub(node, cost))))
+            self.labels_total += labels
+            routes = self._routes(done_val, done_id, stored_node, stored_parent)
+            return _Round(routes, labels, open_bound)
+        self.labels_total += labels
+        routes = self._routes(done_val, done_id, stored_node, stored_parent)
+        return _Round(routes, labels, -np.inf)
+
+    def _extend(
+        self,
+        node: NDArray[np.intp],
+        mem: NDArray[np.uint64],
+        cost: NDArray[np.float64],
+        val: NDArray[np.float64],
+        ids: NDArray[np.intp],
+        near: NDArray[np.uint64],
+        threshold: float,
+        push: Callable[..., None],
+    ) -> None:
+        """Extend labels along every arc that keeps them within the budget, off their
+        memory and above the threshold."""
+        net, sink = self.net, self.graph.sink
+        deg = self.deg[node]
+        rep = np.repeat(np.arange(node.size), deg)
+        offset = np.arange(rep.size) - np.repeat(np.cumsum(deg) - deg, deg)
+        arc = self.ptr[node][rep] + offset
+        head = self.head[arc]
+        new_cost = cost[rep] + self.cost[arc]
+        ok = new_cost + net.to_end[head] <= net.limit
+        ok &= (mem[rep] & self.selfbit[head]) == 0
+        rep, head, new_cost = rep[ok], head[ok], new_cost[ok]
+        f = self.inst.frontload
+        new_val = val[rep] + net.reward[head] * np.asarray(f(new_cost), dtype=float)
+        alive = new_val + self.ub(head, new_cost) > threshold
+        rep, head, new_cost, new_val = rep[alive], head[alive], new_cost[alive], new_val[alive]
+        new_mem = np.where(head == sink, np.uint64(0), (mem[rep] & near[head]) | self.selfbit[head])
+        if head.size:
+            push(head, new_mem, new_cost, new_val, ids[rep])
+
+    def _routes(
+        self,
+        done_val: list[float],
+        done_id: list[int],
+        stored_node: list[NDArray[np.intp]],
+        stored_parent: list[NDArray[np.intp]],
+        most: int = 32,
+    ) -> list[tuple[float, list[int]]]:
+        if not done_val:
+            return []
+        nodes = np.concatenate(stored_node)
+        parents = np.concatenate(stored_parent)
+        top = np.argsort(-np.asarray(done_val), kind="stable")[:most]
+        out = []
+        for q in top:
+            i = done_id[q]
+            seq = []
+            while i >= 0:
+                seq.append(int(nodes[i]))
+                i = int(parents[i])
+            out.append((float(done_val[q]), seq[::-1]))
+        return out
+
+
+class _Table:
+    """An open-addressing hash table from ``(node, memory)`` to the value and cost of
+    the most valuable label seen with that key; vectorised lookups and updates."""
+
+    def __init__(self, bits: int = 16) -> None:
+        self._alloc(bits)
+
+    def _alloc(self, bits: int) -> None:
+        self.bits = bits
+        size = 1 << bits
+        self.node = np.full(size, -1, dtype=np.int64)
+        self.mem = np.zeros(size, dtype=np.uint64)
+        self.val = np.zeros(size)
+        self.cost = np.zeros(size)
+        self.used = 0
+
+    def _home(self, node: NDArray[np.intp], mem: NDArray[np.uint64]) -> NDArray[np.intp]:
+        h = mem * np.uint64(0x9E3779B97F4A7C15) ^ (
+            node.astype(np.uint64) * np.uint64(0xC2B2AE3D27D4EB4F)
+        )
+        return (h >> np.uint64(64 - self.bits)).astype(np.intp)
+
+    def find(self, node: NDArray[np.intp], mem: NDArray[np.uint64]) -> NDArray[np.intp]:
+        """The slot of each key, -1 where absent."""
+        mask = (1 << self.bits) - 1
+        slot = self._home(node, mem)
+        out = np.full(node.size, -1, dtype=np.intp)
+        todo = np.arange(node.size)
+        while todo.size:
+            at = slot[todo]
+            held = self.node[at]
+            hit = (held == node[todo]) & (self.mem[at] == mem[todo])
+            out[todo[hit]] = at[hit]
+            on = ~hit & (held != -1)
+            slot[todo[on]] = (at[on] + 1) & mask
+            todo = todo[on]
+        return out
+
+    def offer(
+        self,
+        node: NDArray[np.intp],
+        mem: NDArray[np.uint64],
+        val: NDArray[np.float64],
+        cost: NDArray[np.float64],
+    ) -> None:
+        """Record one label per distinct key: it replaces the key's entry if worth more."""
+        slots = self.find(node, mem)
+        known = slots >= 0
+        ks = slots[known]
+        better = val[known] > self.val[ks]
+        self.val[ks[better]] = val[known][better]
+        self.cost[ks[better]] = cost[known][better]
+        new = ~known
+        if new.any():
+            self._insert(node[new], mem[new], val[new], cost[new])
+
+    def _insert(
+        self,
+        node: NDArray[np.intp],
+        mem: NDArray[np.uint64],
+        val: NDArray[np.float64],
+        cost: NDArray[np.float64],
+    ) -> None:
+        if 2 * (self.used + node.size) > (1 << self.bits):
+            held = self.node >= 0
+            old = (self.node[held], self.mem[held], self.val[held], self.cost[held])
+            bits = self.bits + 1
+            while 2 * (self.used + node.size) > (1 << bits):
+                bits += 1
+            self._alloc(bits)
+            self._insert(*old)
+        mask = (1 << self.bits) - 1
+        slot = self._home(node, mem)
+        todo = np.arange(node.size)
+        while todo.size:
+            at = slot[todo]
+            free = self.node[at] == -1
+            cand, where = todo[free], at[free]
+            spots, first = np.unique(where, return_index=True)
+            won = cand[first]
+            self.node[spots] = node[won]
+            self.mem[spots] = mem[won]
+            self.val[spots] = val[won]
+            self.cost[spots] = cost[won]
+            placed = np.zeros(node.size, dtype=bool)
+            placed[won] = True
+            rest = todo[~placed[todo]]
+            slot[rest] = (slot[rest] + 1) & mask
+            todo = rest
+        self.used += node.size
+
+
+def _previous_max(val: NDArray[np.float64], first: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """For each entry, the largest ``val`` before it in its group (groups start where
+    ``first`` is set), -inf for a group's first entry; exact (integer ranks)."""
+    if not val.size:
+        return val.copy()
+    levels, rank = np.unique(val, return_inverse=True)
+    group = np.cumsum(first) - 1
+    span = np.int64(levels.size + 1)
+    key = group.astype(np.int64) * span + rank.astype(np.int64) + 1
+    before = np.r_[np.int64(0), np.maximum.accumulate(key)[:-1]]
+    before = before - group.astype(np.int64) * span  # 0 or below: nothing before
+    out = np.full(val.size, -np.inf)
+    has = (before >= 1) & ~first
+    out[has] = levels[before[has] - 1]
+    return out
+
+
+def _repeats(seq: Sequence[int], sink: int) -> list[int]:
+    seen: set[int] = set()
+    twice: list[int] = []
+    for v in seq[1:]:
+        if v == sink:
+            continue
+        if v in seen and v not in twice:
+            twice.append(v)
+        seen.add(v)
+    return twice
+
+
+def _to_path(graph: Graph, seq: Sequence[int]) -> list[int] | None:
+    succ = dict(itertools.pairwise(seq))
+    return graph.to_path(succ)
+
+
+def solve(
+    instance: Instance,
+    *,
+    time_limit: float | None = 60.0,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: DSSRParams | None = None,
+) -> Result:
+    """Solve an instance exactly with the ng-route / DSSR label search.
+
+    Parameters
+    ----------
+    instance
+        The instance (any end mode, any frontload family, at most 64 reachable optional
+        nodes).
+    time_limit
+        Wall-clock seconds for the whole call, or None for none.
+    seed
+        Unused (the search is deterministic); kept for the common signature.
+    initial
+        A path to start from; the result is never worse than it.
+    params
+        :class:`DSSRParams`.
+
+    Returns
+    -------
+    Result
+        ``stats`` reports the rounds (size of ``Theta``, labels, best route), the grain
+        and the walk bound at the root.
+
+    Raises
+    ------
+    TooManyNodesError
+        With more than 64 reachable optional nodes.
+    """
+    t0 = time.perf_counter()
+    check_common(instance, time_limit, initial)
+    params = DSSRParams() if params is None else params
+    if not isinstance(params, DSSRParams):
+        raise TypeError(f"params must be DSSRParams, got {type(params).__name__}")
+    del seed
+    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    graph = build_graph(instance)
+    stats: dict[str, Any] = {"rounds": [], "ng_size": params.ng_size}
+    if not graph.arcs:
+        return Result.build(
+            instance,
+            None,
+            bound=None,
+            status=Termination.INFEASIBLE,
+            runtime=time.perf_counter() - t0,
+            solver="dssr",
+            solver_version=f"figop-opt {__version__}",
+            stats=stats,
+        )
+    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
+    if params.heuristic:
+        from figop_opt.heuristics import gls  # late: the heuristics build on models
+
+        left = deadline - time.perf_counter()
+        share = None if left >= 20 else left / 20
+        if share is None or share > 0.01:
+            improved = gls.solve(instance, time_limit=share, initial=best_path).path
+            best_path, best_value = best_of(instance, best_path, improved)
+    grain = value_grain(instance) if params.grain else None
+    stats["grain"] = grain
+
+    def threshold_of(value: float) -> float:
+        if best_path is None:
+            return -math.inf
+        out = value + params.tolerance * max(abs(value), 1e-9)
+        if grain is not None:
+            out = max(out, value + grain * (1 - 1e-6))
+        return out
+
+    search = _Search(graph, params, deadline)
+    stats["walk_bound"] = search.root_bound()
+    probed = False
+    if not params.probe:
+        search.tighten(threshold_of(best_value))
+        probed = True
+    stats["lagrangian_bound"] = search.lagrangian
+    stats["arcs"] = len(graph.arcs)
+    stats["arcs_kept"] = search.arcs_kept
+    best_bound = search.root_bound()
+    theta: set[int] = set()
+    status = Termination.ITERATION_LIMIT
+
+    def rounded(bound: float) -> float:
+        if grain is None or not math.isfinite(bound):
+            return bound
+        return grain * math.floor(bound / grain + 1e-9)
+
+    for _ in range(params.max_rounds):
+        threshold = threshold_of(best_value)
+        attempt = search.run(theta, threshold, math.inf if probed else params.probe)
+        if attempt is None:
+            probed = True
+            search.tighten(threshold)
+            stats["lagrangian_bound"] = search.lagrangian
+            stats["arcs_kept"] = search.arcs_kept
+            best_bound = min(best_bound, search.root_bound())
+            attempt = search.run(theta, threshold)
+        assert attempt is not None
+        found = attempt
+        top = found.routes[0][0] if found.routes else -math.inf
+        best_bound = min(best_bound, rounded(max(threshold, top, found.open_bound)))
+        for value, seq in found.routes:
+            if value > best_value and not _repeats(seq, graph.sink):
+                best_path, best_value = best_of(instance, best_path, _to_path(graph, seq))
+        timed_out = math.isfinite(found.open_bound)
+        stats["rounds"].append(
+            {
+                "theta": len(theta),
+                "labels": found.labels,
+                "best_route": None if not found.routes else top,
+                "timed_out": timed_out,
+            }
+        )
+        logger.debug("dssr round %s", stats["rounds"][-1])
+        if best_path is None and not found.routes and not timed_out:
+            status = Termination.INFEASIBLE
+            break
+        gap = certified_gap(best_value, best_bound)
+        if gap is not None and gap <= params.tolerance:
+            status = Termination.OPTIMAL
+            break
+        if timed_out or time.perf_counter() > deadline:
+            status = Termination.TIME_LIMIT
+            break
+        grow: set[int] = set()
+        for value, seq in found.routes:
+            if value > best_value and len(grow) < params.grow:
+                grow.update(_repeats(seq, graph.sink))
+        if not grow:
+            # An elementary best route the evaluator did not accept (rounding at the
+            # budget's edge): no proof this way.
+            logger.warning("dssr: best route not accepted by the evaluator; stopping")
+            break
+        theta |= grow
+    if best_path is not None and best_bound < best_value:
+        best_bound = best_value
+    stats["certified_gap"] = certified_gap(best_value, best_bound)
+    stats["labels"] = search.labels_total
+    stats["theta"] = sorted(theta)
+    return Result.build(
+        instance,
+        best_path,
+        bound=None if status is Termination.INFEASIBLE else best_bound,
+        status=status,
+        runtime=time.perf_counter() - t0,
+        solver="dssr",
+        solver_version=f"figop-opt {__version__}",
+        stats=stats,
+    )

@@ -1,0 +1,181 @@
+"""The ng-route / DSSR label search: exact against the DP and a brute force, valid
+bounds when stopped, its walk bound and grain, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from brute import brute_force
+from test_dp import random_instance
+
+from figop_opt import Instance, Termination, evaluate
+from figop_opt.frontload import Constant, Logistic
+from figop_opt.generate import random_euclidean
+from figop_opt.models import dp, dssr
+from figop_opt.models._common import build_graph
+from figop_opt.models.dssr import DSSRParams, _previous_max, value_grain, walk_bound
+
+MODES = ("free", "fixed", "closed")
+FAMILIES = ("logistic", "exponential", "constant", "logistic-steep")
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("family", FAMILIES)
+@pytest.mark.parametrize("n", [4, 6, 8, 10])
+@pytest.mark.parametrize("seed", range(3))
+def test_matches_dp(n: int, mode: str, family: str, seed: int) -> None:
+    """OPTIMAL and equal to the DP optimum; the bound is at least it; the path feasible
+    and scored by the evaluator (three cost kinds, zero-cost arcs among them)."""
+    inst = random_instance(n, mode, family, 6007 * n + seed)
+    ref = dp.solve(inst)
+    res = dssr.solve(inst, time_limit=60)
+    if ref.path is None:
+        assert res.path is None and res.status is Termination.INFEASIBLE
+        return
+    assert res.path is not None and res.objective is not None and res.bound is not None
+    ev = evaluate(inst, res.path)
+    assert ev.feasible and res.objective == ev.objective
+    assert res.status is Termination.OPTIMAL
+    assert res.bound >= ref.objective * (1 - 1e-12)
+    assert res.objective >= ref.objective * (1 - 1e-4)
+
+
+@pytest.mark.parametrize("ng_size", [0, 1, 3, 64])
+@pytest.mark.parametrize("seed", range(4))
+def test_any_neighbourhood_is_exact(ng_size: int, seed: int) -> None:
+    """The neighbourhood size changes the work, never the answer (brute force)."""
+    mode = MODES[seed % 3]
+    inst = random_instance(7, mode, "logistic", 313 + seed)
+    value, path = brute_force(inst)
+    res = dssr.solve(inst, params=DSSRParams(ng_size=ng_size, heuristic=False, beam=0))
+    if path is None:
+        assert res.status is Termination.INFEASIBLE
+        return
+    assert res.status is Termination.OPTIMAL
+    assert res.objective == pytest.approx(value, rel=1e-9, abs=1e-9)
+    assert res.bound is not None and res.bound >= value * (1 - 1e-12)
+
+
+def test_rounds_grow_theta() -> None:
+    """With a tiny neighbourhood the first relaxed route revisits nodes; the rounds add
+    them to Theta until the best route is elementary."""
+    inst = random_euclidean(18, seed=4, budget=200.0, frontload=Constant())
+    res = dssr.solve(inst, params=DSSRParams(ng_size=0, heuristic=False, beam=0))
+    ref = dp.solve(inst)
+    assert res.status is Termination.OPTIMAL
+    assert res.objective == pytest.approx(ref.objective, rel=1e-9)
+    assert len(res.stats["rounds"]) >= 2 and res.stats["theta"]
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("family", ("logistic", "constant"))
+def test_walk_bound_is_valid(mode: str, family: str) -> None:
+    """``W[0, root]`` is at least the optimum; a finer grid is never looser."""
+    for seed in range(6):
+        inst = random_instance(8, mode, family, 911 + seed)
+        ref = dp.solve(inst)
+        if ref.objective is None:
+            continue
+        graph = build_graph(inst)
+        coarse, _ = walk_bound(graph, 50)
+        fine, _ = walk_bound(graph, 400)
+        assert fine[0, inst.root] >= ref.objective * (1 - 1e-12)
+        assert coarse[0, inst.root] >= ref.objective * (1 - 1e-12)
+
+
+def test_walk_bound_zero_cost_cycle_is_unbounded() -> None:
+    """Two optional nodes at zero distance: the walk bound may loop between them, so it
+    is +inf there rather than a finite, wrong number."""
+    costs = np.array([[0, 5, 5], [5, 0, 0], [5, 0, 0]], dtype=float)
+    inst = Instance(costs, np.array([0.0, 1.0, 2.0]), 20.0, root=0, frontload=Constant())
+    w, _ = walk_bound(build_graph(inst), 10)
+    assert math.isinf(w[0, inst.root])
+    res = dssr.solve(inst)
+    assert res.status is Termination.OPTIMAL and res.objective == pytest.approx(3.0)
+
+
+def test_previous_max_matches_naive() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        val = np.round(rng.uniform(0, 5, int(rng.integers(1, 40))), 1)
+        first = rng.random(val.size) < 0.3
+        first[0] = True
+        got = _previous_max(val, first)
+        run = -np.inf
+        for k in range(val.size):
+            if first[k]:
+                run = -np.inf
+            assert got[k] == run
+            run = max(run, val[k])
+
+
+def test_grain() -> None:
+    inst = random_euclidean(6, seed=0, frontload=Constant())
+    assert value_grain(inst) is None  # uniform random rewards are not integers
+    ints = inst.replace(rewards=np.array([0.0, 6.0, 12.0, 18.0, 30.0, 6.0]))
+    assert value_grain(ints) == 6.0
+    assert value_grain(ints.replace(frontload=Logistic(1, 50, 10))) is None
+
+
+def test_grain_off_is_exact_too() -> None:
+    inst = random_euclidean(12, seed=2, budget=150.0, frontload=Constant())
+    inst = inst.replace(rewards=np.rint(inst.rewards * 3))
+    ref = dp.solve(inst)
+    for grain in (True, False):
+        res = dssr.solve(inst, params=DSSRParams(grain=grain))
+        assert res.status is Termination.OPTIMAL
+        assert res.objective == pytest.approx(ref.objective)
+
+
+def test_warm_start_never_worse() -> None:
+    inst = random_euclidean(30, seed=3, budget=250.0)
+    start = [0, 1, 2, 3]
+    while not evaluate(inst, start).feasible:
+        start.pop()
+    res = dssr.solve(inst, time_limit=0.2, initial=start)
+    assert res.objective is not None and res.objective >= evaluate(inst, start).objective
+
+
+def test_short_time_limit_gives_valid_bound() -> None:
+    """Stopped by time: a feasible path and a bound at least the true optimum."""
+    inst = random_euclidean(20, seed=1, budget=250.0)
+    ref = dp.solve(inst)
+    res = dssr.solve(inst, time_limit=0.05, params=DSSRParams(heuristic=False))
+    assert res.status in (Termination.TIME_LIMIT, Termination.OPTIMAL)
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-12)
+
+
+def test_too_many_nodes() -> None:
+    inst = random_euclidean(70, seed=0, budget=1e4)
+    with pytest.raises(dssr.TooManyNodesError, match=r"instance\.n"):
+        dssr.solve(inst, time_limit=1)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("ng_size", -1),
+        ("max_rounds", 0),
+        ("bound_steps", 0),
+        ("beam", -2),
+        ("tolerance", 1.5),
+        ("probe", -1),
+        ("ng_size", 2.5),
+    ],
+)
+def test_bad_params(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=rf"DSSRParams\.{field}"):
+        DSSRParams(**{field: value})  # type: ignore[arg-type]
+
+
+def test_bad_input() -> None:
+    inst = random_euclidean(5, seed=0)
+    with pytest.raises(ValueError, match="time_limit"):
+        dssr.solve(inst, time_limit=-1.0)
+    with pytest.raises(TypeError, match="params"):
+        dssr.solve(inst, params={"ng_size": 3})  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="grain"):
+        DSSRParams(grain=1)  # type: ignore[arg-type]
