@@ -2,10 +2,11 @@
 
 The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
 
-- with a frontloading ``F`` (logistic, exponential) the DP proves every ``figop random``
-  instance up to n = 30, budget 150, in well under the time the MILP or CP-SAT need at
-  n = 15; where it does not finish (n = 30, budget 250), the ng-route / DSSR label
-  search (:mod:`figop_opt.models.dssr`) is the fallback;
+- with a frontloading ``F`` (logistic, exponential) the ng-route / DSSR label search
+  (:mod:`figop_opt.models.dssr`) goes first: on ``figop random`` it proves n = 30 in
+  0.16 s (budget 150) and 7.9 s (budget 250, where the DP proves 1 of 3 in 30 s); the
+  DP, faster only at n = 20, budget 250 (0.5 against 2.7 s), is the fallback; both
+  need a fraction of the time the MILP or CP-SAT need at n = 15;
 - with a constant ``F`` (the classic OP) CP-SAT goes first for a tenth of the time
   (it proves the long Tsiligirides and Chao budgets in about a second, where the labels
   grow too many), then the label search for a third of the rest (the tight Chao
@@ -49,7 +50,7 @@ def choose(instance: Instance) -> list[str]:
         return ["cpsat", "dssr", "cpsat"]
     if reachable > dp.MAX_NODES:
         return ["dssr", "cpsat"]
-    return ["dp", "dssr"]
+    return ["dssr", "dp"]
 
 
 def shares(order: Sequence[str], first_share: float | None = None) -> list[float]:

@@ -10,13 +10,13 @@ from figop_opt.models import dp, portfolio, solve_exact
 
 
 def test_choice_follows_the_measurements() -> None:
-    """Frontloaded F: the DP, then the label search; classic OP: CP-SAT briefly, the label
+    """Frontloaded F: the label search, then the DP; classic OP: CP-SAT briefly, the label
     search, CP-SAT again; beyond the labels' 64 nodes: CP-SAT."""
-    assert portfolio.choose(random_euclidean(20, seed=0)) == ["dp", "dssr"]
+    assert portfolio.choose(random_euclidean(20, seed=0)) == ["dssr", "dp"]
     big_op = random_euclidean(40, seed=0, budget=300.0, frontload=Constant())
     assert portfolio.choose(big_op) == ["cpsat", "dssr", "cpsat"]
     assert portfolio.shares(["cpsat", "dssr", "cpsat"]) == pytest.approx([0.1, 1 / 3, 1.0])
-    assert portfolio.shares(["dp", "dssr"], first_share=0.2) == [0.2, 1.0]
+    assert portfolio.shares(["dssr", "dp"], first_share=0.2) == [0.2, 1.0]
     assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
         "cpsat"
     ]
@@ -40,9 +40,9 @@ def test_fallback_runs_the_second_method() -> None:
     inst = random_euclidean(24, seed=2, budget=250.0)
     res = solve_exact(inst, 2.0, first_share=0.05)
     runs = res.stats["runs"]
-    assert runs[0]["method"] == "dp"
+    assert runs[0]["method"] == "dssr"
     if runs[0]["status"] != "optimal":
-        assert len(runs) == 2 and runs[1]["method"] == "dssr"
+        assert len(runs) == 2 and runs[1]["method"] == "dp"
         bounds = [r["bound"] for r in runs if r["bound"] is not None]
         assert res.bound == pytest.approx(min(bounds))
 
