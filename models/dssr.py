@@ -868,8 +868,10 @@ def solve(
     Returns
     -------
     Result
-        ``stats`` reports the rounds (size of ``Theta``, labels, best route), the grain
-        and the walk bound at the root.
+        ``stats`` reports the rounds (size of ``Theta``, labels, best route), the grain,
+        the walk and Lagrangian bounds at the root, the arcs kept, and ``build_time``
+        (the bound tables and the arc elimination, whose last step does not look at the
+        clock).
 
     Raises
     ------
@@ -916,11 +918,15 @@ def solve(
             out = max(out, value + grain * (1 - 1e-6))
         return out
 
+    tb = time.perf_counter()
     search = _Search(graph, params, deadline)
+    stats["build_time"] = time.perf_counter() - tb
     stats["walk_bound"] = search.root_bound()
     probed = False
     if not params.probe:
+        tb = time.perf_counter()
         search.tighten(threshold_of(best_value))
+        stats["build_time"] += time.perf_counter() - tb
         probed = True
     stats["lagrangian_bound"] = search.lagrangian
     stats["arcs"] = len(graph.arcs)
@@ -932,14 +938,18 @@ def solve(
     def rounded(bound: float) -> float:
         if grain is None or not math.isfinite(bound):
             return bound
-        return grain * math.floor(bound / grain + 1e-9)
+        # The slack absorbs float noise in a sum of integer rewards; it stays below the
+        # threshold's margin (1e-6 grains), which must round down.
+        return grain * math.floor(bound / grain + 1e-7)
 
     for _ in range(params.max_rounds):
         threshold = threshold_of(best_value)
         attempt = search.run(theta, threshold, math.inf if probed else params.probe)
         if attempt is None:
             probed = True
+            tb = time.perf_counter()
             search.tighten(threshold)
+            stats["build_time"] += time.perf_counter() - tb
             stats["lagrangian_bound"] = search.lagrangian
             stats["arcs_kept"] = search.arcs_kept
             best_bound = min(best_bound, search.root_bound())

@@ -148,6 +148,21 @@ def test_short_time_limit_gives_valid_bound() -> None:
     assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-12)
 
 
+def test_time_limit_is_kept() -> None:
+    """A short limit is kept within 10 % plus the bound tables' build time (generous
+    slack for a shared machine), with a valid bound and a feasible path."""
+    import time
+
+    inst = random_euclidean(30, seed=0, budget=250.0)
+    t0 = time.perf_counter()
+    res = dssr.solve(inst, time_limit=1.0)
+    wall = time.perf_counter() - t0
+    assert wall <= 1.0 * 1.1 + res.stats["build_time"] + 1.0  # behaviour, generous slack
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.bound is not None and res.objective is not None
+    assert res.bound >= res.objective
+
+
 def test_too_many_nodes() -> None:
     inst = random_euclidean(70, seed=0, budget=1e4)
     with pytest.raises(dssr.TooManyNodesError, match=r"instance\.n"):
