@@ -81,7 +81,15 @@ from figop_opt.models._common import (
 )
 from figop_opt.result import Result, Termination
 
-__all__ = ["MAX_NODES", "DSSRParams", "TooManyNodesError", "solve", "value_grain", "walk_bound"]
+__all__ = [
+    "MAX_NODES",
+    "DSSRParams",
+    "TooManyNodesError",
+    "lagrangian_bound",
+    "solve",
+    "value_grain",
+    "walk_bound",
+]
 
 logger = logging.getLogger(__name__)
 
