@@ -239,8 +239,8 @@ def _net(graph: Graph) -> _Net:
 class _WalkDP:
     """Walks to the end on a grid of cost steps (see :func:`walk_bound`)."""
 
-    def __init__(self, graph: Graph, steps: int) -> None:
-        net = _net(graph)
+    def __init__(self, graph: Graph, steps: int, net: _Net | None = None) -> None:
+        net = _net(graph) if net is None else net
         self.sink = graph.sink
         self.size = net.size
         self.limit = net.limit
@@ -260,6 +260,10 @@ class _WalkDP:
         self.ticks = ticks[order]
         self.starts = np.flatnonzero(np.r_[True, self.tail_of[1:] != self.tail_of[:-1]])
         self.owners = self.tail_of[self.starts]
+        # The segment (tail node's run) of every sorted arc.
+        self.segment = np.repeat(
+            np.arange(self.starts.size), np.diff(np.r_[self.starts, self.tail_of.size])
+        )
         self.gain = net.reward[self.head_of]
         self.by_head = np.lexsort((self.tail_of, self.head_of))
         # Zero-step arcs between optional nodes make a layer depend on itself.
@@ -292,11 +296,7 @@ class _WalkDP:
                 w[t, owners] = np.maximum(before, best)
                 w[t, sink] = 0.0
                 if pick is not None:
-                    hit = np.where(
-                        cand == np.repeat(best, np.diff(np.r_[self.starts, idx.size])),
-                        idx,
-                        idx.size,
-                    )
+                    hit = np.where(cand == best[self.segment], idx, idx.size)
                     arg = np.minimum.reduceat(hit, self.starts)
                     better = best > before
                     pick[t, owners[better]] = arg[better]
@@ -412,15 +412,28 @@ def lagrangian_bound(
         value at the root and the prices (None when none were tried).
     """
     dp = _WalkDP(graph, steps)
-    inst = graph.instance
-    root = inst.root
+    w0, _ = dp.solve()
+    table, value, lam = _priced(dp, w0, graph, target, iterations, deadline)
+    return table, dp.step, value, lam
+
+
+def _priced(
+    dp: _WalkDP,
+    w0: NDArray[np.float64],
+    graph: Graph,
+    target: float,
+    iterations: int,
+    deadline: float,
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64] | None]:
+    """:func:`lagrangian_bound` on a built walk DP whose unpriced table is ``w0``."""
+    root = graph.instance.root
     free = np.zeros(dp.size, dtype=bool)
     free[list(graph.nodes)] = True
     lam = np.zeros(dp.size)
-    best_w, _ = dp.solve()
+    best_w = w0
     best = float(best_w[0, root])
     if dp.loops or not math.isfinite(best):
-        return best_w, dp.step, best, None
+        return best_w, best, None
     best_lam = lam.copy()
     mu = 2.0
     stale = 0
@@ -443,7 +456,7 @@ def lagrangian_bound(
         if norm == 0 or mu < 1e-4:
             break
         lam = np.maximum(0.0, lam - mu * (value - target) / norm * grad)
-    return best_w, dp.step, best, best_lam
+    return best_w, best, best_lam
 
 
 @dataclass
@@ -469,9 +482,8 @@ class _Search:
             )
         self.net = _net(graph)
         net = self.net
-        self.bit = {v: k for k, v in enumerate(nodes)}
         self.selfbit = np.zeros(net.size, dtype=np.uint64)
-        for v, k in self.bit.items():
+        for k, v in enumerate(nodes):
             self.selfbit[v] = _ONE << np.uint64(k)
         # ng-neighbourhoods: the nearest nodes, and every node at zero distance (so that
         # no zero-cost cycle can be walked).
@@ -491,7 +503,9 @@ class _Search:
         positive = net.cost_of[net.cost_of > 0]
         floor = net.limit / 1e5 if net.limit > 0 else 1.0
         self.width = max(float(positive.min()) if positive.size else floor, floor)
-        self.w, self.step = walk_bound(graph, params.bound_steps)
+        self.walks = _WalkDP(graph, params.bound_steps, net)
+        self.w, _ = self.walks.solve()
+        self.step = self.walks.step
         self.lagrangian: float | None = None
         self.labels_total = 0
 
@@ -501,17 +515,16 @@ class _Search:
         elementary path worth more than ``target`` can use."""
         if not self.root_bound() > target:
             return
-        inst, params = self.inst, self.params
-        walks = _WalkDP(self.graph, params.bound_steps)
-        bounds = walks.arc_bounds(inst.root, None, self.w)
-        if params.lagrange_iterations:
-            priced, _, value, lam = lagrangian_bound(
-                self.graph, params.bound_steps, target, params.lagrange_iterations, self.deadline
+        root, walks = self.inst.root, self.walks
+        bounds = walks.arc_bounds(root, None, self.w)
+        if self.params.lagrange_iterations:
+            priced, value, lam = _priced(
+                walks, self.w, self.graph, target, self.params.lagrange_iterations, self.deadline
             )
             self.lagrangian = value
             self.w = np.minimum(self.w, priced)
             if lam is not None:
-                bounds = np.minimum(bounds, walks.arc_bounds(inst.root, lam))
+                bounds = np.minimum(bounds, walks.arc_bounds(root, lam))
         self._use_arcs(bounds > target)
 
     def _use_arcs(self, keep: NDArray[np.bool_]) -> None:

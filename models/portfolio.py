@@ -21,6 +21,7 @@ better path and the smaller of the two valid bounds.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -28,8 +29,8 @@ from typing import Any
 from figop_opt import __version__
 from figop_opt.instance import Instance
 from figop_opt.models import cpsat, dp, dssr, milp
-from figop_opt.models._common import build_graph, check_common
-from figop_opt.result import GAP_TINY, Result, Termination
+from figop_opt.models._common import build_graph, certified_gap, check_common
+from figop_opt.result import Result, Termination
 
 __all__ = ["METHODS", "choose", "shares", "solve", "solve_exact"]
 
@@ -59,13 +60,22 @@ def shares(order: Sequence[str], first_share: float | None = None) -> list[float
     ``first_share`` overrides the first stage's; the measured defaults are 0.1, 1/3, 1
     for the classic OP's three stages and 0.6 for every stage but the last otherwise.
     """
-    base = [0.1, 1 / 3, 1.0] if list(order) == ["cpsat", "dssr", "cpsat"] else None
-    if base is None:
+    if list(order) == ["cpsat", "dssr", "cpsat"]:
+        base = [0.1, 1 / 3, 1.0]
+    else:
         base = [0.6] * (len(order) - 1) + [1.0]
     if first_share is not None and len(base) > 1:
         base[0] = float(first_share)
     base[-1] = 1.0
     return base
+
+
+def _gap(objective: float | None, bound: float | None) -> float:
+    """The certified gap of the best path so far, +inf while there is none."""
+    if objective is None or bound is None:
+        return math.inf
+    gap = certified_gap(objective, bound)
+    return math.inf if gap is None else gap
 
 
 def solve_exact(
@@ -138,20 +148,13 @@ def solve_exact(
         path = None if best.path is None else list(best.path)
         if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
             break
-        if (
-            bound is not None
-            and best.objective is not None
-            and max(0.0, (bound - best.objective) / max(abs(bound), GAP_TINY)) <= 1e-4
-        ):
+        if _gap(best.objective, bound) <= 1e-4:
             break
     assert best is not None
     infeasible = any(r["status"] == Termination.INFEASIBLE.value for r in runs)
-    gap = None
-    if bound is not None and best.objective is not None:
-        gap = max(0.0, (bound - best.objective) / max(abs(bound), GAP_TINY))
     if infeasible and best.path is None:
         status, bound = Termination.INFEASIBLE, None
-    elif gap is not None and gap <= 1e-4:
+    elif _gap(best.objective, bound) <= 1e-4:
         status = Termination.OPTIMAL
     else:
         last = Termination(runs[-1]["status"])
