@@ -105,6 +105,14 @@ class TooManyNodesError(ValueError):
     """The instance has more reachable optional nodes than a label's memory holds."""
 
 
+def _check_size(graph: Graph) -> None:
+    if len(graph.nodes) > MAX_NODES:
+        raise TooManyNodesError(
+            f"instance.n: the label search holds at most {MAX_NODES} reachable optional "
+            f"nodes, got {len(graph.nodes)}"
+        )
+
+
 class _TimeoutError(Exception):
     pass
 
@@ -147,6 +155,10 @@ class DSSRParams:
     grain
         Use the grain of the objective (a constant ``F`` and integer rewards: every
         value a multiple of ``F * gcd``) to prune and to round the bound down.
+    label_limit
+        Most labels one round may make, or None for no limit.  A round that would
+        make more stops the search (ITERATION_LIMIT, the best path and the bound so
+        far): a cheap first try, as the exact portfolio makes one on the classic OP.
     """
 
     ng_size: int = 8
@@ -159,6 +171,7 @@ class DSSRParams:
     heuristic: bool = True
     probe: int = 50_000
     grain: bool = True
+    label_limit: int | None = None
 
     def __post_init__(self) -> None:
         for name, least in (
@@ -175,6 +188,9 @@ class DSSRParams:
                 raise ValueError(f"DSSRParams.{name} must be an int >= {least}, got {v!r}")
         if not isinstance(self.tolerance, (int, float)) or not 0 <= self.tolerance < 1:
             raise ValueError(f"DSSRParams.tolerance must be in [0, 1), got {self.tolerance!r}")
+        lim = self.label_limit
+        if lim is not None and (isinstance(lim, bool) or not isinstance(lim, int) or lim < 1):
+            raise ValueError(f"DSSRParams.label_limit must be None or an int >= 1, got {lim!r}")
         for flag in ("grain", "heuristic"):
             if not isinstance(getattr(self, flag), bool):
                 raise TypeError(f"DSSRParams.{flag} must be a bool, got {getattr(self, flag)!r}")
@@ -475,11 +491,7 @@ class _Search:
         self.params = params
         self.deadline = deadline
         nodes = list(graph.nodes)
-        if len(nodes) > MAX_NODES:
-            raise TooManyNodesError(
-                f"instance.n: the label search holds at most {MAX_NODES} reachable optional "
-                f"nodes, got {len(nodes)}"
-            )
+        _check_size(graph)
         self.net = _net(graph)
         net = self.net
         self.selfbit = np.zeros(net.size, dtype=np.uint64)
@@ -516,16 +528,21 @@ class _Search:
         if not self.root_bound() > target:
             return
         root, walks = self.inst.root, self.walks
-        bounds = walks.arc_bounds(root, None, self.w)
+        # Each table step starts only before the deadline; keeping an arc is always
+        # valid, so a step skipped for time only keeps more of them.
+        bounds = None
+        if time.perf_counter() < self.deadline:
+            bounds = walks.arc_bounds(root, None, self.w)
         if self.params.lagrange_iterations:
             priced, value, lam = _priced(
                 walks, self.w, self.graph, target, self.params.lagrange_iterations, self.deadline
             )
             self.lagrangian = value
             self.w = np.minimum(self.w, priced)
-            if lam is not None:
+            if lam is not None and bounds is not None and time.perf_counter() < self.deadline:
                 bounds = np.minimum(bounds, walks.arc_bounds(root, lam))
-        self._use_arcs(bounds > target)
+        if bounds is not None:
+            self._use_arcs(bounds > target)
 
     def _use_arcs(self, keep: NDArray[np.bool_]) -> None:
         net = self.net
@@ -891,8 +908,8 @@ def solve(
     Result
         ``stats`` reports the rounds (size of ``Theta``, labels, best route), the grain,
         the walk and Lagrangian bounds at the root, the arcs kept, and ``build_time``
-        (the bound tables and the arc elimination, whose last step does not look at the
-        clock).
+        (the bound tables and the arc elimination: each of their steps starts only
+        before the deadline, but runs to its end, 0.05-0.3 s on Chao 64).
 
     Raises
     ------
@@ -907,6 +924,7 @@ def solve(
     del seed
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     graph = build_graph(instance)
+    _check_size(graph)  # before any work: the beam search and FIG-GLS take seconds here
     stats: dict[str, Any] = {"rounds": [], "ng_size": params.ng_size}
     if not graph.arcs:
         return Result.build(
@@ -965,7 +983,13 @@ def solve(
 
     for _ in range(params.max_rounds):
         threshold = threshold_of(best_value)
-        attempt = search.run(theta, threshold, math.inf if probed else params.probe)
+        limit = math.inf if params.label_limit is None else params.label_limit
+        probing = not probed and params.probe < limit
+        attempt = search.run(theta, threshold, params.probe if probing else limit)
+        if attempt is None and not probing:
+            stats["rounds"].append({"theta": len(theta), "label_limit": params.label_limit})
+            status = Termination.ITERATION_LIMIT
+            break
         if attempt is None:
             probed = True
             tb = time.perf_counter()
@@ -974,8 +998,11 @@ def solve(
             stats["lagrangian_bound"] = search.lagrangian
             stats["arcs_kept"] = search.arcs_kept
             best_bound = min(best_bound, search.root_bound())
-            attempt = search.run(theta, threshold)
-        assert attempt is not None
+            attempt = search.run(theta, threshold, limit)
+            if attempt is None:
+                stats["rounds"].append({"theta": len(theta), "label_limit": params.label_limit})
+                status = Termination.ITERATION_LIMIT
+                break
         found = attempt
         top = found.routes[0][0] if found.routes else -math.inf
         best_bound = min(best_bound, rounded(max(threshold, top, found.open_bound)))

@@ -7,11 +7,14 @@ The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
   0.16 s (budget 150) and 7.9 s (budget 250, where the DP proves 1 of 3 in 30 s); the
   DP, faster only at n = 20, budget 250 (0.5 against 2.7 s), is the fallback; both
   need a fraction of the time the MILP or CP-SAT need at n = 15;
-- with a constant ``F`` (the classic OP) CP-SAT goes first for a tenth of the time
-  (it proves the long Tsiligirides and Chao budgets in about a second, where the labels
-  grow too many), then the label search for a third of the rest (the tight Chao
-  budgets where CP-SAT's bound stalls take it seconds), then CP-SAT again with all
-  that is left (Chao 64 budgets 55 to 80 need 7 to 20 s of it);
+- with a constant ``F`` (the classic OP) four stages: the label search capped at
+  :data:`PROBE_LABELS` labels a round (it proves the tight budgets, every Chao 66
+  budget up to 60 and Chao 64 up to 30, in 0.01-1.6 s, and gives up on the others in
+  about a second); CP-SAT for a tenth of the time left (it proves the long Tsiligirides
+  and Chao budgets in about a second, where the labels grow too many); the label search
+  without a cap for a third of the rest (Chao 64 budget 35 and the middle Chao budgets,
+  where CP-SAT's bound stalls); CP-SAT again with all that is left (Chao 64 budgets 55
+  to 80 need 4 to 20 s of it);
 - beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone.
 
 Each stage gets its share of the time left (:func:`shares`); if it does not prove the
@@ -32,7 +35,7 @@ from figop_opt.models import cpsat, dp, dssr, milp
 from figop_opt.models._common import build_graph, certified_gap, check_common
 from figop_opt.result import Result, Termination
 
-__all__ = ["METHODS", "choose", "shares", "solve", "solve_exact"]
+__all__ = ["CLASSIC", "METHODS", "PROBE_LABELS", "choose", "shares", "solve", "solve_exact"]
 
 METHODS: dict[str, Callable[..., Result]] = {
     "dp": dp.solve,
@@ -42,13 +45,37 @@ METHODS: dict[str, Callable[..., Result]] = {
 }
 
 
+CLASSIC = ("dssr", "cpsat", "dssr", "cpsat")
+"""The stages of ``auto`` on the classic OP (constant ``F``, at most 64 optional nodes)."""
+
+PROBE_LABELS = 50_000
+"""Labels a round of the classic OP's first stage, the capped label search, may make."""
+
+
+def _stage_params(order: Sequence[str], k: int) -> Any:
+    """The params of stage ``k`` of ``order``, or None for the method's defaults.
+
+    On the classic OP no stage runs the DP beam search for a first path: FIG-GLS, run by
+    the first stage, finds a better one in a fraction of its time (Chao 64 budget 60:
+    1062 in 0.2 s against 936 in 1.9 s), and each later stage starts from the best path
+    so far.
+    """
+    if tuple(order) != CLASSIC:
+        return None
+    if k == 0:
+        return dssr.DSSRParams(label_limit=PROBE_LABELS, beam=0)
+    if k == 2:
+        return dssr.DSSRParams(heuristic=False, beam=0)
+    return cpsat.CPSATParams(beam=0)
+
+
 def choose(instance: Instance) -> list[str]:
     """The methods ``auto`` runs on ``instance``, in order."""
     reachable = len(build_graph(instance).nodes)
     if reachable > dssr.MAX_NODES:
         return ["cpsat"]
     if instance.frontload.is_constant:
-        return ["cpsat", "dssr", "cpsat"]
+        return list(CLASSIC)
     if reachable > dp.MAX_NODES:
         return ["dssr", "cpsat"]
     return ["dssr", "dp"]
@@ -57,13 +84,12 @@ def choose(instance: Instance) -> list[str]:
 def shares(order: Sequence[str], first_share: float | None = None) -> list[float]:
     """The share of the time left each stage of ``order`` gets (the last: all of it).
 
-    ``first_share`` overrides the first stage's; the measured defaults are 0.1, 1/3, 1
-    for the classic OP's three stages and 0.6 for every stage but the last otherwise.
+    ``first_share`` overrides the first stage's; the measured defaults are 0.1 (a cap:
+    the capped label search stops on its label limit first), 0.1, 1/3, 1 for the
+    classic OP's four stages and 0.6 for every stage but the last otherwise.
     """
-    if list(order) == ["cpsat", "dssr", "cpsat"]:
-        base = [0.1, 1 / 3, 1.0]
-    else:
-        base = [0.6] * (len(order) - 1) + [1.0]
+    classic = tuple(order) == CLASSIC
+    base = [0.1, 0.1, 1 / 3, 1.0] if classic else [0.6] * (len(order) - 1) + [1.0]
     if first_share is not None and len(base) > 1:
         base[0] = float(first_share)
     base[-1] = 1.0
@@ -128,7 +154,9 @@ def solve_exact(
     for k, name in enumerate(order):
         left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - t0))
         share = left if left is None else left * portions[k]
-        res = METHODS[name](instance, time_limit=share, seed=seed, initial=path)
+        res = METHODS[name](
+            instance, time_limit=share, seed=seed, initial=path, params=_stage_params(order, k)
+        )
         runs.append(
             {
                 "method": name,

@@ -148,6 +148,23 @@ def test_short_time_limit_gives_valid_bound() -> None:
     assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-12)
 
 
+@pytest.mark.parametrize("probe", [0, 50, 50_000])
+def test_label_limit_stops_with_valid_bound(probe: int) -> None:
+    """A round past the label limit stops the search: ITERATION_LIMIT, a feasible path
+    and a bound at least the true optimum, whether the limit falls inside the probe
+    round or after the Lagrangian step; a generous limit changes nothing."""
+    inst = random_euclidean(20, seed=1, budget=250.0)
+    ref = dp.solve(inst)
+    res = dssr.solve(inst, params=DSSRParams(label_limit=200, probe=probe, heuristic=False))
+    assert res.status is Termination.ITERATION_LIMIT
+    assert res.stats["rounds"][-1]["label_limit"] == 200
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-12)
+    full = dssr.solve(inst, params=DSSRParams(label_limit=10**9, probe=probe))
+    assert full.status is Termination.OPTIMAL
+    assert full.objective == pytest.approx(ref.objective, rel=1e-4)
+
+
 def test_time_limit_is_kept() -> None:
     """A short limit is kept within 10 % plus the bound tables' build time (generous
     slack for a shared machine), with a valid bound and a feasible path."""
@@ -179,6 +196,8 @@ def test_too_many_nodes() -> None:
         ("tolerance", 1.5),
         ("probe", -1),
         ("ng_size", 2.5),
+        ("label_limit", 0),
+        ("label_limit", 3.5),
     ],
 )
 def test_bad_params(field: str, value: object) -> None:

@@ -10,12 +10,12 @@ from figop_opt.models import dp, portfolio, solve_exact
 
 
 def test_choice_follows_the_measurements() -> None:
-    """Frontloaded F: the label search, then the DP; classic OP: CP-SAT briefly, the label
-    search, CP-SAT again; beyond the labels' 64 nodes: CP-SAT."""
+    """Frontloaded F: the label search, then the DP; classic OP: the capped label search,
+    CP-SAT briefly, the label search, CP-SAT again; beyond the labels' 64 nodes: CP-SAT."""
     assert portfolio.choose(random_euclidean(20, seed=0)) == ["dssr", "dp"]
     big_op = random_euclidean(40, seed=0, budget=300.0, frontload=Constant())
-    assert portfolio.choose(big_op) == ["cpsat", "dssr", "cpsat"]
-    assert portfolio.shares(["cpsat", "dssr", "cpsat"]) == pytest.approx([0.1, 1 / 3, 1.0])
+    assert portfolio.choose(big_op) == ["dssr", "cpsat", "dssr", "cpsat"]
+    assert portfolio.shares(portfolio.CLASSIC) == pytest.approx([0.1, 0.1, 1 / 3, 1.0])
     assert portfolio.shares(["dssr", "dp"], first_share=0.2) == [0.2, 1.0]
     assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
         "cpsat"
@@ -45,6 +45,23 @@ def test_fallback_runs_the_second_method() -> None:
         assert len(runs) == 2 and runs[1]["method"] == "dp"
         bounds = [r["bound"] for r in runs if r["bound"] is not None]
         assert res.bound == pytest.approx(min(bounds))
+
+
+def test_classic_stages() -> None:
+    """Classic OP: a tight budget is proved by the capped first stage alone; a long one
+    runs on past it (the first stage stops on its label limit), and every stage's
+    bound stays at or above the optimum."""
+    tight = random_euclidean(40, seed=1, budget=60.0, frontload=Constant())
+    res = solve_exact(tight, 30)
+    assert res.status is Termination.OPTIMAL
+    assert [r["method"] for r in res.stats["runs"]] == ["dssr"]
+    long = random_euclidean(40, seed=1, budget=400.0, frontload=Constant())
+    res = solve_exact(long, 30)
+    runs = res.stats["runs"]
+    assert res.status is Termination.OPTIMAL and res.objective is not None
+    assert runs[0]["method"] == "dssr" and runs[0]["status"] == "iteration_limit"
+    assert len(runs) >= 2 and runs[1]["method"] == "cpsat"
+    assert all(r["bound"] is None or r["bound"] >= res.objective * (1 - 1e-9) for r in runs)
 
 
 def test_infeasible_instance() -> None:
