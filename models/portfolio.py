@@ -7,19 +7,22 @@ The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
   0.16 s (budget 150) and 7.9 s (budget 250, where the DP proves 1 of 3 in 30 s); the
   DP, faster only at n = 20, budget 250 (0.5 against 2.7 s), is the fallback; both
   need a fraction of the time the MILP or CP-SAT need at n = 15;
-- with a constant ``F`` (the classic OP) four stages: the label search capped at
-  :data:`PROBE_LABELS` labels a round (it proves the tight budgets, every Chao 66
-  budget up to 60 and Chao 64 up to 30, in 0.01-1.6 s, and gives up on the others in
-  about a second); CP-SAT for a tenth of the time left (it proves the long Tsiligirides
-  and Chao budgets in about a second, where the labels grow too many); the label search
-  without a cap for a third of the rest (Chao 64 budget 35 and the middle Chao budgets,
-  where CP-SAT's bound stalls); CP-SAT again with all that is left (Chao 64 budgets 55
-  to 80 need 4 to 20 s of it);
+- with a constant ``F`` (the classic OP) four stages, none running the DP beam search
+  (FIG-GLS in the first stage finds better starts in a fraction of its time):
+
+  1. the label search capped at :data:`PROBE_LABELS` labels a round: it proves the
+     tight budgets (Chao 64 up to 30, Chao 66 up to 60 except 50) in 0.01-1.9 s and
+     gives up on the others in 0.4-1.4 s;
+  2. CP-SAT for a tenth of the time left: it proves the long Tsiligirides and Chao
+     budgets in 1-6 s, where the labels grow too many;
+  3. the label search without a cap for a third of the rest: Chao 64 budget 35 and
+     Chao 66 budgets 50-70, where CP-SAT's bound stalls;
+  4. CP-SAT again with all that is left (Chao 64 budget 55 or 60, Chao 66 budget 75);
 - beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone.
 
 Each stage gets its share of the time left (:func:`shares`); if it does not prove the
 optimum, the next runs warm-started from the best path so far.  The answer is the
-better path and the smaller of the two valid bounds.
+best path and the smallest of the valid bounds.
 """
 
 from __future__ import annotations
