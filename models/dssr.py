@@ -909,7 +909,7 @@ def solve(
         ``stats`` reports the rounds (size of ``Theta``, labels, best route), the grain,
         the walk and Lagrangian bounds at the root, the arcs kept, and ``build_time``
         (the bound tables and the arc elimination: each of their steps starts only
-        before the deadline, but runs to its end, 0.05-0.3 s on Chao 64).
+        before the deadline, but runs to its end: 0.07-0.17 s on Chao 64 and 66).
 
     Raises
     ------
