@@ -145,9 +145,9 @@ class DSSRParams:
         Nodes added to ``Theta`` per round, at least: the repeated nodes of the best
         routes, best first, until there are this many.
     heuristic
-        Improve the first incumbent (whose value sets the pruning threshold) with
-        FIG-GLS: run to its own end when 20 s or more are left, else for a twentieth
-        of the time left.
+        Improve the first incumbent (whose value sets the pruning threshold) by FIG-GLS
+        from its own start: run to its own end when 20 s or more are left, else for at most a
+        quarter of the time left (it mostly ends sooner: 0.2-0.4 s on the Chao sets).
     probe
         Labels a first round may make with the plain walk bound and every arc; beyond
         it, the round stops, the Lagrangian bound and the arc elimination are computed
@@ -942,9 +942,12 @@ def solve(
         from figop_opt.heuristics import gls  # late: the heuristics build on models
 
         left = deadline - time.perf_counter()
-        share = None if left >= 20 else left / 20
+        share = None if left >= 20 else left / 4
         if share is None or share > 0.01:
-            improved = gls.solve(instance, time_limit=share, initial=best_path).path
+            # From its own start: seeded with the beam's path or the trivial path it
+            # settles sooner and lower (Chao 64 budget 35: 552 from the trivial path,
+            # 576 from its own start; better on 7 and worse on 2 of 64 random instances).
+            improved = gls.solve(instance, time_limit=share).path
             best_path, best_value = best_of(instance, best_path, improved)
     grain = value_grain(instance) if params.grain else None
     stats["grain"] = grain

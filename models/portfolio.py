@@ -87,12 +87,12 @@ def choose(instance: Instance) -> list[str]:
 def shares(order: Sequence[str], first_share: float | None = None) -> list[float]:
     """The share of the time left each stage of ``order`` gets (the last: all of it).
 
-    ``first_share`` overrides the first stage's; the measured defaults are 0.1 (a cap:
+    ``first_share`` overrides the first stage's; the measured defaults are 0.2 (a cap:
     the capped label search stops on its label limit first), 0.1, 1/3, 1 for the
     classic OP's four stages and 0.6 for every stage but the last otherwise.
     """
     classic = tuple(order) == CLASSIC
-    base = [0.1, 0.1, 1 / 3, 1.0] if classic else [0.6] * (len(order) - 1) + [1.0]
+    base = [0.2, 0.1, 1 / 3, 1.0] if classic else [0.6] * (len(order) - 1) + [1.0]
     if first_share is not None and len(base) > 1:
         base[0] = float(first_share)
     base[-1] = 1.0

@@ -15,7 +15,7 @@ def test_choice_follows_the_measurements() -> None:
     assert portfolio.choose(random_euclidean(20, seed=0)) == ["dssr", "dp"]
     big_op = random_euclidean(40, seed=0, budget=300.0, frontload=Constant())
     assert portfolio.choose(big_op) == ["dssr", "cpsat", "dssr", "cpsat"]
-    assert portfolio.shares(portfolio.CLASSIC) == pytest.approx([0.1, 0.1, 1 / 3, 1.0])
+    assert portfolio.shares(portfolio.CLASSIC) == pytest.approx([0.2, 0.1, 1 / 3, 1.0])
     assert portfolio.shares(["dssr", "dp"], first_share=0.2) == [0.2, 1.0]
     assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
         "cpsat"
