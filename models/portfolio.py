@@ -11,13 +11,13 @@ The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
   (FIG-GLS in the first stage finds better starts in a fraction of its time):
 
   1. the label search capped at :data:`PROBE_LABELS` labels a round: it proves the
-     tight budgets (Chao 64 up to 30, Chao 66 up to 60 except 50) in 0.01-1.9 s and
-     gives up on the others in 0.4-1.4 s;
-  2. CP-SAT for a tenth of the time left: it proves the long Tsiligirides and Chao
-     budgets in 1-6 s, where the labels grow too many;
+     tight budgets (Chao 64 up to 30, Chao 66 up to 60) in 0.01-1.9 s and gives up
+     on the others in 0.4-2.3 s;
+  2. CP-SAT for a tenth of the time left, hinted with FIG-GLS's path: it proves the
+     long Tsiligirides and Chao budgets in 1-4 s, where the labels grow too many;
   3. the label search without a cap for a third of the rest: Chao 64 budget 35 and
-     Chao 66 budgets 50-70, where CP-SAT's bound stalls;
-  4. CP-SAT again with all that is left (Chao 64 budget 55 or 60, Chao 66 budget 75);
+     Chao 66 budgets 65 and 70, where CP-SAT's bound stalls;
+  4. CP-SAT again with all that is left (Chao 66 budget 75);
 - beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone.
 
 Each stage gets its share of the time left (:func:`shares`); if it does not prove the
