@@ -24,6 +24,7 @@ __all__ = [
     "check_common",
     "conflicting_pairs",
     "decode_successors",
+    "beam_applies",
     "first_incumbent",
     "trivial_path",
 ]
@@ -227,6 +228,14 @@ def trivial_path(instance: Instance) -> list[int] | None:
     return [instance.root]
 
 
+def beam_applies(instance: Instance, graph: Graph) -> bool:
+    """Whether :func:`first_incumbent` starts from the DP beam search (a frontloading
+    ``F`` and few enough nodes for the DP) rather than from FIG-GLS."""
+    from figop_opt.models import dp  # late: dp is a sibling solver, not a base module
+
+    return not instance.frontload.is_constant and len(graph.nodes) <= dp.MAX_NODES
+
+
 def first_incumbent(
     instance: Instance,
     initial: Sequence[int] | None,
@@ -234,23 +243,28 @@ def first_incumbent(
     deadline: float,
     graph: Graph | None = None,
 ) -> tuple[list[int] | None, float]:
-    """The best of the caller's path, a DP beam search of width ``beam`` (0: none; at
-    most 5 s and never past ``deadline``) and the trivial path, with its objective.
+    """The best of the caller's path, a heuristic start and the trivial path, with its
+    objective.
 
-    When the beam search cannot run (more reachable nodes than the DP's bit sets hold),
-    FIG-GLS gives the start instead (at most 2 s, a tenth of the time left).  ``graph``
-    is the instance's :func:`build_graph`, if the caller has it.
+    The heuristic start (none when ``beam`` is 0) is a DP beam search of width ``beam``
+    (at most 5 s and never past ``deadline``) for a frontloading ``F``.  FIG-GLS from
+    its own start (at most 2 s, a tenth of the time left) takes its place with a
+    constant ``F``, where it finds better paths in a fraction of the beam's time (Chao
+    64 budget 35: 576 in 0.2 s against 558 in 1.1 s), and when the beam search cannot
+    run (more reachable nodes than the DP's bit sets hold).  ``graph`` is the
+    instance's :func:`build_graph`, if the caller has it.
     """
     from figop_opt.models import dp  # late: dp is a sibling solver, not a base module
 
     start = None
     if beam:
-        start = dp.beam_search(
-            instance, beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
-        )
         if graph is None:
             graph = build_graph(instance)
-        if start is None and len(graph.nodes) > dp.MAX_NODES:
+        if beam_applies(instance, graph):
+            start = dp.beam_search(
+                instance, beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
+            )
+        if start is None:
             from figop_opt.heuristics import gls  # late: the heuristics build on models
 
             share = max(0.0, min(2.0, 0.1 * (deadline - time.perf_counter())))

@@ -113,7 +113,9 @@ class CPSATParams:
     log
         Show CP-SAT's search log.
     beam
-        Width of the DP beam search for the first incumbent and hint (0: none).
+        Width of the DP beam search for the first incumbent and hint
+        (0: no heuristic start).  With a constant ``F``, or too many nodes for the DP,
+        FIG-GLS gives the start instead (:func:`~figop_opt.models._common.first_incumbent`).
     pair_cuts
         Forbid visiting both nodes of each pair no feasible path can hold (see
         :func:`~figop_opt.models._common.conflicting_pairs`).

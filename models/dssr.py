@@ -73,6 +73,7 @@ from figop_opt.evaluate import budget_limit
 from figop_opt.instance import Instance
 from figop_opt.models._common import (
     Graph,
+    beam_applies,
     best_of,
     build_graph,
     certified_gap,
@@ -137,7 +138,9 @@ class DSSRParams:
     bound_steps
         Cost steps of the walk bound's grid over the budget (``>= 1``).
     beam
-        Width of the DP beam search for the first incumbent (0: none).
+        Width of the DP beam search for the first incumbent
+        (0: no heuristic start).  With a constant ``F``, or too many nodes for the DP,
+        FIG-GLS gives the start instead (:func:`~figop_opt.models._common.first_incumbent`).
     lagrange_iterations
         Most subgradient steps pricing the visits in the completion bound (0: the plain
         walk bound).
@@ -937,7 +940,10 @@ def solve(
             solver_version=f"figop-opt {__version__}",
             stats=stats,
         )
-    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
+    # FIG-GLS runs below; the first incumbent would run the same (deterministic) search
+    # where it does not start from the beam.
+    beam = params.beam if beam_applies(instance, graph) or not params.heuristic else 0
+    best_path, best_value = first_incumbent(instance, initial, beam, deadline, graph)
     if params.heuristic:
         from figop_opt.heuristics import gls  # late: the heuristics build on models
 

@@ -160,7 +160,9 @@ class MILPParams:
     warm_start
         Start HiGHS from the incumbent (the initial path, else a DP beam search).
     beam
-        Width of the beam search that finds the first incumbent (0: none).
+        Width of the beam search that finds the first incumbent
+        (0: no heuristic start).  With a constant ``F``, or too many nodes for the DP,
+        FIG-GLS gives the start instead (:func:`~figop_opt.models._common.first_incumbent`).
     bound_safety
         Relative lift of the reported bound, against the solver's tolerances.
     pair_cuts
