@@ -213,3 +213,27 @@ def test_bad_input() -> None:
         dssr.solve(inst, params={"ng_size": 3})  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="grain"):
         DSSRParams(grain=1)  # type: ignore[arg-type]
+
+
+def test_classic_start_comes_from_fig_gls_not_the_beam(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With a constant F the first path comes from FIG-GLS (better and faster than the DP
+    beam on the classic sets); with a frontloading F and few nodes, from the beam."""
+    from figop_opt.models import cpsat
+    from figop_opt.models._common import beam_applies, build_graph
+
+    classic = random_euclidean(20, seed=4, budget=150.0, frontload=Constant())
+    logistic = random_euclidean(20, seed=4, budget=150.0)
+    big = random_euclidean(70, seed=4, budget=150.0)
+    assert not beam_applies(classic, build_graph(classic))
+    assert beam_applies(logistic, build_graph(logistic))
+    assert not beam_applies(big, build_graph(big))
+
+    def no_beam(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the beam search ran on a constant F")
+
+    monkeypatch.setattr(dp, "beam_search", no_beam)
+    ref = dssr.solve(classic, time_limit=30)
+    assert ref.status is Termination.OPTIMAL
+    res = cpsat.solve(classic, time_limit=30)
+    assert res.status is Termination.OPTIMAL
+    assert res.objective == pytest.approx(ref.objective, rel=1e-9)
