@@ -493,8 +493,7 @@ class _Search:
         self.inst = graph.instance
         self.params = params
         self.deadline = deadline
-        nodes = list(graph.nodes)
-        _check_size(graph)
+        nodes = list(graph.nodes)  # at most MAX_NODES: solve() checks before any work
         self.net = _net(graph)
         net = self.net
         self.selfbit = np.zeros(net.size, dtype=np.uint64)
@@ -990,16 +989,12 @@ def solve(
         # threshold's margin (1e-6 grains), which must round down.
         return grain * math.floor(bound / grain + 1e-7)
 
+    limit = math.inf if params.label_limit is None else params.label_limit
     for _ in range(params.max_rounds):
         threshold = threshold_of(best_value)
-        limit = math.inf if params.label_limit is None else params.label_limit
         probing = not probed and params.probe < limit
         attempt = search.run(theta, threshold, params.probe if probing else limit)
-        if attempt is None and not probing:
-            stats["rounds"].append({"theta": len(theta), "label_limit": params.label_limit})
-            status = Termination.ITERATION_LIMIT
-            break
-        if attempt is None:
+        if attempt is None and probing:
             probed = True
             tb = time.perf_counter()
             search.tighten(threshold)
@@ -1008,10 +1003,10 @@ def solve(
             stats["arcs_kept"] = search.arcs_kept
             best_bound = min(best_bound, search.root_bound())
             attempt = search.run(theta, threshold, limit)
-            if attempt is None:
-                stats["rounds"].append({"theta": len(theta), "label_limit": params.label_limit})
-                status = Termination.ITERATION_LIMIT
-                break
+        if attempt is None:
+            stats["rounds"].append({"theta": len(theta), "label_limit": params.label_limit})
+            status = Termination.ITERATION_LIMIT
+            break
         found = attempt
         top = found.routes[0][0] if found.routes else -math.inf
         best_bound = min(best_bound, rounded(max(threshold, top, found.open_bound)))
