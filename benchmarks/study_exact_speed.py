@@ -4,10 +4,15 @@ Protocol (exact-solvers issue): ``figop random`` instances (Logistic(1, 50, 10),
 end), seeds 0, 1, 2, budgets 150 and 250; each method with a time limit; median wall
 time over the seeds (a run that does not prove counts at the limit) and how many
 proved.  With ``--classic`` it runs the Tsiligirides and Chao sets instead (F = 1,
-open path from point 1 to point 2).
+open path from point 1 to point 2); ``--sets`` may also name OPLib folders
+(``OPLib/gen1``: closed tours, TSPLIB rounding), whose detail lines add the score
+(objective plus the depot's score, as OPLib counts it) and EA4OP's, and
+``--max-nodes`` keeps the files with at most that many nodes.
 
 Run:  python benchmarks/study_exact_speed.py --methods exact,milp,cpsat --sizes 10,15,20
       python benchmarks/study_exact_speed.py --classic --methods cpsat,milp
+      python benchmarks/study_exact_speed.py --classic --detail --methods exact,cpsat \
+          --sets OPLib/gen1,OPLib/gen2,OPLib/gen3 --max-nodes 65
 """
 
 from __future__ import annotations
@@ -20,8 +25,10 @@ from pathlib import Path
 
 from _common import machine, median
 
+from figop_opt.evaluate import evaluate
 from figop_opt.generate import random_euclidean
-from figop_opt.io import read_instance
+from figop_opt.io import read_instance, read_oplib_solution
+from figop_opt.io.oplib import solution_path
 from figop_opt.models import cpsat, dp, dssr, milp, portfolio, routing
 
 METHODS = {
@@ -55,6 +62,9 @@ def main() -> int:
     parser.add_argument(
         "--sets", default="Tsiligirides_1,Tsiligirides_2,Tsiligirides_3,ChaoSet_64,ChaoSet_66"
     )
+    parser.add_argument(
+        "--max-nodes", type=int, default=None, help="classic: files with at most this many nodes"
+    )
     args = parser.parse_args()
     methods = args.methods.split(",")
     print(f"# exact speed, {datetime.date.today()}, {machine()}, time limit {args.time_limit:g} s")
@@ -66,12 +76,19 @@ def main() -> int:
         )
         print("|---|---:|" + "---:|---:|---:|" * len(methods))
         for name in args.sets.split(","):
-            files = sorted((OP_DATA / name).glob("*.txt"))
+            folder = OP_DATA / name
+            files = sorted([*folder.glob("*.txt"), *folder.glob("*.oplib")])
+            insts = {f: read_instance(f) for f in files}
+            if args.max_nodes is not None:
+                files = [f for f in files if insts[f].n <= args.max_nodes]
+            if not files:
+                print(f"| {name} | 0 | no files |", flush=True)
+                continue
             cells = []
             for m in methods:
                 times, proved = [], 0
                 for f in files:
-                    wall, ok, res = run(m, read_instance(f), args.time_limit)
+                    wall, ok, res = run(m, insts[f], args.time_limit)
                     times.append(wall if ok else args.time_limit)
                     proved += ok
                     if args.detail:
@@ -82,6 +99,7 @@ def main() -> int:
                         print(
                             f"# {name}/{f.name} {m}: {res.status.name} "  # type: ignore[attr-defined]
                             f"{res.objective} bound {res.bound} {wall:.2f} s"  # type: ignore[attr-defined]
+                            + _oplib_scores(f, insts[f], res.objective)  # type: ignore[attr-defined]
                             + (f" ({steps})" if steps else ""),
                             flush=True,
                         )
@@ -104,6 +122,19 @@ def main() -> int:
                 cells.append(f"{median(times):.2f} | {proved}/3")
             print(f"| {n} | {budget:g} | " + " | ".join(cells) + " |", flush=True)
     return 0
+
+
+def _oplib_scores(path: Path, inst, objective: float) -> str:  # type: ignore[no-untyped-def]
+    """For an OPLib file: the score and EA4OP's (objective plus the depot's score)."""
+    if path.suffix != ".oplib":
+        return ""
+    depot = float(inst.meta.get("depot_score", 0.0))
+    sol = OP_DATA / "OPLib" / "ea4op" / path.parent.name / (path.stem + ".sol")
+    ref = "absent"
+    if sol.exists():
+        ref_path = solution_path(read_oplib_solution(sol), inst)
+        ref = f"{evaluate(inst, ref_path).objective + depot:g}"
+    return f", score {objective + depot:g} (EA4OP {ref})"
 
 
 if __name__ == "__main__":

@@ -17,7 +17,14 @@ The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
      long Tsiligirides and Chao budgets in 1-4 s, where the labels grow too many;
   3. the label search without a cap for a third of the rest: Chao 64 budget 35 and
      Chao 66 budgets 65 and 70, where CP-SAT's bound stalls;
-  4. CP-SAT again with all that is left (Chao 66 budget 75);
+  4. CP-SAT again with all that is left;
+
+  when the first stage stops with a certified gap above :data:`LABEL_GAP`, stages 2
+  and 3 are skipped and CP-SAT gets all the time left.  The uncapped label search
+  proved every budget it was run on whose capped stage had stopped with a gap of at
+  most 7.7 % (Chao 64 budget 35, Chao 66 budgets 65 and 70), and none of those at
+  10.9 % or more (Chao 66 budgets 75 and 120, OPLib's att48, berlin52 and eil51
+  tours), on which the two skipped stages cost 18-24 s;
 - beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone.
 
 Each stage gets its share of the time left (:func:`shares`); if it does not prove the
@@ -38,7 +45,16 @@ from figop_opt.models import cpsat, dp, dssr, milp
 from figop_opt.models._common import build_graph, certified_gap, check_common
 from figop_opt.result import Result, Termination
 
-__all__ = ["CLASSIC", "METHODS", "PROBE_LABELS", "choose", "shares", "solve", "solve_exact"]
+__all__ = [
+    "CLASSIC",
+    "LABEL_GAP",
+    "METHODS",
+    "PROBE_LABELS",
+    "choose",
+    "shares",
+    "solve",
+    "solve_exact",
+]
 
 METHODS: dict[str, Callable[..., Result]] = {
     "dp": dp.solve,
@@ -53,6 +69,10 @@ CLASSIC = ("dssr", "cpsat", "dssr", "cpsat")
 
 PROBE_LABELS = 50_000
 """Labels a round of the classic OP's first stage, the capped label search, may make."""
+
+LABEL_GAP = 0.10
+"""Largest certified gap of the classic OP's first stage at which stages 2 and 3 run;
+above it CP-SAT gets all the time left (see the module docstring)."""
 
 
 def _stage_params(order: Sequence[str], k: int) -> Any:
@@ -135,6 +155,14 @@ def solve_exact(
         Share of the time the first stage of ``auto`` gets, in (0, 1], or None for the
         measured default (:func:`shares`).
 
+    Returns
+    -------
+    Result
+        The best path and the smallest valid bound of the stages run; ``stats`` holds
+        ``runs`` (each stage's method, status, objective, bound and runtime), ``order``
+        (the stages planned) and ``skipped`` (the methods of the stages skipped after a
+        first stage that stopped above :data:`LABEL_GAP`).
+
     Raises
     ------
     ValueError
@@ -154,7 +182,11 @@ def solve_exact(
     best: Result | None = None
     bound: float | None = None
     path = None if initial is None else list(initial)
-    for k, name in enumerate(order):
+    stages = list(range(len(order)))
+    skipped: list[int] = []
+    while stages:
+        k = stages.pop(0)
+        name = order[k]
         left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - t0))
         share = left if left is None else left * portions[k]
         res = METHODS[name](
@@ -181,6 +213,8 @@ def solve_exact(
             break
         if _gap(best.objective, bound) <= 1e-4:
             break
+        if k == 0 and tuple(order) == CLASSIC and _gap(best.objective, res.bound) > LABEL_GAP:
+            skipped, stages = stages[:-1], stages[-1:]
     assert best is not None
     infeasible = any(r["status"] == Termination.INFEASIBLE.value for r in runs)
     if infeasible and best.path is None:
@@ -198,7 +232,7 @@ def solve_exact(
         runtime=time.perf_counter() - t0,
         solver=f"exact[{'+'.join(r['method'] for r in runs)}]",
         solver_version=f"figop-opt {__version__}",
-        stats={"runs": runs, "order": order},
+        stats={"runs": runs, "order": order, "skipped": [order[k] for k in skipped]},
     )
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from figop_opt import Constant, Termination, evaluate
@@ -62,6 +64,24 @@ def test_classic_stages() -> None:
     assert runs[0]["method"] == "dssr" and runs[0]["status"] == "iteration_limit"
     assert len(runs) >= 2 and runs[1]["method"] == "cpsat"
     assert all(r["bound"] is None or r["bound"] >= res.objective * (1 - 1e-9) for r in runs)
+
+
+@pytest.mark.parametrize(("label_gap", "skipped"), [(0.0, ["cpsat", "dssr"]), (math.inf, [])])
+def test_classic_skips_the_label_stages_after_a_far_probe(  # type: ignore[no-untyped-def]
+    monkeypatch, label_gap, skipped
+) -> None:
+    """A first stage that stops above LABEL_GAP hands all the time left to CP-SAT (the
+    last stage); within it, the stages run in order.  Either way the optimum is proved."""
+    monkeypatch.setattr(portfolio, "LABEL_GAP", label_gap)
+    long = random_euclidean(40, seed=1, budget=400.0, frontload=Constant())
+    res = solve_exact(long, 30)
+    runs = res.stats["runs"]
+    assert res.status is Termination.OPTIMAL
+    assert res.stats["skipped"] == skipped
+    assert [r["method"] for r in runs] == ["dssr", "cpsat"]
+    assert runs[0]["status"] == "iteration_limit"
+    gap = (runs[0]["bound"] - res.objective) / res.objective
+    assert gap > label_gap or not skipped
 
 
 def test_infeasible_instance() -> None:
