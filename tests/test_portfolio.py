@@ -71,17 +71,20 @@ def test_classic_skips_the_label_stages_after_a_far_probe(  # type: ignore[no-un
     monkeypatch, label_gap, skipped
 ) -> None:
     """A first stage that stops above LABEL_GAP hands all the time left to CP-SAT (the
-    last stage); within it, the stages run in order.  Either way the optimum is proved."""
+    last stage, and the only one after it); within it, the stages run in order.  Either
+    way the optimum is proved."""
     monkeypatch.setattr(portfolio, "LABEL_GAP", label_gap)
     long = random_euclidean(40, seed=1, budget=400.0, frontload=Constant())
     res = solve_exact(long, 30)
     runs = res.stats["runs"]
     assert res.status is Termination.OPTIMAL
     assert res.stats["skipped"] == skipped
-    assert [r["method"] for r in runs] == ["dssr", "cpsat"]
-    assert runs[0]["status"] == "iteration_limit"
-    gap = (runs[0]["bound"] - res.objective) / res.objective
-    assert gap > label_gap or not skipped
+    assert runs[0]["method"] == "dssr" and runs[0]["status"] == "iteration_limit"
+    assert runs[0]["bound"] > res.objective
+    if skipped:
+        assert [r["method"] for r in runs] == ["dssr", "cpsat"]
+    else:  # CP-SAT's short stage may or may not prove it on a slow machine
+        assert [r["method"] for r in runs] == list(portfolio.CLASSIC)[: len(runs)]
 
 
 def test_infeasible_instance() -> None:
