@@ -1,10 +1,15 @@
-"""Helpers shared by the benchmark scripts: machine description and table output."""
+"""Helpers shared by the benchmark scripts: machine description, table output and the
+classic OP data (``../shared/data/op``)."""
 
 from __future__ import annotations
 
 import platform
 import statistics
 from pathlib import Path
+from typing import Any
+
+#: The classic OP benchmark sets, beside the project.
+OP_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "op"
 
 
 def machine() -> str:
@@ -28,3 +33,23 @@ def machine() -> str:
 
 def median(values: list[float]) -> float:
     return float(statistics.median(values))
+
+
+def depot_score(inst: Any) -> float:
+    """The depot's score of an OPLib instance (0 for others): OPLib counts it in a tour's
+    score, the objective does not."""
+    return float(inst.meta.get("depot_score", 0.0))
+
+
+def ea4op_score(path: Path, inst: Any) -> float | None:
+    """EA4OP's score on the OPLib file ``path`` (its solution's objective plus the depot's
+    score), or None when its solution file is absent."""
+    from figop_opt import evaluate
+    from figop_opt.io import read_oplib_solution
+    from figop_opt.io.oplib import solution_path
+
+    sol = OP_DATA / "OPLib" / "ea4op" / path.parent.name / (path.stem + ".sol")
+    if not sol.exists():
+        return None
+    ref_path = solution_path(read_oplib_solution(sol), inst)
+    return evaluate(inst, ref_path).objective + depot_score(inst)

@@ -23,12 +23,10 @@ import sys
 import time
 from pathlib import Path
 
-from _common import machine, median
+from _common import OP_DATA, depot_score, ea4op_score, machine, median
 
-from figop_opt.evaluate import evaluate
 from figop_opt.generate import random_euclidean
-from figop_opt.io import read_instance, read_oplib_solution
-from figop_opt.io.oplib import solution_path
+from figop_opt.io import read_instance
 from figop_opt.models import cpsat, dp, dssr, milp, portfolio, routing
 
 METHODS = {
@@ -39,7 +37,6 @@ METHODS = {
     "cpsat": cpsat.solve,
     "routing": routing.solve,
 }
-OP_DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "op"
 
 
 def run(name: str, inst, limit: float) -> tuple[float, bool, object]:  # type: ignore[no-untyped-def]
@@ -128,13 +125,9 @@ def _oplib_scores(path: Path, inst, objective: float) -> str:  # type: ignore[no
     """For an OPLib file: the score and EA4OP's (objective plus the depot's score)."""
     if path.suffix != ".oplib":
         return ""
-    depot = float(inst.meta.get("depot_score", 0.0))
-    sol = OP_DATA / "OPLib" / "ea4op" / path.parent.name / (path.stem + ".sol")
-    ref = "absent"
-    if sol.exists():
-        ref_path = solution_path(read_oplib_solution(sol), inst)
-        ref = f"{evaluate(inst, ref_path).objective + depot:g}"
-    return f", score {objective + depot:g} (EA4OP {ref})"
+    ref = ea4op_score(path, inst)
+    shown = "absent" if ref is None else f"{ref:g}"
+    return f", score {objective + depot_score(inst):g} (EA4OP {shown})"
 
 
 if __name__ == "__main__":

@@ -32,16 +32,14 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _common import machine
+from _common import OP_DATA, depot_score, ea4op_score, machine
 
 from figop_opt import Constant, Exponential, Logistic, evaluate
 from figop_opt.generate import random_euclidean
 from figop_opt.heuristics import gls
-from figop_opt.io import read_instance, read_oplib_solution
-from figop_opt.io.oplib import solution_path
+from figop_opt.io import read_instance
 from figop_opt.models import cpsat, dp, routing
 
-OP_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "op"
 TINY = 1e-6
 
 
@@ -175,10 +173,10 @@ def oplib(limit: float) -> None:
     for gen in ("gen1", "gen2", "gen3"):
         for f in sorted((OP_DATA / "OPLib" / gen).glob("*.oplib")):
             inst = read_instance(f)
-            sol = read_oplib_solution(OP_DATA / "OPLib" / "ea4op" / gen / (f.stem + ".sol"))
-            ref_path = solution_path(sol, inst)
-            depot = float(inst.meta.get("depot_score", 0.0))
-            ref = evaluate(inst, ref_path).objective + depot
+            ref = ea4op_score(f, inst)
+            if ref is None:
+                raise FileNotFoundError(f"no EA4OP solution for {f.name}")
+            depot = depot_score(inst)
             t0 = time.perf_counter()
             res = gls.solve(inst, time_limit=limit)
             wall = time.perf_counter() - t0
