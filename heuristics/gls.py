@@ -113,7 +113,7 @@ from figop_opt.heuristics.stop import AnyOf, MaxIterations, MaxRuntime, Stopping
 from figop_opt.instance import Instance
 from figop_opt.result import Result, Termination
 
-__all__ = ["GLSParams", "solve"]
+__all__ = ["GLSParams", "solve", "warm_up"]
 
 logger = logging.getLogger(__name__)
 logger.addHandler(logging.NullHandler())
@@ -469,6 +469,47 @@ def stopping(time_limit: float | None, max_iterations: int | None, start: float)
     return AnyOf(*criteria)
 
 
+_WARM_LOCK = threading.Lock()
+_WARMED = threading.Event()
+
+
+def warm_up() -> float:
+    """Compile FIG-GLS's kernels now, or load them from numba's cache.
+
+    numba compiles a kernel on its first call and caches it on disk.  Without this the
+    compiling would fall inside the first searches' time limits: on a fresh install a
+    0.1 s search took 22.9 s, because a kernel first reached in it was compiled then.
+    FIG-GLS, and every exact solver that may run it, calls this before its clock starts
+    and reports the seconds in ``stats["compile_time"]``.  It searches a 12-node
+    instance for 50 iterations, from scratch and from its own path, which reaches every
+    kernel with every argument type the search uses (tested).  The first call in a
+    process takes about 0.2 s with the cache and 20-25 s without it; later calls return
+    at once.
+
+    Returns
+    -------
+    float
+        The seconds this call spent; 0.0 once the kernels are ready.
+    """
+    if _WARMED.is_set():
+        return 0.0
+    with _WARM_LOCK:
+        if _WARMED.is_set():
+            return 0.0
+        from figop_opt.frontload import Logistic
+        from figop_opt.generate import random_euclidean
+
+        t0 = time.perf_counter()
+        inst = random_euclidean(12, seed=1, budget=150.0, frontload=Logistic(1.0, 50.0, 10.0))
+        args: dict[str, Any] = {"time_limit": None, "max_iterations": 50, "seed": 0}
+        first = _run(inst, initial=None, params=None, solver="warm-up", **args)
+        _run(inst, initial=first.path, params=None, solver="warm-up", **args)
+        _WARMED.set()
+        spent = time.perf_counter() - t0
+    logger.debug("FIG-GLS kernels ready in %.2f s", spent)
+    return spent
+
+
 def run(
     instance: Instance,
     *,
@@ -479,7 +520,33 @@ def run(
     params: GLSParams | Mapping[str, Any] | None,
     solver: str,
 ) -> Result:
-    """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``."""
+    """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``; the
+    kernels are made ready first (:func:`warm_up`), outside the time limit."""
+    compile_time = warm_up()
+    return _run(
+        instance,
+        time_limit=time_limit,
+        max_iterations=max_iterations,
+        seed=seed,
+        initial=initial,
+        params=params,
+        solver=solver,
+        compile_time=compile_time,
+    )
+
+
+def _run(
+    instance: Instance,
+    *,
+    time_limit: float | None,
+    max_iterations: int | None,
+    seed: int | np.random.Generator,
+    initial: Sequence[int] | WarmStart | None,
+    params: GLSParams | Mapping[str, Any] | None,
+    solver: str,
+    compile_time: float = 0.0,
+) -> Result:
+    """:func:`run` without :func:`warm_up`; ``compile_time`` goes into the stats."""
     t0 = time.perf_counter()
     check_args(instance, time_limit, max_iterations, initial)
     problem = problem_of(instance)
@@ -499,8 +566,8 @@ def run(
         if reach is None:
             return Result.build(
                 instance, None, bound=None, status=Termination.INFEASIBLE,
-                runtime=time.perf_counter() - t0, solver=solver,
-                solver_version=__version__, stats={"reason": "fixed end out of reach"},
+                runtime=time.perf_counter() - t0, solver=solver, solver_version=__version__,
+                stats={"reason": "fixed end out of reach", "compile_time": compile_time},
             )  # fmt: skip
         seq = reach
     state = _State(problem, seq)
@@ -519,6 +586,7 @@ def run(
         "penalties": 0,
         "runs": 0,
         "early_returns": 0,
+        "compile_time": compile_time,
     }
     positive = problem.R[problem.R > 0]
     unit = prm.penalty_weight * (float(positive.mean()) if positive.size else 0.0)
@@ -741,7 +809,8 @@ def solve(
         The instance; its ``frontload`` is the objective's ``F``.
     time_limit
         Seconds of wall time (checked once per outer iteration); None: no limit, the
-        search ends by itself.
+        search ends by itself.  The first call in a process makes the kernels ready
+        first (:func:`warm_up`), outside this limit and ``Result.runtime``.
     max_iterations
         Most outer iterations (local searches) over all runs; None: no limit.
     seed
@@ -758,7 +827,8 @@ def solve(
     Result
         Status ``converged`` (the search ended by itself), ``time_limit`` or
         ``iteration_limit``, or ``infeasible`` when a fixed end is out of reach; no
-        bound.  ``stats`` has the iteration, disturbance and penalty counts.
+        bound.  ``stats`` has the iteration, disturbance and penalty counts, and
+        ``compile_time`` (the seconds :func:`warm_up` took before the clock started).
 
     Raises
     ------

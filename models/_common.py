@@ -27,6 +27,7 @@ __all__ = [
     "beam_applies",
     "first_incumbent",
     "trivial_path",
+    "warm_heuristics",
 ]
 
 
@@ -272,3 +273,17 @@ def first_incumbent(
                 found = gls.solve(instance, time_limit=share).path
                 start = None if found is None else tuple(found)
     return best_of(instance, initial, start, trivial_path(instance))
+
+
+def warm_heuristics() -> float:
+    """Make FIG-GLS's compiled kernels ready before a solver's clock starts.
+
+    Every exact solver that may run FIG-GLS for a start calls this first, so that numba's
+    compiling (20-25 s on a fresh install, once) or loading from its cache (about
+    0.2 s, once a process) is not charged to its time limit; the solver reports the
+    seconds in ``stats["compile_time"]``.  See
+    :func:`figop_opt.heuristics.gls.warm_up`.
+    """
+    from figop_opt.heuristics import gls  # late: the heuristics build on models
+
+    return gls.warm_up()

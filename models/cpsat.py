@@ -45,6 +45,7 @@ from figop_opt.models._common import (
     check_common,
     conflicting_pairs,
     first_incumbent,
+    warm_heuristics,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import Result, Termination
@@ -312,11 +313,12 @@ def solve(
     Result
         ``stats`` reports the cost and reward scales used.
     """
-    t0 = time.perf_counter()
     check_common(instance, time_limit, initial)
     params = CPSATParams() if params is None else params
     if not isinstance(params, CPSATParams):
         raise TypeError(f"params must be CPSATParams, got {type(params).__name__}")
+    compile_time = warm_heuristics()
+    t0 = time.perf_counter()
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     graph = build_graph(instance)
     scale, reward_scale = _scales(instance, params)
@@ -332,6 +334,7 @@ def solve(
         "linearization_level": lin,
         "rounds": [],
         "build_time": 0.0,
+        "compile_time": compile_time,
     }
     best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
     if not graph.arcs:

@@ -77,6 +77,7 @@ from figop_opt.models._common import (
     conflicting_pairs,
     decode_successors,
     first_incumbent,
+    warm_heuristics,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
 from figop_opt.result import Result, Termination
@@ -755,11 +756,12 @@ def solve(
         OPTIMAL when the certified gap is at most ``params.tolerance``; else the best
         path and the best certified bound, with TIME_LIMIT (or what HiGHS reported).
     """
-    t0 = time.perf_counter()
     check_common(instance, time_limit, initial)
     params = MILPParams() if params is None else params
     if not isinstance(params, MILPParams):
         raise TypeError(f"params must be MILPParams, got {type(params).__name__}")
+    compile_time = warm_heuristics()
+    t0 = time.perf_counter()
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
     graph = build_graph(instance)
     f = instance.frontload
@@ -768,7 +770,12 @@ def solve(
         formulation = "flow"
     if formulation == "dfj" and not f.is_constant:
         raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
-    stats: dict[str, Any] = {"formulation": formulation, "rounds": [], "build_time": 0.0}
+    stats: dict[str, Any] = {
+        "formulation": formulation,
+        "rounds": [],
+        "build_time": 0.0,
+        "compile_time": compile_time,
+    }
 
     best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
     # Every node at its earliest arrival: a bound that holds whatever HiGHS reaches.

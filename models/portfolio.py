@@ -42,7 +42,7 @@ from typing import Any
 from figop_opt import __version__
 from figop_opt.instance import Instance
 from figop_opt.models import cpsat, dp, dssr, milp
-from figop_opt.models._common import build_graph, certified_gap, check_common
+from figop_opt.models._common import build_graph, certified_gap, check_common, warm_heuristics
 from figop_opt.result import Result, Termination
 
 __all__ = [
@@ -168,7 +168,6 @@ def solve_exact(
     ValueError
         For an unknown method or a bad share or time limit.
     """
-    t0 = time.perf_counter()
     check_common(instance, time_limit, initial)
     if method != "auto" and method not in METHODS:
         raise ValueError(f"method must be 'auto' or one of {', '.join(METHODS)}, got {method!r}")
@@ -176,6 +175,8 @@ def solve_exact(
         not isinstance(first_share, (int, float)) or not 0 < first_share <= 1
     ):
         raise ValueError(f"first_share must be in (0, 1] or None, got {first_share!r}")
+    compile_time = warm_heuristics()
+    t0 = time.perf_counter()
     order = choose(instance) if method == "auto" else [method]
     portions = shares(order, first_share)
     runs: list[dict[str, Any]] = []
@@ -232,7 +233,12 @@ def solve_exact(
         runtime=time.perf_counter() - t0,
         solver=f"exact[{'+'.join(r['method'] for r in runs)}]",
         solver_version=f"figop-opt {__version__}",
-        stats={"runs": runs, "order": order, "skipped": [order[k] for k in skipped]},
+        stats={
+            "runs": runs,
+            "order": order,
+            "skipped": [order[k] for k in skipped],
+            "compile_time": compile_time,
+        },
     )
 
 

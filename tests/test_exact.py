@@ -71,3 +71,24 @@ def test_negative_time_limit(name: str) -> None:
     """A negative time limit raises ValueError naming it."""
     with pytest.raises(ValueError, match="time_limit"):
         SOLVERS[name](random_euclidean(4, seed=0), time_limit=-1.0)
+
+
+@pytest.mark.parametrize("name", ["milp", "cpsat", "dssr", "exact"])
+def test_compile_time_reported_apart(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every exact solver that may run FIG-GLS makes its kernels ready first and reports
+    the seconds in ``stats["compile_time"]`` (here a stand-in's 12.5)."""
+    from figop_opt.heuristics import gls
+    from figop_opt.models import dssr, solve_exact
+
+    calls: list[int] = []
+
+    def fake_warm_up() -> float:
+        calls.append(1)
+        return 12.5
+
+    monkeypatch.setattr(gls, "warm_up", fake_warm_up)
+    solve = {"milp": milp.solve, "cpsat": cpsat.solve, "dssr": dssr.solve}.get(name)
+    inst = random_euclidean(6, seed=2, budget=150.0)
+    res = solve(inst, time_limit=10) if solve else solve_exact(inst, 10)
+    assert res.stats["compile_time"] == 12.5
+    assert calls

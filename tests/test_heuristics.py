@@ -466,3 +466,54 @@ def test_all_families_supported() -> None:
     for f in FAMILIES.values():
         inst = random_euclidean(10, seed=0, frontload=f)
         assert evaluate(inst, gls.solve(inst).path).feasible
+
+
+_WARM_CHECK = """
+import json
+from numba.core.registry import CPUDispatcher
+from figop_opt import Constant, Exponential, Logistic
+from figop_opt.generate import random_euclidean
+from figop_opt.heuristics import _kernels, exp, gls, op
+
+def signatures():
+    return {
+        name: len(obj.signatures)
+        for name, obj in vars(_kernels).items()
+        if isinstance(obj, CPUDispatcher)
+    }
+
+first = gls.warm_up()
+before = signatures()
+again = gls.warm_up()
+compile_times = []
+for n in (6, 25):
+    for mode in ("free", "fixed", "closed"):
+        for f in (Constant(), Logistic(1, 50, 10), Exponential(0.5, 50)):
+            inst = random_euclidean(n, seed=3, budget=150, frontload=f, end_mode=mode)
+            for solver in (gls, op, exp):
+                r = solver.solve(inst, max_iterations=60, seed=1)
+                compile_times.append(r.stats["compile_time"])
+                solver.solve(inst, time_limit=0.05, seed=2, initial=r.path)
+print(json.dumps({"first": first, "again": again, "before": before,
+                  "after": signatures(), "compile": max(compile_times)}))
+"""
+
+
+def test_warm_up_reaches_every_kernel_a_search_calls() -> None:
+    """After :func:`gls.warm_up`, searches in every end mode and family, from scratch and
+    warm-started, by iterations and by time, call no kernel that is not ready (a new
+    signature would be a compile inside their time limit), and report no compile time.
+    Run in a fresh process, so that nothing else has made kernels ready before."""
+    import json
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-c", _WARM_CHECK], capture_output=True, text=True, check=True
+    )
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["first"] > 0.0
+    assert out["again"] == 0.0
+    assert out["compile"] == 0.0
+    assert out["after"] == out["before"]
+    assert any(v > 0 for v in out["before"].values())

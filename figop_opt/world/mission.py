@@ -75,11 +75,15 @@ def method_planner(
     method: Method = "fig", *, time_limit: float | None = None, seed: int = 0, params: Any = None
 ) -> Planner:
     """A planner that calls :func:`figop_opt.heuristics.plan` with a warm start from the
-    previous plan (the paper's receding horizon)."""
-    from figop_opt.heuristics import METHODS, plan  # numba: imported only on demand
+    previous plan (the paper's receding horizon).  FIG-GLS's kernels are made ready
+    here (:func:`figop_opt.heuristics.gls.warm_up`), so that the first episode's
+    planning time is the planner's, not numba's."""
+    from figop_opt.heuristics import METHODS, gls, plan  # numba: imported only on demand
 
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method != "greedy":
+        gls.warm_up()
 
     def planner(instance: Instance, previous: Sequence[Key] | None) -> Sequence[int]:
         result = plan(
