@@ -471,6 +471,7 @@ def stopping(time_limit: float | None, max_iterations: int | None, start: float)
 
 _WARM_LOCK = threading.Lock()
 _WARMED = threading.Event()
+_WARMING = threading.local()
 
 
 def warm_up() -> float:
@@ -478,7 +479,7 @@ def warm_up() -> float:
 
     numba compiles a kernel on its first call and caches it on disk.  Without this the
     compiling would fall inside the first searches' time limits: on a fresh install a
-    0.1 s search took 22.9 s, because a kernel first reached in it was compiled then.
+    0.1 s search took 19.7-22.9 s, because a kernel first reached in it was compiled then.
     FIG-GLS, and every exact solver that may run it, calls this before its clock starts
     and reports the seconds in ``stats["compile_time"]``.  It searches a 12-node
     instance for 50 iterations, from scratch and from its own path, which reaches every
@@ -491,8 +492,8 @@ def warm_up() -> float:
     float
         The seconds this call spent; 0.0 once the kernels are ready.
     """
-    if _WARMED.is_set():
-        return 0.0
+    if _WARMED.is_set() or getattr(_WARMING, "active", False):
+        return 0.0  # ready, or this is the warm-up's own search
     with _WARM_LOCK:
         if _WARMED.is_set():
             return 0.0
@@ -502,8 +503,12 @@ def warm_up() -> float:
         t0 = time.perf_counter()
         inst = random_euclidean(12, seed=1, budget=150.0, frontload=Logistic(1.0, 50.0, 10.0))
         args: dict[str, Any] = {"time_limit": None, "max_iterations": 50, "seed": 0}
-        first = _run(inst, initial=None, params=None, solver="warm-up", **args)
-        _run(inst, initial=first.path, params=None, solver="warm-up", **args)
+        _WARMING.active = True
+        try:
+            first = run(inst, initial=None, params=None, solver="warm-up", **args)
+            run(inst, initial=first.path, params=None, solver="warm-up", **args)
+        finally:
+            _WARMING.active = False
         _WARMED.set()
         spent = time.perf_counter() - t0
     logger.debug("FIG-GLS kernels ready in %.2f s", spent)
@@ -523,30 +528,6 @@ def run(
     """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``; the
     kernels are made ready first (:func:`warm_up`), outside the time limit."""
     compile_time = warm_up()
-    return _run(
-        instance,
-        time_limit=time_limit,
-        max_iterations=max_iterations,
-        seed=seed,
-        initial=initial,
-        params=params,
-        solver=solver,
-        compile_time=compile_time,
-    )
-
-
-def _run(
-    instance: Instance,
-    *,
-    time_limit: float | None,
-    max_iterations: int | None,
-    seed: int | np.random.Generator,
-    initial: Sequence[int] | WarmStart | None,
-    params: GLSParams | Mapping[str, Any] | None,
-    solver: str,
-    compile_time: float = 0.0,
-) -> Result:
-    """:func:`run` without :func:`warm_up`; ``compile_time`` goes into the stats."""
     t0 = time.perf_counter()
     check_args(instance, time_limit, max_iterations, initial)
     problem = problem_of(instance)
