@@ -263,7 +263,9 @@ class Result:
     __hash__ = None  # type: ignore[assignment]
 
     def summary(self) -> str:
-        """A few human-readable lines: objective, bound, gap, status, runtime, path."""
+        """A few human-readable lines: objective, bound, gap, status, runtime, path; and
+        the compile time (``stats["compile_time"]``, spent before the clock) when there
+        was one."""
 
         def fmt(x: float | None) -> str:
             return "-" if x is None else f"{x:.6g}"
@@ -276,6 +278,9 @@ class Result:
             f"bound      {fmt(self.bound)}",
             f"gap        {'-' if gap is None else f'{100 * gap:.4f} %'}",
             f"runtime    {self.runtime:.3f} s",
-            f"path       {'-' if self.path is None else ','.join(map(str, self.path))}",
         ]
+        compile_time = self.stats.get("compile_time")
+        if isinstance(compile_time, (int, float)) and compile_time > 0:
+            lines.append(f"compile    {compile_time:.3f} s (numba kernels, before the clock)")
+        lines.append(f"path       {'-' if self.path is None else ','.join(map(str, self.path))}")
         return "\n".join(lines)

@@ -110,3 +110,18 @@ def test_summary_mentions_every_field() -> None:
     ).summary()
     for word in ("objective", "bound", "gap", "status", "runtime", "path", "0,3", "time_limit"):
         assert word in text
+
+
+def test_summary_shows_a_compile_time_only_when_there_was_one() -> None:
+    """The numba compile time, spent before the clock, gets its own line when positive."""
+    inst = random_euclidean(6, seed=0)
+
+    def summary(stats: dict[str, float]) -> str:
+        return Result.build(
+            inst, [0, 3], bound=None, status=Termination.CONVERGED, runtime=0.5,
+            solver="gls", stats=stats,
+        ).summary()  # fmt: skip
+
+    assert "compile    21.500 s" in summary({"compile_time": 21.5})
+    assert "compile" not in summary({"compile_time": 0.0})
+    assert "compile" not in summary({})
