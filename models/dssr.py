@@ -62,7 +62,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -87,6 +87,7 @@ __all__ = [
     "MAX_NODES",
     "DSSRParams",
     "TooManyNodesError",
+    "eliminate_arcs",
     "lagrangian_bound",
     "solve",
     "value_grain",
@@ -340,14 +341,17 @@ class _WalkDP:
             return p
         order = self.by_head
         tail_of, head_of, ticks = self.tail_of[order], self.head_of[order], self.ticks[order]
-        gain = self.gain[order] - (0.0 if penalty is None else penalty[head_of])
+        gain = self.gain[order]
+        # The price of a visit is paid once, unscaled (as in :meth:`solve`); scaled by
+        # F it was too high where F > 1 and dropped arcs of optimal paths.
+        pen = 0.0 if penalty is None else penalty[head_of]
         starts = np.flatnonzero(np.r_[True, head_of[1:] != head_of[:-1]])
         owners = head_of[starts]
         for t in range(last + 1):
             src = t - ticks
             ok = src >= 0
             at = np.maximum(src, 0)
-            earn = gain * self.grid[t]
+            earn = gain * self.grid[t] - pen
             for rounds in range(self.size + 1):
                 cand = np.where(ok, p[at, tail_of] + earn, -np.inf)
                 best = np.maximum.reduceat(cand, starts)
@@ -377,7 +381,12 @@ class _WalkDP:
         ok = land <= self.last
         land = np.minimum(land, self.last)
         pen = 0.0 if penalty is None else penalty[self.head_of]
-        via = p[:, self.tail_of] + self.gain * self.grid[land] - pen + w[land, self.head_of]
+        with np.errstate(invalid="ignore"):
+            via = p[:, self.tail_of] + self.gain * self.grid[land] - pen + w[land, self.head_of]
+        # inf + -inf: a walk that zero-cost cycles make unbounded on one side and no walk
+        # on the other; no path there.  Left as nan it would hide every other step's
+        # value (the max of a nan is nan) and drop the arc.
+        via[np.isnan(via)] = -np.inf
         out: NDArray[np.float64] = np.where(ok, via, -np.inf).max(axis=0)
         if penalty is not None:
             out = out + float(penalty.sum())
@@ -435,6 +444,76 @@ def lagrangian_bound(
     w0, _ = dp.solve()
     table, value, lam = _priced(dp, w0, graph, target, iterations, deadline)
     return table, dp.step, value, lam
+
+
+def _arc_filter(
+    walks: _WalkDP,
+    w: NDArray[np.float64],
+    graph: Graph,
+    target: float,
+    iterations: int,
+    deadline: float,
+) -> tuple[NDArray[np.bool_] | None, NDArray[np.float64], float | None]:
+    """The arcs (in sorted order) some elementary path worth more than ``target`` may
+    use, or None when time ran out before any bound; the walk table tightened by visit
+    prices; and the priced bound at the root (None without pricing).
+
+    Each table step starts only before the deadline; keeping an arc is always valid, so
+    a step skipped for time only keeps more of them.
+    """
+    root = graph.instance.root
+    bounds = None
+    if time.perf_counter() < deadline:
+        bounds = walks.arc_bounds(root, None, w)
+    value = None
+    if iterations:
+        priced, value, lam = _priced(walks, w, graph, target, iterations, deadline)
+        w = np.minimum(w, priced)
+        if lam is not None and bounds is not None and time.perf_counter() < deadline:
+            bounds = np.minimum(bounds, walks.arc_bounds(root, lam))
+    return (None if bounds is None else bounds > target), w, value
+
+
+def eliminate_arcs(
+    graph: Graph,
+    target: float,
+    *,
+    deadline: float = math.inf,
+    steps: int = 400,
+    iterations: int = 60,
+) -> tuple[Graph, float]:
+    """``graph`` without the arcs that no elementary path worth more than ``target`` can
+    use, and a bound on every path's value.
+
+    The test is the label search's (:meth:`_Search.tighten`): the best walk to an arc's
+    tail, the arc, and the best walk on from its head, on a grid of ``steps`` cost
+    steps, with and without visit prices set by ``iterations`` subgradient steps
+    (:func:`lagrangian_bound`).  Any number of nodes; no label memory is used.  A path
+    that uses a dropped arc is worth at most ``target``, so a bound on the paths of the
+    smaller graph, raised to ``target``, bounds them all.
+
+    Returns
+    -------
+    tuple
+        The smaller graph (the same object when nothing is dropped or time ran out) and
+        the bound at the root (every path is worth at most it; at most ``target`` means
+        no path beats ``target``).
+    """
+    walks = _WalkDP(graph, steps)
+    w, _ = walks.solve()
+    root_bound = float(w[0, graph.instance.root])
+    if not root_bound > target:
+        return graph, root_bound
+    keep, w, value = _arc_filter(walks, w, graph, target, iterations, deadline)
+    root_bound = min(root_bound, float(w[0, graph.instance.root]))
+    if value is not None:
+        root_bound = min(root_bound, value)
+    if keep is None or keep.all():
+        return graph, root_bound
+    arcs = tuple(a for a, k in zip(sorted(graph.arcs), keep, strict=True) if k)
+    kept = set(arcs)
+    arcs = tuple(a for a in graph.arcs if a in kept)
+    return replace(graph, arcs=arcs, cost={a: graph.cost[a] for a in arcs}), root_bound
 
 
 def _priced(
@@ -530,22 +609,13 @@ class _Search:
         elementary path worth more than ``target`` can use."""
         if not self.root_bound() > target:
             return
-        root, walks = self.inst.root, self.walks
-        # Each table step starts only before the deadline; keeping an arc is always
-        # valid, so a step skipped for time only keeps more of them.
-        bounds = None
-        if time.perf_counter() < self.deadline:
-            bounds = walks.arc_bounds(root, None, self.w)
+        keep, self.w, value = _arc_filter(
+            self.walks, self.w, self.graph, target, self.params.lagrange_iterations, self.deadline
+        )
         if self.params.lagrange_iterations:
-            priced, value, lam = _priced(
-                walks, self.w, self.graph, target, self.params.lagrange_iterations, self.deadline
-            )
             self.lagrangian = value
-            self.w = np.minimum(self.w, priced)
-            if lam is not None and bounds is not None and time.perf_counter() < self.deadline:
-                bounds = np.minimum(bounds, walks.arc_bounds(root, lam))
-        if bounds is not None:
-            self._use_arcs(bounds > target)
+        if keep is not None:
+            self._use_arcs(keep)
 
     def _use_arcs(self, keep: NDArray[np.bool_]) -> None:
         net = self.net

@@ -85,6 +85,29 @@ def test_walk_bound_is_valid(mode: str, family: str) -> None:
         assert coarse[0, inst.root] >= ref.objective * (1 - 1e-12)
 
 
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("family", FAMILIES)
+def test_arc_elimination_keeps_every_arc_of_a_better_path(mode: str, family: str) -> None:
+    """Asked to keep what a path worth a little less than the optimum may use,
+    :func:`dssr.eliminate_arcs` keeps every arc of an optimal path, and its bound at the
+    root is at least the optimum.  The seeds include zero-cost edges, where walks are
+    unbounded on one side of an arc and impossible on the other (an inf + -inf that
+    once dropped arcs of optimal paths)."""
+    checked = 0
+    for seed in range(12):
+        inst = random_instance(7, mode, family, 4241 + seed)
+        ref = dp.solve(inst)
+        if ref.path is None or ref.objective is None:
+            continue
+        graph = build_graph(inst)
+        target = ref.objective - 1e-6 * max(1.0, abs(ref.objective))
+        smaller, root_bound = dssr.eliminate_arcs(graph, target)
+        assert root_bound >= ref.objective * (1 - 1e-12)
+        assert set(graph.hops(list(ref.path))) <= set(smaller.arcs)
+        checked += len(graph.arcs) > len(smaller.arcs)
+    assert checked  # some arcs were dropped, so the check had something to check
+
+
 def test_walk_bound_zero_cost_cycle_is_unbounded() -> None:
     """Two optional nodes at zero distance: the walk bound may loop between them, so it
     is +inf there rather than a finite, wrong number."""
