@@ -48,7 +48,7 @@ from figop_opt.models._common import (
     warm_heuristics,
 )
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
-from figop_opt.result import Result, Termination
+from figop_opt.result import GAP_TINY, Result, Termination
 
 __all__ = ["CPSATParams", "map_status", "solve"]
 
@@ -120,6 +120,13 @@ class CPSATParams:
     pair_cuts
         Forbid visiting both nodes of each pair no feasible path can hold (see
         :func:`~figop_opt.models._common.conflicting_pairs`).
+    prune
+        Drop, before the model is built, the arcs no path better than the first
+        incumbent can use (:func:`~figop_opt.models.dssr.eliminate_arcs`: walk bounds
+        with visit prices), or None: on for a constant ``F`` (Chao 64 budget 35, 987 of
+        3885 arcs kept: proved in 25-26 s where the whole graph took 61-104 s), off
+        otherwise (not measured).  The bound is then the larger of CP-SAT's and the
+        pruning's threshold, the incumbent plus the objective's grain.
     """
 
     scale: float | None = None
@@ -132,6 +139,7 @@ class CPSATParams:
     beam: int = 64
     pair_cuts: bool = True
     linearization_level: int | None = None
+    prune: bool | None = None
 
     def __post_init__(self) -> None:
         for name in ("scale", "reward_scale"):
@@ -168,6 +176,8 @@ class CPSATParams:
             raise ValueError(f"CPSATParams.beam must be an int >= 0, got {self.beam!r}")
         if not isinstance(self.pair_cuts, bool):
             raise TypeError(f"CPSATParams.pair_cuts must be a bool, got {self.pair_cuts!r}")
+        if self.prune is not None and not isinstance(self.prune, bool):
+            raise TypeError(f"CPSATParams.prune must be None or a bool, got {self.prune!r}")
 
 
 def _scales(instance: Instance, params: CPSATParams) -> tuple[float, float]:
@@ -353,7 +363,21 @@ def solve(
     nogoods: list[list[tuple[int, int]]] = []
     best_bound = math.inf
     status = Termination.TIME_LIMIT
-    for _ in range(params.max_rounds):
+    prune = params.prune if params.prune is not None else constant
+    # Every path the pruned model leaves out is worth at most ``floor``.
+    floor = -math.inf
+    proved = False
+    if prune and best_path is not None:
+        tb = time.perf_counter()
+        stats["arcs"] = len(graph.arcs)
+        graph, floor, proved = _pruned(graph, best_value, params.tolerance, deadline)
+        stats["build_time"] += time.perf_counter() - tb
+        stats["arcs_kept"] = len(graph.arcs)
+        stats["prune_floor"] = floor
+        if proved:
+            # No path beats the pruning's threshold: the incumbent is within it.
+            best_bound, status = max(floor, best_value), Termination.OPTIMAL
+    for _ in range(0 if proved else params.max_rounds):
         if time.perf_counter() >= deadline:
             status = Termination.TIME_LIMIT
             break
@@ -392,6 +416,11 @@ def solve(
         if term is Termination.ERROR:
             status = term
             break
+        if term is Termination.INFEASIBLE and math.isfinite(floor):
+            # The pruned model has no path: none beats the pruning's threshold.
+            best_bound = min(best_bound, max(floor, best_value))
+            status = Termination.OPTIMAL
+            break
         if term is Termination.INFEASIBLE:
             # The relaxation has no feasible path, so the instance has none; with a
             # feasible incumbent in hand that would be a modelling error.
@@ -409,7 +438,7 @@ def solve(
         # one (UNKNOWN) it was seen to report 0, below the optimum.
         bound = solver.best_objective_bound / reward_scale if has else math.inf
         if math.isfinite(bound):
-            best_bound = min(best_bound, max(bound, 0.0))
+            best_bound = min(best_bound, max(bound, 0.0, floor))
         gap = certified_gap(best_value, best_bound)
         info["certified_gap"] = gap
         if gap is not None and gap <= params.tolerance:
@@ -431,7 +460,8 @@ def solve(
             stats["scale"] = scale
         points.extend(fresh)
     else:
-        status = Termination.ITERATION_LIMIT
+        if not proved:
+            status = Termination.ITERATION_LIMIT
     bound_out: float | None = None if not math.isfinite(best_bound) else best_bound
     if bound_out is not None and best_path is not None and bound_out < best_value:
         bound_out = best_value
@@ -449,6 +479,31 @@ def solve(
         solver_version=_version(),
         stats=stats,
     )
+
+
+def _pruned(
+    graph: Graph, value: float, tolerance: float, deadline: float
+) -> tuple[Graph, float, bool]:
+    """The graph without the arcs no path worth more than the incumbent's ``value`` (by
+    the grain, or by half the tolerance) can use; the most a path using a dropped arc
+    is worth; and whether no path at all is worth more.  The pruning gets at most a
+    quarter of the time left."""
+    from figop_opt.models import dssr  # late: dssr is a sibling solver, not a base module
+
+    grain = dssr.value_grain(graph.instance)
+    if grain is not None:
+        target = value + grain * (1 - 1e-6)
+        # Paths are worth multiples of the grain: one at most the target is worth at
+        # most the incumbent (the slack absorbs float noise in a sum of integers).
+        floor = grain * math.floor(target / grain + 1e-7)
+    else:
+        # Half the tolerance, in Result.gap's terms (relative, absolute near zero).
+        target = floor = value + 0.5 * tolerance * max(abs(value), GAP_TINY)
+    left = deadline - time.perf_counter()
+    smaller, root_bound = dssr.eliminate_arcs(
+        graph, target, deadline=time.perf_counter() + 0.25 * left if math.isfinite(left) else left
+    )
+    return smaller, floor, root_bound <= target or not smaller.arcs
 
 
 def _version() -> str:

@@ -120,3 +120,51 @@ def test_conflicting_pairs_are_never_visited_together(seed: int, end: str) -> No
     if seed == 0 and end == "free":
         tight = random_euclidean(12, seed=seed, budget=60.0)
         assert conflicting_pairs(build_graph(tight))
+
+
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+@pytest.mark.parametrize("family", ["constant", "logistic"])
+@pytest.mark.parametrize("prune", [True, False])
+def test_pruned_model_matches_dp(mode: str, family: str, prune: bool) -> None:
+    """With and without the arc elimination (on by default for a constant F), CP-SAT
+    proves the DP's optimum, its bound at least the optimum, on every cost kind (zero-cost
+    edges included).  With it, the stats give the arcs kept and the threshold's floor."""
+    from test_dp import random_instance
+
+    from figop_opt import evaluate
+    from figop_opt.models import dp
+
+    for seed in range(6):
+        inst = random_instance(7, mode, family, 6007 + seed)
+        ref = dp.solve(inst)
+        res = cpsat.solve(inst, time_limit=60, params=cpsat.CPSATParams(prune=prune))
+        if ref.path is None:
+            assert res.path is None and res.status is Termination.INFEASIBLE
+            continue
+        assert ref.objective is not None and res.objective is not None
+        assert res.path is not None and evaluate(inst, res.path).feasible
+        assert res.status is Termination.OPTIMAL
+        assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-12)
+        assert res.objective >= ref.objective * (1 - 1e-4)
+        assert ("arcs_kept" in res.stats) is prune
+        if prune:
+            assert res.stats["arcs_kept"] <= res.stats["arcs"]
+
+
+def test_pruning_alone_can_prove_the_incumbent() -> None:
+    """When no path can beat the first incumbent by the grain, the elimination proves it
+    and CP-SAT is not run (no rounds)."""
+    proved = []
+    for seed in range(20):
+        inst = random_euclidean(8, seed=seed, budget=60.0, frontload=Constant())
+        res = cpsat.solve(inst, time_limit=30)
+        assert res.status is Termination.OPTIMAL
+        if not res.stats["rounds"]:
+            proved.append(seed)
+    assert proved
+
+
+def test_prune_must_be_a_bool() -> None:
+    """``prune`` is None or a bool; anything else is a TypeError naming it."""
+    with pytest.raises(TypeError, match="prune"):
+        cpsat.CPSATParams(prune="yes")  # type: ignore[arg-type]
