@@ -124,9 +124,10 @@ class CPSATParams:
         Drop, before the model is built, the arcs no path better than the first
         incumbent can use (:func:`~figop_opt.models.dssr.eliminate_arcs`: walk bounds
         with visit prices), or None: on for a constant ``F`` (Chao 64 budget 35, 987 of
-        3885 arcs kept: proved in 25-26 s where the whole graph took 61-104 s), off
-        otherwise (not measured).  The bound is then the larger of CP-SAT's and the
-        pruning's threshold, the incumbent plus the objective's grain.
+        3885 arcs kept: proved in 22-48 s where the whole graph took 61-104 s; every
+        Chao instance within 60 s), off otherwise (not measured).  The bound is then
+        the larger of CP-SAT's and the pruning's threshold, the incumbent plus the
+        objective's grain.
     """
 
     scale: float | None = None

@@ -13,11 +13,13 @@ The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
   1. the label search capped at :data:`PROBE_LABELS` labels a round: it proves the
      tight budgets (Chao 64 up to 30, Chao 66 up to 60) in 0.01-1.9 s and gives up
      on the others in 0.4-2.3 s;
-  2. CP-SAT for a tenth of the time left, hinted with FIG-GLS's path: it proves the
-     long Tsiligirides and Chao budgets in 1-4 s, where the labels grow too many;
+  2. CP-SAT for a tenth of the time left, hinted with FIG-GLS's path, on every arc:
+     it proves the long Tsiligirides and Chao budgets in 1-4 s, where the labels grow
+     too many;
   3. the label search without a cap for a third of the rest: Chao 64 budget 35 and
      Chao 66 budgets 65 and 70, where CP-SAT's bound stalls;
-  4. CP-SAT again with all that is left;
+  4. CP-SAT again with all that is left, on the arcs that the walk bounds keep
+     (``CPSATParams.prune``);
 
   when the first stage stops with a certified gap above :data:`LABEL_GAP`, stages 2
   and 3 are skipped and CP-SAT gets all the time left.  The uncapped label search
@@ -89,7 +91,9 @@ def _stage_params(order: Sequence[str], k: int) -> Any:
         return dssr.DSSRParams(label_limit=PROBE_LABELS, beam=0)
     if k == 2:
         return dssr.DSSRParams(heuristic=False, beam=0)
-    return cpsat.CPSATParams(beam=0)
+    # The short CP-SAT stage runs on every arc: its instances take it 0.1-0.2 s, and
+    # the arc elimination 0.6-0.8 s more (Tsiligirides).  The last stage drops them.
+    return cpsat.CPSATParams(beam=0, prune=False if k == 1 else None)
 
 
 def choose(instance: Instance) -> list[str]:
