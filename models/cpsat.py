@@ -322,7 +322,10 @@ def solve(
     Returns
     -------
     Result
-        ``stats`` reports the cost and reward scales used.
+        ``stats`` reports the cost and reward scales used, ``compile_time`` (FIG-GLS's
+        kernels made ready before the clock) and, with ``prune``, ``arcs``,
+        ``arcs_kept`` and ``prune_floor`` (the most a path through a dropped arc is
+        worth).
     """
     check_common(instance, time_limit, initial)
     params = CPSATParams() if params is None else params
