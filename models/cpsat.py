@@ -125,7 +125,9 @@ class CPSATParams:
         incumbent can use (:func:`~figop_opt.models.dssr.eliminate_arcs`: walk bounds
         with visit prices), or None: on for a constant ``F`` (Chao 64 budget 35, 987 of
         3885 arcs kept: proved in 22-48 s where the whole graph took 61-104 s; every
-        Chao instance within 60 s), off otherwise (not measured).  The bound is then
+        Chao instance within 60 s), off otherwise (``figop random`` n = 10 and 15,
+        Logistic(1, 50, 10), 12 instances: 36-99 % of the arcs kept, slower on 9,
+        faster on 1, 2 open at 20 s either way).  The bound is then
         the larger of CP-SAT's and the pruning's threshold, the incumbent plus the
         objective's grain.
     """
