@@ -510,9 +510,8 @@ def eliminate_arcs(
         root_bound = min(root_bound, value)
     if keep is None or keep.all():
         return graph, root_bound
-    arcs = tuple(a for a, k in zip(sorted(graph.arcs), keep, strict=True) if k)
-    kept = set(arcs)
-    arcs = tuple(a for a in graph.arcs if a in kept)
+    kept = {a for a, k in zip(sorted(graph.arcs), keep, strict=True) if k}
+    arcs = tuple(a for a in graph.arcs if a in kept)  # in the graph's own order
     return replace(graph, arcs=arcs, cost={a: graph.cost[a] for a in arcs}), root_bound
 
 
