@@ -500,8 +500,8 @@ def _pruned(
     if grain is not None:
         target = value + grain * (1 - 1e-6)
         # Paths are worth multiples of the grain: one at most the target is worth at
-        # most the incumbent (the slack absorbs float noise in a sum of integers).
-        floor = grain * math.floor(target / grain + 1e-7)
+        # most the incumbent.
+        floor = dssr.grain_floor(target, grain)
     else:
         # Half the tolerance, in Result.gap's terms (relative, absolute near zero).
         target = floor = value + 0.5 * tolerance * max(abs(value), GAP_TINY)

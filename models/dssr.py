@@ -88,6 +88,7 @@ __all__ = [
     "DSSRParams",
     "TooManyNodesError",
     "eliminate_arcs",
+    "grain_floor",
     "lagrangian_bound",
     "solve",
     "value_grain",
@@ -218,6 +219,16 @@ def value_grain(instance: Instance) -> float | None:
     if g == 0 or not f0 > 0:
         return None
     return g * f0
+
+
+def grain_floor(bound: float, grain: float) -> float:
+    """The largest multiple of ``grain`` at most ``bound``: no path is worth more.
+
+    The slack (1e-7 grains) absorbs float noise in a sum of integer rewards; it stays
+    below the margin of the pruning thresholds (``value + grain * (1 - 1e-6)``), which
+    must round down to ``value``.
+    """
+    return grain * math.floor(bound / grain + 1e-7)
 
 
 @dataclass(frozen=True)
@@ -504,10 +515,8 @@ def eliminate_arcs(
     root_bound = float(w[0, graph.instance.root])
     if not root_bound > target:
         return graph, root_bound
-    keep, w, value = _arc_filter(walks, w, graph, target, iterations, deadline)
-    root_bound = min(root_bound, float(w[0, graph.instance.root]))
-    if value is not None:
-        root_bound = min(root_bound, value)
+    keep, w, _ = _arc_filter(walks, w, graph, target, iterations, deadline)
+    root_bound = float(w[0, graph.instance.root])  # the priced bound, where one was set
     if keep is None or keep.all():
         return graph, root_bound
     kept = {a for a, k in zip(sorted(graph.arcs), keep, strict=True) if k}
@@ -1056,9 +1065,7 @@ def solve(
     def rounded(bound: float) -> float:
         if grain is None or not math.isfinite(bound):
             return bound
-        # The slack absorbs float noise in a sum of integer rewards; it stays below the
-        # threshold's margin (1e-6 grains), which must round down.
-        return grain * math.floor(bound / grain + 1e-7)
+        return grain_floor(bound, grain)
 
     limit = math.inf if params.label_limit is None else params.label_limit
     for _ in range(params.max_rounds):
