@@ -127,8 +127,10 @@ def test_fig_gls_plugs_in_as_a_planner_with_warm_starts() -> None:
     [
         ({"speed": -1.0}, "speed must be > 0"),
         ({"duration": 0.0}, "duration must be > 0"),
-        ({"replan_period": 0.0}, "replan_period must be > 0"),
-        ({"step": -2.0}, "step must be > 0"),
+        ({"replan_period": 0.0}, "replan_period must be >= 0.1, got 0.0"),
+        ({"replan_period": 1e-9}, "replan_period must be >= 0.1, got 1e-09"),
+        ({"step": -2.0}, "step must be >= 0.1"),
+        ({"step": 0.01}, "step must be >= 0.1, got 0.01"),
         ({"horizon": float("inf")}, "horizon must be > 0"),
         ({"fidelity": "mid"}, "fidelity must be"),
     ],

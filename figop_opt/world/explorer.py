@@ -26,6 +26,7 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
 
 from figop_opt.frontload import Frontload, Logistic
 from figop_opt.instance import Instance
@@ -35,7 +36,7 @@ from figop_opt.world.generate import GENERATOR_VERSION
 from figop_opt.world.grid import GridMap
 from figop_opt.world.metric import LocalMap
 from figop_opt.world.sensing import Coverage, Lidar
-from figop_opt.world.topo import TopologicalMap
+from figop_opt.world.topo import IGMemory, TopologicalMap
 
 __all__ = ["Fidelity", "World", "WorldParams"]
 
@@ -74,6 +75,9 @@ class WorldParams:
     min_frontier, depth_scale
         Shortest frontier segment kept (m) and the depth at which a frontier's IG
         doubles (m).
+    ig_memory
+        ``peak`` (default): a frontier node keeps the largest IG its segment has had;
+        ``latest``: its current one (see :mod:`figop_opt.world.topo`).
     """
 
     lidar: Lidar = field(default_factory=Lidar)
@@ -86,8 +90,11 @@ class WorldParams:
     eps: float = 3.0
     min_frontier: float = 1.0
     depth_scale: float = 10.0
+    ig_memory: IGMemory = "peak"
 
     def __post_init__(self) -> None:
+        if self.ig_memory not in ("peak", "latest"):
+            raise ValueError(f"ig_memory must be 'peak' or 'latest', got {self.ig_memory!r}")
         if not isinstance(self.lidar, Lidar):
             raise TypeError(f"lidar must be a Lidar, got {self.lidar!r}")
         for name in ("local_size", "spacing", "radius", "eps", "depth_scale"):
@@ -154,7 +161,9 @@ class World:
             seed=seed,
         )
         self.detector = FrontierDetector(min_length=p.min_frontier, depth_scale=p.depth_scale)
-        self.topo = TopologicalMap(spacing=p.spacing, radius=p.radius, match=p.match)
+        self.topo = TopologicalMap(
+            spacing=p.spacing, radius=p.radius, match=p.match, ig_memory=p.ig_memory
+        )
         self.tracker = ClusterTracker(p.eps)
         self.coverage = Coverage(true_map)
         assert true_map.start is not None
@@ -279,9 +288,13 @@ class World:
             logger.info(
                 "%d cluster(s) unreachable on the maps, left out", costs.shape[0] - len(keep)
             )
-        # Every kept cluster is joined to the robot's entry into the topological map,
-        # through which rho_g also joins any two of them: the matrix is now finite.
-        costs = costs[np.ix_(keep, keep)]
+        # Every kept cluster is reachable from the robot, so any two are joined through
+        # it: the shortest-path closure makes the matrix finite (where rho_l and rho_g
+        # left a pair apart, e.g. one end inside the window, the other reached only
+        # through the robot's entry) and metric.
+        # (null_value=inf: a zero cost between coincident nodes is an edge, not a gap.)
+        graph = csgraph_from_dense(costs[np.ix_(keep, keep)], null_value=np.inf)
+        costs = shortest_path(graph, method="FW", directed=True)
         chosen = [self.clusters[i - 1] for i in keep[1:]]
         rc = self._robot_cell()
         anchors = [list(self.map.centre_of(*rc))] + [

@@ -49,7 +49,9 @@ class GridMap:
         Traversal risk per cell in ``[0, 1]`` (slopes, roughness); zeros when omitted.
     start
         The robot's start position ``(x, y)`` in metres, in a free cell; None to pick the
-        free cell farthest from any obstacle in the largest free region.
+        free cell farthest from any obstacle in the largest free region that does not
+        touch the map's border (a floor plan's outside does), if one of at least 5 % of
+        the largest region and 25 m^2 exists, else in the largest free region.
     name
         What the map is (file name or generator).
     meta
@@ -214,10 +216,18 @@ class GridMap:
         return replace(self, **changes)
 
     def _default_start(self) -> tuple[float, float]:
+        # A free region that touches the image's border is the outside of a floor plan
+        # (or open to it) when another, enclosed one of some size exists: the start goes
+        # into the largest enclosed region of at least 5 % of the largest region's cells
+        # (and 25 m^2), else into the largest region.
         labels, _ = ndimage.label(~np.asarray(self.occupied), structure=EIGHT)
         sizes = np.bincount(labels.ravel())
         sizes[0] = 0
-        biggest = labels == int(np.argmax(sizes))
-        dist = ndimage.distance_transform_edt(biggest)
+        border = np.unique(np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1])))
+        enclosed = sizes.copy()
+        enclosed[border] = 0
+        floor = max(0.05 * sizes.max(), 25.0 / self.resolution**2)
+        pick = int(np.argmax(enclosed)) if enclosed.max() >= floor else int(np.argmax(sizes))
+        dist = ndimage.distance_transform_edt(labels == pick)
         row, col = np.unravel_index(int(np.argmax(dist)), dist.shape)
         return self.centre_of(int(row), int(col))

@@ -1,19 +1,31 @@
 """Receding-horizon exploration missions and their traces.
 
-:func:`run_mission` drives a robot through a true map for a mission time budget: it
-senses after every motion step (``step`` seconds of driving at ``speed``), and replans at
-a fixed period or on reaching its target, whichever comes first.  A planning episode
-refreshes the frontier clusters, builds the episode's
-:class:`~figop_opt.instance.Instance` (:meth:`World.to_instance`) and calls the planner;
-the robot then drives along the actual grid path to the plan's first node (the metric
-path inside the local map, topological waypoints outside it).  The mission ends when the
-time is up, no frontier is left, or no frontier can be reached within the budget.
+:func:`run_mission` drives a robot through a true map for a mission time budget.  The
+pieces of the loop and what each is for:
 
-A planner is any callable ``planner(instance, previous) -> path``: ``previous`` is the
-previous plan as node keys (None at the first episode) for warm starts, ``path`` node
-indices starting at the root.  :func:`nearest_frontier` is built in;
-:func:`method_planner` wraps the package's solvers (``fig``, ``op``, ``exp``,
-``greedy``, ``exact``).
+- **Sensing** after every motion step (``step`` seconds of driving at ``speed``): the
+  LiDAR scan updates the coverage, the rolling local map, the frontier cells and the
+  breadcrumbs (:meth:`World.observe`).
+- **A planning episode** every ``replan_period`` seconds, or on reaching the target:
+  the frontier nodes follow the frontier segments and are clustered, keys kept across
+  episodes (:meth:`World.refresh`); the episode's
+  :class:`~figop_opt.instance.Instance` is built (:meth:`World.to_instance`: root = the
+  robot, multi-fidelity costs, IG per cluster, budget = min(horizon, distance left));
+  the planner is called with the previous plan's keys, its warm start.
+- **Motion**: the robot drives along the grid path to the plan's first node (the metric
+  path inside the local map, topological waypoints outside it).  The route is kept
+  while the target stays the same, so that replanning the motion every period does not
+  make the robot dither between equal-cost ways.
+- **Reaching** a target whose frontier is still there after looking from its own cell
+  marks that frontier node exhausted (it cannot be observed from the maps' free space).
+- **The end**: the time is up, no frontier is left, or none can be reached within
+  what remains of the mission.
+
+Planners are in :mod:`figop_opt.world.planners` (re-exported here).  The trace
+(:class:`MissionTrace`) records per episode the pose, the coverage, the plan's first
+target and its action cost, why the previous target was left (reached, vanished,
+merged into another cluster, or replanned away from), the distance driven and how much
+of it added no coverage, and whether the plan was proved optimal.
 """
 
 from __future__ import annotations
@@ -23,8 +35,8 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from dataclasses import MISSING, asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -33,70 +45,40 @@ from figop_opt.frontload import Frontload
 from figop_opt.instance import Instance, Key
 from figop_opt.world.explorer import Fidelity, World, WorldParams, check_number
 from figop_opt.world.grid import GridMap
-
-if TYPE_CHECKING:
-    from figop_opt.heuristics.plan import Method
+from figop_opt.world.planners import (
+    Commitment,
+    Planner,
+    exact_planner,
+    method_planner,
+    nearest_frontier,
+    path_of,
+    proved_optimal,
+)
 
 __all__ = [
+    "MIN_PERIOD",
+    "Commitment",
     "Episode",
     "MissionTrace",
     "Planner",
+    "exact_planner",
     "method_planner",
     "nearest_frontier",
     "run_mission",
 ]
 
+#: Shortest replanning period and motion step (s): below it a mission would take
+#: millions of scans for a few minutes of mission time.
+MIN_PERIOD = 0.1
+
+#: A motion step whose scan adds less than this much coverage (m^2) is driving
+#: through space already seen.
+IDLE_AREA = 0.5
+
+#: Why the previous plan's first target is not this plan's.
+CHANGES = ("reached", "vanished", "merged", "replanned")
+
 logger = logging.getLogger(__name__)
-
-
-class Planner(Protocol):
-    """``planner(instance, previous) -> path`` (node indices from the root)."""
-
-    def __call__(self, instance: Instance, previous: Sequence[Key] | None, /) -> Sequence[int]:
-        """Plan one episode."""
-        ...
-
-
-def nearest_frontier(instance: Instance, previous: Sequence[Key] | None = None) -> list[int]:
-    """The nearest-frontier planner: go to the node of smallest action cost (with a
-    positive reward) that fits the budget; ``[root]`` if there is none."""
-    del previous
-    root = instance.root
-    row = np.asarray(instance.costs[root], dtype=float).copy()
-    row[root] = np.inf
-    row[np.asarray(instance.rewards) <= 0] = np.inf
-    row[row > instance.budget] = np.inf
-    if not np.isfinite(row).any():
-        return [root]
-    return [root, int(np.argmin(row))]
-
-
-def method_planner(
-    method: Method = "fig", *, time_limit: float | None = None, seed: int = 0, params: Any = None
-) -> Planner:
-    """A planner that calls :func:`figop_opt.heuristics.plan` with a warm start from the
-    previous plan (the paper's receding horizon).  FIG-GLS's kernels are made ready
-    here (:func:`figop_opt.heuristics.gls.warm_up`), so that the first episode's
-    planning time is the planner's, not numba's."""
-    from figop_opt.heuristics import METHODS, gls, plan  # numba: imported only on demand
-
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-    if method != "greedy":
-        gls.warm_up()
-
-    def planner(instance: Instance, previous: Sequence[Key] | None) -> Sequence[int]:
-        result = plan(
-            instance,
-            method,
-            previous,
-            time_limit=time_limit,
-            seed=seed,
-            params=params,
-        )
-        return list(result.path) if result.path else [instance.root]
-
-    return planner
 
 
 @dataclass(frozen=True)
@@ -129,6 +111,20 @@ class Episode:
         Direction (rad) from the robot to the first target's centroid, or None.
     objective
         The plan's objective under the instance's F (the evaluator's), or None.
+    target_cost
+        Action cost from the robot to the first target, or None.
+    change
+        Why the previous episode's target is not this one's: ``reached``, ``vanished``
+        (its frontier went), ``merged`` (its frontier nodes are in another cluster now),
+        ``replanned`` (it is still there and the plan turned away); None when the target
+        stayed, or at the first episode.
+    driven
+        Metres driven since the previous episode.
+    idle_driven
+        Of those, metres driven on motion steps whose scan added less than
+        :data:`IDLE_AREA` of coverage (driving through space already seen).
+    proved
+        Whether the plan was proved optimal (None: the planner does not say).
     """
 
     time: float
@@ -142,6 +138,11 @@ class Episode:
     target: str | None
     heading: float | None
     objective: float | None
+    target_cost: float | None = None
+    change: str | None = None
+    driven: float = 0.0
+    idle_driven: float = 0.0
+    proved: bool | None = None
 
 
 @dataclass
@@ -163,6 +164,8 @@ class MissionTrace:
         ``no reachable frontier``, ``stopped``).
     final_free_coverage
         Covered free area at the end (m^2).
+    final_coverage
+        Footprint area at the end (m^2; free cells and walls hit, the paper's measure).
     travelled
         Distance driven (m).
     wall_time
@@ -178,6 +181,7 @@ class MissionTrace:
     end_time: float = 0.0
     end_reason: str = ""
     final_free_coverage: float = 0.0
+    final_coverage: float = 0.0
     travelled: float = 0.0
     wall_time: float = 0.0
 
@@ -215,6 +219,43 @@ class MissionTrace:
         d = np.abs(np.diff(h)) % (2 * math.pi)
         return np.minimum(d, 2 * math.pi - d)
 
+    def footprint_at(self, t: float) -> float:
+        """The paper's coverage at mission time ``t``: the area (m^2) that has been
+        inside the sensor's footprint (free cells and the walls the rays hit)."""
+        times = self.times()
+        cov = np.asarray([e.coverage for e in self.episodes] + [self.final_coverage])
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        return float(cov[max(k, 0)])
+
+    def reversals(self) -> int:
+        """Episodes whose first target is the one of two episodes before while the one
+        in between differs (A -> B -> A)."""
+        t = [e.target for e in self.episodes]
+        return sum(1 for i in range(2, len(t)) if t[i] is not None and t[i] == t[i - 2] != t[i - 1])
+
+    def changes(self) -> dict[str, int]:
+        """How often the first target changed, by reason (see :attr:`Episode.change`)."""
+        out = dict.fromkeys(CHANGES, 0)
+        for e in self.episodes:
+            if e.change is not None:
+                out[e.change] += 1
+        return out
+
+    def area_per_metre(self) -> float:
+        """Covered free area per metre driven (m^2/m); 0 if the robot did not move."""
+        return self.final_free_coverage / self.travelled if self.travelled > 0 else 0.0
+
+    def idle_share(self) -> float:
+        """Share of the distance driven that added no coverage (see ``idle_driven``)."""
+        idle = sum(e.idle_driven for e in self.episodes)
+        return idle / self.travelled if self.travelled > 0 else 0.0
+
+    def proved_share(self) -> float | None:
+        """Share of the planned episodes whose plan was proved optimal; None when the
+        planner does not say."""
+        flags = [e.proved for e in self.episodes if e.proved is not None]
+        return sum(flags) / len(flags) if flags else None
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         out = asdict(self)
@@ -237,20 +278,22 @@ class MissionTrace:
         if not isinstance(data, dict):
             raise ValueError(f"a mission trace must be a JSON object, got {type(data).__name__}")
         names = [f for f in cls.__dataclass_fields__ if f != "episodes"]
-        missing = [f for f in [*names, "episodes"] if f not in data]
+        optional = {"final_coverage"}
+        missing = [f for f in [*names, "episodes"] if f not in data and f not in optional]
         if missing:
             raise ValueError(f"mission trace: field {missing[0]!r} is missing")
         if not isinstance(data["episodes"], list):
             raise ValueError("mission trace: field 'episodes' must be a list")
         fields = list(Episode.__dataclass_fields__)
+        required = [f for f in fields if Episode.__dataclass_fields__[f].default is MISSING]
         episodes = []
         for k, e in enumerate(data["episodes"]):
-            if not isinstance(e, dict) or set(fields) - set(e):
-                raise ValueError(f"mission trace: episodes[{k}] lacks fields of {fields}")
-            row = {f: e[f] for f in fields}
+            if not isinstance(e, dict) or set(required) - set(e):
+                raise ValueError(f"mission trace: episodes[{k}] lacks fields of {required}")
+            row = {f: e[f] for f in fields if f in e}
             row["pose"] = tuple(row["pose"])
             episodes.append(Episode(**row))
-        return cls(**{f: data[f] for f in names}, episodes=episodes)
+        return cls(**{f: data[f] for f in names if f in data}, episodes=episodes)
 
     @classmethod
     def from_json(cls, text: str) -> MissionTrace:
@@ -262,8 +305,8 @@ class MissionTrace:
         return cls.from_dict(data)
 
 
-def _positive(name: str, value: float) -> float:
-    check_number(name, value)
+def _positive(name: str, value: float, minimum: float = 0.0) -> float:
+    check_number(name, value, minimum=minimum, strict=minimum == 0.0)
     return float(value)
 
 
@@ -280,6 +323,7 @@ def run_mission(
     frontload: Frontload | None = None,
     params: WorldParams | None = None,
     seed: int = 0,
+    start: tuple[float, float] | None = None,
     on_episode: Callable[[World, Instance, int], bool | None] | None = None,
 ) -> MissionTrace:
     """Run one exploration mission.
@@ -289,15 +333,17 @@ def run_mission(
     true_map
         The world; the robot starts at its start pose.
     planner
-        ``planner(instance, previous) -> path``; :func:`nearest_frontier` by default.
+        ``planner(instance, previous) -> path`` (or a Result); :func:`nearest_frontier`
+        by default.
     duration
         Mission time budget (s).
     speed
         Robot speed (m/s).
     replan_period
-        Seconds between planning episodes (also on reaching the target).
+        Seconds between planning episodes (also on reaching the target), at least
+        :data:`MIN_PERIOD`.
     step
-        Seconds of driving between two scans.
+        Seconds of driving between two scans, at least :data:`MIN_PERIOD`.
     horizon
         Planning horizon (the budget's cap, metres of action cost).
     fidelity
@@ -308,6 +354,8 @@ def run_mission(
         World-model parameters.
     seed
         Seed of the world model's noise.
+    start
+        The robot's start ``(x, y)`` in metres; None: the map's.
     on_episode
         Called as ``on_episode(world, instance, episode_index)`` after each instance
         is built (instance generation hooks in here); returning True ends the mission
@@ -320,25 +368,30 @@ def run_mission(
     Raises
     ------
     ValueError
-        Naming a bad parameter (or a start inside a wall, from the map).
+        Naming a bad parameter (or a start outside the map or inside a wall).
     """
     duration = _positive("duration", duration)
     speed = _positive("speed", speed)
-    replan_period = _positive("replan_period", replan_period)
-    step = _positive("step", step)
+    replan_period = _positive("replan_period", replan_period, MIN_PERIOD)
+    step = _positive("step", step, MIN_PERIOD)
     horizon = _positive("horizon", horizon)
     if fidelity not in ("multi", "low"):
         raise ValueError(f"fidelity must be 'multi' or 'low', got {fidelity!r}")
+    if start is not None:
+        true_map = true_map.replace(start=start)
     wall0 = time.perf_counter()
     world = World(true_map, params, speed=speed, duration=duration, seed=seed)
     trace = MissionTrace(
         true_map.name, true_map.digest(), true_map.reachable_area(), duration, speed
     )
     previous: list[Key] | None = None
+    last_target: str | None = None
+    last_members: set[int] = set()
+    reached = False
     route = np.zeros((0, 2), dtype=np.intp)
     route_key: str | None = None
     route_node = -1
-    sensing = 0.0
+    sensing = driven = idle = 0.0
     episode = 0
     reason = "time"
     while world.time < duration - 1e-9:
@@ -349,19 +402,28 @@ def run_mission(
         if on_episode is not None and on_episode(world, inst, episode):
             reason = "stopped"
             break
-        if inst.n == 1:
-            path: Sequence[int] = [0]
-        else:
-            path = planner(inst, previous)
+        answer: Sequence[int] | Any = [0] if inst.n == 1 else planner(inst, previous)
         t2 = time.perf_counter()
-        path = [int(v) for v in path]
+        path = path_of(answer, inst)
         target = path[1] if len(path) > 1 else None
-        heading = objective = None
+        heading = objective = target_cost = None
+        assert inst.keys is not None
+        key = None if target is None else str(inst.keys[target])
         if target is not None:
             objective = evaluate(inst, path).objective
+            target_cost = float(inst.costs[inst.root, target])
             cx, cy = inst.coords[target]  # type: ignore[index]
             heading = math.atan2(cy - world.pose[1], cx - world.pose[0])
-        assert inst.keys is not None
+        change = None
+        if last_target is not None and key != last_target:
+            if reached:
+                change = "reached"
+            elif last_target in inst.keys:
+                change = "replanned"
+            elif any(last_members & set(c.members) for c in world.clusters):
+                change = "merged"
+            else:
+                change = "vanished"
         trace.episodes.append(
             Episode(
                 world.time,
@@ -372,13 +434,19 @@ def run_mission(
                 sensing,
                 t1 - t0,
                 t2 - t1,
-                None if target is None else str(inst.keys[target]),
+                key,
                 heading,
                 objective,
+                target_cost,
+                change,
+                driven,
+                idle,
+                None if inst.n == 1 else proved_optimal(answer),
             )
         )
         episode += 1
-        sensing = 0.0
+        sensing = driven = idle = 0.0
+        reached = False
         if target is None:
             if inst.n == 1:
                 reason = "no frontier"
@@ -388,7 +456,8 @@ def run_mission(
                 reason = "no reachable frontier"
             break
         previous = [inst.keys[v] for v in path]
-        cluster = world.cluster_of(str(inst.keys[target]))
+        cluster = world.cluster_of(str(key))
+        last_target, last_members = key, set(cluster.members)
         if cluster.key != route_key or cluster.representative != route_node or len(route) <= 1:
             route = world.route(cluster)
             route_key, route_node = cluster.key, cluster.representative
@@ -401,15 +470,20 @@ def run_mission(
         since = 0.0
         while since < replan_period - 1e-9 and world.time < duration - 1e-9:
             dt = min(step, replan_period - since, duration - world.time)
-            route, _ = world.advance(route, speed * dt)
+            route, moved = world.advance(route, speed * dt)
             world.time += dt
             since += dt
             ts = time.perf_counter()
+            before = world.coverage.area
             world.observe()
             sensing += time.perf_counter() - ts
+            driven += moved
+            if world.coverage.area - before < IDLE_AREA:
+                idle += moved
             if len(route) <= 1:
                 break
         if len(route) <= 1:
+            reached = True
             # Reached: a frontier still there after looking from its own cell cannot be
             # observed from here (the rays cannot see its unknown side).
             world.refresh()
@@ -418,6 +492,7 @@ def run_mission(
     trace.end_time = world.time
     trace.end_reason = reason
     trace.final_free_coverage = world.coverage.free_area
+    trace.final_coverage = world.coverage.area
     trace.travelled = world.travelled
     trace.wall_time = time.perf_counter() - wall0
     return trace

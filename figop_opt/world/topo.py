@@ -10,11 +10,19 @@ the grid path it found (``cells``, world cells from the lower-numbered end): wei
 once, at creation, never updated afterwards, as in the paper.  ``rho_g`` is the shortest
 path on this graph (Dijkstra, with ``scipy.sparse.csgraph`` on the graph's adjacency).
 
-Frontier nodes follow the frontier segments of the local map: a node whose anchor cell
-is a known free cell of the window (``match`` + 2 m from its edge) is kept while a
-segment passes within ``match`` metres of it (its IG refreshed), and removed otherwise
-(its frontier has been explored); a segment that keeps no node gets a new one.  Other
-frontier nodes are remembered as they were.
+Frontier nodes follow the frontier segments of the local map: a segment keeps the
+nearest frontier node within ``match`` metres of it (its IG refreshed) and the other
+nodes that near it are removed, so that no frontier is represented twice; a node whose
+anchor cell is a known free cell of the window (``match`` + 2 m from its edge) is also
+removed when no segment passes near it (its frontier has been explored); a segment that
+keeps no node gets a new one.  Other frontier nodes are remembered as they were.
+
+A kept node's IG is by default the peak of its segment's (``ig_memory``): IG is the
+gain of what lies beyond the frontier, and what the robot sees of it while still on its
+way there is not a reason to value the frontier less.  With the latest value instead,
+a frontier's IG falls as the robot drives towards it (part of what lies beyond comes
+into range) while frontiers out of range keep the value they were last seen with, so
+the plan turns away from the frontier it is about to reach.
 """
 
 from __future__ import annotations
@@ -22,6 +30,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import networkx as nx
 import numpy as np
@@ -32,9 +41,14 @@ from scipy.sparse.csgraph import dijkstra
 from figop_opt.world.frontiers import Segment
 from figop_opt.world.metric import LocalMap
 
-__all__ = ["FrontierChange", "TopologicalMap"]
+__all__ = ["FrontierChange", "IGMemory", "TopologicalMap"]
 
 logger = logging.getLogger(__name__)
+
+#: How a kept frontier node's IG follows its segment: ``peak``, the largest value its
+#: segment has had (the gain of what lies beyond the frontier, as first seen); ``latest``,
+#: the segment's current value (which falls as the robot approaches and sees part of it).
+IGMemory = Literal["peak", "latest"]
 
 #: Edge weights are clamped to this (m) so that coincident nodes stay joined in the
 #: sparse adjacency, where a zero entry means "no edge".
@@ -62,6 +76,8 @@ class TopologicalMap:
     match
         Distance (m) within which a frontier segment keeps an existing frontier node,
         ``>= 0``.
+    ig_memory
+        ``peak`` (default) or ``latest``: how a kept node's IG follows its segment.
 
     Raises
     ------
@@ -69,7 +85,14 @@ class TopologicalMap:
         Naming a bad parameter.
     """
 
-    def __init__(self, *, spacing: float = 2.0, radius: float = 10.0, match: float = 1.0) -> None:
+    def __init__(
+        self,
+        *,
+        spacing: float = 2.0,
+        radius: float = 10.0,
+        match: float = 1.0,
+        ig_memory: IGMemory = "peak",
+    ) -> None:
         for name, value, strict in (
             ("spacing", spacing, True),
             ("radius", radius, True),
@@ -78,7 +101,10 @@ class TopologicalMap:
             ok = math.isfinite(value) and (value > 0 if strict else value >= 0)
             if not ok:
                 raise ValueError(f"{name} must be {'> 0' if strict else '>= 0'}, got {value!r}")
+        if ig_memory not in ("peak", "latest"):
+            raise ValueError(f"ig_memory must be 'peak' or 'latest', got {ig_memory!r}")
         self.spacing, self.radius, self.match = float(spacing), float(radius), float(match)
+        self.ig_memory: IGMemory = ig_memory
         self.graph = nx.Graph()
         self.last_crumb: int | None = None
         self._next = 0
@@ -161,42 +187,41 @@ class TopologicalMap:
         res = local.world.resolution
         world_cells = [s.cells + np.asarray(local.corner) for s in segments]
         # Only a node whose own cell the local map knows (again), away from the window's
-        # edge (where its segment may be cut off), can be checked; others are kept.
+        # edge (where its segment may be cut off), can be checked: it goes when no
+        # segment passes near it.  Every node in the window, checkable or not, may be
+        # claimed by a segment near it; one node a segment, the nearest, so that a
+        # frontier is never represented twice (the others near it go).
         edge = math.ceil((self.match + 2.0) / res)
-        checkable = []
-        for v in self.nodes_of("frontier"):
-            wc = local.from_world(self.cell(v))
-            if (
-                wc is not None
-                and edge <= min(wc)
-                and max(wc) < local.cells - edge
-                and local.is_free(wc)
-            ):
-                checkable.append(v)
         taken: dict[int, tuple[float, int]] = {}  # segment -> (distance, node)
         removed = []
-        for v in checkable:
+        for v in self.nodes_of("frontier"):
+            wc = local.from_world(self.cell(v))
+            if wc is None:
+                continue
+            checkable = edge <= min(wc) and max(wc) < local.cells - edge and local.is_free(wc)
             here = np.asarray(self.cell(v))
             best, best_d = -1, math.inf
-            for k, wc in enumerate(world_cells):
-                d = float(np.sqrt(((wc - here) ** 2).sum(axis=1).min())) * res
+            for k, cells in enumerate(world_cells):
+                d = float(np.sqrt(((cells - here) ** 2).sum(axis=1).min())) * res
                 if d < best_d:
                     best, best_d = k, d
-            if (
-                best >= 0
-                and best_d <= self.match
-                and (best not in taken or best_d < taken[best][0])
-            ):
-                if best in taken:
-                    removed.append(taken[best][1])
-                taken[best] = (best_d, v)
-            else:
+            if best >= 0 and best_d <= self.match:
+                if best not in taken or best_d < taken[best][0]:
+                    if best in taken:
+                        removed.append(taken[best][1])
+                    taken[best] = (best_d, v)
+                else:
+                    removed.append(v)
+            elif checkable:
                 removed.append(v)
         for v in removed:
             self.graph.remove_node(v)
         kept = []
         for k, (_, v) in taken.items():
-            self.graph.nodes[v]["ig"] = segments[k].ig
+            node = self.graph.nodes[v]
+            node["ig"] = (
+                max(node["ig"], segments[k].ig) if self.ig_memory == "peak" else segments[k].ig
+            )
             kept.append(v)
         added = []
         for k, seg in enumerate(segments):
