@@ -27,6 +27,9 @@ from figop_opt.world.mission import (
     nearest_frontier,
     run_mission,
 )
+from figop_opt.world.planners import path_of
+from figop_opt.world.study import DEFAULT_PLANNERS
+from figop_opt.world.study import PLANNERS as STUDY_PLANNERS
 
 __all__ = ["COMMANDS", "add_parsers"]
 
@@ -39,6 +42,21 @@ GENERATORS: dict[str, Callable[..., GridMap]] = {
     "cave": cave,
 }
 PLANNERS = ("nearest", "fig", "op", "exp", "greedy")
+
+
+def _seeds(text: str) -> list[int]:
+    out = [_seed(v) for v in text.split(",")]
+    if len(set(out)) != len(out):
+        raise argparse.ArgumentTypeError(f"--seeds must not repeat a seed, got {text!r}")
+    return out
+
+
+def _point(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"--start must be X,Y in metres, got {text!r}")
+    x, y = (_number(v, name="--start") for v in parts)
+    return (x, y)
 
 
 def _positive(name: str) -> Any:
@@ -70,6 +88,13 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         "--planner", choices=PLANNERS, default="nearest", help="planner (default nearest)"
     )
     p.add_argument("--fidelity", choices=("multi", "low"), default="multi")
+    p.add_argument(
+        "--start",
+        type=_point,
+        default=None,
+        metavar="X,Y",
+        help="the robot's start in metres (default: the map's)",
+    )
     p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
     p.add_argument("--speed", type=_positive("--speed"), default=1.0, help="m/s")
     p.add_argument("--replan", type=_positive("--replan"), default=2.0, help="replan period, s")
@@ -124,6 +149,37 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--out", required=True, help="world PNG file (coverage PNG with --trace)")
     p.add_argument("--coverage", default=None, help="also write the coverage curve PNG here")
 
+    p = sub.add_parser("study", help="run a study (missions: the paper's Table I, Figs. 4-6)")
+    p.add_argument("study", choices=("missions",), help="which study")
+    p.add_argument("--out", default="study-missions", help="folder (default study-missions)")
+    p.add_argument(
+        "--planners",
+        default=",".join(DEFAULT_PLANNERS),
+        help=f"comma-separated, of {', '.join(STUDY_PLANNERS)} "
+        f"(default {','.join(DEFAULT_PLANNERS)})",
+    )
+    p.add_argument(
+        "--worlds", default="maze,subway", help="generators or map files (default maze,subway)"
+    )
+    p.add_argument(
+        "--seeds", type=_seeds, default=list(range(5)), help="comma-separated (default 0-4)"
+    )
+    p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
+    p.add_argument(
+        "--workers",
+        type=lambda t: _int(t, name="--workers", minimum=1),
+        default=None,
+        help="processes (default: the cores)",
+    )
+    p.add_argument(
+        "--no-regularization",
+        action="store_true",
+        help="skip the heading study on the noisy mine",
+    )
+    p.add_argument(
+        "--exact", action="store_true", help="add the exact planner and the offline gap study"
+    )
+
 
 def _world_map(args: argparse.Namespace) -> GridMap:
     name = args.map
@@ -158,6 +214,7 @@ def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> Missi
             fidelity=args.fidelity,
             frontload=args.frontload,
             seed=args.seed,
+            start=args.start,
             on_episode=hook,
         )
     except ValueError as exc:
@@ -242,7 +299,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     world, inst = seen["world"], seen["instance"]
     keys: list[str] = []
     if inst.n > 1:
-        plan = _planner(args)(inst, None)
+        plan = path_of(_planner(args)(inst, None), inst)
         keys = [str(inst.keys[v]) for v in plan]
     render_world(world, args.out, plan=keys)
     written = [args.out]
@@ -254,4 +311,40 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"generate": _cmd_generate, "mission": _cmd_mission, "show": _cmd_show}
+def _cmd_study(args: argparse.Namespace) -> int:
+    from figop_opt.world import study  # the pool and the report: only for this command
+
+    planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+    worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
+    workers = args.workers if args.workers is not None else study._cpus()
+    try:
+        jobs = study.jobs_for(
+            planners,
+            worlds,
+            args.seeds,
+            args.duration,
+            regularization=not args.no_regularization,
+            exact=args.exact,
+            threads=max(1, study._cpus() // workers),
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} exists and is not a directory")
+    rows = study.run_study(out, jobs, workers=workers)
+    keys = {j.key for j in jobs}
+    written = study.report([r for r in rows if r["key"] in keys], out)
+    print(
+        f"{len(keys)} missions in {out / 'missions.jsonl'}; wrote "
+        + ", ".join(str(p.name) for p in written)
+    )
+    return 0
+
+
+COMMANDS = {
+    "generate": _cmd_generate,
+    "mission": _cmd_mission,
+    "show": _cmd_show,
+    "study": _cmd_study,
+}

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from figop_opt.world.explorer import World
 from figop_opt.world.metric import FREE, OCCUPIED
 from figop_opt.world.mission import MissionTrace
 
-__all__ = ["render_coverage", "render_world"]
+__all__ = ["render_coverage", "render_world", "study_plots"]
 
 
 def _figure(width: float, height: float):  # type: ignore[no-untyped-def]
@@ -159,9 +160,7 @@ def render_world(
         f"coverage {world.coverage.free_area:.0f} m²"
     )
     ax.legend(loc="upper right", fontsize=6, markerscale=1.5)
-    out = Path(path)
-    fig.savefig(out, bbox_inches="tight")
-    return out
+    return _save(fig, Path(path))
 
 
 def _rect(ext: tuple[float, float, float, float]):  # type: ignore[no-untyped-def]
@@ -193,6 +192,85 @@ def render_coverage(
     ax.set_ylim(0, 100)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    out = Path(path)
-    fig.savefig(out, bbox_inches="tight")
+    return _save(fig, Path(path))
+
+
+def _save(fig, out: Path) -> Path:  # type: ignore[no-untyped-def]
+    # A sibling then a rename: an interrupted write never leaves a cut PNG in place.
+    tmp = out.with_name(f".{out.name}.tmp")
+    fig.savefig(tmp, bbox_inches="tight", format="png")
+    os.replace(tmp, out)
     return out
+
+
+def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) -> list[Path]:
+    """The mission study's pictures: per world of the ``table`` group, the coverage
+    curves (mean and min-max band per planner, Fig. 4c); box plots of the time to 95 %
+    and of the coverage at 30 min; for the ``regularization`` group, box plots of the
+    heading change between consecutive episodes (Fig. 6b).  Returns the files."""
+    out = Path(folder)
+    written: list[Path] = []
+    table = [r for r in rows if r["kind"] == "table"]
+    worlds = list(dict.fromkeys(r["world"] for r in table))
+    for world in worlds:
+        fig = _figure(7.0, 4.0)
+        ax = fig.add_subplot(1, 1, 1)
+        for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
+            curves = [
+                np.asarray(r["curve"]) for r in table if r["world"] == world and r["planner"] == p
+            ]
+            length = min(len(c) for c in curves)
+            t = curves[0][:length, 0] / 60
+            cov = np.stack([c[:length, 1] for c in curves])
+            (line,) = ax.plot(t, cov.mean(axis=0), label=f"{p} ({len(curves)})")
+            ax.fill_between(t, cov.min(axis=0), cov.max(axis=0), color=line.get_color(), alpha=0.15)
+        ax.set_xlabel("mission time (min)")
+        ax.set_ylabel("coverage (m², sensor footprint)")
+        ax.set_title(f"{world}: mean and min-max over seeds")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        written.append(_save(fig, out / f"coverage_{_slug(world)}.png"))
+    for field, label, name in (
+        ("t95", "time to 95 % of the free area (min)", "box_t95.png"),
+        ("coverage_30", "coverage at 30 min (m²)", "box_coverage30.png"),
+    ):
+        if not table:
+            break
+        fig = _figure(3.5 * max(1, len(worlds)), 4.0)
+        for k, world in enumerate(worlds):
+            ax = fig.add_subplot(1, len(worlds), k + 1)
+            names, data = [], []
+            for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
+                vals = [r[field] for r in table if r["world"] == world and r["planner"] == p]
+                vals = [v / 60 if field == "t95" else v for v in vals if v is not None]
+                names.append(p)
+                data.append(vals or [np.nan])
+            _boxes(ax, data, names)
+            ax.set_title(world)
+            ax.set_ylabel(label)
+        written.append(_save(fig, out / name))
+    reg = [r for r in rows if r["kind"] == "regularization"]
+    if reg:
+        fig = _figure(5.0, 4.0)
+        ax = fig.add_subplot(1, 1, 1)
+        names = list(dict.fromkeys(r["planner"] for r in reg))
+        data = [
+            np.degrees(np.concatenate([r["headings"] for r in reg if r["planner"] == p]))
+            for p in names
+        ]
+        _boxes(ax, data, names)
+        ax.set_ylabel("heading change between episodes (deg)")
+        ax.set_title("mine, noisy risk estimates")
+        written.append(_save(fig, out / "box_heading.png"))
+    return written
+
+
+def _boxes(ax, data: Sequence[Any], names: Sequence[str]) -> None:  # type: ignore[no-untyped-def]
+    # Box from the first to the third quartile, median line, mean diamond (as Fig. 6b).
+    ax.boxplot(data, showmeans=True, meanprops={"marker": "D"}, showfliers=False)
+    ax.set_xticks(range(1, len(names) + 1), names, rotation=30, fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+
+
+def _slug(name: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in Path(name).stem)

@@ -1,0 +1,577 @@
+"""The paper's mission study (its Table I, Figs. 4-6) as one resumable run.
+
+:func:`run_study` runs planners x worlds x seeds of :func:`~figop_opt.world.run_mission`
+on a local process pool and appends one JSON line per mission to
+``missions.jsonl`` in the output folder; :func:`report` turns those lines into
+``missions.csv``, ``table.md`` (Table I beside the paper's numbers, and the mission
+breakdown), coverage curves per world (mean and min-max band per planner, like Fig. 4c)
+and box plots of the time to 95 % and of the coverage at 30 min.
+
+Three groups of missions (``kind``):
+
+- ``table``: the paper's planners (FIG-OP, OP, Greedy, FIG-LF) and EXP on the default
+  maze and subway, five seeds, 1800 s.
+- ``regularization`` (Fig. 6b): FIG-OP, EXP and OP on a room-and-pillar mine whose
+  risk estimates fluctuate (:data:`NOISY_RISK`); the absolute change of heading to the
+  first target between consecutive episodes, as box plots.
+- ``exact`` (with ``exact=True``): the exact planner
+  (:func:`~figop_opt.world.planners.exact_planner`) against FIG-OP on the subway, and,
+  along recorded FIG-OP missions, the certified gap of FIG-GLS's plan at sampled
+  episodes (its objective against the exact portfolio's bound, offline).
+
+Measures, as the paper counts them: *coverage* is the area (m^2) that has been inside
+the sensor's footprint (free cells and the walls the rays hit); the *95 % time* is when
+the covered free area first reached 95 % of the free area reachable from the start;
+the *coverage rate* is the coverage divided by the time at that moment, or at the end
+of the mission when 95 % was never reached (so a world explored early is not charged
+for the idle minutes after; the paper's subway rates and 95 % times agree with this
+reading).  Free-area figures are also given, marked as such.
+
+Resuming: the store is append-only; a killed study started again with the same folder
+skips the missions already there and runs the rest; a partly written last line is
+detected and dropped; a mission is never written twice.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import logging
+import os
+import statistics
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from figop_opt.world.explorer import WorldParams
+from figop_opt.world.generate import cave, maze, mine, subway
+from figop_opt.world.grid import GridMap
+from figop_opt.world.mission import MissionTrace, run_mission
+from figop_opt.world.planners import (
+    Commitment,
+    Planner,
+    exact_planner,
+    method_planner,
+    nearest_frontier,
+)
+
+__all__ = [
+    "DEFAULT_PLANNERS",
+    "NOISY_RISK",
+    "PAPER",
+    "PLANNERS",
+    "Job",
+    "jobs_for",
+    "read_rows",
+    "report",
+    "run_study",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Planner names of the study: (method for :func:`method_planner` or ``nearest``,
+#: fidelity, commitment margin).
+PLANNERS: dict[str, tuple[str, str, float]] = {
+    "FIG-OP": ("fig", "multi", 0.0),
+    "OP": ("op", "multi", 0.0),
+    "Greedy": ("nearest", "multi", 0.0),
+    "FIG-LF": ("fig", "low", 0.0),
+    "EXP": ("exp", "multi", 0.0),
+    "FIG-OP+commit": ("fig", "multi", 0.1),
+    "Exact": ("exact", "multi", 0.0),
+}
+#: The paper's planners and EXP.
+DEFAULT_PLANNERS = ("FIG-OP", "OP", "Greedy", "FIG-LF", "EXP")
+#: Standard deviation of the risk estimates' noise in the regularization world (the
+#: default world's is 0.1), fixed before the study was run.
+NOISY_RISK = 0.3
+#: Seconds of each mission of the exact group, and the exact planner's budget per
+#: episode (s) and node cap.
+EXACT_DURATION, EXACT_EPISODE_LIMIT, EXACT_MAX_NODES = 600.0, 1.0, 20
+#: Offline gap study: every how many episodes an instance is taken, and the exact
+#: portfolio's time limit on it (s).
+GAP_EVERY, GAP_LIMIT = 30, 5.0
+
+#: The paper's Table I: (world, planner) -> (rate, sd, coverage at 30 min or None, sd,
+#: 95 % time in minutes or None, sd, planning time s, sd).
+PAPER: dict[tuple[str, str], tuple[Any, ...]] = {
+    ("maze", "FIG-OP"): (150.3, 7.4, 4577, 165, None, None, 0.22, 0.42),
+    ("maze", "OP"): (121.7, 6.3, 3822, 275, None, None, 0.12, 0.34),
+    ("maze", "Greedy"): (154.3, 8.0, 4646, 257, None, None, 0.02, 0.04),
+    ("maze", "FIG-LF"): (113.5, 7.0, 3468, 250, None, None, 0.15, 0.42),
+    ("subway", "FIG-OP"): (163.7, 20.5, None, None, 12.07, 1.53, 0.08, 0.08),
+    ("subway", "OP"): (142.8, 14.1, None, None, 13.71, 0.98, 0.05, 0.06),
+    ("subway", "Greedy"): (135.4, 17.2, None, None, 14.64, 1.83, 0.01, 0.01),
+    ("subway", "FIG-LF"): (130.8, 19.4, None, None, 14.47, 2.15, 0.09, 0.56),
+}
+
+GENERATORS: dict[str, Callable[..., GridMap]] = {
+    "maze": maze,
+    "subway": subway,
+    "mine": mine,
+    "cave": cave,
+}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One mission of a study."""
+
+    kind: str
+    world: str
+    planner: str
+    seed: int
+    duration: float
+    threads: int = 1
+
+    @property
+    def key(self) -> str:
+        """The row's identity in the store."""
+        return f"{self.kind}/{self.world}/{self.planner}/{self.seed}/{self.duration:g}"
+
+
+def jobs_for(
+    planners: Sequence[str] = DEFAULT_PLANNERS,
+    worlds: Sequence[str] = ("maze", "subway"),
+    seeds: Iterable[int] = range(5),
+    duration: float = 1800.0,
+    *,
+    regularization: bool = True,
+    exact: bool = False,
+    threads: int = 1,
+) -> list[Job]:
+    """The missions of a study.
+
+    Raises
+    ------
+    ValueError
+        For an unknown planner or world, naming it.
+    """
+    for p in planners:
+        if p not in PLANNERS:
+            raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {p!r}")
+    for w in worlds:
+        if w not in GENERATORS and not Path(w).is_file():
+            raise ValueError(
+                f"world must be one of {', '.join(GENERATORS)} or a map file, got {w!r}"
+            )
+    seeds = list(seeds)
+    jobs = [
+        Job("table", w, p, s, duration, threads) for w in worlds for p in planners for s in seeds
+    ]
+    if regularization:
+        jobs += [
+            Job("regularization", "mine", p, s, duration, threads)
+            for p in ("FIG-OP", "EXP", "OP")
+            for s in seeds
+        ]
+    if exact:
+        jobs += [
+            Job("exact", "subway", p, s, EXACT_DURATION, threads)
+            for p in ("FIG-OP", "Exact")
+            for s in seeds
+        ]
+        jobs += [Job("gap", w, "FIG-OP", s, EXACT_DURATION, threads) for w in worlds for s in seeds]
+    return jobs
+
+
+def _map(world: str, seed: int) -> GridMap:
+    if world in GENERATORS:
+        return GENERATORS[world](seed)
+    from figop_opt.world.loaders import load_map  # only for map files
+
+    return load_map(world)
+
+
+def _planner(name: str, seed: int, threads: int) -> tuple[Planner, str]:
+    method, fidelity, margin = PLANNERS[name]
+    planner: Planner
+    if method == "nearest":
+        planner = nearest_frontier
+    elif method == "exact":
+        planner = exact_planner(
+            time_limit=EXACT_EPISODE_LIMIT, max_nodes=EXACT_MAX_NODES, seed=seed
+        )
+    else:
+        planner = method_planner(method, seed=seed, params={"threads": threads})  # type: ignore[arg-type]
+    if margin > 0:
+        planner = Commitment(planner, margin)
+    return planner, fidelity
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Run one mission and return its row (see the module docstring for the measures)."""
+    grid = _map(job.world, job.seed)
+    planner, fidelity = _planner(job.planner, job.seed, job.threads)
+    params = WorldParams(risk_noise=NOISY_RISK) if job.kind == "regularization" else None
+    recorded: list[tuple[Any, list[int]]] = []
+    if job.kind == "gap":
+        inner = planner
+
+        def planner(instance: Any, previous: Any) -> Any:  # type: ignore[no-redef]
+            answer = inner(instance, previous)
+            if len(recorded) * GAP_EVERY <= counter[0] and instance.n > 1:
+                recorded.append((instance, list(answer.path)))
+            counter[0] += 1
+            return answer
+
+        counter = [0]
+    trace = run_mission(
+        grid, planner, duration=job.duration, fidelity=fidelity, params=params, seed=job.seed
+    )
+    row = summarize(trace)
+    row.update(key=job.key, kind=job.kind, world=job.world, planner=job.planner, seed=job.seed)
+    if job.kind == "regularization":
+        row["headings"] = [float(v) for v in trace.heading_changes()]
+    if job.kind == "gap":
+        row["gaps"] = _gaps(recorded)
+    return row
+
+
+def _gaps(recorded: list[tuple[Any, list[int]]]) -> list[dict[str, Any]]:
+    from figop_opt.evaluate import evaluate
+    from figop_opt.models import portfolio  # the exact models: imported on demand
+
+    out = []
+    for inst, path in recorded:
+        obj = evaluate(inst, path).objective
+        exact = portfolio.solve(inst, time_limit=GAP_LIMIT, initial=path)
+        bound = exact.bound
+        gap = None if bound is None or bound <= 0 else max(0.0, (bound - obj) / bound)
+        out.append(
+            {
+                "n": inst.n - 1,
+                "objective": obj,
+                "exact_objective": exact.objective,
+                "bound": bound,
+                "gap": gap,
+                "proved": exact.solution.value == "optimal",
+            }
+        )
+    return out
+
+
+def summarize(trace: MissionTrace) -> dict[str, Any]:
+    """The figures of one mission (a study row without its identity)."""
+    t95 = trace.time_to(0.95)
+    # A mission that ran out of time ran for its whole duration (it may stop a little
+    # early when what is left of it reaches no frontier).
+    at = (
+        t95 if t95 is not None else trace.duration if trace.end_reason == "time" else trace.end_time
+    )
+    rate = 60.0 * trace.footprint_at(at) / at if at > 0 else 0.0
+    free_rate = 60.0 * trace.coverage_at(at) / at if at > 0 else 0.0
+    t30 = min(1800.0, trace.duration)
+    plan = [e.planning_time for e in trace.episodes]
+    costs = [e.target_cost for e in trace.episodes if e.target_cost is not None]
+    n = len(trace.episodes)
+    grid = np.arange(0.0, trace.end_time + 1e-9, 10.0)
+    curve = [[float(t), trace.footprint_at(t), trace.coverage_at(t)] for t in grid]
+    return {
+        "map": trace.map_name,
+        "duration": trace.duration,
+        "reachable_area": trace.reachable_area,
+        "end_time": trace.end_time,
+        "end_reason": trace.end_reason,
+        "rate": rate,
+        "free_rate": free_rate,
+        "coverage_30": trace.footprint_at(t30),
+        "free_coverage_30": trace.coverage_at(t30),
+        "final_coverage": trace.final_coverage,
+        "final_free_coverage": trace.final_free_coverage,
+        "t95": t95,
+        "planning_mean": statistics.fmean(plan) if plan else 0.0,
+        "planning_sd": statistics.pstdev(plan) if plan else 0.0,
+        "episodes": n,
+        "reversals": trace.reversals(),
+        "reversal_share": trace.reversals() / n if n else 0.0,
+        **trace.changes(),
+        "area_per_metre": trace.area_per_metre(),
+        "idle_share": trace.idle_share(),
+        "travelled": trace.travelled,
+        "target_cost": statistics.fmean(costs) if costs else None,
+        "proved_share": trace.proved_share(),
+        "wall_time": trace.wall_time,
+        "curve": curve,
+    }
+
+
+# -- the store ---------------------------------------------------------------------------
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """The complete rows of a store, in order, each key once (the first).  A last line
+    without its newline, or one that is not a JSON object with a ``key``, is dropped
+    (and logged): it is what a killed run leaves."""
+    if not path.exists():
+        return []
+    rows, seen = [], set()
+    text = path.read_bytes().decode("utf-8", errors="replace")
+    lines = text.split("\n")
+    complete = lines[:-1]  # after the last newline: partial (or empty)
+    if lines[-1].strip():
+        logger.warning("%s: dropping a partly written last line", path)
+    for k, line in enumerate(complete):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            logger.warning("%s:%d: not a JSON line; dropped", path, k + 1)
+            continue
+        if not isinstance(row, dict) or "key" not in row:
+            logger.warning("%s:%d: not a study row; dropped", path, k + 1)
+            continue
+        if row["key"] in seen:
+            continue
+        seen.add(row["key"])
+        rows.append(row)
+    return rows
+
+
+def _repair(path: Path) -> None:
+    """Cut a partly written last line off the store, so appends start on a new line."""
+    if not path.exists():
+        return
+    data = path.read_bytes()
+    cut = data.rfind(b"\n") + 1
+    if cut < len(data):
+        with path.open("r+b") as fh:
+            fh.truncate(cut)
+
+
+def _append(path: Path, row: dict[str, Any]) -> None:
+    line = json.dumps(row, allow_nan=False) + "\n"
+    with path.open("a", encoding="utf-8") as fh:
+        fh.write(line)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def run_study(
+    out: str | Path,
+    jobs: Sequence[Job],
+    *,
+    workers: int | None = None,
+    progress: bool | None = None,
+) -> list[dict[str, Any]]:
+    """Run the missions not yet in ``out/missions.jsonl`` and return every row.
+
+    Parameters
+    ----------
+    out
+        The study's folder (created if missing).
+    jobs
+        The missions (:func:`jobs_for`).
+    workers
+        Processes (default: the cores this process may use); 1 runs in this process.
+    progress
+        A tqdm bar (default: when stderr is a terminal); log lines otherwise.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``workers``.
+    """
+    if workers is None:
+        workers = _cpus()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an int >= 1, got {workers!r}")
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    store = folder / "missions.jsonl"
+    _repair(store)
+    done = {r["key"] for r in read_rows(store)}
+    todo = [j for j in dict.fromkeys(jobs) if j.key not in done]
+    logger.info("%d missions, %d already done, %d to run", len(jobs), len(done), len(todo))
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm  # only for a terminal
+
+        bar = tqdm(total=len(todo), unit="mission", desc="missions")
+    t0 = time.perf_counter()
+
+    def finished(k: int, row: dict[str, Any]) -> None:
+        _append(store, row)
+        if bar is not None:
+            bar.update(1)
+        else:
+            elapsed = time.perf_counter() - t0
+            eta = elapsed / k * (len(todo) - k)
+            logger.info("%d/%d %s (eta %.0f s)", k, len(todo), row["key"], eta)
+
+    try:
+        if workers == 1 or len(todo) <= 1:
+            for k, job in enumerate(todo, 1):
+                finished(k, run_job(job))
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                pending: set[Future[dict[str, Any]]] = {pool.submit(run_job, j) for j in todo}
+                k = 0
+                while pending:
+                    ready, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in ready:
+                        k += 1
+                        finished(k, fut.result())
+    finally:
+        if bar is not None:
+            bar.close()
+    return read_rows(store)
+
+
+def _cpus() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+# -- the report --------------------------------------------------------------------------
+
+CSV_FIELDS = (
+    "kind", "world", "planner", "seed", "map", "duration", "end_time", "end_reason",
+    "rate", "free_rate", "coverage_30", "free_coverage_30", "final_coverage",
+    "final_free_coverage", "reachable_area", "t95", "planning_mean", "planning_sd",
+    "episodes", "reversals", "reversal_share", "reached", "vanished", "merged",
+    "replanned", "area_per_metre", "idle_share", "travelled", "target_cost",
+    "proved_share", "wall_time",
+)  # fmt: skip
+
+
+def _ms(values: Sequence[float], digits: int = 1) -> str:
+    if not values:
+        return "-"
+    mean = statistics.fmean(values)
+    sd = statistics.stdev(values) if len(values) > 1 else 0.0
+    return f"{mean:.{digits}f} ({sd:.{digits}f})"
+
+
+def _paper(world: str, planner: str, col: int, digits: int) -> str:
+    row = PAPER.get((world, planner))
+    if row is None or row[col] is None:
+        return "-"
+    return f"{row[col]:.{digits}f} ({row[col + 1]:.{digits}f})"
+
+
+def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """Table I beside the paper's, the mission breakdown, and the other groups."""
+    out = io.StringIO()
+    table = [r for r in rows if r["kind"] == "table"]
+    worlds = list(dict.fromkeys(r["world"] for r in table))
+    planners = list(dict.fromkeys(r["planner"] for r in table))
+    for world in worlds:
+        out.write(f"### {world}\n\n")
+        out.write(
+            "| planner | seeds | coverage rate m²/min | paper | coverage at 30 min m² | "
+            "paper | 95 % time min (reached) | paper | planning s | paper |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n"
+        )
+        for p in planners:
+            rs = [r for r in table if r["world"] == world and r["planner"] == p]
+            if not rs:
+                continue
+            t95 = [r["t95"] / 60 for r in rs if r["t95"] is not None]
+            out.write(
+                f"| {p} | {len(rs)} | {_ms([r['rate'] for r in rs])} | {_paper(world, p, 0, 1)} "
+                f"| {_ms([r['coverage_30'] for r in rs], 0)} | {_paper(world, p, 2, 0)} "
+                f"| {_ms(t95, 2)} ({len(t95)}/{len(rs)}) | {_paper(world, p, 4, 2)} "
+                f"| {_ms([r['planning_mean'] for r in rs], 3)} | {_paper(world, p, 6, 2)} |\n"
+            )
+        out.write(
+            "\n| planner | free coverage at 30 min m² | A→B→A share % | target changes: "
+            "reached / vanished / merged / replanned | free m² per m driven | idle driving % "
+            "| mean cost to target m |\n|---|---|---|---|---|---|---|\n"
+        )
+        for p in planners:
+            rs = [r for r in table if r["world"] == world and r["planner"] == p]
+            if not rs:
+                continue
+            ch = "/".join(
+                f"{statistics.fmean([r[c] for r in rs]):.0f}"
+                for c in ("reached", "vanished", "merged", "replanned")
+            )
+            tc = [r["target_cost"] for r in rs if r["target_cost"] is not None]
+            out.write(
+                f"| {p} | {_ms([r['free_coverage_30'] for r in rs], 0)} "
+                f"| {_ms([100 * r['reversal_share'] for r in rs], 2)} | {ch} "
+                f"| {_ms([r['area_per_metre'] for r in rs], 2)} "
+                f"| {_ms([100 * r['idle_share'] for r in rs])} | {_ms(tc)} |\n"
+            )
+        out.write("\n")
+    reg = [r for r in rows if r["kind"] == "regularization"]
+    if reg:
+        out.write(
+            "### regularization (mine, noisy risk)\n\n| planner | seeds | heading change "
+            "median deg | mean deg | 75th percentile deg | coverage at 30 min m² |\n"
+            "|---|---|---|---|---|---|\n"
+        )
+        for p in dict.fromkeys(r["planner"] for r in reg):
+            rs = [r for r in reg if r["planner"] == p]
+            h = np.degrees(np.concatenate([r["headings"] for r in rs]))
+            out.write(
+                f"| {p} | {len(rs)} | {np.median(h):.1f} | {h.mean():.1f} "
+                f"| {np.percentile(h, 75):.1f} | {_ms([r['coverage_30'] for r in rs], 0)} |\n"
+            )
+        out.write("\n")
+    ex = [r for r in rows if r["kind"] == "exact"]
+    if ex:
+        out.write(
+            "### exact planning in missions (subway)\n\n| planner | seeds | coverage m² "
+            "| proved optimal % | planning s |\n|---|---|---|---|---|\n"
+        )
+        for p in dict.fromkeys(r["planner"] for r in ex):
+            rs = [r for r in ex if r["planner"] == p]
+            pr = [100 * r["proved_share"] for r in rs if r["proved_share"] is not None]
+            out.write(
+                f"| {p} | {len(rs)} | {_ms([r['final_coverage'] for r in rs], 0)} "
+                f"| {_ms(pr)} | {_ms([r['planning_mean'] for r in rs], 3)} |\n"
+            )
+        out.write("\n")
+    gaps = [g for r in rows if r["kind"] == "gap" for g in r["gaps"]]
+    if gaps:
+        proved = [g for g in gaps if g["proved"]]
+        hit = [g for g in proved if g["gap"] is not None and g["gap"] <= 1e-4]
+        certified = [g["gap"] for g in gaps if g["gap"] is not None]
+        out.write(
+            f"### FIG-GLS's plans against the exact bound (offline)\n\n"
+            f"{len(gaps)} instances (every {GAP_EVERY}th episode of the FIG-OP missions, "
+            f"{min(g['n'] for g in gaps)}-{max(g['n'] for g in gaps)} clusters), exact "
+            f"portfolio {GAP_LIMIT:g} s each: {len(proved)} proved; FIG-GLS's plan optimal "
+            f"on {len(hit)} of them; certified gap mean {100 * statistics.fmean(certified):.3f} %, "
+            f"worst {100 * max(certified):.3f} %.\n\n"
+        )
+    return out.getvalue()
+
+
+def write_csv(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    """One line a mission."""
+    from figop_opt.io import atomic_write_text
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: r.get(k) for k in CSV_FIELDS})
+    atomic_write_text(path, buf.getvalue())
+
+
+def report(rows: Sequence[dict[str, Any]], out: str | Path) -> list[Path]:
+    """Write ``missions.csv``, ``table.md`` and the PNGs; return the files written."""
+    from figop_opt.io import atomic_write_text
+    from figop_opt.world.render import study_plots  # matplotlib: only for pictures
+
+    folder = Path(out)
+    written = [folder / "missions.csv", folder / "table.md"]
+    write_csv(rows, written[0])
+    atomic_write_text(written[1], table_markdown(rows))
+    written += study_plots(rows, folder)
+    return written
