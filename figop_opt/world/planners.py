@@ -149,7 +149,7 @@ class _ExactPlanner:
             seed=self.fallback.seed,
             initial=list(heuristic.path) if heuristic.path else None,
         )
-        if exact.path is not None and exact.objective >= heuristic.objective:
+        if exact.path is not None and (exact.objective or 0.0) >= (heuristic.objective or 0.0):
             return exact
         return heuristic
 

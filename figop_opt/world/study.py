@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from figop_opt.world.explorer import WorldParams
+from figop_opt.world.explorer import Fidelity, WorldParams
 from figop_opt.world.generate import cave, maze, mine, subway
 from figop_opt.world.grid import GridMap
 from figop_opt.world.mission import MissionTrace, run_mission
@@ -60,6 +60,7 @@ from figop_opt.world.planners import (
     exact_planner,
     method_planner,
     nearest_frontier,
+    path_of,
 )
 
 __all__ = [
@@ -78,7 +79,7 @@ logger = logging.getLogger(__name__)
 
 #: Planner names of the study: (method for :func:`method_planner` or ``nearest``,
 #: fidelity, commitment margin).
-PLANNERS: dict[str, tuple[str, str, float]] = {
+PLANNERS: dict[str, tuple[str, Fidelity, float]] = {
     "FIG-OP": ("fig", "multi", 0.0),
     "OP": ("op", "multi", 0.0),
     "Greedy": ("nearest", "multi", 0.0),
@@ -190,7 +191,7 @@ def _map(world: str, seed: int) -> GridMap:
     return load_map(world)
 
 
-def _planner(name: str, seed: int, threads: int) -> tuple[Planner, str]:
+def _planner(name: str, seed: int, threads: int) -> tuple[Planner, Fidelity]:
     method, fidelity, margin = PLANNERS[name]
     planner: Planner
     if method == "nearest":
@@ -215,14 +216,15 @@ def run_job(job: Job) -> dict[str, Any]:
     if job.kind == "gap":
         inner = planner
 
-        def planner(instance: Any, previous: Any) -> Any:  # type: ignore[no-redef]
+        def recording(instance: Any, previous: Any) -> Any:
             answer = inner(instance, previous)
             if len(recorded) * GAP_EVERY <= counter[0] and instance.n > 1:
-                recorded.append((instance, list(answer.path)))
+                recorded.append((instance, path_of(answer, instance)))
             counter[0] += 1
             return answer
 
         counter = [0]
+        planner = recording
     trace = run_mission(
         grid, planner, duration=job.duration, fidelity=fidelity, params=params, seed=job.seed
     )

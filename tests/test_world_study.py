@@ -1,0 +1,106 @@
+"""The mission study: resumable store (a killed study goes on, no row lost or
+duplicated, a cut last line dropped), its figures, and a small study end to end
+through the command line."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from figop_opt.cli import main
+from figop_opt.world import study
+from figop_opt.world.mission import run_mission
+from figop_opt.world.planners import nearest_frontier
+from figop_opt.world.study import Job, jobs_for, read_rows, run_study
+
+
+def _jobs(seeds: list[int]) -> list[Job]:
+    return jobs_for(["Greedy"], ["maze"], seeds, 16.0, regularization=False)
+
+
+def test_a_killed_study_goes_on_where_it_stopped(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Run one mission, cut a second line half-way (a kill while writing), run the
+    study again: the finished mission is not run again, the cut line is dropped, and
+    every mission is in the store once."""
+    calls: list[str] = []
+    real = study.run_job
+
+    def counting(job: Job) -> dict[str, object]:
+        calls.append(job.key)
+        return real(job)
+
+    monkeypatch.setattr(study, "run_job", counting)
+    first = run_study(tmp_path, _jobs([0]), workers=1, progress=False)
+    assert [r["key"] for r in first] == [j.key for j in _jobs([0])]
+    store = tmp_path / "missions.jsonl"
+    with store.open("a", encoding="utf-8") as fh:
+        fh.write('{"key": "table/maze/Greedy/1/16", "rate": 1')  # killed mid-line
+    assert len(read_rows(store)) == 1
+    calls.clear()
+    rows = run_study(tmp_path, _jobs([0, 1]), workers=1, progress=False)
+    assert calls == [_jobs([1])[0].key]
+    keys = [r["key"] for r in rows]
+    assert keys == [j.key for j in _jobs([0, 1])]
+    lines = store.read_text(encoding="utf-8").splitlines()
+    assert len(lines) == 2 and all(json.loads(line)["key"] in keys for line in lines)
+    # Run again: nothing to do, nothing added.
+    calls.clear()
+    again = run_study(tmp_path, _jobs([0, 1]), workers=1, progress=False)
+    assert calls == [] and again == rows
+
+
+def test_rows_measure_as_the_paper() -> None:
+    """A row's rate is the footprint coverage over the time at 95 % (or the duration),
+    its 30-min coverage the footprint at min(30 min, duration)."""
+    from figop_opt.world import maze
+
+    trace = run_mission(maze(0, size=(40.0, 40.0)), nearest_frontier, duration=60.0)
+    row = study.summarize(trace)
+    at = row["t95"] if row["t95"] is not None else 60.0
+    assert row["rate"] == pytest.approx(60.0 * trace.footprint_at(at) / at)
+    assert row["coverage_30"] == trace.footprint_at(60.0)
+    assert row["free_coverage_30"] <= row["coverage_30"]
+    assert 0 <= row["idle_share"] <= 1 and row["area_per_metre"] > 0
+    assert row["reversals"] == trace.reversals()
+
+
+def test_bad_study_arguments_are_refused() -> None:
+    """Unknown planners, worlds and worker counts raise ValueError naming them."""
+    with pytest.raises(ValueError, match=r"planner must be one of .*got 'Best'"):
+        jobs_for(["Best"])
+    with pytest.raises(ValueError, match=r"world must be one of .*got 'mars'"):
+        jobs_for(["Greedy"], ["mars"])
+    with pytest.raises(ValueError, match="workers must be an int >= 1, got 0"):
+        run_study("unused", [], workers=0)
+
+
+@pytest.mark.slow
+def test_small_study_end_to_end_through_the_cli(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """figop study missions with two planners, one seed and short missions writes the
+    store, the CSV, Table I and the pictures; bad arguments exit 2 with one line."""
+    out = tmp_path / "st"
+    argv = [
+        "study", "missions", "--out", str(out), "--planners", "FIG-OP,Greedy",
+        "--worlds", "maze", "--seeds", "0", "--duration", "20", "--workers", "1",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    with (out / "missions.csv").open(encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    kinds = {(r["kind"], r["planner"]) for r in rows}
+    assert ("table", "FIG-OP") in kinds and ("table", "Greedy") in kinds
+    assert ("regularization", "EXP") in kinds
+    table = (out / "table.md").read_text(encoding="utf-8")
+    assert "| FIG-OP | 1 |" in table and "150.3 (7.4)" in table and "regularization" in table
+    for name in ("coverage_maze.png", "box_t95.png", "box_coverage30.png", "box_heading.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    capsys.readouterr()
+    assert main(["study", "missions", "--out", str(out), "--planners", "Nope"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Nope" in err[0]
+    with pytest.raises(SystemExit) as info:
+        main(["study", "missions", "--seeds", "1,1"])
+    assert info.value.code == 2
+    assert "must not repeat a seed" in capsys.readouterr().err
