@@ -74,7 +74,10 @@ class WorldParams:
         DBSCAN neighbourhood of the frontier clusters (m).
     min_frontier, depth_scale
         Shortest frontier segment kept (m) and the depth at which a frontier's IG
-        doubles (m).
+        doubles (m).  An opening glimpsed past a corner at a grazing angle shows a
+        frontier of two to four 0.2 m cells; with 1 m such exits were dropped and a
+        maze could be taken for explored at a quarter of its area (maze seed 2,
+        Greedy, t = 732 s).
     ig_memory
         ``peak`` (default): a frontier node keeps the largest IG its segment has had;
         ``latest``: its current one (see :mod:`figop_opt.world.topo`).
@@ -88,7 +91,7 @@ class WorldParams:
     radius: float = 10.0
     match: float = 1.0
     eps: float = 3.0
-    min_frontier: float = 1.0
+    min_frontier: float = 0.5
     depth_scale: float = 10.0
     ig_memory: IGMemory = "peak"
 

@@ -82,7 +82,7 @@ class FrontierDetector:
         Naming a bad parameter.
     """
 
-    def __init__(self, *, min_length: float = 1.0, depth_scale: float = 10.0) -> None:
+    def __init__(self, *, min_length: float = 0.5, depth_scale: float = 10.0) -> None:
         if not min_length >= 0:
             raise ValueError(f"min_length must be >= 0, got {min_length!r}")
         if not depth_scale > 0:

@@ -11,11 +11,12 @@ once, at creation, never updated afterwards, as in the paper.  ``rho_g`` is the 
 path on this graph (Dijkstra, with ``scipy.sparse.csgraph`` on the graph's adjacency).
 
 Frontier nodes follow the frontier segments of the local map: a segment keeps the
-nearest frontier node within ``match`` metres of it (its IG refreshed) and the other
-nodes that near it are removed, so that no frontier is represented twice; a node whose
-anchor cell is a known free cell of the window (``match`` + 2 m from its edge) is also
-removed when no segment passes near it (its frontier has been explored); a segment that
-keeps no node gets a new one.  Other frontier nodes are remembered as they were.
+nearest frontier node within ``match`` metres of it (its IG refreshed), so that a
+frontier near a node never gets a second one; a node whose anchor cell is a known free
+cell of the window (``match`` + 2 m from its edge), the only kind that can be checked,
+is removed when no segment passes near it (its frontier has been explored) or when a
+nearer node keeps its segment; a segment that keeps no node gets a new one.  Other
+frontier nodes are remembered as they were.
 
 A kept node's IG is by default the peak of its segment's (``ig_memory``): IG is the
 gain of what lies beyond the frontier, and what the robot sees of it while still on its
@@ -188,11 +189,12 @@ class TopologicalMap:
         world_cells = [s.cells + np.asarray(local.corner) for s in segments]
         # Only a node whose own cell the local map knows (again), away from the window's
         # edge (where its segment may be cut off), can be checked: it goes when no
-        # segment passes near it.  Every node in the window, checkable or not, may be
-        # claimed by a segment near it; one node a segment, the nearest, so that a
-        # frontier is never represented twice (the others near it go).
+        # segment passes near it, or when a nearer node represents its segment.  Every
+        # node in the window, checkable or not, may claim the segment nearest it, so
+        # that a segment near a node never gets a second one (unchecked nodes were
+        # passed over, and their segments got a new node at every refresh).
         edge = math.ceil((self.match + 2.0) / res)
-        taken: dict[int, tuple[float, int]] = {}  # segment -> (distance, node)
+        taken: dict[int, tuple[float, int, bool]] = {}  # segment -> (distance, node, checkable)
         removed = []
         for v in self.nodes_of("frontier"):
             wc = local.from_world(self.cell(v))
@@ -207,17 +209,17 @@ class TopologicalMap:
                     best, best_d = k, d
             if best >= 0 and best_d <= self.match:
                 if best not in taken or best_d < taken[best][0]:
-                    if best in taken:
+                    if best in taken and taken[best][2]:
                         removed.append(taken[best][1])
-                    taken[best] = (best_d, v)
-                else:
+                    taken[best] = (best_d, v, checkable)
+                elif checkable:
                     removed.append(v)
             elif checkable:
                 removed.append(v)
         for v in removed:
             self.graph.remove_node(v)
         kept = []
-        for k, (_, v) in taken.items():
+        for k, (_, v, _) in taken.items():
             node = self.graph.nodes[v]
             node["ig"] = (
                 max(node["ig"], segments[k].ig) if self.ig_memory == "peak" else segments[k].ig
