@@ -216,13 +216,12 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         fig = _figure(7.0, 4.0)
         ax = fig.add_subplot(1, 1, 1)
         for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
-            curves = [
-                np.asarray(r["curve"]) for r in table if r["world"] == world and r["planner"] == p
-            ]
-            length = min(len(c) for c in curves)
-            t = curves[0][:length, 0] / 60
-            cov = np.stack([c[:length, 1] for c in curves])
-            (line,) = ax.plot(t, cov.mean(axis=0), label=f"{p} ({len(curves)})")
+            rs = [r for r in table if r["world"] == world and r["planner"] == p]
+            # A mission that ended early keeps its coverage to the end of the longest.
+            grid = np.arange(0.0, max(r["duration"] for r in rs) + 1e-9, 10.0)
+            cov = np.stack([_hold(np.asarray(r["curve"]), grid) for r in rs])
+            t = grid / 60
+            (line,) = ax.plot(t, cov.mean(axis=0), label=f"{p} ({len(rs)})")
             ax.fill_between(t, cov.min(axis=0), cov.max(axis=0), color=line.get_color(), alpha=0.15)
         ax.set_xlabel("mission time (min)")
         ax.set_ylabel("coverage (m², sensor footprint)")
@@ -242,10 +241,12 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
             names, data = [], []
             for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
                 vals = [r[field] for r in table if r["world"] == world and r["planner"] == p]
-                vals = [v / 60 if field == "t95" else v for v in vals if v is not None]
-                names.append(p)
-                data.append(vals or [np.nan])
+                got = [v / 60 if field == "t95" else v for v in vals if v is not None]
+                names.append(f"{p} ({len(got)}/{len(vals)})" if field == "t95" else p)
+                data.append(got or [np.nan])
             _boxes(ax, data, names)
+            if all(np.isnan(d).all() for d in map(np.asarray, data)):
+                ax.text(0.5, 0.5, "95 % not reached", ha="center", transform=ax.transAxes)
             ax.set_title(world)
             ax.set_ylabel(label)
         written.append(_save(fig, out / name))
@@ -263,6 +264,14 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         ax.set_title("mine, noisy risk estimates")
         written.append(_save(fig, out / "box_heading.png"))
     return written
+
+
+def _hold(curve: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Footprint coverage of a study curve (rows: time, footprint, free) at times
+    ``t``: the last value at or before each time."""
+    k = np.searchsorted(curve[:, 0], t, side="right") - 1
+    out: np.ndarray = curve[np.clip(k, 0, len(curve) - 1), 1]
+    return out
 
 
 def _boxes(ax, data: Sequence[Any], names: Sequence[str]) -> None:  # type: ignore[no-untyped-def]
