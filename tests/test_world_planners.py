@@ -179,3 +179,20 @@ def test_two_equal_frontiers_no_longer_alternate() -> None:
     assert trace.reversals() <= 0.05 * len(trace.episodes)
     ch = trace.changes()
     assert ch["reached"] + ch["vanished"] + ch["merged"] >= 1
+
+
+def test_start_on_the_command_line(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """figop mission --start puts the robot there; a start in a wall or off the map
+    exits 2 with one line naming it, and writes nothing."""
+    from figop_opt.cli import main
+
+    out = tmp_path / "t.json"
+    common = ["mission", "--map", "maze", "--duration", "4", "--out", str(out)]
+    assert main([*common, "--start", "78.5,14.5"]) == 0
+    capsys.readouterr()
+    bad = tmp_path / "bad.json"
+    code = main(["mission", "--map", "maze", "--duration", "4", "--out", str(bad),
+                 "--start", "1000,1000"])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "start" in err[0] and "1000" in err[0]
+    assert not bad.exists()

@@ -104,3 +104,19 @@ def test_small_study_end_to_end_through_the_cli(tmp_path: Path, capsys) -> None:
         main(["study", "missions", "--seeds", "1,1"])
     assert info.value.code == 2
     assert "must not repeat a seed" in capsys.readouterr().err
+
+
+def test_exact_group_records_proofs_and_gaps(tmp_path: Path) -> None:
+    """With exact=True the study runs the exact planner (its episodes flagged proved or
+    not) and records, for every episode of a FIG-OP mission, FIG-GLS's plan against the
+    exact bound; the table reports both."""
+    jobs = [j for j in jobs_for(["FIG-OP"], ["maze"], [0], 12.0, exact=True) if j.kind != "table"]
+    jobs = [j for j in jobs if j.kind in ("exact", "gap")]
+    rows = run_study(tmp_path, jobs, workers=1, progress=False)
+    exact = [r for r in rows if r["kind"] == "exact" and r["planner"] == "Exact"]
+    assert exact and exact[0]["proved_share"] is not None and exact[0]["proved_share"] > 0
+    gaps = [g for r in rows if r["kind"] == "gap" for g in r["gaps"]]
+    assert gaps and all(g["bound"] is None or g["bound"] >= g["objective"] - 1e-9 for g in gaps)
+    assert 0 < len(gaps) <= next(r for r in rows if r["kind"] == "gap")["episodes"]
+    table = study.table_markdown(rows)
+    assert "exact planning in missions" in table and "against the exact bound" in table

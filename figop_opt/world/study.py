@@ -93,12 +93,11 @@ DEFAULT_PLANNERS = ("FIG-OP", "OP", "Greedy", "FIG-LF", "EXP")
 #: Standard deviation of the risk estimates' noise in the regularization world (the
 #: default world's is 0.1), fixed before the study was run.
 NOISY_RISK = 0.3
-#: Seconds of each mission of the exact group, and the exact planner's budget per
-#: episode (s) and node cap.
-EXACT_DURATION, EXACT_EPISODE_LIMIT, EXACT_MAX_NODES = 600.0, 1.0, 20
-#: Offline gap study: every how many episodes an instance is taken, and the exact
-#: portfolio's time limit on it (s).
-GAP_EVERY, GAP_LIMIT = 30, 5.0
+#: The exact planner's budget per episode (s) and node cap in the exact group.
+EXACT_EPISODE_LIMIT, EXACT_MAX_NODES = 1.0, 25
+#: Offline gap study: every how many episodes an instance is taken (1: all), and the
+#: exact portfolio's time limit on each (s).
+GAP_EVERY, GAP_LIMIT = 1, 5.0
 
 #: The paper's Table I: (world, planner) -> (rate, sd, coverage at 30 min or None, sd,
 #: 95 % time in minutes or None, sd, planning time s, sd).
@@ -175,11 +174,11 @@ def jobs_for(
         ]
     if exact:
         jobs += [
-            Job("exact", "subway", p, s, EXACT_DURATION, threads)
+            Job("exact", "subway", p, s, duration, threads)
             for p in ("FIG-OP", "Exact")
             for s in seeds
         ]
-        jobs += [Job("gap", w, "FIG-OP", s, EXACT_DURATION, threads) for w in worlds for s in seeds]
+        jobs += [Job("gap", w, "FIG-OP", s, duration, threads) for w in worlds for s in seeds]
     return jobs
 
 
@@ -538,19 +537,31 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
                 f"| {_ms(pr)} | {_ms([r['planning_mean'] for r in rs], 3)} |\n"
             )
         out.write("\n")
-    gaps = [g for r in rows if r["kind"] == "gap" for g in r["gaps"]]
-    if gaps:
-        proved = [g for g in gaps if g["proved"]]
-        hit = [g for g in proved if g["gap"] is not None and g["gap"] <= 1e-4]
-        certified = [g["gap"] for g in gaps if g["gap"] is not None]
+    gap_rows = [r for r in rows if r["kind"] == "gap"]
+    if gap_rows:
         out.write(
-            f"### FIG-GLS's plans against the exact bound (offline)\n\n"
-            f"{len(gaps)} instances (every {GAP_EVERY}th episode of the FIG-OP missions, "
-            f"{min(g['n'] for g in gaps)}-{max(g['n'] for g in gaps)} clusters), exact "
-            f"portfolio {GAP_LIMIT:g} s each: {len(proved)} proved; FIG-GLS's plan optimal "
-            f"on {len(hit)} of them; certified gap mean {100 * statistics.fmean(certified):.3f} %, "
-            f"worst {100 * max(certified):.3f} %.\n\n"
+            "### FIG-GLS's plans against the exact bound (offline)\n\n"
+            f"Every episode of the FIG-OP missions, the exact portfolio {GAP_LIMIT:g} s on "
+            "each; optimal: proved, and FIG-GLS's plan within the certification tolerance "
+            "(1e-4) of the bound.\n\n| world | seeds | instances | clusters | proved | "
+            "FIG-GLS optimal | certified gap mean % | worst % |\n"
+            "|---|---|---|---|---|---|---|---|\n"
         )
+        for world in dict.fromkeys(r["world"] for r in gap_rows):
+            rs = [r for r in gap_rows if r["world"] == world]
+            gaps = [g for r in rs for g in r["gaps"]]
+            if not gaps:
+                continue
+            proved = [g for g in gaps if g["proved"]]
+            hit = [g for g in proved if g["gap"] is not None and g["gap"] <= 1e-4]
+            certified = [g["gap"] for g in gaps if g["gap"] is not None] or [0.0]
+            out.write(
+                f"| {world} | {len(rs)} | {len(gaps)} | {min(g['n'] for g in gaps)}-"
+                f"{max(g['n'] for g in gaps)} | {len(proved)} | {len(hit)} "
+                f"({100 * len(hit) / len(gaps):.1f} %) | {100 * statistics.fmean(certified):.4f} "
+                f"| {100 * max(certified):.3f} |\n"
+            )
+        out.write("\n")
     return out.getvalue()
 
 
