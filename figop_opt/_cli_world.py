@@ -263,11 +263,17 @@ def _cmd_mission(args: argparse.Namespace) -> int:
     trace = _mission(args, grid)
     atomic_write_text(Path(args.out), trace.to_json() + "\n")
     t95 = trace.time_to(0.95)
+    why = trace.end_reason
+    if why == "time" and trace.end_time < trace.duration - 1e-6:
+        left = trace.duration - trace.end_time
+        why = f"time: the {left:.0f} s left reached no frontier"
     print(
-        f"{grid.name}: ended at {trace.end_time:.0f} s ({trace.end_reason}), covered "
+        f"{grid.name}: ended at {trace.end_time:.0f} s of {trace.duration:.0f} s ({why}), covered "
         f"{trace.final_free_coverage:.0f} of {trace.reachable_area:.0f} m^2 "
         f"({100 * trace.final_free_coverage / trace.reachable_area:.1f} %), "
         f"time to 95 %: {'-' if t95 is None else f'{t95:.0f} s'}, "
+        f"A->B->A {trace.reversals()} of {len(trace.episodes)} episodes, "
+        f"{trace.area_per_metre():.2f} m^2 per m driven, "
         f"wall {trace.wall_time:.1f} s; trace in {args.out}"
     )
     return 0
