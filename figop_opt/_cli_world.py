@@ -1,7 +1,7 @@
 """The world-model commands of ``figop``: ``generate``, ``mission`` and ``show``.
 
-Kept apart from :mod:`figop_opt.cli` (which imports this module when it builds its
-parser) so that neither file grows past a readable size.
+Kept apart from :mod:`figop_opt.cli` (which imports it) so that neither file grows
+past a readable size; both take their argument helpers from :mod:`figop_opt._cli_args`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from figop_opt.cli import UsageError, _check_output, _frontload, _int, _number, _seed
+from figop_opt._cli_args import UsageError, check_output, frontload_arg, int_arg, number, seed_arg
 from figop_opt.frontload import Logistic
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
@@ -45,7 +45,7 @@ PLANNERS = ("nearest", "fig", "op", "exp", "greedy")
 
 
 def _seeds(text: str) -> list[int]:
-    out = [_seed(v) for v in text.split(",")]
+    out = [seed_arg(v) for v in text.split(",")]
     if len(set(out)) != len(out):
         raise argparse.ArgumentTypeError(f"--seeds must not repeat a seed, got {text!r}")
     return out
@@ -55,12 +55,12 @@ def _point(text: str) -> tuple[float, float]:
     parts = text.split(",")
     if len(parts) != 2:
         raise argparse.ArgumentTypeError(f"--start must be X,Y in metres, got {text!r}")
-    x, y = (_number(v, name="--start") for v in parts)
+    x, y = (number(v, name="--start") for v in parts)
     return (x, y)
 
 
 def _positive(name: str) -> Any:
-    return lambda t: _number(t, name=name, minimum=0.0, strict=True)
+    return lambda t: number(t, name=name, minimum=0.0, strict=True)
 
 
 def _add_world_args(p: argparse.ArgumentParser) -> None:
@@ -70,7 +70,7 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         help="maze, subway, mine, cave (generated from --seed) or a map file "
         "(.yaml, .pgm, .png, .map, mine .txt); default maze",
     )
-    p.add_argument("--seed", type=_seed, default=0, help="map and noise seed (default 0)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="map and noise seed (default 0)")
     p.add_argument(
         "--resolution",
         type=_positive("--resolution"),
@@ -79,7 +79,7 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--coarsen",
-        type=lambda t: _int(t, name="--coarsen", minimum=1),
+        type=lambda t: int_arg(t, name="--coarsen", minimum=1),
         default=1,
         metavar="K",
         help="merge K x K cells (any occupied -> occupied): for fine real maps",
@@ -101,7 +101,7 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--horizon", type=_positive("--horizon"), default=200.0, help="budget cap")
     p.add_argument(
         "--frontload",
-        type=_frontload,
+        type=frontload_arg,
         default=Logistic(1.0, 50.0, 10.0),
         help="the instances' F (default logistic:1,50,10)",
     )
@@ -115,13 +115,13 @@ def add_parsers(sub: Any) -> None:
     _add_world_args(p)
     p.add_argument(
         "--snapshots",
-        type=lambda t: _int(t, name="--snapshots", minimum=1),
+        type=lambda t: int_arg(t, name="--snapshots", minimum=1),
         default=10,
         help="instances to write (default 10)",
     )
     p.add_argument(
         "--every",
-        type=lambda t: _int(t, name="--every", minimum=1),
+        type=lambda t: int_arg(t, name="--every", minimum=1),
         default=10,
         help="planning episodes between snapshots (default 10)",
     )
@@ -142,7 +142,7 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument(
         "--time",
-        type=lambda t: _number(t, name="--time", minimum=0.0),
+        type=lambda t: number(t, name="--time", minimum=0.0),
         default=120.0,
         help="mission time of the picture (s, default 120)",
     )
@@ -167,7 +167,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
     p.add_argument(
         "--workers",
-        type=lambda t: _int(t, name="--workers", minimum=1),
+        type=lambda t: int_arg(t, name="--workers", minimum=1),
         default=None,
         help="processes (default: the cores)",
     )
@@ -258,7 +258,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _cmd_mission(args: argparse.Namespace) -> int:
-    _check_output(args.out)
+    check_output(args.out)
     grid = _world_map(args)
     trace = _mission(args, grid)
     atomic_write_text(Path(args.out), trace.to_json() + "\n")
@@ -280,8 +280,8 @@ def _cmd_mission(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    _check_output(args.out)
-    _check_output(args.coverage)
+    check_output(args.out)
+    check_output(args.coverage)
     from figop_opt.world.render import render_coverage, render_world
 
     if args.trace is not None:

@@ -9,13 +9,26 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal, NoReturn
+from typing import Any, Literal
 
-from figop_opt import __version__
+from figop_opt import __version__, _cli_world
+from figop_opt._cli_args import (
+    EXIT_BAD_INPUT,
+    Parser,
+    UsageError,
+    check_output,
+    float_list,
+    frontload_arg,
+    int_arg,
+    int_list,
+    max_iterations_arg,
+    number,
+    seed_arg,
+    time_limit_arg,
+)
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
 from figop_opt.generate import random_euclidean
@@ -28,95 +41,6 @@ from figop_opt.solvers import SOLVERS, get_solver
 __all__ = ["main"]
 
 logger = logging.getLogger("figop_opt.cli")
-
-EXIT_BAD_INPUT = 2
-
-
-class UsageError(Exception):
-    """Bad input on the command line: reported in one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        # One line, not argparse's usage block: the contract for bad input.
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
-
-
-def _number(text: str, *, name: str, minimum: float | None = None, strict: bool = False) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-    if minimum is not None and (value < minimum or (strict and value == minimum)):
-        rel = ">" if strict else ">="
-        raise argparse.ArgumentTypeError(f"{name} must be {rel} {minimum:g}, got {text!r}")
-    return value
-
-
-def _int(text: str, *, name: str, minimum: int) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-    if value < minimum:
-        raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {text!r}")
-    return value
-
-
-def _time_limit(text: str) -> float:
-    return _number(text, name="--time-limit", minimum=0.0)
-
-
-def _seed(text: str) -> int:
-    return _int(text, name="--seed", minimum=0)
-
-
-def _max_iterations(text: str) -> int:
-    return _int(text, name="--max-iterations", minimum=0)
-
-
-def _frontload(text: str) -> Frontload:
-    """``logistic[:k1,k2,k3]``, ``exponential[:gamma,k]`` or ``constant``."""
-    kind, _, args = text.partition(":")
-    try:
-        values = [float(x) for x in args.split(",")] if args else []
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--frontload parameters must be numbers, got {args!r}"
-        ) from None
-    try:
-        if kind == "logistic":
-            return Logistic(*values) if values else Logistic(1.0, 50.0, 10.0)
-        if kind == "exponential":
-            return Exponential(*values) if values else Exponential(0.7, 50.0)
-        if kind == "constant" and not values:
-            return Constant()
-    except (TypeError, ValueError) as exc:
-        raise argparse.ArgumentTypeError(f"--frontload {text!r}: {exc}") from None
-    raise argparse.ArgumentTypeError(
-        f"--frontload must be logistic[:k1,k2,k3], exponential[:gamma,k] or constant, got {text!r}"
-    )
-
-
-def _int_list(name: str, minimum: int) -> Callable[[str], list[int]]:
-    def parse(text: str) -> list[int]:
-        values = [_int(tok.strip(), name=name, minimum=minimum) for tok in text.split(",")]
-        if not values:
-            raise argparse.ArgumentTypeError(f"{name} needs at least one value")
-        return values
-
-    return parse
-
-
-def _float_list(name: str) -> Callable[[str], list[float]]:
-    def parse(text: str) -> list[float]:
-        return [
-            _number(tok.strip(), name=name, minimum=0.0, strict=True) for tok in text.split(",")
-        ]
-
-    return parse
 
 
 def _path_arg(text: str) -> list[int]:
@@ -139,39 +63,31 @@ def _load(path: str) -> Instance:
         raise UsageError(str(exc)) from None
 
 
-def _check_output(path: str | None) -> None:
-    if path is None:
-        return
-    parent = Path(path).parent
-    if not parent.is_dir():
-        raise UsageError(f"{path}: directory {str(parent)!r} does not exist")
-    if Path(path).is_dir():
-        raise UsageError(f"{path}: is a directory")
-
-
-def _build_parser() -> _Parser:
-    parser = _Parser(
+def _build_parser() -> Parser:
+    parser = Parser(
         prog="figop",
         description="Solve, evaluate and generate FIG-OP instances "
         "(Frontloaded Information Gain Orienteering Problem).",
     )
     parser.add_argument("--version", action="version", version=f"figop-opt {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     p = sub.add_parser("solve", help="solve an instance and print a summary")
     p.add_argument("instance", help="instance file (figop JSON, KU Leuven .txt or OPLib .oplib)")
     p.add_argument("--solver", default="dp", choices=sorted(SOLVERS), help="solver (default: dp)")
     stop = p.add_argument_group("stopping criteria")
-    stop.add_argument("--time-limit", type=_time_limit, default=None, metavar="S", help="seconds")
+    stop.add_argument(
+        "--time-limit", type=time_limit_arg, default=None, metavar="S", help="seconds"
+    )
     stop.add_argument(
         "--max-iterations",
-        type=_max_iterations,
+        type=max_iterations_arg,
         default=None,
         metavar="N",
         help="outer iterations (heuristics only)",
     )
-    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="random seed (default 0)")
     p.add_argument(
         "--output", "-o", default=None, metavar="FILE", help="write the result JSON here"
     )
@@ -193,18 +109,18 @@ def _build_parser() -> _Parser:
     p = sub.add_parser("random", help="write a random Euclidean instance")
     p.add_argument("output", help="output JSON file")
     p.add_argument(
-        "--nodes", "-n", type=lambda t: _int(t, name="--nodes", minimum=1), required=True
+        "--nodes", "-n", type=lambda t: int_arg(t, name="--nodes", minimum=1), required=True
     )
-    p.add_argument("--seed", type=_seed, default=0)
+    p.add_argument("--seed", type=seed_arg, default=0)
     p.add_argument(
         "--budget",
-        type=lambda t: _number(t, name="--budget", minimum=0.0, strict=True),
+        type=lambda t: number(t, name="--budget", minimum=0.0, strict=True),
         default=150.0,
     )
     p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
     p.add_argument(
         "--frontload",
-        type=_frontload,
+        type=frontload_arg,
         default=Logistic(1.0, 50.0, 10.0),
         help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
     )
@@ -212,26 +128,24 @@ def _build_parser() -> _Parser:
     p = sub.add_parser("random-set", help="write a set of random instances with a manifest")
     p.add_argument("directory", help="output folder (created if missing)")
     p.add_argument(
-        "--nodes", "-n", type=_int_list("--nodes", 1), required=True, help="e.g. 10,20,30"
+        "--nodes", "-n", type=int_list("--nodes", 1), required=True, help="e.g. 10,20,30"
     )
-    p.add_argument("--budgets", type=_float_list("--budgets"), default=[150.0], help="e.g. 150,250")
-    p.add_argument("--seeds", type=_int_list("--seeds", 0), default=[0, 1, 2], help="e.g. 0,1,2")
+    p.add_argument("--budgets", type=float_list("--budgets"), default=[150.0], help="e.g. 150,250")
+    p.add_argument("--seeds", type=int_list("--seeds", 0), default=[0, 1, 2], help="e.g. 0,1,2")
     p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
-    p.add_argument("--frontload", type=_frontload, default=Logistic(1.0, 50.0, 10.0))
+    p.add_argument("--frontload", type=frontload_arg, default=Logistic(1.0, 50.0, 10.0))
     p.add_argument("--name", default=None, help="the set's name (default: the folder's)")
 
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
-    p.add_argument("--seed", type=_seed, default=0)
-    p.add_argument("--time-limit", type=_time_limit, default=5.0, metavar="S", help="per run")
-
-    from figop_opt import _cli_world  # imports this module back: only once it is loaded
+    p.add_argument("--seed", type=seed_arg, default=0)
+    p.add_argument("--time-limit", type=time_limit_arg, default=5.0, metavar="S", help="per run")
 
     _cli_world.add_parsers(sub)
     return parser
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    _check_output(args.output)
+    check_output(args.output)
     instance = _load(args.instance)
     solver = get_solver(args.solver)
     kwargs: dict[str, Any] = {"time_limit": args.time_limit, "seed": args.seed}
@@ -277,7 +191,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
-    _check_output(args.output)
+    check_output(args.output)
     if Path(args.input).resolve() == Path(args.output).resolve():
         raise UsageError(f"{args.output}: output would overwrite the input")
     instance = _load(args.input)
@@ -287,7 +201,7 @@ def _cmd_convert(args: argparse.Namespace) -> int:
 
 
 def _cmd_random(args: argparse.Namespace) -> int:
-    _check_output(args.output)
+    check_output(args.output)
     if args.end == "fixed" and args.nodes < 2:
         raise UsageError("--nodes must be >= 2 with --end fixed")
     instance = random_euclidean(
@@ -397,10 +311,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
         stream=sys.stderr,
     )
-    from figop_opt._cli_world import COMMANDS as WORLD_COMMANDS
-
     try:
-        return {**_COMMANDS, **WORLD_COMMANDS}[args.command](args)
+        return {**_COMMANDS, **_cli_world.COMMANDS}[args.command](args)
     except UsageError as exc:
         print(f"figop: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,0 +1,123 @@
+"""Argument helpers shared by the ``figop`` command files (:mod:`figop_opt.cli` and
+:mod:`figop_opt._cli_world`): the one-line error contract, number and list parsers."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import NoReturn
+
+from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "UsageError",
+    "check_output",
+    "float_list",
+    "frontload_arg",
+    "int_arg",
+    "int_list",
+    "max_iterations_arg",
+    "number",
+    "seed_arg",
+    "time_limit_arg",
+]
+
+EXIT_BAD_INPUT = 2
+
+
+class UsageError(Exception):
+    """Bad input on the command line: reported in one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        # One line, not argparse's usage block: the contract for bad input.
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def number(text: str, *, name: str, minimum: float | None = None, strict: bool = False) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+    if minimum is not None and (value < minimum or (strict and value == minimum)):
+        rel = ">" if strict else ">="
+        raise argparse.ArgumentTypeError(f"{name} must be {rel} {minimum:g}, got {text!r}")
+    return value
+
+
+def int_arg(text: str, *, name: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {text!r}")
+    return value
+
+
+def time_limit_arg(text: str) -> float:
+    return number(text, name="--time-limit", minimum=0.0)
+
+
+def seed_arg(text: str) -> int:
+    return int_arg(text, name="--seed", minimum=0)
+
+
+def max_iterations_arg(text: str) -> int:
+    return int_arg(text, name="--max-iterations", minimum=0)
+
+
+def frontload_arg(text: str) -> Frontload:
+    """``logistic[:k1,k2,k3]``, ``exponential[:gamma,k]`` or ``constant``."""
+    kind, _, args = text.partition(":")
+    try:
+        values = [float(x) for x in args.split(",")] if args else []
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--frontload parameters must be numbers, got {args!r}"
+        ) from None
+    try:
+        if kind == "logistic":
+            return Logistic(*values) if values else Logistic(1.0, 50.0, 10.0)
+        if kind == "exponential":
+            return Exponential(*values) if values else Exponential(0.7, 50.0)
+        if kind == "constant" and not values:
+            return Constant()
+    except (TypeError, ValueError) as exc:
+        raise argparse.ArgumentTypeError(f"--frontload {text!r}: {exc}") from None
+    raise argparse.ArgumentTypeError(
+        f"--frontload must be logistic[:k1,k2,k3], exponential[:gamma,k] or constant, got {text!r}"
+    )
+
+
+def int_list(name: str, minimum: int) -> Callable[[str], list[int]]:
+    def parse(text: str) -> list[int]:
+        values = [int_arg(tok.strip(), name=name, minimum=minimum) for tok in text.split(",")]
+        if not values:
+            raise argparse.ArgumentTypeError(f"{name} needs at least one value")
+        return values
+
+    return parse
+
+
+def float_list(name: str) -> Callable[[str], list[float]]:
+    def parse(text: str) -> list[float]:
+        return [number(tok.strip(), name=name, minimum=0.0, strict=True) for tok in text.split(",")]
+
+    return parse
+
+
+def check_output(path: str | None) -> None:
+    if path is None:
+        return
+    parent = Path(path).parent
+    if not parent.is_dir():
+        raise UsageError(f"{path}: directory {str(parent)!r} does not exist")
+    if Path(path).is_dir():
+        raise UsageError(f"{path}: is a directory")
