@@ -220,3 +220,20 @@ def test_world_params_bad_values(kwargs, fragment) -> None:  # type: ignore[no-u
     """WorldParams validates every number and names it."""
     with pytest.raises(ValueError, match=fragment):
         WorldParams(**kwargs)
+
+
+def test_a_blocked_anchor_moves_the_frontier_node_along_its_segment() -> None:
+    """A frontier node reached while its frontier stays (unobservable from its cell) is
+    removed and its cell blocked: the segment gets a node at least ``match`` away from
+    it, and none when every cell of the segment is near a blocked one."""
+    import numpy as np
+
+    from figop_opt.world.topo import TopologicalMap
+
+    topo = TopologicalMap(match=1.0)
+    cells = np.asarray([[10, c] for c in range(10, 30)], dtype=np.intp)  # 4 m at 0.2 m
+    topo.blocked.append((10, 20))
+    left = topo._unblocked(cells, 0.2)
+    assert len(left) > 0 and np.all(np.abs(left[:, 1] - 20) * 0.2 > 1.0)
+    topo.blocked += [(10, 12), (10, 27)]
+    assert len(topo._unblocked(cells, 0.2)) == 0

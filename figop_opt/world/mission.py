@@ -17,7 +17,12 @@ pieces of the loop and what each is for:
   while the target stays the same, so that replanning the motion every period does not
   make the robot dither between equal-cost ways.
 - **Reaching** a target whose frontier is still there after looking from its own cell
-  marks that frontier node exhausted (it cannot be observed from the maps' free space).
+  removes that frontier node and blocks its cell as an anchor
+  (:meth:`TopologicalMap.block`): what lies beyond is in the shadow of a corner from
+  there, so the frontier gets a node elsewhere along it, until every part of it has
+  been tried.  (Marking the node exhausted instead kept the frontier's segment claimed
+  by a node no plan could use, and missions ended with "no frontier" with most of the
+  world unexplored behind such a shadow.)
 - **The end**: the time is up, no frontier is left, or none can be reached within
   what remains of the mission.
 
@@ -488,7 +493,7 @@ def run_mission(
             # observed from here (the rays cannot see its unknown side).
             world.refresh()
             if cluster.representative in world.topo.graph:
-                world.exhausted.add(cluster.representative)
+                world.topo.block(cluster.representative)
     trace.end_time = world.time
     trace.end_reason = reason
     trace.final_free_coverage = world.coverage.free_area

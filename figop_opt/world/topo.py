@@ -107,6 +107,8 @@ class TopologicalMap:
         self.spacing, self.radius, self.match = float(spacing), float(radius), float(match)
         self.ig_memory: IGMemory = ig_memory
         self.graph = nx.Graph()
+        #: World cells of frontier nodes reached without their frontier going away.
+        self.blocked: list[tuple[int, int]] = []
         self.last_crumb: int | None = None
         self._next = 0
 
@@ -229,15 +231,35 @@ class TopologicalMap:
         for k, seg in enumerate(segments):
             if k in taken:
                 continue
+            cells = self._unblocked(world_cells[k], res)
+            if len(cells) == 0:
+                continue  # observed from every cell of it that was tried: unobservable
             centre = np.asarray(seg.centroid)
-            pts = np.asarray([local.world.centre_of(*c) for c in world_cells[k]])
-            anchor = world_cells[k][int(np.argmin(((pts - centre) ** 2).sum(axis=1)))]
+            pts = np.asarray([local.world.centre_of(*c) for c in cells])
+            anchor = cells[int(np.argmin(((pts - centre) ** 2).sum(axis=1)))]
             node = self._add("frontier", (int(anchor[0]), int(anchor[1])), local, ig=seg.ig)
             if node is None:
                 logger.debug("frontier segment at %s reaches no node; skipped", seg.centroid)
             else:
                 added.append(node)
         return FrontierChange(tuple(added), tuple(removed), tuple(sorted(kept)))
+
+    def block(self, node: int) -> None:
+        """Remove a frontier node whose frontier could not be observed from its own cell
+        (it was reached and is still there: what lies beyond is in the shadow of a
+        corner for that cell).  No new node is anchored within ``match`` of that cell,
+        so the segment gets one elsewhere along it, and none once every part of it has
+        been tried."""
+        self.blocked.append(self.cell(node))
+        self.graph.remove_node(node)
+
+    def _unblocked(self, cells: NDArray[np.intp], res: float) -> NDArray[np.intp]:
+        if not self.blocked:
+            return cells
+        bl = np.asarray(self.blocked, dtype=float)
+        d = np.sqrt(((cells[:, None, :] - bl[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+        out: NDArray[np.intp] = cells[d * res > self.match]
+        return out
 
     # -- rho_g ---------------------------------------------------------------------------
     def shortest(
