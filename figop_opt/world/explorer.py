@@ -174,7 +174,7 @@ class World:
         self.time = 0.0
         self.travelled = 0.0
         self.clusters: list[Cluster] = []
-        #: Frontier nodes reached without their frontier going away (unobservable).
+        #: Frontier nodes of clusters the robot found no route to.
         self.exhausted: set[int] = set()
         self.observe()
 
