@@ -42,7 +42,7 @@ import os
 import statistics
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -463,6 +463,16 @@ def _paper(world: str, planner: str, col: int, digits: int) -> str:
     return f"{row[col]:.{digits}f} ({row[col + 1]:.{digits}f})"
 
 
+def _by_planner(
+    rows: Sequence[dict[str, Any]], world: str, planners: Sequence[str]
+) -> Iterator[tuple[str, list[dict[str, Any]]]]:
+    """Each planner with its rows of one world (planners without any skipped)."""
+    for p in planners:
+        rs = [r for r in rows if r["world"] == world and r["planner"] == p]
+        if rs:
+            yield p, rs
+
+
 def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """Table I beside the paper's, the mission breakdown, and the other groups."""
     out = io.StringIO()
@@ -476,10 +486,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
             "paper | 95 % time min (reached) | paper | planning s | paper |\n"
             "|---|---|---|---|---|---|---|---|---|---|\n"
         )
-        for p in planners:
-            rs = [r for r in table if r["world"] == world and r["planner"] == p]
-            if not rs:
-                continue
+        for p, rs in _by_planner(table, world, planners):
             t95 = [r["t95"] / 60 for r in rs if r["t95"] is not None]
             out.write(
                 f"| {p} | {len(rs)} | {_ms([r['rate'] for r in rs])} | {_paper(world, p, 0, 1)} "
@@ -492,10 +499,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
             "reached / vanished / merged / replanned | free m² per m driven | idle driving % "
             "| mean cost to target m |\n|---|---|---|---|---|---|---|\n"
         )
-        for p in planners:
-            rs = [r for r in table if r["world"] == world and r["planner"] == p]
-            if not rs:
-                continue
+        for p, rs in _by_planner(table, world, planners):
             ch = "/".join(
                 f"{statistics.fmean([r[c] for r in rs]):.0f}"
                 for c in ("reached", "vanished", "merged", "replanned")
