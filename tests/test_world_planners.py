@@ -169,7 +169,7 @@ def _corridor() -> GridMap:
     return GridMap(occ, 0.2, start=(50.0, 6.5), name="corridor")
 
 
-def test_two_equal_frontiers_no_longer_alternate() -> None:
+def test_between_two_equal_frontiers_the_robot_goes_to_one() -> None:
     """In a corridor with a frontier of equal worth at each end, FIG-OP goes to one of
     them: the robot leaves the middle, the first target rarely flips back (A -> B -> A
     in at most 5 % of the episodes) and a target is reached or explored on arrival."""
@@ -196,3 +196,22 @@ def test_start_on_the_command_line(tmp_path, capsys) -> None:  # type: ignore[no
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "start" in err[0] and "1000" in err[0]
     assert not bad.exists()
+
+
+def test_the_subway_livelock_is_gone() -> None:
+    """A small subway (seed 1, 70 x 64 m) where FIG-OP's first target used to alternate
+    between two clusters (19 A -> B -> A patterns in the first 45 episodes, the robot
+    moving back and forth, 350 m^2 covered; before twin frontier nodes and falling IG
+    were fixed): now at most 2 such patterns and the robot covers more."""
+    from figop_opt.world import subway
+
+    trace = run_mission(
+        subway(1, size=(70.0, 64.0)),
+        method_planner("fig", seed=0),
+        duration=300.0,
+        seed=1,
+        on_episode=lambda world, inst, k: k >= 45,
+    )
+    assert len(trace.episodes) == 45
+    assert trace.reversals() <= 2
+    assert trace.final_free_coverage > 500.0
