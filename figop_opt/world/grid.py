@@ -228,6 +228,9 @@ class GridMap:
         enclosed[border] = 0
         floor = max(0.05 * sizes.max(), 25.0 / self.resolution**2)
         pick = int(np.argmax(enclosed)) if enclosed.max() >= floor else int(np.argmax(sizes))
-        dist = ndimage.distance_transform_edt(labels == pick)
+        # The image's border counts as an obstacle: a map whose free space runs off
+        # the image (a cropped building) starts inside, not at its edge.
+        region = np.pad(labels == pick, 1, constant_values=False)
+        dist = ndimage.distance_transform_edt(region)[1:-1, 1:-1]
         row, col = np.unravel_index(int(np.argmax(dist)), dist.shape)
         return self.centre_of(int(row), int(col))
