@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -18,8 +17,9 @@ from figop_opt.frontload import Logistic
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
 from figop_opt.io import atomic_write_text
-from figop_opt.world import GridMap, cave, load_map, maze, mine, subway
+from figop_opt.world import GridMap, load_map
 from figop_opt.world.explorer import World
+from figop_opt.world.generate import GENERATORS
 from figop_opt.world.mission import (
     MissionTrace,
     Planner,
@@ -35,12 +35,6 @@ __all__ = ["COMMANDS", "add_parsers"]
 
 logger = logging.getLogger("figop_opt.cli")
 
-GENERATORS: dict[str, Callable[..., GridMap]] = {
-    "maze": maze,
-    "subway": subway,
-    "mine": mine,
-    "cave": cave,
-}
 PLANNERS = ("nearest", "fig", "op", "exp", "greedy")
 
 

@@ -8,6 +8,7 @@ same arguments, same map (:meth:`GridMap.digest`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy import ndimage
@@ -15,7 +16,7 @@ from scipy import ndimage
 from figop_opt._random import as_generator
 from figop_opt.world.grid import EIGHT, GridMap
 
-__all__ = ["GENERATOR_VERSION", "cave", "maze", "mine", "subway"]
+__all__ = ["GENERATORS", "GENERATOR_VERSION", "cave", "maze", "mine", "subway"]
 
 #: Bumped whenever a generator's output for the same arguments changes.
 GENERATOR_VERSION = 1
@@ -470,3 +471,12 @@ def subway(
             "stairs_risk": stairs_risk,
         },
     )
+
+
+#: The generators by name, as the command line and the mission study take them.
+GENERATORS: dict[str, Callable[..., GridMap]] = {
+    "maze": maze,
+    "subway": subway,
+    "mine": mine,
+    "cave": cave,
+}

@@ -42,7 +42,7 @@ import os
 import statistics
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from figop_opt.world.explorer import Fidelity, WorldParams
-from figop_opt.world.generate import cave, maze, mine, subway
+from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
 from figop_opt.world.mission import MissionTrace, run_mission
 from figop_opt.world.planners import (
@@ -110,13 +110,6 @@ PAPER: dict[tuple[str, str], tuple[Any, ...]] = {
     ("subway", "OP"): (142.8, 14.1, None, None, 13.71, 0.98, 0.05, 0.06),
     ("subway", "Greedy"): (135.4, 17.2, None, None, 14.64, 1.83, 0.01, 0.01),
     ("subway", "FIG-LF"): (130.8, 19.4, None, None, 14.47, 2.15, 0.09, 0.56),
-}
-
-GENERATORS: dict[str, Callable[..., GridMap]] = {
-    "maze": maze,
-    "subway": subway,
-    "mine": mine,
-    "cave": cave,
 }
 
 
@@ -214,6 +207,7 @@ def run_job(job: Job) -> dict[str, Any]:
     recorded: list[tuple[Any, list[int]]] = []
     if job.kind == "gap":
         inner = planner
+        counter = [0]
 
         def recording(instance: Any, previous: Any) -> Any:
             answer = inner(instance, previous)
@@ -222,7 +216,6 @@ def run_job(job: Job) -> dict[str, Any]:
             counter[0] += 1
             return answer
 
-        counter = [0]
         planner = recording
     trace = run_mission(
         grid, planner, duration=job.duration, fidelity=fidelity, params=params, seed=job.seed
@@ -464,11 +457,12 @@ def _paper(world: str, planner: str, col: int, digits: int) -> str:
 
 
 def _by_planner(
-    rows: Sequence[dict[str, Any]], world: str, planners: Sequence[str]
+    rows: Sequence[dict[str, Any]], world: str | None = None, planners: Sequence[str] = ()
 ) -> Iterator[tuple[str, list[dict[str, Any]]]]:
-    """Each planner with its rows of one world (planners without any skipped)."""
-    for p in planners:
-        rs = [r for r in rows if r["world"] == world and r["planner"] == p]
+    """Each planner (by default those of ``rows``, in order) with its rows, of one world
+    if given; planners without any are skipped."""
+    for p in planners or list(dict.fromkeys(r["planner"] for r in rows)):
+        rs = [r for r in rows if r["planner"] == p and (world is None or r["world"] == world)]
         if rs:
             yield p, rs
 
@@ -519,8 +513,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
             "median deg | mean deg | 75th percentile deg | coverage at 30 min m² |\n"
             "|---|---|---|---|---|---|\n"
         )
-        for p in dict.fromkeys(r["planner"] for r in reg):
-            rs = [r for r in reg if r["planner"] == p]
+        for p, rs in _by_planner(reg):
             h = np.degrees(np.concatenate([r["headings"] for r in rs]))
             out.write(
                 f"| {p} | {len(rs)} | {np.median(h):.1f} | {h.mean():.1f} "
@@ -533,8 +526,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
             "### exact planning in missions (subway)\n\n| planner | seeds | coverage m² "
             "| proved optimal % | planning s |\n|---|---|---|---|---|\n"
         )
-        for p in dict.fromkeys(r["planner"] for r in ex):
-            rs = [r for r in ex if r["planner"] == p]
+        for p, rs in _by_planner(ex):
             pr = [100 * r["proved_share"] for r in rs if r["proved_share"] is not None]
             out.write(
                 f"| {p} | {len(rs)} | {_ms([r['final_coverage'] for r in rs], 0)} "
