@@ -26,6 +26,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import expit
 
 __all__ = [
+    "PAPER_EXP",
+    "PAPER_FIG",
     "Constant",
     "Exponential",
     "Frontload",
@@ -300,6 +302,12 @@ _FAMILIES: dict[str, type[Frontload]] = {
     Exponential.kind: Exponential,
     Constant.kind: Constant,
 }
+
+
+#: The paper's frontloading function (its Fig. 4a): ``Logistic(k1=1, k2=50, k3=10)``.
+PAPER_FIG = Logistic(1.0, 50.0, 10.0)
+#: The paper's exponential discount for the EXP baseline: ``0.7 ** (a / 50)``.
+PAPER_EXP = Exponential(gamma=0.7, k=50.0)
 
 
 def frontload_from_dict(data: object) -> Frontload:

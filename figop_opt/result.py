@@ -17,10 +17,12 @@ from enum import StrEnum
 from types import MappingProxyType
 from typing import Any
 
+from figop_opt import __version__
 from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
+from figop_opt.stats import Stats
 
-__all__ = ["GAP_TINY", "Result", "SolutionStatus", "Termination"]
+__all__ = ["GAP_TINY", "TOLERANCE", "Result", "SolutionStatus", "Termination", "solver_version"]
 
 logger = logging.getLogger(__name__)
 
@@ -29,6 +31,16 @@ GAP_TINY = 1e-12
 #: How far a solver's bound may fall below the objective of its own path, relative to
 #: the objective, before the bound is treated as wrong rather than as solver round-off.
 BOUND_SLACK = 1e-6
+#: The certified relative gap at which an exact solver reports OPTIMAL, unless its
+#: parameters say otherwise.
+TOLERANCE = 1e-4
+
+
+def solver_version(*engines: str) -> str:
+    """The one format of ``Result.solver_version``: ``"figop-opt X"`` and the version of
+    each third-party engine the solver ran, ``"; "``-separated (``"figop-opt 0.1.0;
+    HiGHS 1.7.2; Pyomo 6.7.3"``)."""
+    return "; ".join((f"figop-opt {__version__}", *engines))
 
 
 class Termination(StrEnum):
@@ -107,7 +119,10 @@ class Result:
             stats = json.loads(json.dumps(dict(self.stats), allow_nan=True))
         except (TypeError, ValueError) as exc:
             raise TypeError(f"stats must be JSON-serialisable: {exc}") from None
-        object.__setattr__(self, "stats", MappingProxyType(stats))
+        # A solver's typed statistics stay typed (a copy, so that the caller's lists are
+        # not shared); any other mapping becomes a read-only one.
+        typed = type(self.stats).from_dict(stats) if isinstance(self.stats, Stats) else None
+        object.__setattr__(self, "stats", MappingProxyType(stats) if typed is None else typed)
 
     @property
     def gap(self) -> float | None:
@@ -198,7 +213,7 @@ class Result:
             runtime=float(runtime),
             solver=solver,
             solver_version=solver_version,
-            stats=dict(stats or {}),
+            stats=stats if isinstance(stats, Stats) else dict(stats or {}),
         )
 
     # --- JSON ---------------------------------------------------------------------------
