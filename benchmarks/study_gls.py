@@ -34,7 +34,8 @@ from pathlib import Path
 import numpy as np
 from _common import OP_DATA, depot_score, ea4op_score, machine
 
-from figop_opt import Constant, Exponential, Logistic, evaluate
+from figop_opt import Constant, Exponential, evaluate
+from figop_opt.frontload import PAPER_FIG
 from figop_opt.generate import random_euclidean
 from figop_opt.heuristics import gls
 from figop_opt.io import read_instance
@@ -55,7 +56,7 @@ def quality(
     cache: Path | None = None,
 ) -> None:
     families = {
-        "FIG-GLS": Logistic(1.0, 50.0, 10.0),
+        "FIG-GLS": PAPER_FIG,
         "OP-GLS": Constant(),
         "EXP-GLS": Exponential(0.7, 50.0),
     }

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
-from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
+from figop_opt.frontload import PAPER_FIG, Constant, Exponential, Frontload, Logistic
 
 __all__ = [
     "EXIT_BAD_INPUT",
@@ -84,7 +84,7 @@ def frontload_arg(text: str) -> Frontload:
         ) from None
     try:
         if kind == "logistic":
-            return Logistic(*values) if values else Logistic(1.0, 50.0, 10.0)
+            return Logistic(*values) if values else PAPER_FIG
         if kind == "exponential":
             return Exponential(*values) if values else Exponential(0.7, 50.0)
         if kind == "constant" and not values:

@@ -13,11 +13,11 @@ from pathlib import Path
 from typing import Any
 
 from figop_opt._cli_args import UsageError, check_output, frontload_arg, int_arg, number, seed_arg
-from figop_opt.frontload import Logistic
+from figop_opt.frontload import PAPER_FIG
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
 from figop_opt.io import atomic_write_text
-from figop_opt.world import GridMap, load_map
+from figop_opt.world import GridMap, load_map, study
 from figop_opt.world.explorer import World
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.mission import (
@@ -28,6 +28,7 @@ from figop_opt.world.mission import (
     run_mission,
 )
 from figop_opt.world.planners import path_of
+from figop_opt.world.render import render_coverage, render_world
 from figop_opt.world.study import DEFAULT_PLANNERS
 from figop_opt.world.study import PLANNERS as STUDY_PLANNERS
 
@@ -35,7 +36,7 @@ __all__ = ["COMMANDS", "add_parsers"]
 
 logger = logging.getLogger("figop_opt.cli")
 
-PLANNERS = ("nearest", "fig", "op", "exp", "greedy")
+PLANNERS = ("nearest", "gls", "op", "exp", "greedy", "fig")  # "fig": gls's deprecated name
 
 
 def _seeds(text: str) -> list[int]:
@@ -96,7 +97,7 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--frontload",
         type=frontload_arg,
-        default=Logistic(1.0, 50.0, 10.0),
+        default=PAPER_FIG,
         help="the instances' F (default logistic:1,50,10)",
     )
 
@@ -276,8 +277,6 @@ def _cmd_mission(args: argparse.Namespace) -> int:
 def _cmd_show(args: argparse.Namespace) -> int:
     check_output(args.out)
     check_output(args.coverage)
-    from figop_opt.world.render import render_coverage, render_world
-
     if args.trace is not None:
         traces = []
         for file in args.trace:
@@ -312,8 +311,6 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from figop_opt.world import study  # the pool and the report: only for this command
-
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
     workers = args.workers if args.workers is not None else study._cpus()

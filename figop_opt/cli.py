@@ -30,7 +30,7 @@ from figop_opt._cli_args import (
     time_limit_arg,
 )
 from figop_opt.evaluate import evaluate
-from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
+from figop_opt.frontload import PAPER_FIG, Constant, Exponential, Frontload
 from figop_opt.generate import random_euclidean
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
@@ -121,7 +121,7 @@ def _build_parser() -> Parser:
     p.add_argument(
         "--frontload",
         type=frontload_arg,
-        default=Logistic(1.0, 50.0, 10.0),
+        default=PAPER_FIG,
         help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
     )
 
@@ -133,7 +133,7 @@ def _build_parser() -> Parser:
     p.add_argument("--budgets", type=float_list("--budgets"), default=[150.0], help="e.g. 150,250")
     p.add_argument("--seeds", type=int_list("--seeds", 0), default=[0, 1, 2], help="e.g. 0,1,2")
     p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
-    p.add_argument("--frontload", type=frontload_arg, default=Logistic(1.0, 50.0, 10.0))
+    p.add_argument("--frontload", type=frontload_arg, default=PAPER_FIG)
     p.add_argument("--name", default=None, help="the set's name (default: the folder's)")
 
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
@@ -246,9 +246,9 @@ def _cmd_random_set(args: argparse.Namespace) -> int:
 EndMode = Literal["free", "fixed", "closed"]
 
 DEMO_CASES: tuple[tuple[str, int, float, EndMode, Frontload], ...] = (
-    ("fig-n12-b150", 12, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
-    ("fig-n16-b150", 16, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
-    ("fig-n20-b150", 20, 150.0, "free", Logistic(1.0, 50.0, 10.0)),
+    ("fig-n12-b150", 12, 150.0, "free", PAPER_FIG),
+    ("fig-n16-b150", 16, 150.0, "free", PAPER_FIG),
+    ("fig-n20-b150", 20, 150.0, "free", PAPER_FIG),
     ("exp-n16-b150", 16, 150.0, "free", Exponential(0.7, 50.0)),
     ("op-n16-fixed", 16, 200.0, "fixed", Constant()),
     ("op-n12-closed", 12, 250.0, "closed", Constant()),

@@ -9,7 +9,7 @@ import numpy as np
 
 from figop_opt import __version__
 from figop_opt._random import SeedLike, as_generator
-from figop_opt.frontload import Frontload, Logistic
+from figop_opt.frontload import PAPER_FIG, Frontload
 from figop_opt.instance import Instance
 
 __all__ = ["random_euclidean"]
@@ -77,7 +77,7 @@ def random_euclidean(
         budget=budget,
         root=0,
         end=end,
-        frontload=Logistic(1.0, 50.0, 10.0) if frontload is None else frontload,
+        frontload=PAPER_FIG if frontload is None else frontload,
         coords=coords,
         meta={
             "generator": "figop_opt.generate.random_euclidean",

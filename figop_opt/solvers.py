@@ -1,4 +1,11 @@
-"""The registry of solvers the command line and the demo can run, by name."""
+"""The registry of solvers the command line and the demo can run, by name.
+
+The names are the ones :func:`figop_opt.planning.plan` takes.  Each entry names its
+module, which is imported when the solver is first run: the models import Pyomo, HiGHS
+and OR-Tools and the heuristics numba (about 2 s together), which ``figop --help`` and
+the world commands should not pay for.  ``tests/test_floors.py`` checks that every
+entry's module exists and follows the one ``solve`` contract.
+"""
 
 from __future__ import annotations
 
@@ -37,6 +44,7 @@ class SolverInfo:
     description: str
 
     def solve(self, instance: Instance, **kwargs: Any) -> Result:
+        """Run the solver: ``solve(instance, **kwargs)`` of its module."""
         fn: SolveFn = importlib.import_module(self.module).solve
         return fn(instance, **kwargs)
 

@@ -12,6 +12,7 @@ from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
 from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
+from figop_opt.heuristics import _kernels as kern
 from figop_opt.instance import Instance, Key, _is_int
 
 __all__ = [
@@ -89,11 +90,11 @@ def frontload_code(f: Frontload) -> tuple[int, tuple[float, float, float]]:
         For a frontload type the kernels do not know.
     """
     if isinstance(f, Constant) or f.is_constant:
-        return 0, (0.0, 0.0, 1.0)
+        return kern.CONSTANT, (0.0, 0.0, 1.0)
     if isinstance(f, Logistic):
-        return 1, (f.k1, f.k2, f.k3)
+        return kern.LOGISTIC, (f.k1, f.k2, f.k3)
     if isinstance(f, Exponential):
-        return 2, (f.rate, 0.0, 1.0)
+        return kern.EXPONENTIAL, (f.rate, 0.0, 1.0)
     raise TypeError(
         f"frontload must be a Logistic, Exponential or Constant, got {type(f).__name__}"
     )
@@ -132,9 +133,7 @@ class Problem:
 def _is_metric(costs: NDArray[np.float64]) -> bool:
     """Whether ``costs`` obey the triangle inequality (to a relative 1e-12): the refill
     bound of the kernels needs it."""
-    from figop_opt.heuristics import _kernels  # late: importing numba is slow
-
-    return bool(_kernels.is_metric(costs))
+    return bool(kern.is_metric(costs))
 
 
 def problem_of(instance: Instance) -> Problem:
@@ -273,7 +272,7 @@ def reach_end(problem: Problem) -> list[int] | None:
     budget (non-metric costs), or None when no path reaches the end in budget."""
     graph = csgraph_from_dense(problem.C, null_value=np.inf)
     dist, pred = dijkstra(graph, indices=problem.root, return_predecessors=True)
-    if not dist[problem.tail] <= problem.par[3]:
+    if not dist[problem.tail] <= problem.par[kern.P_LIMIT]:
         return None
     seq: list[int] = []
     v = int(pred[problem.tail])

@@ -21,40 +21,91 @@ higher by more than ``EPS`` relative, or equal within it and its total cost lowe
 from __future__ import annotations
 
 import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numba import njit
+from numba.core import config as numba_config
 
-__all__ = ["IP", "PAR"]
+__all__ = ["INFO", "IP", "MOVES", "PAR"]
+
+# The kernels take their state as flat arrays (numba compiles them to plain loops); these
+# names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
 
 #: Layout of ``par``: the three frontload parameters, the budget limit, the tail's reward,
 #: the exponent of the added cost in Insert's gain-per-cost ratio.
 PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha")
-#: Layout of ``ip``: frontload kind (0 constant, 1 logistic, 2 exponential), root, tail
-#: (-1 for a free end), 1 when the costs obey the triangle inequality (else 0).
+P_F0, P_F1, P_F2, P_LIMIT, P_TAIL_REWARD, P_ALPHA = range(len(PAR))
+#: Layout of ``ip``: frontload kind (:data:`CONSTANT`, :data:`LOGISTIC`,
+#: :data:`EXPONENTIAL`), root, tail (-1 for a free end), 1 when the costs obey the
+#: triangle inequality (else 0).
 IP = ("kind", "root", "tail", "metric")
+I_KIND, I_ROOT, I_TAIL, I_METRIC = range(len(IP))
+#: Frontload kinds.
+CONSTANT, LOGISTIC, EXPONENTIAL = 0, 1, 2
+#: Layout of ``info``, the best solution's record: its objective, its length, its cost.
+INFO = ("objective", "length", "cost")
+B_OBJECTIVE, B_LENGTH, B_COST = range(len(INFO))
+#: The moves of :func:`local_search`, in the order it tries them: the cheap ones, then
+#: (from :data:`REFILL` on) the compound ones.
+MOVES = ("two_opt", "or_opt", "swap", "backward_swap", "insert", "replace", "refill",
+         "squeeze", "repair", "flip")  # fmt: skip
+TWO_OPT, OR_OPT, SWAP, BACKWARD_SWAP, INSERT, REPLACE, REFILL, SQUEEZE, REPAIR, FLIP = range(
+    len(MOVES)
+)
 
 EPS = 1e-10
+
+#: numba's run-time configuration (untyped).
+_CONFIG: Any = numba_config
+
+
+def cache_dir() -> str:
+    """Where numba caches these kernels: ``NUMBA_CACHE_DIR`` when it is set, else
+    ``$XDG_CACHE_HOME/figop-opt/numba`` (``~/.cache/figop-opt/numba``).
+
+    Not numba's default, ``__pycache__`` beside this file: that puts files pip does not
+    know of into the installed package, and an uninstall leaves the folder behind, where
+    it then shadows a later install of the package as an empty namespace package.
+    """
+    if _CONFIG.CACHE_DIR:
+        return str(_CONFIG.CACHE_DIR)
+    base = os.environ.get("XDG_CACHE_HOME")
+    if not base:
+        try:
+            base = str(Path.home() / ".cache")
+        except RuntimeError:  # no home directory
+            base = tempfile.gettempdir()
+    return str(Path(base) / "figop-opt" / "numba")
+
+
+# numba picks a function's cache locator when it is decorated, so the cache folder is set
+# for the decorators of this module only, and restored at its end.
+_NUMBA_CACHE_DIR = _CONFIG.CACHE_DIR
+_CONFIG.CACHE_DIR = cache_dir()
 
 
 @njit(cache=True, nogil=True, inline="always")
 def fval(a: float, par: np.ndarray, kind: int) -> float:
     """F(a) for the frontload kind; the same formulas as :mod:`figop_opt.frontload`."""
-    if kind == 0:
+    if kind == CONSTANT:
         return 1.0
-    if kind == 1:
-        x = (a - par[1]) / par[2]
+    if kind == LOGISTIC:
+        x = (a - par[P_F1]) / par[P_F2]
         if x >= 0.0:
             e = math.exp(-x)
-            return float(1.0 + par[0] * e / (1.0 + e))
-        return float(1.0 + par[0] / (1.0 + math.exp(x)))
-    return math.exp(min(float(par[0]) * a, 709.0))
+            return float(1.0 + par[P_F0] * e / (1.0 + e))
+        return float(1.0 + par[P_F0] / (1.0 + math.exp(x)))
+    return math.exp(min(float(par[P_F0]) * a, 709.0))
 
 
 @njit(cache=True, nogil=True)
 def prefix(seq, k, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
     """Fill the prefix arrays of ``seq[0:k]``; return (objective, total cost, feasible)."""
-    kind, root, tail = ip[0], ip[1], ip[2]
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     a = 0.0
     obj = 0.0
     prev = root
@@ -67,8 +118,8 @@ def prefix(seq, k, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
         prev = v
     if tail >= 0:
         a += C[prev, tail]
-        obj += par[4] * fval(a, par, kind)
-    return obj, a, a <= par[3]
+        obj += par[P_TAIL_REWARD] * fval(a, par, kind)
+    return obj, a, a <= par[P_LIMIT]
 
 
 @njit(cache=True, nogil=True)
@@ -78,8 +129,8 @@ def eval_from(cand, p, m, seq, arr, objp, C, R, par, ip):  # type: ignore[no-unt
     Returns (feasible, objective, total cost); stops early once over the budget (costs
     are non-negative, so arrival costs only grow).
     """
-    kind, root, tail = ip[0], ip[1], ip[2]
-    limit = par[3]
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
     if p == 0:
         a = 0.0
         obj = 0.0
@@ -99,7 +150,7 @@ def eval_from(cand, p, m, seq, arr, objp, C, R, par, ip):  # type: ignore[no-unt
         a += C[prev, tail]
         if a > limit:
             return False, 0.0, a
-        obj += par[4] * fval(a, par, kind)
+        obj += par[P_TAIL_REWARD] * fval(a, par, kind)
     return True, obj, a
 
 
@@ -141,8 +192,8 @@ def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[
     so only the others are evaluated from ``i`` on.  Only positions from ``lo`` on
     change.  Returns the number of moves made (at most ``cap``).
     """
-    kind, root, tail = ip[0], ip[1], ip[2]
-    limit = par[3]
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
     fw = np.empty(k + 1)
     bw = np.empty(k + 1)
     obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
@@ -162,7 +213,7 @@ def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[
                 )  # fmt: skip
                 if c > limit:
                     continue
-                if kind == 0:
+                if kind == CONSTANT:
                     if not c < cost - EPS * (1.0 + cost):
                         continue
                     o = obj
@@ -193,8 +244,8 @@ def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # 
     the next segment start.  Only positions from ``lo`` on change.  Returns the number
     of moves made (at most ``cap``).
     """
-    kind, root, tail = ip[0], ip[1], ip[2]
-    limit = par[3]
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
     fw = np.empty(k + 1)
     bw = np.empty(k + 1)
     obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
@@ -233,7 +284,7 @@ def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # 
                         c = rem_cost + add - link(C, y, z)
                         if c > limit:
                             continue
-                        if kind == 0 and not c < cost - ctol:
+                        if kind == CONSTANT and not c < cost - ctol:
                             continue
                         p = min(i, j)
                         for t in range(p, j):
@@ -325,8 +376,8 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
     arriving later, only lose) can beat the best ratio so far.
     """
     n = C.shape[0]
-    kind, root, tail = ip[0], ip[1], ip[2]
-    limit = par[3]
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
     while True:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         tol = EPS * (1.0 + abs(obj))
@@ -347,9 +398,9 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                 ub = R[u] * fval(a_u, par, kind) - pen[u]
                 if ub <= tol:
                     continue
-                if d >= 0.0 and ub / max(d, ctol) ** par[5] <= best_ratio:
+                if d >= 0.0 and ub / max(d, ctol) ** par[P_ALPHA] <= best_ratio:
                     continue
-                if kind == 0:
+                if kind == CONSTANT:
                     o = obj + R[u]
                     c = cost + d
                 else:
@@ -362,7 +413,7 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                 gain = o - pen[u] - obj
                 if gain <= tol:
                     continue
-                ratio = gain / max(c - cost, ctol) ** par[5]
+                ratio = gain / max(c - cost, ctol) ** par[P_ALPHA]
                 if ratio > best_ratio:
                     best_ratio = ratio
                     best_u = u
@@ -385,8 +436,8 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     changes, fits the budget.  Returns the number of exchanges made (at most ``cap``).
     """
     n = C.shape[0]
-    kind, root, tail = ip[0], ip[1], ip[2]
-    limit = par[3]
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
@@ -414,7 +465,7 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
                     c = cost + d_rem + arc_in(C, prev, u, nxt)
                     if c > limit:
                         continue
-                    if kind == 0:
+                    if kind == CONSTANT:
                         o = obj - R[v] + R[u]
                     else:
                         s = min(p, q)
@@ -529,9 +580,9 @@ def local_search(  # type: ignore[no-untyped-def]
     the solution (the caller knows they found nothing from this solution last time).
 
     The best solution under the *true* objective seen after any move is kept in
-    ``best`` (``info[0]`` its objective, ``info[1]`` its length, ``info[2]`` its total
-    cost), so a good solution passed through while the penalties steer elsewhere is not
-    lost.  Returns (new length, passes made).
+    ``best`` (``info``: its objective, length and total cost, see :data:`INFO`), so a
+    good solution passed through while the penalties steer elsewhere is not lost.
+    Returns (new length, passes made).
     """
     ls = 0
     changed = False
@@ -539,54 +590,54 @@ def local_search(  # type: ignore[no-untyped-def]
         ls += 1
         moves = 0
         # Cheap neighbourhoods first; the compound moves only once these are exhausted.
-        for step in range(10):
-            if step == 6 and (moves > 0 or not (compound or changed)):
+        for step in range(len(MOVES)):
+            if step == REFILL and (moves > 0 or not (compound or changed)):
                 break
-            if step == 0:
+            if step == TWO_OPT:
                 moves += two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
-            elif step == 1:
+            elif step == OR_OPT:
                 moves += or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
-            elif step == 2:
+            elif step == SWAP:
                 moves += swap(seq, k, cand, arr, objp, C, R, par, ip, False, cap)
-            elif step == 3:
+            elif step == BACKWARD_SWAP:
                 moves += swap(seq, k, cand, arr, objp, C, R, par, ip, True, cap)
-            elif step == 4:
+            elif step == INSERT:
                 k2 = insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip)
                 moves += k2 - k
                 k = k2
-            elif step == 5:
+            elif step == REPLACE:
                 moves += replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap)
-            elif step == 6:
+            elif step == REFILL:
                 if refill_len > 0:
                     k, m = refill(
                         seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, refill_len, cap
                     )
                     moves += m
-            elif step == 7:
+            elif step == SQUEEZE:
                 if squeeze_on:
                     k, m = squeeze(
                         seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, cap
                     )
                     moves += m
-            elif step == 8:
+            elif step == REPAIR:
                 if repair_n > 0:
                     k, m = insert_repair(
                         seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip,
                         or_len, repair_n, cap,
                     )  # fmt: skip
                     moves += m
-            elif flip_len > 0:
+            elif step == FLIP and flip_len > 0:
                 k, m = flip_refill(
                     seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, flip_len, cap
                 )
                 moves += m
             obj, cost, ok = prefix(seq, k, C, R, par, ip, arr, objp)
-            if ok and better(obj, cost, info[0], info[2]):
+            if ok and better(obj, cost, info[B_OBJECTIVE], info[B_COST]):
                 for t in range(k):
                     best[t] = seq[t]
-                info[0] = obj
-                info[1] = k
-                info[2] = cost
+                info[B_OBJECTIVE] = obj
+                info[B_LENGTH] = k
+                info[B_COST] = cost
         if moves == 0:
             break
         changed = True
@@ -607,8 +658,8 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip):  # type: ignore[
     for every such node, its reward at that earliest arrival less its penalty.
     """
     n = C.shape[0]
-    kind, root, tail = ip[0], ip[1], ip[2]
-    limit = par[3] * (1.0 + 1e-12) + 1e-12
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT] * (1.0 + 1e-12) + 1e-12
     obj, cost, _ = prefix(wseq, m, C, R, par, ip, arr, objp)
     bound = obj - penalty_of(pen, wseq, m)
     for u in range(n):
@@ -633,7 +684,7 @@ def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug):  # type:
     """Whether no Insert refill of ``wseq[0:m]`` can beat the augmented objective
     ``best_aug`` (by :func:`refill_bound`, so only with the triangle inequality; with
     a margin far above rounding)."""
-    if ip[3] != 1:
+    if ip[I_METRIC] != 1:
         return False
     bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip)
     return bound < best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
@@ -822,8 +873,8 @@ def insert_repair(  # type: ignore[no-untyped-def]
     augmented objective.  Returns (new length, 1 if a move was made else 0).
     """
     n = C.shape[0]
-    root, tail = ip[1], ip[2]
-    limit = par[3]
+    root, tail = ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
     obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
     pens = penalty_of(pen, seq, k)
     # Candidates: cheapest position of each unvisited node, ranked by reward per cost.
@@ -889,3 +940,6 @@ def insert_repair(  # type: ignore[no-untyped-def]
         seq[t] = out[t]
         used[out[t]] = True
     return best_k, 1
+
+
+_CONFIG.CACHE_DIR = _NUMBA_CACHE_DIR

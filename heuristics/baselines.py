@@ -17,6 +17,7 @@ from figop_opt.heuristics import gls
 from figop_opt.heuristics._common import WarmStart
 from figop_opt.instance import Instance
 from figop_opt.result import Result
+from figop_opt.stop import StoppingCriterion
 
 __all__ = ["solve_with"]
 
@@ -26,6 +27,7 @@ def solve_with(
     solver: str,
     instance: Instance,
     *,
+    stop: StoppingCriterion | None = None,
     time_limit: float | None,
     max_iterations: int | None,
     seed: int | np.random.Generator,
@@ -37,6 +39,7 @@ def solve_with(
         raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
     own = gls.run(
         instance.replace(frontload=frontload),
+        stop=stop,
         time_limit=time_limit,
         max_iterations=max_iterations,
         seed=seed,
@@ -44,9 +47,9 @@ def solve_with(
         params=params,
         solver=solver,
     )
-    stats = dict(own.stats)
-    stats["own_frontload"] = frontload.to_dict()
-    stats["own_objective"] = own.objective
+    stats = gls.GLSStats.from_dict(
+        {**own.stats, "own_frontload": frontload.to_dict(), "own_objective": own.objective}
+    )
     return Result.build(
         instance,
         None if own.path is None else list(own.path),

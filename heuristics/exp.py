@@ -8,22 +8,24 @@ from typing import Any
 
 import numpy as np
 
-from figop_opt.frontload import Exponential
+from figop_opt.frontload import PAPER_EXP
 from figop_opt.heuristics._common import WarmStart
 from figop_opt.heuristics.baselines import solve_with
 from figop_opt.heuristics.gls import GLSParams
 from figop_opt.instance import Instance
 from figop_opt.result import Result
+from figop_opt.stop import StoppingCriterion
 
 __all__ = ["FRONTLOAD", "solve"]
 
 #: The baseline's frontloading function.
-FRONTLOAD = Exponential(gamma=0.7, k=50.0)
+FRONTLOAD = PAPER_EXP
 
 
 def solve(
     instance: Instance,
     *,
+    stop: StoppingCriterion | None = None,
     time_limit: float | None = None,
     max_iterations: int | None = None,
     seed: int | np.random.Generator = 0,
@@ -36,6 +38,6 @@ def solve(
     ``stats["own_objective"]``.
     """
     return solve_with(
-        FRONTLOAD, "exp", instance, time_limit=time_limit, max_iterations=max_iterations,
+        FRONTLOAD, "exp", instance, stop=stop, time_limit=time_limit, max_iterations=max_iterations,
         seed=seed, initial=initial, params=params,
     )  # fmt: skip

@@ -86,19 +86,18 @@ import math
 import os
 import threading
 import time
-import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import asdict, dataclass, fields, replace
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt import __version__
 from figop_opt._random import as_generator
 from figop_opt.evaluate import evaluate
+from figop_opt.frontload import PAPER_FIG
+from figop_opt.generate import random_euclidean
 from figop_opt.heuristics import _kernels as kern
 from figop_opt.heuristics._common import (
     Problem,
@@ -109,14 +108,63 @@ from figop_opt.heuristics._common import (
     reach_end,
     to_path,
 )
-from figop_opt.heuristics.stop import AnyOf, MaxIterations, MaxRuntime, StoppingCriterion
 from figop_opt.instance import Instance
-from figop_opt.result import Result, Termination
+from figop_opt.params import Params
+from figop_opt.result import Result, Termination, solver_version
+from figop_opt.stats import Stats
+from figop_opt.stop import AnyOf, Deadline, MaxIterations, StoppingCriterion, criterion
 
-__all__ = ["GLSParams", "solve", "warm_up"]
+__all__ = ["GLSParams", "GLSStats", "solve", "warm_up"]
 
 logger = logging.getLogger(__name__)
 logger.addHandler(logging.NullHandler())
+
+
+@dataclass(frozen=True, eq=False)
+class GLSStats(Stats):
+    """What FIG-GLS (and the OP and EXP baselines) report in ``Result.stats``.
+
+    Attributes
+    ----------
+    params
+        The parameters the run used, with every automatic field resolved.
+    initial_nodes, initial_objective
+        Nodes of the warm start after it was cut to the budget, and its objective.
+    construct_objective
+        Objective after the first Insert.
+    iterations, ls_passes
+        Outer iterations (local searches) and local-search passes, over all chains.
+    disturbances, penalties, early_returns
+        Disturb calls, guided-local-search penalty updates, and early returns of
+        Algorithm 1 (the second return to the best solution).
+    runs
+        Runs of Algorithm 1, restarts included.
+    chains, threads
+        Independent chains, and the threads they ran on.
+    compile_time
+        Seconds :func:`warm_up` took before the clock started.
+    reason
+        Why there is no path (a fixed end out of reach).
+    own_frontload, own_objective
+        The baselines only: the ``F`` they optimised, and the path's objective under it.
+    """
+
+    params: dict[str, Any] | None = None
+    initial_nodes: int | None = None
+    initial_objective: float | None = None
+    construct_objective: float | None = None
+    iterations: int | None = None
+    ls_passes: int | None = None
+    disturbances: int | None = None
+    penalties: int | None = None
+    runs: int | None = None
+    early_returns: int | None = None
+    chains: int | None = None
+    threads: int | None = None
+    compile_time: float | None = None
+    reason: str | None = None
+    own_frontload: dict[str, Any] | None = None
+    own_objective: float | None = None
 
 
 #: Sizes (insertable nodes) up to which the automatic effort is "small" and "medium".
@@ -124,7 +172,7 @@ SMALL, MEDIUM = 30, 100
 
 
 @dataclass(frozen=True)
-class GLSParams:
+class GLSParams(Params):
     """Parameters of FIG-GLS.
 
     Fields left at None are chosen by :meth:`resolve` from the instance's size (the
@@ -208,50 +256,23 @@ class GLSParams:
     move_cap: int = 10_000
     skip_repeats: bool = False
 
+    TOML_TABLE: ClassVar[str] = "gls"
+
     def __post_init__(self) -> None:
-        optional = (
-            "max_alg",
-            "or_opt_length",
-            "refill_length",
-            "repair_candidates",
-            "flip_length",
-            "restarts",
-            "patience",
-            "threads",
-        )
-        for name in ("max_ls", "move_cap", "chains", *optional):
-            value = getattr(self, name)
-            if value is None and name in optional:
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise TypeError(f"GLSParams.{name} must be an int, got {value!r}")
-            zero_ok = ("restarts", "refill_length", "repair_candidates", "flip_length")
-            low = 0 if name in zero_ok else 1
-            if value < low:
-                raise ValueError(f"GLSParams.{name} must be >= {low}, got {value!r}")
-            object.__setattr__(self, name, int(value))
-        for name in ("disturb_fraction", "penalty_weight"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
-                raise TypeError(f"GLSParams.{name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"GLSParams.{name} must be finite, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        for name in ("squeeze", "reorder"):
-            if not isinstance(getattr(self, name), bool):
-                raise TypeError(f"GLSParams.{name} must be a bool, got {getattr(self, name)!r}")
-        if not 0.0 < self.disturb_fraction <= 1.0:
-            raise ValueError(
-                f"GLSParams.disturb_fraction must be in (0, 1], got {self.disturb_fraction!r}"
-            )
-        if self.penalty_weight < 0:
-            raise ValueError(f"GLSParams.penalty_weight must be >= 0, got {self.penalty_weight!r}")
+        for name in ("max_ls", "move_cap", "chains"):
+            self._int(name, 1)
+        for name in ("max_alg", "or_opt_length", "patience", "threads"):
+            self._int(name, 1, optional=True)
+        for name in ("restarts", "refill_length", "repair_candidates", "flip_length"):
+            self._int(name, 0, optional=True)
+        self._number("disturb_fraction", 0.0, 1.0, open_low=True)
+        self._number("penalty_weight", 0.0)
+        for name in ("squeeze", "reorder", "skip_repeats"):
+            self._bool(name)
         given: object = self.starts
         if given is not None:
             if isinstance(given, (str, bytes)) or not isinstance(given, (Sequence, np.ndarray)):
-                raise TypeError(
-                    f"GLSParams.starts must be a sequence of numbers, got {self.starts!r}"
-                )
+                self._fail("starts", "a sequence of numbers", TypeError)
             starts = []
             for i, a in enumerate(given):
                 if isinstance(a, bool) or not isinstance(a, (int, float, np.number)):
@@ -277,37 +298,6 @@ class GLSParams:
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> GLSParams:
-        """Parameters from a mapping; unknown names are a ValueError naming them."""
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValueError(
-                f"unknown GLS parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(names))}"
-            )
-        return cls(**dict(data))
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> GLSParams:
-        """Parameters from a TOML file (top level, or a ``[gls]`` table)."""
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-        return cls.from_dict(data.get("gls", data))
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-
-def _params(params: GLSParams | Mapping[str, Any] | None) -> GLSParams:
-    if params is None:
-        return GLSParams()
-    if isinstance(params, GLSParams):
-        return params
-    if isinstance(params, Mapping):
-        return GLSParams.from_dict(params)
-    raise TypeError(f"params must be a GLSParams or a mapping, got {type(params).__name__}")
-
 
 class _State:
     """The current solution and the scratch buffers of the kernels."""
@@ -328,10 +318,24 @@ class _State:
         self.used[self.seq[: self.k]] = True
         self.best = np.zeros(n + 1, dtype=np.int64)
         self.tabu = np.zeros(0, dtype=np.int64)
-        self.clock: MaxRuntime | None = None
+        self.clock: Deadline | None = None
         self.last = np.zeros(0, dtype=np.int64)
         self.info = np.zeros(3, dtype=np.float64)
         self.remember()
+
+    @property
+    def best_objective(self) -> float:
+        """The true objective of the best solution seen (``info``, see
+        :data:`~figop_opt.heuristics._kernels.INFO`)."""
+        return float(self.info[kern.B_OBJECTIVE])
+
+    @property
+    def best_length(self) -> int:
+        return int(self.info[kern.B_LENGTH])
+
+    @property
+    def best_cost(self) -> float:
+        return float(self.info[kern.B_COST])
 
     def evaluate(self) -> tuple[float, float, bool]:
         p = self.p
@@ -346,10 +350,10 @@ class _State:
 
     @property
     def best_seq(self) -> NDArray[np.int64]:
-        return self.best[: int(self.info[1])].copy()
+        return self.best[: self.best_length].copy()
 
     def is_best(self) -> bool:
-        kb = int(self.info[1])
+        kb = self.best_length
         return kb == self.k and bool(np.array_equal(self.seq[: self.k], self.best[:kb]))
 
     def load(self, seq: NDArray[np.int64]) -> None:
@@ -409,7 +413,7 @@ class _State:
                 p.C, p.R, p.par, p.ip, backward, params.move_cap,
             )  # fmt: skip
         obj, cost, ok = self.evaluate()
-        if ok and kern.better(obj, cost, self.info[0], self.info[2]):
+        if ok and kern.better(obj, cost, self.best_objective, self.best_cost):
             self.remember()
 
     def disturb(self, fraction: float, rng: np.random.Generator) -> None:
@@ -444,7 +448,7 @@ class _State:
 
     def adopt_best(self, other: _State) -> None:
         """Take ``other``'s best solution as this one's best."""
-        kb = int(other.info[1])
+        kb = other.best_length
         self.best[:kb] = other.best[:kb]
         self.info[:] = other.info
 
@@ -457,16 +461,6 @@ class _State:
         node = int(kern.penalty_node(self.seq, self.k, p.C, p.root, p.tail, self.objp, counts))
         counts[node] += 1.0
         self.pen[node] = unit * counts[node]
-
-
-def stopping(time_limit: float | None, max_iterations: int | None, start: float) -> AnyOf:
-    """The stopping criteria of a run: time limit and iteration limit, when given."""
-    criteria: list[StoppingCriterion] = []
-    if time_limit is not None:
-        criteria.append(MaxRuntime(time_limit, start))
-    if max_iterations is not None:
-        criteria.append(MaxIterations(max_iterations))
-    return AnyOf(*criteria)
 
 
 _WARM_LOCK = threading.Lock()
@@ -497,15 +491,13 @@ def warm_up() -> float:
     with _WARM_LOCK:
         if _WARMED.is_set():
             return 0.0
-        from figop_opt.frontload import Logistic
-        from figop_opt.generate import random_euclidean
-
         t0 = time.perf_counter()
-        inst = random_euclidean(12, seed=1, budget=150.0, frontload=Logistic(1.0, 50.0, 10.0))
-        args: dict[str, Any] = {"time_limit": None, "max_iterations": 50, "seed": 0}
+        inst = random_euclidean(12, seed=1, budget=150.0, frontload=PAPER_FIG)
+        args: dict[str, Any] = {"stop": MaxIterations(50), "time_limit": None, "seed": 0}
         _WARMING.active = True
         try:
             first = run(inst, initial=None, params=None, solver="warm-up", **args)
+            args["stop"] = MaxIterations(50)
             run(inst, initial=first.path, params=None, solver="warm-up", **args)
         finally:
             _WARMING.active = False
@@ -518,8 +510,9 @@ def warm_up() -> float:
 def run(
     instance: Instance,
     *,
-    time_limit: float | None,
-    max_iterations: int | None,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    max_iterations: int | None = None,
     seed: int | np.random.Generator,
     initial: Sequence[int] | WarmStart | None,
     params: GLSParams | Mapping[str, Any] | None,
@@ -532,9 +525,9 @@ def run(
     check_args(instance, time_limit, max_iterations, initial)
     problem = problem_of(instance)
     size = int(np.count_nonzero(~problem.used & (problem.R > 0)))
-    prm = _params(params).resolve(size, warm=initial is not None)
+    prm = GLSParams.coerce(params).resolve(size, warm=initial is not None)
     rng = as_generator(seed)
-    stop = stopping(time_limit, max_iterations, t0)
+    stop_ = criterion(stop, time_limit, max_iterations, start=t0)
 
     seq = initial_sequence(instance, problem, initial)
     if (
@@ -547,20 +540,20 @@ def run(
         if reach is None:
             return Result.build(
                 instance, None, bound=None, status=Termination.INFEASIBLE,
-                runtime=time.perf_counter() - t0, solver=solver, solver_version=__version__,
-                stats={"reason": "fixed end out of reach", "compile_time": compile_time},
+                runtime=time.perf_counter() - t0, solver=solver, solver_version=solver_version(),
+                stats=GLSStats(reason="fixed end out of reach", compile_time=compile_time),
             )  # fmt: skip
         seq = reach
     state = _State(problem, seq)
-    state.clock = next((c for c in stop.criteria if isinstance(c, MaxRuntime)), None)
-    start_objective = state.info[0]
+    state.clock = stop_.clock()
+    start_objective = state.best_objective
     state.insert()
     state.remember()
     stats: dict[str, Any] = {
         "params": prm.to_dict(),
         "initial_nodes": len(seq),
         "initial_objective": float(start_objective),
-        "construct_objective": float(state.info[0]),
+        "construct_objective": float(state.best_objective),
         "iterations": 0,
         "ls_passes": 0,
         "disturbances": 0,
@@ -576,7 +569,7 @@ def run(
     assert prm.max_alg is not None and prm.chains is not None and prm.threads is not None
     # With an iteration limit the chains share one counter: run them one after another,
     # so that the result stays the same on any machine.
-    threads = 1 if max_iterations is not None else prm.threads
+    threads = 1 if _counts_iterations(stop_) else prm.threads
     chains = min(prm.chains, max(prm.restarts, 1))
 
     # The chains: each runs its share of the constructions (round robin), Algorithm 1
@@ -586,10 +579,10 @@ def run(
     tasks = []
     for c in range(chains):
         share, alphas = len(range(c, prm.restarts, chains)), prm.starts[c::chains]
-        tasks.append(_task(_chain, forks[c], alphas, share, prm, stop, rngs[c], unit))
+        tasks.append(_task(_chain, forks[c], alphas, share, prm, stop_, rngs[c], unit))
     done = _in_parallel(tasks, threads)
     status = _merge(state, forks, done, stats)
-    problem.par[5] = 1.0
+    problem.par[kern.P_ALPHA] = 1.0
     stats["chains"] = chains
     stats["threads"] = threads
     if status is Termination.CONVERGED:
@@ -607,9 +600,16 @@ def run(
         status=status,
         runtime=time.perf_counter() - t0,
         solver=solver,
-        solver_version=__version__,
-        stats=stats,
+        solver_version=solver_version(),
+        stats=GLSStats.from_dict(stats),
     )
+
+
+def _counts_iterations(stop: StoppingCriterion) -> bool:
+    """Whether ``stop`` (or a member of it) limits iterations."""
+    if isinstance(stop, AnyOf):
+        return any(_counts_iterations(c) for c in stop.criteria)
+    return stop.termination is Termination.ITERATION_LIMIT
 
 
 def _cpus() -> int:
@@ -669,7 +669,7 @@ def _merge(
         if status is Termination.CONVERGED:
             status = st
         if fork is not state and kern.better(
-            fork.info[0], fork.info[2], state.info[0], state.info[2]
+            fork.best_objective, fork.best_cost, state.best_objective, state.best_cost
         ):
             state.adopt_best(fork)
     return status
@@ -688,16 +688,16 @@ def _algorithm1(
     assert prm.max_alg is not None
     st: _Stats = {"iterations": 0, "ls_passes": 0, "disturbances": 0, "penalties": 0,
                   "early_returns": 0}  # fmt: skip
-    run_best = float(state.info[0])
+    run_best = float(state.best_objective)
     disturbed = False
-    best_before = state.info[0]
+    best_before = state.best_objective
     for alg in range(1, prm.max_alg + 1):
-        if stop(float(state.info[0])):
+        if stop(float(state.best_objective)):
             return stop.reason() or Termination.CONVERGED, False, st
         st["iterations"] += 1
         st["ls_passes"] += state.local_search(prm)
-        if state.info[0] > best_before:
-            best_before = state.info[0]
+        if state.best_objective > best_before:
+            best_before = state.best_objective
             disturbed = False
         elif state.is_best():
             if not disturbed:
@@ -713,7 +713,7 @@ def _algorithm1(
             st["disturbances"] += 1
         state.penalize(counts, unit)
         st["penalties"] += 1
-    return Termination.CONVERGED, float(state.info[0]) > run_best, st
+    return Termination.CONVERGED, float(state.best_objective) > run_best, st
 
 
 def _children(rng: np.random.Generator, count: int) -> list[np.random.Generator]:
@@ -742,14 +742,14 @@ def _chain(
     ...), penalties cleared each time."""
     st: _Stats = {"iterations": 0, "ls_passes": 0, "runs": 0, "disturbances": 0}
     for alpha in alphas:
-        if stop(float(state.info[0])):
+        if stop(float(state.best_objective)):
             return stop.reason() or Termination.CONVERGED, st
-        state.p.par[5] = alpha
+        state.p.par[kern.P_ALPHA] = alpha
         state.load(np.zeros(0, dtype=np.int64))
         state.insert()
         st["iterations"] += 1
         st["ls_passes"] += state.local_search(prm)
-    state.p.par[5] = 1.0
+    state.p.par[kern.P_ALPHA] = 1.0
     counts = np.zeros(state.p.n, dtype=np.float64)
     stale = 0
     for i in range(restarts + 1):
@@ -776,6 +776,7 @@ def _chain(
 def solve(
     instance: Instance,
     *,
+    stop: StoppingCriterion | None = None,
     time_limit: float | None = None,
     max_iterations: int | None = None,
     seed: int | np.random.Generator = 0,
@@ -818,6 +819,7 @@ def solve(
     """
     return run(
         instance,
+        stop=stop,
         time_limit=time_limit,
         max_iterations=max_iterations,
         seed=seed,

@@ -12,21 +12,42 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from figop_opt import __version__
+from figop_opt.heuristics import _kernels as kern
 from figop_opt.heuristics._common import WarmStart, check_args, problem_of, reach_end, to_path
 from figop_opt.instance import Instance
-from figop_opt.result import Result, Termination
+from figop_opt.result import Result, Termination, solver_version
+from figop_opt.stats import Stats
+from figop_opt.stop import StoppingCriterion, criterion
 
-__all__ = ["solve"]
+__all__ = ["GreedyStats", "solve"]
+
+
+@dataclass(frozen=True, eq=False)
+class GreedyStats(Stats):
+    """What greedy reports in ``Result.stats``.
+
+    Attributes
+    ----------
+    moves
+        Nodes visited.
+    reason
+        Why the path is not a greedy one: the fixed end out of reach, or the cheapest
+        path to it returned instead.
+    """
+
+    moves: int | None = None
+    reason: str | None = None
 
 
 def solve(
     instance: Instance,
     *,
+    stop: StoppingCriterion | None = None,
     time_limit: float | None = None,
     max_iterations: int | None = None,
     seed: int | np.random.Generator = 0,
@@ -39,8 +60,9 @@ def solve(
     ----------
     instance
         The instance.
-    time_limit, max_iterations
-        Accepted for the common signature; ``max_iterations`` caps the number of moves.
+    stop, time_limit, max_iterations
+        The stopping criterion, asked before each move (:func:`figop_opt.stop.criterion`;
+        ``max_iterations`` caps the number of moves).
     seed, initial
         Accepted for the common signature and unused: greedy starts afresh each time.
     params
@@ -60,10 +82,11 @@ def solve(
     """
     t0 = time.perf_counter()
     check_args(instance, time_limit, max_iterations, initial)
+    crit = criterion(stop, time_limit, max_iterations, start=t0)
     if params:
         raise ValueError(f"greedy has no parameters, got {dict(params)!r}")
     problem = problem_of(instance)
-    costs, limit, tail = problem.C, problem.par[3], problem.tail
+    costs, limit, tail = problem.C, problem.par[kern.P_LIMIT], problem.tail
     free = ~problem.used & (problem.R > 0)
     back = costs[:, tail] if tail >= 0 else np.zeros(problem.n)
     seq: list[int] = []
@@ -74,18 +97,18 @@ def solve(
             return Result.build(
                 instance, None, bound=None, status=Termination.INFEASIBLE,
                 runtime=time.perf_counter() - t0, solver="greedy",
-                solver_version=__version__, stats={"reason": "fixed end out of reach"},
+                solver_version=solver_version(), stats=GreedyStats(reason="fixed end out of reach"),
             )  # fmt: skip
         return Result.build(
             instance, to_path(problem, reach), bound=None, status=Termination.CONVERGED,
-            runtime=time.perf_counter() - t0, solver="greedy", solver_version=__version__,
-            stats={"moves": len(reach), "reason": "cheapest path to the end"},
+            runtime=time.perf_counter() - t0, solver="greedy", solver_version=solver_version(),
+            stats=GreedyStats(moves=len(reach), reason="cheapest path to the end"),
         )  # fmt: skip
     cur, spent = problem.root, 0.0
     status = Termination.CONVERGED
     while True:
-        if max_iterations is not None and len(seq) >= max_iterations:
-            status = Termination.ITERATION_LIMIT
+        if crit(spent):
+            status = crit.reason() or Termination.ITERATION_LIMIT
             break
         step = costs[cur]
         ok = free & (spent + step + back <= limit)
@@ -103,6 +126,6 @@ def solve(
         status=status,
         runtime=time.perf_counter() - t0,
         solver="greedy",
-        solver_version=__version__,
-        stats={"moves": len(seq)},
+        solver_version=solver_version(),
+        stats=GreedyStats(moves=len(seq)),
     )

@@ -13,6 +13,7 @@ from figop_opt.heuristics.baselines import solve_with
 from figop_opt.heuristics.gls import GLSParams
 from figop_opt.instance import Instance
 from figop_opt.result import Result
+from figop_opt.stop import StoppingCriterion
 
 __all__ = ["FRONTLOAD", "solve"]
 
@@ -23,6 +24,7 @@ FRONTLOAD = Constant()
 def solve(
     instance: Instance,
     *,
+    stop: StoppingCriterion | None = None,
     time_limit: float | None = None,
     max_iterations: int | None = None,
     seed: int | np.random.Generator = 0,
@@ -35,6 +37,6 @@ def solve(
     ``stats["own_objective"]``.
     """
     return solve_with(
-        FRONTLOAD, "op", instance, time_limit=time_limit, max_iterations=max_iterations,
+        FRONTLOAD, "op", instance, stop=stop, time_limit=time_limit, max_iterations=max_iterations,
         seed=seed, initial=initial, params=params,
     )  # fmt: skip

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -13,7 +14,8 @@ from numpy.typing import NDArray
 from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
-from figop_opt.result import GAP_TINY
+from figop_opt.result import GAP_TINY, Result, Termination
+from figop_opt.stats import Stats
 
 __all__ = [
     "Graph",
@@ -24,10 +26,10 @@ __all__ = [
     "check_common",
     "conflicting_pairs",
     "decode_successors",
-    "beam_applies",
-    "first_incumbent",
     "trivial_path",
-    "warm_heuristics",
+    "BUDGET_SLACK",
+    "infeasible",
+    "finish",
 ]
 
 
@@ -229,61 +231,59 @@ def trivial_path(instance: Instance) -> list[int] | None:
     return [instance.root]
 
 
-def beam_applies(instance: Instance, graph: Graph) -> bool:
-    """Whether :func:`first_incumbent` starts from the DP beam search (a frontloading
-    ``F`` and few enough nodes for the DP) rather than from FIG-GLS."""
-    from figop_opt.models import dp  # late: dp is a sibling solver, not a base module
-
-    return not instance.frontload.is_constant and len(graph.nodes) <= dp.MAX_NODES
+BUDGET_SLACK = 1e-6
+"""Relative amount by which an over-estimator of ``F`` reaches past the budget, so that an
+arrival cost that round-off puts just above the budget is still covered."""
 
 
-def first_incumbent(
+def infeasible(
     instance: Instance,
-    initial: Sequence[int] | None,
-    beam: int,
-    deadline: float,
-    graph: Graph | None = None,
-) -> tuple[list[int] | None, float]:
-    """The best of the caller's path, a heuristic start and the trivial path, with its
-    objective.
+    solver: str,
+    version: str,
+    t0: float,
+    stats: Mapping[str, Any],
+    kind: type[Stats],
+) -> Result:
+    """The result of a solver whose graph has no arc: no path within the budget."""
+    return Result.build(
+        instance, None, bound=None, status=Termination.INFEASIBLE,
+        runtime=time.perf_counter() - t0, solver=solver, solver_version=version,
+        stats=kind.from_dict(stats),
+    )  # fmt: skip
 
-    The heuristic start (none when ``beam`` is 0) is a DP beam search of width ``beam``
-    (at most 5 s and never past ``deadline``) for a frontloading ``F``.  FIG-GLS from
-    its own start (at most 2 s, a tenth of the time left) takes its place with a
-    constant ``F``, where it finds better paths in a fraction of the beam's time (Chao
-    64 budget 35: 576 in 0.2 s against 558 in 1.1 s), and when the beam search cannot
-    run (more reachable nodes than the DP's bit sets hold).  ``graph`` is the
-    instance's :func:`build_graph`, if the caller has it.
+
+def finish(
+    instance: Instance,
+    path: Sequence[int] | None,
+    value: float,
+    bound: float,
+    status: Termination,
+    *,
+    solver: str,
+    version: str,
+    t0: float,
+    stats: dict[str, Any],
+    kind: type[Stats],
+) -> Result:
+    """The result of an exact solver: the best path, and the best valid bound cleaned up.
+
+    A bound that is not finite is none; one below the path's objective (round-off) is
+    raised to it.  INFEASIBLE with a path in hand would be a modelling error (ERROR);
+    OPTIMAL without one means no path exists (INFEASIBLE); INFEASIBLE has no bound.
+    ``stats["certified_gap"]`` is the gap of the path and the bound as found; the
+    statistics are reported as ``kind``.
     """
-    from figop_opt.models import dp  # late: dp is a sibling solver, not a base module
-
-    start = None
-    if beam:
-        if graph is None:
-            graph = build_graph(instance)
-        if beam_applies(instance, graph):
-            start = dp.beam_search(
-                instance, beam, time_limit=max(0.0, min(5.0, deadline - time.perf_counter()))
-            )
-        if start is None:
-            from figop_opt.heuristics import gls  # late: the heuristics build on models
-
-            share = max(0.0, min(2.0, 0.1 * (deadline - time.perf_counter())))
-            if share > 0:
-                found = gls.solve(instance, time_limit=share).path
-                start = None if found is None else tuple(found)
-    return best_of(instance, initial, start, trivial_path(instance))
-
-
-def warm_heuristics() -> float:
-    """Make FIG-GLS's compiled kernels ready before a solver's clock starts.
-
-    Every exact solver that may run FIG-GLS for a start calls this first, so that numba's
-    compiling (20-25 s on a fresh install, once) or loading from its cache (about
-    0.2 s, once a process) is not charged to its time limit; the solver reports the
-    seconds in ``stats["compile_time"]``.  See
-    :func:`figop_opt.heuristics.gls.warm_up`.
-    """
-    from figop_opt.heuristics import gls  # late: the heuristics build on models
-
-    return gls.warm_up()
+    out: float | None = bound if math.isfinite(bound) else None
+    if path is not None and out is not None and out < value:
+        out = value
+    if status is Termination.INFEASIBLE and path is not None:
+        status = Termination.ERROR
+    if status is Termination.OPTIMAL and path is None:
+        status = Termination.INFEASIBLE
+    if status is Termination.INFEASIBLE:
+        out = None
+    stats["certified_gap"] = certified_gap(value, bound)
+    return Result.build(
+        instance, path, bound=out, status=status, runtime=time.perf_counter() - t0,
+        solver=solver, solver_version=version, stats=kind.from_dict(stats),
+    )  # fmt: skip

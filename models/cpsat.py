@@ -27,30 +27,26 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from importlib.metadata import version
+from typing import Any, ClassVar
 
 from ortools.sat.python import cp_model
 
-from figop_opt import __version__
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
-from figop_opt.models._common import (
-    Graph,
-    arrivals,
-    best_of,
-    build_graph,
-    certified_gap,
-    check_common,
-    conflicting_pairs,
-    first_incumbent,
-    warm_heuristics,
-)
-from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
-from figop_opt.result import GAP_TINY, Result, Termination
+from figop_opt.models._common import Graph, build_graph, conflicting_pairs, finish, infeasible
+from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
+from figop_opt.models._rounds import Rounds
+from figop_opt.models.bounds import eliminate_arcs, grain_floor, value_grain
+from figop_opt.models.pwl import PiecewiseOverEstimator
+from figop_opt.params import Params
+from figop_opt.result import GAP_TINY, TOLERANCE, Result, Termination, solver_version
+from figop_opt.stats import ExactStats
+from figop_opt.stop import AnyOf, StoppingCriterion
 
-__all__ = ["CPSATParams", "map_status", "solve"]
+__all__ = ["CPSATParams", "CPSATStats", "map_status", "solve"]
 
 logger = logging.getLogger(__name__)
 
@@ -84,8 +80,34 @@ def map_status(status: Any) -> tuple[Termination, bool]:
         raise RuntimeError(f"unknown CP-SAT status {status!r}") from None
 
 
+@dataclass(frozen=True, eq=False)
+class CPSATStats(ExactStats):
+    """What CP-SAT reports in ``Result.stats`` (besides :class:`ExactStats`'s; its
+    ``rounds`` hold each round's CP-SAT status, build time, segments, certified gap and
+    whether rounding made its path infeasible).
+
+    Attributes
+    ----------
+    scale, reward_scale
+        Integer units per cost unit (the last used) and per objective unit.
+    workers, linearization_level
+        CP-SAT's search workers and linearization level.
+    arcs, arcs_kept, prune_floor
+        With ``prune``: the arcs, those kept, and the most a path through a dropped arc
+        is worth.
+    """
+
+    scale: float | None = None
+    reward_scale: float | None = None
+    workers: int | None = None
+    linearization_level: int | None = None
+    arcs: int | None = None
+    arcs_kept: int | None = None
+    prune_floor: float | None = None
+
+
 @dataclass(frozen=True)
-class CPSATParams:
+class CPSATParams(Params):
     """Parameters of the CP-SAT model.
 
     Attributes
@@ -135,7 +157,7 @@ class CPSATParams:
     scale: float | None = None
     reward_scale: float | None = None
     segments: int = 16
-    tolerance: float = 1e-4
+    tolerance: float = TOLERANCE
     max_rounds: int = 25
     workers: int | None = None
     log: bool = False
@@ -144,43 +166,20 @@ class CPSATParams:
     linearization_level: int | None = None
     prune: bool | None = None
 
+    TOML_TABLE: ClassVar[str] = "cpsat"
+
     def __post_init__(self) -> None:
         for name in ("scale", "reward_scale"):
-            v = getattr(self, name)
-            if v is not None and (
-                not isinstance(v, (int, float)) or not v > 0 or not math.isfinite(v)
-            ):
-                raise ValueError(f"CPSATParams.{name} must be None or positive, got {v!r}")
-        if (
-            isinstance(self.segments, bool)
-            or not isinstance(self.segments, int)
-            or self.segments < 1
-        ):
-            raise ValueError(
-                f"CPSATParams.segments (breakpoints) must be an int >= 1, got {self.segments!r}"
-            )
-        if not isinstance(self.tolerance, (int, float)) or not 0 <= self.tolerance < 1:
-            raise ValueError(f"CPSATParams.tolerance must be in [0, 1), got {self.tolerance!r}")
-        if (
-            isinstance(self.max_rounds, bool)
-            or not isinstance(self.max_rounds, int)
-            or self.max_rounds < 1
-        ):
-            raise ValueError(f"CPSATParams.max_rounds must be an int >= 1, got {self.max_rounds!r}")
-        w = self.workers
-        if w is not None and (isinstance(w, bool) or not isinstance(w, int) or w < 1):
-            raise ValueError(f"CPSATParams.workers must be None or an int >= 1, got {w!r}")
-        lin = self.linearization_level
-        if lin is not None and (isinstance(lin, bool) or not isinstance(lin, int) or lin < 0):
-            raise ValueError(
-                f"CPSATParams.linearization_level must be None or an int >= 0, got {lin!r}"
-            )
-        if isinstance(self.beam, bool) or not isinstance(self.beam, int) or self.beam < 0:
-            raise ValueError(f"CPSATParams.beam must be an int >= 0, got {self.beam!r}")
-        if not isinstance(self.pair_cuts, bool):
-            raise TypeError(f"CPSATParams.pair_cuts must be a bool, got {self.pair_cuts!r}")
-        if self.prune is not None and not isinstance(self.prune, bool):
-            raise TypeError(f"CPSATParams.prune must be None or a bool, got {self.prune!r}")
+            self._number(name, 0.0, open_low=True, optional=True)
+        for name, least in (("segments", 1), ("max_rounds", 1), ("beam", 0)):
+            self._int(name, least)
+        self._int("workers", 1, optional=True)
+        self._int("linearization_level", 0, optional=True)
+        self._number("tolerance", 0.0, 1.0, open_high=True)
+        for flag in ("pair_cuts", "log"):
+            self._bool(flag)
+        if self.prune is not None:
+            self._bool("prune")
 
 
 def _scales(instance: Instance, params: CPSATParams) -> tuple[float, float]:
@@ -301,10 +300,11 @@ def _build(
 def solve(
     instance: Instance,
     *,
-    time_limit: float | None = 60.0,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
     seed: int = 0,
     initial: Sequence[int] | None = None,
-    params: CPSATParams | None = None,
+    params: CPSATParams | Mapping[str, Any] | None = None,
 ) -> Result:
     """Solve an instance with CP-SAT and certify the gap under the true costs and ``F``.
 
@@ -312,14 +312,16 @@ def solve(
     ----------
     instance
         The instance (any end mode, any frontload family).
-    time_limit
-        Wall-clock seconds for the whole call, or None for none.
+    stop, time_limit
+        The stopping criterion (asked once per refinement round; CP-SAT gets the
+        seconds left) and a time limit in seconds for the whole call
+        (:func:`figop_opt.stop.criterion`).
     seed
         CP-SAT's random seed.
     initial
         A path to hint; the result is never worse than it.
     params
-        :class:`CPSATParams`.
+        :class:`CPSATParams`, or a mapping of its fields.
 
     Returns
     -------
@@ -329,18 +331,13 @@ def solve(
         ``arcs_kept`` and ``prune_floor`` (the most a path through a dropped arc is
         worth).
     """
-    check_common(instance, time_limit, initial)
-    params = CPSATParams() if params is None else params
-    if not isinstance(params, CPSATParams):
-        raise TypeError(f"params must be CPSATParams, got {type(params).__name__}")
-    compile_time = warm_heuristics()
-    t0 = time.perf_counter()
-    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    prm = CPSATParams.coerce(params)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
     graph = build_graph(instance)
-    scale, reward_scale = _scales(instance, params)
+    scale, reward_scale = _scales(instance, prm)
     constant = instance.frontload.is_constant
-    workers = params.workers if params.workers is not None else (8 if constant else 2)
-    lin = params.linearization_level
+    workers = prm.workers if prm.workers is not None else (8 if constant else 2)
+    lin = prm.linearization_level
     if lin is None and constant:
         lin = 2
     stats: dict[str, Any] = {
@@ -352,65 +349,47 @@ def solve(
         "build_time": 0.0,
         "compile_time": compile_time,
     }
-    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
+    version = _version()
+    path, value = first_incumbent(instance, initial, prm.beam, crit, graph)
     if not graph.arcs:
-        return Result.build(
-            instance,
-            None,
-            bound=None,
-            status=Termination.INFEASIBLE,
-            runtime=time.perf_counter() - t0,
-            solver="cpsat",
-            solver_version=_version(),
-            stats=stats,
-        )
-    f = instance.frontload
-    points = arrivals(instance, best_path)
+        return infeasible(instance, "cpsat", version, t0, stats, CPSATStats)
     nogoods: list[list[tuple[int, int]]] = []
-    best_bound = math.inf
-    status = Termination.TIME_LIMIT
-    prune = params.prune if params.prune is not None else constant
+    prune = prm.prune if prm.prune is not None else constant
     # Every path the pruned model leaves out is worth at most ``floor``.
     floor = -math.inf
     proved = False
-    if prune and best_path is not None:
+    if prune and path is not None:
         tb = time.perf_counter()
         stats["arcs"] = len(graph.arcs)
-        graph, floor, proved = _pruned(graph, best_value, params.tolerance, deadline)
+        graph, floor, proved = _pruned(graph, value, prm.tolerance, crit)
         stats["build_time"] += time.perf_counter() - tb
         stats["arcs_kept"] = len(graph.arcs)
         stats["prune_floor"] = floor
-        if proved:
-            # No path beats the pruning's threshold: the incumbent is within it.
-            best_bound, status = max(floor, best_value), Termination.OPTIMAL
-    for _ in range(0 if proved else params.max_rounds):
-        if time.perf_counter() >= deadline:
-            status = Termination.TIME_LIMIT
-            break
+    state = Rounds(instance, graph, crit, prm.tolerance, path, value)
+    if proved:
+        # No path beats the pruning's threshold: the incumbent is within it.
+        state.tighten(max(floor, value))
+
+    def one_round(round_no: int) -> Termination | None:
+        nonlocal scale
         tb = time.perf_counter()
-        pwl = (
-            None
-            if f.is_constant
-            else overestimator(
-                f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
-            )
-        )
-        built = _build(graph, pwl, scale, reward_scale, nogoods, params.pair_cuts)
-        if best_path is not None:
-            for a in graph.hops(best_path):
+        pwl = state.overestimator(prm.segments)
+        built = _build(graph, pwl, scale, reward_scale, nogoods, prm.pair_cuts)
+        if state.path is not None:
+            for a in graph.hops(state.path):
                 if a in built.arcs:
                     built.model.add_hint(built.arcs[a], 1)
         build = time.perf_counter() - tb
         stats["build_time"] += build
         solver = cp_model.CpSolver()
-        remaining = deadline - time.perf_counter()
+        remaining = crit.seconds_left()
         if math.isfinite(remaining):
             solver.parameters.max_time_in_seconds = max(remaining, 0.01)
         solver.parameters.num_workers = workers
         if lin is not None:
             solver.parameters.linearization_level = lin
         solver.parameters.random_seed = int(seed)
-        solver.parameters.log_search_progress = params.log
+        solver.parameters.log_search_progress = prm.log
         code = solver.solve(built.model)
         term, has = map_status(code)
         info: dict[str, Any] = {
@@ -420,18 +399,15 @@ def solve(
         }
         stats["rounds"].append(info)
         if term is Termination.ERROR:
-            status = term
-            break
+            return term
         if term is Termination.INFEASIBLE and math.isfinite(floor):
             # The pruned model has no path: none beats the pruning's threshold.
-            best_bound = min(best_bound, max(floor, best_value))
-            status = Termination.OPTIMAL
-            break
+            state.tighten(max(floor, state.value))
+            return Termination.OPTIMAL
         if term is Termination.INFEASIBLE:
             # The relaxation has no feasible path, so the instance has none; with a
             # feasible incumbent in hand that would be a modelling error.
-            status = Termination.INFEASIBLE if best_path is None else Termination.ERROR
-            break
+            return Termination.INFEASIBLE if state.path is None else Termination.ERROR
         cp_path = None
         if has:
             succ = {i: j for (i, j), lit in built.arcs.items() if solver.boolean_value(lit)}
@@ -439,80 +415,47 @@ def solve(
             if cp_path is not None and not evaluate(instance, cp_path).feasible:
                 nogoods.append(graph.hops(cp_path))
                 info["rounding_infeasible"] = True
-        best_path, best_value = best_of(instance, best_path, cp_path)
         # CP-SAT's bound is trusted only with a solution in hand: stopped before it had
         # one (UNKNOWN) it was seen to report 0, below the optimum.
         bound = solver.best_objective_bound / reward_scale if has else math.inf
-        if math.isfinite(bound):
-            best_bound = min(best_bound, max(bound, 0.0, floor))
-        gap = certified_gap(best_value, best_bound)
-        info["certified_gap"] = gap
-        if gap is not None and gap <= params.tolerance:
-            status = Termination.OPTIMAL
-            break
-        if term is not Termination.OPTIMAL:
-            status = term
-            break
-        fresh = [
-            a
-            for a in arrivals(instance, cp_path) + arrivals(instance, best_path)
-            if all(abs(a - p) > 1e-9 for p in points)
-        ]
-        if not fresh and not info.get("rounding_infeasible"):
+        status = state.settle(
+            term, cp_path, max(bound, 0.0, floor) if math.isfinite(bound) else None, info
+        )
+        if status is not None:
+            return status
+        if not state.fresh(cp_path) and not info.get("rounding_infeasible"):
+            # Nothing new to refine: the rounding of costs is the gap.
             if scale * instance.budget * 10 > _MAX_UNITS:
-                status = Termination.ITERATION_LIMIT
-                break
+                return Termination.ITERATION_LIMIT
             scale *= 10.0
             stats["scale"] = scale
-        points.extend(fresh)
-    else:
-        if not proved:
-            status = Termination.ITERATION_LIMIT
-    bound_out: float | None = None if not math.isfinite(best_bound) else best_bound
-    if bound_out is not None and best_path is not None and bound_out < best_value:
-        bound_out = best_value
-    if status is Termination.OPTIMAL and best_path is None:
-        status = Termination.INFEASIBLE
-        bound_out = None
-    stats["certified_gap"] = certified_gap(best_value, best_bound)
-    return Result.build(
-        instance,
-        best_path,
-        bound=bound_out,
-        status=status,
-        runtime=time.perf_counter() - t0,
-        solver="cpsat",
-        solver_version=_version(),
-        stats=stats,
-    )
+        return None
+
+    status = Termination.OPTIMAL if proved else state.run(prm.max_rounds, one_round)
+    return finish(
+        instance, state.path, state.value, state.bound, status,
+        solver="cpsat", version=version, t0=t0, stats=stats, kind=CPSATStats,
+    )  # fmt: skip
 
 
-def _pruned(
-    graph: Graph, value: float, tolerance: float, deadline: float
-) -> tuple[Graph, float, bool]:
+def _pruned(graph: Graph, value: float, tolerance: float, stop: AnyOf) -> tuple[Graph, float, bool]:
     """The graph without the arcs no path worth more than the incumbent's ``value`` (by
     the grain, or by half the tolerance) can use; the most a path using a dropped arc
-    is worth; and whether no path at all is worth more.  The pruning gets at most a
-    quarter of the time left."""
-    from figop_opt.models import dssr  # late: dssr is a sibling solver, not a base module
-
-    grain = dssr.value_grain(graph.instance)
+    is worth; and whether no path at all is worth more.  The pruning gets
+    :attr:`~figop_opt.models._incumbent.TimeShares.prune` of the time left."""
+    grain = value_grain(graph.instance)
     if grain is not None:
         target = value + grain * (1 - 1e-6)
         # Paths are worth multiples of the grain: one at most the target is worth at
         # most the incumbent.
-        floor = dssr.grain_floor(target, grain)
+        floor = grain_floor(target, grain)
     else:
         # Half the tolerance, in Result.gap's terms (relative, absolute near zero).
         target = floor = value + 0.5 * tolerance * max(abs(value), GAP_TINY)
-    left = deadline - time.perf_counter()
-    smaller, root_bound = dssr.eliminate_arcs(
-        graph, target, deadline=time.perf_counter() + 0.25 * left if math.isfinite(left) else left
-    )
+    part = clock(stop).share(SHARES.prune)
+    smaller, root_bound = eliminate_arcs(graph, target, deadline=part.deadline)
     return smaller, floor, root_bound <= target or not smaller.arcs
 
 
 def _version() -> str:
-    from importlib.metadata import version
-
-    return f"figop-opt {__version__}, OR-Tools {version('ortools')}"
+    return solver_version(f"OR-Tools {version('ortools')}")

@@ -38,20 +38,24 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt import __version__
+from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
-from figop_opt.result import Result, Termination
+from figop_opt.params import Params
+from figop_opt.result import Result, Termination, solver_version
+from figop_opt.stats import Stats
+from figop_opt.stop import StoppingCriterion, criterion
 
-__all__ = ["MAX_NODES", "DPParams", "TooManyNodesError", "beam_search", "solve"]
+__all__ = ["MAX_NODES", "DPParams", "DPStats", "TooManyNodesError", "beam_search", "solve"]
 
 logger = logging.getLogger(__name__)
 
@@ -59,8 +63,37 @@ logger = logging.getLogger(__name__)
 MAX_NODES = 62
 
 
+@dataclass(frozen=True, eq=False)
+class DPStats(Stats):
+    """What the DP reports in ``Result.stats``.
+
+    Attributes
+    ----------
+    labels, expanded
+        Labels made and labels extended.
+    peak_layer
+        Most labels one layer (path length) held after dominance.
+    reachable_nodes
+        Optional nodes within the budget.
+    rtol
+        The pruning tolerance used.
+    beam_incumbent
+        Objective of the beam pass's path (None without one).
+    stopped_in
+        ``"beam"`` or ``"exact"``: the phase the time limit stopped.
+    """
+
+    labels: int | None = None
+    expanded: int | None = None
+    peak_layer: int | None = None
+    reachable_nodes: int | None = None
+    rtol: float | None = None
+    beam_incumbent: float | None = None
+    stopped_in: str | None = None
+
+
 @dataclass(frozen=True)
-class DPParams:
+class DPParams(Params):
     """Parameters of the DP.
 
     Attributes
@@ -81,15 +114,13 @@ class DPParams:
     chunk: int = 20_000
     batch: int = 2_000_000
 
+    TOML_TABLE: ClassVar[str] = "dp"
+
     def __post_init__(self) -> None:
-        if not (isinstance(self.rtol, (int, float)) and 0 <= self.rtol < 1e-3):
-            raise ValueError(f"DPParams.rtol must be in [0, 1e-3), got {self.rtol!r}")
-        if not (isinstance(self.beam, int) and self.beam >= 0):
-            raise ValueError(f"DPParams.beam must be an int >= 0, got {self.beam!r}")
-        if not (isinstance(self.chunk, int) and self.chunk >= 1):
-            raise ValueError(f"DPParams.chunk must be an int >= 1, got {self.chunk!r}")
-        if not (isinstance(self.batch, int) and self.batch >= 1):
-            raise ValueError(f"DPParams.batch must be an int >= 1, got {self.batch!r}")
+        self._number("rtol", 0.0, 1e-3, open_high=True)
+        self._int("beam", 0)
+        self._int("chunk", 1)
+        self._int("batch", 1)
 
 
 @dataclass
@@ -456,10 +487,11 @@ def beam_search(
 def solve(
     instance: Instance,
     *,
+    stop: StoppingCriterion | None = None,
     time_limit: float | None = None,
     seed: int = 0,
     initial: Sequence[int] | None = None,
-    params: DPParams | None = None,
+    params: DPParams | Mapping[str, Any] | None = None,
 ) -> Result:
     """Solve an instance exactly with the label-setting DP.
 
@@ -468,15 +500,17 @@ def solve(
     instance
         The instance; at most 62 nodes reachable within the budget besides the root
         and the end.
-    time_limit
-        Wall-clock seconds, or None for no limit.  On time-out the best path found and
-        a valid bound are returned with status ``TIME_LIMIT``.
+    stop, time_limit
+        The stopping criterion and a time limit in seconds
+        (:func:`figop_opt.stop.criterion`); the search checks the deadline as it goes
+        (it has no outer loop to ask the criterion in).  On time-out the best path
+        found and a valid bound are returned with status ``TIME_LIMIT``.
     seed
         Unused (the search is deterministic); accepted for the common signature.
     initial
         A feasible path to start from as incumbent; an infeasible one is ignored.
     params
-        :class:`DPParams`; defaults if None.
+        :class:`DPParams`, or a mapping of its fields; defaults if None.
 
     Returns
     -------
@@ -486,17 +520,10 @@ def solve(
         ``TIME_LIMIT``.
     """
     t0 = time.perf_counter()
-    if time_limit is not None:
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
-            raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
-        if not time_limit >= 0:
-            raise ValueError(f"time_limit must be >= 0 seconds, got {time_limit!r}")
-    if not isinstance(instance, Instance):
-        raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
-    params = DPParams() if params is None else params
-    if not isinstance(params, DPParams):
-        raise TypeError(f"params must be DPParams, got {type(params).__name__}")
-    deadline = None if time_limit is None else t0 + float(time_limit)
+    check_instance_and_time_limit(instance, time_limit)
+    params = DPParams.coerce(params)
+    at = criterion(stop, time_limit, start=t0).deadline()
+    deadline = None if math.isinf(at) else at
     search = _Search(instance, params, deadline)
     if initial is not None:
         search.offer_path(initial)
@@ -523,17 +550,15 @@ def solve(
         bound = max(search.best_value, open_bound)
         if not np.isfinite(bound):
             bound = None
-    stats = {
-        "labels": search.labels,
-        "expanded": search.expanded,
-        "peak_layer": search.peak,
-        "reachable_nodes": search.m,
-        "rtol": params.rtol,
-        "beam_incumbent": beam_value
-        if beam_value is not None and np.isfinite(beam_value)
-        else None,
-        "stopped_in": phase if status is Termination.TIME_LIMIT else None,
-    }
+    stats = DPStats(
+        labels=search.labels,
+        expanded=search.expanded,
+        peak_layer=search.peak,
+        reachable_nodes=search.m,
+        rtol=params.rtol,
+        beam_incumbent=beam_value if beam_value is not None and np.isfinite(beam_value) else None,
+        stopped_in=phase if status is Termination.TIME_LIMIT else None,
+    )
     logger.debug("dp: %s", stats)
     return Result.build(
         instance,
@@ -542,6 +567,6 @@ def solve(
         status=status,
         runtime=time.perf_counter() - t0,
         solver="dp",
-        solver_version=__version__,
+        solver_version=solver_version(),
         stats=stats,
     )

@@ -61,31 +61,43 @@ import itertools
 import logging
 import math
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt import __version__
-from figop_opt.evaluate import budget_limit
 from figop_opt.instance import Instance
 from figop_opt.models._common import (
     Graph,
-    beam_applies,
     best_of,
     build_graph,
     certified_gap,
     check_common,
-    first_incumbent,
-    warm_heuristics,
+    finish,
+    infeasible,
 )
-from figop_opt.result import Result, Termination
+from figop_opt.models._incumbent import beam_applies, begin, first_incumbent, improve
+from figop_opt.models.bounds import (
+    WalkDP,
+    arc_arrays,
+    arc_filter,
+    eliminate_arcs,
+    grain_floor,
+    lagrangian_bound,
+    value_grain,
+    walk_bound,
+)
+from figop_opt.params import Params
+from figop_opt.result import TOLERANCE, Result, Termination, solver_version
+from figop_opt.stats import ExactStats
+from figop_opt.stop import StoppingCriterion
 
 __all__ = [
     "MAX_NODES",
     "DSSRParams",
+    "DSSRStats",
     "TooManyNodesError",
     "eliminate_arcs",
     "grain_floor",
@@ -125,8 +137,40 @@ class _GiveUpError(Exception):
     pass
 
 
+@dataclass(frozen=True, eq=False)
+class DSSRStats(ExactStats):
+    """What the label search reports in ``Result.stats`` (besides :class:`ExactStats`'s;
+    its ``rounds`` hold each round's ``theta`` size, ``labels``, ``best_route`` and
+    whether it ``timed_out``).
+
+    Attributes
+    ----------
+    ng_size
+        Nodes in each ng-neighbourhood.
+    grain
+        The objective's grain (None when there is none).
+    walk_bound, lagrangian_bound
+        The plain and the priced walk bound at the root.
+    arcs, arcs_kept
+        Arcs of the graph, and those the arc elimination kept.
+    labels
+        Labels made over all rounds.
+    theta
+        The nodes every memory kept in the last round.
+    """
+
+    ng_size: int | None = None
+    grain: float | None = None
+    walk_bound: float | None = None
+    lagrangian_bound: float | None = None
+    arcs: int | None = None
+    arcs_kept: int | None = None
+    labels: int | None = None
+    theta: list[int] | None = None
+
+
 @dataclass(frozen=True)
-class DSSRParams:
+class DSSRParams(Params):
     """Parameters of the label search.
 
     Attributes
@@ -152,8 +196,7 @@ class DSSRParams:
         routes, best first, until there are this many.
     heuristic
         Improve the first incumbent (whose value sets the pruning threshold) by FIG-GLS
-        from its own start: run to its own end when 20 s or more are left, else for at most a
-        quarter of the time left (it mostly ends sooner: 0.2-0.4 s on the Chao sets).
+        from its own start (:func:`~figop_opt.models._incumbent.improve`).
     probe
         Labels a first round may make with the plain walk bound and every arc; beyond
         it, the round stops, the Lagrangian bound and the arc elimination are computed
@@ -168,7 +211,7 @@ class DSSRParams:
     """
 
     ng_size: int = 8
-    tolerance: float = 1e-4
+    tolerance: float = TOLERANCE
     max_rounds: int = 64
     bound_steps: int = 400
     beam: int = 64
@@ -179,391 +222,16 @@ class DSSRParams:
     grain: bool = True
     label_limit: int | None = None
 
+    TOML_TABLE: ClassVar[str] = "dssr"
+
     def __post_init__(self) -> None:
-        for name, least in (
-            ("ng_size", 0),
-            ("max_rounds", 1),
-            ("bound_steps", 1),
-            ("beam", 0),
-            ("lagrange_iterations", 0),
-            ("grow", 1),
-            ("probe", 0),
-        ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < least:
-                raise ValueError(f"DSSRParams.{name} must be an int >= {least}, got {v!r}")
-        if not isinstance(self.tolerance, (int, float)) or not 0 <= self.tolerance < 1:
-            raise ValueError(f"DSSRParams.tolerance must be in [0, 1), got {self.tolerance!r}")
-        lim = self.label_limit
-        if lim is not None and (isinstance(lim, bool) or not isinstance(lim, int) or lim < 1):
-            raise ValueError(f"DSSRParams.label_limit must be None or an int >= 1, got {lim!r}")
+        for name, least in (("ng_size", 0), ("max_rounds", 1), ("bound_steps", 1), ("beam", 0),
+                            ("lagrange_iterations", 0), ("grow", 1), ("probe", 0)):  # fmt: skip
+            self._int(name, least)
+        self._number("tolerance", 0.0, 1.0, open_high=True)
+        self._int("label_limit", 1, optional=True)
         for flag in ("grain", "heuristic"):
-            if not isinstance(getattr(self, flag), bool):
-                raise TypeError(f"DSSRParams.{flag} must be a bool, got {getattr(self, flag)!r}")
-
-
-def value_grain(instance: Instance) -> float | None:
-    """The grain of the objective: ``F * gcd(rewards)`` when ``F`` is constant and every
-    reward is an integer (so every path's value is a multiple of it), else None."""
-    f = instance.frontload
-    if not f.is_constant:
-        return None
-    r = np.asarray(instance.rewards, dtype=float)
-    ints = np.rint(r)
-    if not np.all(np.abs(r - ints) <= 1e-9 * np.maximum(1.0, np.abs(r))) or np.any(
-        np.abs(ints) > 2**52
-    ):
-        return None
-    g = int(np.gcd.reduce(np.abs(ints).astype(np.int64)))
-    f0 = float(f(0.0))
-    if g == 0 or not f0 > 0:
-        return None
-    return g * f0
-
-
-def grain_floor(bound: float, grain: float) -> float:
-    """The largest multiple of ``grain`` at most ``bound``: no path is worth more.
-
-    The slack (1e-7 grains) absorbs float noise in a sum of integer rewards; it stays
-    below the margin of the pruning thresholds (``value + grain * (1 - 1e-6)``), which
-    must round down to ``value``.
-    """
-    return grain * math.floor(bound / grain + 1e-7)
-
-
-@dataclass(frozen=True)
-class _Net:
-    """The arc arrays of a graph, with the rewards and the end distances."""
-
-    size: int
-    tail_of: NDArray[np.intp]
-    head_of: NDArray[np.intp]
-    cost_of: NDArray[np.float64]
-    reward: NDArray[np.float64]
-    to_end: NDArray[np.float64]
-    limit: float
-
-
-def _net(graph: Graph) -> _Net:
-    inst = graph.instance
-    size = inst.n + 1
-    arcs = sorted(graph.arcs)
-    reward = np.zeros(size)
-    for v in graph.nodes:
-        reward[v] = float(inst.rewards[v])
-    if inst.end_mode == "fixed":
-        reward[graph.sink] = float(inst.rewards[graph.sink])
-    limit = budget_limit(inst.budget)
-    to_end = np.zeros(size)
-    for v in graph.nodes:
-        to_end[v] = limit - graph.ub[v]
-    return _Net(
-        size,
-        np.array([a[0] for a in arcs], dtype=np.intp),
-        np.array([a[1] for a in arcs], dtype=np.intp),
-        np.array([graph.cost[a] for a in arcs], dtype=float),
-        reward,
-        to_end,
-        limit,
-    )
-
-
-class _WalkDP:
-    """Walks to the end on a grid of cost steps (see :func:`walk_bound`)."""
-
-    def __init__(self, graph: Graph, steps: int, net: _Net | None = None) -> None:
-        net = _net(graph) if net is None else net
-        self.sink = graph.sink
-        self.size = net.size
-        self.limit = net.limit
-        if not net.limit > 0:
-            self.step, self.last = 1.0, 0
-        else:
-            self.step = net.limit / steps
-            self.last = math.floor(net.limit / self.step + 1e-6)
-        ticks = np.floor(net.cost_of / self.step - 1e-9).clip(min=0).astype(np.intp)
-        self.grid = np.asarray(
-            graph.instance.frontload(np.arange(self.last + 1) * self.step), dtype=float
-        )
-        order = np.lexsort((net.head_of, net.tail_of))
-        self.order = order
-        self.tail_of = net.tail_of[order]
-        self.head_of = net.head_of[order]
-        self.ticks = ticks[order]
-        self.starts = np.flatnonzero(np.r_[True, self.tail_of[1:] != self.tail_of[:-1]])
-        self.owners = self.tail_of[self.starts]
-        # The segment (tail node's run) of every sorted arc.
-        self.segment = np.repeat(
-            np.arange(self.starts.size), np.diff(np.r_[self.starts, self.tail_of.size])
-        )
-        self.gain = net.reward[self.head_of]
-        self.by_head = np.lexsort((self.tail_of, self.head_of))
-        # Zero-step arcs between optional nodes make a layer depend on itself.
-        self.loops = bool(np.any((self.ticks == 0) & (self.head_of != self.sink)))
-
-    def solve(
-        self, penalty: NDArray[np.float64] | None = None, choice: bool = False
-    ) -> tuple[NDArray[np.float64], NDArray[np.intp] | None]:
-        """``W`` with each visit of ``v`` paying ``penalty[v]``; with ``choice``, also the
-        arc (index into the sorted arcs) each ``W[t, v]`` takes."""
-        last, sink, owners = self.last, self.sink, self.owners
-        w = np.full((last + 1, self.size), -np.inf)
-        pick = np.full((last + 1, self.size), -1, dtype=np.intp) if choice else None
-        if not self.limit > 0:
-            w[:, :] = np.inf
-            w[:, sink] = 0.0
-            return w, pick
-        pen = 0.0 if penalty is None else penalty[self.head_of]
-        idx = np.arange(self.head_of.size)
-        for t in range(last, -1, -1):
-            w[t, sink] = 0.0
-            land = t + self.ticks
-            ok = land <= last
-            at = np.minimum(land, last)
-            earn = self.gain * self.grid[at] - pen
-            for rounds in range(self.size + 1):
-                cand = np.where(ok, earn + w[at, self.head_of], -np.inf)
-                best = np.maximum.reduceat(cand, self.starts)
-                before = w[t, owners].copy()
-                w[t, owners] = np.maximum(before, best)
-                w[t, sink] = 0.0
-                if pick is not None:
-                    hit = np.where(cand == best[self.segment], idx, idx.size)
-                    arg = np.minimum.reduceat(hit, self.starts)
-                    better = best > before
-                    pick[t, owners[better]] = arg[better]
-                if not self.loops or np.array_equal(w[t, owners], before):
-                    break
-                if rounds == self.size:
-                    grew = w[t, owners] > before
-                    w[t, owners[grew]] = np.inf
-        return w, pick
-
-    def forward(self, root: int, penalty: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-        """``P[t, v]``: the most a walk from the root earns up to and including its
-        arrival at ``v`` at step ``t`` (floored arc steps, ``F`` at the floored
-        arrivals), each visit paying ``penalty``; +inf where zero-cost cycles make it
-        unbounded."""
-        last = self.last
-        p = np.full((last + 1, self.size), -np.inf)
-        p[0, root] = 0.0
-        if not self.limit > 0:
-            p[:, :] = np.inf
-            return p
-        order = self.by_head
-        tail_of, head_of, ticks = self.tail_of[order], self.head_of[order], self.ticks[order]
-        gain = self.gain[order]
-        # The price of a visit is paid once, unscaled (as in :meth:`solve`); scaled by
-        # F it was too high where F > 1 and dropped arcs of optimal paths.
-        pen = 0.0 if penalty is None else penalty[head_of]
-        starts = np.flatnonzero(np.r_[True, head_of[1:] != head_of[:-1]])
-        owners = head_of[starts]
-        for t in range(last + 1):
-            src = t - ticks
-            ok = src >= 0
-            at = np.maximum(src, 0)
-            earn = gain * self.grid[t] - pen
-            for rounds in range(self.size + 1):
-                cand = np.where(ok, p[at, tail_of] + earn, -np.inf)
-                best = np.maximum.reduceat(cand, starts)
-                before = p[t, owners].copy()
-                p[t, owners] = np.maximum(before, best)
-                if not self.loops or np.array_equal(p[t, owners], before):
-                    break
-                if rounds == self.size:
-                    grew = p[t, owners] > before
-                    p[t, owners[grew]] = np.inf
-        return p
-
-    def arc_bounds(
-        self,
-        root: int,
-        penalty: NDArray[np.float64] | None = None,
-        w: NDArray[np.float64] | None = None,
-    ) -> NDArray[np.float64]:
-        """For every arc (in the order of the graph's sorted arcs), a bound on every
-        elementary path that uses it: the best walk to its tail, the arc, and the best
-        walk on from its head, with the prices added back."""
-        if w is None:
-            w, _ = self.solve(penalty)
-        p = self.forward(root, penalty)
-        steps = np.arange(self.last + 1)[:, None]
-        land = steps + self.ticks[None, :]
-        ok = land <= self.last
-        land = np.minimum(land, self.last)
-        pen = 0.0 if penalty is None else penalty[self.head_of]
-        with np.errstate(invalid="ignore"):
-            via = p[:, self.tail_of] + self.gain * self.grid[land] - pen + w[land, self.head_of]
-        # inf + -inf: a walk that zero-cost cycles make unbounded on one side and no walk
-        # on the other; no path there.  Left as nan it would hide every other step's
-        # value (the max of a nan is nan) and drop the arc.
-        via[np.isnan(via)] = -np.inf
-        out: NDArray[np.float64] = np.where(ok, via, -np.inf).max(axis=0)
-        if penalty is not None:
-            out = out + float(penalty.sum())
-        back = np.empty_like(out)
-        back[self.order] = out
-        return back
-
-    def trace(self, pick: NDArray[np.intp], start: int) -> list[int]:
-        """The nodes (after ``start``) of the walk ``pick`` takes from step 0."""
-        t, v, seq = 0, start, []
-        for _ in range((self.last + 1) * self.size):
-            a = int(pick[t, v])
-            if a < 0:
-                break
-            v = int(self.head_of[a])
-            t += int(self.ticks[a])
-            if v == self.sink:
-                break
-            seq.append(v)
-        return seq
-
-
-def walk_bound(graph: Graph, steps: int) -> tuple[NDArray[np.float64], float]:
-    """The walk bound ``W[t, v]`` and its step.
-
-    ``W[t, v]`` is the most a walk (revisits allowed) from ``v``, standing at time step
-    ``t``, earns by the end: arc costs are floored to steps of ``limit / steps``, ``F``
-    is taken at the floored arrival, the last step is the budget's.  Every route from a
-    label at ``v`` of cost ``a`` earns at most ``W[floor(a / step), v]`` more; -inf
-    where the end cannot be reached, +inf where zero-cost cycles make it unbounded.
-    """
-    dp = _WalkDP(graph, steps)
-    w, _ = dp.solve()
-    return w, dp.step
-
-
-def lagrangian_bound(
-    graph: Graph, steps: int, target: float, iterations: int, deadline: float = math.inf
-) -> tuple[NDArray[np.float64], float, float, NDArray[np.float64] | None]:
-    """A walk bound with a price on every visit, for elementary completions.
-
-    An elementary path from ``v`` earns at most ``W_lambda[t, v] + sum(lambda)`` for
-    any ``lambda >= 0`` (each node it visits pays its price once, and the prices of the
-    others are added back).  The prices are set by subgradient steps on the bound at the
-    root (Polyak's rule towards ``target``, the pruning threshold), at most
-    ``iterations`` of them; the best one is kept.
-
-    Returns
-    -------
-    tuple
-        ``W_lambda + sum(lambda)`` (a table like :func:`walk_bound`'s), its step, its
-        value at the root and the prices (None when none were tried).
-    """
-    dp = _WalkDP(graph, steps)
-    w0, _ = dp.solve()
-    table, value, lam = _priced(dp, w0, graph, target, iterations, deadline)
-    return table, dp.step, value, lam
-
-
-def _arc_filter(
-    walks: _WalkDP,
-    w: NDArray[np.float64],
-    graph: Graph,
-    target: float,
-    iterations: int,
-    deadline: float,
-) -> tuple[NDArray[np.bool_] | None, NDArray[np.float64], float | None]:
-    """The arcs (in sorted order) some elementary path worth more than ``target`` may
-    use, or None when time ran out before any bound; the walk table tightened by visit
-    prices; and the priced bound at the root (None without pricing).
-
-    Each table step starts only before the deadline; keeping an arc is always valid, so
-    a step skipped for time only keeps more of them.
-    """
-    root = graph.instance.root
-    bounds = None
-    if time.perf_counter() < deadline:
-        bounds = walks.arc_bounds(root, None, w)
-    value = None
-    if iterations:
-        priced, value, lam = _priced(walks, w, graph, target, iterations, deadline)
-        w = np.minimum(w, priced)
-        if lam is not None and bounds is not None and time.perf_counter() < deadline:
-            bounds = np.minimum(bounds, walks.arc_bounds(root, lam))
-    return (None if bounds is None else bounds > target), w, value
-
-
-def eliminate_arcs(
-    graph: Graph,
-    target: float,
-    *,
-    deadline: float = math.inf,
-    steps: int = 400,
-    iterations: int = 60,
-) -> tuple[Graph, float]:
-    """``graph`` without the arcs that no elementary path worth more than ``target`` can
-    use, and a bound on every path's value.
-
-    The test is the label search's (:meth:`_Search.tighten`): the best walk to an arc's
-    tail, the arc, and the best walk on from its head, on a grid of ``steps`` cost
-    steps, with and without visit prices set by ``iterations`` subgradient steps
-    (:func:`lagrangian_bound`).  Any number of nodes; no label memory is used.  A path
-    that uses a dropped arc is worth at most ``target``, so a bound on the paths of the
-    smaller graph, raised to ``target``, bounds them all.
-
-    Returns
-    -------
-    tuple
-        The smaller graph (the same object when nothing is dropped or time ran out) and
-        the bound at the root (every path is worth at most it; at most ``target`` means
-        no path beats ``target``).
-    """
-    walks = _WalkDP(graph, steps)
-    w, _ = walks.solve()
-    root_bound = float(w[0, graph.instance.root])
-    if not root_bound > target:
-        return graph, root_bound
-    keep, w, _ = _arc_filter(walks, w, graph, target, iterations, deadline)
-    root_bound = float(w[0, graph.instance.root])  # the priced bound, where one was set
-    if keep is None or keep.all():
-        return graph, root_bound
-    kept = {a for a, k in zip(sorted(graph.arcs), keep, strict=True) if k}
-    arcs = tuple(a for a in graph.arcs if a in kept)  # in the graph's own order
-    return replace(graph, arcs=arcs, cost={a: graph.cost[a] for a in arcs}), root_bound
-
-
-def _priced(
-    dp: _WalkDP,
-    w0: NDArray[np.float64],
-    graph: Graph,
-    target: float,
-    iterations: int,
-    deadline: float,
-) -> tuple[NDArray[np.float64], float, NDArray[np.float64] | None]:
-    """:func:`lagrangian_bound` on a built walk DP whose unpriced table is ``w0``."""
-    root = graph.instance.root
-    free = np.zeros(dp.size, dtype=bool)
-    free[list(graph.nodes)] = True
-    lam = np.zeros(dp.size)
-    best_w = w0
-    best = float(best_w[0, root])
-    if dp.loops or not math.isfinite(best):
-        return best_w, best, None
-    best_lam = lam.copy()
-    mu = 2.0
-    stale = 0
-    for _ in range(iterations):
-        if best <= target or time.perf_counter() > deadline:
-            break
-        w, pick = dp.solve(lam, choice=True)
-        total = float(lam.sum())
-        value = float(w[0, root]) + total
-        if value < best:
-            best, best_w, best_lam, stale = value, w + total, lam.copy(), 0
-        else:
-            stale += 1
-            if stale >= 4:
-                mu, stale = mu / 2, 0
-        assert pick is not None
-        visits = np.bincount(np.asarray(dp.trace(pick, root), dtype=np.intp), minlength=dp.size)
-        grad = np.where(free, 1.0 - visits, 0.0)
-        norm = float(grad @ grad)
-        if norm == 0 or mu < 1e-4:
-            break
-        lam = np.maximum(0.0, lam - mu * (value - target) / norm * grad)
-    return best_w, best, best_lam
+            self._bool(flag)
 
 
 @dataclass
@@ -582,7 +250,7 @@ class _Search:
         self.params = params
         self.deadline = deadline
         nodes = list(graph.nodes)  # at most MAX_NODES: solve() checks before any work
-        self.net = _net(graph)
+        self.net = arc_arrays(graph)
         net = self.net
         self.selfbit = np.zeros(net.size, dtype=np.uint64)
         for k, v in enumerate(nodes):
@@ -605,7 +273,7 @@ class _Search:
         positive = net.cost_of[net.cost_of > 0]
         floor = net.limit / 1e5 if net.limit > 0 else 1.0
         self.width = max(float(positive.min()) if positive.size else floor, floor)
-        self.walks = _WalkDP(graph, params.bound_steps, net)
+        self.walks = WalkDP(graph, params.bound_steps, net)
         self.w, _ = self.walks.solve()
         self.step = self.walks.step
         self.lagrangian: float | None = None
@@ -617,7 +285,7 @@ class _Search:
         elementary path worth more than ``target`` can use."""
         if not self.root_bound() > target:
             return
-        keep, self.w, value = _arc_filter(
+        keep, self.w, value = arc_filter(
             self.walks, self.w, self.graph, target, self.params.lagrange_iterations, self.deadline
         )
         if self.params.lagrange_iterations:
@@ -963,10 +631,11 @@ def _to_path(graph: Graph, seq: Sequence[int]) -> list[int] | None:
 def solve(
     instance: Instance,
     *,
-    time_limit: float | None = 60.0,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
     seed: int = 0,
     initial: Sequence[int] | None = None,
-    params: DSSRParams | None = None,
+    params: DSSRParams | Mapping[str, Any] | None = None,
 ) -> Result:
     """Solve an instance exactly with the ng-route / DSSR label search.
 
@@ -975,14 +644,16 @@ def solve(
     instance
         The instance (any end mode, any frontload family, at most 64 reachable optional
         nodes).
-    time_limit
-        Wall-clock seconds for the whole call, or None for none.
+    stop, time_limit
+        The stopping criterion (asked once per DSSR round; the label search checks the
+        deadline as it goes) and a time limit in seconds for the whole call
+        (:func:`figop_opt.stop.criterion`).
     seed
         Unused (the search is deterministic); kept for the common signature.
     initial
         A path to start from; the result is never worse than it.
     params
-        :class:`DSSRParams`.
+        :class:`DSSRParams`, or a mapping of its fields.
 
     Returns
     -------
@@ -990,50 +661,30 @@ def solve(
         ``stats`` reports the rounds (size of ``Theta``, labels, best route), the grain,
         the walk and Lagrangian bounds at the root, the arcs kept, and ``build_time``
         (the bound tables and the arc elimination: each of their steps starts only
-        before the deadline, but runs to its end: 0.07-0.17 s on Chao 64 and 66).
+        before the deadline, but runs to its end).
 
     Raises
     ------
     TooManyNodesError
         With more than 64 reachable optional nodes.
     """
-    check_common(instance, time_limit, initial)
-    params = DSSRParams() if params is None else params
-    if not isinstance(params, DSSRParams):
-        raise TypeError(f"params must be DSSRParams, got {type(params).__name__}")
+    params = DSSRParams.coerce(params)
     del seed
+    check_common(instance, time_limit, initial)
     graph = build_graph(instance)
     _check_size(graph)  # before any work: the beam search and FIG-GLS take seconds here
-    compile_time = warm_heuristics()
-    t0 = time.perf_counter()
-    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
+    deadline = crit.deadline()
     stats: dict[str, Any] = {"rounds": [], "ng_size": params.ng_size, "compile_time": compile_time}
+    version = solver_version()
     if not graph.arcs:
-        return Result.build(
-            instance,
-            None,
-            bound=None,
-            status=Termination.INFEASIBLE,
-            runtime=time.perf_counter() - t0,
-            solver="dssr",
-            solver_version=f"figop-opt {__version__}",
-            stats=stats,
-        )
+        return infeasible(instance, "dssr", version, t0, stats, DSSRStats)
     # FIG-GLS runs below; the first incumbent would run the same (deterministic) search
     # where it does not start from the beam.
     beam = params.beam if beam_applies(instance, graph) or not params.heuristic else 0
-    best_path, best_value = first_incumbent(instance, initial, beam, deadline, graph)
+    best_path, best_value = first_incumbent(instance, initial, beam, crit, graph)
     if params.heuristic:
-        from figop_opt.heuristics import gls  # late: the heuristics build on models
-
-        left = deadline - time.perf_counter()
-        share = None if left >= 20 else left / 4
-        if share is None or share > 0.01:
-            # From its own start: seeded with the beam's path or the trivial path it
-            # settles sooner and lower (Chao 64 budget 35: 552 from the trivial path,
-            # 576 from its own start; better on 7 and worse on 2 of 64 random instances).
-            improved = gls.solve(instance, time_limit=share).path
-            best_path, best_value = best_of(instance, best_path, improved)
+        best_path, best_value = improve(instance, best_path, crit)
     grain = value_grain(instance) if params.grain else None
     stats["grain"] = grain
 
@@ -1069,6 +720,9 @@ def solve(
 
     limit = math.inf if params.label_limit is None else params.label_limit
     for _ in range(params.max_rounds):
+        if crit(best_value):
+            status = crit.reason() or Termination.TIME_LIMIT
+            break
         threshold = threshold_of(best_value)
         probing = not probed and params.probe < limit
         attempt = search.run(theta, threshold, params.probe if probing else limit)
@@ -1121,18 +775,9 @@ def solve(
             logger.warning("dssr: best route not accepted by the evaluator; stopping")
             break
         theta |= grow
-    if best_path is not None and best_bound < best_value:
-        best_bound = best_value
-    stats["certified_gap"] = certified_gap(best_value, best_bound)
     stats["labels"] = search.labels_total
     stats["theta"] = sorted(theta)
-    return Result.build(
-        instance,
-        best_path,
-        bound=None if status is Termination.INFEASIBLE else best_bound,
-        status=status,
-        runtime=time.perf_counter() - t0,
-        solver="dssr",
-        solver_version=f"figop-opt {__version__}",
-        stats=stats,
-    )
+    return finish(
+        instance, best_path, best_value, best_bound, status,
+        solver="dssr", version=version, t0=t0, stats=stats, kind=DSSRStats,
+    )  # fmt: skip

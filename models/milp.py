@@ -53,37 +53,42 @@ import itertools
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from importlib.metadata import version
+from typing import Any, ClassVar, Literal
 
+import highspy
 import numpy as np
 import pyomo.environ as pyo
 from pyomo.contrib.solver.common.factory import SolverFactory
 from pyomo.contrib.solver.common.results import SolutionStatus as PyoSolutionStatus
 from pyomo.contrib.solver.common.results import TerminationCondition as TC  # noqa: N817
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, maximum_flow
 
-from figop_opt import __version__
 from figop_opt.evaluate import budget_limit
 from figop_opt.frontload import Frontload
 from figop_opt.instance import Instance
 from figop_opt.models._common import (
     Graph,
-    arrivals,
-    best_of,
     build_graph,
-    certified_gap,
-    check_common,
     conflicting_pairs,
     decode_successors,
-    first_incumbent,
-    warm_heuristics,
+    finish,
+    infeasible,
 )
-from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
-from figop_opt.result import Result, Termination
+from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
+from figop_opt.models._rounds import Rounds
+from figop_opt.models.pwl import PiecewiseOverEstimator
+from figop_opt.params import Params
+from figop_opt.result import TOLERANCE, Result, Termination, solver_version
+from figop_opt.stats import ExactStats
+from figop_opt.stop import StoppingCriterion
 
 __all__ = [
     "MILPParams",
+    "MILPStats",
     "Prefixes",
     "build_model",
     "enumerate_prefixes",
@@ -130,8 +135,42 @@ def map_termination(condition: Any) -> Termination:
         raise RuntimeError(f"unknown Pyomo/HiGHS termination condition {condition!r}") from None
 
 
+@dataclass(frozen=True, eq=False)
+class MILPStats(ExactStats):
+    """What the MILP reports in ``Result.stats`` (besides :class:`ExactStats`'s; its
+    ``rounds`` hold each round's segments, estimator error, HiGHS termination, objective
+    and bound, warm start, build time, true objective and certified gap).
+
+    Attributes
+    ----------
+    formulation
+        The formulation solved.
+    prefixes, prefix_horizon
+        Path prefixes enumerated, and the arrival cost up to which they make the rewards
+        exact.
+    root_cuts, root_lp, root_cut_time
+        Connectivity cuts found at the root LP, its last value, and the seconds spent.
+    subtour_rounds
+        Subtour-elimination rounds (``dfj``).
+    warm_start_misread
+        True when HiGHS misread the warm start and the round was solved without it.
+    tolerance
+        The certified gap asked for.
+    """
+
+    formulation: str | None = None
+    prefixes: int | None = None
+    prefix_horizon: float | None = None
+    root_cuts: int | None = None
+    root_lp: float | None = None
+    root_cut_time: float | None = None
+    subtour_rounds: int | None = None
+    warm_start_misread: bool | None = None
+    tolerance: float | None = None
+
+
 @dataclass(frozen=True)
-class MILPParams:
+class MILPParams(Params):
     """Parameters of the MILP.
 
     Attributes
@@ -183,7 +222,7 @@ class MILPParams:
 
     formulation: Formulation = "auto"
     segments: int = 16
-    tolerance: float = 1e-4
+    tolerance: float = TOLERANCE
     mip_gap: float | None = None
     max_rounds: int = 25
     threads: int | None = None
@@ -197,36 +236,23 @@ class MILPParams:
     prefixes: int = 1000
     cut_rounds: int = 30
 
+    TOML_TABLE: ClassVar[str] = "milp"
+
     def __post_init__(self) -> None:
-        for name, least in (("cut_rounds", 0), ("prefixes", 0), ("max_rounds", 1), ("beam", 0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < least:
-                raise ValueError(f"MILPParams.{name} must be an int >= {least}, got {value!r}")
-        if not isinstance(self.pair_cuts, bool):
-            raise TypeError(f"MILPParams.pair_cuts must be a bool, got {self.pair_cuts!r}")
-        if self.formulation not in ("auto", "mtz", "flow", "dfj"):
-            raise ValueError(
-                "MILPParams.formulation must be 'auto', 'mtz', 'flow' or 'dfj', "
-                f"got {self.formulation!r}"
-            )
-        if (
-            isinstance(self.segments, bool)
-            or not isinstance(self.segments, int)
-            or self.segments < 1
-        ):
-            raise ValueError(
-                f"MILPParams.segments (breakpoints) must be an int >= 1, got {self.segments!r}"
-            )
-        for name in ("tolerance", "mip_gap", "bound_safety"):
-            value = getattr(self, name)
-            if name == "mip_gap" and value is None:
-                continue
-            if not isinstance(value, (int, float)) or not 0 <= value < 1:
-                raise ValueError(f"MILPParams.{name} must be in [0, 1), got {value!r}")
-        if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
-            raise ValueError(
-                f"MILPParams.threads must be None or an int >= 1, got {self.threads!r}"
-            )
+        for name, least in (("cut_rounds", 0), ("prefixes", 0), ("max_rounds", 1), ("beam", 0),
+                            ("segments", 1)):  # fmt: skip
+            self._int(name, least)
+        self._int("threads", 1, optional=True)
+        for flag in ("pair_cuts", "log", "warm_start"):
+            self._bool(flag)
+        self._choice("formulation", ("auto", "mtz", "flow", "dfj"))
+        self._number("tolerance", 0.0, 1.0, open_high=True)
+        self._number("mip_gap", 0.0, 1.0, open_high=True, optional=True)
+        self._number("bound_safety", 0.0, 1.0, open_high=True)
+        self._text("write_model", optional=True)
+        options: object = self.solver_options
+        if not isinstance(options, Mapping):
+            self._fail("solver_options", "a mapping of HiGHS options", TypeError)
 
 
 def _zero_cycles(graph: Graph) -> bool:
@@ -560,9 +586,6 @@ def connectivity_cuts(
     graph does not reach) yields a cut for each of its nodes that it violates by more
     than ``tol``.
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
-
     root = graph.instance.root
     order = [root, *graph.nodes, graph.sink]
     ids = {v: k for k, v in enumerate(order)}
@@ -705,8 +728,6 @@ def _set_warm_start(
 ) -> bool:
     """Hand HiGHS a full starting solution (the path's values of every variable)."""
     try:
-        import highspy
-
         if not _set_path_values(model, graph, pwl, path):
             return False
         opt.set_instance(model)
@@ -729,10 +750,11 @@ def _set_warm_start(
 def solve(
     instance: Instance,
     *,
-    time_limit: float | None = 60.0,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
     seed: int = 0,
     initial: Sequence[int] | None = None,
-    params: MILPParams | None = None,
+    params: MILPParams | Mapping[str, Any] | None = None,
 ) -> Result:
     """Solve an instance with the MILP and certify the gap under the true ``F``.
 
@@ -740,15 +762,17 @@ def solve(
     ----------
     instance
         The instance (any end mode, any frontload family).
-    time_limit
-        Wall-clock seconds for the whole call, or None for none.  Model building is
-        reported apart in ``stats["build_time"]``.
+    stop, time_limit
+        The stopping criterion (asked once per refinement round; HiGHS gets the seconds
+        left) and a time limit in seconds for the whole call
+        (:func:`figop_opt.stop.criterion`).  Model building is reported apart in
+        ``stats["build_time"]``.
     seed
         HiGHS's random seed.
     initial
         A path to warm-start from; the result is never worse than it.
     params
-        :class:`MILPParams`.
+        :class:`MILPParams`, or a mapping of its fields.
 
     Returns
     -------
@@ -756,16 +780,11 @@ def solve(
         OPTIMAL when the certified gap is at most ``params.tolerance``; else the best
         path and the best certified bound, with TIME_LIMIT (or what HiGHS reported).
     """
-    check_common(instance, time_limit, initial)
-    params = MILPParams() if params is None else params
-    if not isinstance(params, MILPParams):
-        raise TypeError(f"params must be MILPParams, got {type(params).__name__}")
-    compile_time = warm_heuristics()
-    t0 = time.perf_counter()
-    deadline = math.inf if time_limit is None else t0 + float(time_limit)
+    prm = MILPParams.coerce(params)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
     graph = build_graph(instance)
     f = instance.frontload
-    formulation: Formulation = params.formulation
+    formulation: Formulation = prm.formulation
     if formulation == "auto":
         formulation = "flow"
     if formulation == "dfj" and not f.is_constant:
@@ -776,93 +795,65 @@ def solve(
         "build_time": 0.0,
         "compile_time": compile_time,
     }
-
-    best_path, best_value = first_incumbent(instance, initial, params.beam, deadline, graph)
-    # Every node at its earliest arrival: a bound that holds whatever HiGHS reaches.
-    best_bound = sum(
-        float(instance.rewards[v]) * float(f(graph.lb[v])) for v in graph.timed if v in graph.lb
-    ) * (1.0 + params.bound_safety)
-    status = Termination.TIME_LIMIT
+    version = _version()
+    path, value = first_incumbent(instance, initial, prm.beam, crit, graph)
     if not graph.arcs:
-        return Result.build(
-            instance,
-            None,
-            bound=None,
-            status=Termination.INFEASIBLE,
-            runtime=time.perf_counter() - t0,
-            solver="milp",
-            solver_version=_version(),
-            stats=stats,
-        )
+        return infeasible(instance, "milp", version, t0, stats, MILPStats)
+    # Every node at its earliest arrival: a bound that holds whatever HiGHS reaches.
+    first_bound = sum(
+        float(instance.rewards[v]) * float(f(graph.lb[v])) for v in graph.timed if v in graph.lb
+    ) * (1.0 + prm.bound_safety)
+    state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound)
 
     prefixes = None
-    if params.prefixes > 0 and not f.is_constant and formulation != "dfj":
+    if prm.prefixes > 0 and not f.is_constant and formulation != "dfj":
         tp = time.perf_counter()
-        prefixes = enumerate_prefixes(
-            graph, params.prefixes, flat_horizon(f, float(instance.budget))
-        )
+        prefixes = enumerate_prefixes(graph, prm.prefixes, flat_horizon(f, float(instance.budget)))
         stats["build_time"] += time.perf_counter() - tp
         stats["prefixes"] = len(prefixes.nodes)
         stats["prefix_horizon"] = prefixes.horizon
-
     cuts: list[Cut] = []
-    # The first estimator is already exact at the incumbent's arrival costs.
-    points: list[float] = arrivals(instance, best_path)
-    constant = f.is_constant
-    for round_no in range(params.max_rounds):
-        remaining = deadline - time.perf_counter()
-        if remaining <= 0:
-            status = Termination.TIME_LIMIT
-            break
+
+    def one_round(round_no: int) -> Termination | None:
+        nonlocal cuts
         tb = time.perf_counter()
-        pwl = (
-            None
-            if constant
-            else overestimator(
-                f, 0.0, max(instance.budget * 1.000001, 1e-9), params.segments, points=points
-            )
-        )
-        model = build_model(graph, pwl, formulation, params.pair_cuts, prefixes)
-        if formulation != "dfj" and params.cut_rounds > 0:
+        pwl = state.overestimator(prm.segments)
+        model = build_model(graph, pwl, formulation, prm.pair_cuts, prefixes)
+        if formulation != "dfj" and prm.cut_rounds > 0:
             if round_no == 0:
                 tc = time.perf_counter()
-                # At most a quarter of the time left goes to the root cuts.
-                cut_deadline = tc + 0.25 * (deadline - tc)
-                cuts, root_lp = _root_cuts(model, graph, params.cut_rounds, cut_deadline)
+                cut_stop = clock(crit).share(SHARES.root_cuts)
+                cuts, root_lp = _root_cuts(model, graph, prm.cut_rounds, cut_stop.deadline)
                 stats["root_cuts"] = len(cuts)
                 stats["root_lp"] = root_lp
                 stats["root_cut_time"] = time.perf_counter() - tc
             else:
                 _add_cuts(model, cuts)
-        if round_no == 0 and params.write_model:
-            model.write(params.write_model, io_options={"symbolic_solver_labels": True})
+        if round_no == 0 and prm.write_model:
+            model.write(prm.write_model, io_options={"symbolic_solver_labels": True})
         opt = SolverFactory("highs")
         warm = (
-            params.warm_start
-            and best_path is not None
-            and _set_warm_start(opt, model, graph, pwl, best_path)
+            prm.warm_start
+            and state.path is not None
+            and _set_warm_start(opt, model, graph, pwl, state.path)
         )
         build = time.perf_counter() - tb - stats.get("root_cut_time", 0.0) * (round_no == 0)
         stats["build_time"] += build
-        remaining = deadline - time.perf_counter()
-        if remaining <= 0:
-            status = Termination.TIME_LIMIT
-            break
-        options = {
-            "random_seed": int(seed),
-            "mip_feasibility_tolerance": 1e-9,
-            **params.solver_options,
-        }
+        if crit.seconds_left() <= 0:
+            return Termination.TIME_LIMIT
+        options = {"random_seed": int(seed), "mip_feasibility_tolerance": 1e-9,
+                   **prm.solver_options}  # fmt: skip
         cut_rounds = 0
         while True:
+            remaining = crit.seconds_left()
             res = opt.solve(
                 model,
-                tee=params.log,
+                tee=prm.log,
                 load_solutions=False,
                 raise_exception_on_nonoptimal_result=False,
                 time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
-                rel_gap=params.tolerance / 2 if params.mip_gap is None else params.mip_gap,
-                threads=params.threads,
+                rel_gap=prm.tolerance / 2 if prm.mip_gap is None else prm.mip_gap,
+                threads=prm.threads,
                 solver_options=options,
             )
             if warm and _start_misread(model, res):
@@ -872,25 +863,17 @@ def solve(
                 stats["warm_start_misread"] = True
                 opt = SolverFactory("highs")
                 warm = False
-                remaining = deadline - time.perf_counter()
-                if remaining > 0:
+                if crit.seconds_left() > 0:
                     continue
             cond = map_termination(res.termination_condition)
-            if formulation != "dfj" or res.solution_status not in (
-                PyoSolutionStatus.feasible,
-                PyoSolutionStatus.optimal,
-            ):
+            if formulation != "dfj" or res.solution_status not in _HAS_SOLUTION:
                 break
-            res.solution_loader.load_vars([model.x[a] for a in model.A])
-            succ = decode_successors(list(model.A), [pyo.value(model.x[a]) for a in model.A])
-            cycles = _subtours(succ, instance.root)
-            remaining = deadline - time.perf_counter()
-            if not cycles or cond is not Termination.OPTIMAL or remaining <= 0:
+            cycles = _subtours(_successors(model, res), instance.root)
+            if not cycles or cond is not Termination.OPTIMAL or crit.seconds_left() <= 0:
                 break
             # Each optimum of the relaxed model bounds the true optimum.
             if res.objective_bound is not None and math.isfinite(res.objective_bound):
-                raw_cut = max(float(res.objective_bound), 0.0) * (1.0 + params.bound_safety)
-                best_bound = min(best_bound, raw_cut)
+                state.tighten(max(float(res.objective_bound), 0.0) * (1.0 + prm.bound_safety))
             for cycle in cycles:
                 inside = set(cycle)
                 entering = [a for a in model.A if a[1] in inside and a[0] not in inside]
@@ -898,7 +881,7 @@ def solve(
                     model.gsec.add(sum(model.x[a] for a in entering) >= model.y[v])
             cut_rounds += 1
         stats["subtour_rounds"] = stats.get("subtour_rounds", 0) + cut_rounds
-        round_info: dict[str, Any] = {
+        info: dict[str, Any] = {
             "segments": None if pwl is None else pwl.segments,
             "pwl_error": None if pwl is None else pwl.error,
             "termination": res.termination_condition.name,
@@ -907,67 +890,45 @@ def solve(
             "warm_start": bool(warm),
             "build_time": build,
         }
-        stats["rounds"].append(round_info)
-        if cond is Termination.INFEASIBLE and best_path is None:
-            status = Termination.INFEASIBLE
-            break
+        stats["rounds"].append(info)
+        if cond is Termination.INFEASIBLE and state.path is None:
+            return Termination.INFEASIBLE
         if cond in (Termination.ERROR, Termination.INTERRUPTED):
-            status = cond
-            break
+            return cond
         milp_path = None
-        if res.solution_status in (PyoSolutionStatus.feasible, PyoSolutionStatus.optimal):
-            res.solution_loader.load_vars([model.x[a] for a in model.A])
-            succ = decode_successors(list(model.A), [pyo.value(model.x[a]) for a in model.A])
-            milp_path = graph.to_path(succ)
-        best_path, best_value = best_of(instance, best_path, milp_path)
+        if res.solution_status in _HAS_SOLUTION:
+            milp_path = graph.to_path(_successors(model, res))
         raw = res.objective_bound
         if raw is None and cond is Termination.OPTIMAL:
             raw = res.incumbent_objective
-        if raw is not None and math.isfinite(raw):
-            # Rewards are non-negative, so the optimum is >= 0; the lift is relative.
-            best_bound = min(best_bound, max(float(raw), 0.0) * (1.0 + params.bound_safety))
-        gap = certified_gap(best_value, best_bound)
-        round_info["true_objective"] = None if best_path is None else best_value
-        round_info["certified_gap"] = gap
-        logger.debug("milp round %d: %s", round_no, round_info)
-        if gap is not None and gap <= params.tolerance:
-            status = Termination.OPTIMAL
-            break
-        if cond is not Termination.OPTIMAL:
-            status = cond
-            break
-        if constant:
+        # Rewards are non-negative, so the optimum is >= 0; the lift is relative.
+        bound = None if raw is None else max(float(raw), 0.0) * (1.0 + prm.bound_safety)
+        status = state.settle(cond, milp_path, bound, info)
+        logger.debug("milp round %d: %s", round_no, info)
+        if status is not None:
+            return status
+        if f.is_constant:
             # With F = 1 the model is exact: another round would repeat this one.
-            status = Termination.ITERATION_LIMIT
-            break
-        new = arrivals(instance, milp_path) + arrivals(instance, best_path)
-        fresh = [a for a in new if all(abs(a - p) > 1e-9 for p in points)]
-        if not fresh:
-            status = Termination.ITERATION_LIMIT
-            break
-        points.extend(fresh)
-    else:
-        status = Termination.ITERATION_LIMIT
+            return Termination.ITERATION_LIMIT
+        if not state.fresh(milp_path):
+            return Termination.ITERATION_LIMIT
+        return None
 
-    bound: float | None = None if math.isinf(best_bound) else best_bound
-    if best_path is not None and bound is not None and bound < best_value:
-        bound = best_value
-    if status is Termination.INFEASIBLE and best_path is not None:
-        status = Termination.ERROR
-    if status is Termination.INFEASIBLE:
-        bound = None
-    stats["certified_gap"] = certified_gap(best_value, best_bound)
-    stats["tolerance"] = params.tolerance
-    return Result.build(
-        instance,
-        best_path,
-        bound=bound,
-        status=status,
-        runtime=time.perf_counter() - t0,
-        solver="milp",
-        solver_version=_version(),
-        stats=stats,
-    )
+    status = state.run(prm.max_rounds, one_round)
+    stats["tolerance"] = prm.tolerance
+    return finish(
+        instance, state.path, state.value, state.bound, status,
+        solver="milp", version=version, t0=t0, stats=stats, kind=MILPStats,
+    )  # fmt: skip
+
+
+_HAS_SOLUTION = (PyoSolutionStatus.feasible, PyoSolutionStatus.optimal)
+
+
+def _successors(model: pyo.ConcreteModel, res: Any) -> dict[int, int]:
+    """The successor map of HiGHS's solution."""
+    res.solution_loader.load_vars([model.x[a] for a in model.A])
+    return decode_successors(list(model.A), [pyo.value(model.x[a]) for a in model.A])
 
 
 def _start_misread(model: pyo.ConcreteModel, res: Any) -> bool:
@@ -1006,10 +967,4 @@ def _subtours(succ: dict[int, int], root: int) -> list[list[int]]:
 
 
 def _version() -> str:
-    try:
-        import highspy
-
-        h = highspy.Highs()  # type: ignore[no-untyped-call]
-        return f"figop-opt {__version__}, HiGHS {h.version()}, Pyomo {pyo.__version__}"
-    except Exception:  # pragma: no cover - version query only
-        return f"figop-opt {__version__}"
+    return solver_version(f"HiGHS {version('highspy')}", f"Pyomo {version('pyomo')}")

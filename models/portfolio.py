@@ -1,57 +1,57 @@
 """The exact portfolio: the fastest exact method for an instance, with a fallback.
 
-The choice is measured, not guessed (``benchmarks/README.md``, "Exact solvers"):
+The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solvers"):
 
 - with a frontloading ``F`` (logistic, exponential) the ng-route / DSSR label search
-  (:mod:`figop_opt.models.dssr`) goes first: on ``figop random`` it proves n = 30 in
-  0.16 s (budget 150) and 7.9 s (budget 250, where the DP proves 1 of 3 in 30 s); the
-  DP, faster only at n = 20, budget 250 (0.5 against 2.7 s), is the fallback; both
-  need a fraction of the time the MILP or CP-SAT need at n = 15;
+  (:mod:`figop_opt.models.dssr`) goes first and the DP is the fallback; both need a
+  fraction of the time the MILP or CP-SAT need;
 - with a constant ``F`` (the classic OP) four stages, none running the DP beam search
   (FIG-GLS in the first stage finds better starts in a fraction of its time):
 
   1. the label search capped at :data:`PROBE_LABELS` labels a round: it proves the
-     tight budgets (Chao 64 up to 30, Chao 66 up to 60) in 0.01-1.9 s and gives up
-     on the others in 0.4-2.3 s;
+     tight budgets quickly and gives up quickly on the others;
   2. CP-SAT for a tenth of the time left, hinted with FIG-GLS's path, on every arc:
-     it proves the long Tsiligirides and Chao budgets in 1-4 s, where the labels grow
-     too many;
-  3. the label search without a cap for a third of the rest: Chao 64 budget 35 and
-     Chao 66 budgets 65 and 70, where CP-SAT's bound stalls;
+     it proves the long budgets, where the labels grow too many;
+  3. the label search without a cap for a third of the rest: the budgets where
+     CP-SAT's bound stalls;
   4. CP-SAT again with all that is left, on the arcs that the walk bounds keep
      (``CPSATParams.prune``);
 
   when the first stage stops with a certified gap above :data:`LABEL_GAP`, stages 2
-  and 3 are skipped and CP-SAT gets all the time left.  The uncapped label search
-  proved every budget it was run on whose capped stage had stopped with a gap of at
-  most 7.7 % (Chao 64 budget 35, Chao 66 budgets 65 and 70), and none of those at
-  10.9 % or more (Chao 66 budgets 75 and 120, OPLib's att48, berlin52 and eil51
-  tours), on which the two skipped stages cost 18-24 s;
+  and 3 are skipped and CP-SAT gets all the time left: the uncapped label search has
+  not been seen to prove a budget whose capped stage stopped that far from its bound;
 - beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone.
 
-Each stage gets its share of the time left (:func:`shares`); if it does not prove the
-optimum, the next runs warm-started from the best path so far.  The answer is the
-best path and the smallest of the valid bounds.
+Each stage gets its share of the time left (:class:`PortfolioParams`, given to it as
+``stop.share(fraction)``); if it does not prove the optimum, the next runs warm-started
+from the best path so far.  The answer is the best path and the smallest of the valid
+bounds.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
-from figop_opt import __version__
 from figop_opt.instance import Instance
 from figop_opt.models import cpsat, dp, dssr, milp
-from figop_opt.models._common import build_graph, certified_gap, check_common, warm_heuristics
-from figop_opt.result import Result, Termination
+from figop_opt.models._common import build_graph, certified_gap
+from figop_opt.models._incumbent import begin
+from figop_opt.params import Params
+from figop_opt.result import TOLERANCE, Result, Termination, solver_version
+from figop_opt.stats import Stats
+from figop_opt.stop import StoppingCriterion
 
 __all__ = [
     "CLASSIC",
     "LABEL_GAP",
     "METHODS",
     "PROBE_LABELS",
+    "PortfolioParams",
+    "PortfolioStats",
     "choose",
     "shares",
     "solve",
@@ -75,6 +75,83 @@ PROBE_LABELS = 50_000
 LABEL_GAP = 0.10
 """Largest certified gap of the classic OP's first stage at which stages 2 and 3 run;
 above it CP-SAT gets all the time left (see the module docstring)."""
+
+
+@dataclass(frozen=True, eq=False)
+class PortfolioStats(Stats):
+    """What the exact portfolio reports in ``Result.stats``.
+
+    Attributes
+    ----------
+    runs
+        Each stage run: its ``method``, ``status``, ``objective``, ``bound`` and
+        ``runtime``.
+    order
+        The stages planned.
+    skipped
+        The methods of the stages skipped after a first stage that stopped above
+        :data:`LABEL_GAP`.
+    compile_time
+        Seconds spent making FIG-GLS ready before the clock started.
+    """
+
+    runs: list[dict[str, Any]] | None = None
+    order: list[str] | None = None
+    skipped: list[str] | None = None
+    compile_time: float | None = None
+
+
+@dataclass(frozen=True)
+class PortfolioParams(Params):
+    """Parameters of the exact portfolio.
+
+    The shares say how much of the time *left* each stage gets, the last stage all of
+    it.  The first stages are short on purpose: each is the fastest proof for one kind
+    of instance and a fast failure on the others, so a stage that cannot prove the
+    instance must leave the later ones most of the time.
+
+    Attributes
+    ----------
+    method
+        ``"auto"`` (see the module docstring) or one of ``dp``, ``dssr``, ``cpsat``,
+        ``milp``.
+    first_share
+        Share of the time the first stage of ``auto`` gets, in (0, 1], or None for the
+        default of its order.
+    classic_shares
+        The shares of the classic OP's four stages: the capped label search (a cap: it
+        mostly stops on its label limit first), the short CP-SAT run, the uncapped label
+        search, CP-SAT with the rest.
+    stage_share
+        The share of every stage but the last otherwise.
+    tolerance
+        Certified relative gap at which the portfolio stops and reports OPTIMAL.
+    """
+
+    TOML_TABLE: ClassVar[str] = "exact"
+
+    method: str = "auto"
+    first_share: float | None = None
+    classic_shares: tuple[float, ...] = (0.2, 0.1, 1 / 3, 1.0)
+    stage_share: float = 0.6
+    tolerance: float = TOLERANCE
+
+    def __post_init__(self) -> None:
+        self._choice("method", ("auto", *METHODS))
+        self._number("first_share", 0.0, 1.0, open_low=True, optional=True)
+        self._number("stage_share", 0.0, 1.0, open_low=True)
+        self._number("tolerance", 0.0, 1.0, open_high=True)
+        given: object = self.classic_shares
+        if isinstance(given, (str, bytes)) or not isinstance(given, Sequence) or len(given) != 4:
+            self._fail("classic_shares", "a sequence of 4 shares", TypeError)
+        out = []
+        for i, v in enumerate(self.classic_shares):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                self._fail("classic_shares", f"numbers (item {i} is not)", TypeError)
+            if not 0 < v <= 1:
+                self._fail("classic_shares", "shares in (0, 1]", ValueError)
+            out.append(float(v))
+        object.__setattr__(self, "classic_shares", tuple(out))
 
 
 def _stage_params(order: Sequence[str], k: int) -> Any:
@@ -108,17 +185,18 @@ def choose(instance: Instance) -> list[str]:
     return ["dssr", "dp"]
 
 
-def shares(order: Sequence[str], first_share: float | None = None) -> list[float]:
-    """The share of the time left each stage of ``order`` gets (the last: all of it).
-
-    ``first_share`` overrides the first stage's; the measured defaults are 0.2 (a cap:
-    the capped label search stops on its label limit first), 0.1, 1/3, 1 for the
-    classic OP's four stages and 0.6 for every stage but the last otherwise.
-    """
+def shares(
+    order: Sequence[str], first_share: float | None = None, params: PortfolioParams | None = None
+) -> list[float]:
+    """The share of the time left each stage of ``order`` gets (the last: all of it):
+    ``params.classic_shares`` for the classic OP's four stages, ``params.stage_share``
+    for every stage but the last otherwise; ``first_share`` overrides the first's."""
+    prm = PortfolioParams() if params is None else params
     classic = tuple(order) == CLASSIC
-    base = [0.2, 0.1, 1 / 3, 1.0] if classic else [0.6] * (len(order) - 1) + [1.0]
-    if first_share is not None and len(base) > 1:
-        base[0] = float(first_share)
+    base = list(prm.classic_shares) if classic else [prm.stage_share] * (len(order) - 1) + [1.0]
+    first = prm.first_share if first_share is None else first_share
+    if first is not None and len(base) > 1:
+        base[0] = float(first)
     base[-1] = 1.0
     return base
 
@@ -133,9 +211,10 @@ def _gap(objective: float | None, bound: float | None) -> float:
 
 def solve_exact(
     instance: Instance,
-    time_limit: float | None = 60.0,
+    time_limit: float | None = None,
     method: str = "auto",
     *,
+    stop: StoppingCriterion | None = None,
     seed: int = 0,
     initial: Sequence[int] | None = None,
     first_share: float | None = None,
@@ -146,18 +225,15 @@ def solve_exact(
     ----------
     instance
         The instance.
-    time_limit
-        Seconds for the whole call, or None.
-    method
-        ``"auto"`` (see the module docstring) or one of ``dp``, ``dssr``, ``cpsat``,
-        ``milp``.
+    time_limit, stop
+        Seconds for the whole call and a stopping criterion
+        (:func:`figop_opt.stop.criterion`); each stage runs under its share of it.
+    method, first_share
+        As :class:`PortfolioParams`.
     seed
         Passed to the methods.
     initial
         A warm-start path.
-    first_share
-        Share of the time the first stage of ``auto`` gets, in (0, 1], or None for the
-        measured default (:func:`shares`).
 
     Returns
     -------
@@ -172,17 +248,27 @@ def solve_exact(
     ValueError
         For an unknown method or a bad share or time limit.
     """
-    check_common(instance, time_limit, initial)
-    if method != "auto" and method not in METHODS:
-        raise ValueError(f"method must be 'auto' or one of {', '.join(METHODS)}, got {method!r}")
-    if first_share is not None and (
-        not isinstance(first_share, (int, float)) or not 0 < first_share <= 1
-    ):
-        raise ValueError(f"first_share must be in (0, 1] or None, got {first_share!r}")
-    compile_time = warm_heuristics()
-    t0 = time.perf_counter()
-    order = choose(instance) if method == "auto" else [method]
-    portions = shares(order, first_share)
+    return solve(
+        instance, stop=stop, time_limit=time_limit, seed=seed, initial=initial,
+        params=PortfolioParams(method=method, first_share=first_share),
+    )  # fmt: skip
+
+
+def solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: PortfolioParams | Mapping[str, Any] | None = None,
+) -> Result:
+    """The exact portfolio under the common ``solve`` signature (see :func:`solve_exact`);
+    ``params`` is a :class:`PortfolioParams` or a mapping of its fields."""
+    prm = PortfolioParams.coerce(params)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
+    order = choose(instance) if prm.method == "auto" else [prm.method]
+    portions = shares(order, params=prm)
     runs: list[dict[str, Any]] = []
     best: Result | None = None
     bound: float | None = None
@@ -192,11 +278,10 @@ def solve_exact(
     while stages:
         k = stages.pop(0)
         name = order[k]
-        left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - t0))
-        share = left if left is None else left * portions[k]
         res = METHODS[name](
-            instance, time_limit=share, seed=seed, initial=path, params=_stage_params(order, k)
-        )
+            instance, stop=crit.share(portions[k]), seed=seed, initial=path,
+            params=_stage_params(order, k),
+        )  # fmt: skip
         runs.append(
             {
                 "method": name,
@@ -216,7 +301,7 @@ def solve_exact(
         path = None if best.path is None else list(best.path)
         if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
             break
-        if _gap(best.objective, bound) <= 1e-4:
+        if _gap(best.objective, bound) <= prm.tolerance:
             break
         if k == 0 and tuple(order) == CLASSIC and _gap(best.objective, res.bound) > LABEL_GAP:
             skipped, stages = stages[:-1], stages[-1:]
@@ -224,7 +309,7 @@ def solve_exact(
     infeasible = any(r["status"] == Termination.INFEASIBLE.value for r in runs)
     if infeasible and best.path is None:
         status, bound = Termination.INFEASIBLE, None
-    elif _gap(best.objective, bound) <= 1e-4:
+    elif _gap(best.objective, bound) <= prm.tolerance:
         status = Termination.OPTIMAL
     else:
         last = Termination(runs[-1]["status"])
@@ -236,27 +321,11 @@ def solve_exact(
         status=status,
         runtime=time.perf_counter() - t0,
         solver=f"exact[{'+'.join(r['method'] for r in runs)}]",
-        solver_version=f"figop-opt {__version__}",
-        stats={
-            "runs": runs,
-            "order": order,
-            "skipped": [order[k] for k in skipped],
-            "compile_time": compile_time,
-        },
+        solver_version=solver_version(),
+        stats=PortfolioStats(
+            runs=runs,
+            order=order,
+            skipped=[order[k] for k in skipped],
+            compile_time=compile_time,
+        ),
     )
-
-
-def solve(
-    instance: Instance,
-    *,
-    time_limit: float | None = 60.0,
-    seed: int = 0,
-    initial: Sequence[int] | None = None,
-    params: dict[str, Any] | None = None,
-) -> Result:
-    """The common ``solve`` signature: ``params`` may hold ``method`` and ``first_share``."""
-    opts = dict(params or {})
-    unknown = set(opts) - {"method", "first_share"}
-    if unknown:
-        raise ValueError(f"params: unknown key {sorted(unknown)[0]!r} (method, first_share)")
-    return solve_exact(instance, time_limit, seed=seed, initial=initial, **opts)

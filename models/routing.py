@@ -23,21 +23,24 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib.metadata import version
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-from figop_opt import __version__
 from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
-from figop_opt.models._common import best_of, build_graph, check_common, trivial_path
-from figop_opt.result import Result, Termination
+from figop_opt.models._common import best_of, build_graph, infeasible, trivial_path
+from figop_opt.models._incumbent import begin
+from figop_opt.params import Params
+from figop_opt.result import Result, Termination, solver_version
+from figop_opt.stats import Stats
+from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion
 
-__all__ = ["RoutingParams", "map_status", "solve"]
+__all__ = ["RoutingParams", "RoutingStats", "map_status", "solve"]
 
 logger = logging.getLogger(__name__)
 
@@ -83,8 +86,34 @@ def map_status(status: int) -> tuple[Termination, bool]:
         raise RuntimeError(f"unknown OR-Tools routing status {status!r}") from None
 
 
+@dataclass(frozen=True, eq=False)
+class RoutingStats(Stats):
+    """What the routing model reports in ``Result.stats``.
+
+    Attributes
+    ----------
+    first_solution, metaheuristic
+        The library's strategies used.
+    status
+        The library's search status.
+    copies
+        Arrival-cost intervals per node.
+    scale
+        Integer units per cost unit.
+    warm_start
+        Whether the search started from the given path.
+    """
+
+    first_solution: str | None = None
+    metaheuristic: str | None = None
+    status: str | None = None
+    copies: int | None = None
+    scale: float | None = None
+    warm_start: bool | None = None
+
+
 @dataclass(frozen=True)
-class RoutingParams:
+class RoutingParams(Params):
     """Parameters of the routing model.
 
     Attributes
@@ -107,23 +136,14 @@ class RoutingParams:
     scale: float | None = None
     log: bool = False
 
+    TOML_TABLE: ClassVar[str] = "routing"
+
     def __post_init__(self) -> None:
-        if self.first_solution not in _FIRST_NAMES:
-            raise ValueError(
-                f"RoutingParams.first_solution must be one of {list(_FIRST_NAMES)}, "
-                f"got {self.first_solution!r}"
-            )
-        if self.metaheuristic not in _META_NAMES:
-            raise ValueError(
-                f"RoutingParams.metaheuristic must be one of {list(_META_NAMES)}, "
-                f"got {self.metaheuristic!r}"
-            )
-        if isinstance(self.copies, bool) or not isinstance(self.copies, int) or self.copies < 1:
-            raise ValueError(f"RoutingParams.copies must be an int >= 1, got {self.copies!r}")
-        if self.scale is not None and (
-            not isinstance(self.scale, (int, float)) or not self.scale > 0
-        ):
-            raise ValueError(f"RoutingParams.scale must be None or positive, got {self.scale!r}")
+        self._choice("first_solution", list(_FIRST_NAMES))
+        self._choice("metaheuristic", list(_META_NAMES))
+        self._int("copies", 1)
+        self._number("scale", 0.0, open_low=True, optional=True)
+        self._bool("log")
 
 
 def _intervals(instance: Instance, copies: int) -> list[float]:
@@ -143,10 +163,11 @@ def _intervals(instance: Instance, copies: int) -> list[float]:
 def solve(
     instance: Instance,
     *,
-    time_limit: float | None = 10.0,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
     seed: int = 0,
     initial: Sequence[int] | None = None,
-    params: RoutingParams | None = None,
+    params: RoutingParams | Mapping[str, Any] | None = None,
 ) -> Result:
     """Search FIG-OP routes with the OR-Tools routing library until the time limit.
 
@@ -154,42 +175,32 @@ def solve(
     ----------
     instance
         The instance (any end mode, any frontload family).
-    time_limit
-        Seconds of search (the library needs one; None means 10 s).
+    stop, time_limit
+        The stopping criterion and a time limit in seconds
+        (:func:`figop_opt.stop.criterion`); the library searches for the seconds left
+        when the model is built (it needs a limit: with none at all, 60 s).
     seed
         Unused by the library's deterministic search; accepted for the signature.
     initial
         A path to start the search from; the result is never worse than it.
     params
-        :class:`RoutingParams`.
+        :class:`RoutingParams`, or a mapping of its fields.
 
     Returns
     -------
     Result
         ``bound`` None; status TIME_LIMIT (or CONVERGED when the library reports it).
     """
-    t0 = time.perf_counter()
-    check_common(instance, time_limit, initial)
-    params = RoutingParams() if params is None else params
-    if not isinstance(params, RoutingParams):
-        raise TypeError(f"params must be RoutingParams, got {type(params).__name__}")
-    limit_s = 10.0 if time_limit is None else float(time_limit)
+    params = RoutingParams.coerce(params)
+    crit, t0, _ = begin(instance, stop, time_limit, initial, warm=False)
     graph = build_graph(instance)
+    version = _version()
     stats: dict[str, Any] = {
         "first_solution": params.first_solution,
         "metaheuristic": params.metaheuristic,
     }
     if not graph.arcs:
-        return Result.build(
-            instance,
-            None,
-            bound=None,
-            status=Termination.INFEASIBLE,
-            runtime=time.perf_counter() - t0,
-            solver="routing",
-            solver_version=_version(),
-            stats=stats,
-        )
+        return infeasible(instance, "routing", version, t0, stats, RoutingStats)
     f = instance.frontload
     scale = params.scale or 10.0 ** math.floor(math.log10(1e5 / instance.budget))
     ends = _intervals(instance, params.copies)
@@ -259,8 +270,9 @@ def solve(
     search = pywrapcp.DefaultRoutingSearchParameters()
     search.first_solution_strategy = _FIRST_NAMES[params.first_solution]
     search.local_search_metaheuristic = _META_NAMES[params.metaheuristic]
+    left = crit.seconds_left()
     search.time_limit.FromMilliseconds(
-        max(1, int(1000 * max(0.0, limit_s - (time.perf_counter() - t0))))
+        max(1, int(1000 * (DEFAULT_TIME_LIMIT if math.isinf(left) else left)))
     )
     search.log_search = params.log
     start_assignment = None
@@ -308,8 +320,8 @@ def solve(
         status=status,
         runtime=time.perf_counter() - t0,
         solver="routing",
-        solver_version=_version(),
-        stats=stats,
+        solver_version=version,
+        stats=RoutingStats.from_dict(stats),
     )
 
 
@@ -338,4 +350,4 @@ def _route_of(
 
 
 def _version() -> str:
-    return f"figop-opt {__version__}, OR-Tools {version('ortools')}"
+    return solver_version(f"OR-Tools {version('ortools')}")

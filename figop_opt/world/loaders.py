@@ -207,7 +207,7 @@ def load_png(path: PathLike, resolution: float, *, threshold: float = 0.5) -> Gr
     FormatError
         When the file is not an image imageio can read.
     """
-    import imageio.v3 as iio  # late: only this reader needs it
+    import imageio.v3 as iio  # optional (scikit-image's dependency): only this reader
 
     source = os.fspath(path)
     _read_bytes(path)  # a clear error for a missing file

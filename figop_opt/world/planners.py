@@ -22,16 +22,16 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
 from figop_opt.evaluate import evaluate
+from figop_opt.heuristics import WarmStart, gls
 from figop_opt.instance import Instance, Key
+from figop_opt.models import portfolio
+from figop_opt.planning import Method, canonical_method, plan
 from figop_opt.result import Result, SolutionStatus
-
-if TYPE_CHECKING:
-    from figop_opt.heuristics.plan import Method
 
 __all__ = [
     "Commitment",
@@ -88,8 +88,6 @@ class _MethodPlanner:
     known: tuple[Key, ...] | None = field(default=None, repr=False)
 
     def __call__(self, instance: Instance, previous: Sequence[Key] | None) -> Result:
-        from figop_opt.heuristics import WarmStart, plan  # numba: imported only on demand
-
         start = None
         if previous is not None:
             start = WarmStart(list(previous), known=self.known)
@@ -105,9 +103,9 @@ class _MethodPlanner:
 
 
 def method_planner(
-    method: Method = "fig", *, time_limit: float | None = None, seed: int = 0, params: Any = None
+    method: Method = "gls", *, time_limit: float | None = None, seed: int = 0, params: Any = None
 ) -> Planner:
-    """A planner that calls :func:`figop_opt.heuristics.plan` with the paper's warm
+    """A planner that calls :func:`figop_opt.planning.plan` with the paper's warm
     start (its Algorithm 1, line 1): the previous plan by node keys, with the clusters
     that were not in the previous episode's instance put at its front.
 
@@ -115,15 +113,14 @@ def method_planner(
     so that the first episode's planning time is the planner's, not numba's.  The
     planner remembers the previous instance's keys; use one planner per mission.
 
+    ``method`` is a registry name; ``"fig"`` is the deprecated name of ``"gls"``.
+
     Raises
     ------
     ValueError
         For an unknown method, naming the known ones.
     """
-    from figop_opt.heuristics import METHODS, gls  # numba: imported only on demand
-
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    method = canonical_method(method)
     if method != "greedy":
         gls.warm_up()
     return _MethodPlanner(method, time_limit, seed, params)
@@ -138,8 +135,6 @@ class _ExactPlanner:
     fallback: _MethodPlanner
 
     def __call__(self, instance: Instance, previous: Sequence[Key] | None) -> Result:
-        from figop_opt.models import portfolio  # the exact models: imported on demand
-
         heuristic = self.fallback(instance, previous)
         if instance.n - 1 > self.max_nodes:
             return heuristic
@@ -179,7 +174,7 @@ def exact_planner(*, time_limit: float = 1.0, max_nodes: int = 25, seed: int = 0
         raise ValueError(f"time_limit must be > 0, got {time_limit!r}")
     if isinstance(max_nodes, bool) or not isinstance(max_nodes, int) or max_nodes < 1:
         raise ValueError(f"max_nodes must be an int >= 1, got {max_nodes!r}")
-    fallback = method_planner("fig", seed=seed)
+    fallback = method_planner("gls", seed=seed)
     assert isinstance(fallback, _MethodPlanner)
     return _ExactPlanner(float(time_limit), max_nodes, fallback)
 

@@ -23,10 +23,10 @@ __all__ = ["render_coverage", "render_world", "study_plots"]
 
 
 def _figure(width: float, height: float):  # type: ignore[no-untyped-def]
-    import matplotlib
+    import matplotlib  # heavy: loaded only when a picture is drawn
 
     matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # heavy: see above
 
     return Figure(figsize=(width, height), dpi=100)
 
@@ -164,7 +164,7 @@ def render_world(
 
 
 def _rect(ext: tuple[float, float, float, float]):  # type: ignore[no-untyped-def]
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Rectangle  # heavy: see _figure
 
     return Rectangle(
         (ext[0], ext[2]), ext[1] - ext[0], ext[3] - ext[2], fill=False, ec="black", lw=0.8, ls="--"

@@ -50,9 +50,13 @@ from typing import Any
 
 import numpy as np
 
+from figop_opt.evaluate import evaluate
+from figop_opt.io import atomic_write_text
+from figop_opt.models import portfolio
 from figop_opt.world.explorer import Fidelity, WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
+from figop_opt.world.loaders import load_map
 from figop_opt.world.mission import MissionTrace, run_mission
 from figop_opt.world.planners import (
     Commitment,
@@ -62,6 +66,7 @@ from figop_opt.world.planners import (
     nearest_frontier,
     path_of,
 )
+from figop_opt.world.render import study_plots
 
 __all__ = [
     "DEFAULT_PLANNERS",
@@ -80,12 +85,12 @@ logger = logging.getLogger(__name__)
 #: Planner names of the study: (method for :func:`method_planner` or ``nearest``,
 #: fidelity, commitment margin).
 PLANNERS: dict[str, tuple[str, Fidelity, float]] = {
-    "FIG-OP": ("fig", "multi", 0.0),
+    "FIG-OP": ("gls", "multi", 0.0),
     "OP": ("op", "multi", 0.0),
     "Greedy": ("nearest", "multi", 0.0),
-    "FIG-LF": ("fig", "low", 0.0),
+    "FIG-LF": ("gls", "low", 0.0),
     "EXP": ("exp", "multi", 0.0),
-    "FIG-OP+commit": ("fig", "multi", 0.1),
+    "FIG-OP+commit": ("gls", "multi", 0.1),
     "Exact": ("exact", "multi", 0.0),
 }
 #: The paper's planners and EXP.
@@ -178,7 +183,6 @@ def jobs_for(
 def _map(world: str, seed: int) -> GridMap:
     if world in GENERATORS:
         return GENERATORS[world](seed)
-    from figop_opt.world.loaders import load_map  # only for map files
 
     return load_map(world)
 
@@ -230,8 +234,6 @@ def run_job(job: Job) -> dict[str, Any]:
 
 
 def _gaps(recorded: list[tuple[Any, list[int]]]) -> list[dict[str, Any]]:
-    from figop_opt.evaluate import evaluate
-    from figop_opt.models import portfolio  # the exact models: imported on demand
 
     out = []
     for inst, path in recorded:
@@ -389,7 +391,7 @@ def run_study(
         progress = sys.stderr.isatty()
     bar = None
     if progress and todo:
-        from tqdm import tqdm  # only for a terminal
+        from tqdm import tqdm  # only on a terminal: plain log lines otherwise
 
         bar = tqdm(total=len(todo), unit="mission", desc="missions")
     t0 = time.perf_counter()
@@ -563,7 +565,6 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
 
 def write_csv(rows: Sequence[dict[str, Any]], path: Path) -> None:
     """One line a mission."""
-    from figop_opt.io import atomic_write_text
 
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
@@ -575,8 +576,6 @@ def write_csv(rows: Sequence[dict[str, Any]], path: Path) -> None:
 
 def report(rows: Sequence[dict[str, Any]], out: str | Path) -> list[Path]:
     """Write ``missions.csv``, ``table.md`` and the PNGs; return the files written."""
-    from figop_opt.io import atomic_write_text
-    from figop_opt.world.render import study_plots  # matplotlib: only for pictures
 
     folder = Path(out)
     written = [folder / "missions.csv", folder / "table.md"]

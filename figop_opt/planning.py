@@ -1,26 +1,56 @@
-"""The planner-facing helper the mission simulator calls once per planning episode."""
+"""The planner-facing helper a mission calls once per planning episode: any solver of the
+package by its registry name, warm-started from the previous episode's plan."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal, get_args
 
 import numpy as np
 
-from figop_opt.heuristics._common import WarmStart
+from figop_opt.heuristics import exp, gls, greedy, op
+from figop_opt.heuristics._common import WarmStart, initial_sequence, problem_of, to_path
 from figop_opt.instance import Instance, Key
+from figop_opt.models import portfolio
 from figop_opt.result import Result
 
-__all__ = ["METHODS", "Method", "plan"]
+__all__ = ["METHODS", "Method", "canonical_method", "plan"]
 
-Method = Literal["fig", "op", "exp", "greedy", "exact"]
-#: The planners :func:`plan` knows.
+Method = Literal["gls", "op", "exp", "greedy", "exact"]
+#: The planners :func:`plan` knows: the solver registry's names
+#: (:data:`figop_opt.solvers.SOLVERS`).
 METHODS: tuple[str, ...] = get_args(Method)
+
+#: Old names still accepted, with a DeprecationWarning.
+ALIASES = {"fig": "gls"}
+
+
+def canonical_method(method: str) -> Method:
+    """``method`` by its registry name (``"fig"`` is ``"gls"``, with a
+    DeprecationWarning).
+
+    Raises
+    ------
+    ValueError
+        For an unknown method, naming the known ones.
+    """
+    if method in ALIASES:
+        new = ALIASES[method]
+        warnings.warn(
+            f"method {method!r} is deprecated; use {new!r} (the solver registry's name)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        method = new
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    return method  # type: ignore[return-value]
 
 
 def plan(
     instance: Instance,
-    method: Method = "fig",
+    method: Method = "gls",
     previous: Sequence[Key] | WarmStart | None = None,
     *,
     new_nodes: Sequence[Key] | None = None,
@@ -35,9 +65,10 @@ def plan(
     instance
         This episode's instance.
     method
-        ``fig`` (FIG-GLS), ``op`` (GLS with ``F = 1``), ``exp`` (GLS with the paper's
-        exponential discount), ``greedy`` (nearest node first) or ``exact`` (the exact
-        portfolio, for instances with few nodes).
+        ``gls`` (FIG-GLS; ``fig`` is its deprecated name), ``op`` (GLS with
+        ``F = 1``), ``exp`` (GLS with the paper's exponential discount), ``greedy``
+        (nearest node first) or ``exact`` (the exact portfolio, for instances with few
+        nodes).
     previous
         The previous episode's plan: its node keys in order (see
         :func:`~figop_opt.heuristics.path_keys`), or a
@@ -47,7 +78,7 @@ def plan(
         Keys (node indices without keys) of the nodes that appeared since the previous
         episode; FIG-GLS puts them at the front of the warm-start path.
     time_limit
-        Seconds; None: the method's own end (60 s for ``exact``).
+        Seconds; None: the default limit (:data:`figop_opt.stop.DEFAULT_TIME_LIMIT`).
     seed
         Seed of the randomized methods.
     params
@@ -63,8 +94,7 @@ def plan(
     ValueError
         For an unknown method, naming the known ones.
     """
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    method = canonical_method(method)
     initial: Sequence[int] | WarmStart | None
     if previous is None or isinstance(previous, WarmStart):
         initial = previous
@@ -78,9 +108,6 @@ def plan(
             fresh = [int(v) for v in new_nodes]
             initial = fresh + [v for v in initial if v not in set(fresh)]
     if method == "exact":
-        from figop_opt.heuristics._common import initial_sequence, problem_of, to_path
-        from figop_opt.models import portfolio
-
         start: Sequence[int] | None
         if isinstance(initial, WarmStart):
             problem = problem_of(instance)
@@ -89,12 +116,9 @@ def plan(
             start = initial
         exact_seed = seed if isinstance(seed, int) else int(seed.integers(2**31))
         return portfolio.solve(
-            instance, time_limit=60.0 if time_limit is None else time_limit, seed=exact_seed,
-            initial=start, params=None if params is None else dict(params),
-        )  # fmt: skip
-    from figop_opt.heuristics import exp, gls, greedy, op
-
-    module = {"fig": gls, "op": op, "exp": exp, "greedy": greedy}[method]
+            instance, time_limit=time_limit, seed=exact_seed, initial=start, params=params
+        )
+    module = {"gls": gls, "op": op, "exp": exp, "greedy": greedy}[method]
     return module.solve(  # type: ignore[no-any-return]
         instance, time_limit=time_limit, seed=seed, initial=initial, params=params
     )
