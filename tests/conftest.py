@@ -8,11 +8,9 @@ from pathlib import Path
 import pytest
 
 TESTS = Path(__file__).resolve().parent
-sys.path.insert(0, str(TESTS))  # for the brute-force reference, brute.py
+sys.path.insert(0, str(TESTS))  # for the shared helpers and the reference: tests/*.py
 
-#: ../shared next to the checkout (CI clones main with shared/ beside it).
-SHARED = TESTS.parent.parent / "shared"
-OP_DATA = SHARED / "data" / "op"
+from helpers import OP_DATA  # noqa: E402  (after the path insertion above)
 
 
 @pytest.fixture(scope="session")

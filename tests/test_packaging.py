@@ -4,6 +4,7 @@ the ``figop_opt`` namespace, with no top-level ``models`` or ``heuristics`` pack
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import site
 import subprocess
@@ -35,7 +36,9 @@ print(json.dumps(out))
 """
 
 
-def _install(tmp: Path, editable: bool) -> dict[str, object]:
+def _venv(tmp: Path) -> tuple[Path, Path]:
+    """A copy of the project and a fresh environment that sees this one's packages
+    (numpy, pip, setuptools, ...) but not its figop_opt; (source, python)."""
     src = tmp / "src"
     src.mkdir()
     for name in PROJECT_FILES:
@@ -64,13 +67,28 @@ def _install(tmp: Path, editable: bool) -> dict[str, object]:
         text=True,
     ).stdout.strip()
     Path(purelib, "_outer_env.pth").write_text("\n".join(sorted(here)) + "\n")
-    cmd = [str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-q"]
-    cmd += ["-e", str(src)] if editable else [str(src)]
-    subprocess.run(cmd, check=True, cwd=tmp, capture_output=True)
+    return src, py
+
+
+def _pip(py: Path, *args: str, cwd: Path) -> None:
+    cmd = [str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-q", *args]
+    subprocess.run(cmd, check=True, cwd=cwd, capture_output=True)
+
+
+def _check(py: Path, cwd: Path, env: dict[str, str] | None = None) -> dict[str, object]:
     proc = subprocess.run(
-        [str(py), "-I", "-c", CHECK], check=True, cwd=tmp, capture_output=True, text=True
-    )
+        [str(py), "-I", "-c", CHECK], check=True, cwd=cwd, capture_output=True, text=True,
+        env=env,
+    )  # fmt: skip
     data: dict[str, object] = json.loads(proc.stdout)
+    return data
+
+
+def _install(tmp: Path, editable: bool) -> dict[str, object]:
+    src, py = _venv(tmp)
+    env_dir = py.parent.parent
+    _pip(py, *(["-e", str(src)] if editable else [str(src)]), cwd=tmp)
+    data = _check(py, tmp)
     data["src"] = str(src)
     data["site"] = str(env_dir)
     return data
@@ -94,3 +112,36 @@ def test_install_gives_figop_opt_namespace_only(tmp_path: Path, editable: bool) 
         assert str(info["dp"]) == str(Path(str(info["src"])) / "models" / "dp.py")
     else:
         assert "site-packages/figop_opt/models/dp.py" in str(info["dp"])
+
+
+COMPILE = r"""
+import numpy as np
+from figop_opt.heuristics import _kernels
+assert _kernels.is_metric(np.zeros((3, 3)))  # compiled and cached on first call
+print(_kernels.cache_dir())
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="venv layout differs")
+def test_readme_installs_in_order_leave_no_residue(tmp_path: Path) -> None:
+    """The README's two set-up commands in order in one environment: ``pip install .``,
+    a compiled kernel (numba caches it), then ``pip install -e .``.  The cache goes to a
+    per-user folder, never into the installed package, so the uninstall that the
+    editable install makes leaves no folder behind to shadow it."""
+    src, py = _venv(tmp_path)
+    env = {"PATH": os.environ.get("PATH", ""), "HOME": str(tmp_path / "home"),
+           "XDG_CACHE_HOME": str(tmp_path / "cache")}  # fmt: skip
+    _pip(py, str(src), cwd=tmp_path)
+    proc = subprocess.run(
+        [str(py), "-I", "-c", COMPILE], check=True, cwd=tmp_path, capture_output=True,
+        text=True, env=env,
+    )  # fmt: skip
+    assert proc.stdout.strip() == str(tmp_path / "cache" / "figop-opt" / "numba")
+    assert any((tmp_path / "cache").rglob("*.nbi")), "numba wrote no cache where expected"
+    site_dir = Path(str(_check(py, tmp_path, env)["figop_opt"])).parent
+    assert not list(site_dir.rglob("*.nbi")) and not list(site_dir.rglob("*.nbc"))
+    _pip(py, "-e", str(src), cwd=tmp_path)
+    assert not site_dir.exists(), sorted(str(p) for p in site_dir.rglob("*"))
+    info = _check(py, tmp_path, env)
+    assert str(info["dp"]) == str(src / "models" / "dp.py")

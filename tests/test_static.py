@@ -1,7 +1,9 @@
 """Static checks run as tests, so CI enforces them: ruff and mypy (strict) are clean.
 
-mypy cannot follow setuptools' ``package-dir`` mapping (models/ is ``figop_opt.models``),
-so it checks a staging tree of symlinks laid out as the installed package.
+The project's layout maps ``figop_opt.models`` to ``models/`` and ``figop_opt.heuristics``
+to ``heuristics/`` (setuptools' ``package-dir``), which no static tool follows; so mypy
+checks the package as it ships: the tree setuptools' ``build_py`` writes, the same files
+a wheel holds.
 """
 
 from __future__ import annotations
@@ -41,17 +43,21 @@ def test_ruff_clean() -> None:
         assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+def build_tree(out: Path) -> Path:
+    """The package as setuptools lays it out for a wheel, written under ``out``."""
+    subprocess.run(
+        [sys.executable, "-c", "from setuptools import setup; setup()", "-q",
+         "build_py", "--build-lib", str(out)],
+        cwd=ROOT, check=True, capture_output=True,
+    )  # fmt: skip
+    return out
+
+
 @pytest.mark.slow
 def test_mypy_strict_clean(tmp_path: Path) -> None:
-    """mypy --strict (the pyproject settings) finds no error in the package."""
+    """mypy --strict (the pyproject settings) finds no error in the package as built."""
     _tool("mypy")
-    stage = tmp_path / "figop_opt"
-    stage.mkdir()
-    for item in (ROOT / "figop_opt").iterdir():
-        if item.name != "__pycache__":
-            (stage / item.name).symlink_to(item)
-    (stage / "models").symlink_to(ROOT / "models")
-    (stage / "heuristics").symlink_to(ROOT / "heuristics")
+    tree = build_tree(tmp_path / "build")
     proc = subprocess.run(
         [
             sys.executable,
@@ -64,9 +70,24 @@ def test_mypy_strict_clean(tmp_path: Path) -> None:
             "-p",
             "figop_opt",
         ],
-        cwd=tmp_path,
+        cwd=tree,
         capture_output=True,
         text=True,
         check=False,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+if __name__ == "__main__":
+    # mypy strict on the built package, from the command line: python tests/test_static.py
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = build_tree(Path(tmp) / "build")
+        raise SystemExit(
+            subprocess.run(
+                [sys.executable, "-m", "mypy", "--config-file", str(ROOT / "pyproject.toml"),
+                 "-p", "figop_opt"],
+                cwd=tree, check=False,
+            ).returncode
+        )  # fmt: skip

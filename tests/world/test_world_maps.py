@@ -7,13 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SHARED
+from helpers import DATA, MAPS, RESOLUTION, shared_maps
 
 from figop_opt.io.errors import FormatError
 from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine, subway
 
-BAD = Path(__file__).parent / "data" / "bad_maps"
-MAPS = SHARED / "maps"
+BAD = DATA / "bad_maps"
 
 
 def test_gridmap_coordinates_round_trip() -> None:
@@ -202,29 +201,8 @@ def test_missing_file_and_unknown_extension() -> None:
 
 
 #: Resolutions of the files without a YAML (from ../shared/maps/README.md).
-RESOLUTION = {
-    "stage_willow-full.pgm": 0.1,
-    "intel_freiburg_radish.pgm": 0.05,
-    "dungeon_img_10000.png": 0.05,
-    "movingai_maze512-16-0.map": 0.2,
-}
-
-
-def _shared_maps() -> list[Path]:
-    if not MAPS.is_dir():
-        return []
-    out = []
-    for f in sorted(MAPS.iterdir()):
-        if f.is_dir() or f.suffix == ".md" or f.name.endswith("LICENCE.txt"):
-            continue
-        if f.suffix == ".pgm" and f.with_suffix(".yaml").exists():
-            continue  # read through its YAML
-        out.append(f)
-    return out
-
-
 @pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
-@pytest.mark.parametrize("path", _shared_maps(), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", shared_maps(), ids=lambda p: p.name)
 def test_every_shared_map_loads(path: Path) -> None:
     """Every map of ../shared/maps (not eval/) loads, with free space around a free
     start and a sensible reachable area."""

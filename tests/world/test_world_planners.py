@@ -8,12 +8,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import figop_opt.heuristics as heuristics
 from figop_opt import Instance, evaluate
 from figop_opt.heuristics import WarmStart
 from figop_opt.heuristics._common import initial_sequence, problem_of
 from figop_opt.result import SolutionStatus
-from figop_opt.world import GridMap, World, maze
+from figop_opt.world import GridMap, World, maze, planners
 from figop_opt.world.mission import run_mission
 from figop_opt.world.planners import (
     Commitment,
@@ -36,14 +35,14 @@ def test_method_planner_passes_the_previous_instances_keys(monkeypatch) -> None:
     """The second episode's warm start knows the first episode's keys, so that the
     clusters new since then are the new nodes of the paper's Algorithm 1, line 1."""
     seen: list[object] = []
-    real = heuristics.plan
+    real = planners.plan
 
     def spy(instance, method, previous, **kw):  # type: ignore[no-untyped-def]
         seen.append(previous)
         return real(instance, method, previous, **kw)
 
-    monkeypatch.setattr(heuristics, "plan", spy)
-    planner = method_planner("fig", seed=0)
+    monkeypatch.setattr(planners, "plan", spy)
+    planner = method_planner("gls", seed=0)
     first = _line(4, ["robot", "a", "b", "c"])
     res = planner(first, None)
     prev = [first.keys[v] for v in res.path]  # type: ignore[index, union-attr]
@@ -87,10 +86,10 @@ def test_commitment_switches_when_the_new_plan_is_much_better() -> None:
         budget=200.0,
         keys=("robot", "a", "b"),
     )
-    fig = method_planner("fig", seed=0)
+    fig = method_planner("gls", seed=0)
     free = path_of(fig(inst, None), inst)
     assert free[1] == 1
-    out = path_of(Commitment(method_planner("fig", seed=0), 0.1)(inst, ["robot", "b"]), inst)
+    out = path_of(Commitment(method_planner("gls", seed=0), 0.1)(inst, ["robot", "b"]), inst)
     assert out[1] == 1
 
 
@@ -108,7 +107,7 @@ def test_exact_planner_proves_small_episodes() -> None:
     )
     res = exact_planner(time_limit=30.0, max_nodes=10)(inst, None)
     assert res.solution is SolutionStatus.OPTIMAL  # type: ignore[union-attr]
-    heur = method_planner("fig", seed=0)(inst, None)
+    heur = method_planner("gls", seed=0)(inst, None)
     assert res.objective >= heur.objective - 1e-9  # type: ignore[union-attr]
     with pytest.raises(ValueError, match="max_nodes must be an int >= 1, got 0"):
         exact_planner(max_nodes=0)
@@ -173,7 +172,7 @@ def test_between_two_equal_frontiers_the_robot_goes_to_one() -> None:
     """In a corridor with a frontier of equal worth at each end, FIG-OP goes to one of
     them: the robot leaves the middle, the first target rarely flips back (A -> B -> A
     in at most 5 % of the episodes) and a target is reached or explored on arrival."""
-    trace = run_mission(_corridor(), method_planner("fig", seed=0), duration=120.0)
+    trace = run_mission(_corridor(), method_planner("gls", seed=0), duration=120.0)
     xs = np.asarray([e.pose[0] for e in trace.episodes])
     assert np.abs(xs - 50.0).max() >= 25.0
     assert trace.reversals() <= 0.05 * len(trace.episodes)
@@ -207,7 +206,7 @@ def test_the_subway_livelock_is_gone() -> None:
 
     trace = run_mission(
         subway(1, size=(70.0, 64.0)),
-        method_planner("fig", seed=0),
+        method_planner("gls", seed=0),
         duration=300.0,
         seed=1,
         on_episode=lambda world, inst, k: k >= 45,

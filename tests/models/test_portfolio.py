@@ -110,7 +110,7 @@ def test_bad_arguments(kwargs, fragment) -> None:  # type: ignore[no-untyped-def
 
 def test_common_signature_rejects_unknown_params() -> None:
     """portfolio.solve takes params method and first_share only."""
-    with pytest.raises(ValueError, match="unknown key 'speed'"):
+    with pytest.raises(ValueError, match=r"unknown PortfolioParams field.* speed"):
         portfolio.solve(random_euclidean(5, seed=0), params={"speed": 3})
 
 

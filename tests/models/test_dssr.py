@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 from brute import brute_force
-from test_dp import random_instance
+from helpers import random_instance
 
 from figop_opt import Instance, Termination, evaluate
 from figop_opt.frontload import Constant, Logistic
@@ -221,10 +221,15 @@ def test_too_many_nodes() -> None:
         ("ng_size", 2.5),
         ("label_limit", 0),
         ("label_limit", 3.5),
+        ("tolerance", "1e-4"),
     ],
 )
 def test_bad_params(field: str, value: object) -> None:
-    with pytest.raises(ValueError, match=rf"DSSRParams\.{field}"):
+    """A wrong value is a ValueError, a wrong type a TypeError, both naming the field."""
+    error = TypeError if isinstance(value, (float, str)) and field != "tolerance" else ValueError
+    if isinstance(value, str):
+        error = TypeError
+    with pytest.raises(error, match=rf"DSSRParams\.{field}"):
         DSSRParams(**{field: value})  # type: ignore[arg-type]
 
 
@@ -232,8 +237,10 @@ def test_bad_input() -> None:
     inst = random_euclidean(5, seed=0)
     with pytest.raises(ValueError, match="time_limit"):
         dssr.solve(inst, time_limit=-1.0)
-    with pytest.raises(TypeError, match="params"):
-        dssr.solve(inst, params={"ng_size": 3})  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="params must be DSSRParams or a mapping"):
+        dssr.solve(inst, params="fast")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="unknown DSSRParams field"):
+        dssr.solve(inst, params={"speed": 3})
     with pytest.raises(TypeError, match="grain"):
         DSSRParams(grain=1)  # type: ignore[arg-type]
 
@@ -242,7 +249,8 @@ def test_classic_start_comes_from_fig_gls_not_the_beam(monkeypatch: pytest.Monke
     """With a constant F the first path comes from FIG-GLS (better and faster than the DP
     beam on the classic sets); with a frontloading F and few nodes, from the beam."""
     from figop_opt.models import cpsat
-    from figop_opt.models._common import beam_applies, build_graph
+    from figop_opt.models._common import build_graph
+    from figop_opt.models._incumbent import beam_applies
 
     classic = random_euclidean(20, seed=4, budget=150.0, frontload=Constant())
     logistic = random_euclidean(20, seed=4, budget=150.0)

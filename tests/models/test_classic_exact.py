@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from test_io import TSILIGIRIDES_2
+from helpers import TSILIGIRIDES_2
 
 from figop_opt.io import read_instance
 from figop_opt.models import cpsat, dssr, milp

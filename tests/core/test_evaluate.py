@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from helpers import instance_and_path
 from hypothesis import given, settings
 from numpy.testing import assert_allclose
-from strategies import instance_and_path
 
 from figop_opt import BUDGET_RTOL, Constant, Exponential, Instance, Logistic, evaluate
 

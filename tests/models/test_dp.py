@@ -4,51 +4,19 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import pytest
 from brute import brute_force
+from helpers import MODES, instance_and_path, instances, random_instance
 from hypothesis import given, settings
-from strategies import instance_and_path, instances
 
 from figop_opt import (
-    Constant,
-    Exponential,
     Instance,
-    Logistic,
     SolutionStatus,
     Termination,
     evaluate,
 )
 from figop_opt.generate import random_euclidean
 from figop_opt.models import dp
-
-FAMILIES = {
-    "logistic": Logistic(1.0, 50.0, 10.0),
-    "logistic-steep": Logistic(4.0, 30.0, 3.0),
-    "exponential": Exponential(0.7, 50.0),
-    "constant": Constant(),
-}
-MODES = ("free", "fixed", "closed")
-
-
-def random_instance(n: int, mode: str, family: str, seed: int) -> Instance:
-    """Random instance of one of three cost kinds (Euclidean, asymmetric, zero edges)."""
-    rng = np.random.default_rng(seed)
-    kind = seed % 3
-    if kind == 1:
-        costs = rng.uniform(0, 70, (n, n))  # asymmetric, no triangle inequality
-    else:
-        pts = rng.uniform(0, 100, (n, 2))
-        costs = np.sqrt(((pts[:, None] - pts[None]) ** 2).sum(-1))
-        if kind == 2:
-            costs[costs < 25] = 0.0  # zero-cost edges between distinct nodes
-    np.fill_diagonal(costs, 0.0)
-    rewards = rng.uniform(0, 10, n)
-    root = int(rng.integers(0, n))
-    end = None if mode == "free" else root if mode == "closed" else (root + 1) % n
-    budget = float(rng.uniform(40, 260))
-    return Instance(costs, rewards, budget, root=root, end=end, frontload=FAMILIES[family])
-
 
 CASES = [
     (n, mode, family, seed)

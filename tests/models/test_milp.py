@@ -80,21 +80,22 @@ def test_flow_formulation_agrees() -> None:
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "fragment"),
+    ("kwargs", "error", "fragment"),
     [
-        ({"segments": 0}, "segments"),
-        ({"formulation": "sos2"}, "formulation"),
-        ({"tolerance": -1.0}, "tolerance"),
-        ({"max_rounds": 0}, "max_rounds"),
-        ({"threads": 0}, "threads"),
-        ({"prefixes": -1}, "prefixes"),
-        ({"prefixes": 2.5}, "prefixes"),
-        ({"cut_rounds": -1}, "cut_rounds"),
+        ({"segments": 0}, ValueError, "segments"),
+        ({"formulation": "sos2"}, ValueError, "formulation"),
+        ({"tolerance": -1.0}, ValueError, "tolerance"),
+        ({"max_rounds": 0}, ValueError, "max_rounds"),
+        ({"threads": 0}, ValueError, "threads"),
+        ({"prefixes": -1}, ValueError, "prefixes"),
+        ({"prefixes": 2.5}, TypeError, "prefixes"),
+        ({"cut_rounds": -1}, ValueError, "cut_rounds"),
+        ({"solver_options": [1]}, TypeError, "solver_options"),
     ],
 )
-def test_bad_params(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
-    """Bad MILP parameters raise ValueError naming the parameter."""
-    with pytest.raises(ValueError, match=fragment):
+def test_bad_params(kwargs, error, fragment) -> None:  # type: ignore[no-untyped-def]
+    """A bad value is a ValueError, a bad type a TypeError, each naming the parameter."""
+    with pytest.raises(error, match=fragment):
         milp.MILPParams(**kwargs)
 
 
@@ -309,11 +310,13 @@ def test_large_instance_gets_a_heuristic_start_and_a_bound() -> None:
     still reports a valid bound (at worst every node at its earliest arrival)."""
     import math
 
-    from figop_opt.models._common import first_incumbent
+    from figop_opt.models._incumbent import first_incumbent
+    from figop_opt.stop import criterion
 
     inst = random_euclidean(70, seed=0, budget=250.0)
-    path, value = first_incumbent(inst, None, 64, time.perf_counter() + 20.0)
+    path, value = first_incumbent(inst, None, 64, criterion(time_limit=20.0))
     assert path is not None and len(path) > 2 and value > 0
-    res = milp.solve(inst, time_limit=3.0)
+    # Started from that path the MILP keeps it whatever the time limit lets it do.
+    res = milp.solve(inst, time_limit=3.0, initial=path)
     assert res.objective is not None and res.objective >= value * (1 - 1e-12)
     assert res.bound is not None and math.isfinite(res.bound) and res.bound >= res.objective

@@ -9,8 +9,8 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+from helpers import DATA, TSILIGIRIDES_2, instances
 from hypothesis import given, settings
-from strategies import instances
 
 from figop_opt import Constant, Exponential, Instance, Logistic, evaluate
 from figop_opt.generate import random_euclidean
@@ -29,7 +29,7 @@ from figop_opt.io import (
 )
 from figop_opt.models import dp
 
-BAD = Path(__file__).parent / "data" / "bad"
+BAD = DATA / "bad"
 
 # file, fragment of the message, line number (None: about the whole file)
 BAD_FILES = [
@@ -249,21 +249,6 @@ def test_every_classic_file_loads(op_data: Path) -> None:
     for path in oplib:
         inst = read_instance(path)
         assert inst.end_mode == "closed" and inst.n >= 48
-
-
-TSILIGIRIDES_2 = {
-    15: 120,
-    20: 200,
-    23: 210,
-    25: 230,
-    27: 230,
-    30: 265,
-    32: 300,
-    35: 320,
-    38: 360,
-    40: 395,
-    45: 450,
-}
 
 
 @pytest.mark.slow

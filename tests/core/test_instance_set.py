@@ -6,12 +6,13 @@ import json
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 from figop_opt.cli import main
 from figop_opt.generate import random_euclidean
 from figop_opt.instance_set import MANIFEST, read_instance_set, write_instance_set
 
-PUBLISHED = Path(__file__).resolve().parent.parent / "instances" / "random-v1"
+PUBLISHED = ROOT / "instances" / "random-v1"
 
 
 def test_write_then_read(tmp_path: Path) -> None:

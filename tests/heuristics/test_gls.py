@@ -1,6 +1,5 @@
-"""The heuristics (FIG-GLS, its OP and EXP baselines, greedy, plan) return feasible paths,
-never beat the DP's proven optimum, are deterministic, warm-start correctly and meet
-bad input with clear errors."""
+"""FIG-GLS: feasible, never above the DP's proven optimum, optimal on most small
+instances, deterministic, warm-started correctly; its parameters and bad arguments."""
 
 from __future__ import annotations
 
@@ -8,9 +7,7 @@ import functools
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from strategies import instances
-from test_dp import FAMILIES, MODES, random_instance
+from helpers import MODES, keyed_instance, random_instance
 
 from figop_opt import Constant, Exponential, Instance, Logistic, Termination, evaluate
 from figop_opt.generate import random_euclidean
@@ -22,12 +19,9 @@ from figop_opt.heuristics import (
     greedy,
     op,
     path_keys,
-    plan,
 )
-from figop_opt.heuristics.stop import AnyOf, MaxIterations, MaxRuntime
 from figop_opt.models import dp
-
-HEURISTICS = {"gls": gls, "op": op, "exp": exp, "greedy": greedy}
+from figop_opt.planning import plan
 
 CASES = [
     (n, mode, family, seed)
@@ -36,11 +30,6 @@ CASES = [
     for family in ("logistic", "logistic-steep", "exponential", "constant")
     for seed in range(5)
 ]
-
-
-def test_case_count() -> None:
-    """At least 500 instances, n 4 to 12, every end mode and frontload family."""
-    assert len(CASES) >= 500
 
 
 @functools.cache
@@ -62,6 +51,11 @@ def _check(instance: Instance, result, optimum: float | None) -> None:  # type: 
     assert result.objective == pytest.approx(ev.objective, rel=1e-12, abs=1e-12)
     assert result.objective <= optimum * (1 + 1e-9) + 1e-9
     assert result.bound is None
+
+
+def test_case_count() -> None:
+    """At least 500 instances, n 4 to 12, every end mode and frontload family."""
+    assert len(CASES) >= 500
 
 
 @pytest.mark.parametrize(("n", "mode", "family", "seed"), CASES)
@@ -100,54 +94,6 @@ def test_gls_is_optimal_on_most_small_instances() -> None:
     assert hits / total >= 0.95, f"{hits}/{total}"
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(instances(min_n=1, max_n=9))
-def test_heuristics_feasible_on_arbitrary_instances(instance: Instance) -> None:
-    """Any valid instance (one node, a budget too small to move, all rewards zero,
-    duplicate points, zero-cost edges, asymmetric costs, every end mode): every heuristic
-    returns a feasible path scored by the evaluator, or proves a fixed end unreachable."""
-    for name, module in HEURISTICS.items():
-        res = module.solve(instance, seed=1)
-        if res.path is None:
-            assert res.status is Termination.INFEASIBLE, name
-            assert instance.shortest_paths[instance.root, instance.end] > instance.budget
-            continue
-        ev = evaluate(instance, res.path)
-        assert ev.feasible, (name, ev.reasons)
-        assert res.objective == pytest.approx(ev.objective, rel=1e-12, abs=1e-12)
-
-
-def test_degenerate_instances() -> None:
-    """One node; a budget too small to move; all rewards zero: the empty path."""
-    one = Instance(np.zeros((1, 1)), [5.0], 10.0)
-    assert gls.solve(one).path == (0,)
-    inst = random_euclidean(8, seed=1, budget=0.5)
-    assert gls.solve(inst).path == (0,)
-    assert greedy.solve(inst).path == (0,)
-    zero = random_euclidean(8, seed=1).replace(rewards=np.zeros(8))
-    assert gls.solve(zero).objective == 0.0
-
-
-def test_non_metric_fixed_end_reached_through_other_nodes() -> None:
-    """When the direct arc to the fixed end is over budget but a path through another
-    node is not, the heuristics find a feasible path instead of giving up."""
-    costs = np.array([[0, 1, 100.0], [1, 0, 1], [100, 1, 0]])
-    inst = Instance(costs, [0, 1, 1], 5.0, root=0, end=2)
-    for module in (gls, greedy):
-        res = module.solve(inst)
-        assert res.path == (0, 1, 2)
-
-
-def test_unreachable_fixed_end_is_infeasible() -> None:
-    """A fixed end beyond every path's reach: no path, status infeasible."""
-    costs = np.array([[0, 50, 100.0], [50, 0, 50], [100, 50, 0]])
-    inst = Instance(costs, [0, 1, 1], 20.0, root=0, end=2)
-    for module in (gls, greedy):
-        res = module.solve(inst)
-        assert res.path is None
-        assert res.status is Termination.INFEASIBLE
-
-
 @pytest.mark.parametrize("mode", MODES)
 def test_warm_start_from_the_optimum_returns_the_optimum(mode: str) -> None:
     """Given the optimum as ``initial``, the result is the optimum (B never worsens)."""
@@ -160,20 +106,16 @@ def test_warm_start_from_the_optimum_returns_the_optimum(mode: str) -> None:
         assert res.objective == pytest.approx(ref.objective, rel=1e-9)
 
 
-def _keyed(n: int, seed: int, keys: list[int]) -> Instance:
-    return random_euclidean(n, seed=seed).replace(keys=tuple(keys))
-
-
 def test_warm_start_maps_keys_across_changed_instances() -> None:
     """A previous path given by keys maps onto a new instance: vanished keys are dropped,
     the order of the others kept, new nodes put at the front, the tail cut to budget."""
-    old = _keyed(10, 3, list(range(100, 110)))
+    old = keyed_instance(10, 3, list(range(100, 110)))
     prev = gls.solve(old)
     keys = path_keys(old, prev.path)
     assert keys[0] == 100
     # New instance: node keys 103 and 105 vanished, 200 and 201 appeared.
     new_keys = [100, 101, 102, 104, 106, 107, 108, 109, 200, 201]
-    new = _keyed(10, 4, new_keys)
+    new = keyed_instance(10, 4, new_keys)
     from figop_opt.heuristics._common import initial_sequence, problem_of
 
     problem = problem_of(new)
@@ -187,7 +129,7 @@ def test_warm_start_maps_keys_across_changed_instances() -> None:
     # ... and "new" also follows from the previous instance's key set.
     start2 = initial_sequence(new, problem, WarmStart(keys, known=old.keys))
     assert start2 == start
-    res = plan(new, "fig", keys, new_nodes=[200, 201])
+    res = plan(new, "gls", keys, new_nodes=[200, 201])
     assert evaluate(new, res.path).feasible
     assert res.stats["initial_nodes"] == len(start)
 
@@ -292,76 +234,12 @@ def test_flip_refill_leaves_a_reversed_start_trap(
         assert res.objective == pytest.approx(opt, rel=1e-9)
 
 
-def test_metric_check() -> None:
-    """The triangle-inequality check behind the refill bound: Euclidean costs pass, a
-    shortcut-violating matrix fails."""
-    from figop_opt.heuristics._common import _is_metric
-
-    assert _is_metric(random_euclidean(15, seed=0).costs.copy())
-    bad = np.array([[0.0, 1.0, 5.0], [1.0, 0.0, 1.0], [5.0, 1.0, 0.0]])
-    assert not _is_metric(bad)
-
-
 def test_generator_seed_is_accepted() -> None:
     """A numpy Generator works as the seed, as an int does."""
     inst = random_euclidean(15, seed=5)
     a = gls.solve(inst, seed=np.random.default_rng(7))
     b = gls.solve(inst, seed=np.random.default_rng(7))
     assert a.path == b.path
-
-
-def test_stopping_criteria() -> None:
-    """time_limit=0 and max_iterations=0 stop at once with a feasible constructed path and
-    the matching termination; the criteria classes combine."""
-    inst = random_euclidean(30, seed=1)
-    r0 = gls.solve(inst, time_limit=0)
-    assert r0.status is Termination.TIME_LIMIT
-    assert evaluate(inst, r0.path).feasible
-    r1 = gls.solve(inst, max_iterations=0)
-    assert r1.status is Termination.ITERATION_LIMIT
-    assert r1.stats["iterations"] == 0
-    r2 = gls.solve(inst, max_iterations=3)
-    assert r2.stats["iterations"] <= 3
-    stop = AnyOf(MaxIterations(2), MaxRuntime(1e9))
-    assert [stop(0.0) for _ in range(3)] == [False, False, True]
-    assert stop.reason() is Termination.ITERATION_LIMIT
-    assert AnyOf(MaxRuntime(0.0))(0.0)
-
-
-def test_greedy_moves_to_the_nearest_node_first() -> None:
-    """Greedy's first move is the cheapest node from the root that fits the budget."""
-    inst = random_euclidean(15, seed=9)
-    res = greedy.solve(inst)
-    first = res.path[1]
-    costs = inst.costs[inst.root].copy()
-    costs[inst.root] = np.inf
-    assert first == int(np.argmin(costs))
-
-
-def test_baselines_use_their_own_frontload() -> None:
-    """OP optimizes F = 1 and EXP 0.7 ** (a/50); both are scored on the instance's F."""
-    inst = random_euclidean(20, seed=4, budget=250.0)
-    res = op.solve(inst)
-    assert res.stats["own_frontload"] == {"type": "constant"}
-    assert res.objective == pytest.approx(evaluate(inst, res.path).objective)
-    res = exp.solve(inst)
-    assert res.stats["own_frontload"] == {"type": "exponential", "gamma": 0.7, "k": 50.0}
-
-
-@pytest.mark.parametrize("method", ["fig", "op", "exp", "greedy", "exact"])
-def test_plan_every_method(method: str) -> None:
-    """plan() runs every method and returns a feasible plan on the instance's F."""
-    inst = random_euclidean(10, seed=6)
-    res = plan(inst, method, time_limit=10)  # type: ignore[arg-type]
-    assert evaluate(inst, res.path).feasible
-
-
-def test_plan_exact_warm_start_by_keys() -> None:
-    """plan(..., 'exact') maps a key warm start onto the exact solver's initial path."""
-    inst = _keyed(9, 2, list(range(50, 59)))
-    prev = gls.solve(inst)
-    res = plan(inst, "exact", path_keys(inst, prev.path), time_limit=10)
-    assert res.objective >= prev.objective - 1e-9
 
 
 def test_params_from_toml(tmp_path) -> None:  # type: ignore[no-untyped-def]
@@ -436,22 +314,6 @@ def test_bad_arguments(kwargs, exc, fragment) -> None:  # type: ignore[no-untype
         gls.solve(random_euclidean(5, seed=0), **kwargs)
 
 
-def test_bad_instance_and_method() -> None:
-    """A non-instance, an unknown plan method, a frontload the kernels do not know."""
-    with pytest.raises(TypeError, match="instance must be an Instance"):
-        gls.solve("x")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="method must be one of"):
-        plan(random_euclidean(5, seed=0), "magic")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="greedy has no parameters"):
-        greedy.solve(random_euclidean(5, seed=0), params={"x": 1})
-
-    class Odd(Logistic):
-        pass
-
-    inst = random_euclidean(5, seed=0).replace(frontload=Odd())
-    assert gls.solve(inst).path is not None  # a Logistic subclass is still a Logistic
-
-
 def test_result_json_round_trip() -> None:
     """A heuristic result survives its JSON round trip (stats are JSON-safe)."""
     from figop_opt import Result
@@ -461,11 +323,18 @@ def test_result_json_round_trip() -> None:
     assert back.path == res.path and back.objective == res.objective
 
 
-def test_all_families_supported() -> None:
-    """Every frontload family of the package runs through the kernels."""
-    for f in FAMILIES.values():
-        inst = random_euclidean(10, seed=0, frontload=f)
-        assert evaluate(inst, gls.solve(inst).path).feasible
+def test_stopping_by_time_and_iterations() -> None:
+    """time_limit=0 and max_iterations=0 stop at once with a feasible constructed path and
+    the matching termination."""
+    inst = random_euclidean(30, seed=1)
+    r0 = gls.solve(inst, time_limit=0)
+    assert r0.status is Termination.TIME_LIMIT
+    assert evaluate(inst, r0.path).feasible
+    r1 = gls.solve(inst, max_iterations=0)
+    assert r1.status is Termination.ITERATION_LIMIT
+    assert r1.stats["iterations"] == 0
+    r2 = gls.solve(inst, max_iterations=3)
+    assert r2.stats["iterations"] <= 3
 
 
 _WARM_CHECK = """

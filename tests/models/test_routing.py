@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from test_dp import random_instance
+from helpers import random_instance
 
 from figop_opt import Termination, evaluate
 from figop_opt.generate import random_euclidean

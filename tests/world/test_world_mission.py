@@ -11,8 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SHARED
-from test_world_maps import RESOLUTION, _shared_maps
+from helpers import RESOLUTION, SHARED, shared_maps
 
 from figop_opt.cli import main
 from figop_opt.instance_set import read_instance_set
@@ -75,7 +74,7 @@ def test_mission_on_real_maps_runs_to_the_end(load) -> None:  # type: ignore[no-
 
 
 @pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
-@pytest.mark.parametrize("path", _shared_maps(), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", shared_maps(), ids=lambda p: p.name)
 def test_short_mission_on_every_shared_map(path: Path) -> None:
     """Every map of ../shared/maps (not eval/), coarsened to about 0.2 m cells, carries
     a short mission without error; the robot moves and keeps to free cells."""
@@ -107,7 +106,7 @@ def test_small_maze_explored_to_90_percent() -> None:
 def test_fig_gls_plugs_in_as_a_planner_with_warm_starts() -> None:
     """FIG-GLS runs as the mission's planner, receiving the previous plan's keys."""
     calls: list[object] = []
-    fig = method_planner("fig", seed=0)
+    fig = method_planner("gls", seed=0)
 
     def spy(instance, previous):  # type: ignore[no-untyped-def]
         calls.append(previous)
