@@ -56,7 +56,7 @@ SOLVERS: dict[str, SolverInfo] = {
             "exact",
             "figop_opt.models.portfolio",
             True,
-            "exact portfolio: the measured-fastest exact method, then a fallback",
+            "exact portfolio: the fastest exact method for the instance, then a fallback",
         ),
         SolverInfo("dp", "figop_opt.models.dp", True, "label-setting DP, exact on the true F"),
         SolverInfo(

@@ -18,7 +18,8 @@ Guided Local Search of Vansteenwegen et al. (EJOR 2009) for the orienteering pro
    BackwardSwap and return (the early return of Algorithm 1); Disturb also at
    iteration ``max_alg / 2``.  Guided-local-search penalties after every iteration.
 
-Choices where the papers leave a detail open (each measured; see benchmarks/README.md):
+Choices where the papers leave a detail open (each checked against the DP's optima in
+the quality study of ``benchmarks/README.md``):
 
 - *Objective everywhere*: every move is scored under the instance's own ``F`` from the
   first position it changes (arrival costs from there on recomputed, the prefix kept);
@@ -42,9 +43,8 @@ Choices where the papers leave a detail open (each measured; see benchmarks/READ
   the path refilled by Insert.  Frontloading makes local optima that take a run in the
   order that suits the rest of the path, where the optimum takes it the other way
   round and goes on elsewhere; every path between the two is worse or over budget, so
-  no single move crosses (measured: on the 504 quality instances the worst gaps went
-  from 2.15 / 1.97 / 3.20 % to 0.68 / 1.84 / 0.09 % for FIG / OP / EXP, and four
-  restarts instead of eight kept those figures).  The local search runs these compound
+  no single move crosses; this move is what brings the worst gaps of the quality study
+  under 2 %.  The local search runs these compound
   moves only when the cheap moves find nothing (variable neighbourhood descent).
 - *Guided local search penalties*: the features are the visited nodes.  After each local
   search the visited node of largest utility ``detour / ((reward * F(arrival)) *
@@ -62,8 +62,7 @@ Choices where the papers leave a detail open (each measured; see benchmarks/READ
   the added cost in Insert's ratio, one local search each, then Algorithm 1 from the
   best, then ``restarts`` further runs of it from the best solution disturbed (every
   other one by reversing a random run instead), penalties cleared.  A warm start runs
-  Algorithm 1 once, as the paper does (measured on ten n = 50 replans: never worse than
-  a cold solve, once 0.34 % better).
+  Algorithm 1 once, as the paper does (a replan starts close to a good solution).
 - *Chains*: the constructions and the restarts are dealt round robin to ``chains``
   (2) independent chains, each restarting from its own best with its own seeded
   generator; the best of the chains is kept (the earlier chain on a tie).  The chains
@@ -176,15 +175,15 @@ class GLSParams(Params):
     """Parameters of FIG-GLS.
 
     Fields left at None are chosen by :meth:`resolve` from the instance's size (the
-    number of nodes that can be inserted) and whether the run is warm-started; the
-    choice was measured to keep the speed targets in benchmarks/README.md.
+    number of nodes that can be inserted) and whether the run is warm-started, so that
+    the default run meets the speed and quality targets of ``benchmarks/README.md``
+    ("FIG-GLS speed", "FIG-GLS and the baselines against the proven optimum").
 
     Attributes
     ----------
     max_alg
         MaxAlg: iterations of the outer loop of Algorithm 1 (one local search each).
-        Auto: 20, or 8 when warm-started (measured on ten n = 50 replans: the same
-        objectives as 20, median 23.7 -> 16.4 ms).
+        Auto: 20, or 8 when warm-started (a replan starts close to a good solution).
     max_ls
         MaxLs: passes of the local-search loop per iteration while the solution changes.
     disturb_fraction
@@ -196,17 +195,14 @@ class GLSParams(Params):
         Longest segment that or-opt moves.  Auto: any length up to 30 nodes, else 3.
     refill_length
         Longest run Replace-by-refill removes (besides whole tails); 0 turns it off.
-        Auto: 2 up to 100 nodes, 1 above.  (1 up to 30 nodes measured the same on 480
-        development instances, but together with ``skip_repeats`` the quality study's
-        worst FIG-GLS gap went from 2.15 % to 4.48 %; on OPLib 1 lost 0.7 % on average.)
+        Auto: 2 up to 100 nodes, 1 above.
     repair_candidates
         Nodes tried by insert-and-repair per local search; 0 turns it off.  Auto: 5, or
         0 above 100 nodes.
     flip_length
         Reverse-and-refill reverses runs of 2 to ``flip_length + 1`` visited nodes; 0
-        turns it off.  Auto:
-        6 up to 30 nodes (6 and any length measured the same on the quality study), 0
-        above (at n = 50 it doubled the time and changed no objective of five instances).
+        turns it off.  Auto: 6 up to 30 nodes, 0 above (on larger instances it costs
+        more time than it gains).
     squeeze
         Whether the compound TSP-then-Insert move runs.
     reorder
@@ -234,8 +230,8 @@ class GLSParams(Params):
         tiny improvements).
     skip_repeats
         Skip the compound moves when a local search starts from the very solution they
-        last found nothing from (off by default: about 10 % faster at n = 20, but it
-        changes the search's path, and the quality study measured a worse worst case).
+        last found nothing from (off by default: a little faster, but it changes the
+        search's path and worsens the quality study's worst case).
     """
 
     max_alg: int | None = None

@@ -127,9 +127,8 @@ class CPSATParams(Params):
         Most refinement rounds.
     workers
         CP-SAT search workers, or None: 8 for a constant ``F`` (the plain circuit model,
-        whose bound the portfolio's extra workers close: Chao 64 budget 30 proved in
-        24 s with 8 where 2 stalled at 60 s, on 2 cores), 2 otherwise (8 measured no
-        faster on logistic instances, n = 10 and 15).
+        whose bound CP-SAT's portfolio of extra workers closes on the tight classic
+        budgets), 2 otherwise (more workers do not prove a frontloaded model faster).
     linearization_level
         CP-SAT's ``linearization_level``, or None: 2 (circuit cuts in the LP) for a
         constant ``F``, CP-SAT's default otherwise.
@@ -138,18 +137,17 @@ class CPSATParams(Params):
     beam
         Width of the DP beam search for the first incumbent and hint
         (0: no heuristic start).  With a constant ``F``, or too many nodes for the DP,
-        FIG-GLS gives the start instead (:func:`~figop_opt.models._common.first_incumbent`).
+        FIG-GLS gives the start instead (:func:`~figop_opt.models._incumbent.first_incumbent`).
     pair_cuts
         Forbid visiting both nodes of each pair no feasible path can hold (see
         :func:`~figop_opt.models._common.conflicting_pairs`).
     prune
         Drop, before the model is built, the arcs no path better than the first
-        incumbent can use (:func:`~figop_opt.models.dssr.eliminate_arcs`: walk bounds
-        with visit prices), or None: on for a constant ``F`` (Chao 64 budget 35, 987 of
-        3885 arcs kept: proved in 22-48 s where the whole graph took 61-104 s; every
-        Chao instance within 60 s), off otherwise (``figop random`` n = 10 and 15,
-        Logistic(1, 50, 10), 12 instances: 36-99 % of the arcs kept, slower on 9,
-        faster on 1, 2 open at 20 s either way).  The bound is then
+        incumbent can use (:func:`~figop_opt.models.bounds.eliminate_arcs`: walk bounds
+        with visit prices), or None: on for a constant ``F``, where tight budgets leave
+        a quarter of the arcs or fewer and the smaller model proves much sooner; off
+        otherwise, where a frontloaded ``F``'s walk bounds keep most arcs and the
+        pruning costs more than it saves.  The bound is then
         the larger of CP-SAT's and the pruning's threshold, the incumbent plus the
         objective's grain.
     """

@@ -3,7 +3,8 @@
 An exact combinatorial search on the true costs and the true ``F`` (no rounding, no
 approximation of ``F``), for every end mode and every frontload family.  It is the
 method of choice for the classic OP at 30 to 64 optional nodes, where the MILP's and
-CP-SAT's linear relaxations stay 5-30 % above the optimum (``benchmarks/README.md``).
+CP-SAT's linear relaxations stay well above the optimum (the exact-solver studies of
+``benchmarks/README.md``).
 
 The relaxation
 --------------
@@ -187,7 +188,7 @@ class DSSRParams(Params):
     beam
         Width of the DP beam search for the first incumbent
         (0: no heuristic start).  With a constant ``F``, or too many nodes for the DP,
-        FIG-GLS gives the start instead (:func:`~figop_opt.models._common.first_incumbent`).
+        FIG-GLS gives the start instead (:func:`~figop_opt.models._incumbent.first_incumbent`).
     lagrange_iterations
         Most subgradient steps pricing the visits in the completion bound (0: the plain
         walk bound).

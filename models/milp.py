@@ -178,8 +178,8 @@ class MILPParams(Params):
     formulation
         ``"mtz"`` (big-M arrival costs), ``"flow"`` (time-flow), ``"dfj"`` (constant
         ``F`` only: no arrival costs, subtour-elimination cuts added in a loop) or
-        ``"auto"``: ``flow``, the fastest in total on the instances measured
-        (benchmarks/README.md), for a constant ``F`` as for the others.
+        ``"auto"``: ``flow``, which proves more instances than ``mtz`` and re-solves
+        less than ``dfj``, for a constant ``F`` as for the others.
     segments
         Curvature-placed segments of the first over-estimator (``>= 1``).
     tolerance
@@ -202,13 +202,13 @@ class MILPParams(Params):
     beam
         Width of the beam search that finds the first incumbent
         (0: no heuristic start).  With a constant ``F``, or too many nodes for the DP,
-        FIG-GLS gives the start instead (:func:`~figop_opt.models._common.first_incumbent`).
+        FIG-GLS gives the start instead (:func:`~figop_opt.models._incumbent.first_incumbent`).
     bound_safety
         Relative lift of the reported bound, against the solver's tolerances.
     pair_cuts
         Add ``y_i + y_j <= 1`` for each pair no feasible path can hold (see
-        :func:`~figop_opt.models._common.conflicting_pairs`).  Off by default: no
-        measured gain at n = 20, budget 150 (0 to 9 pairs; benchmarks/README.md).
+        :func:`~figop_opt.models._common.conflicting_pairs`).  Off by default: FIG-OP
+        budgets leave few such pairs, and the rows cost more than they cut.
     prefixes
         Most path prefixes to enumerate (0: none; see the module docstring).  Ignored
         for a constant ``F``, whose rewards do not depend on arrival.

@@ -158,9 +158,8 @@ def _stage_params(order: Sequence[str], k: int) -> Any:
     """The params of stage ``k`` of ``order``, or None for the method's defaults.
 
     On the classic OP no stage runs the DP beam search for a first path: FIG-GLS, run by
-    the first stage, finds a better one in a fraction of its time (Chao 64 budget 60:
-    1062 in 0.2 s against 936 in 1.9 s), and each later stage starts from the best path
-    so far.
+    the first stage, finds a better one in a fraction of its time, and each later stage
+    starts from the best path so far.
     """
     if tuple(order) != CLASSIC:
         return None
@@ -168,8 +167,8 @@ def _stage_params(order: Sequence[str], k: int) -> Any:
         return dssr.DSSRParams(label_limit=PROBE_LABELS, beam=0)
     if k == 2:
         return dssr.DSSRParams(heuristic=False, beam=0)
-    # The short CP-SAT stage runs on every arc: its instances take it 0.1-0.2 s, and
-    # the arc elimination 0.6-0.8 s more (Tsiligirides).  The last stage drops them.
+    # The short CP-SAT stage runs on every arc: the instances it proves are the long
+    # budgets, solved faster than the arc elimination takes.  The last stage drops arcs.
     return cpsat.CPSATParams(beam=0, prune=False if k == 1 else None)
 
 

@@ -194,7 +194,7 @@ class Commitment:
     round at every replan when the noise in the risk estimates tips the balance (the
     A -> B -> A livelock); the price is that a better target that appears is taken only
     once it is better by the margin.  Off (``margin = 0``) in the package's planners;
-    benchmarks/README.md measures it on and off.
+    The mission study of ``benchmarks/README.md`` runs it on and off.
 
     Parameters
     ----------
