@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
-from figop_opt import __version__, _cli_world
+from figop_opt import __version__, _cli_world, certify
 from figop_opt._cli_args import (
     EXIT_BAD_INPUT,
     Parser,
@@ -78,7 +78,11 @@ def _build_parser() -> Parser:
     p.add_argument("--solver", default="dp", choices=sorted(SOLVERS), help="solver (default: dp)")
     stop = p.add_argument_group("stopping criteria")
     stop.add_argument(
-        "--time-limit", type=time_limit_arg, default=None, metavar="S", help="seconds"
+        "--time-limit",
+        type=time_limit_arg,
+        default=None,
+        metavar="S",
+        help="seconds (default: 60, every solver)",
     )
     stop.add_argument(
         "--max-iterations",
@@ -135,6 +139,33 @@ def _build_parser() -> Parser:
     p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
     p.add_argument("--frontload", type=frontload_arg, default=PAPER_FIG)
     p.add_argument("--name", default=None, help="the set's name (default: the folder's)")
+
+    p = sub.add_parser(
+        "certify", help="certified gaps of solvers over an instance set (pool or Dask)"
+    )
+    p.add_argument("set", help="a set folder or manifest, an instance file, or a glob")
+    p.add_argument(
+        "--solver", default="gls", help="comma-separated solvers to certify (default gls)"
+    )
+    p.add_argument("--exact", default="exact", help="the exact solver giving the bounds, or 'none'")
+    p.add_argument("--time-limit", type=time_limit_arg, default=None, metavar="S")
+    p.add_argument("--exact-time-limit", type=time_limit_arg, default=None, metavar="S")
+    p.add_argument("--seed", type=seed_arg, default=0)
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=lambda t: int_arg(t, name="--workers", minimum=1),
+        default=None,
+        help="processes (default: the cores)",
+    )
+    where.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="tcp://HOST:PORT of a Dask scheduler, or local",
+    )
+    p.add_argument("--recertify", action="store_true", help="solve proved instances again")
+    p.add_argument("--out", default="certify", help="output folder (default ./certify)")
 
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
     p.add_argument("--seed", type=seed_arg, default=0)
@@ -291,6 +322,22 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_certify(args: argparse.Namespace) -> int:
+    solvers = [t.strip() for t in args.solver.split(",") if t.strip()]
+    exact = None if args.exact == "none" else args.exact
+    try:
+        summary = certify.certify(
+            args.set, solvers, out=args.out, exact=exact, time_limit=args.time_limit,
+            exact_time_limit=args.exact_time_limit, seed=args.seed, workers=args.workers,
+            dask=args.dask, recertify=args.recertify,
+        )  # fmt: skip
+    except (ValueError, TypeError, FileNotFoundError) as exc:
+        raise UsageError(str(exc)) from None
+    print(summary.markdown(), end="")
+    print(f"rows in {Path(args.out) / certify.ROWS}; report in {args.out}")
+    return 0
+
+
 _COMMANDS = {
     "solve": _cmd_solve,
     "evaluate": _cmd_evaluate,
@@ -299,6 +346,7 @@ _COMMANDS = {
     "random": _cmd_random,
     "random-set": _cmd_random_set,
     "demo": _cmd_demo,
+    "certify": _cmd_certify,
 }
 
 

@@ -42,11 +42,15 @@ FLOORS: list[tuple[str, list[str]]] = [
             "figop_opt.result",
             "figop_opt.stats",
             "figop_opt.stop",
+            "figop_opt.sweep",
         ],
     ),
     ("heuristics", ["figop_opt.heuristics"]),
     ("models", ["figop_opt.models"]),
-    ("orchestration", ["figop_opt.planning", "figop_opt.solvers", "figop_opt.world"]),
+    (
+        "orchestration",
+        ["figop_opt.certify", "figop_opt.planning", "figop_opt.solvers", "figop_opt.world"],
+    ),
     ("cli", ["figop_opt._cli_args", "figop_opt._cli_world", "figop_opt.cli"]),
 ]
 

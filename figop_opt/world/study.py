@@ -36,14 +36,9 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import logging
-import os
 import statistics
-import sys
-import time
 from collections.abc import Iterable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,6 +48,7 @@ import numpy as np
 from figop_opt.evaluate import evaluate
 from figop_opt.io import atomic_write_text
 from figop_opt.models import portfolio
+from figop_opt.sweep import RowStore, cpus, run_tasks
 from figop_opt.world.explorer import Fidelity, WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
@@ -303,52 +299,12 @@ def summarize(trace: MissionTrace) -> dict[str, Any]:
 
 
 def read_rows(path: Path) -> list[dict[str, Any]]:
-    """The complete rows of a store, in order, each key once (the first).  A last line
-    without its newline, or one that is not a JSON object with a ``key``, is dropped
-    (and logged): it is what a killed run leaves."""
-    if not path.exists():
-        return []
-    rows, seen = [], set()
-    text = path.read_bytes().decode("utf-8", errors="replace")
-    lines = text.split("\n")
-    complete = lines[:-1]  # after the last newline: partial (or empty)
-    if lines[-1].strip():
-        logger.warning("%s: dropping a partly written last line", path)
-    for k, line in enumerate(complete):
-        if not line.strip():
-            continue
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            logger.warning("%s:%d: not a JSON line; dropped", path, k + 1)
-            continue
-        if not isinstance(row, dict) or "key" not in row:
-            logger.warning("%s:%d: not a study row; dropped", path, k + 1)
-            continue
-        if row["key"] in seen:
-            continue
-        seen.add(row["key"])
-        rows.append(row)
-    return rows
+    """The complete rows of a store, in order, each key once (:class:`RowStore`)."""
+    return RowStore(path).rows()
 
 
-def _repair(path: Path) -> None:
-    """Cut a partly written last line off the store, so appends start on a new line."""
-    if not path.exists():
-        return
-    data = path.read_bytes()
-    cut = data.rfind(b"\n") + 1
-    if cut < len(data):
-        with path.open("r+b") as fh:
-            fh.truncate(cut)
-
-
-def _append(path: Path, row: dict[str, Any]) -> None:
-    line = json.dumps(row, allow_nan=False) + "\n"
-    with path.open("a", encoding="utf-8") as fh:
-        fh.write(line)
-        fh.flush()
-        os.fsync(fh.fileno())
+def _job_key(job: Job) -> str:
+    return job.key
 
 
 def run_study(
@@ -358,7 +314,8 @@ def run_study(
     workers: int | None = None,
     progress: bool | None = None,
 ) -> list[dict[str, Any]]:
-    """Run the missions not yet in ``out/missions.jsonl`` and return every row.
+    """Run the missions not yet in ``out/missions.jsonl`` and return every row
+    (:func:`figop_opt.sweep.run_tasks`).
 
     Parameters
     ----------
@@ -376,59 +333,16 @@ def run_study(
     ValueError
         For a bad ``workers``.
     """
-    if workers is None:
-        workers = _cpus()
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be an int >= 1, got {workers!r}")
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    store = folder / "missions.jsonl"
-    _repair(store)
-    done = {r["key"] for r in read_rows(store)}
-    todo = [j for j in dict.fromkeys(jobs) if j.key not in done]
-    logger.info("%d missions, %d already done, %d to run", len(jobs), len(done), len(todo))
-    if progress is None:
-        progress = sys.stderr.isatty()
-    bar = None
-    if progress and todo:
-        from tqdm import tqdm  # only on a terminal: plain log lines otherwise
-
-        bar = tqdm(total=len(todo), unit="mission", desc="missions")
-    t0 = time.perf_counter()
-
-    def finished(k: int, row: dict[str, Any]) -> None:
-        _append(store, row)
-        if bar is not None:
-            bar.update(1)
-        else:
-            elapsed = time.perf_counter() - t0
-            eta = elapsed / k * (len(todo) - k)
-            logger.info("%d/%d %s (eta %.0f s)", k, len(todo), row["key"], eta)
-
-    try:
-        if workers == 1 or len(todo) <= 1:
-            for k, job in enumerate(todo, 1):
-                finished(k, run_job(job))
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                pending: set[Future[dict[str, Any]]] = {pool.submit(run_job, j) for j in todo}
-                k = 0
-                while pending:
-                    ready, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in ready:
-                        k += 1
-                        finished(k, fut.result())
-    finally:
-        if bar is not None:
-            bar.close()
-    return read_rows(store)
+    return run_tasks(
+        jobs, run_job, RowStore(folder / "missions.jsonl"), _job_key,
+        workers=workers, progress=progress, unit="mission",
+    )  # fmt: skip
 
 
 def _cpus() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
+    return cpus()
 
 
 # -- the report --------------------------------------------------------------------------

@@ -1,0 +1,462 @@
+"""Certified optimality gaps of heuristics over an instance set, on a process pool or Dask.
+
+For every instance of a set, :func:`certify` runs the named solvers and an exact solver,
+and stores one row per (instance, solver, time limit, seed): objective, path, the
+solver's own bound, status, runtime, version, parameters. The store is append-only and
+resumable (:class:`figop_opt.sweep.RowStore`). An instance whose optimum a stored row
+already proves is not solved exactly again unless ``recertify`` is asked.
+
+:func:`summarize` reads the rows and certifies each one against the instance's best
+bound (the smallest valid bound any row holds): the certified gap of a row is ``(bound
+- objective) / bound``, never negative since every bound is at least every feasible
+objective, and 0 only where the bound is the row's own objective. Per solver it reports
+the hits of the optimum (on the instances whose optimum is proved), the mean, median
+and worst certified gap, the shares within 0.1 % and 1 %, and the median time; as
+Markdown and CSV, with a performance profile (Dolan and Moré 2002: the share of
+instances on which a solver is within a factor of the best) and the gap against ``n``
+as pictures.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import hashlib
+import io
+import json
+import logging
+import math
+import os
+import statistics
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from figop_opt.instance_set import MANIFEST
+from figop_opt.io import atomic_write_text, read_instance
+from figop_opt.result import GAP_TINY, TOLERANCE
+from figop_opt.solvers import SOLVERS, get_solver
+from figop_opt.sweep import RowStore, cpus, run_tasks
+
+__all__ = [
+    "ROWS",
+    "Member",
+    "Summary",
+    "Task",
+    "certify",
+    "open_set",
+    "run_task",
+    "summarize",
+]
+
+logger = logging.getLogger(__name__)
+
+#: The store's file name in the output folder.
+ROWS = "rows.jsonl"
+#: Solvers whose params take a thread count, and the field.
+_THREADS = {"gls": "threads", "op": "threads", "exp": "threads", "milp": "threads"}
+
+
+@dataclass(frozen=True)
+class Member:
+    """One instance of a set: its name in the set, its file and the file's SHA-256."""
+
+    name: str
+    path: str
+    sha256: str
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def open_set(spec: str | os.PathLike[str] | Sequence[str]) -> list[Member]:
+    """The instances of a set: a folder with a manifest, a manifest, a glob, or a list of
+    files.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the set or a listed file does not exist, or a glob matches nothing.
+    ValueError
+        If a file's SHA-256 differs from its manifest's, or the manifest is not a set.
+    """
+    if isinstance(spec, os.PathLike):
+        spec = os.fspath(spec)
+    if not isinstance(spec, str):
+        files = [Path(p) for p in spec]
+        for f in files:
+            if not f.is_file():
+                raise FileNotFoundError(f"instance file {str(f)!r} does not exist")
+        return [Member(str(f), str(f), _sha256(f)) for f in files]
+    path = Path(spec)
+    if path.is_dir():
+        path = path / MANIFEST
+        if not path.is_file():
+            raise FileNotFoundError(f"set {spec!r}: no {MANIFEST} in it")
+    if path.is_file() and _is_manifest(path):
+        return _manifest_members(path)
+    if path.is_file():
+        return [Member(str(path), str(path), _sha256(path))]
+    matches = sorted(m for m in glob.glob(spec) if Path(m).is_file())
+    if not matches:
+        raise FileNotFoundError(f"set {spec!r}: no such folder, manifest or file")
+    return [Member(m, m, _sha256(Path(m))) for m in matches]
+
+
+def _manifest_members(path: Path) -> list[Member]:
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(data, dict) or not isinstance(data.get("instances"), list):
+        raise ValueError(f"{path}: field 'instances' must be a list")
+    members = []
+    for entry in data["instances"]:
+        file = path.parent / entry["file"]
+        if not file.is_file():
+            raise FileNotFoundError(f"{path}: listed file {entry['file']!r} does not exist")
+        digest = _sha256(file)
+        if digest != entry["sha256"]:
+            raise ValueError(
+                f"{file}: SHA-256 {digest} differs from the manifest's {entry['sha256']}"
+            )
+        members.append(Member(entry["file"], str(file), digest))
+    return members
+
+
+def _is_manifest(path: Path) -> bool:
+    """Whether ``path`` is an instance set's manifest (by its ``format`` field)."""
+    if path.name == MANIFEST:
+        return True
+    try:
+        head = path.read_bytes()[:4096].decode("utf-8", errors="replace")
+    except OSError:
+        return False
+    return '"figop-instance-set"' in head
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run of a sweep: a solver on an instance."""
+
+    member: Member
+    solver: str
+    time_limit: float | None
+    seed: int = 0
+    threads: int = 1
+
+    @property
+    def key(self) -> str:
+        limit = "default" if self.time_limit is None else f"{self.time_limit:g}"
+        return f"{self.member.name}|{self.member.sha256[:12]}|{self.solver}|{limit}|{self.seed}"
+
+
+def _task_key(task: Task) -> str:
+    return task.key
+
+
+def run_task(task: Task) -> dict[str, Any]:
+    """Run one task; its row (the instance read again and checked against its SHA-256)."""
+    path = Path(task.member.path)
+    if _sha256(path) != task.member.sha256:
+        raise ValueError(f"{path}: changed since the sweep started (SHA-256 differs)")
+    inst = read_instance(path)
+    params: dict[str, Any] | None = None
+    if task.solver in _THREADS:
+        params = {_THREADS[task.solver]: task.threads}
+    t0 = time.perf_counter()
+    res = get_solver(task.solver).solve(
+        inst, time_limit=task.time_limit, seed=task.seed, params=params
+    )
+    return {
+        "key": task.key,
+        "instance": task.member.name,
+        "sha256": task.member.sha256,
+        "n": inst.n,
+        "solver": task.solver,
+        "exact": SOLVERS[task.solver].exact,
+        "time_limit": task.time_limit,
+        "seed": task.seed,
+        "params": params or {},
+        "objective": res.objective,
+        "bound": res.bound,
+        "status": res.status.value,
+        "solution": res.solution.value,
+        "path": None if res.path is None else list(res.path),
+        "runtime": res.runtime,
+        "wall": time.perf_counter() - t0,
+        "solver_name": res.solver,
+        "solver_version": res.solver_version,
+    }
+
+
+@dataclass
+class Summary:
+    """The certified gaps of a sweep.
+
+    Attributes
+    ----------
+    instances
+        Per instance (by the SHA-256 of its file): its name, ``n``, the best objective
+        found, the best (smallest) valid bound, and whether the optimum is proved (the
+        two within the tolerance).
+    table
+        One row per solver (and time limit): instances run, hits of the optimum (on
+        proved instances), mean / median / worst certified gap, shares within 0.1 % and
+        1 %, median runtime.
+    gaps
+        Per solver, ``(n, certified gap)`` of every instance with a bound.
+    ratios
+        Per solver, the performance ratio of every instance (best objective over its
+        objective; 1 is the best, ``inf`` for no path).
+    """
+
+    instances: dict[str, dict[str, Any]] = field(default_factory=dict)
+    table: list[dict[str, Any]] = field(default_factory=list)
+    gaps: dict[str, list[tuple[int, float]]] = field(default_factory=dict)
+    ratios: dict[str, list[float]] = field(default_factory=dict)
+
+    def markdown(self) -> str:
+        """The table as Markdown."""
+        head = ("solver", "instances", "hits", "mean gap %", "median gap %", "worst gap %",
+                "within 0.1 %", "within 1 %", "median s")  # fmt: skip
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in self.table:
+            lines.append(
+                f"| {r['solver']} | {r['instances']} | {r['hits']}/{r['proved']} | "
+                f"{_pct(r['mean_gap'])} | {_pct(r['median_gap'])} | {_pct(r['worst_gap'])} | "
+                f"{_share(r['within_0.1'])} | {_share(r['within_1'])} | {r['median_s']:.3f} |"
+            )
+        proved = sum(1 for i in self.instances.values() if i["proved"])
+        lines.append("")
+        lines.append(
+            f"{len(self.instances)} instances, {proved} with a proved optimum; a gap is "
+            "(best bound - objective) / best bound; hits count the proved instances."
+        )
+        return "\n".join(lines) + "\n"
+
+    def csv(self) -> str:
+        """The table as CSV."""
+        buf = io.StringIO()
+        fields = ["solver", "instances", "proved", "hits", "mean_gap", "median_gap",
+                  "worst_gap", "within_0.1", "within_1", "median_s"]  # fmt: skip
+        w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
+        w.writeheader()
+        for r in self.table:
+            w.writerow({k: r[k] for k in fields})
+        return buf.getvalue()
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{100 * v:.3f}"
+
+
+def _share(v: float | None) -> str:
+    return "-" if v is None else f"{100 * v:.1f} %"
+
+
+def _label(row: Mapping[str, Any]) -> str:
+    limit = row.get("time_limit")
+    return row["solver"] if limit is None else f"{row['solver']} ({limit:g} s)"
+
+
+def certified_gap(objective: float | None, bound: float | None) -> float | None:
+    """``(bound - objective) / bound`` (0 when both are 0), or None without both."""
+    if objective is None or bound is None or not math.isfinite(bound):
+        return None
+    return max(0.0, (bound - objective) / max(abs(bound), GAP_TINY))
+
+
+def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -> Summary:
+    """Certify every row against its instance's best bound (see the module docstring)."""
+    out = Summary()
+    by_instance: dict[str, list[Mapping[str, Any]]] = {}
+    for r in rows:
+        by_instance.setdefault(r["sha256"], []).append(r)
+    for sha, rs in by_instance.items():
+        objectives = [r["objective"] for r in rs if r["objective"] is not None]
+        bounds = [r["bound"] for r in rs if r["bound"] is not None and math.isfinite(r["bound"])]
+        best = max(objectives, default=None)
+        bound = min(bounds, default=None)
+        gap = certified_gap(best, bound)
+        out.instances[sha] = {
+            "name": rs[0]["instance"],
+            "n": rs[0]["n"],
+            "best_objective": best,
+            "best_bound": bound,
+            "proved": gap is not None and gap <= tolerance,
+        }
+    per_solver: dict[str, list[Mapping[str, Any]]] = {}
+    for r in rows:
+        if not r.get("exact"):
+            per_solver.setdefault(_label(r), []).append(r)
+    for label, rs in per_solver.items():
+        gaps: list[float] = []
+        hits = proved = 0
+        ratios: list[float] = []
+        for r in rs:
+            inst = out.instances[r["sha256"]]
+            b, o = inst["best_bound"], r["objective"]
+            if b is not None and o is not None and o > b + 1e-6 * max(1.0, abs(b)):
+                logger.warning("%s: %s found %r above the best bound %r", r["instance"],
+                               label, o, b)  # fmt: skip
+            g = certified_gap(o, b)
+            if g is not None:
+                gaps.append(g)
+                out.gaps.setdefault(label, []).append((int(r["n"]), g))
+            if inst["proved"]:
+                proved += 1
+                hits += g is not None and g <= tolerance
+            best, obj = inst["best_objective"], r["objective"]
+            if obj is None:
+                ratios.append(math.inf)
+            elif best is None or best <= GAP_TINY:
+                ratios.append(1.0)
+            else:
+                ratios.append(best / obj if obj > 0 else math.inf)
+        out.ratios[label] = ratios
+        out.table.append(
+            {
+                "solver": label,
+                "instances": len(rs),
+                "proved": proved,
+                "hits": hits,
+                "mean_gap": statistics.fmean(gaps) if gaps else None,
+                "median_gap": statistics.median(gaps) if gaps else None,
+                "worst_gap": max(gaps) if gaps else None,
+                "within_0.1": sum(g <= 1e-3 for g in gaps) / len(gaps) if gaps else None,
+                "within_1": sum(g <= 1e-2 for g in gaps) / len(gaps) if gaps else None,
+                "median_s": statistics.median(r["runtime"] for r in rs),
+            }
+        )
+    return out
+
+
+def write_report(summary: Summary, out: Path) -> list[Path]:
+    """``summary.md``, ``summary.csv``, ``profile.png`` and ``gap_vs_n.png`` in ``out``."""
+    atomic_write_text(out / "summary.md", summary.markdown())
+    atomic_write_text(out / "summary.csv", summary.csv())
+    return [out / "summary.md", out / "summary.csv", *_plots(summary, out)]
+
+
+def _plots(summary: Summary, out: Path) -> list[Path]:
+    """The performance profile and the gap against ``n``, one line / marker a solver."""
+    import matplotlib  # heavy: loaded only when the pictures are drawn
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure  # heavy: see above
+
+    paths = []
+    fig = Figure(figsize=(6.0, 4.0), dpi=120)
+    ax = fig.add_subplot()
+    finite = [r for rs in summary.ratios.values() for r in rs if math.isfinite(r)]
+    top = max([1.01, *finite]) * 1.02
+    for label, ratios in sorted(summary.ratios.items()):
+        taus = sorted({1.0, *[r for r in ratios if math.isfinite(r)], top})
+        shares = [sum(r <= t for r in ratios) / len(ratios) for t in taus]
+        ax.step(taus, shares, where="post", label=label)
+    ax.set_xlabel("within a factor tau of the best objective")
+    ax.set_ylabel("share of instances")
+    ax.set_ylim(0, 1.02)
+    ax.set_title("performance profile")
+    ax.legend(fontsize=7)
+    paths.append(_save(fig, out / "profile.png"))
+    fig = Figure(figsize=(6.0, 4.0), dpi=120)
+    ax = fig.add_subplot()
+    for label, pts in sorted(summary.gaps.items()):
+        if pts:
+            ax.scatter([p[0] for p in pts], [100 * p[1] for p in pts], s=8, label=label)
+    ax.set_xlabel("nodes n")
+    ax.set_ylabel("certified gap %")
+    ax.set_title("certified gap against n")
+    ax.legend(fontsize=7)
+    paths.append(_save(fig, out / "gap_vs_n.png"))
+    return paths
+
+
+def _save(fig: Any, path: Path) -> Path:
+    """Write a figure atomically: a full disk leaves the old picture, not a cut one."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    fig.savefig(tmp, format="png")
+    os.replace(tmp, path)
+    return path
+
+
+def certify(
+    spec: str | os.PathLike[str] | Sequence[str],
+    solvers: Sequence[str],
+    *,
+    out: str | Path,
+    exact: str | None = "exact",
+    time_limit: float | None = None,
+    exact_time_limit: float | None = None,
+    seed: int = 0,
+    workers: int | None = None,
+    dask: Any = None,
+    recertify: bool = False,
+    progress: bool | None = None,
+    report: bool = True,
+) -> Summary:
+    """Run ``solvers`` and ``exact`` over the set ``spec`` and certify their gaps.
+
+    Parameters
+    ----------
+    spec
+        The set (:func:`open_set`).
+    solvers
+        Registry names of the solvers to certify.
+    out
+        The output folder: ``rows.jsonl`` (the store) and the report.
+    exact
+        The exact solver that gives the bounds (None: only the bounds already stored).
+    time_limit, exact_time_limit
+        Seconds per run of the solvers and of the exact solver (None: the default rule,
+        :data:`figop_opt.stop.DEFAULT_TIME_LIMIT`).
+    seed
+        Every run's seed.
+    workers
+        Processes on this machine (default: its cores); each solver that runs threads
+        gets ``cores // workers`` of them.
+    dask
+        A Dask scheduler's address, ``"local"`` or a ``distributed.Client``
+        (:func:`figop_opt.sweep.run_tasks`); one single-threaded task a worker.
+    recertify
+        Solve exactly again the instances whose optimum a stored row proves.
+    progress, report
+        A progress bar (default: on a terminal); write the report files.
+
+    Raises
+    ------
+    ValueError
+        For an unknown solver, a bad ``workers`` or a set whose checksums differ.
+    FileNotFoundError
+        For a missing set.
+    """
+    for name in [*solvers, *([exact] if exact else [])]:
+        get_solver(name)
+    if exact is not None and not SOLVERS[exact].exact:
+        raise ValueError(f"exact must name an exact solver, got {exact!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):  # fmt: skip
+        raise ValueError(f"workers must be an int >= 1, got {workers!r}")
+    members = open_set(spec)
+    folder = Path(out)
+    store = RowStore(folder / ROWS)
+    threads = 1 if dask is not None else max(1, cpus() // (workers or cpus()))
+    stored = store.rows()
+    proved = {r["sha256"] for r in stored if r.get("exact") and r.get("solution") == "optimal"}
+    tasks: list[Task] = []
+    for m in members:
+        if exact is not None and (recertify or m.sha256 not in proved):
+            tasks.append(Task(m, exact, exact_time_limit, seed, threads))
+        tasks += [Task(m, s, time_limit, seed, threads) for s in solvers]
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = run_tasks(
+        tasks, run_task, store, _task_key, workers=workers, dask=dask, progress=progress,
+        unit="run",
+    )  # fmt: skip
+    wanted = {m.sha256 for m in members}
+    summary = summarize([r for r in rows if r["sha256"] in wanted])
+    if report:
+        write_report(summary, folder)
+    return summary

@@ -1,0 +1,155 @@
+"""Certification: the gap arithmetic, the summary on a hand-made store, a sweep on a pool
+and on a Dask LocalCluster giving the same certificates, reuse of proved instances, and
+the command line's bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+from helpers import ROOT
+
+from figop_opt.certify import ROWS, certified_gap, certify, open_set, summarize
+from figop_opt.cli import main
+from figop_opt.generate import random_euclidean
+from figop_opt.instance_set import write_instance_set
+
+SOLVERS = ["gls", "greedy"]
+
+
+def _row(
+    instance: str,
+    solver: str,
+    objective: float | None,
+    bound: float | None,
+    *,
+    exact: bool = False,
+    n: int = 10,
+    runtime: float = 0.1,
+) -> dict[str, object]:
+    return {
+        "key": f"{instance}|{solver}", "instance": instance, "sha256": instance, "n": n,
+        "solver": solver, "exact": exact, "time_limit": None, "objective": objective,
+        "bound": bound, "runtime": runtime,
+    }  # fmt: skip
+
+
+def test_gap_arithmetic() -> None:
+    assert certified_gap(90.0, 100.0) == pytest.approx(0.1)
+    assert certified_gap(100.0, 100.0) == 0.0
+    assert certified_gap(0.0, 0.0) == 0.0
+    assert certified_gap(None, 100.0) is None and certified_gap(90.0, None) is None
+    assert certified_gap(90.0, math.inf) is None
+    assert certified_gap(101.0, 100.0) == 0.0  # never negative (a wrong bound is logged)
+
+
+def test_summary_on_a_hand_made_store() -> None:
+    """Two instances: A proved (exact 100 = bound 100), B open (best 80, bound 100).
+    The heuristic hits A's optimum and is 20 % off B's bound; greedy is 10 % and 40 %
+    off; the best bound of an instance is the smallest any row holds."""
+    rows = [
+        _row("A", "exact", 100.0, 100.0, exact=True, n=8),
+        _row("A", "gls", 100.0, None, n=8, runtime=0.2),
+        _row("A", "greedy", 90.0, None, n=8, runtime=0.0),
+        _row("B", "exact", 70.0, 120.0, exact=True, n=30),
+        _row("B", "dssr", 75.0, 100.0, exact=True, n=30),
+        _row("B", "gls", 80.0, None, n=30, runtime=0.4),
+        _row("B", "greedy", 60.0, None, n=30, runtime=0.0),
+    ]
+    s = summarize(rows)
+    assert s.instances["A"]["proved"] and not s.instances["B"]["proved"]
+    assert s.instances["B"]["best_bound"] == 100.0 and s.instances["B"]["best_objective"] == 80.0
+    table = {r["solver"]: r for r in s.table}
+    assert set(table) == {"gls", "greedy"}
+    g = table["gls"]
+    assert (g["instances"], g["proved"], g["hits"]) == (2, 1, 1)
+    assert g["mean_gap"] == pytest.approx(0.1) and g["worst_gap"] == pytest.approx(0.2)
+    assert g["within_0.1"] == 0.5 and g["within_1"] == 0.5
+    assert g["median_s"] == pytest.approx(0.3)
+    q = table["greedy"]
+    assert q["hits"] == 0 and q["mean_gap"] == pytest.approx(0.25)
+    assert s.ratios["gls"] == [1.0, 1.0]
+    assert s.ratios["greedy"] == pytest.approx([100 / 90, 80 / 60])
+    assert "| gls | 2 | 1/1 |" in s.markdown()
+    assert s.csv().splitlines()[0].startswith("solver,instances,proved,hits")
+
+
+def _small_set(tmp_path: Path) -> Path:
+    insts = [(f"i{k}", random_euclidean(7 + k, seed=k, budget=120.0)) for k in range(4)]
+    return write_instance_set(insts, tmp_path / "set", name="small").parent
+
+
+def _certificates(out: Path) -> dict[str, tuple[float | None, float | None]]:
+    rows = [json.loads(line) for line in (out / ROWS).read_text().splitlines()]
+    return {r["key"]: (r["objective"], r["bound"]) for r in rows}
+
+
+@pytest.mark.slow
+def test_pool_and_dask_give_the_same_certificates(tmp_path: Path) -> None:
+    """One process, two processes and a Dask LocalCluster: the same rows (timing
+    aside); and a second sweep reuses the proved instances."""
+    pytest.importorskip("distributed")
+    folder = _small_set(tmp_path)
+    one = certify(folder, SOLVERS, out=tmp_path / "one", workers=1, progress=False,
+                  exact_time_limit=30.0, report=False)  # fmt: skip
+    two = certify(folder, SOLVERS, out=tmp_path / "two", workers=2, progress=False,
+                  exact_time_limit=30.0, report=False)  # fmt: skip
+    dask = certify(folder, SOLVERS, out=tmp_path / "dask", dask="local", progress=False,
+                   exact_time_limit=30.0)  # fmt: skip
+    assert all(i["proved"] for i in one.instances.values())
+    assert _certificates(tmp_path / "one") == _certificates(tmp_path / "two")
+    assert _certificates(tmp_path / "one") == _certificates(tmp_path / "dask")
+    untimed = [{k: v for k, v in r.items() if k != "median_s"} for r in one.table]
+    for other in (two, dask):
+        assert [{k: v for k, v in r.items() if k != "median_s"} for r in other.table] == untimed
+    for name in ("summary.md", "summary.csv", "profile.png", "gap_vs_n.png"):
+        assert (tmp_path / "dask" / name).stat().st_size > 0
+    again = certify(folder, [*SOLVERS, "op"], out=tmp_path / "one", workers=1,
+                    progress=False, exact_time_limit=60.0, report=False)  # fmt: skip
+    rows = (tmp_path / "one" / ROWS).read_text().splitlines()
+    assert sum('"solver": "exact"' in r for r in rows) == 4  # not solved again
+    assert {r["solver"] for r in again.table} == {"gls", "greedy", "op"}
+
+
+def test_open_set_reads_folders_manifests_files_and_globs(tmp_path: Path) -> None:
+    folder = _small_set(tmp_path)
+    assert [m.name for m in open_set(str(folder))] == [f"i{k}.json" for k in range(4)]
+    assert len(open_set(str(folder / "manifest.json"))) == 4
+    assert len(open_set(str(folder / "i*.json"))) == 4
+    assert len(open_set([str(folder / "i0.json")])) == 1
+    assert len(open_set(str(ROOT / "instances" / "random-v1"))) == 66
+
+
+def _cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    code = main(args)
+    return code, capsys.readouterr().err
+
+
+def test_cli_bad_input_is_one_line_exit_2_and_nothing_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = _small_set(tmp_path)
+    out = tmp_path / "out"
+    code, err = _cli(["certify", str(tmp_path / "missing"), "--out", str(out)], capsys)
+    assert code == 2 and "no such folder" in err and len(err.strip().splitlines()) == 1
+    code, err = _cli(["certify", str(folder), "--solver", "magic", "--out", str(out)], capsys)
+    assert code == 2 and "solver must be one of" in err
+    code, err = _cli(["certify", str(folder), "--exact", "gls", "--out", str(out)], capsys)
+    assert code == 2 and "exact must name an exact solver" in err
+    broken = tmp_path / "broken"
+    shutil.copytree(folder, broken)
+    (broken / "i1.json").write_text((broken / "i1.json").read_text().replace("120", "121"))
+    code, err = _cli(["certify", str(broken), "--out", str(out)], capsys)
+    assert code == 2 and "SHA-256" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_cli_certifies_a_glob(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folder = _small_set(tmp_path)
+    args = ["certify", str(folder / "i[01].json"), "--solver", "gls,greedy", "--workers", "1"]
+    code = main([*args, "--exact-time-limit", "30", "--out", str(tmp_path / "o")])
+    printed = capsys.readouterr().out
+    assert code == 0 and "| gls | 2 | 2/2 |" in printed
