@@ -22,7 +22,7 @@ from pathlib import Path
 from _common import machine, median
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from test_dp import random_instance
+from helpers import random_instance  # the tests' instance builder
 
 from figop_opt import Termination, evaluate
 from figop_opt.models import cpsat, dp, dssr, milp, portfolio

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -311,6 +312,8 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
+    if not sys.stderr.isatty():
+        logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
     workers = args.workers if args.workers is not None else study._cpus()

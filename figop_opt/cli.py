@@ -325,6 +325,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def _cmd_certify(args: argparse.Namespace) -> int:
     solvers = [t.strip() for t in args.solver.split(",") if t.strip()]
     exact = None if args.exact == "none" else args.exact
+    if not sys.stderr.isatty():
+        logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
     try:
         summary = certify.certify(
             args.set, solvers, out=args.out, exact=exact, time_limit=args.time_limit,
