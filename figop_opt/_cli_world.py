@@ -13,12 +13,20 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from figop_opt._cli_args import UsageError, check_output, frontload_arg, int_arg, number, seed_arg
+from figop_opt._cli_args import (
+    UsageError,
+    check_output,
+    frontload_arg,
+    int_arg,
+    number,
+    seed_arg,
+    time_limit_arg,
+)
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
 from figop_opt.io import atomic_write_text
-from figop_opt.world import GridMap, load_map, study
+from figop_opt.world import GridMap, load_map, sets, study
 from figop_opt.world.explorer import World
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.mission import (
@@ -144,6 +152,22 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("--out", required=True, help="world PNG file (coverage PNG with --trace)")
     p.add_argument("--coverage", default=None, help="also write the coverage curve PNG here")
+
+    p = sub.add_parser(
+        "publish", help="make a published map-derived instance set again, byte for byte"
+    )
+    p.add_argument("name", choices=sorted(sets.RECIPES), help="the set")
+    p.add_argument("--out", default=None, help="its folder (default ./instances/NAME)")
+    p.add_argument(
+        "--certify", action="store_true", help="also write solutions.json (exact portfolio)"
+    )
+    p.add_argument("--exact-time-limit", type=time_limit_arg, default=None, metavar="S")
+    p.add_argument(
+        "--workers",
+        type=lambda t: int_arg(t, name="--workers", minimum=1),
+        default=None,
+        help="processes for --certify (default: the cores)",
+    )
 
     p = sub.add_parser("study", help="run a study (missions: the paper's Table I, Figs. 4-6)")
     p.add_argument("study", choices=("missions",), help="which study")
@@ -342,9 +366,27 @@ def _cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_publish(args: argparse.Namespace) -> int:
+    out = Path(args.out if args.out is not None else Path("instances") / args.name)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: exists and is not a directory")
+    if not sys.stderr.isatty():
+        logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
+    manifest = sets.build_set(args.name, out)
+    print(f"wrote {manifest}")
+    if args.certify:
+        path = sets.write_certificates(
+            out, work=out.parent / f".{args.name}-certify",
+            exact_time_limit=args.exact_time_limit, workers=args.workers,
+        )  # fmt: skip
+        print(f"wrote {path}")
+    return 0
+
+
 COMMANDS = {
     "generate": _cmd_generate,
     "mission": _cmd_mission,
     "show": _cmd_show,
     "study": _cmd_study,
+    "publish": _cmd_publish,
 }

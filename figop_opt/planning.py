@@ -14,6 +14,7 @@ from figop_opt.heuristics._common import WarmStart, initial_sequence, problem_of
 from figop_opt.instance import Instance, Key
 from figop_opt.models import portfolio
 from figop_opt.result import Result
+from figop_opt.stop import StoppingCriterion
 
 __all__ = ["METHODS", "Method", "canonical_method", "plan"]
 
@@ -54,6 +55,7 @@ def plan(
     previous: Sequence[Key] | WarmStart | None = None,
     *,
     new_nodes: Sequence[Key] | None = None,
+    stop: StoppingCriterion | None = None,
     time_limit: float | None = None,
     seed: int | np.random.Generator = 0,
     params: Mapping[str, Any] | Any | None = None,
@@ -77,8 +79,9 @@ def plan(
     new_nodes
         Keys (node indices without keys) of the nodes that appeared since the previous
         episode; FIG-GLS puts them at the front of the warm-start path.
-    time_limit
-        Seconds; None: the default limit (:data:`figop_opt.stop.DEFAULT_TIME_LIMIT`).
+    stop, time_limit
+        The method's stopping criterion and time limit (:func:`figop_opt.stop.criterion`;
+        with neither, :data:`figop_opt.stop.DEFAULT_TIME_LIMIT`).
     seed
         Seed of the randomized methods.
     params
@@ -116,9 +119,10 @@ def plan(
             start = initial
         exact_seed = seed if isinstance(seed, int) else int(seed.integers(2**31))
         return portfolio.solve(
-            instance, time_limit=time_limit, seed=exact_seed, initial=start, params=params
-        )
+            instance, stop=stop, time_limit=time_limit, seed=exact_seed, initial=start,
+            params=params,
+        )  # fmt: skip
     module = {"gls": gls, "op": op, "exp": exp, "greedy": greedy}[method]
     return module.solve(  # type: ignore[no-any-return]
-        instance, time_limit=time_limit, seed=seed, initial=initial, params=params
+        instance, stop=stop, time_limit=time_limit, seed=seed, initial=initial, params=params
     )

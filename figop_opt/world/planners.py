@@ -32,6 +32,7 @@ from figop_opt.instance import Instance, Key
 from figop_opt.models import portfolio
 from figop_opt.planning import Method, canonical_method, plan
 from figop_opt.result import Result, SolutionStatus
+from figop_opt.stop import StoppingCriterion
 
 __all__ = [
     "Commitment",
@@ -84,6 +85,7 @@ class _MethodPlanner:
     time_limit: float | None
     seed: int
     params: Any
+    stop: StoppingCriterion | None = None
     #: Keys of the previous episode's instance: the clusters not among them are new.
     known: tuple[Key, ...] | None = field(default=None, repr=False)
 
@@ -96,6 +98,7 @@ class _MethodPlanner:
             instance,
             self.method,
             start,
+            stop=self.stop,
             time_limit=self.time_limit,
             seed=self.seed,
             params=self.params,
@@ -103,7 +106,12 @@ class _MethodPlanner:
 
 
 def method_planner(
-    method: Method = "gls", *, time_limit: float | None = None, seed: int = 0, params: Any = None
+    method: Method = "gls",
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    params: Any = None,
+    stop: StoppingCriterion | None = None,
 ) -> Planner:
     """A planner that calls :func:`figop_opt.planning.plan` with the paper's warm
     start (its Algorithm 1, line 1): the previous plan by node keys, with the clusters
@@ -114,6 +122,8 @@ def method_planner(
     planner remembers the previous instance's keys; use one planner per mission.
 
     ``method`` is a registry name; ``"fig"`` is the deprecated name of ``"gls"``.
+    ``stop`` is given to every episode's solve, so it must be one that no call uses up
+    (a :class:`~figop_opt.stop.Deadline`; ``Deadline(math.inf)`` for no limit).
 
     Raises
     ------
@@ -123,7 +133,7 @@ def method_planner(
     method = canonical_method(method)
     if method != "greedy":
         gls.warm_up()
-    return _MethodPlanner(method, time_limit, seed, params)
+    return _MethodPlanner(method, time_limit, seed, params, stop)
 
 
 @dataclass
