@@ -18,9 +18,12 @@ from figop_opt import __version__
 from figop_opt.instance import Instance
 from figop_opt.io import atomic_write_text, dumps_instance, read_instance
 
-__all__ = ["MANIFEST", "read_instance_set", "write_instance_set"]
+__all__ = ["MANIFEST", "SHIPPED", "load", "read_instance_set", "write_instance_set"]
 
 MANIFEST = "manifest.json"
+#: Where the project's published sets are: ``instances/`` beside the package's source
+#: (a clone, or an editable install of one).
+SHIPPED = Path(__file__).resolve().parent.parent / "instances"
 _FORMAT = "figop-instance-set"
 
 
@@ -117,3 +120,24 @@ def read_instance_set(manifest: str | os.PathLike[str]) -> list[tuple[dict[str, 
             )
         out.append((entry, read_instance(file)))
     return out
+
+
+def load(name: str | os.PathLike[str]) -> list[tuple[dict[str, Any], Instance]]:
+    """A published set by name (``"random-v1"``, ``"maze-v1"``, ...: a folder of
+    :data:`SHIPPED`) or by its folder, read and checked as :func:`read_instance_set`
+    does.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such set, naming the ones there are.
+    """
+    path = Path(name)
+    if not (path / MANIFEST).is_file():
+        path = SHIPPED / str(name)
+    if not (path / MANIFEST).is_file():
+        there = sorted(p.parent.name for p in SHIPPED.glob(f"*/{MANIFEST}"))
+        raise FileNotFoundError(
+            f"no instance set {str(name)!r}; published: {', '.join(there) or 'none here'}"
+        )
+    return read_instance_set(path / MANIFEST)

@@ -90,3 +90,14 @@ def test_published_random_v1_is_intact_and_reproducible(tmp_path: Path) -> None:
     for f in PUBLISHED.iterdir():
         if f.suffix == ".json":
             assert f.read_bytes() == (tmp_path / "random-v1" / f.name).read_bytes(), f.name
+
+
+def test_load_opens_a_published_set_by_name() -> None:
+    from figop_opt.instance_set import load
+
+    assert len(load("random-v1")) == 66
+    assert len(load(PUBLISHED)) == 66
+    with pytest.raises(
+        FileNotFoundError, match=r"no instance set 'nothing'; published: .*random-v1"
+    ):
+        load("nothing")

@@ -82,9 +82,22 @@ def _small_set(tmp_path: Path) -> Path:
     return write_instance_set(insts, tmp_path / "set", name="small").parent
 
 
-def _certificates(out: Path) -> dict[str, tuple[float | None, float | None]]:
+def _certificates(out: Path) -> dict[str, tuple[float | None, str]]:
+    """Each run's objective and solution status.  (An exact bound is only pinned down to
+    the certification tolerance: the portfolio's first path comes from a beam search
+    that its clock may cut, and the label search's bound then sits elsewhere within
+    the tolerance; compared apart below.)"""
     rows = [json.loads(line) for line in (out / ROWS).read_text().splitlines()]
-    return {r["key"]: (r["objective"], r["bound"]) for r in rows}
+    return {r["key"]: (r["objective"], r["solution"]) for r in rows}
+
+
+def _bounds_agree(a: Path, b: Path) -> bool:
+    def bounds(out: Path) -> dict[str, float]:
+        rows = [json.loads(line) for line in (out / ROWS).read_text().splitlines()]
+        return {r["key"]: r["bound"] for r in rows if r["bound"] is not None}
+
+    x, y = bounds(a), bounds(b)
+    return x.keys() == y.keys() and all(abs(x[k] - y[k]) <= 1e-4 * abs(x[k]) for k in x)
 
 
 @pytest.mark.slow
@@ -100,11 +113,14 @@ def test_pool_and_dask_give_the_same_certificates(tmp_path: Path) -> None:
     dask = certify(folder, SOLVERS, out=tmp_path / "dask", dask="local", progress=False,
                    exact_time_limit=30.0)  # fmt: skip
     assert all(i["proved"] for i in one.instances.values())
-    assert _certificates(tmp_path / "one") == _certificates(tmp_path / "two")
-    assert _certificates(tmp_path / "one") == _certificates(tmp_path / "dask")
-    untimed = [{k: v for k, v in r.items() if k != "median_s"} for r in one.table]
+    for other in ("two", "dask"):
+        assert _certificates(tmp_path / "one") == _certificates(tmp_path / other)
+        assert _bounds_agree(tmp_path / "one", tmp_path / other)
+    counts = [(r["solver"], r["instances"], r["proved"], r["hits"]) for r in one.table]
     for other in (two, dask):
-        assert [{k: v for k, v in r.items() if k != "median_s"} for r in other.table] == untimed
+        assert [
+            (r["solver"], r["instances"], r["proved"], r["hits"]) for r in other.table
+        ] == counts
     for name in ("summary.md", "summary.csv", "profile.png", "gap_vs_n.png"):
         assert (tmp_path / "dask" / name).stat().st_size > 0
     again = certify(folder, [*SOLVERS, "op"], out=tmp_path / "one", workers=1,
