@@ -14,7 +14,9 @@ in path order, as the evaluator sums them, so a candidate accepted here has the
 evaluator's total cost; the driver still re-evaluates the final path.
 
 Acceptance is lexicographic: a candidate is better when its (augmented) objective is
-higher by more than ``EPS`` relative, or equal within it and its total cost lower.
+higher by more than ``EPS`` relative, or no lower and its total cost lower.  The order
+is transitive, so a move procedure cannot cycle; a tie that allowed a loss within
+``EPS`` let two moves trade a hair of objective for cost and back until their move cap.
 """
 
 # ruff: noqa: N803  (C and R are the cost matrix and reward vector, as in the paper)
@@ -159,7 +161,7 @@ def better(obj1, cost1, obj0, cost0):  # type: ignore[no-untyped-def]
     tol = EPS * (1.0 + abs(obj0))
     if obj1 > obj0 + tol:
         return True
-    return obj1 >= obj0 - tol and cost1 < cost0 - EPS * (1.0 + cost0)
+    return obj1 >= obj0 and cost1 < cost0 - EPS * (1.0 + cost0)
 
 
 @njit(cache=True, nogil=True)

@@ -25,8 +25,9 @@ the quality study of ``benchmarks/README.md``):
   first position it changes (arrival costs from there on recomputed, the prefix kept);
   the new total cost of 2-opt, or-opt, Insert and Replace candidates is known in O(1)
   first, so over-budget candidates cost nothing and, for ``F = 1``, the cost decides.
-- *Acceptance*: lexicographic, a higher (augmented) objective, or the same within a
-  relative 1e-10 and a lower total cost.  For Swap and BackwardSwap this is exactly the
+- *Acceptance*: lexicographic, a higher (augmented) objective (by more than a relative
+  1e-10), or one no lower and a lower total cost: a transitive order, so no move
+  procedure can cycle.  For Swap and BackwardSwap this is exactly the
   paper's rule; for TSP it keeps the orienteering meaning (cut cost at equal score)
   without letting a reordering lose frontloaded reward.  Order moves are first
   improvement, Insert and Replace take the best candidate.
