@@ -159,22 +159,22 @@ def write_certificates(
     solutions = {}
     for sha, name in sorted(names.items(), key=lambda kv: kv[1]):
         inst = summary.instances.get(sha)
-        r = best.get(sha)
-        if inst is None or r is None:
+        top = best.get(sha)
+        if inst is None or top is None:
             continue
         bound = inst["best_bound"]
         solutions[name] = {
-            "objective": r["objective"],
-            "path": r["path"],
+            "objective": top["objective"],
+            "path": top["path"],
             "bound": bound,
             "gap": None
             if bound is None
-            else max(0.0, (bound - r["objective"]) / max(bound, 1e-12)),
+            else max(0.0, (bound - top["objective"]) / max(bound, 1e-12)),
             "proved": inst["proved"],
-            "solver": r["solver_name"],
-            "solver_version": r["solver_version"],
-            "time_limit": r["time_limit"],
-            "runtime": r["runtime"],
+            "solver": top["solver_name"],
+            "solver_version": top["solver_version"],
+            "time_limit": top["time_limit"],
+            "runtime": top["runtime"],
         }
     path = folder / SOLUTIONS
     atomic_write_text(path, json.dumps(solutions, indent=1) + "\n")
