@@ -329,6 +329,8 @@ def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -
                 "median_s": statistics.median(r["runtime"] for r in rs),
             }
         )
+    # A leaderboard: the smallest mean certified gap first.
+    out.table.sort(key=lambda r: (r["mean_gap"] is None, r["mean_gap"] or 0.0, r["solver"]))
     return out
 
 
