@@ -61,6 +61,11 @@ def int_arg(text: str, *, name: str, minimum: int) -> int:
     return value
 
 
+def workers_arg(text: str) -> int:
+    """``--workers``: a process count, at least 1."""
+    return int_arg(text, name="--workers", minimum=1)
+
+
 def time_limit_arg(text: str) -> float:
     return number(text, name="--time-limit", minimum=0.0)
 

@@ -21,11 +21,13 @@ from figop_opt._cli_args import (
     number,
     seed_arg,
     time_limit_arg,
+    workers_arg,
 )
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
 from figop_opt.io import atomic_write_text
+from figop_opt.sweep import cpus
 from figop_opt.world import GridMap, load_map, sets, study
 from figop_opt.world.explorer import World
 from figop_opt.world.generate import GENERATORS
@@ -164,7 +166,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--exact-time-limit", type=time_limit_arg, default=None, metavar="S")
     p.add_argument(
         "--workers",
-        type=lambda t: int_arg(t, name="--workers", minimum=1),
+        type=workers_arg,
         default=None,
         help="processes for --certify (default: the cores)",
     )
@@ -187,7 +189,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
     p.add_argument(
         "--workers",
-        type=lambda t: int_arg(t, name="--workers", minimum=1),
+        type=workers_arg,
         default=None,
         help="processes (default: the cores)",
     )
@@ -340,7 +342,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
-    workers = args.workers if args.workers is not None else study._cpus()
+    workers = args.workers if args.workers is not None else cpus()
     try:
         jobs = study.jobs_for(
             planners,
@@ -349,7 +351,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
             args.duration,
             regularization=not args.no_regularization,
             exact=args.exact,
-            threads=max(1, study._cpus() // workers),
+            threads=max(1, cpus() // workers),
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None

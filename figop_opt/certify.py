@@ -36,7 +36,7 @@ from typing import Any
 
 from figop_opt.instance_set import MANIFEST
 from figop_opt.io import atomic_write_text, read_instance
-from figop_opt.result import GAP_TINY, TOLERANCE
+from figop_opt.result import GAP_TINY, TOLERANCE, certified_gap
 from figop_opt.solvers import SOLVERS, get_solver
 from figop_opt.sweep import RowStore, cpus, run_tasks
 
@@ -258,13 +258,6 @@ def _share(v: float | None) -> str:
 def _label(row: Mapping[str, Any]) -> str:
     limit = row.get("time_limit")
     return row["solver"] if limit is None else f"{row['solver']} ({limit:g} s)"
-
-
-def certified_gap(objective: float | None, bound: float | None) -> float | None:
-    """``(bound - objective) / bound`` (0 when both are 0), or None without both."""
-    if objective is None or bound is None or not math.isfinite(bound):
-        return None
-    return max(0.0, (bound - objective) / max(abs(bound), GAP_TINY))
 
 
 def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -> Summary:

@@ -28,6 +28,7 @@ from figop_opt._cli_args import (
     number,
     seed_arg,
     time_limit_arg,
+    workers_arg,
 )
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import PAPER_FIG, Constant, Exponential, Frontload
@@ -154,7 +155,7 @@ def _build_parser() -> Parser:
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
-        type=lambda t: int_arg(t, name="--workers", minimum=1),
+        type=workers_arg,
         default=None,
         help="processes (default: the cores)",
     )

@@ -22,7 +22,15 @@ from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
 from figop_opt.stats import Stats
 
-__all__ = ["GAP_TINY", "TOLERANCE", "Result", "SolutionStatus", "Termination", "solver_version"]
+__all__ = [
+    "GAP_TINY",
+    "TOLERANCE",
+    "Result",
+    "SolutionStatus",
+    "Termination",
+    "certified_gap",
+    "solver_version",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -66,8 +74,12 @@ class SolutionStatus(StrEnum):
     OPTIMAL = "optimal"
 
 
-def _relative_gap(objective: float | None, bound: float | None) -> float | None:
-    if objective is None or bound is None:
+def certified_gap(objective: float | None, bound: float | None) -> float | None:
+    """``(bound - objective) / max(|bound|, GAP_TINY)``, never negative, or None without
+    a finite objective and bound: the one gap formula of the package."""
+    if objective is None or bound is None or not math.isfinite(objective):
+        return None
+    if not math.isfinite(bound):
         return None
     return max(0.0, (bound - objective) / max(abs(bound), GAP_TINY))
 
@@ -127,7 +139,7 @@ class Result:
     @property
     def gap(self) -> float | None:
         """``(bound - objective) / max(|bound|, GAP_TINY)``, or None without both."""
-        return _relative_gap(self.objective, self.bound)
+        return certified_gap(self.objective, self.bound)
 
     @property
     def has_solution(self) -> bool:

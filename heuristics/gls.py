@@ -83,7 +83,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -113,6 +112,7 @@ from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
 from figop_opt.stop import AnyOf, Deadline, MaxIterations, StoppingCriterion, criterion
+from figop_opt.sweep import cpus
 
 __all__ = ["GLSParams", "GLSStats", "solve", "warm_up"]
 
@@ -291,7 +291,7 @@ class GLSParams(Params):
             "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
             "flip_length": 6 if small else 0,
             "restarts": 0 if warm or not medium else (4 if small else 2),
-            "threads": min(2, _cpus()),
+            "threads": min(2, cpus()),
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
 
@@ -607,14 +607,6 @@ def _counts_iterations(stop: StoppingCriterion) -> bool:
     if isinstance(stop, AnyOf):
         return any(_counts_iterations(c) for c in stop.criteria)
     return stop.termination is Termination.ITERATION_LIMIT
-
-
-def _cpus() -> int:
-    """The CPUs this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not on Linux
-        return max(1, os.cpu_count() or 1)
 
 
 _Stats = dict[str, int]

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
-from figop_opt.result import GAP_TINY, Result, Termination
+from figop_opt.result import Result, Termination, certified_gap
 from figop_opt.stats import Stats
 
 __all__ = [
@@ -212,13 +212,6 @@ def arrivals(instance: Instance, path: Sequence[int] | None) -> list[float]:
         return []
     idx = np.asarray(path, dtype=int)
     return [float(a) for a in np.cumsum(instance.costs[idx[:-1], idx[1:]])]
-
-
-def certified_gap(value: float, bound: float) -> float | None:
-    """The gap of an objective and a bound as ``Result.gap`` computes it."""
-    if not math.isfinite(value) or not math.isfinite(bound):
-        return None
-    return max(0.0, (bound - value) / max(abs(bound), GAP_TINY))
 
 
 def trivial_path(instance: Instance) -> list[int] | None:

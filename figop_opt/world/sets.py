@@ -28,6 +28,7 @@ from figop_opt.certify import ROWS, certify, summarize
 from figop_opt.instance import Instance
 from figop_opt.instance_set import MANIFEST, write_instance_set
 from figop_opt.io import atomic_write_text
+from figop_opt.result import certified_gap
 from figop_opt.stop import Deadline
 from figop_opt.sweep import RowStore
 from figop_opt.world.generate import GENERATORS
@@ -167,9 +168,7 @@ def write_certificates(
             "objective": top["objective"],
             "path": top["path"],
             "bound": bound,
-            "gap": None
-            if bound is None
-            else max(0.0, (bound - top["objective"]) / max(bound, 1e-12)),
+            "gap": certified_gap(top["objective"], bound),
             "proved": inst["proved"],
             "solver": top["solver_name"],
             "solver_version": top["solver_version"],

@@ -48,7 +48,7 @@ import numpy as np
 from figop_opt.evaluate import evaluate
 from figop_opt.io import atomic_write_text
 from figop_opt.models import portfolio
-from figop_opt.sweep import RowStore, cpus, run_tasks
+from figop_opt.sweep import RowStore, run_tasks
 from figop_opt.world.explorer import Fidelity, WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
@@ -339,10 +339,6 @@ def run_study(
         jobs, run_job, RowStore(folder / "missions.jsonl"), _job_key,
         workers=workers, progress=progress, unit="mission",
     )  # fmt: skip
-
-
-def _cpus() -> int:
-    return cpus()
 
 
 # -- the report --------------------------------------------------------------------------
