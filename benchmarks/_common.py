@@ -1,5 +1,5 @@
 """Helpers shared by the benchmark scripts: machine description, table output and the
-classic OP data (``../shared/data/op``)."""
+classic OP data (``instances/sources/op``)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-#: The classic OP benchmark sets, beside the project.
-OP_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "op"
+#: The classic OP benchmark sets the project ships.
+OP_DATA = Path(__file__).resolve().parents[1] / "instances" / "sources" / "op"
 
 
 def machine() -> str:

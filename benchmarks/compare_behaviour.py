@@ -14,7 +14,7 @@ same proven objective is reported as a tie, not a change.
 
 Instances: ``instances/random-v1`` (66 FIG-OP instances) and the Tsiligirides and Chao
 classic OP sets (89 budgets, constant ``F``), from ``--classic`` (by default the
-package's own copy, or ``../shared/data/op``).
+project's copy in ``instances/sources/op``).
 
     python benchmarks/compare_behaviour.py --out before.jsonl
     python benchmarks/compare_behaviour.py --out after.jsonl --against before.jsonl
@@ -197,8 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     classic = None
     if not args.no_classic:
-        for candidate in (args.classic, ROOT / "instances" / "classic",
-                          ROOT.parent / "shared" / "data" / "op"):  # fmt: skip
+        for candidate in (args.classic, ROOT / "instances" / "sources" / "op"):
             if candidate is not None and (candidate / "Tsiligirides_1").is_dir():
                 classic = candidate
                 break

@@ -1,4 +1,4 @@
-"""Shared fixtures: where the shared benchmark data lives, and random instances."""
+"""Shared fixtures: where the shipped benchmark data lives."""
 
 from __future__ import annotations
 
@@ -15,7 +15,6 @@ from helpers import OP_DATA  # noqa: E402  (after the path insertion above)
 
 @pytest.fixture(scope="session")
 def op_data() -> Path:
-    """The classic OP sets in ../shared/data/op/; the test is skipped when absent."""
-    if not OP_DATA.is_dir():
-        pytest.skip(f"classic OP data not found at {OP_DATA}")
+    """The classic OP sets shipped in instances/sources/op/."""
+    assert OP_DATA.is_dir(), f"classic OP data missing from the checkout: {OP_DATA}"
     return OP_DATA

@@ -18,10 +18,10 @@ TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
 #: Files the tests read: bad instances and maps.
 DATA = TESTS / "data"
-#: ../shared next to the checkout (CI clones main with shared/ beside it).
-SHARED = TESTS.parent.parent / "shared"
-OP_DATA = SHARED / "data" / "op"
-MAPS = SHARED / "maps"
+#: The public data the package ships (classic OP sets, real maps), with provenance.
+SOURCES = ROOT / "instances" / "sources"
+OP_DATA = SOURCES / "op"
+MAPS = SOURCES / "maps"
 
 #: The frontloading families the exact tests sweep.
 FAMILIES = {
@@ -47,7 +47,7 @@ TSILIGIRIDES_2 = {
     45: 450,
 }
 
-#: Metres per cell of the shared real maps that have no YAML of their own.
+#: Metres per cell of the shipped real maps that have no YAML of their own.
 RESOLUTION = {
     "stage_willow-full.pgm": 0.1,
     "intel_freiburg_radish.pgm": 0.05,
@@ -80,10 +80,8 @@ def keyed_instance(n: int, seed: int, keys: list[int]) -> Instance:
     return random_euclidean(n, seed=seed).replace(keys=tuple(keys))
 
 
-def shared_maps() -> list[Path]:
-    """The real maps in ../shared/maps (not eval/), one file per map."""
-    if not MAPS.is_dir():
-        return []
+def shipped_maps() -> list[Path]:
+    """The real maps in instances/sources/maps, one file per map."""
     out = []
     for f in sorted(MAPS.iterdir()):
         if f.is_dir() or f.suffix == ".md" or f.name.endswith("LICENCE.txt"):

@@ -1,4 +1,4 @@
-"""File formats: JSON round trip and schema, classic readers on the shared data, and one
+"""File formats: JSON round trip and schema, classic readers on the shipped data, and one
 small bad file per error kind."""
 
 from __future__ import annotations
@@ -239,7 +239,7 @@ def all_files(root: Path, pattern: str) -> list[Path]:
 
 
 def test_every_classic_file_loads(op_data: Path) -> None:
-    """Every Tsiligirides, Chao and OPLib file in ../shared/data/op loads."""
+    """Every Tsiligirides, Chao and OPLib file in instances/sources/op loads."""
     kul = [p for p in all_files(op_data, "*/*.txt")]
     oplib = all_files(op_data, "OPLib/gen*/*.oplib")
     assert len(kul) >= 80 and len(oplib) >= 27

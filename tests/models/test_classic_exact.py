@@ -1,6 +1,6 @@
 """With F = 1 and the fixed end, MILP, CP-SAT and the label search reproduce the
 published Tsiligirides set 2 optima, and the label search proves Chao budgets where
-CP-SAT's bound stalls (../shared/data/op; skipped when absent)."""
+CP-SAT's bound stalls (instances/sources/op)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """World maps: the GridMap type, the maze and cave generators, and the real-map readers
-(every file of ../shared/maps outside eval/ loads; malformed files name themselves)."""
+(every shipped real map loads; malformed files name themselves)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import DATA, MAPS, RESOLUTION, shared_maps
+from helpers import DATA, MAPS, RESOLUTION, shipped_maps
 
 from figop_opt.io.errors import FormatError
 from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine, subway
@@ -200,11 +200,9 @@ def test_missing_file_and_unknown_extension() -> None:
         load_map("map.xyz")
 
 
-#: Resolutions of the files without a YAML (from ../shared/maps/README.md).
-@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
-@pytest.mark.parametrize("path", shared_maps(), ids=lambda p: p.name)
-def test_every_shared_map_loads(path: Path) -> None:
-    """Every map of ../shared/maps (not eval/) loads, with free space around a free
+@pytest.mark.parametrize("path", shipped_maps(), ids=lambda p: p.name)
+def test_every_shipped_map_loads(path: Path) -> None:
+    """Every map of instances/sources/maps loads, with free space around a free
     start and a sensible reachable area."""
     g = load_map(path, resolution=RESOLUTION.get(path.name))
     cell = g.cell_of(*g.start)
@@ -213,13 +211,12 @@ def test_every_shared_map_loads(path: Path) -> None:
     assert g.free.mean() < 0.999  # walls were read
 
 
-@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
 def test_known_map_facts() -> None:
     """nav2_depot keeps its YAML resolution and origin; the mine grid is upscaled to
     tunnels of the requested width."""
     depot = load_map(MAPS / "nav2_depot.yaml")
     assert depot.resolution == 0.05 and depot.shape == (307, 604)
-    mine = load_map(MAPS / "mine_edgar_24x24.txt", resolution=0.5, tunnel_width=3.0)
+    mine = load_map(DATA / "maps" / "mine_fixture_24x24.txt", resolution=0.5, tunnel_width=3.0)
     assert mine.resolution == 0.5 and mine.shape == (26 * 6, 26 * 6)
     assert mine.corridor_width() >= 3.0 - 0.5
 

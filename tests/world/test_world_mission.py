@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import RESOLUTION, SHARED, shared_maps
+from helpers import DATA, MAPS, RESOLUTION, shipped_maps
 
 from figop_opt.cli import main
 from figop_opt.instance_set import read_instance_set
@@ -23,7 +23,6 @@ from figop_opt.world.mission import (
     run_mission,
 )
 
-MAPS = SHARED / "maps"
 
 
 def _check_trace(trace: MissionTrace, grid: GridMap) -> None:
@@ -57,26 +56,24 @@ def test_mission_on_each_generator_runs_to_the_end(make) -> None:  # type: ignor
     _check_trace(trace, grid)
 
 
-@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
 @pytest.mark.parametrize(
     "load",
     [
-        lambda: load_map(MAPS / "explorebench_loop_with_corridor.yaml"),
-        lambda: load_mine24(MAPS / "mine_edgar_24x24.txt"),
+        lambda: load_map(MAPS / "mrpb_maze.yaml").coarsened(4),
+        lambda: load_mine24(DATA / "maps" / "mine_fixture_24x24.txt"),
     ],
-    ids=["explorebench_loop", "mine_edgar"],
+    ids=["mrpb_maze", "mine_fixture"],
 )
 def test_mission_on_real_maps_runs_to_the_end(load) -> None:  # type: ignore[no-untyped-def]
-    """Missions on two real maps end without error."""
+    """Missions on a real map and on the mine fixture end without error."""
     grid = load()
     trace = run_mission(grid, duration=120.0)
     _check_trace(trace, grid)
 
 
-@pytest.mark.skipif(not MAPS.is_dir(), reason="../shared/maps is absent")
-@pytest.mark.parametrize("path", shared_maps(), ids=lambda p: p.name)
-def test_short_mission_on_every_shared_map(path: Path) -> None:
-    """Every map of ../shared/maps (not eval/), coarsened to about 0.2 m cells, carries
+@pytest.mark.parametrize("path", shipped_maps(), ids=lambda p: p.name)
+def test_short_mission_on_every_shipped_map(path: Path) -> None:
+    """Every map of instances/sources/maps, coarsened to about 0.2 m cells, carries
     a short mission without error; the robot moves and keeps to free cells."""
     grid = load_map(path, resolution=RESOLUTION.get(path.name))
     grid = grid.coarsened(max(1, round(0.2 / grid.resolution)))
