@@ -24,7 +24,6 @@ from figop_opt.world.mission import (
 )
 
 
-
 def _check_trace(trace: MissionTrace, grid: GridMap) -> None:
     cov = trace.free_coverages()
     assert np.all(np.diff(cov) >= 0)  # coverage only grows
