@@ -200,7 +200,14 @@ class AnyOf:
     def clock(self) -> Deadline | None:
         """The member with the earliest deadline, or None (the heuristics set its
         ``reserve``)."""
-        clocks = [c for c in self.criteria if isinstance(c, Deadline)]
+        clocks: list[Deadline] = []
+        for c in self.criteria:
+            if isinstance(c, Deadline):
+                clocks.append(c)
+            elif isinstance(c, AnyOf):  # a share of an AnyOf is an AnyOf
+                inner = c.clock()
+                if inner is not None:
+                    clocks.append(inner)
         return min(clocks, key=lambda c: c.deadline, default=None)
 
     def deadline(self) -> float:

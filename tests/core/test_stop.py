@@ -50,6 +50,19 @@ def test_seconds_left_and_shares() -> None:
     assert AnyOf(MaxIterations(3)).deadline() == math.inf
 
 
+def test_a_share_of_a_share_keeps_its_clock() -> None:
+    """A solver run for part of another's time gets an AnyOf inside an AnyOf: its
+    deadline is still found (the exact portfolio's stages ran without one otherwise)."""
+    outer = criterion(time_limit=10.0).share(0.5)
+    inner = criterion(outer)
+    at = inner.deadline()
+    assert math.isfinite(at) and 4.0 < at - time.perf_counter() <= 5.0
+    assert inner.clock() is not None and inner.clock() is outer.clock()
+    nested = criterion(criterion(criterion(time_limit=3.0).share(1.0)).share(1.0))
+    assert math.isfinite(nested.deadline())
+    assert criterion(AnyOf(MaxIterations(3)).share(0.5)).deadline() == math.inf
+
+
 def test_the_default_rule() -> None:
     """With neither ``stop`` nor ``time_limit``: DEFAULT_TIME_LIMIT; with either, those
     given only."""
