@@ -18,12 +18,14 @@ import logging
 
 __version__ = "0.1.0"
 
+from figop_opt import _source_tree
 from figop_opt.evaluate import BUDGET_RTOL, Evaluation, evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic, frontload_from_dict
 from figop_opt.instance import Instance
 from figop_opt.result import Result, SolutionStatus, Termination
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
+_source_tree.install()
 
 __all__ = [
     "BUDGET_RTOL",

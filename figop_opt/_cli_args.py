@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NoReturn
 
@@ -118,11 +119,38 @@ def float_list(name: str) -> Callable[[str], list[float]]:
     return parse
 
 
-def check_output(path: str | None) -> None:
+def check_output(
+    path: str | None,
+    *,
+    inputs: Sequence[str | None] = (),
+    suffixes: Sequence[str] = (),
+    folder: bool = False,
+) -> None:
+    """Refuse an output before any work is done: a file (or, with ``folder``, a folder)
+    that cannot be written there, one that is an input, or one whose extension is not
+    among ``suffixes`` (the format written)."""
     if path is None:
         return
-    parent = Path(path).parent
-    if not parent.is_dir():
+    out = Path(path)
+    if suffixes and out.suffix.lower() not in suffixes:
+        raise UsageError(f"{path}: the output is written as {' or '.join(suffixes)}; "
+                         "give it that extension")  # fmt: skip
+    parent = out.parent
+    if folder:
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"{path}: exists and is not a directory")
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+    elif not parent.is_dir():
         raise UsageError(f"{path}: directory {str(parent)!r} does not exist")
-    if Path(path).is_dir():
+    if not folder and out.is_dir():
         raise UsageError(f"{path}: is a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"{path}: directory {str(parent)!r} is not writable")
+    if folder and out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
+        raise UsageError(f"{path}: is not writable")
+    for given in inputs:
+        if given is None or not Path(given).exists() or not out.exists():
+            continue
+        if os.path.samefile(given, out):
+            raise UsageError(f"{path}: is the input {given}; the output would overwrite the input")

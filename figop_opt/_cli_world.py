@@ -26,7 +26,7 @@ from figop_opt._cli_args import (
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
-from figop_opt.io import atomic_write_text
+from figop_opt.io import atomic_write_text, read_text
 from figop_opt.sweep import cpus
 from figop_opt.world import GridMap, load_map, sets, study
 from figop_opt.world.explorer import World
@@ -245,8 +245,7 @@ def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> Missi
 
 def _cmd_generate(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: exists and is not a directory")
+    check_output(args.out, folder=True)
     grid = _world_map(args)
     snaps: list[tuple[str, Instance]] = []
 
@@ -280,7 +279,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _cmd_mission(args: argparse.Namespace) -> int:
-    check_output(args.out)
+    check_output(args.out, inputs=[args.map], suffixes=(".json",))
     grid = _world_map(args)
     trace = _mission(args, grid)
     atomic_write_text(Path(args.out), trace.to_json() + "\n")
@@ -302,14 +301,15 @@ def _cmd_mission(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    check_output(args.out)
-    check_output(args.coverage)
+    inputs = [args.map, *(args.trace or [])]
+    check_output(args.out, inputs=inputs, suffixes=(".png",))
+    check_output(args.coverage, inputs=inputs, suffixes=(".png",))
     if args.trace is not None:
         traces = []
         for file in args.trace:
             try:
-                traces.append(MissionTrace.from_json(Path(file).read_text(encoding="utf-8")))
-            except ValueError as exc:
+                traces.append(MissionTrace.from_json(read_text(file)))
+            except (ValueError, TypeError) as exc:
                 raise UsageError(f"{file}: {exc}") from None
         render_coverage(traces, args.out, labels=[Path(f).stem for f in args.trace])
         print(f"wrote {args.out}")
@@ -356,8 +356,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} exists and is not a directory")
+    check_output(args.out, folder=True)
     rows = study.run_study(out, jobs, workers=workers)
     keys = {j.key for j in jobs}
     written = study.report([r for r in rows if r["key"] in keys], out)
@@ -370,8 +369,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 def _cmd_publish(args: argparse.Namespace) -> int:
     out = Path(args.out if args.out is not None else Path("instances") / args.name)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: exists and is not a directory")
+    check_output(str(out), folder=True)
     if not sys.stderr.isatty():
         logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
     manifest = sets.build_set(args.name, out)

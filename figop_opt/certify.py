@@ -4,7 +4,10 @@ For every instance of a set, :func:`certify` runs the named solvers and an exact
 and stores one row per (instance, solver, time limit, seed): objective, path, the
 solver's own bound, status, runtime, version, parameters. The store is append-only and
 resumable (:class:`figop_opt.sweep.RowStore`). An instance whose optimum a stored row
-already proves is not solved exactly again unless ``recertify`` is asked.
+already proves is not solved exactly again unless ``recertify`` is asked; nor is one
+whose optimum the set's own certificate file proves (``solutions.json`` beside its
+manifest, as the published sets have): its stored path is checked by the evaluator and
+its bound joins the summary as a row of the solver ``certificate``.
 
 :func:`summarize` reads the rows and certifies each one against the instance's best
 bound (the smallest valid bound any row holds): the certified gap of a row is ``(bound
@@ -23,7 +26,6 @@ import csv
 import glob
 import hashlib
 import io
-import json
 import logging
 import math
 import os
@@ -34,8 +36,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from figop_opt.instance_set import MANIFEST
-from figop_opt.io import atomic_write_text, read_instance
+from figop_opt.evaluate import evaluate
+from figop_opt.instance_set import MANIFEST, SOLUTIONS, read_entry, read_manifest
+from figop_opt.io import atomic_write, atomic_write_text, read_instance
+from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.result import GAP_TINY, TOLERANCE, certified_gap
 from figop_opt.solvers import SOLVERS, get_solver
 from figop_opt.sweep import RowStore, cpus, run_tasks
@@ -45,6 +49,7 @@ __all__ = [
     "Member",
     "Summary",
     "Task",
+    "certificate_rows",
     "certify",
     "open_set",
     "run_task",
@@ -69,7 +74,7 @@ class Member:
 
 
 def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    return hashlib.sha256(read_bytes(path)).hexdigest()
 
 
 def open_set(spec: str | os.PathLike[str] | Sequence[str]) -> list[Member]:
@@ -107,21 +112,88 @@ def open_set(spec: str | os.PathLike[str] | Sequence[str]) -> list[Member]:
 
 
 def _manifest_members(path: Path) -> list[Member]:
-    data = json.loads(path.read_text(encoding="utf-8"))
-    if not isinstance(data, dict) or not isinstance(data.get("instances"), list):
-        raise ValueError(f"{path}: field 'instances' must be a list")
     members = []
-    for entry in data["instances"]:
-        file = path.parent / entry["file"]
-        if not file.is_file():
+    for entry, file in read_manifest(path):
+        if not file.exists():
             raise FileNotFoundError(f"{path}: listed file {entry['file']!r} does not exist")
-        digest = _sha256(file)
-        if digest != entry["sha256"]:
-            raise ValueError(
-                f"{file}: SHA-256 {digest} differs from the manifest's {entry['sha256']}"
-            )
-        members.append(Member(entry["file"], str(file), digest))
+        read_entry(entry, file)  # checksum and the repeated fields, before any run
+        members.append(Member(entry["file"], str(file), entry["sha256"]))
     return members
+
+
+def _solutions_file(spec: str | os.PathLike[str] | Sequence[str]) -> Path | None:
+    """The certificate file of the set ``spec`` names, if it is a set that has one."""
+    if not isinstance(spec, (str, os.PathLike)):
+        return None
+    path = Path(spec)
+    folder = path if path.is_dir() else path.parent if path.name == MANIFEST else None
+    if folder is None or not (folder / SOLUTIONS).is_file():
+        return None
+    return folder / SOLUTIONS
+
+
+def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[str, Any]]:
+    """The rows a set's certificate file gives its members (solver ``certificate``).
+
+    A certificate counts only for the file whose SHA-256 it records (a stale one is
+    skipped with a warning); its path is evaluated on the instance: its objective must
+    be the stated one, and its bound at least that.
+
+    Raises
+    ------
+    ValueError
+        If the file is not a mapping of certificates, or a certificate does not hold.
+    """
+    data = load_json_file(solutions)
+    if not isinstance(data, dict):
+        raise ValueError(f"{solutions}: must map instance files to certificates")
+    rows: list[dict[str, Any]] = []
+    for m in members:
+        cert = data.get(m.name)
+        if cert is None:
+            continue
+        if not isinstance(cert, dict) or cert.get("sha256") != m.sha256:
+            logger.warning("%s: the certificate of %r is for another file; not used",
+                           solutions, m.name)  # fmt: skip
+            continue
+        try:
+            path, objective, bound = list(cert["path"]), float(cert["objective"]), cert["bound"]
+            proved = bool(cert["proved"])
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f"{solutions}: certificate of {m.name!r} lacks a field") from None
+        inst = read_instance(m.path)
+        ev = evaluate(inst, path)
+        scale = max(1.0, abs(objective))
+        if not ev.feasible or abs(ev.objective - objective) > TOLERANCE * scale:
+            raise ValueError(
+                f"{solutions}: the path of {m.name!r} scores {ev.objective!r} "
+                f"({'feasible' if ev.feasible else 'infeasible'}), not {objective!r}"
+            )
+        if bound is not None and float(bound) < objective - TOLERANCE * scale:
+            raise ValueError(f"{solutions}: bound of {m.name!r} is below its objective")
+        rows.append(
+            {
+                "key": f"{m.sha256}|certificate",
+                "instance": m.name,
+                "sha256": m.sha256,
+                "n": inst.n,
+                "solver": "certificate",
+                "exact": True,
+                "time_limit": cert.get("time_limit"),
+                "seed": 0,
+                "params": {},
+                "objective": objective,
+                "bound": None if bound is None else float(bound),
+                "status": "certificate",
+                "solution": "optimal" if proved else "feasible",
+                "path": path,
+                "runtime": float(cert.get("runtime") or 0.0),
+                "wall": 0.0,
+                "solver_name": cert.get("solver"),
+                "solver_version": cert.get("solver_version"),
+            }
+        )
+    return rows
 
 
 def _is_manifest(path: Path) -> bool:
@@ -129,8 +201,8 @@ def _is_manifest(path: Path) -> bool:
     if path.name == MANIFEST:
         return True
     try:
-        head = path.read_bytes()[:4096].decode("utf-8", errors="replace")
-    except OSError:
+        head = read_bytes(path)[:4096].decode("utf-8", errors="replace")
+    except (OSError, ValueError):
         return False
     return '"figop-instance-set"' in head
 
@@ -354,7 +426,8 @@ def _plots(summary: Summary, out: Path) -> list[Path]:
     ax.set_ylabel("share of instances")
     ax.set_ylim(0, 1.02)
     ax.set_title("performance profile")
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(fontsize=7)
     paths.append(_save(fig, out / "profile.png"))
     fig = Figure(figsize=(6.0, 4.0), dpi=120)
     ax = fig.add_subplot()
@@ -364,16 +437,15 @@ def _plots(summary: Summary, out: Path) -> list[Path]:
     ax.set_xlabel("nodes n")
     ax.set_ylabel("certified gap %")
     ax.set_title("certified gap against n")
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(fontsize=7)
     paths.append(_save(fig, out / "gap_vs_n.png"))
     return paths
 
 
 def _save(fig: Any, path: Path) -> Path:
     """Write a figure atomically: a full disk leaves the old picture, not a cut one."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, format="png")
-    os.replace(tmp, path)
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png"))
     return path
 
 
@@ -416,7 +488,8 @@ def certify(
         A Dask scheduler's address, ``"local"`` or a ``distributed.Client``
         (:func:`figop_opt.sweep.run_tasks`); one single-threaded task a worker.
     recertify
-        Solve exactly again the instances whose optimum a stored row proves.
+        Solve exactly again the instances whose optimum a stored row or the set's
+        certificate file proves (the certificate file is then not read).
     progress, report
         A progress bar (default: on a terminal); write the report files.
 
@@ -424,6 +497,7 @@ def certify(
     ------
     ValueError
         For an unknown solver, a bad ``workers`` or a set whose checksums differ.
+        Also for a set certificate file whose path or bound does not hold.
     FileNotFoundError
         For a missing set.
     """
@@ -439,7 +513,13 @@ def certify(
     store = RowStore(folder / ROWS)
     threads = 1 if dask is not None else max(1, cpus() // (workers or cpus()))
     stored = store.rows()
-    proved = {r["sha256"] for r in stored if r.get("exact") and r.get("solution") == "optimal"}
+    solutions = None if recertify else _solutions_file(spec)
+    certified = [] if solutions is None else certificate_rows(members, solutions)
+    proved = {
+        r["sha256"]
+        for r in [*stored, *certified]
+        if r.get("exact") and r.get("solution") == "optimal"
+    }
     tasks: list[Task] = []
     for m in members:
         if exact is not None and (recertify or m.sha256 not in proved):
@@ -451,7 +531,7 @@ def certify(
         unit="run",
     )  # fmt: skip
     wanted = {m.sha256 for m in members}
-    summary = summarize([r for r in rows if r["sha256"] in wanted])
+    summary = summarize([r for r in [*rows, *certified] if r["sha256"] in wanted])
     if report:
         write_report(summary, folder)
     return summary

@@ -71,7 +71,10 @@ def _build_parser() -> Parser:
         "(Frontloaded Information Gain Orienteering Problem).",
     )
     parser.add_argument("--version", action="version", version=f"figop-opt {__version__}")
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    parser.add_argument(
+        "-v", "--verbose", action="count", default=0,
+        help="more log output (-v: progress, -vv: debug); also after the command",
+    )  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     p = sub.add_parser("solve", help="solve an instance and print a summary")
@@ -173,11 +176,16 @@ def _build_parser() -> Parser:
     p.add_argument("--time-limit", type=time_limit_arg, default=5.0, metavar="S", help="per run")
 
     _cli_world.add_parsers(sub)
+    for command in sub.choices.values():  # -v before or after the command: the same
+        command.add_argument(
+            "-v", "--verbose", action="count", default=0, dest="verbose_after",
+            help="more log output (-v: progress, -vv: debug)",
+        )  # fmt: skip
     return parser
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    check_output(args.output)
+    check_output(args.output, inputs=[args.instance], suffixes=(".json",))
     instance = _load(args.instance)
     solver = get_solver(args.solver)
     kwargs: dict[str, Any] = {"time_limit": args.time_limit, "seed": args.seed}
@@ -223,7 +231,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
-    check_output(args.output)
+    check_output(args.output, inputs=[args.input], suffixes=(".json",))
     if Path(args.input).resolve() == Path(args.output).resolve():
         raise UsageError(f"{args.output}: output would overwrite the input")
     instance = _load(args.input)
@@ -233,7 +241,7 @@ def _cmd_convert(args: argparse.Namespace) -> int:
 
 
 def _cmd_random(args: argparse.Namespace) -> int:
-    check_output(args.output)
+    check_output(args.output, suffixes=(".json",))
     if args.end == "fixed" and args.nodes < 2:
         raise UsageError("--nodes must be >= 2 with --end fixed")
     instance = random_euclidean(
@@ -246,8 +254,12 @@ def _cmd_random(args: argparse.Namespace) -> int:
 
 def _cmd_random_set(args: argparse.Namespace) -> int:
     out = Path(args.directory)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: exists and is not a directory")
+    check_output(args.directory, folder=True)
+    for flag, values in (("--nodes", args.nodes), ("--budgets", args.budgets),
+                         ("--seeds", args.seeds)):  # fmt: skip
+        twice = sorted({v for v in values if values.count(v) > 1})
+        if twice:
+            raise UsageError(f"{flag}: {twice[0]:g} is given twice")
     if args.end == "fixed" and min(args.nodes) < 2:
         raise UsageError("--nodes must be >= 2 with --end fixed")
     items = [
@@ -324,6 +336,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_certify(args: argparse.Namespace) -> int:
+    check_output(args.out, folder=True)
     solvers = [t.strip() for t in args.solver.split(",") if t.strip()]
     exact = None if args.exact == "none" else args.exact
     if not sys.stderr.isatty():
@@ -358,7 +371,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(
-        level=logging.WARNING - 10 * min(args.verbose, 2),
+        level=logging.WARNING - 10 * min(args.verbose + args.verbose_after, 2),
         format="%(levelname)s %(name)s: %(message)s",
         stream=sys.stderr,
     )

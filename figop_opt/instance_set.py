@@ -7,20 +7,36 @@ been copied.  It holds no timestamps: the same arguments give the same bytes.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import shutil
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from figop_opt import __version__
 from figop_opt.instance import Instance
-from figop_opt.io import atomic_write_text, dumps_instance, read_instance
+from figop_opt.io import FormatError, atomic_write_text, dumps_instance, read_instance
+from figop_opt.io.reading import confined, load_json_file, read_bytes
 
-__all__ = ["MANIFEST", "SHIPPED", "load", "read_instance_set", "write_instance_set"]
+__all__ = [
+    "MANIFEST",
+    "SHIPPED",
+    "SOLUTIONS",
+    "load",
+    "read_entry",
+    "read_instance_set",
+    "read_manifest",
+    "write_instance_set",
+]
 
 MANIFEST = "manifest.json"
+#: A set's certificate file, beside its manifest: per instance file the best path, its
+#: objective, the best bound, the gap, whether it is proved, the solver and its version.
+SOLUTIONS = "solutions.json"
 #: Where the project's published sets are: ``instances/`` beside the package's source
 #: (a clone, or an editable install of one).
 SHIPPED = Path(__file__).resolve().parent.parent / "instances"
@@ -60,66 +76,173 @@ def write_instance_set(
         If two instances share a stem, or a stem is not a plain file name.
     """
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    entries: list[dict[str, Any]] = []
+    items = list(instances)
     seen: set[str] = set()
-    for stem, inst in instances:
+    for stem, _ in items:  # every name checked before anything is written
         if not stem or Path(stem).name != stem or stem.startswith("."):
             raise ValueError(f"instance name must be a plain file name, got {stem!r}")
         if stem in seen:
             raise ValueError(f"instance name {stem!r} appears twice")
         seen.add(stem)
-        text = dumps_instance(inst)
-        file = f"{stem}.json"
-        atomic_write_text(out / file, text)
-        entries.append(
-            {
-                "file": file,
-                "n": inst.n,
-                "budget": inst.budget,
-                "end_mode": inst.end_mode,
-                "frontload": inst.frontload.to_dict(),
-                "meta": dict(inst.meta),
-                "sha256": _sha256(text.encode("utf-8")),
-            }
-        )
-    manifest = {
-        "format": _FORMAT,
-        "version": 1,
-        "name": name,
-        "description": description,
-        "figop_opt_version": __version__,
-        "instances": entries,
-    }
-    path = out / MANIFEST
-    atomic_write_text(path, json.dumps(manifest, indent=1) + "\n")
-    return path
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{out}: exists and is not a directory")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    new = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".new", dir=out.parent))
+    try:
+        os.chmod(new, _dir_mode(out))
+        entries: list[dict[str, Any]] = []
+        for stem, inst in items:
+            text = dumps_instance(inst)
+            file = f"{stem}.json"
+            atomic_write_text(new / file, text)
+            entries.append(
+                {
+                    "file": file,
+                    "n": inst.n,
+                    "budget": inst.budget,
+                    "end_mode": inst.end_mode,
+                    "frontload": inst.frontload.to_dict(),
+                    "meta": dict(inst.meta),
+                    "sha256": _sha256(text.encode("utf-8")),
+                }
+            )
+        manifest = {
+            "format": _FORMAT,
+            "version": 1,
+            "name": name,
+            "description": description,
+            "figop_opt_version": __version__,
+            "instances": entries,
+        }
+        atomic_write_text(new / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+        _swap_in(new, out)
+    except BaseException:
+        shutil.rmtree(new, ignore_errors=True)
+        raise
+    return out / MANIFEST
+
+
+def _dir_mode(out: Path) -> int:
+    try:
+        return os.stat(out).st_mode & 0o7777
+    except OSError:
+        mask = os.umask(0o022)
+        os.umask(mask)
+        return 0o777 & ~mask
+
+
+def _swap_in(new: Path, out: Path) -> None:
+    """Put the set built in ``new`` in the place of ``out`` by renames, keeping the
+    files of an old set there that it did not list (its certificates, say)."""
+    if not out.exists():
+        os.replace(new, out)
+        return
+    old_listed = {MANIFEST}
+    with contextlib.suppress(OSError, ValueError):  # no readable old manifest: keep all
+        old_listed |= {e["file"] for e, _ in read_manifest(out / MANIFEST)}
+    for f in out.iterdir():
+        if f.name in old_listed or (new / f.name).exists():
+            continue
+        if f.is_dir() and not f.is_symlink():
+            shutil.copytree(f, new / f.name, symlinks=True)
+        else:
+            shutil.copy2(f, new / f.name, follow_symlinks=False)
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
+    os.rmdir(old)
+    os.replace(out, old)
+    os.replace(new, out)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def read_manifest(manifest: str | os.PathLike[str]) -> list[tuple[dict[str, Any], Path]]:
+    """The entries of a manifest, each with its file's path, checked against the schema.
+
+    Every entry's ``file`` must be a relative path inside the manifest's folder (no
+    absolute path, no ``..``, no symlink out), named once; ``sha256`` 64 hexadecimal
+    digits; ``n`` an integer.
+
+    Raises
+    ------
+    FormatError
+        A ``ValueError`` naming the manifest and the field, for anything else.
+    FileNotFoundError
+        If the manifest is missing.
+    """
+    path = Path(manifest)
+    source = os.fspath(path)
+    data = load_json_file(path)
+    if not isinstance(data, dict) or data.get("format") != _FORMAT:
+        got = data.get("format") if isinstance(data, dict) else None
+        raise FormatError(f"field 'format' must be {_FORMAT!r}, got {got!r}", source=source)
+    if data.get("version") != 1 or isinstance(data.get("version"), bool):
+        raise FormatError(f"field 'version' must be 1, got {data.get('version')!r}", source=source)
+    entries = data.get("instances")
+    if not isinstance(entries, list):
+        raise FormatError("field 'instances' must be a list", source=source)
+    out: list[tuple[dict[str, Any], Path]] = []
+    seen: set[str] = set()
+    for i, entry in enumerate(entries):
+        where = f"instances[{i}]"
+        if not isinstance(entry, dict):
+            raise FormatError(f"field {where!r} must be an object", source=source)
+        file = confined(path.parent, entry.get("file"), field=f"{where}.file", source=source)
+        if entry["file"] in seen:
+            raise FormatError(f"field '{where}.file': {entry['file']!r} is listed twice",
+                              source=source)  # fmt: skip
+        seen.add(entry["file"])
+        digest = entry.get("sha256")
+        if not (isinstance(digest, str) and len(digest) == 64
+                and all(c in "0123456789abcdef" for c in digest)):  # fmt: skip
+            raise FormatError(f"field '{where}.sha256' must be 64 hexadecimal digits",
+                              source=source)  # fmt: skip
+        if "n" in entry and type(entry["n"]) is not int:
+            raise FormatError(f"field '{where}.n' must be an integer, got {entry['n']!r}",
+                              source=source)  # fmt: skip
+        out.append((entry, file))
+    return out
 
 
 def read_instance_set(manifest: str | os.PathLike[str]) -> list[tuple[dict[str, Any], Instance]]:
-    """Read every instance a manifest lists, checking each file's SHA-256.
+    """Read every instance a manifest lists (:func:`read_manifest`), checking each file's
+    SHA-256 and that the fields the manifest repeats (n, budget, end mode) agree with
+    the instance.
 
     Raises
     ------
     ValueError
-        If the manifest is not a figop instance set, or a file's checksum differs.
+        If the manifest is not a figop instance set, or a file's checksum or a repeated
+        field differs (a FormatError naming the file).
     FileNotFoundError
         If a listed file is missing.
     """
-    path = Path(manifest)
-    data = json.loads(path.read_text(encoding="utf-8"))
-    if not isinstance(data, dict) or data.get("format") != _FORMAT:
-        raise ValueError(f"{path}: field 'format' must be {_FORMAT!r}")
-    out: list[tuple[dict[str, Any], Instance]] = []
-    for entry in data["instances"]:
-        file = path.parent / entry["file"]
-        digest = _sha256(file.read_bytes())
-        if digest != entry["sha256"]:
-            raise ValueError(
-                f"{file}: SHA-256 {digest} differs from the manifest's {entry['sha256']}"
+    return [(entry, read_entry(entry, file)) for entry, file in read_manifest(manifest)]
+
+
+def read_entry(entry: dict[str, Any], file: Path) -> Instance:
+    """The instance of one manifest entry, its SHA-256 and repeated fields checked.
+
+    Raises
+    ------
+    FormatError
+        Naming the file, if its checksum or a field the manifest repeats (n, budget,
+        end mode) differs.
+    FileNotFoundError
+        If the file is missing.
+    """
+    digest = _sha256(read_bytes(file))
+    if digest != entry["sha256"]:
+        raise FormatError(
+            f"SHA-256 {digest} differs from the manifest's {entry['sha256']}",
+            source=os.fspath(file),
+        )
+    inst = read_instance(file)
+    for field, value in (("n", inst.n), ("budget", inst.budget), ("end_mode", inst.end_mode)):
+        if field in entry and entry[field] != value:
+            raise FormatError(
+                f"the manifest's {field} {entry[field]!r} differs from the file's {value!r}",
+                source=os.fspath(file),
             )
-        out.append((entry, read_instance(file)))
-    return out
+    return inst
 
 
 def load(name: str | os.PathLike[str]) -> list[tuple[dict[str, Any], Instance]]:

@@ -20,6 +20,7 @@ from typing import Any
 from figop_opt import __version__
 from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
+from figop_opt.io.reading import loads_json
 from figop_opt.stats import Stats
 
 __all__ = [
@@ -252,35 +253,85 @@ class Result:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Result:
-        """Read a result written by :meth:`to_dict`.
+        """Read a result written by :meth:`to_dict`, its fields checked one by one.
 
         Raises
         ------
         ValueError
-            If the dictionary is not a figop result or a field is missing or malformed.
+            If the dictionary is not a figop result, or a field is missing or malformed
+            (the message names the field): a path of non-negative integers, finite
+            numbers, a non-negative runtime, a known status, and a bound with every
+            proved optimum.
         """
         if not isinstance(data, Mapping) or data.get("format") != "figop-result":
             raise ValueError("not a figop result: field 'format' must be 'figop-result'")
-        if data.get("version") != 1:
-            raise ValueError(f"unsupported figop result version {data.get('version')!r}")
+        if data.get("version") != 1 or isinstance(data.get("version"), bool):
+            raise ValueError(f"field 'version' must be 1, got {data.get('version')!r}")
+        for key in ("path", "objective", "bound", "status", "solution", "runtime", "solver"):
+            if key not in data:
+                raise ValueError(f"figop result lacks field {key!r}")
+
+        def number(key: str, *, optional: bool = True) -> float | None:
+            v = data[key]
+            if v is None and optional:
+                return None
+            if type(v) not in (int, float) or not math.isfinite(v):
+                raise ValueError(f"field {key!r} must be a finite number, got {v!r}")
+            return float(v)
+
+        raw = data["path"]
+        path: tuple[int, ...] | None = None
+        if raw is not None:
+            if not isinstance(raw, (list, tuple)):
+                raise ValueError(f"field 'path' must be a list of node indices, got {raw!r}")
+            for i, v in enumerate(raw):
+                if type(v) is not int or v < 0:
+                    raise ValueError(f"field 'path[{i}]' must be a node index, got {v!r}")
+            path = tuple(raw)
+        objective, bound = number("objective"), number("bound")
+        runtime = number("runtime", optional=False)
+        assert runtime is not None
+        if runtime < 0:
+            raise ValueError(f"field 'runtime' must be >= 0, got {runtime!r}")
         try:
-            return cls(
-                path=None if data["path"] is None else tuple(data["path"]),
-                objective=None if data["objective"] is None else float(data["objective"]),
-                bound=None if data["bound"] is None else float(data["bound"]),
-                status=Termination(data["status"]),
-                solution=SolutionStatus(data["solution"]),
-                runtime=float(data["runtime"]),
-                solver=str(data["solver"]),
-                solver_version=str(data.get("solver_version", "")),
-                stats=dict(data.get("stats", {})),
+            status = Termination(data["status"])
+        except ValueError:
+            raise ValueError(f"field 'status' is not a known status: {data['status']!r}") from None
+        try:
+            solution = SolutionStatus(data["solution"])
+        except ValueError:
+            raise ValueError(
+                f"field 'solution' is not a known solution status: {data['solution']!r}"
+            ) from None
+        if (path is None) != (solution is SolutionStatus.NONE) or (path is None) != (
+            objective is None
+        ):
+            raise ValueError(
+                "fields 'path', 'objective' and 'solution' disagree: a path, an objective "
+                "and a solution status other than 'none' go together"
             )
-        except KeyError as exc:
-            raise ValueError(f"figop result lacks field {exc.args[0]!r}") from None
+        if solution is SolutionStatus.OPTIMAL and bound is None:
+            raise ValueError("field 'bound' is missing although 'solution' is 'optimal'")
+        if not isinstance(data["solver"], str):
+            raise ValueError(f"field 'solver' must be a string, got {data['solver']!r}")
+        stats = data.get("stats", {})
+        if not isinstance(stats, Mapping):
+            raise ValueError(f"field 'stats' must be an object, got {type(stats).__name__}")
+        return cls(
+            path=path,
+            objective=objective,
+            bound=bound,
+            status=status,
+            solution=solution,
+            runtime=runtime,
+            solver=data["solver"],
+            solver_version=str(data.get("solver_version", "")),
+            stats=dict(stats),
+        )
 
     @classmethod
     def from_json(cls, text: str) -> Result:
-        return cls.from_dict(json.loads(text))
+        return cls.from_dict(loads_json(text, "figop result"))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Result):

@@ -114,6 +114,29 @@ def test_install_gives_figop_opt_namespace_only(tmp_path: Path, editable: bool) 
         assert "site-packages/figop_opt/models/dp.py" in str(info["dp"])
 
 
+ROOT_IMPORT = r"""
+import json, figop_opt, figop_opt.models.dp, figop_opt.heuristics.gls
+print(json.dumps([figop_opt.__file__, figop_opt.models.dp.__file__,
+                  figop_opt.heuristics.gls.__file__]))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="venv layout differs")
+def test_python_started_in_the_clone_root_imports_the_subpackages(tmp_path: Path) -> None:
+    """After ``pip install .``, Python started in the checkout's root imports the local
+    ``figop_opt/`` folder; its ``models`` and ``heuristics`` come from the checkout too
+    (not a ModuleNotFoundError, not the installed copy mixed in)."""
+    src, py = _venv(tmp_path)
+    _pip(py, str(src), cwd=tmp_path)
+    proc = subprocess.run(
+        [str(py), "-c", ROOT_IMPORT], check=True, cwd=src, capture_output=True, text=True
+    )
+    core, dp, gls = json.loads(proc.stdout)
+    assert core == str(src / "figop_opt" / "__init__.py")
+    assert dp == str(src / "models" / "dp.py") and gls == str(src / "heuristics" / "gls.py")
+
+
 COMPILE = r"""
 import numpy as np
 from figop_opt.heuristics import _kernels

@@ -1,5 +1,8 @@
 """File formats: pure ``parse_*(text) -> dict`` apart from reading and writing instances.
 
+Every file is read through :mod:`figop_opt.io.reading` (regular files only, a size cap,
+strict JSON).
+
 - the package's JSON format (:mod:`figop_opt.io.json_format`);
 - the KU Leuven OP text format of Tsiligirides and Chao (:mod:`figop_opt.io.kuleuven`);
 - OPLib ``.oplib`` instances and ``.sol`` solutions (:mod:`figop_opt.io.oplib`).
@@ -12,8 +15,9 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, BinaryIO, Literal
 
 from figop_opt.instance import Instance
 from figop_opt.io.errors import FormatError
@@ -26,21 +30,27 @@ from figop_opt.io.oplib import (
     solution_path,
     tsplib_distances,
 )
+from figop_opt.io.reading import load_json_file, loads_json, read_bytes, read_text
 
 __all__ = [
     "FormatError",
     "InstanceFormat",
+    "atomic_write",
     "atomic_write_text",
     "detect_format",
     "dumps_instance",
     "instance_from_dict",
     "instance_to_dict",
+    "load_json_file",
+    "loads_json",
     "parse_json",
     "parse_kuleuven",
     "parse_oplib",
     "parse_oplib_solution",
+    "read_bytes",
     "read_instance",
     "read_oplib_solution",
+    "read_text",
     "schema",
     "solution_path",
     "tsplib_distances",
@@ -68,12 +78,7 @@ def detect_format(path: str | os.PathLike[str], text: str) -> InstanceFormat:
 
 
 def _read_text(path: str | os.PathLike[str]) -> str:
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{os.fspath(path)}: no such file") from None
-    except UnicodeDecodeError as exc:
-        raise FormatError(f"not a UTF-8 text file ({exc.reason})", source=os.fspath(path)) from None
+    return read_text(path)
 
 
 def read_instance(path: str | os.PathLike[str], format: InstanceFormat | None = None) -> Instance:
@@ -116,18 +121,45 @@ def read_oplib_solution(path: str | os.PathLike[str]) -> dict[str, Any]:
     return parse_oplib_solution(_read_text(path), os.fspath(path))
 
 
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write a file through a temporary sibling and a rename, so that a failure never
-    leaves a truncated file behind nor damages one already there."""
+def _new_file_mode(target: Path) -> int:
+    """The mode a write gives ``target``: its own if it exists, else the umask's default."""
+    try:
+        return os.stat(target).st_mode & 0o7777
+    except OSError:
+        mask = os.umask(0o022)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
+def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> None:
+    """Write a file through a temporary sibling and a rename, so that a failure (a full
+    disk, a Ctrl-C) never leaves a truncated file behind nor damages one already there.
+    The file keeps the mode it had, or gets the umask's default when new.
+
+    Parameters
+    ----------
+    path
+        The target.
+    write
+        Called with the temporary file, opened for binary writing.
+    """
     target = Path(path)
+    mode = _new_file_mode(target)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.chmod(tmp, mode)
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write UTF-8 text as :func:`atomic_write` does."""
+    data = text.encode("utf-8")
+    atomic_write(path, lambda fh: fh.write(data))
 
 
 def dumps_instance(instance: Instance) -> str:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from figop_opt.io.errors import FormatError
+from figop_opt.io.reading import confined, read_bytes
 from figop_opt.world.grid import GridMap
 
 __all__ = ["load_map", "load_mine24", "load_movingai", "load_pgm", "load_png", "load_ros_map"]
@@ -33,12 +34,7 @@ PathLike = str | os.PathLike[str]
 
 
 def _read_bytes(path: PathLike) -> bytes:
-    try:
-        return Path(path).read_bytes()
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{os.fspath(path)}: no such file") from None
-    except IsADirectoryError:
-        raise FormatError("is a directory, not a map file", source=os.fspath(path)) from None
+    return read_bytes(path)
 
 
 def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
@@ -61,11 +57,13 @@ def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
         tokens.append(data[start:pos])
     magic = tokens[0]
     if magic not in (b"P2", b"P5"):
-        raise FormatError(f"not a PGM file (magic {magic[:8]!r}, expected P2 or P5)", source=source)
+        raise FormatError("not a PGM file (its magic must be P2 or P5)", source=source)
     try:
         width, height, maxval = (int(t) for t in tokens[1:])
     except ValueError:
-        raise FormatError(f"bad PGM header {tokens[1:]!r}", source=source) from None
+        raise FormatError(
+            "bad PGM header (width, height and maxval must be integers)", source=source
+        ) from None
     if width < 1 or height < 1 or not 0 < maxval < 65536:
         raise FormatError(f"bad PGM size {width}x{height} or maxval {maxval}", source=source)
     if magic == b"P5":
@@ -186,7 +184,7 @@ def load_ros_map(path: PathLike) -> GridMap:
     resolution = _num(cfg, "resolution", source)
     if resolution <= 0:
         raise FormatError(f"resolution must be > 0, got {resolution!r}", source=source)
-    image = Path(source).parent / str(cfg["image"])
+    image = confined(Path(source).parent, cfg["image"], field="image", source=source)
     return load_pgm(
         image,
         resolution,

@@ -48,6 +48,8 @@ import numpy as np
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Frontload
 from figop_opt.instance import Instance, Key
+from figop_opt.io.errors import FormatError
+from figop_opt.io.reading import loads_json
 from figop_opt.world.explorer import Fidelity, World, WorldParams, check_number
 from figop_opt.world.grid import GridMap
 from figop_opt.world.planners import (
@@ -304,9 +306,9 @@ class MissionTrace:
     def from_json(cls, text: str) -> MissionTrace:
         """The trace of :meth:`to_json`'s text (ValueError if it is not one)."""
         try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"mission trace: not JSON: {exc}") from None
+            data = loads_json(text, "mission trace")
+        except FormatError as exc:
+            raise ValueError(f"mission trace: not JSON: {exc.message}") from None
         return cls.from_dict(data)
 
 

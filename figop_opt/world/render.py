@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from figop_opt.io import atomic_write
 from figop_opt.world.explorer import World
 from figop_opt.world.metric import FREE, OCCUPIED
 from figop_opt.world.mission import MissionTrace
@@ -196,10 +197,8 @@ def render_coverage(
 
 
 def _save(fig, out: Path) -> Path:  # type: ignore[no-untyped-def]
-    # A sibling then a rename: an interrupted write never leaves a cut PNG in place.
-    tmp = out.with_name(f".{out.name}.tmp")
-    fig.savefig(tmp, bbox_inches="tight", format="png")
-    os.replace(tmp, out)
+    # Atomic: an interrupted write never leaves a cut PNG in place of the old one.
+    atomic_write(out, lambda fh: fig.savefig(fh, bbox_inches="tight", format="png"))
     return out
 
 

@@ -1,13 +1,18 @@
-"""Published instance sets made from simulated maps: the recipe of each, and the command
-that makes it again byte for byte.
+"""Published instance sets: the recipe of each, and the command that makes it again byte
+for byte.
 
-A set is the instances a robot meets in FIG-OP missions: for each seed, a mission on a
-generated world (the package's FIG-GLS planner, the paper's frontloading, the default
-world model), and every ``every``-th planning episode's instance kept, so that the
-number of clusters spreads from a few at the start to many later. Each instance records
-its provenance in ``meta`` (generator, package version, seed, mission time, map) and the
-manifest its SHA-256. The same recipe gives the same bytes: the missions are seeded and
-their planner ends by itself, not by the clock.
+A map-derived set is the instances a robot meets in FIG-OP missions: for each seed (and,
+for a set made from real maps, each map of ``instances/sources/maps``), a mission (the
+package's FIG-GLS planner, the paper's frontloading, the default world model), and every
+``every``-th planning episode's instance kept, so that the number of clusters spreads from
+a few at the start to many later. Each instance records its provenance in ``meta``
+(generator or map, package version, seed, mission time) and the manifest its SHA-256. The
+same recipe gives the same bytes: the missions are seeded and their planner ends by
+itself, not by the clock.
+
+A classic set (:class:`ClassicRecipe`) is a classic OP benchmark of
+``instances/sources/op`` converted to the package's JSON format, each instance recording
+the source file and its SHA-256.
 
 Certificates (:func:`write_certificates`) are what :func:`figop_opt.certify.certify`
 finds with the exact portfolio: for each instance the best path, its objective, the
@@ -16,6 +21,7 @@ best bound, the certified gap, the solver and its version, in ``solutions.json``
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from collections.abc import Sequence
@@ -26,19 +32,32 @@ from typing import Any
 from figop_opt import __version__
 from figop_opt.certify import ROWS, certify, summarize
 from figop_opt.instance import Instance
-from figop_opt.instance_set import MANIFEST, write_instance_set
-from figop_opt.io import atomic_write_text
+from figop_opt.instance_set import MANIFEST, SHIPPED, SOLUTIONS, write_instance_set
+from figop_opt.io import atomic_write_text, read_instance
+from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.result import certified_gap
 from figop_opt.stop import Deadline
 from figop_opt.sweep import RowStore
 from figop_opt.world.generate import GENERATORS
+from figop_opt.world.grid import GridMap
+from figop_opt.world.loaders import load_map
 from figop_opt.world.mission import run_mission
 from figop_opt.world.planners import method_planner
 
-__all__ = ["RECIPES", "SOLUTIONS", "Recipe", "build_set", "write_certificates"]
+__all__ = [
+    "RECIPES",
+    "SOLUTIONS",
+    "SOURCES",
+    "ClassicRecipe",
+    "Recipe",
+    "build_set",
+    "write_certificates",
+]
 
-#: The certificate file of a set.
-SOLUTIONS = "solutions.json"
+#: The public data the sets are made from (classic OP files, real maps).
+SOURCES = SHIPPED / "sources"
+#: Cell size (m) the real maps are coarsened to before a mission, as the generators'.
+MAP_CELL = 0.2
 
 
 @dataclass(frozen=True)
@@ -50,15 +69,19 @@ class Recipe:
     name
         The set's folder name under ``instances/``.
     world
-        A generator of :data:`figop_opt.world.generate.GENERATORS`.
+        A generator of :data:`figop_opt.world.generate.GENERATORS`, or ``"map"`` for
+        missions on the real maps in ``maps``.
     seeds
-        One mission a seed (the world's and the noise's).
+        One mission a seed (the world's and the noise's), on each map for ``"map"``.
     every
         Every how many planning episodes an instance is kept.
     per_mission
         Most instances a mission gives.
     duration
         Mission time (s).
+    maps
+        For ``world="map"``: ``(file, metres per cell or None for its YAML)`` of each map,
+        the file relative to ``instances/sources/maps``.
     """
 
     name: str
@@ -67,49 +90,134 @@ class Recipe:
     every: int = 20
     per_mission: int = 32
     duration: float = 1800.0
+    maps: tuple[tuple[str, float | None], ...] = ()
 
     def __post_init__(self) -> None:
-        if self.world not in GENERATORS:
-            raise ValueError(f"world must be one of {', '.join(GENERATORS)}, got {self.world!r}")
+        if self.world != "map" and self.world not in GENERATORS:
+            raise ValueError(
+                f"world must be 'map' or one of {', '.join(GENERATORS)}, got {self.world!r}"
+            )
+        if (self.world == "map") != bool(self.maps):
+            raise ValueError("maps must be given exactly when world is 'map'")
 
 
-#: The published map-derived sets.
-RECIPES: dict[str, Recipe] = {
+@dataclass(frozen=True)
+class ClassicRecipe:
+    """A classic OP benchmark converted to the package's format.
+
+    Attributes
+    ----------
+    name
+        The set's folder name under ``instances/``.
+    sources
+        Glob patterns of the source files, relative to ``instances/sources/op``.
+    description
+        What the set is and whom to cite.
+    """
+
+    name: str
+    sources: tuple[str, ...]
+    description: str
+
+
+_CLASSIC_CITE = "cite the source's paper (instances/sources/op/README.md)"
+
+#: The published sets, map-derived and classic.
+RECIPES: dict[str, Recipe | ClassicRecipe] = {
     r.name: r
     for r in (
         Recipe("maze-v1", "maze", (0, 1, 2, 3)),
         Recipe("subway-v1", "subway", (0, 1, 2, 3)),
         Recipe("mine-v1", "mine", (0, 1, 2, 3)),
         Recipe("cave-v1", "cave", (0, 1, 2, 3)),
+        Recipe(
+            "building-v1",
+            "map",
+            (0, 1),
+            maps=(
+                ("stage_willow-full.pgm", 0.1),
+                ("nav2_depot.yaml", None),
+                ("mrpb_shopping_mall.yaml", None),
+                ("intel_freiburg_radish.pgm", 0.05),
+            ),
+        ),
+        ClassicRecipe(
+            "tsiligirides-v1",
+            ("Tsiligirides_*/*.txt",),
+            "Tsiligirides (1984) sets 1-3, 32, 21 and 33 points, one instance a budget; "
+            f"classic OP (F = 1), open path from point 1 to point 2; {_CLASSIC_CITE}",
+        ),
+        ClassicRecipe(
+            "chao-v1",
+            ("ChaoSet_*/*.txt",),
+            "Chao, Golden and Wasil (1996) sets of 64 and 66 points, one instance a budget; "
+            f"classic OP (F = 1), open path from point 1 to point 2; {_CLASSIC_CITE}",
+        ),
+        ClassicRecipe(
+            "oplib-v1",
+            ("OPLib/gen*/*.oplib",),
+            "OPLib generations 1-3 (Fischetti, Salazar-Gonzalez and Toth 1998) on TSPLIB "
+            f"graphs of 48 to 101 nodes at half the TSP budget; closed tours, F = 1; "
+            f"{_CLASSIC_CITE}",
+        ),
     )
 }
 
 
-def _snapshots(recipe: Recipe, seed: int) -> list[tuple[str, Instance]]:
-    grid = GENERATORS[recipe.world](seed)
+def _grid(recipe: Recipe, source: str | None, seed: int) -> GridMap:
+    if source is None:
+        return GENERATORS[recipe.world](seed)
+    resolution = dict(recipe.maps)[source]
+    grid = load_map(SOURCES / "maps" / source, resolution=resolution)
+    return grid.coarsened(max(1, round(MAP_CELL / grid.resolution)))
+
+
+def _snapshots(recipe: Recipe, source: str | None, seed: int) -> list[tuple[str, Instance]]:
+    grid = _grid(recipe, source, seed)
     # The plan must not depend on the clock: FIG-GLS ends by itself.
     planner = method_planner("gls", seed=seed, stop=Deadline(math.inf))
     out: list[tuple[str, Instance]] = []
+    label = recipe.world if source is None else Path(source).stem
+    where = {"generator": recipe.world} if source is None else {"map": source}
 
     def keep(world: Any, inst: Instance, episode: int) -> bool:
         if episode % recipe.every == 0 and inst.n > 1:
             meta = {
                 **dict(inst.meta),
-                "generator": recipe.world,
+                **where,
                 "figop_opt_version": __version__,
                 "seed": seed,
                 "mission_time": round(float(world.time), 3),
                 "episode": episode,
                 "set": recipe.name,
             }
-            out.append((f"{recipe.world}-s{seed}-e{episode:04d}", inst.replace(meta=meta)))
+            out.append((f"{label}-s{seed}-e{episode:04d}", inst.replace(meta=meta)))
         return len(out) >= recipe.per_mission
 
     run_mission(grid, planner, duration=recipe.duration, seed=seed, on_episode=keep)
     return out
 
 
-def build_set(recipe: Recipe | str, out: str | Path) -> Path:
+def _classic(recipe: ClassicRecipe) -> list[tuple[str, Instance]]:
+    root = SOURCES / "op"
+    files = sorted({f for pattern in recipe.sources for f in root.glob(pattern)})
+    if not files:
+        raise FileNotFoundError(f"{root}: no file matches {', '.join(recipe.sources)}")
+    out = []
+    for f in files:
+        inst = read_instance(f)
+        meta = {
+            **dict(inst.meta),
+            "source": f.relative_to(SOURCES).as_posix(),
+            "source_sha256": hashlib.sha256(read_bytes(f)).hexdigest(),
+            "figop_opt_version": __version__,
+            "set": recipe.name,
+        }
+        out.append((f.stem, inst.replace(meta=meta)))
+    return out
+
+
+def build_set(recipe: Recipe | ClassicRecipe | str, out: str | Path) -> Path:
     """Make a published set (its instances and manifest) in ``out``; the manifest's path.
 
     Raises
@@ -121,13 +229,24 @@ def build_set(recipe: Recipe | str, out: str | Path) -> Path:
         if recipe not in RECIPES:
             raise ValueError(f"set must be one of {', '.join(RECIPES)}, got {recipe!r}")
         recipe = RECIPES[recipe]
-    instances = [snap for seed in recipe.seeds for snap in _snapshots(recipe, seed)]
+    if isinstance(recipe, ClassicRecipe):
+        return write_instance_set(
+            _classic(recipe), out, name=recipe.name, description=recipe.description
+        )
+    sources: list[str | None] = [m for m, _ in recipe.maps] if recipe.maps else [None]
+    instances = [
+        snap for src in sources for seed in recipe.seeds for snap in _snapshots(recipe, src, seed)
+    ]
+    if recipe.maps:
+        where = f"the real maps {', '.join(m for m, _ in recipe.maps)}"
+    else:
+        where = f"the {recipe.world} generator"
     return write_instance_set(
         instances,
         out,
         name=recipe.name,
         description=(
-            f"FIG-OP instances met along FIG-OP missions on the {recipe.world} generator "
+            f"FIG-OP instances met along FIG-OP missions on {where} "
             f"(seeds {', '.join(map(str, recipe.seeds))}; {recipe.duration:g} s; one "
             f"every {recipe.every} planning episodes, at most {recipe.per_mission} a mission)"
         ),
@@ -165,6 +284,7 @@ def write_certificates(
             continue
         bound = inst["best_bound"]
         solutions[name] = {
+            "sha256": sha,
             "objective": top["objective"],
             "path": top["path"],
             "bound": bound,
@@ -181,6 +301,6 @@ def write_certificates(
 
 
 def _entries(folder: Path) -> list[dict[str, Any]]:
-    data = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    data = load_json_file(folder / MANIFEST)
     entries: list[dict[str, Any]] = data["instances"]
     return entries

@@ -73,12 +73,35 @@ def test_json_round_trip() -> None:
     assert back.to_dict()["gap"] == res.gap
 
 
+GOOD = {
+    "format": "figop-result", "version": 1, "solver": "dp", "status": "optimal",
+    "solution": "optimal", "path": [0, 2, 1], "objective": 3.0, "bound": 3.0,
+    "runtime": 0.1, "stats": {},
+}  # fmt: skip
+
+
+def test_good_result_dict_reads() -> None:
+    assert Result.from_dict(GOOD).path == (0, 2, 1)
+
+
 @pytest.mark.parametrize(
     ("data", "fragment"),
     [
         ({"format": "figop-instance"}, "not a figop result"),
-        ({"format": "figop-result", "version": 3}, "unsupported figop result version 3"),
+        ({"format": "figop-result", "version": 3}, "field 'version' must be 1, got 3"),
         ({"format": "figop-result", "version": 1}, "lacks field"),
+        ({**GOOD, "path": [0, 2.7, -3]}, r"field 'path\[1\]' must be a node index, got 2.7"),
+        ({**GOOD, "path": [0, True]}, r"field 'path\[1\]' must be a node index"),
+        ({**GOOD, "path": "0,1"}, "field 'path' must be a list"),
+        ({**GOOD, "objective": float("nan")}, "field 'objective' must be a finite number"),
+        ({**GOOD, "objective": "3"}, "field 'objective' must be a finite number"),
+        ({**GOOD, "runtime": -1.0}, "field 'runtime' must be >= 0"),
+        ({**GOOD, "status": "done"}, "field 'status' is not a known status"),
+        ({**GOOD, "solution": "best"}, "field 'solution' is not a known"),
+        ({**GOOD, "bound": None, "solution": "optimal"}, "field 'bound' is missing"),
+        ({**GOOD, "path": None}, "disagree"),
+        ({**GOOD, "stats": [1]}, "field 'stats' must be an object"),
+        ({**GOOD, "solver": 3}, "field 'solver' must be a string"),
     ],
 )
 def test_from_dict_rejects_bad_data(data, fragment) -> None:  # type: ignore[no-untyped-def]

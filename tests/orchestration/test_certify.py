@@ -169,3 +169,36 @@ def test_cli_certifies_a_glob(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     code = main([*args, "--exact-time-limit", "30", "--out", str(tmp_path / "o")])
     printed = capsys.readouterr().out
     assert code == 0 and "| gls | 2 | 2/2 |" in printed
+
+
+def test_a_sets_own_certificates_are_reused_and_checked(tmp_path: Path) -> None:
+    """A set with solutions.json is not solved exactly again: its certificates give the
+    bounds; a certificate recorded for another file is skipped; one whose path does not
+    score its objective is refused; --recertify ignores the file."""
+    shutil.copytree(ROOT / "instances" / "tsiligirides-v1", tmp_path / "set")
+    folder = tmp_path / "set"
+    manifest = json.loads((folder / "manifest.json").read_text())
+    keep = manifest["instances"][:3]
+    manifest["instances"] = keep
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    summary = certify(folder, ["greedy"], out=tmp_path / "a", workers=1, progress=False)
+    rows = [json.loads(line) for line in (tmp_path / "a" / ROWS).read_text().splitlines()]
+    assert {r["solver"] for r in rows} == {"greedy"}  # no exact run
+    assert all(i["proved"] for i in summary.instances.values())
+    assert len(summary.instances) == 3
+
+    sols = json.loads((folder / "solutions.json").read_text())
+    first = keep[0]["file"]
+    sols[first]["sha256"] = "0" * 64  # for another file: skipped, solved exactly
+    (folder / "solutions.json").write_text(json.dumps(sols))
+    certify(folder, [], out=tmp_path / "b", workers=1, progress=False)
+    rows = [json.loads(line) for line in (tmp_path / "b" / ROWS).read_text().splitlines()]
+    assert [r["instance"] for r in rows] == [first]
+
+    sols[first]["sha256"] = keep[0]["sha256"]
+    sols[first]["objective"] += 1.0  # the path no longer scores it
+    (folder / "solutions.json").write_text(json.dumps(sols))
+    with pytest.raises(ValueError, match=r"scores .* not"):
+        certify(folder, [], out=tmp_path / "c", workers=1, progress=False)
+    certify(folder, [], out=tmp_path / "d", workers=1, progress=False, recertify=True)
+    assert len((tmp_path / "d" / ROWS).read_text().splitlines()) == 3

@@ -1,5 +1,6 @@
-"""Published map-derived sets: a recipe makes the same bytes every time, with provenance
-in every instance, and its certificates come from the exact portfolio."""
+"""Published sets: a recipe makes the same bytes every time, with provenance in every
+instance; its certificates come from the exact portfolio, and every shipped certificate
+holds when the evaluator checks it."""
 
 from __future__ import annotations
 
@@ -7,10 +8,23 @@ import json
 from pathlib import Path
 
 import pytest
+from helpers import ROOT, TSILIGIRIDES_2
 
+from figop_opt import evaluate
 from figop_opt.certify import open_set
 from figop_opt.cli import main
-from figop_opt.world.sets import RECIPES, SOLUTIONS, Recipe, build_set, write_certificates
+from figop_opt.instance_set import read_instance_set
+from figop_opt.result import TOLERANCE
+from figop_opt.world.sets import (
+    RECIPES,
+    SOLUTIONS,
+    ClassicRecipe,
+    Recipe,
+    build_set,
+    write_certificates,
+)
+
+SHIPPED_SETS = sorted(p.parent for p in (ROOT / "instances").glob("*/manifest.json"))
 
 TINY = Recipe("tiny-v1", "maze", (0,), every=3, per_mission=3, duration=60.0)
 
@@ -40,8 +54,66 @@ def test_the_published_recipes_and_bad_names() -> None:
     assert {"maze-v1", "subway-v1", "mine-v1", "cave-v1"} <= set(RECIPES)
     with pytest.raises(ValueError, match="set must be one of"):
         build_set("nothing-v1", "x")
-    with pytest.raises(ValueError, match="world must be one of"):
+    with pytest.raises(ValueError, match="world must be 'map' or one of"):
         Recipe("bad", "ocean", (0,))
+    with pytest.raises(ValueError, match="maps must be given exactly when"):
+        Recipe("bad", "map", (0,))
+    with pytest.raises(ValueError, match="maps must be given exactly when"):
+        Recipe("bad", "maze", (0,), maps=(("nav2_depot.yaml", None),))
+
+
+def test_every_recipe_is_shipped_with_certificates() -> None:
+    """Each recipe's set is in instances/, with a certificate for every instance."""
+    shipped = {p.name for p in SHIPPED_SETS}
+    assert set(RECIPES) <= shipped
+    for name in RECIPES:
+        entries = json.loads((ROOT / "instances" / name / "manifest.json").read_text())
+        sols = json.loads((ROOT / "instances" / name / SOLUTIONS).read_text())
+        assert sorted(sols) == sorted(e["file"] for e in entries["instances"]), name
+
+
+@pytest.mark.parametrize("folder", SHIPPED_SETS, ids=lambda p: p.name)
+def test_shipped_certificates_hold(folder: Path) -> None:
+    """Every stored path is feasible and scores its stated objective under the
+    evaluator; the bound is never below it; every instance with n <= 40 is proved optimal
+    (gap <= 1e-4) and a stated gap is the formula's."""
+    sols_file = folder / SOLUTIONS
+    if not sols_file.exists():
+        assert folder.name == "random-v1"  # the one set certified by benchmarks/ only
+        return
+    sols = json.loads(sols_file.read_text())
+    for entry, inst in read_instance_set(folder / "manifest.json"):
+        s = sols[entry["file"]]
+        ev = evaluate(inst, s["path"])
+        assert ev.feasible, entry["file"]
+        assert ev.objective == pytest.approx(s["objective"], rel=1e-9, abs=1e-9), entry["file"]
+        assert s["bound"] >= s["objective"] - TOLERANCE * max(1.0, abs(s["objective"]))
+        if inst.n <= 40:
+            assert s["proved"] and s["gap"] <= 1e-4, entry["file"]
+        if s["gap"] == 0.0:
+            assert s["proved"], entry["file"]
+
+
+def test_a_classic_set_is_rebuilt_byte_for_byte(tmp_path: Path) -> None:
+    """tsiligirides-v1 made again from instances/sources/op equals the shipped files."""
+    recipe = RECIPES["tsiligirides-v1"]
+    assert isinstance(recipe, ClassicRecipe)
+    built = build_set(recipe, tmp_path / "t").parent
+    shipped = ROOT / "instances" / "tsiligirides-v1"
+    names = sorted(p.name for p in built.iterdir())
+    assert names == sorted(p.name for p in shipped.iterdir() if p.name != SOLUTIONS)
+    for name in names:
+        assert (built / name).read_bytes() == (shipped / name).read_bytes(), name
+    meta = json.loads((built / "manifest.json").read_text())["instances"][0]["meta"]
+    assert meta["source"].startswith("op/Tsiligirides_") and len(meta["source_sha256"]) == 64
+
+
+def test_published_tsiligirides_2_optima() -> None:
+    """The certificates of tsiligirides-v1 agree with set 2's published optima."""
+    sols = json.loads((ROOT / "instances" / "tsiligirides-v1" / SOLUTIONS).read_text())
+    for budget, optimum in TSILIGIRIDES_2.items():
+        s = sols[f"tsiligirides_problem_2_budget_{budget}.json"]
+        assert s["proved"] and s["objective"] == pytest.approx(optimum)
 
 
 def test_cli_refuses_an_unknown_set(capsys: pytest.CaptureFixture[str]) -> None:

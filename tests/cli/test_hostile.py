@@ -1,0 +1,186 @@
+"""Hostile input: the catalogue of tests/data/hostile (one entry per kind) refused by the
+readers and by the command line with one line naming the file, no traceback, no read
+outside a folder; FIFOs and oversized files refused before reading; outputs that would
+destroy an input, or are of the wrong format, refused before any work; writes keep the
+target's mode; an interrupted set rewrite leaves the old set whole."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import stat
+from pathlib import Path
+
+import pytest
+from helpers import DATA
+
+from figop_opt.cli import main
+from figop_opt.generate import random_euclidean
+from figop_opt.instance_set import read_instance_set, write_instance_set
+from figop_opt.io import FormatError, read_instance, write_instance
+from figop_opt.world import load_map
+
+HOSTILE = DATA / "hostile"
+INSTANCES = sorted(p for p in HOSTILE.glob("*.json") if p.name != "outside.json")
+MANIFESTS = sorted(p for p in HOSTILE.glob("manifest_*") if p.is_dir())
+MAPS = sorted(p / "map.yaml" for p in HOSTILE.glob("map_*"))
+
+
+def one_line_exit_2(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    code = main(args)
+    out, err = capsys.readouterr()
+    assert code == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("figop: error:"), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize("path", INSTANCES, ids=lambda p: p.name)
+def test_every_bad_instance_is_refused_naming_its_file(
+    path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(FormatError) as exc:
+        read_instance(path)
+    assert path.name in str(exc.value)
+    assert path.name in one_line_exit_2(["validate", str(path)], capsys)
+
+
+def test_the_schema_types_are_named() -> None:
+    """A number as a string, a bool, n as a float and a nested object name the field."""
+    cases = {
+        "number_as_string.json": "field 'budget' must be a number, got '150'",
+        "bool_as_number.json": "field 'root' must be an integer, got True",
+        "n_as_float.json": "field 'n' must be an integer, got 4.0",
+        "complex_like_cost.json": "field 'costs[0][1]' must be a number",
+        "deep_nesting.json": "nested too deeply",
+        "huge_integer.json": "digits is too large",
+        "huge_float.json": "too large",
+        "nan_budget.json": "NaN is not a JSON number",
+    }
+    for name, fragment in cases.items():
+        with pytest.raises(FormatError, match=fragment.replace("[", r"\[").replace("]", r"\]")):
+            read_instance(HOSTILE / name)
+
+
+@pytest.mark.parametrize("folder", MANIFESTS, ids=lambda p: p.name)
+def test_every_bad_manifest_is_refused(
+    folder: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """read_instance_set and figop certify refuse it; certify writes nothing."""
+    with pytest.raises(ValueError):
+        read_instance_set(folder / "manifest.json")
+    out = tmp_path / "out"
+    one_line_exit_2(
+        ["certify", str(folder), "--solver", "greedy", "--exact", "none", "--out", str(out)],
+        capsys,
+    )
+    assert not out.exists()
+
+
+def test_manifest_entries_stay_in_their_folder(tmp_path: Path) -> None:
+    """An escaping or absolute entry is refused before the file is opened, and the
+    message never quotes the file it points at."""
+    with pytest.raises(FormatError, match="relative path inside the folder") as exc:
+        read_instance_set(HOSTILE / "manifest_escape" / "manifest.json")
+    assert '"costs"' not in str(exc.value)
+    data = json.loads((HOSTILE / "manifest_escape" / "manifest.json").read_text())
+    data["instances"][0]["file"] = str((HOSTILE / "outside.json").resolve())
+    (tmp_path / "manifest.json").write_text(json.dumps(data))
+    with pytest.raises(FormatError, match="relative path inside the folder"):
+        read_instance_set(tmp_path / "manifest.json")
+    (tmp_path / "link.json").symlink_to(HOSTILE / "outside.json")
+    data["instances"][0]["file"] = "link.json"
+    (tmp_path / "manifest.json").write_text(json.dumps(data))
+    with pytest.raises(FormatError, match="leads outside the folder"):
+        read_instance_set(tmp_path / "manifest.json")
+
+
+@pytest.mark.parametrize("path", MAPS, ids=lambda p: p.parent.name)
+def test_map_images_stay_in_their_folder(path: Path) -> None:
+    with pytest.raises(FormatError, match="field 'image'") as exc:
+        load_map(path)
+    assert "P5" not in str(exc.value)
+
+
+def test_fifo_and_oversized_files_are_refused_before_reading(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fifo = tmp_path / "pipe.json"
+    os.mkfifo(fifo)
+    with pytest.raises(FormatError, match="not a regular file"):
+        read_instance(fifo)  # would block forever if it were opened
+    one_line_exit_2(["validate", str(fifo)], capsys)
+    with pytest.raises(FormatError, match="not a regular file"):
+        read_instance("/dev/zero")
+    good = tmp_path / "good.json"
+    write_instance(random_euclidean(4, seed=0), good)
+    monkeypatch.setenv("FIGOP_MAX_FILE_BYTES", "100")
+    with pytest.raises(FormatError, match="over the 100-byte cap"):
+        read_instance(good)
+    monkeypatch.setenv("FIGOP_MAX_FILE_BYTES", "lots")
+    with pytest.raises(ValueError, match="FIGOP_MAX_FILE_BYTES must be a positive integer"):
+        read_instance(good)
+
+
+def test_outputs_that_would_destroy_or_mislabel_are_refused_first(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    inst = tmp_path / "inst.json"
+    write_instance(random_euclidean(6, seed=1), inst)
+    before = inst.read_bytes()
+    assert "overwrite the input" in one_line_exit_2(
+        ["solve", str(inst), "--solver", "greedy", "--output", str(inst)], capsys
+    )
+    assert inst.read_bytes() == before
+    assert ".json" in one_line_exit_2(["random", "-n", "4", str(tmp_path / "out.txt")], capsys)
+    assert not (tmp_path / "out.txt").exists()
+    assert ".json" in one_line_exit_2(
+        ["solve", str(inst), "--solver", "greedy", "--output", str(tmp_path / "r.csv")], capsys
+    )
+    msg = one_line_exit_2(
+        ["random-set", str(tmp_path / "set"), "--nodes", "5", "--seeds", "1,1"], capsys
+    )
+    assert "--seeds: 1 is given twice" in msg and not (tmp_path / "set").exists()
+
+
+def test_writes_keep_the_targets_mode(tmp_path: Path) -> None:
+    old = os.umask(0o022)
+    try:
+        new = tmp_path / "new.json"
+        write_instance(random_euclidean(4, seed=0), new)
+        assert stat.S_IMODE(new.stat().st_mode) == 0o644
+        kept = tmp_path / "kept.json"
+        write_instance(random_euclidean(4, seed=0), kept)
+        kept.chmod(0o640)
+        write_instance(random_euclidean(5, seed=0), kept)
+        assert stat.S_IMODE(kept.stat().st_mode) == 0o640
+        folder = write_instance_set([("a", random_euclidean(4, seed=0))], tmp_path / "s",
+                                    name="s").parent  # fmt: skip
+        assert stat.S_IMODE(folder.stat().st_mode) == 0o755
+    finally:
+        os.umask(old)
+
+
+def test_an_interrupted_set_rewrite_leaves_the_old_set_whole(tmp_path: Path) -> None:
+    folder = tmp_path / "set"
+    write_instance_set([(f"i{k}", random_euclidean(5, seed=k)) for k in range(3)], folder,
+                       name="s")  # fmt: skip
+    (folder / "solutions.json").write_text("{}")
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+
+    def broken():  # type: ignore[no-untyped-def]
+        yield "j0", random_euclidean(6, seed=9)
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_instance_set(broken(), folder, name="s")
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert len(read_instance_set(folder / "manifest.json")) == 3
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    # A complete rewrite replaces the set and keeps the file it does not list.
+    write_instance_set([("j0", random_euclidean(6, seed=9))], folder, name="s")
+    assert sorted(p.name for p in folder.iterdir()) == ["j0.json", "manifest.json",
+                                                         "solutions.json"]  # fmt: skip
+    shutil.rmtree(folder)
