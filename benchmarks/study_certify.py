@@ -6,9 +6,10 @@ Modes (each prints a Markdown table and the machine):
   (``recertify``: the shipped certificates are not reused), the exact portfolio capped at
   ``--exact-time-limit`` seconds an instance, ``--workers`` processes; per set the wall
   time, the instances proved and the uncertified remainder with its worst gap.
-- ``speedup``: the first ``--instances`` instances of maze-v1 then subway-v1, FIG-GLS and
-  the exact portfolio, on 1 worker and on 2, ``--repeats`` times side by side; the
-  median wall time of each and their ratio.
+- ``speedup``: the first ``--instances`` instances of ``--sets`` (default cave-v1), FIG-GLS
+  and the exact portfolio, on 1 worker (in this process, every solver given both cores'
+  threads) and on 2 (a process pool, one thread each), ``--repeats`` times side by side;
+  the median wall time of each and their ratio.
 - ``dask``: the first ``--instances`` instances of mine-v1 certified on the process pool
   and on ``--dask local``; per instance the proof, the best objective and the bound
   compared, and every heuristic row's objective and path.
@@ -20,7 +21,7 @@ Modes (each prints a Markdown table and the machine):
 Usage::
 
     python benchmarks/study_certify.py collection --exact-time-limit 30 --workers 2
-    python benchmarks/study_certify.py speedup --instances 100 --repeats 3
+    python benchmarks/study_certify.py speedup --instances 100 --repeats 3 --sets cave-v1
     python benchmarks/study_certify.py dask --instances 50
     python benchmarks/study_certify.py kill --instances 40 --kills 3
 """
@@ -91,9 +92,9 @@ def collection(exact_time_limit: float, workers: int, out: Path) -> None:
           f"uncertified; {total / 60:.1f} min of wall time")  # fmt: skip
 
 
-def speedup(count: int, repeats: int, exact_time_limit: float, out: Path) -> None:
-    files = _files(["maze-v1", "subway-v1"], count)
-    print(f"machine: {machine()}; {len(files)} instances (maze-v1, subway-v1), gls and "
+def speedup(count: int, repeats: int, exact_time_limit: float, out: Path, sets: list[str]) -> None:
+    files = _files(sets, count)
+    print(f"machine: {machine()}; {len(files)} instances ({', '.join(sets)}), gls and "
           f"the exact portfolio (at most {exact_time_limit:g} s), {repeats} repeats\n")  # fmt: skip
     walls: dict[int, list[float]] = {1: [], 2: []}
     for r in range(repeats):
@@ -218,6 +219,7 @@ def main() -> int:
     parser.add_argument("--kills", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--sets", default="cave-v1", help="speedup: comma-separated sets")
     parser.add_argument("--exact-time-limit", type=float, default=30.0)
     parser.add_argument("--out", default=None, help="work folder (default: a temporary one)")
     args = parser.parse_args()
@@ -225,7 +227,7 @@ def main() -> int:
     if args.mode == "collection":
         collection(args.exact_time_limit, args.workers, out)
     elif args.mode == "speedup":
-        speedup(args.instances, args.repeats, args.exact_time_limit, out)
+        speedup(args.instances, args.repeats, args.exact_time_limit, out, args.sets.split(","))
     elif args.mode == "dask":
         dask_vs_pool(args.instances, args.exact_time_limit, out)
     else:

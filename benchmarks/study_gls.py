@@ -7,8 +7,9 @@ Protocol, per mode (default params, seed 0, one run per instance unless stated):
   FIG-GLS, OP-GLS and EXP-GLS each on the instance with *its own* F, against the DP's
   proven optimum of that instance.  Gap = (optimum - objective) / optimum; "optimal"
   means a gap under 1e-6.
-- ``classic``: every Tsiligirides and Chao file (F = 1, open path from point 1 to point
-  2): GLS's score next to CP-SAT's (proven optimum when its status is optimal).
+- ``classic``: the published sets ``tsiligirides-v1`` and ``chao-v1`` (every Tsiligirides
+  and Chao file; F = 1, open path from point 1 to point 2), FIG-GLS certified against
+  their stored proven optima with :func:`figop_opt.certify.certify`.
 - ``oplib``: OPLib gen1..gen3 (closed tour, TSPLIB rounding): GLS's score (objective
   plus the depot's score, as OPLib counts it) against the EA4OP score, with a 2 s limit.
 - ``routing``: ``figop random`` n = 20, 50, 100 (budget 150 and 250, seeds 0..S-1):
@@ -17,7 +18,7 @@ Protocol, per mode (default params, seed 0, one run per instance unless stated):
 Usage::
 
     python benchmarks/study_gls.py quality --seeds 36
-    python benchmarks/study_gls.py classic --exact-limit 10,60,30
+    python benchmarks/study_gls.py classic
     python benchmarks/study_gls.py oplib
     python benchmarks/study_gls.py routing --seeds 10 --time-limit 2
 """
@@ -35,13 +36,15 @@ import numpy as np
 from _common import OP_DATA, depot_score, ea4op_score, machine
 
 from figop_opt import Constant, Exponential, evaluate
+from figop_opt.certify import certify
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.generate import random_euclidean
 from figop_opt.heuristics import gls
 from figop_opt.io import read_instance
-from figop_opt.models import cpsat, dp, routing
+from figop_opt.models import dp, routing
 
 TINY = 1e-6
+INSTANCES = Path(__file__).resolve().parents[1] / "instances"
 
 
 def _gap(opt: float, obj: float) -> float:
@@ -116,54 +119,23 @@ def quality(
         print(f"- {name} n={n} budget={budget:g} seed={seed}: {100 * g:.2f} %")
 
 
-def classic(limits: list[float], params: dict[str, object], cache: Path | None) -> None:
-    sets = [
-        ("Tsiligirides_1", limits[0]),
-        ("Tsiligirides_2", limits[0]),
-        ("Tsiligirides_3", limits[0]),
-        ("ChaoSet_64", limits[1]),
-        ("ChaoSet_66", limits[2]),
-    ]
-    known: dict[str, list[float]] = {}
-    if cache is not None and cache.exists():
-        known = json.loads(cache.read_text())
-    print(f"machine: {machine()}; GLS params {params or 'default'}\n")
-    print("| set | budget | GLS score | GLS s | CP-SAT score | proven | equal |")
-    print("|---|---:|---:|---:|---:|:-:|:-:|")
-    summary: dict[str, list[int]] = {}
-    for name, limit in sets:
-        folder = OP_DATA / name
-        if not folder.is_dir():
-            print(f"| {name} | absent | | | | | |")
-            continue
-        for f in sorted(folder.glob("*.txt"), key=lambda p: read_instance(p).budget):
-            inst = read_instance(f)
-            t0 = time.perf_counter()
-            res = gls.solve(inst, params=params or None)
-            wall = time.perf_counter() - t0
-            key = f"{name}/{f.name}"
-            if key not in known:
-                ex = cpsat.solve(inst, time_limit=limit, initial=list(res.path))
-                known[key] = [float(ex.objective or 0.0), float(ex.is_optimal)]
-            ex_obj, proven = known[key][0], bool(known[key][1])
-            equal = abs(ex_obj - res.objective) <= 1e-6 * max(1.0, res.objective)
-            s = summary.setdefault(name, [0, 0, 0])
-            s[0] += 1
-            s[1] += proven
-            s[2] += proven and equal
-            print(
-                f"| {name} | {inst.budget:g} | {res.objective:g} | {wall:.3f} | "
-                f"{ex_obj:g} | {'yes' if proven else 'no'} | {'yes' if equal else 'no'} |"
-            )
-    if cache is not None:
-        cache.write_text(json.dumps(known, indent=1))
-    print("\n| set | budgets | proven by CP-SAT | GLS equal to the proven optimum |")
-    print("|---|---:|---:|---:|")
+def classic(work: Path, workers: int | None) -> None:
+    """FIG-GLS on the published classic sets, certified against their certificates (every
+    Tsiligirides and Chao optimum is proved in ``solutions.json``) by ``figop certify``'s
+    machinery: a resumable store in ``work``, a process pool."""
+    print(f"machine: {machine()}; FIG-GLS at its default\n")
+    print("| set | budgets | proved | GLS equal | worst gap % | median s |")
+    print("|---|---:|---:|---:|---:|---:|")
     tot = [0, 0, 0]
-    for name, (b, p, e) in summary.items():
-        print(f"| {name} | {b} | {p} | {e} of {p} |")
-        tot = [tot[0] + b, tot[1] + p, tot[2] + e]
-    print(f"| all | {tot[0]} | {tot[1]} | {tot[2]} of {tot[1]} |")
+    for name in ("tsiligirides-v1", "chao-v1"):
+        summary = certify(INSTANCES / name, ["gls"], out=work / name, exact=None,
+                          workers=workers, report=False)  # fmt: skip
+        row = next(r for r in summary.table if r["solver"].startswith("gls"))
+        worst = "-" if row["worst_gap"] is None else f"{100 * row['worst_gap']:.3f}"
+        print(f"| {name} | {row['instances']} | {row['proved']} | {row['hits']} of "
+              f"{row['proved']} | {worst} | {row['median_s']:.3f} |")  # fmt: skip
+        tot = [tot[0] + row["instances"], tot[1] + row["proved"], tot[2] + row["hits"]]
+    print(f"| all | {tot[0]} | {tot[1]} | {tot[2]} of {tot[1]} | | |")
 
 
 def oplib(limit: float) -> None:
@@ -229,9 +201,8 @@ def main() -> int:
     q.add_argument("--params", default="{}", help="GLS params as JSON")
     q.add_argument("--dp-cache", type=Path, default=None, help="JSON of the DP optima")
     c = sub.add_parser("classic")
-    c.add_argument("--exact-limit", default="10,60,30", help="Tsiligirides, Chao 64, Chao 66")
-    c.add_argument("--params", default="{}", help="GLS params as JSON")
-    c.add_argument("--exact-cache", type=Path, default=None, help="JSON of CP-SAT results")
+    c.add_argument("--work", type=Path, default=Path("study-gls-classic"), help="the stores")
+    c.add_argument("--workers", type=int, default=None)
     o = sub.add_parser("oplib")
     o.add_argument("--time-limit", type=float, default=2.0)
     r = sub.add_parser("routing")
@@ -247,11 +218,7 @@ def main() -> int:
             args.dp_cache,
         )
     elif args.mode == "classic":
-        classic(
-            [float(x) for x in args.exact_limit.split(",")],
-            json.loads(args.params),
-            args.exact_cache,
-        )
+        classic(args.work, args.workers)
     elif args.mode == "oplib":
         oplib(args.time_limit)
     else:

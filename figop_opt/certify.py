@@ -521,7 +521,9 @@ def certify(
         if r.get("exact") and r.get("solution") == "optimal"
     }
     tasks: list[Task] = []
-    for m in members:
+    # The largest instances first (the file's size grows with n squared): the long runs
+    # start early, so the workers do not wait on one straggler at the end.
+    for m in sorted(members, key=lambda m: -os.path.getsize(m.path)):
         if exact is not None and (recertify or m.sha256 not in proved):
             tasks.append(Task(m, exact, exact_time_limit, seed, threads))
         tasks += [Task(m, s, time_limit, seed, threads) for s in solvers]

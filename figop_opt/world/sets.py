@@ -260,11 +260,13 @@ def write_certificates(
     exact_time_limit: float | None = None,
     workers: int | None = None,
     solvers: Sequence[str] = (),
+    exact: str | None = "exact",
 ) -> Path:
     """Certify a set with the exact portfolio (:func:`figop_opt.certify.certify`, its
-    store in ``work``) and write ``solutions.json`` beside its manifest."""
+    store in ``work``) and write ``solutions.json`` beside its manifest; with ``exact``
+    None nothing is run and the certificates come from the rows already in ``work``."""
     folder = Path(folder)
-    certify(folder, list(solvers), out=work, exact_time_limit=exact_time_limit,
+    certify(folder, list(solvers), out=work, exact=exact, exact_time_limit=exact_time_limit,
             workers=workers, report=False, progress=False)  # fmt: skip
     rows = RowStore(Path(work) / ROWS).rows()
     names = {e["sha256"]: e["file"] for e in _entries(folder)}

@@ -63,10 +63,11 @@ def test_the_published_recipes_and_bad_names() -> None:
 
 
 def test_every_recipe_is_shipped_with_certificates() -> None:
-    """Each recipe's set is in instances/, with a certificate for every instance."""
+    """Each recipe's set is in instances/, and every shipped set has a certificate for
+    every instance."""
     shipped = {p.name for p in SHIPPED_SETS}
     assert set(RECIPES) <= shipped
-    for name in RECIPES:
+    for name in shipped:
         entries = json.loads((ROOT / "instances" / name / "manifest.json").read_text())
         sols = json.loads((ROOT / "instances" / name / SOLUTIONS).read_text())
         assert sorted(sols) == sorted(e["file"] for e in entries["instances"]), name
@@ -77,11 +78,7 @@ def test_shipped_certificates_hold(folder: Path) -> None:
     """Every stored path is feasible and scores its stated objective under the
     evaluator; the bound is never below it; every instance with n <= 40 is proved optimal
     (gap <= 1e-4) and a stated gap is the formula's."""
-    sols_file = folder / SOLUTIONS
-    if not sols_file.exists():
-        assert folder.name == "random-v1"  # the one set certified by benchmarks/ only
-        return
-    sols = json.loads(sols_file.read_text())
+    sols = json.loads((folder / SOLUTIONS).read_text())
     for entry, inst in read_instance_set(folder / "manifest.json"):
         s = sols[entry["file"]]
         ev = evaluate(inst, s["path"])

@@ -1,0 +1,108 @@
+"""The leaderboard of instances/README.md: FIG-GLS and the paper's baselines certified on
+every published set, the table written between the README's leaderboard markers.
+
+For each set it runs (resumable: a store per set under ``--work``) what
+``figop certify`` runs for
+
+    figop certify instances/SET --solver gls,op,exp,greedy --exact none --out WORK/SET
+    figop certify instances/SET --solver gls --time-limit 0.1 --exact none --out WORK/SET
+    figop certify instances/SET --solver routing --time-limit 1 --exact none --out WORK/SET
+
+against the set's own certificates (``solutions.json``; ``--exact none``: no exact
+solver is run, the gaps are against the stored bounds), then replaces the table
+between ``<!-- leaderboard -->`` and ``<!-- /leaderboard -->`` in instances/README.md.
+``--table-only`` rewrites the table from the stores without running anything.
+
+Usage::
+
+    python benchmarks/leaderboard.py --work lb [--sets maze-v1,...] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from figop_opt.certify import ROWS, certificate_rows, certify, open_set, summarize
+from figop_opt.instance_set import MANIFEST, SOLUTIONS
+from figop_opt.io import atomic_write_text
+from figop_opt.sweep import RowStore
+
+ROOT = Path(__file__).resolve().parents[1]
+INSTANCES = ROOT / "instances"
+README = INSTANCES / "README.md"
+BEGIN, END = "<!-- leaderboard -->", "<!-- /leaderboard -->"
+RUNS: list[tuple[list[str], float | None]] = [
+    (["gls", "op", "exp", "greedy"], None),
+    (["gls"], 0.1),
+    (["routing"], 1.0),
+]
+
+
+def published() -> list[str]:
+    """The sets with a certificate file, random-v1 first, then by name."""
+    names = [p.parent.name for p in INSTANCES.glob(f"*/{SOLUTIONS}")]
+    return sorted(names, key=lambda n: (n != "random-v1", n))
+
+
+def run(name: str, work: Path, workers: int | None) -> None:
+    for solvers, limit in RUNS:
+        certify(INSTANCES / name, solvers, out=work / name, exact=None, time_limit=limit,
+                workers=workers, report=False)  # fmt: skip
+
+
+def rows_of(name: str, work: Path) -> list[str]:
+    members = open_set(INSTANCES / name / MANIFEST)
+    rows = RowStore(work / name / ROWS).rows()
+    rows += certificate_rows(members, INSTANCES / name / SOLUTIONS)
+    summary = summarize(rows)
+    out = []
+    for r in summary.table:
+        if r["solver"] == "certificate":
+            continue
+        worst = "-" if r["worst_gap"] is None else f"{100 * r['worst_gap']:.3f}"
+        mean = "-" if r["mean_gap"] is None else f"{100 * r['mean_gap']:.3f}"
+        within = "-" if r["within_1"] is None else f"{100 * r['within_1']:.1f} %"
+        out.append(
+            f"| `{name}` | {r['solver']} | {r['hits']}/{r['proved']} | {mean} | {worst} | "
+            f"{within} | {r['median_s']:.3f} |"
+        )
+    return out
+
+
+def write_table(names: list[str], work: Path) -> None:
+    head = [
+        "| set | solver | hits | mean gap % | worst gap % | within 1 % | median s |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    body = [line for name in names for line in rows_of(name, work)]
+    text = README.read_text(encoding="utf-8")
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{README}: no {BEGIN} ... {END} markers")
+    before, rest = text.split(BEGIN, 1)
+    _, after = rest.split(END, 1)
+    table = "\n".join([*head, *body])
+    atomic_write_text(README, f"{before}{BEGIN}\n{table}\n{END}{after}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--work", default="lb", help="the stores, one folder a set")
+    parser.add_argument("--sets", default=None, help="comma-separated (default: all)")
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--table-only", action="store_true")
+    args = parser.parse_args()
+    work = Path(args.work)
+    names = published() if args.sets is None else args.sets.split(",")
+    if not args.table_only:
+        for name in names:
+            print(f"{name} ...", file=sys.stderr, flush=True)
+            run(name, work, args.workers)
+    write_table(published() if args.sets is None else names, work)
+    print(f"wrote the leaderboard of {len(names)} sets into {README}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
