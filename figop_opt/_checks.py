@@ -6,7 +6,7 @@ import math
 
 from figop_opt.instance import Instance
 
-__all__ = ["check_instance_and_time_limit"]
+__all__ = ["check_instance_and_time_limit", "finite", "short_repr"]
 
 
 def check_instance_and_time_limit(instance: object, time_limit: object) -> None:
@@ -22,5 +22,20 @@ def check_instance_and_time_limit(instance: object, time_limit: object) -> None:
     if time_limit is not None:
         if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
             raise TypeError(f"time_limit must be a number of seconds, got {time_limit!r}")
-        if not (time_limit >= 0 and math.isfinite(time_limit)):
-            raise ValueError(f"time_limit must be >= 0 seconds and finite, got {time_limit!r}")
+        if not (time_limit >= 0 and finite(time_limit)):
+            raise ValueError(
+                f"time_limit must be >= 0 seconds and finite, got {short_repr(time_limit)}"
+            )
+
+
+def finite(x: float) -> bool:
+    """Whether a number is finite as a float (an int too large for one is not)."""
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
+def short_repr(x: object) -> str:
+    text = repr(x)
+    return text if len(text) <= 40 else f"{text[:20]}... ({len(text)} characters)"

@@ -26,6 +26,7 @@ import operator
 import time
 from typing import Protocol, runtime_checkable
 
+from figop_opt._checks import finite, short_repr
 from figop_opt.result import Termination
 
 __all__ = [
@@ -119,8 +120,10 @@ class MaxRuntime(Deadline):
     def __init__(self, seconds: float, start: float | None = None) -> None:
         if isinstance(seconds, bool) or not isinstance(seconds, (int, float)):
             raise TypeError(f"time_limit must be a number of seconds, got {seconds!r}")
-        if not (seconds >= 0 and math.isfinite(seconds)):
-            raise ValueError(f"time_limit must be >= 0 seconds and finite, got {seconds!r}")
+        if not (seconds >= 0 and finite(seconds)):
+            raise ValueError(
+                f"time_limit must be >= 0 seconds and finite, got {short_repr(seconds)}"
+            )
         super().__init__((time.perf_counter() if start is None else start) + float(seconds))
         self.seconds = float(seconds)
 

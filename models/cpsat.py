@@ -315,7 +315,7 @@ def solve(
         seconds left) and a time limit in seconds for the whole call
         (:func:`figop_opt.stop.criterion`).
     seed
-        CP-SAT's random seed.
+        CP-SAT's random seed (taken modulo 2**31, the range CP-SAT accepts).
     initial
         A path to hint; the result is never worse than it.
     params
@@ -386,7 +386,7 @@ def solve(
         solver.parameters.num_workers = workers
         if lin is not None:
             solver.parameters.linearization_level = lin
-        solver.parameters.random_seed = int(seed)
+        solver.parameters.random_seed = int(seed) % 2**31  # an int32 there
         solver.parameters.log_search_progress = prm.log
         code = solver.solve(built.model)
         term, has = map_status(code)

@@ -109,7 +109,9 @@ def overestimator(
     Raises
     ------
     ValueError
-        If ``segments < 1`` or the interval is empty.
+        If ``segments < 1``, the interval is empty, or it reaches so far that the
+        lines' round-off exceeds 1e-6 (the costs need rescaling). Round-off below that
+        is made up by lifting every line by twice the deficit measured on a fine grid.
     """
     if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
         raise ValueError(f"segments (breakpoints) must be an int >= 1, got {segments!r}")
@@ -166,7 +168,17 @@ def overestimator(
     est = PiecewiseOverEstimator(q, np.array(alpha), np.array(beta), tuple(shape), 0.0)
     grid = np.linspace(lo, hi, 20001)
     excess = est(grid) - f(grid)
-    if excess.min() < -1e-10:  # pragma: no cover - would be a construction bug
-        raise AssertionError(f"over-estimator falls below F by {-excess.min():.3g}")
+    deficit = -float(excess.min())
+    if deficit > 1e-10:
+        # Round-off of tangents taken far from the origin (arrival costs of 1e12, say):
+        # lift every piece by what it lacks, twice over, so it stays an over-estimator.
+        if deficit > 1e-6:
+            raise ValueError(
+                f"arrival costs up to {hi:.3g} are beyond what a piecewise-linear F can "
+                f"represent in floating point here (off by {deficit:.3g}); rescale the "
+                "costs and the budget"
+            )
+        est = PiecewiseOverEstimator(q, est.alpha + 2.0 * deficit, est.beta, est.shape, 0.0)
+        excess = est(grid) - f(grid)
     object.__setattr__(est, "error", float(excess.max()))
     return est

@@ -1,0 +1,51 @@
+"""Extreme but valid instances: every solver of the registry either solves them (a
+feasible path, a bound never below it) or refuses them with a ValueError; an
+out-of-range seed or time limit is handled or named, never an OverflowError."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from figop_opt import evaluate
+from figop_opt.generate import random_euclidean
+from figop_opt.solvers import SOLVERS, get_solver
+
+BASE = random_euclidean(7, seed=3)
+CASES = {
+    "budget 1e12": BASE.replace(budget=1e12),
+    "costs x 1e298": BASE.replace(costs=np.asarray(BASE.costs) * 1e298, budget=BASE.budget * 1e298),
+    "reward 1e308": BASE.replace(rewards=np.r_[np.asarray(BASE.rewards)[:-1], 1e308]),
+}
+
+
+def _run(name: str, inst):  # type: ignore[no-untyped-def]
+    kwargs = {"time_limit": 30.0}
+    if not SOLVERS[name].exact:
+        kwargs["max_iterations"] = 20  # an end that no clock decides
+    if name == "routing":  # its greedy descent, which ends by itself
+        kwargs = {"time_limit": 60.0, "params": {"metaheuristic": "GREEDY_DESCENT"}}
+    return get_solver(name).solve(inst, **kwargs)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("name", sorted(SOLVERS))
+def test_solved_or_refused(name: str, case: str) -> None:
+    inst = CASES[case]
+    try:
+        res = _run(name, inst)
+    except ValueError as exc:
+        assert str(exc)  # a refusal says why
+        return
+    if res.path is not None:
+        ev = evaluate(inst, res.path)
+        assert ev.feasible and ev.objective == res.objective
+        if res.bound is not None:
+            assert res.bound >= res.objective * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("name", sorted(SOLVERS))
+def test_seed_and_time_limit_out_of_range(name: str) -> None:
+    get_solver(name).solve(random_euclidean(5, seed=1), seed=2**31, time_limit=5.0)
+    with pytest.raises(ValueError, match="time_limit must be >= 0 seconds and finite"):
+        get_solver(name).solve(random_euclidean(5, seed=1), time_limit=10**400)
