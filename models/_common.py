@@ -33,6 +33,10 @@ __all__ = [
 ]
 
 
+#: The smallest budget the exact models take: their grids and integer scales divide by it.
+MIN_BUDGET = 1e-200
+
+
 def check_common(instance: object, time_limit: object, initial: object) -> None:
     """Validate the arguments every ``solve`` shares.
 
@@ -42,6 +46,12 @@ def check_common(instance: object, time_limit: object, initial: object) -> None:
         Naming the argument.
     """
     check_instance_and_time_limit(instance, time_limit)
+    assert isinstance(instance, Instance)
+    if instance.budget < MIN_BUDGET:
+        raise ValueError(
+            f"budget {instance.budget!r} is below {MIN_BUDGET:g}, the smallest the exact "
+            "models represent; rescale the costs and the budget"
+        )
     if initial is not None and (
         isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray))
     ):

@@ -124,7 +124,7 @@ def overestimator(
     alpha: list[float] = []
     beta: list[float] = []
     shape: list[str] = []
-    tol = 1e-9 * max(1.0, hi - lo)
+    tol = 1e-9 * (hi - lo)
     for p0, p1, kind in pieces:
         inside = np.concatenate([base, extra])
         inside = inside[(inside >= p0) & (inside <= p1)]

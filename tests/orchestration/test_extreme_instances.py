@@ -16,6 +16,11 @@ CASES = {
     "budget 1e12": BASE.replace(budget=1e12),
     "costs x 1e298": BASE.replace(costs=np.asarray(BASE.costs) * 1e298, budget=BASE.budget * 1e298),
     "reward 1e308": BASE.replace(rewards=np.r_[np.asarray(BASE.rewards)[:-1], 1e308]),
+    "budget 5e-324": BASE.replace(budget=5e-324),
+    "budget 1e-9": BASE.replace(budget=1e-9),
+    "costs x 1e-300": BASE.replace(
+        costs=np.asarray(BASE.costs) * 1e-300, budget=BASE.budget * 1e-300
+    ),
 }
 
 
