@@ -37,6 +37,22 @@ __all__ = [
 MIN_BUDGET = 1e-200
 
 
+def reward_scale_for(top: float, target: float = 1e9) -> float:
+    """The power of ten that maps the largest possible objective ``top`` to about
+    ``target`` (for the solvers with integer objectives).
+
+    Raises
+    ------
+    ValueError
+        If ``top`` is too large for a float (the rewards need rescaling).
+    """
+    if not math.isfinite(top):
+        raise ValueError(
+            "the rewards times F(0) sum to more than a float holds; rescale the rewards"
+        )
+    return float(10.0 ** math.floor(math.log10(target / max(top, 1e-9))))
+
+
 def check_common(instance: object, time_limit: object, initial: object) -> None:
     """Validate the arguments every ``solve`` shares.
 

@@ -36,7 +36,14 @@ from ortools.sat.python import cp_model
 
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
-from figop_opt.models._common import Graph, build_graph, conflicting_pairs, finish, infeasible
+from figop_opt.models._common import (
+    Graph,
+    build_graph,
+    conflicting_pairs,
+    finish,
+    infeasible,
+    reward_scale_for,
+)
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
 from figop_opt.models._rounds import Rounds
 from figop_opt.models.bounds import eliminate_arcs, grain_floor, value_grain
@@ -187,7 +194,7 @@ def _scales(instance: Instance, params: CPSATParams) -> tuple[float, float]:
     reward_scale = params.reward_scale
     if reward_scale is None:
         top = float(instance.rewards.sum()) * float(instance.frontload(0.0))
-        reward_scale = 10.0 ** math.floor(math.log10(1e9 / max(top, 1e-9)))
+        reward_scale = reward_scale_for(top)
     return float(scale), float(reward_scale)
 
 

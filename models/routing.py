@@ -33,7 +33,13 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
-from figop_opt.models._common import best_of, build_graph, infeasible, trivial_path
+from figop_opt.models._common import (
+    best_of,
+    build_graph,
+    infeasible,
+    reward_scale_for,
+    trivial_path,
+)
 from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
@@ -244,7 +250,7 @@ def solve(
     routing.AddDimension(transit_idx, 0, capacity, True, "cost")
     dim = routing.GetDimensionOrDie("cost")
     top = float(instance.rewards.sum()) * float(f(0.0))
-    reward_scale = 10.0 ** math.floor(math.log10(1e9 / max(top, 1e-9)))
+    reward_scale = reward_scale_for(top)
     f0 = float(f(0.0))
     loss = np.zeros(n_r, dtype=np.int64)
     for idx, (v, k) in enumerate(copies, start=1):
