@@ -232,8 +232,6 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 def _cmd_convert(args: argparse.Namespace) -> int:
     check_output(args.output, inputs=[args.input], suffixes=(".json",))
-    if Path(args.input).resolve() == Path(args.output).resolve():
-        raise UsageError(f"{args.output}: output would overwrite the input")
     instance = _load(args.input)
     write_instance(instance, args.output)
     print(f"wrote {args.output} (n={instance.n})")

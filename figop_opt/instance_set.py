@@ -19,7 +19,13 @@ from typing import Any
 
 from figop_opt import __version__
 from figop_opt.instance import Instance
-from figop_opt.io import FormatError, atomic_write_text, dumps_instance, read_instance
+from figop_opt.io import (
+    FormatError,
+    atomic_write_text,
+    dumps_instance,
+    kept_mode,
+    read_instance,
+)
 from figop_opt.io.reading import confined, load_json_file, read_bytes
 
 __all__ = [
@@ -89,7 +95,7 @@ def write_instance_set(
     out.parent.mkdir(parents=True, exist_ok=True)
     new = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".new", dir=out.parent))
     try:
-        os.chmod(new, _dir_mode(out))
+        os.chmod(new, kept_mode(out, folder=True))
         entries: list[dict[str, Any]] = []
         for stem, inst in items:
             text = dumps_instance(inst)
@@ -120,15 +126,6 @@ def write_instance_set(
         shutil.rmtree(new, ignore_errors=True)
         raise
     return out / MANIFEST
-
-
-def _dir_mode(out: Path) -> int:
-    try:
-        return os.stat(out).st_mode & 0o7777
-    except OSError:
-        mask = os.umask(0o022)
-        os.umask(mask)
-        return 0o777 & ~mask
 
 
 def _swap_in(new: Path, out: Path) -> None:

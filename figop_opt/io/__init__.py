@@ -41,6 +41,7 @@ __all__ = [
     "dumps_instance",
     "instance_from_dict",
     "instance_to_dict",
+    "kept_mode",
     "load_json_file",
     "loads_json",
     "parse_json",
@@ -121,14 +122,15 @@ def read_oplib_solution(path: str | os.PathLike[str]) -> dict[str, Any]:
     return parse_oplib_solution(_read_text(path), os.fspath(path))
 
 
-def _new_file_mode(target: Path) -> int:
-    """The mode a write gives ``target``: its own if it exists, else the umask's default."""
+def kept_mode(target: str | os.PathLike[str], *, folder: bool = False) -> int:
+    """The mode a write gives ``target``: its own if it exists, else the umask's default
+    for a new file (0o666 masked) or, with ``folder``, a new folder (0o777 masked)."""
     try:
         return os.stat(target).st_mode & 0o7777
     except OSError:
         mask = os.umask(0o022)
         os.umask(mask)
-        return 0o666 & ~mask
+        return (0o777 if folder else 0o666) & ~mask
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> None:
@@ -144,7 +146,7 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
         Called with the temporary file, opened for binary writing.
     """
     target = Path(path)
-    mode = _new_file_mode(target)
+    mode = kept_mode(target)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
     try:
         with os.fdopen(fd, "wb") as fh:
