@@ -7,9 +7,10 @@ Modes (each prints a Markdown table and the machine):
   ``--exact-time-limit`` seconds an instance, ``--workers`` processes; per set the wall
   time, the instances proved and the uncertified remainder with its worst gap.
 - ``speedup``: the first ``--instances`` instances of ``--sets`` (default cave-v1), FIG-GLS
-  and the exact portfolio, on 1 worker (in this process, every solver given both cores'
-  threads) and on 2 (a process pool, one thread each), ``--repeats`` times side by side;
-  the median wall time of each and their ratio.
+  and the exact portfolio, on 1 worker (in this process) with one thread a run, on 2 (a
+  process pool) with one thread a run, and on 1 worker with both cores' threads a run,
+  ``--repeats`` times side by side in rotating order; the median wall time of each, the
+  time the runs themselves took, and the ratios.
 - ``dask``: the first ``--instances`` instances of mine-v1 certified on the process pool
   and on ``--dask local``; per instance the proof, the best objective and the bound
   compared, and every heuristic row's objective and path.
@@ -92,26 +93,40 @@ def collection(exact_time_limit: float, workers: int, out: Path) -> None:
           f"uncertified; {total / 60:.1f} min of wall time")  # fmt: skip
 
 
+#: The configurations the speed-up mode compares: (label, workers, threads a run).
+_CONFIGS = (("1 worker, 1 thread", 1, 1), ("2 workers, 1 thread", 2, 1),
+            ("1 worker, 2 threads", 1, 2))  # fmt: skip
+
+
 def speedup(count: int, repeats: int, exact_time_limit: float, out: Path, sets: list[str]) -> None:
     files = _files(sets, count)
     print(f"machine: {machine()}; {len(files)} instances ({', '.join(sets)}), gls and "
           f"the exact portfolio (at most {exact_time_limit:g} s), {repeats} repeats\n")  # fmt: skip
-    walls: dict[int, list[float]] = {1: [], 2: []}
+    walls: dict[str, list[float]] = {c[0]: [] for c in _CONFIGS}
+    busy: dict[str, list[float]] = {c[0]: [] for c in _CONFIGS}
+    # Untimed: compile (or load) the kernels, so that no configuration pays for it.
+    certify(files[:1], ["gls"], out=out / "warm", exact_time_limit=exact_time_limit,
+            workers=1, progress=False, report=False)  # fmt: skip
     for r in range(repeats):
-        for workers in (1, 2) if r % 2 == 0 else (2, 1):  # alternate the order
-            work = out / f"r{r}-w{workers}"
+        order = _CONFIGS[r % len(_CONFIGS) :] + _CONFIGS[: r % len(_CONFIGS)]  # rotate
+        for label, workers, threads in order:
+            work = out / f"r{r}-w{workers}-t{threads}"
             shutil.rmtree(work, ignore_errors=True)
             t0 = time.perf_counter()
             certify(files, ["gls"], out=work, exact_time_limit=exact_time_limit,
-                    workers=workers, progress=False, report=False)  # fmt: skip
-            walls[workers].append(time.perf_counter() - t0)
-            print(f"repeat {r}: {workers} worker(s) {walls[workers][-1]:.1f} s", flush=True)
-    m1, m2 = statistics.median(walls[1]), statistics.median(walls[2])
-    print("\n| workers | median wall s | runs |\n|---:|---:|---|")
-    for w in (1, 2):
-        runs = ", ".join(f"{t:.1f}" for t in walls[w])
-        print(f"| {w} | {statistics.median(walls[w]):.1f} | {runs} |")
-    print(f"\nspeed-up of 2 workers over 1: {m1 / m2:.2f}x")
+                    workers=workers, threads=threads, progress=False, report=False)  # fmt: skip
+            walls[label].append(time.perf_counter() - t0)
+            busy[label].append(sum(row["wall"] for row in RowStore(work / ROWS).rows()))
+            print(f"repeat {r}: {label}: {walls[label][-1]:.1f} s "
+                  f"(runs {busy[label][-1]:.1f} s)", flush=True)  # fmt: skip
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    print("\n| configuration | median wall s | runs' own s (median) | walls |\n|---|---:|---:|---|")
+    for label, *_ in _CONFIGS:
+        runs = ", ".join(f"{t:.1f}" for t in walls[label])
+        print(f"| {label} | {med[label]:.1f} | {statistics.median(busy[label]):.1f} | {runs} |")
+    one, two, wide = (med[c[0]] for c in _CONFIGS)
+    print(f"\nspeed-up of 2 workers over 1, one thread a run: {one / two:.2f}x")
+    print(f"speed-up of 2 workers (1 thread) over 1 worker given both threads: {wide / two:.2f}x")
 
 
 def _certificates(rows: list[dict[str, Any]]) -> dict[str, tuple[bool, float | None]]:

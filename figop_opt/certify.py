@@ -42,7 +42,7 @@ from figop_opt.io import atomic_write, atomic_write_text, read_instance
 from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.result import GAP_TINY, TOLERANCE, certified_gap
 from figop_opt.solvers import SOLVERS, get_solver
-from figop_opt.sweep import RowStore, cpus, run_tasks
+from figop_opt.sweep import RowStore, cpus, run_tasks, thread_budget
 
 __all__ = [
     "ROWS",
@@ -237,9 +237,10 @@ def run_task(task: Task) -> dict[str, Any]:
     if task.solver in _THREADS:
         params = {_THREADS[task.solver]: task.threads}
     t0 = time.perf_counter()
-    res = get_solver(task.solver).solve(
-        inst, time_limit=task.time_limit, seed=task.seed, params=params
-    )
+    with thread_budget(task.threads):
+        res = get_solver(task.solver).solve(
+            inst, time_limit=task.time_limit, seed=task.seed, params=params
+        )
     return {
         "key": task.key,
         "instance": task.member.name,
@@ -250,6 +251,7 @@ def run_task(task: Task) -> dict[str, Any]:
         "time_limit": task.time_limit,
         "seed": task.seed,
         "params": params or {},
+        "threads": task.threads,
         "objective": res.objective,
         "bound": res.bound,
         "status": res.status.value,
@@ -459,6 +461,7 @@ def certify(
     exact_time_limit: float | None = None,
     seed: int = 0,
     workers: int | None = None,
+    threads: int | None = None,
     dask: Any = None,
     recertify: bool = False,
     progress: bool | None = None,
@@ -482,8 +485,11 @@ def certify(
     seed
         Every run's seed.
     workers
-        Processes on this machine (default: its cores); each solver that runs threads
-        gets ``cores // workers`` of them.
+        Processes on this machine (default: its cores).
+    threads
+        The threads each run may use (:func:`figop_opt.sweep.thread_budget`; FIG-GLS's
+        chains, CP-SAT's workers on a frontloaded model, HiGHS), or None:
+        ``cores // workers`` on this machine, 1 on Dask.
     dask
         A Dask scheduler's address, ``"local"`` or a ``distributed.Client``
         (:func:`figop_opt.sweep.run_tasks`); one single-threaded task a worker.
@@ -496,7 +502,8 @@ def certify(
     Raises
     ------
     ValueError
-        For an unknown solver, a bad ``workers`` or a set whose checksums differ.
+        For an unknown solver, a bad ``workers`` or ``threads`` or a set whose
+        checksums differ.
         Also for a set certificate file whose path or bound does not hold.
     FileNotFoundError
         For a missing set.
@@ -508,10 +515,14 @@ def certify(
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):  # fmt: skip
         raise ValueError(f"workers must be an int >= 1, got {workers!r}")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):  # fmt: skip
+        raise ValueError(f"threads must be an int >= 1, got {threads!r}")
     members = open_set(spec)
     folder = Path(out)
     store = RowStore(folder / ROWS)
-    threads = 1 if dask is not None else max(1, cpus() // (workers or cpus()))
+    if threads is None:
+        threads = 1 if dask is not None else max(1, cpus() // (workers or cpus()))
     stored = store.rows()
     solutions = None if recertify else _solutions_file(spec)
     certified = [] if solutions is None else certificate_rows(members, solutions)

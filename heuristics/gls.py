@@ -112,7 +112,7 @@ from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
 from figop_opt.stop import AnyOf, Deadline, MaxIterations, StoppingCriterion, criterion
-from figop_opt.sweep import cpus
+from figop_opt.sweep import threads as thread_count
 
 __all__ = ["GLSParams", "GLSStats", "solve", "warm_up"]
 
@@ -224,7 +224,8 @@ class GLSParams(Params):
         kept.  Part of the algorithm: the result depends on it, not on ``threads``.
     threads
         Threads the chains run on (the kernels release the GIL).  Auto: up to 2, as
-        many as the process may use.  With ``max_iterations`` the chains run one after
+        many as :func:`figop_opt.sweep.threads` allows (a sweep's thread budget,
+        ``FIGOP_THREADS`` or the process's cores).  With ``max_iterations`` the chains run one after
         another, so that an iteration limit gives the same result everywhere.
     move_cap
         Most moves one move procedure makes per call (a guard against long chains of
@@ -291,7 +292,7 @@ class GLSParams(Params):
             "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
             "flip_length": 6 if small else 0,
             "restarts": 0 if warm or not medium else (4 if small else 2),
-            "threads": min(2, cpus()),
+            "threads": min(2, thread_count()),
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
 

@@ -85,6 +85,7 @@ from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import StoppingCriterion
+from figop_opt.sweep import threads_capped
 
 __all__ = [
     "MILPParams",
@@ -191,7 +192,8 @@ class MILPParams(Params):
     max_rounds
         Most refinement rounds (``>= 1``).
     threads
-        HiGHS threads, or None for its default.
+        HiGHS threads, or None: the thread budget of a sweep's task or ``FIGOP_THREADS``
+        (:func:`figop_opt.sweep.threads`) if one is set, else HiGHS's default.
     log
         Show HiGHS's log.
     write_model
@@ -853,7 +855,7 @@ def solve(
                 raise_exception_on_nonoptimal_result=False,
                 time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
                 rel_gap=prm.tolerance / 2 if prm.mip_gap is None else prm.mip_gap,
-                threads=prm.threads,
+                threads=prm.threads if prm.threads is not None else threads_capped(),
                 solver_options=options,
             )
             if warm and _start_misread(model, res):

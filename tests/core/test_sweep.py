@@ -8,7 +8,15 @@ from pathlib import Path
 
 import pytest
 
-from figop_opt.sweep import RowStore, run_tasks
+from figop_opt.sweep import (
+    THREADS_ENV,
+    RowStore,
+    cpus,
+    run_tasks,
+    thread_budget,
+    threads,
+    threads_capped,
+)
 
 
 def _square(k: int) -> dict[str, object]:
@@ -70,3 +78,41 @@ def test_run_tasks_refuses_bad_workers_and_foreign_rows(tmp_path: Path) -> None:
         run_tasks([1], _square, store, _key, workers=0)
     with pytest.raises(ValueError, match="not one of its tasks'"):
         run_tasks([1], _square, store, lambda k: "other", workers=1, progress=False)
+
+
+def test_the_thread_budget_nests_and_reads_the_environment(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.delenv(THREADS_ENV, raising=False)
+    assert threads() == cpus() and threads_capped() is None
+    with thread_budget(1):
+        assert threads() == 1 and threads_capped() == 1
+        with thread_budget(3):
+            assert threads() == 3
+        assert threads() == 1
+    assert threads_capped() is None
+    monkeypatch.setenv(THREADS_ENV, "2")
+    assert threads() == 2 and threads_capped() == 2
+    for bad in ("0", "two", "1.5"):
+        monkeypatch.setenv(THREADS_ENV, bad)
+        with pytest.raises(ValueError, match=f"FIGOP_THREADS must be an integer >= 1, got '{bad}'"):
+            threads()
+    for bad_n in (0, True, 1.0):
+        with pytest.raises(ValueError, match="threads must be an int >= 1"), thread_budget(bad_n):  # type: ignore[arg-type]
+            pass
+
+
+def test_solvers_take_their_thread_counts_from_the_budget() -> None:
+    """FIG-GLS's chains and CP-SAT's workers on a frontloaded model follow the budget
+    (the result's stats say how many ran)."""
+    from figop_opt.generate import random_euclidean
+    from figop_opt.heuristics import gls
+    from figop_opt.models import cpsat
+
+    inst = random_euclidean(8, seed=3)
+    with thread_budget(1):
+        assert gls.solve(inst, time_limit=0.2).stats.threads == 1
+        assert cpsat.solve(inst, time_limit=30).stats.workers == 1
+    with thread_budget(2):
+        assert gls.solve(inst, time_limit=0.2).stats.threads == 2
+        assert cpsat.solve(inst, time_limit=30).stats.workers == 2
