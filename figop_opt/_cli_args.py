@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from figop_opt.frontload import PAPER_FIG, Constant, Exponential, Frontload, Logistic
+from figop_opt.io.errors import INTEGER, NUMBER
 
 __all__ = [
     "EXIT_BAD_INPUT",
@@ -40,10 +41,11 @@ class Parser(argparse.ArgumentParser):
 
 
 def number(text: str, *, name: str, minimum: float | None = None, strict: bool = False) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+    if text.strip().lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+    if not NUMBER.fullmatch(text.strip()):
+        raise argparse.ArgumentTypeError(f"{name} must be a number, got {text[:60]!r}")
+    value = float(text)
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
     if minimum is not None and (value < minimum or (strict and value == minimum)):
@@ -53,10 +55,9 @@ def number(text: str, *, name: str, minimum: float | None = None, strict: bool =
 
 
 def int_arg(text: str, *, name: str, minimum: int) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+    if not INTEGER.fullmatch(text.strip()) or len(text.strip()) > 19:
+        raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text[:60]!r}")
+    value = int(text)
     if value < minimum:
         raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {text!r}")
     return value
@@ -65,6 +66,11 @@ def int_arg(text: str, *, name: str, minimum: int) -> int:
 def workers_arg(text: str) -> int:
     """``--workers``: a process count, at least 1."""
     return int_arg(text, name="--workers", minimum=1)
+
+
+def threads_arg(text: str) -> int:
+    """``--threads``: a thread count, at least 1."""
+    return int_arg(text, name="--threads", minimum=1)
 
 
 def time_limit_arg(text: str) -> float:
@@ -80,14 +86,21 @@ def max_iterations_arg(text: str) -> int:
 
 
 def frontload_arg(text: str) -> Frontload:
-    """``logistic[:k1,k2,k3]``, ``exponential[:gamma,k]`` or ``constant``."""
+    """``logistic[:k1,k2,k3]``, ``exponential[:gamma,k]`` or ``constant``: all the
+    parameters of the form or none (its defaults)."""
     kind, _, args = text.partition(":")
-    try:
-        values = [float(x) for x in args.split(",")] if args else []
-    except ValueError:
+    tokens = [x.strip() for x in args.split(",")] if args else []
+    if not all(NUMBER.fullmatch(x) for x in tokens):
         raise argparse.ArgumentTypeError(
-            f"--frontload parameters must be numbers, got {args!r}"
-        ) from None
+            f"--frontload parameters must be numbers, got {args[:60]!r}"
+        )
+    values = [float(x) for x in tokens]
+    arity = {"logistic": 3, "exponential": 2}.get(kind)
+    if arity is not None and values and len(values) != arity:
+        names = "k1,k2,k3" if kind == "logistic" else "gamma,k"
+        raise argparse.ArgumentTypeError(
+            f"--frontload {kind} takes {arity} parameters ({names}) or none, got {len(values)}"
+        )
     try:
         if kind == "logistic":
             return Logistic(*values) if values else PAPER_FIG

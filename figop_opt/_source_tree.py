@@ -9,39 +9,44 @@ be missing there.
 
 from __future__ import annotations
 
-import importlib.abc
-import importlib.machinery
-import importlib.util
+import os
 import sys
-from pathlib import Path
+from typing import Any
 
 __all__ = ["install"]
 
 _PACKAGE = "figop_opt"
-_HERE = Path(__file__).resolve().parent
+_HERE = os.path.dirname(os.path.realpath(__file__))
 
 
-class SourceTreeFinder(importlib.abc.MetaPathFinder):
-    """Finds ``figop_opt.models`` and ``figop_opt.heuristics`` beside ``figop_opt/``."""
+class SourceTreeFinder:
+    """Finds ``figop_opt.models`` and ``figop_opt.heuristics`` beside ``figop_opt/``
+    (a meta path finder; importlib's modules load only when one is asked for, which
+    keeps ``import figop_opt`` short)."""
 
-    def __init__(self, root: Path) -> None:
-        self._where = {f"{_PACKAGE}.{sub}": root / sub for sub in ("models", "heuristics")}
+    def __init__(self, root: str) -> None:
+        self._where = {
+            f"{_PACKAGE}.{sub}": os.path.join(root, sub) for sub in ("models", "heuristics")
+        }
 
-    def find_spec(
-        self, name: str, path: object = None, target: object = None
-    ) -> importlib.machinery.ModuleSpec | None:
+    def find_spec(self, name: str, path: object = None, target: object = None) -> Any:
         where = self._where.get(name)
         if where is None:
             return None
+        import importlib.util  # late: only when a subpackage is asked for
+
         return importlib.util.spec_from_file_location(
-            name, where / "__init__.py", submodule_search_locations=[str(where)]
+            name, os.path.join(where, "__init__.py"), submodule_search_locations=[where]
         )
 
 
 def install() -> None:
     """Add the finder when this folder is a checkout's (no ``models/`` inside it, one
     beside it), once."""
-    if (_HERE / "models").is_dir() or not (_HERE.parent / "models" / "__init__.py").is_file():
+    parent = os.path.dirname(_HERE)
+    if os.path.isdir(os.path.join(_HERE, "models")) or not os.path.isfile(
+        os.path.join(parent, "models", "__init__.py")
+    ):
         return
     if not any(isinstance(f, SourceTreeFinder) for f in sys.meta_path):
-        sys.meta_path.append(SourceTreeFinder(_HERE.parent))
+        sys.meta_path.append(SourceTreeFinder(parent))

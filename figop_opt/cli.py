@@ -27,6 +27,7 @@ from figop_opt._cli_args import (
     max_iterations_arg,
     number,
     seed_arg,
+    threads_arg,
     time_limit_arg,
     workers_arg,
 )
@@ -36,6 +37,7 @@ from figop_opt.generate import random_euclidean
 from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
 from figop_opt.io import FormatError, atomic_write_text, read_instance, write_instance
+from figop_opt.io.errors import INTEGER
 from figop_opt.result import Result
 from figop_opt.solvers import SOLVERS, get_solver
 
@@ -45,12 +47,15 @@ logger = logging.getLogger("figop_opt.cli")
 
 
 def _path_arg(text: str) -> list[int]:
-    try:
-        return [int(tok) for tok in text.split(",") if tok.strip() != ""]
-    except ValueError:
+    tokens = [tok.strip() for tok in text.split(",")]
+    if text.strip() == "":
+        return []
+    if not all(INTEGER.fullmatch(tok) and len(tok) <= 18 for tok in tokens):
+        shown = text if len(text) <= 60 else text[:60] + "..."
         raise argparse.ArgumentTypeError(
-            f"--path must be comma-separated node indices like 0,4,2, got {text!r}"
-        ) from None
+            f"--path must be comma-separated node indices like 0,4,2, got {shown!r}"
+        )
+    return [int(tok) for tok in tokens]
 
 
 def _load(path: str) -> Instance:
@@ -167,6 +172,12 @@ def _build_parser() -> Parser:
         default=None,
         metavar="ADDRESS",
         help="tcp://HOST:PORT of a Dask scheduler, or local",
+    )
+    p.add_argument(
+        "--threads",
+        type=threads_arg,
+        default=None,
+        help="threads each run may use (default: cores // workers, 1 on Dask)",
     )
     p.add_argument("--recertify", action="store_true", help="solve proved instances again")
     p.add_argument("--out", default="certify", help="output folder (default ./certify)")
@@ -343,7 +354,7 @@ def _cmd_certify(args: argparse.Namespace) -> int:
         summary = certify.certify(
             args.set, solvers, out=args.out, exact=exact, time_limit=args.time_limit,
             exact_time_limit=args.exact_time_limit, seed=args.seed, workers=args.workers,
-            dask=args.dask, recertify=args.recertify,
+            threads=args.threads, dask=args.dask, recertify=args.recertify,
         )  # fmt: skip
     except (ValueError, TypeError, FileNotFoundError) as exc:
         raise UsageError(str(exc)) from None
@@ -366,14 +377,14 @@ _COMMANDS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = _build_parser()
-    args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.WARNING - 10 * min(args.verbose + args.verbose_after, 2),
-        format="%(levelname)s %(name)s: %(message)s",
-        stream=sys.stderr,
-    )
     try:
+        parser = _build_parser()
+        args = parser.parse_args(argv)
+        logging.basicConfig(
+            level=logging.WARNING - 10 * min(args.verbose + args.verbose_after, 2),
+            format="%(levelname)s %(name)s: %(message)s",
+            stream=sys.stderr,
+        )
         return {**_COMMANDS, **_cli_world.COMMANDS}[args.command](args)
     except UsageError as exc:
         print(f"figop: error: {exc}", file=sys.stderr)

@@ -6,7 +6,7 @@ Every solver's :class:`~figop_opt.result.Result` takes its objective from
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,6 +63,10 @@ class Evaluation:
 def _as_path(path: Sequence[int] | NDArray[np.integer]) -> tuple[int, ...]:
     if isinstance(path, (str, bytes)):
         raise TypeError(f"path must be a sequence of node indices, got {path!r}")
+    if isinstance(path, (set, frozenset, Mapping)):
+        raise TypeError(
+            f"path must be an ordered sequence of node indices, got a {type(path).__name__}"
+        )
     try:
         items = list(path)
     except TypeError:

@@ -29,6 +29,16 @@ def _is_int(value: object) -> TypeGuard[int | np.integer[Any]]:
 def _float_array(name: str, value: object) -> NDArray[np.float64]:
     if isinstance(value, (str, bytes)) or value is None or isinstance(value, Mapping):
         raise TypeError(f"{name} must be an array of numbers, got {type(value).__name__}")
+    if isinstance(value, (set, frozenset)):
+        raise TypeError(f"{name} must be an array of numbers, got an unordered set")
+    if isinstance(value, np.ma.MaskedArray) and np.ma.is_masked(value):
+        raise ValueError(f"{name} is a masked array with masked entries: give every value")
+    dtype = getattr(value, "dtype", None)
+    kind = getattr(dtype, "kind", None)
+    if kind in ("c", "U", "S", "V", "M", "m") or (
+        kind == "O" and not all(_real_number(v) for v in np.asarray(value).ravel())
+    ):
+        raise TypeError(f"{name} must be an array of real numbers, got dtype {dtype}")
     try:
         arr = np.array(value, dtype=np.float64, copy=True)
     except ValueError as exc:
@@ -39,6 +49,12 @@ def _float_array(name: str, value: object) -> NDArray[np.float64]:
     except TypeError as exc:
         raise TypeError(f"{name} must be an array of numbers: {exc}") from None
     return arr
+
+
+def _real_number(value: object) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
 
 
 def _first_bad(mask: NDArray[np.bool_]) -> tuple[int, ...]:

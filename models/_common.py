@@ -25,6 +25,9 @@ __all__ = [
     "certified_gap",
     "check_common",
     "conflicting_pairs",
+    "reach_bound",
+    "reachable_at_least",
+    "single_source",
     "decode_successors",
     "trivial_path",
     "BUDGET_SLACK",
@@ -135,6 +138,71 @@ class Graph:
             path.append(nxt)
             node = nxt
         return None
+
+
+def single_source(
+    costs: NDArray[np.float64], source: int, *, reverse: bool = False
+) -> NDArray[np.float64]:
+    """Least path costs from ``source`` to every node (``reverse``: from every node to
+    ``source``): Dijkstra on the dense matrix, O(n^2), for the size checks that must run
+    before the all-pairs closure (O(n^3)) of :attr:`Instance.shortest_paths`."""
+    c = costs.T if reverse else costs
+    n = c.shape[0]
+    dist = np.full(n, np.inf)
+    dist[source] = 0.0
+    open_ = np.ones(n, dtype=bool)
+    for _ in range(n):
+        masked = np.where(open_, dist, np.inf)
+        u = int(np.argmin(masked))
+        if not np.isfinite(masked[u]):
+            break
+        open_[u] = False
+        np.minimum(dist, dist[u] + c[u], out=dist)
+    return dist
+
+
+def reachable_at_least(instance: Instance) -> int:
+    """A lower bound, in O(n^2), on the optional nodes :func:`build_graph` keeps (those
+    some path within the budget visits): the count under a budget smaller by a relative
+    1e-9, so that a summation order different from the closure's cannot add a node.
+    A solver that holds at most ``m`` nodes refuses an instance for which this is over
+    ``m`` before any cubic work."""
+    n, root = instance.n, instance.root
+    limit = budget_limit(instance.budget) * (1.0 - 1e-9)
+    head = single_source(instance.costs, root)
+    mode = instance.end_mode
+    if mode == "free":
+        tail = np.zeros(n)
+        sink = -1
+    else:
+        sink = root if mode == "closed" else int(instance.end)  # type: ignore[arg-type]
+        tail = single_source(instance.costs, sink, reverse=True)
+    keep = head + tail <= limit
+    keep[root] = False
+    if mode == "fixed":
+        keep[sink] = False
+    return int(keep.sum())
+
+
+def reach_bound(instance: Instance) -> float:
+    """An upper bound on the objective, in O(n^2): every node some path within the
+    budget could visit, at its reward times ``F`` of its earliest arrival (``F`` never
+    increases).  Loose; the bound an exact solver that cannot model the instance
+    states."""
+    n, root = instance.n, instance.root
+    limit = budget_limit(instance.budget) * (1.0 + 1e-9)
+    head = single_source(instance.costs, root)
+    mode = instance.end_mode
+    if mode == "free":
+        tail = np.zeros(n)
+    else:
+        sink = root if mode == "closed" else int(instance.end)  # type: ignore[arg-type]
+        tail = single_source(instance.costs, sink, reverse=True)
+    keep = head + tail <= limit
+    keep[root] = False
+    if not keep.any():
+        return 0.0
+    return float(np.sum(instance.rewards[keep] * instance.frontload(head[keep])))
 
 
 def build_graph(instance: Instance) -> Graph:

@@ -42,6 +42,7 @@ from figop_opt.models._common import (
     conflicting_pairs,
     finish,
     infeasible,
+    reachable_at_least,
     reward_scale_for,
 )
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
@@ -52,13 +53,24 @@ from figop_opt.params import Params
 from figop_opt.result import GAP_TINY, TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import AnyOf, StoppingCriterion
+from figop_opt.sweep import threads
 
-__all__ = ["CPSATParams", "CPSATStats", "map_status", "solve"]
+__all__ = ["MAX_NODES", "CPSATParams", "CPSATStats", "TooLargeError", "map_status", "solve"]
 
 logger = logging.getLogger(__name__)
 
 #: Divisor of the reward lines' integer coefficients (see ``_build``).
 _SLOPE_DIV = 1000
+#: Most reachable optional nodes the model is built for: beyond, its arcs (up to
+#: ``MAX_NODES**2``) take longer to build than any time limit of seconds, and
+#: :func:`solve` refuses the instance, counting them in O(n^2) before any other work.
+MAX_NODES = 400
+
+
+class TooLargeError(ValueError):
+    """The instance has more reachable optional nodes than the model is built for."""
+
+
 #: Largest budget in integer cost units the refinement may scale to.
 _MAX_UNITS = 2e9
 
@@ -135,7 +147,9 @@ class CPSATParams(Params):
     workers
         CP-SAT search workers, or None: 8 for a constant ``F`` (the plain circuit model,
         whose bound CP-SAT's portfolio of extra workers closes on the tight classic
-        budgets), 2 otherwise (more workers do not prove a frontloaded model faster).
+        budgets), otherwise 2 or :func:`figop_opt.sweep.threads` if fewer (more workers do
+        not prove a frontloaded model faster).  The classic model keeps its 8 under a
+        thread budget: they are a portfolio of searches, not a speed-up.
     linearization_level
         CP-SAT's ``linearization_level``, or None: 2 (circuit cuts in the LP) for a
         constant ``F``, CP-SAT's default otherwise.
@@ -328,6 +342,11 @@ def solve(
     params
         :class:`CPSATParams`, or a mapping of its fields.
 
+    Raises
+    ------
+    TooLargeError
+        With more than :data:`MAX_NODES` reachable optional nodes.
+
     Returns
     -------
     Result
@@ -337,11 +356,16 @@ def solve(
         worth).
     """
     prm = CPSATParams.coerce(params)
+    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+        raise TooLargeError(
+            f"instance.n: cpsat models at most {MAX_NODES} reachable optional nodes, got "
+            f"at least {least} (the exact portfolio gives FIG-GLS's path and a bound)"
+        )
     crit, t0, compile_time = begin(instance, stop, time_limit, initial)
     graph = build_graph(instance)
     scale, reward_scale = _scales(instance, prm)
     constant = instance.frontload.is_constant
-    workers = prm.workers if prm.workers is not None else (8 if constant else 2)
+    workers = prm.workers if prm.workers is not None else (8 if constant else min(2, threads()))
     lin = prm.linearization_level
     if lin is None and constant:
         lin = 2

@@ -78,6 +78,7 @@ from figop_opt.models._common import (
     check_common,
     finish,
     infeasible,
+    reachable_at_least,
 )
 from figop_opt.models._incumbent import beam_applies, begin, first_incumbent, improve
 from figop_opt.models.bounds import (
@@ -672,6 +673,12 @@ def solve(
     params = DSSRParams.coerce(params)
     del seed
     check_common(instance, time_limit, initial)
+    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+        # Before build_graph's all-pairs closure: O(n^3), seconds at n = 1,000.
+        raise TooManyNodesError(
+            f"instance.n: the label search holds at most {MAX_NODES} reachable optional "
+            f"nodes, got at least {least}"
+        )
     graph = build_graph(instance)
     _check_size(graph)  # before any work: the beam search and FIG-GLS take seconds here
     crit, t0, compile_time = begin(instance, stop, time_limit, initial)

@@ -20,7 +20,12 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   when the first stage stops with a certified gap above :data:`LABEL_GAP`, stages 2
   and 3 are skipped and CP-SAT gets all the time left: the uncapped label search has
   not been seen to prove a budget whose capped stage stopped that far from its bound;
-- beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone.
+- beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone;
+- beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
+  than CP-SAT's model is built for in seconds) no model at all: FIG-GLS runs for the
+  whole time and its path comes with the reach bound
+  (:func:`~figop_opt.models._common.reach_bound`, every reachable node at its earliest
+  arrival), status ``TIME_LIMIT``.  The size is counted in O(n^2), before any cubic work.
 
 Each stage gets its share of the time left (:class:`PortfolioParams`, given to it as
 ``stop.share(fraction)``); if it does not prove the optimum, the next runs warm-started
@@ -30,20 +35,24 @@ bounds.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from figop_opt.heuristics import gls
 from figop_opt.instance import Instance
 from figop_opt.models import cpsat, dp, dssr, milp
-from figop_opt.models._common import build_graph, certified_gap
+from figop_opt.models._common import build_graph, certified_gap, reach_bound, reachable_at_least
 from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import Stats
 from figop_opt.stop import StoppingCriterion
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "CLASSIC",
@@ -172,8 +181,19 @@ def _stage_params(order: Sequence[str], k: int) -> Any:
     return cpsat.CPSATParams(beam=0, prune=False if k == 1 else None)
 
 
+def too_large(instance: Instance) -> bool:
+    """Whether ``instance`` has more reachable optional nodes than any model holds
+    (:data:`figop_opt.models.cpsat.MAX_NODES`), counted in O(n^2)."""
+    return instance.n - 1 > cpsat.MAX_NODES and reachable_at_least(instance) > cpsat.MAX_NODES
+
+
 def choose(instance: Instance) -> list[str]:
-    """The methods ``auto`` runs on ``instance``, in order."""
+    """The methods ``auto`` runs on ``instance``, in order (``["gls"]``: no model holds
+    it, :func:`too_large`)."""
+    if too_large(instance):
+        return ["gls"]
+    if instance.n - 1 > dssr.MAX_NODES and reachable_at_least(instance) > dssr.MAX_NODES:
+        return ["cpsat"]  # known without the all-pairs closure of build_graph
     reachable = len(build_graph(instance).nodes)
     if reachable > dssr.MAX_NODES:
         return ["cpsat"]
@@ -198,6 +218,46 @@ def shares(
         base[0] = float(first)
     base[-1] = 1.0
     return base
+
+
+def _unmodelled(
+    instance: Instance,
+    crit: Any,
+    t0: float,
+    seed: int,
+    initial: Sequence[int] | None,
+    compile_time: float,
+    tolerance: float,
+) -> Result:
+    """FIG-GLS's path with the reach bound: the answer on an instance no model holds."""
+    logger.warning(
+        "exact: over %d reachable optional nodes, more than any model holds; FIG-GLS's "
+        "path with the reach bound (every reachable node at its earliest arrival)",
+        cpsat.MAX_NODES,
+    )
+    res = gls.solve(instance, stop=crit, seed=seed, initial=initial)
+    bound = reach_bound(instance)
+    if res.objective is not None:
+        bound = max(bound, res.objective)
+    gap = _gap(res.objective, bound)
+    status = Termination.OPTIMAL if gap <= tolerance else Termination.TIME_LIMIT
+    run = {
+        "method": "gls",
+        "status": res.status.value,
+        "objective": res.objective,
+        "bound": bound,
+        "runtime": res.runtime,
+    }
+    return Result.build(
+        instance,
+        res.path,
+        bound=bound,
+        status=status,
+        runtime=time.perf_counter() - t0,
+        solver="exact[gls]",
+        solver_version=solver_version(),
+        stats=PortfolioStats(runs=[run], order=["gls"], skipped=[], compile_time=compile_time),
+    )
 
 
 def _gap(objective: float | None, bound: float | None) -> float:
@@ -267,6 +327,8 @@ def solve(
     prm = PortfolioParams.coerce(params)
     crit, t0, compile_time = begin(instance, stop, time_limit, initial)
     order = choose(instance) if prm.method == "auto" else [prm.method]
+    if order == ["gls"]:
+        return _unmodelled(instance, crit, t0, seed, initial, compile_time, prm.tolerance)
     portions = shares(order, params=prm)
     runs: list[dict[str, Any]] = []
     best: Result | None = None

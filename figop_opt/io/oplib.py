@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
-from figop_opt.io.errors import FormatError, parse_number
+from figop_opt.io.errors import FormatError, parse_integer, parse_number
 
 __all__ = [
     "instance_from_oplib",
@@ -30,15 +30,6 @@ __all__ = [
 _KEY = re.compile(r"^\s*([A-Z_][A-Z0-9_]*)\s*:\s*(.*?)\s*$")
 _SECTION = re.compile(r"^\s*([A-Z_][A-Z0-9_]*_SECTION)\s*:?\s*$")
 _WEIGHT_TYPES = ("EUC_2D", "CEIL_2D", "ATT", "GEO")
-
-
-def _int(token: str, what: str, source: str, line: int) -> int:
-    try:
-        return int(token)
-    except ValueError:
-        raise FormatError(
-            f"{what} must be an integer, got {token!r}", source=source, line=line
-        ) from None
 
 
 def _split(
@@ -94,7 +85,7 @@ def _depot(sections: dict[str, list[tuple[int, list[str]]]], source: str, n: int
     depots: list[int] = []
     for no, parts in rows:
         for tok in parts:
-            value = _int(tok, "depot", source, no)
+            value = parse_integer(tok, "depot", source, no)
             if value == -1:
                 break
             if not 1 <= value <= n:
@@ -124,7 +115,7 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
     """
     header, sections = _split(text, source)
     dim_text, dim_line = _need(header, "DIMENSION", source)
-    n = _int(dim_text, "DIMENSION", source, dim_line)
+    n = parse_integer(dim_text, "DIMENSION", source, dim_line)
     if n < 1:
         raise FormatError(f"DIMENSION must be >= 1, got {n}", source=source, line=dim_line)
     limit_text, limit_line = _need(header, "COST_LIMIT", source)
@@ -149,7 +140,7 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
                     source=source,
                     line=no,
                 )
-            ident = _int(parts[0], "node id", source, no)
+            ident = parse_integer(parts[0], "node id", source, no)
             if ident != len(out) + 1:
                 raise FormatError(
                     f"expected node id {len(out) + 1}, got {ident}", source=source, line=no
@@ -250,7 +241,7 @@ def parse_oplib_solution(text: str, source: str = "<string>") -> dict[str, Any]:
     closed = False
     for no, parts in sections["NODE_SEQUENCE_SECTION"]:
         for tok in parts:
-            value = _int(tok, "node id", source, no)
+            value = parse_integer(tok, "node id", source, no)
             if value == -1:
                 closed = True
                 break
@@ -272,10 +263,13 @@ def parse_oplib_solution(text: str, source: str = "<string>") -> dict[str, Any]:
         value, no = header[key]
         return parse_number(value, key, source, no)
 
-    nodes = number("ROUTE_NODES")
-    if nodes is not None and int(nodes) != len(sequence):
+    nodes = None
+    if "ROUTE_NODES" in header:
+        nodes = parse_integer(header["ROUTE_NODES"][0], "ROUTE_NODES", source,
+                              header["ROUTE_NODES"][1])  # fmt: skip
+    if nodes is not None and nodes != len(sequence):
         raise FormatError(
-            f"ROUTE_NODES says {int(nodes)} but NODE_SEQUENCE_SECTION lists {len(sequence)}",
+            f"ROUTE_NODES says {nodes} but NODE_SEQUENCE_SECTION lists {len(sequence)}",
             source=source,
             line=header["ROUTE_NODES"][1],
         )
@@ -283,7 +277,7 @@ def parse_oplib_solution(text: str, source: str = "<string>") -> dict[str, Any]:
         "name": header.get("NAME", ("", 0))[0],
         "route_cost": number("ROUTE_COST"),
         "route_score": number("ROUTE_SCORE"),
-        "route_nodes": None if nodes is None else int(nodes),
+        "route_nodes": nodes,
         "sequence": sequence,
         "header": {k: v for k, (v, _) in header.items()},
     }

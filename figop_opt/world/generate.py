@@ -14,7 +14,7 @@ import numpy as np
 from scipy import ndimage
 
 from figop_opt._random import as_generator
-from figop_opt.world.grid import EIGHT, GridMap
+from figop_opt.world.grid import EIGHT, GridMap, check_cells
 
 __all__ = ["GENERATORS", "GENERATOR_VERSION", "cave", "maze", "mine", "subway"]
 
@@ -81,6 +81,7 @@ def maze(
         _positive("wall", wall),
         _positive("resolution", resolution),
     )
+    check_cells(height / res, width / res, f"resolution {resolution!r}")
     if not 0 <= loops <= 1:
         raise ValueError(f"loops must be in [0, 1], got {loops!r}")
     if not 0 <= risk <= 1:
@@ -173,6 +174,7 @@ def cave(
     rng = as_generator(seed)
     width, height = (_positive("size", v) for v in size)
     res, cm = _positive("resolution", resolution), _positive("cell", cell)
+    check_cells(height / res, width / res, f"resolution {resolution!r}")
     if not 0 < fill < 1:
         raise ValueError(f"fill must be in (0, 1), got {fill!r}")
     if steps < 0:
@@ -231,6 +233,7 @@ def mine(
         _positive("pillar", pillar),
         _positive("resolution", resolution),
     )
+    check_cells(height / res, width / res, f"resolution {resolution!r}")
     if not 0 <= roughness <= dw:
         raise ValueError(f"roughness must be in [0, drift], got {roughness!r}")
     if not 0 <= collapsed < 1:
@@ -354,6 +357,7 @@ def subway(
         _positive("pillar", pillar),
         _positive("resolution", resolution),
     )
+    check_cells(height / res, width / res, f"resolution {resolution!r}")
     if pw < 2 * cw + pl:
         raise ValueError(
             f"platform must be >= 2 * corridor + pillar = {2 * cw + pl}, got {platform!r}"

@@ -22,6 +22,19 @@ __all__ = ["GridMap"]
 
 #: 8-connectivity, the robot's motion model on the grid.
 EIGHT = np.ones((3, 3), dtype=bool)
+#: The most cells a generated or coarsened map may have (a 1.4 km square at 0.2 m), so
+#: that a resolution or a factor far off is refused before the grid is allocated.
+MAX_CELLS = 50_000_000
+
+
+def check_cells(rows: float, cols: float, what: str) -> None:
+    """Raise ValueError naming ``what`` if a ``rows`` x ``cols`` grid is over
+    :data:`MAX_CELLS`."""
+    if not rows * cols <= MAX_CELLS:
+        raise ValueError(
+            f"{what} makes a grid of {rows:.4g} x {cols:.4g} cells, over the "
+            f"{MAX_CELLS:,} a map may have"
+        )
 
 
 def _finite_positive(name: str, value: object) -> float:
@@ -189,6 +202,10 @@ class GridMap:
         k = int(factor)
         if k == 1:
             return self
+        if k > max(self.shape):
+            raise ValueError(
+                f"factor {k} is larger than the map ({self.shape[0]} x {self.shape[1]} cells)"
+            )
         rows, cols = -(-self.shape[0] // k) * k, -(-self.shape[1] // k) * k
         occ = np.ones((rows, cols), dtype=bool)
         occ[: self.shape[0], : self.shape[1]] = self.occupied

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt.io.errors import FormatError
+from figop_opt.io.errors import INTEGER, FormatError
 from figop_opt.io.reading import confined, read_bytes
 from figop_opt.world.grid import GridMap
 
@@ -270,8 +270,14 @@ def load_movingai(path: PathLike, resolution: float = 1.0) -> GridMap:
                 source=source,
                 line=body_at + k + 1,
             )
-    grid = np.array([list(r) for r in rows])
-    occupied = ~np.isin(grid, [".", "G", "S"])
+    for k, extra in enumerate(lines[body_at + height :]):
+        if extra.strip():
+            raise FormatError(
+                f"a grid row beyond the {height} the header says", source=source,
+                line=body_at + height + k + 1,
+            )  # fmt: skip
+    grid = np.frombuffer("".join(rows).encode("ascii", errors="replace"), dtype=np.uint8)
+    occupied = ~np.isin(grid.reshape(height, width), np.frombuffer(b".GS", dtype=np.uint8))
     return GridMap(
         np.flipud(occupied),
         resolution,
@@ -282,12 +288,11 @@ def load_movingai(path: PathLike, resolution: float = 1.0) -> GridMap:
 
 def _header_int(line: str, source: str, lineno: int) -> int:
     token = line.replace("=", " ").split()[-1]
-    try:
-        value = int(token)
-    except ValueError:
+    if not INTEGER.fullmatch(token) or len(token) > 18:
         raise FormatError(
-            f"expected an integer in {line.strip()!r}", source=source, line=lineno
-        ) from None
+            f"expected an integer in {line.strip()[:60]!r}", source=source, line=lineno
+        )
+    value = int(token)
     if value < 1:
         raise FormatError(f"size must be >= 1, got {value}", source=source, line=lineno)
     return value

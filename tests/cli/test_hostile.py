@@ -18,13 +18,15 @@ from helpers import DATA
 from figop_opt.cli import main
 from figop_opt.generate import random_euclidean
 from figop_opt.instance_set import read_instance_set, write_instance_set
-from figop_opt.io import FormatError, read_instance, write_instance
+from figop_opt.io import FormatError, read_instance, read_oplib_solution, write_instance
 from figop_opt.world import load_map
 
 HOSTILE = DATA / "hostile"
 INSTANCES = sorted(p for p in HOSTILE.glob("*.json") if p.name != "outside.json")
 MANIFESTS = sorted(p for p in HOSTILE.glob("manifest_*") if p.is_dir())
 MAPS = sorted(p / "map.yaml" for p in HOSTILE.glob("map_*"))
+TEXTS = sorted([*HOSTILE.glob("kuleuven_*.txt"), *HOSTILE.glob("oplib_*.oplib")])
+GRIDS = sorted(HOSTILE.glob("movingai_*.map"))
 
 
 def one_line_exit_2(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
@@ -45,6 +47,29 @@ def test_every_bad_instance_is_refused_naming_its_file(
         read_instance(path)
     assert path.name in str(exc.value)
     assert path.name in one_line_exit_2(["validate", str(path)], capsys)
+
+
+@pytest.mark.parametrize("path", TEXTS, ids=lambda p: p.name)
+def test_text_formats_take_only_plain_decimal_numbers(
+    path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``1_0``, ``nan`` and other scripts' digits (all of which Python's float and int
+    take) are refused, naming the file, the line and the field."""
+    with pytest.raises(FormatError, match=r"line \d+: \w+ must be an? (number|integer)"):
+        read_instance(path)
+    assert path.name in one_line_exit_2(["validate", str(path)], capsys)
+
+
+def test_oplib_solution_counts_are_integers() -> None:
+    with pytest.raises(FormatError, match=r"line 5: ROUTE_NODES must be an integer, got '3\.9'"):
+        read_oplib_solution(HOSTILE / "oplib_route_nodes_float.sol")
+
+
+@pytest.mark.parametrize("path", GRIDS, ids=lambda p: p.name)
+def test_moving_ai_grids_match_their_header(path: Path) -> None:
+    """A row beyond the header's height, or a size like ``1_0``, is refused."""
+    with pytest.raises(FormatError, match=r"line \d+: (a grid row beyond|expected an integer)"):
+        load_map(path)
 
 
 def test_the_schema_types_are_named() -> None:

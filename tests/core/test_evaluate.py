@@ -164,3 +164,10 @@ def test_order_matters_exactly_as_f_dictates() -> None:
         assert b > a  # front-loading the high reward pays under a decreasing F
     c = Instance(costs, rewards, 100, frontload=Constant())
     assert evaluate(c, [0, 1, 2]).objective == evaluate(c, [0, 2, 1]).objective == 10
+
+
+@pytest.mark.parametrize("path", [{0, 1}, frozenset({0, 1}), {0: 1}])
+def test_unordered_paths_are_refused(path: object) -> None:
+    inst = Instance(costs=[[0, 1], [1, 0]], rewards=[0, 1], budget=5)
+    with pytest.raises(TypeError, match="path must be an ordered sequence"):
+        evaluate(inst, path)  # type: ignore[arg-type]

@@ -151,6 +151,30 @@ BAD_INPUTS: list[tuple[str, dict[str, Any], type[Exception], str]] = [
     ("meta-not-mapping", {"meta": [1, 2]}, TypeError, "meta must be a mapping, got list"),
     ("meta-not-json", {"meta": {"when": object()}}, TypeError, "meta must be JSON-serialisable"),
     ("meta-int-key", {"meta": {1: "x"}}, TypeError, "meta keys must be str, got 1"),
+    (
+        "costs-complex",
+        {"costs": np.array([[0, 1, 2], [1, 0, 3], [2, 3, 0]], dtype=complex)},
+        TypeError,
+        "costs must be an array of real numbers, got dtype complex128",
+    ),
+    (
+        "rewards-masked",
+        {"rewards": np.ma.masked_array([0, 5, 7], mask=[0, 1, 0])},
+        ValueError,
+        "rewards is a masked array with masked entries",
+    ),
+    (
+        "rewards-set",
+        {"rewards": {0, 5, 7}},
+        TypeError,
+        "rewards must be an array of numbers, got an unordered set",
+    ),
+    (
+        "costs-strings-dtype",
+        {"costs": np.array([["0", "1", "2"], ["1", "0", "3"], ["2", "3", "0"]])},
+        TypeError,
+        "costs must be an array of real numbers, got dtype <U1",
+    ),
 ]
 
 

@@ -126,3 +126,27 @@ def test_large_classic_op_beyond_the_dp() -> None:
     for solve in (cpsat.solve, milp.solve, portfolio.solve):
         res = solve(inst, time_limit=3.0)
         assert res.path is not None and evaluate(inst, res.path).feasible
+
+
+def test_an_instance_no_model_holds_gets_fig_gls_and_the_reach_bound(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Over cpsat.MAX_NODES reachable nodes the portfolio models nothing (the all-pairs
+    closure never runs): FIG-GLS's path, the reach bound, status TIME_LIMIT; CP-SAT
+    alone refuses the instance, naming its size."""
+    import figop_opt.instance
+    from figop_opt.models import cpsat
+    from figop_opt.models._common import reach_bound
+    from figop_opt.stop import MaxIterations
+
+    def forbidden(costs: object) -> None:
+        raise AssertionError("the all-pairs closure ran")
+
+    monkeypatch.setattr(figop_opt.instance, "shortest_path_matrix", forbidden)
+    inst = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0)
+    res = portfolio.solve(inst, stop=MaxIterations(3))
+    assert res.solver == "exact[gls]" and res.status is Termination.TIME_LIMIT
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.bound == pytest.approx(reach_bound(inst)) and res.bound >= res.objective
+    with pytest.raises(cpsat.TooLargeError, match=r"instance\.n: cpsat models at most"):
+        cpsat.solve(inst, time_limit=30.0)

@@ -54,3 +54,38 @@ def test_seed_and_time_limit_out_of_range(name: str) -> None:
     get_solver(name).solve(random_euclidean(5, seed=1), seed=2**31, time_limit=5.0)
     with pytest.raises(ValueError, match="time_limit must be >= 0 seconds and finite"):
         get_solver(name).solve(random_euclidean(5, seed=1), time_limit=10**400)
+
+
+@pytest.mark.parametrize("name", ["dp", "dssr"])
+def test_too_many_nodes_is_refused_before_the_cubic_closure(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """At n = 400 the DP and the label search refuse from an O(n^2) count, without
+    ever computing the all-pairs shortest paths (O(n^3))."""
+    import figop_opt.instance
+
+    def forbidden(costs: object) -> None:
+        raise AssertionError("the all-pairs closure ran before the size check")
+
+    monkeypatch.setattr(figop_opt.instance, "shortest_path_matrix", forbidden)
+    inst = random_euclidean(400, seed=1, budget=150.0)
+    with pytest.raises(ValueError, match=r"instance\.n: .* at most \d+ .*got at least \d+"):
+        get_solver(name).solve(inst, time_limit=30.0)
+
+
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+def test_the_quadratic_reach_count_never_exceeds_the_graphs(mode: str) -> None:
+    """``reachable_at_least`` is a lower bound on build_graph's node count (equal on
+    these), and ``reach_bound`` an upper bound on every exact optimum."""
+    from figop_opt.models import dp
+    from figop_opt.models._common import build_graph, reach_bound, reachable_at_least
+
+    for seed in range(25):
+        rng = np.random.default_rng(seed)
+        inst = random_euclidean(
+            int(rng.integers(2, 11)), seed=seed, budget=float(rng.uniform(5, 150)), end_mode=mode
+        )
+        assert reachable_at_least(inst) == len(build_graph(inst).nodes)
+        res = dp.solve(inst)
+        if res.objective is not None:
+            assert reach_bound(inst) >= res.objective - 1e-9

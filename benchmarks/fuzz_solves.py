@@ -1,0 +1,162 @@
+"""A fuzz run of every registered solver on random small instances, checked against a
+brute-force optimum (hostile-input issue): 0 infeasible paths, 0 results the evaluator
+scores differently, 0 bounds below the optimum, 0 false OPTIMAL, 0 heuristic objectives
+above it, and no exception other than a ValueError refusal.
+
+The instances are drawn to be awkward rather than typical: 2 to 9 nodes; Euclidean,
+asymmetric, non-metric, zero-cost and duplicate-point costs; rewards of 0, equal
+rewards and a spread of 1e6; free, fixed and closed ends; the paper's logistic ``F``,
+random logistic and exponential ``F`` and the classic ``F = 1``; budgets from below the
+cheapest edge to above every tour. The heuristics end on an iteration limit and the exact
+solvers prove within a generous limit, so that no outcome depends on the machine's
+speed. The brute force is ``tests/brute.py``, which scores paths with its own
+arithmetic.
+
+Usage::
+
+    python benchmarks/fuzz_solves.py --instances 1000 --workers 2   # 10,000 solves
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import traceback
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from _common import machine
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from figop_opt import Constant, Exponential, Instance, Logistic, evaluate
+from figop_opt.solvers import SOLVERS, get_solver
+
+TOL = 1e-6
+
+
+def draw(seed: int) -> Instance:
+    """One awkward random instance."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 10))
+    kind = rng.choice(["euclid", "asym", "nonmetric", "zeros", "dupes"])
+    pts = rng.uniform(0, 100, size=(n, 2))
+    if kind == "dupes":
+        pts[rng.integers(0, n, size=n // 2)] = pts[0]
+    costs = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
+    if kind == "asym":
+        costs = costs * rng.uniform(0.5, 1.5, size=(n, n))
+    elif kind == "nonmetric":
+        costs = rng.uniform(0, 100, size=(n, n))
+    elif kind == "zeros":
+        costs[rng.random((n, n)) < 0.3] = 0.0
+    np.fill_diagonal(costs, 0.0)
+    reward_kinds = [
+        rng.uniform(0, 10, n),
+        np.full(n, 5.0),
+        10.0 ** rng.uniform(0, 6, n),
+        rng.integers(0, 2, n).astype(float),
+    ]
+    rewards = reward_kinds[int(rng.integers(len(reward_kinds)))]
+    k1, k2, k3 = rng.uniform(0, 5), rng.uniform(0, 200), rng.uniform(1, 50)
+    frontloads = [
+        Logistic(1, 50, 10),
+        Constant(),
+        Logistic(float(k1), float(k2), float(k3)),
+        Exponential(float(rng.uniform(0.1, 0.99)), float(rng.uniform(5, 100))),
+    ]
+    frontload = frontloads[int(rng.integers(len(frontloads)))]
+    mode = str(rng.choice(["free", "fixed", "closed"])) if n >= 2 else "free"
+    budget = float(rng.choice([rng.uniform(0, 30), rng.uniform(30, 200), 1e4]))
+    return Instance(
+        costs=costs, rewards=rewards, budget=max(budget, 1e-6), end_mode=mode,
+        end=1 if mode == "fixed" else None, frontload=frontload,
+    )  # fmt: skip
+
+
+def _kwargs(name: str) -> dict[str, Any]:
+    if name == "routing":
+        return {"time_limit": 60.0, "params": {"metaheuristic": "GREEDY_DESCENT"}}
+    if SOLVERS[name].exact:
+        return {"time_limit": 120.0}
+    return {"max_iterations": 30}
+
+
+def check(seed: int) -> list[tuple[str, str]]:
+    """Every solver on instance ``seed``: a list of (solver, outcome) pairs."""
+    from brute import brute_force
+
+    inst = draw(seed)
+    optimum, _ = brute_force(inst)
+    out = []
+    for name in SOLVERS:
+        try:
+            res = get_solver(name).solve(inst, seed=seed, **_kwargs(name))
+        except ValueError as exc:
+            out.append((name, f"refused: {str(exc)[:60]}"))
+            continue
+        except Exception:
+            out.append((name, "EXCEPTION " + traceback.format_exc(limit=2).splitlines()[-1]))
+            continue
+        scale = max(1.0, abs(optimum)) if math.isfinite(optimum) else 1.0
+        if res.path is None:
+            verdict = "no path" if not math.isfinite(optimum) else "NO PATH (one exists)"
+            out.append((name, verdict))
+            continue
+        ev = evaluate(inst, res.path)
+        if not ev.feasible:
+            out.append((name, "INFEASIBLE"))
+        elif abs(ev.objective - res.objective) > TOL * scale:
+            out.append((name, "MISEVALUATED"))
+        elif res.objective > optimum + TOL * scale:
+            out.append((name, "ABOVE THE OPTIMUM"))
+        elif res.bound is not None and res.bound < optimum - TOL * scale:
+            out.append((name, "BOUND BELOW THE OPTIMUM"))
+        elif res.solution.value == "optimal" and res.objective < optimum - 1e-4 * scale:
+            out.append((name, "FALSE OPTIMAL"))
+        else:
+            out.append((name, "ok"))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--instances", type=int, default=1000)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--first-seed", type=int, default=0)
+    args = parser.parse_args()
+    seeds = range(args.first_seed, args.first_seed + args.instances)
+    t0 = time.perf_counter()
+    tally: Counter[tuple[str, str]] = Counter()
+    bad: list[tuple[int, str, str]] = []
+    with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
+        for seed, rows in zip(seeds, pool.map(check, seeds, chunksize=4), strict=True):
+            for name, verdict in rows:
+                kind = verdict.split(":")[0] if verdict.startswith("refused") else verdict
+                tally[(name, kind.split(" ")[0] if kind.startswith("EXCEPTION") else kind)] += 1
+                if verdict.isupper() or verdict.startswith(("EXCEPTION", "NO PATH")):
+                    bad.append((seed, name, verdict))
+    wall = time.perf_counter() - t0
+    solves = sum(tally.values())
+    print(
+        f"machine: {machine()}; {args.instances} instances (seeds {seeds.start}-"
+        f"{seeds.stop - 1}), {len(SOLVERS)} solvers, {solves} solves in {wall / 60:.1f} min\n"
+    )
+    kinds = sorted({k for _, k in tally})
+    print("| solver | " + " | ".join(kinds) + " |")
+    print("|---|" + "---:|" * len(kinds))
+    for name in SOLVERS:
+        print(f"| {name} | " + " | ".join(str(tally[(name, k)]) for k in kinds) + " |")
+    print(f"\n{len(bad)} failures")
+    for seed, name, verdict in bad[:50]:
+        print(f"- seed {seed}, {name}: {verdict}")
+
+
+if __name__ == "__main__":
+    main()
