@@ -4,10 +4,12 @@ Every registered solver runs on random Euclidean instances of n = 40, 320, 600 a
 nodes, two kinds each: the paper's FIG-OP (free end, ``Logistic(1, 50, 10)``) and the
 classic OP as a closed tour (``F = 1``). Each run is a fresh process (so that a run over
 its limit can be stopped and one run's memory does not weigh on the next); the wall time
-of the ``solve()`` call is measured inside it. A run holds its limit when that wall time
-is at most ``1.1 * limit + 1`` s, whether it solved the instance or refused it; the
-result is re-evaluated by the evaluator (feasible path, objective) and its bound checked
-against the objective.
+of the ``solve()`` call is measured inside it, after the solver's module is imported
+(Pyomo and OR-Tools take a second or two to import, once a process), and includes
+making FIG-GLS's compiled kernels ready (loading numba's cache). A run holds its limit
+when that wall time is at most ``1.1 * limit + 1`` s, whether it solved the instance or
+refused it; the result is re-evaluated by the evaluator (feasible path, objective) and
+its bound checked against the objective.
 
 Usage::
 
@@ -36,12 +38,13 @@ from figop_opt.solvers import SOLVERS
 SIZES = ((40, 10.0), (320, 10.0), (600, 5.0), (2000, 5.0))
 
 CHILD = r"""
-import json, sys, time
+import importlib, json, sys, time
 from figop_opt.evaluate import evaluate
 from figop_opt.io import read_instance
 from figop_opt.solvers import get_solver
 inst = read_instance(sys.argv[1])
 solver = get_solver(sys.argv[2])
+importlib.import_module(solver.module)  # the one-time import (Pyomo, OR-Tools) apart
 t0 = time.perf_counter()
 try:
     res = solver.solve(inst, time_limit=float(sys.argv[3]))

@@ -260,6 +260,7 @@ def run_task(task: Task) -> dict[str, Any]:
         "runtime": res.runtime,
         "wall": time.perf_counter() - t0,
         "solver_name": res.solver,
+        "provenance": {k: v for k, v in res.provenance.items() if k in ("machine", "versions")},
         "solver_version": res.solver_version,
     }
 

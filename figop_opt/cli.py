@@ -7,10 +7,13 @@ and exits with status 2, without a traceback; nothing already written is changed
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import logging
+import os
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -38,6 +41,7 @@ from figop_opt.instance import Instance
 from figop_opt.instance_set import write_instance_set
 from figop_opt.io import FormatError, atomic_write_text, read_instance, write_instance
 from figop_opt.io.errors import INTEGER
+from figop_opt.io.reading import read_bytes
 from figop_opt.result import Result
 from figop_opt.solvers import SOLVERS, get_solver
 
@@ -208,6 +212,13 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         result = solver.solve(instance, **kwargs)
     except (ValueError, TypeError, IndexError) as exc:
         raise UsageError(f"{args.solver}: {exc}") from None
+    prov = dict(result.provenance)
+    prov["instance"] = {
+        **prov.get("instance", {}),
+        "file": os.path.basename(args.instance),
+        "sha256": hashlib.sha256(read_bytes(args.instance)).hexdigest(),
+    }
+    result = replace(result, provenance=prov)
     print(result.to_json() if args.json else result.summary())
     if args.output:
         atomic_write_text(args.output, result.to_json() + "\n")

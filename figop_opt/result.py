@@ -110,6 +110,12 @@ class Result:
         Version of the package or backend that produced the result.
     stats
         Solver-specific, JSON-serialisable figures (labels expanded, nodes, scale, ...).
+    provenance
+        Where the result comes from (:func:`figop_opt.provenance.provenance`): the
+        instance's digest, the solver and its arguments, the machine and the package
+        versions.  Filled by every solve through the registry
+        (:func:`figop_opt.solvers.get_solver`), the command line and certification;
+        empty from a solver module called directly.
     """
 
     path: tuple[int, ...] | None
@@ -121,6 +127,7 @@ class Result:
     solver: str
     solver_version: str = ""
     stats: Mapping[str, Any] = field(default_factory=dict)
+    provenance: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         # Accept the enums' string values too (as read from JSON).
@@ -136,6 +143,11 @@ class Result:
         # not shared); any other mapping becomes a read-only one.
         typed = type(self.stats).from_dict(stats) if isinstance(self.stats, Stats) else None
         object.__setattr__(self, "stats", MappingProxyType(stats) if typed is None else typed)
+        try:
+            prov = json.loads(json.dumps(dict(self.provenance)))
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"provenance must be JSON-serialisable: {exc}") from None
+        object.__setattr__(self, "provenance", MappingProxyType(prov))
 
     @property
     def gap(self) -> float | None:
@@ -246,6 +258,7 @@ class Result:
             "gap": self.gap,
             "runtime": self.runtime,
             "stats": dict(self.stats),
+            "provenance": dict(self.provenance),
         }
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -317,6 +330,11 @@ class Result:
         stats = data.get("stats", {})
         if not isinstance(stats, Mapping):
             raise ValueError(f"field 'stats' must be an object, got {type(stats).__name__}")
+        provenance = data.get("provenance", {})
+        if not isinstance(provenance, Mapping):
+            raise ValueError(
+                f"field 'provenance' must be an object, got {type(provenance).__name__}"
+            )
         return cls(
             path=path,
             objective=objective,
@@ -327,6 +345,7 @@ class Result:
             solver=data["solver"],
             solver_version=str(data.get("solver_version", "")),
             stats=dict(stats),
+            provenance=dict(provenance),
         )
 
     @classmethod
@@ -342,7 +361,7 @@ class Result:
 
     def summary(self) -> str:
         """A few human-readable lines: objective, bound, gap, status, runtime, path; and
-        the compile time (``stats["compile_time"]``, spent before the clock) when there
+        the compile time (``stats["compile_time"]``, part of the runtime) when there
         was one."""
 
         def fmt(x: float | None) -> str:
@@ -359,6 +378,6 @@ class Result:
         ]
         compile_time = self.stats.get("compile_time")
         if isinstance(compile_time, (int, float)) and compile_time > 0:
-            lines.append(f"compile    {compile_time:.3f} s (numba kernels, before the clock)")
+            lines.append(f"compile    {compile_time:.3f} s (numba kernels, of the runtime)")
         lines.append(f"path       {'-' if self.path is None else ','.join(map(str, self.path))}")
         return "\n".join(lines)

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from figop_opt.instance import Instance
+from figop_opt.provenance import provenance
 from figop_opt.result import Result
 
 __all__ = ["SOLVERS", "SolverInfo", "get_solver"]
@@ -44,9 +45,11 @@ class SolverInfo:
     description: str
 
     def solve(self, instance: Instance, **kwargs: Any) -> Result:
-        """Run the solver: ``solve(instance, **kwargs)`` of its module."""
+        """Run the solver: ``solve(instance, **kwargs)`` of its module, its result with
+        its provenance (:func:`figop_opt.provenance.provenance`)."""
         fn: SolveFn = importlib.import_module(self.module).solve
-        return fn(instance, **kwargs)
+        result = fn(instance, **kwargs)
+        return replace(result, provenance=provenance(instance, self.name, **kwargs))
 
 
 SOLVERS: dict[str, SolverInfo] = {

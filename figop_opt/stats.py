@@ -79,7 +79,7 @@ class ExactStats(Stats):
     Attributes
     ----------
     compile_time
-        Seconds spent making FIG-GLS's compiled kernels ready before the clock started
+        Seconds spent making FIG-GLS's compiled kernels ready (on the clock)
         (:func:`figop_opt.heuristics.gls.warm_up`), not part of ``Result.runtime``.
     build_time
         Seconds spent building models or bound tables (part of ``Result.runtime``).

@@ -142,7 +142,7 @@ class GLSStats(Stats):
     chains, threads
         Independent chains, and the threads they ran on.
     compile_time
-        Seconds :func:`warm_up` took before the clock started.
+        Seconds :func:`warm_up` took (on the clock).
     reason
         Why there is no path (a fixed end out of reach).
     own_frontload, own_objective
@@ -517,9 +517,9 @@ def run(
     solver: str,
 ) -> Result:
     """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``; the
-    kernels are made ready first (:func:`warm_up`), outside the time limit."""
-    compile_time = warm_up()
+    kernels are made ready first (:func:`warm_up`), on the time limit's clock."""
     t0 = time.perf_counter()
+    compile_time = warm_up()
     check_args(instance, time_limit, max_iterations, initial)
     problem = problem_of(instance)
     size = int(np.count_nonzero(~problem.used & (problem.R > 0)))
@@ -782,7 +782,10 @@ def solve(
     time_limit
         Seconds of wall time (checked once per outer iteration); None: no limit, the
         search ends by itself.  The first call in a process makes the kernels ready
-        first (:func:`warm_up`), outside this limit and ``Result.runtime``.
+        first (:func:`warm_up`: loading numba's cache, about a second; compiling them on
+        a fresh install, tens of seconds), within this limit and ``Result.runtime``, so
+        that the call's wall time holds the limit; call :func:`warm_up` beforehand to
+        keep it out.
     max_iterations
         Most outer iterations (local searches) over all runs; None: no limit.
     seed
@@ -800,7 +803,7 @@ def solve(
         Status ``converged`` (the search ended by itself), ``time_limit`` or
         ``iteration_limit``, or ``infeasible`` when a fixed end is out of reach; no
         bound.  ``stats`` has the iteration, disturbance and penalty counts, and
-        ``compile_time`` (the seconds :func:`warm_up` took before the clock started).
+        ``compile_time`` (the seconds :func:`warm_up` took, on the clock).
 
     Raises
     ------

@@ -136,12 +136,13 @@ def improve(
 
 
 def warm_heuristics() -> float:
-    """Make FIG-GLS's compiled kernels ready before a solver's clock starts.
+    """Make FIG-GLS's compiled kernels ready.
 
-    Every exact solver that may run FIG-GLS for a start calls this first, so that numba's
-    compiling (once, on a fresh install) or loading from its cache (once a process) is
-    not charged to its time limit; the solver reports the seconds in
-    ``stats["compile_time"]``.  See :func:`figop_opt.heuristics.gls.warm_up`.
+    Every exact solver that may run FIG-GLS for a start calls this first, on its clock
+    (the call's wall time holds the time limit), so that numba's compiling (once, on a
+    fresh install) or loading from its cache (once a process) happens before the time
+    is shared out; the solver reports the seconds in ``stats["compile_time"]``.  See
+    :func:`figop_opt.heuristics.gls.warm_up`.
     """
     return gls.warm_up()
 
@@ -154,14 +155,14 @@ def begin(
     *,
     warm: bool = True,
 ) -> tuple[AnyOf, float, float]:
-    """Check the arguments every exact ``solve`` shares, make FIG-GLS ready (``warm``:
-    :func:`warm_heuristics`) and start the clock.
+    """Check the arguments every exact ``solve`` shares, start the clock and make FIG-GLS
+    ready (``warm``: :func:`warm_heuristics`, on the clock).
 
     Returns
     -------
     tuple
         The criterion the solver runs under (:func:`figop_opt.stop.criterion`), the
-        start instant (perf_counter) and the seconds the warm-up took before it.
+        start instant (perf_counter) and the seconds the warm-up took of it.
 
     Raises
     ------
@@ -169,6 +170,7 @@ def begin(
         Naming the argument.
     """
     check_common(instance, time_limit, initial)
-    compile_time = warm_heuristics() if warm else 0.0
     t0 = time.perf_counter()
-    return criterion(stop, time_limit, start=t0), t0, compile_time
+    crit = criterion(stop, time_limit, start=t0)
+    compile_time = warm_heuristics() if warm else 0.0
+    return crit, t0, compile_time

@@ -351,7 +351,7 @@ def solve(
     -------
     Result
         ``stats`` reports the cost and reward scales used, ``compile_time`` (FIG-GLS's
-        kernels made ready before the clock) and, with ``prune``, ``arcs``,
+        kernels made ready, on the clock) and, with ``prune``, ``arcs``,
         ``arcs_kept`` and ``prune_floor`` (the most a path through a dropped arc is
         worth).
     """
@@ -382,6 +382,13 @@ def solve(
     path, value = first_incumbent(instance, initial, prm.beam, crit, graph)
     if not graph.arcs:
         return infeasible(instance, "cpsat", version, t0, stats, CPSATStats)
+    # Every node at its earliest arrival: a bound that holds whatever CP-SAT reaches
+    # (on every arc: computed before the pruning).
+    first_bound = sum(
+        float(instance.rewards[v]) * float(instance.frontload(graph.lb[v]))
+        for v in graph.timed
+        if v in graph.lb
+    ) * (1.0 + 1e-9)
     nogoods: list[list[tuple[int, int]]] = []
     prune = prm.prune if prm.prune is not None else constant
     # Every path the pruned model leaves out is worth at most ``floor``.
@@ -394,13 +401,17 @@ def solve(
         stats["build_time"] += time.perf_counter() - tb
         stats["arcs_kept"] = len(graph.arcs)
         stats["prune_floor"] = floor
-    state = Rounds(instance, graph, crit, prm.tolerance, path, value)
+    state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound)
     if proved:
         # No path beats the pruning's threshold: the incumbent is within it.
         state.tighten(max(floor, value))
 
+    last_build = 0.0
+
     def one_round(round_no: int) -> Termination | None:
-        nonlocal scale
+        nonlocal scale, last_build
+        if crit.seconds_left() < last_build:
+            return Termination.TIME_LIMIT  # the round's model would not be built in time
         tb = time.perf_counter()
         pwl = state.overestimator(prm.segments)
         built = _build(graph, pwl, scale, reward_scale, nogoods, prm.pair_cuts)
@@ -408,7 +419,7 @@ def solve(
             for a in graph.hops(state.path):
                 if a in built.arcs:
                     built.model.add_hint(built.arcs[a], 1)
-        build = time.perf_counter() - tb
+        build = last_build = time.perf_counter() - tb
         stats["build_time"] += build
         solver = cp_model.CpSolver()
         remaining = crit.seconds_left()

@@ -53,7 +53,7 @@ import itertools
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import version
 from typing import Any, ClassVar, Literal
@@ -77,6 +77,7 @@ from figop_opt.models._common import (
     decode_successors,
     finish,
     infeasible,
+    reachable_at_least,
 )
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
 from figop_opt.models._rounds import Rounds
@@ -88,9 +89,12 @@ from figop_opt.stop import StoppingCriterion
 from figop_opt.sweep import threads_capped
 
 __all__ = [
+    "MAX_NODES",
+    "BuildTimeout",
     "MILPParams",
     "MILPStats",
     "Prefixes",
+    "TooLargeError",
     "build_model",
     "enumerate_prefixes",
     "flat_horizon",
@@ -155,6 +159,8 @@ class MILPStats(ExactStats):
         Subtour-elimination rounds (``dfj``).
     warm_start_misread
         True when HiGHS misread the warm start and the round was solved without it.
+    build_stopped
+        True when the deadline stopped the building of a round's model.
     tolerance
         The certified gap asked for.
     """
@@ -167,6 +173,7 @@ class MILPStats(ExactStats):
     root_cut_time: float | None = None
     subtour_rounds: int | None = None
     warm_start_misread: bool | None = None
+    build_stopped: bool | None = None
     tolerance: float | None = None
 
 
@@ -352,18 +359,76 @@ def enumerate_prefixes(graph: Graph, most: int, horizon: float) -> Prefixes:
     return Prefixes(limit, tuple(nodes), tuple(times))
 
 
+#: Most reachable optional nodes the model is built for (as CP-SAT's): beyond, the
+#: instance is refused, counted in O(n^2) before any other work.
+MAX_NODES = 400
+
+
+class TooLargeError(ValueError):
+    """The instance has more reachable optional nodes than the model is built for."""
+
+
+#: The time Pyomo takes to hand a model to HiGHS, as a multiple of the time it took to
+#: build it, with a margin (measured: 15 s after 6 s at n = 320).
+_HANDOVER = 3.0
+
+
+class BuildTimeout(BaseException):
+    """The model's building passed its deadline.
+
+    A BaseException, so that Pyomo's ``except Exception`` around a rule lets it through.
+    """
+
+
+class _QuietTimeout(logging.Filter):
+    """Drops Pyomo's "Constructing component ... failed" record of a BuildTimeout: the
+    stop is planned, not an error."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "BuildTimeout" not in record.getMessage()
+
+
+logging.getLogger("pyomo.core").addFilter(_QuietTimeout())
+
+
+def _constraints(deadline: float) -> Callable[..., pyo.Constraint]:
+    """``pyo.Constraint`` whose rule checks ``deadline`` at every index it generates
+    (and whose expression form checks it once)."""
+
+    def check() -> None:
+        if time.perf_counter() > deadline:
+            raise BuildTimeout
+
+    def con(*index: Any, rule: Callable[..., Any] | None = None, expr: Any = None) -> Any:
+        check()
+        if rule is None:
+            return pyo.Constraint(*index, expr=expr)
+
+        def timed(*args: Any) -> Any:
+            check()
+            return rule(*args)
+
+        return pyo.Constraint(*index, rule=timed)
+
+    return con
+
+
 def build_model(
     graph: Graph,
     pwl: PiecewiseOverEstimator | None,
     formulation: Formulation = "mtz",
     pair_cuts: bool = False,
     prefixes: Prefixes | None = None,
+    deadline: float = math.inf,
 ) -> pyo.ConcreteModel:
     """The Pyomo model of an instance's graph with a given over-estimator of ``F``.
 
     ``pwl`` None means a constant ``F`` (reward ``r_i y_i``); ``prefixes`` adds the
-    path-prefix weights (see the module docstring).
+    path-prefix weights (see the module docstring).  Building stops with
+    :class:`BuildTimeout` once ``perf_counter()`` passes ``deadline`` (checked at every
+    constraint Pyomo generates).
     """
+    con = _constraints(deadline)
     inst = graph.instance
     root, sink = inst.root, graph.sink
     nodes = list(graph.nodes)
@@ -384,20 +449,18 @@ def build_model(
         out_arcs[a[0]].append(a)
         in_arcs[a[1]].append(a)
 
-    m.leave_root = pyo.Constraint(expr=sum(m.x[a] for a in out_arcs[root]) == 1)
-    m.enter_sink = pyo.Constraint(expr=sum(m.x[a] for a in in_arcs[sink]) == 1)
-    m.flow_in = pyo.Constraint(m.N, rule=lambda mm, v: sum(mm.x[a] for a in in_arcs[v]) == mm.y[v])
-    m.flow_out = pyo.Constraint(
-        m.N, rule=lambda mm, v: sum(mm.x[a] for a in out_arcs[v]) == mm.y[v]
-    )
-    m.budget = pyo.Constraint(expr=sum(c[a] * m.x[a] for a in arcs) <= inst.budget)
-    m.t_low = pyo.Constraint(m.N, rule=lambda mm, v: mm.t[v] >= lb[v] * mm.y[v])
-    m.t_high = pyo.Constraint(m.N, rule=lambda mm, v: mm.t[v] <= ub[v] * mm.y[v])
+    m.leave_root = con(expr=sum(m.x[a] for a in out_arcs[root]) == 1)
+    m.enter_sink = con(expr=sum(m.x[a] for a in in_arcs[sink]) == 1)
+    m.flow_in = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in in_arcs[v]) == mm.y[v])
+    m.flow_out = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in out_arcs[v]) == mm.y[v])
+    m.budget = con(expr=sum(c[a] * m.x[a] for a in arcs) <= inst.budget)
+    m.t_low = con(m.N, rule=lambda mm, v: mm.t[v] >= lb[v] * mm.y[v])
+    m.t_high = con(m.N, rule=lambda mm, v: mm.t[v] <= ub[v] * mm.y[v])
     two = [(i, j) for (i, j) in arcs if i in m.N and j in m.N and (j, i) in m.A and i < j]
-    m.two_cycle = pyo.Constraint(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
+    m.two_cycle = con(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
     if pair_cuts:
         pairs = conflicting_pairs(graph)
-        m.pairs = pyo.Constraint(
+        m.pairs = con(
             range(len(pairs)), rule=lambda mm, k: mm.y[pairs[k][0]] + mm.y[pairs[k][1]] <= 1
         )
 
@@ -414,40 +477,32 @@ def build_model(
                 return mm.t[j] >= c[i, j] * mm.x[i, j]
             return mm.t[j] >= mm.t[i] + c[i, j] - (ub[i] + c[i, j]) * (1 - mm.x[i, j])
 
-        m.arrival = pyo.Constraint(inner, rule=mtz)
+        m.arrival = con(inner, rule=mtz)
     else:
         # f_ij: the arrival cost at j when arc (i, j) is used, else 0.
         # The sink is reached at the path's total cost: at most the budget.
         limit = budget_limit(inst.budget)
         head_ub = {a: ub[a[1]] if a[1] in m.N or a[1] in m.T else limit for a in arcs}
         m.f = pyo.Var(m.A, bounds=lambda _, i, j: (0.0, head_ub[i, j]))
-        m.f_root = pyo.Constraint(
-            out_arcs[root], rule=lambda mm, i, j: mm.f[i, j] == c[i, j] * mm.x[i, j]
-        )
+        m.f_root = con(out_arcs[root], rule=lambda mm, i, j: mm.f[i, j] == c[i, j] * mm.x[i, j])
         later = [a for a in arcs if a[0] != root]
-        m.f_lo = pyo.Constraint(
-            later, rule=lambda mm, i, j: mm.f[i, j] >= (lb[i] + c[i, j]) * mm.x[i, j]
-        )
-        m.f_hi = pyo.Constraint(m.A, rule=lambda mm, i, j: mm.f[i, j] <= head_ub[i, j] * mm.x[i, j])
-        m.conserve = pyo.Constraint(
+        m.f_lo = con(later, rule=lambda mm, i, j: mm.f[i, j] >= (lb[i] + c[i, j]) * mm.x[i, j])
+        m.f_hi = con(m.A, rule=lambda mm, i, j: mm.f[i, j] <= head_ub[i, j] * mm.x[i, j])
+        m.conserve = con(
             m.N,
             rule=lambda mm, v: (
                 sum(mm.f[a] for a in out_arcs[v])
                 == sum(mm.f[a] for a in in_arcs[v]) + sum(c[a] * mm.x[a] for a in out_arcs[v])
             ),
         )
-        m.t_def = pyo.Constraint(
-            m.T, rule=lambda mm, v: mm.t[v] == sum(mm.f[a] for a in in_arcs[v])
-        )
+        m.t_def = con(m.T, rule=lambda mm, v: mm.t[v] == sum(mm.f[a] for a in in_arcs[v]))
 
     if formulation != "dfj" and _zero_cycles(graph):
         size = len(nodes)
         m.u = pyo.Var(m.N, bounds=(0.0, float(size)))
-        m.u_low = pyo.Constraint(m.N, rule=lambda mm, v: mm.u[v] >= mm.y[v])
+        m.u_low = con(m.N, rule=lambda mm, v: mm.u[v] >= mm.y[v])
         zero = [a for a in arcs if a[0] in m.N and a[1] in m.N]
-        m.order = pyo.Constraint(
-            zero, rule=lambda mm, i, j: mm.u[j] >= mm.u[i] + 1 - size * (1 - mm.x[i, j])
-        )
+        m.order = con(zero, rule=lambda mm, i, j: mm.u[j] >= mm.u[i] + 1 - size * (1 - mm.x[i, j]))
 
     f = inst.frontload
     rewards = inst.rewards
@@ -457,9 +512,7 @@ def build_model(
     def visited(mm: Any, v: int) -> Any:
         return 1 if v == sink else mm.y[v]
 
-    m.cap = pyo.Constraint(
-        m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v] * f(lb[v])) * visited(mm, v)
-    )
+    m.cap = con(m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v] * f(lb[v])) * visited(mm, v))
     if pwl is not None:
         seg = {
             v: [k for k in range(pwl.segments) if pwl.q[k] <= ub[v] and pwl.q[k + 1] >= lb[v]]
@@ -469,19 +522,11 @@ def build_model(
         m.S = pyo.Set(initialize=index, dimen=2, ordered=True)
         m.w = pyo.Var(m.S, domain=pyo.Binary)
         m.tau = pyo.Var(m.S, bounds=(0.0, None))
-        m.pick = pyo.Constraint(
-            m.R, rule=lambda mm, v: sum(mm.w[v, k] for k in seg[v]) == visited(mm, v)
-        )
-        m.split = pyo.Constraint(
-            m.R, rule=lambda mm, v: mm.t[v] == sum(mm.tau[v, k] for k in seg[v])
-        )
-        m.tau_lo = pyo.Constraint(
-            m.S, rule=lambda mm, v, k: mm.tau[v, k] >= float(pwl.q[k]) * mm.w[v, k]
-        )
-        m.tau_hi = pyo.Constraint(
-            m.S, rule=lambda mm, v, k: mm.tau[v, k] <= float(pwl.q[k + 1]) * mm.w[v, k]
-        )
-        m.gain = pyo.Constraint(
+        m.pick = con(m.R, rule=lambda mm, v: sum(mm.w[v, k] for k in seg[v]) == visited(mm, v))
+        m.split = con(m.R, rule=lambda mm, v: mm.t[v] == sum(mm.tau[v, k] for k in seg[v]))
+        m.tau_lo = con(m.S, rule=lambda mm, v, k: mm.tau[v, k] >= float(pwl.q[k]) * mm.w[v, k])
+        m.tau_hi = con(m.S, rule=lambda mm, v, k: mm.tau[v, k] <= float(pwl.q[k + 1]) * mm.w[v, k])
+        m.gain = con(
             m.R,
             rule=lambda mm, v: (
                 mm.z[v]
@@ -494,18 +539,19 @@ def build_model(
         )
     else:
         value = float(f(0.0))
-        m.gain = pyo.Constraint(
-            m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v]) * value * visited(mm, v)
-        )
+        m.gain = con(m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v]) * value * visited(mm, v))
     if prefixes is not None and formulation != "dfj":
-        _add_prefixes(m, graph, prefixes)
+        _add_prefixes(m, graph, prefixes, deadline)
         m._prefixes = prefixes
     m.obj = pyo.Objective(expr=sum(m.z[v] for v in m.R), sense=pyo.maximize)
     return m
 
 
-def _add_prefixes(m: pyo.ConcreteModel, graph: Graph, pre: Prefixes) -> None:
+def _add_prefixes(
+    m: pyo.ConcreteModel, graph: Graph, pre: Prefixes, deadline: float = math.inf
+) -> None:
     """The prefix weights and their links to arcs, rewards and arrival costs."""
+    con = _constraints(deadline)
     inst = graph.instance
     f = inst.frontload
     root = inst.root
@@ -523,8 +569,8 @@ def _add_prefixes(m: pyo.ConcreteModel, graph: Graph, pre: Prefixes) -> None:
         by_last.setdefault(pre.last(p, root)[0], []).append(p)
     m.P = pyo.RangeSet(0, len(pre.nodes) - 1)
     m.lam = pyo.Var(m.P, bounds=(0.0, 1.0))
-    m.lam_one = pyo.Constraint(expr=sum(m.lam[p] for p in m.P) == 1)
-    m.lam_arc = pyo.Constraint(
+    m.lam_one = con(expr=sum(m.lam[p] for p in m.P) == 1)
+    m.lam_arc = con(
         list(by_arc), rule=lambda mm, i, j: sum(mm.lam[p] for p in by_arc[i, j]) <= mm.x[i, j]
     )
     fh = float(f(horizon))
@@ -532,10 +578,10 @@ def _add_prefixes(m: pyo.ConcreteModel, graph: Graph, pre: Prefixes) -> None:
     def early(mm: Any, v: int) -> Any:
         return sum(mm.lam[p] for p, _ in by_node.get(v, []))
 
-    m.lam_node = pyo.Constraint(
+    m.lam_node = con(
         [v for v in graph.nodes if v in by_node], rule=lambda mm, v: early(mm, v) <= mm.y[v]
     )
-    m.lam_gain = pyo.Constraint(
+    m.lam_gain = con(
         [v for v in m.R if v in optional],
         rule=lambda mm, v: (
             mm.z[v]
@@ -546,7 +592,7 @@ def _add_prefixes(m: pyo.ConcreteModel, graph: Graph, pre: Prefixes) -> None:
             )
         ),
     )
-    m.lam_time = pyo.Constraint(
+    m.lam_time = con(
         list(graph.nodes),
         rule=lambda mm, v: (
             mm.t[v]
@@ -562,7 +608,7 @@ def _add_prefixes(m: pyo.ConcreteModel, graph: Graph, pre: Prefixes) -> None:
         bad = [p for p in by_last.get(i, []) if pre.last(p, root)[1] + graph.cost[i, j] <= horizon]
         if bad:
             leave.append(((i, j), bad))
-    m.lam_leave = pyo.Constraint(
+    m.lam_leave = con(
         range(len(leave)),
         rule=lambda mm, k: sum(mm.lam[p] for p in leave[k][1]) <= 1 - mm.x[leave[k][0]],
     )
@@ -776,6 +822,11 @@ def solve(
     params
         :class:`MILPParams`, or a mapping of its fields.
 
+    Raises
+    ------
+    TooLargeError
+        With more than :data:`MAX_NODES` reachable optional nodes.
+
     Returns
     -------
     Result
@@ -783,6 +834,11 @@ def solve(
         path and the best certified bound, with TIME_LIMIT (or what HiGHS reported).
     """
     prm = MILPParams.coerce(params)
+    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+        raise TooLargeError(
+            f"instance.n: milp models at most {MAX_NODES} reachable optional nodes, got "
+            f"at least {least} (the exact portfolio gives FIG-GLS's path and a bound)"
+        )
     crit, t0, compile_time = begin(instance, stop, time_limit, initial)
     graph = build_graph(instance)
     f = instance.frontload
@@ -815,21 +871,41 @@ def solve(
         stats["prefixes"] = len(prefixes.nodes)
         stats["prefix_horizon"] = prefixes.horizon
     cuts: list[Cut] = []
+    last_build = 0.0
 
     def one_round(round_no: int) -> Termination | None:
-        nonlocal cuts
+        nonlocal cuts, last_build
+        if crit.seconds_left() < last_build:
+            return Termination.TIME_LIMIT  # the round's model would not be built in time
         tb = time.perf_counter()
         pwl = state.overestimator(prm.segments)
-        model = build_model(graph, pwl, formulation, prm.pair_cuts, prefixes)
+        try:
+            model = build_model(
+                graph, pwl, formulation, prm.pair_cuts, prefixes, deadline=crit.deadline()
+            )
+        except BuildTimeout:
+            stats["build_time"] += time.perf_counter() - tb
+            stats["build_stopped"] = True
+            return Termination.TIME_LIMIT
+        # Pyomo hands the model to HiGHS in up to 3 times the time it took to build
+        # (n = 320: 15 s after 6 s), off HiGHS's clock and not to be interrupted: a
+        # round that cannot afford it stops here with the incumbent and the bound.
+        handover = _HANDOVER * (time.perf_counter() - tb)
+        if crit.seconds_left() < handover:
+            stats["build_time"] += time.perf_counter() - tb
+            stats["build_stopped"] = True
+            return Termination.TIME_LIMIT
         if formulation != "dfj" and prm.cut_rounds > 0:
-            if round_no == 0:
+            cut_stop = clock(crit).share(SHARES.root_cuts)
+            # The LPs hand the model to HiGHS too: no root cuts when that would not leave
+            # the LP itself most of their share.
+            if round_no == 0 and cut_stop.seconds_left() > 2 * handover:
                 tc = time.perf_counter()
-                cut_stop = clock(crit).share(SHARES.root_cuts)
                 cuts, root_lp = _root_cuts(model, graph, prm.cut_rounds, cut_stop.deadline)
                 stats["root_cuts"] = len(cuts)
                 stats["root_lp"] = root_lp
                 stats["root_cut_time"] = time.perf_counter() - tc
-            else:
+            elif round_no > 0:
                 _add_cuts(model, cuts)
         if round_no == 0 and prm.write_model:
             model.write(prm.write_model, io_options={"symbolic_solver_labels": True})
@@ -841,13 +917,20 @@ def solve(
         )
         build = time.perf_counter() - tb - stats.get("root_cut_time", 0.0) * (round_no == 0)
         stats["build_time"] += build
+        last_build = build
         if crit.seconds_left() <= 0:
             return Termination.TIME_LIMIT
         options = {"random_seed": int(seed), "mip_feasibility_tolerance": 1e-9,
                    **prm.solver_options}  # fmt: skip
         cut_rounds = 0
         while True:
-            remaining = crit.seconds_left()
+            # Pyomo reads HiGHS's answer back off HiGHS's clock (and hands it the model
+            # if no warm start did): HiGHS gets the time left less the handover.
+            remaining = crit.seconds_left() - (0.0 if warm else handover)
+            if remaining <= 0.01:
+                if cut_rounds == 0:
+                    return Termination.TIME_LIMIT
+                break
             res = opt.solve(
                 model,
                 tee=prm.log,

@@ -101,7 +101,7 @@ class PortfolioStats(Stats):
         The methods of the stages skipped after a first stage that stopped above
         :data:`LABEL_GAP`.
     compile_time
-        Seconds spent making FIG-GLS ready before the clock started.
+        Seconds spent making FIG-GLS ready (on the clock).
     """
 
     runs: list[dict[str, Any]] | None = None

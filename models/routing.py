@@ -37,6 +37,7 @@ from figop_opt.models._common import (
     best_of,
     build_graph,
     infeasible,
+    reachable_at_least,
     reward_scale_for,
     trivial_path,
 )
@@ -46,9 +47,19 @@ from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
 from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion
 
-__all__ = ["RoutingParams", "RoutingStats", "map_status", "solve"]
+__all__ = ["MAX_NODES", "RoutingParams", "RoutingStats", "TooLargeError", "map_status", "solve"]
 
 logger = logging.getLogger(__name__)
+
+#: Most reachable optional nodes the routing model is built for: its nodes are copies of
+#: them (one an arrival interval) and every arc's cost a Python callback, so beyond it
+#: the first solution alone outlasts a time limit of seconds.
+MAX_NODES = 400
+
+
+class TooLargeError(ValueError):
+    """The instance has more reachable optional nodes than the model is built for."""
+
 
 _RS = routing_enums_pb2.RoutingSearchStatus
 #: Every routing search status and its meaning here: (termination, has a solution).
@@ -192,12 +203,22 @@ def solve(
     params
         :class:`RoutingParams`, or a mapping of its fields.
 
+    Raises
+    ------
+    TooLargeError
+        With more than :data:`MAX_NODES` reachable optional nodes.
+
     Returns
     -------
     Result
         ``bound`` None; status TIME_LIMIT (or CONVERGED when the library reports it).
     """
     params = RoutingParams.coerce(params)
+    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+        raise TooLargeError(
+            f"instance.n: routing models at most {MAX_NODES} reachable optional nodes, got "
+            f"at least {least}"
+        )
     crit, t0, _ = begin(instance, stop, time_limit, initial, warm=False)
     graph = build_graph(instance)
     version = _version()
@@ -225,20 +246,22 @@ def solve(
     routing = pywrapcp.RoutingModel(manager)
     costs = instance.costs
 
-    def hop(i: int, j: int) -> float:
-        a, b = orig[i], orig[j]
-        if j == sink_index and mode != "fixed":
-            return 0.0 if mode == "free" else float(costs[a, root])
-        if a == b:
-            return 0.0
-        return float(costs[a, b])
-
+    # transit[i, j]: the cost of hop i -> j in integer units (0 into the start, none
+    # out of the sink; a copy to another copy of its node costs nothing).
+    o = np.asarray(orig[:-1], dtype=np.intp)
     n_r = len(orig)
-    transit = np.zeros((n_r, n_r), dtype=np.int64)
-    for i in range(n_r):
-        for j in range(n_r):
-            if i != j and i != sink_index and j != 0:
-                transit[i, j] = math.ceil(hop(i, j) * scale - 1e-9)
+    hop = np.zeros((n_r, n_r))
+    hop[:-1, :-1] = costs[np.ix_(o, o)]
+    hop[:-1, :-1][o[:, None] == o[None, :]] = 0.0
+    if mode == "fixed":
+        hop[:-1, -1] = costs[o, graph.sink]
+    elif mode == "closed":
+        hop[:-1, -1] = costs[o, root]
+    transit = np.ceil(hop * scale - 1e-9).astype(np.int64)
+    np.fill_diagonal(transit, 0)
+    transit[:, 0] = 0
+    transit[-1, :] = 0
+    transit = np.maximum(transit, 0)
     transit_list = transit.tolist()
 
     def transit_cb(i: int, j: int) -> int:

@@ -136,7 +136,7 @@ def test_summary_mentions_every_field() -> None:
 
 
 def test_summary_shows_a_compile_time_only_when_there_was_one() -> None:
-    """The numba compile time, spent before the clock, gets its own line when positive."""
+    """The numba compile time, part of the runtime, gets its own line when positive."""
     inst = random_euclidean(6, seed=0)
 
     def summary(stats: dict[str, float]) -> str:

@@ -320,3 +320,17 @@ def test_large_instance_gets_a_heuristic_start_and_a_bound() -> None:
     res = milp.solve(inst, time_limit=3.0, initial=path)
     assert res.objective is not None and res.objective >= value * (1 - 1e-12)
     assert res.bound is not None and math.isfinite(res.bound) and res.bound >= res.objective
+
+
+def test_building_stops_at_its_deadline_and_too_large_is_refused() -> None:
+    """build_model raises BuildTimeout once past its deadline (checked at each
+    constraint, before HiGHS sees anything); over MAX_NODES reachable nodes milp refuses
+    the instance before any model work."""
+    from figop_opt.models._common import build_graph
+
+    inst = random_euclidean(12, seed=4, budget=150.0)
+    with pytest.raises(milp.BuildTimeout):
+        milp.build_model(build_graph(inst), None, "mtz", deadline=time.perf_counter() - 1.0)
+    big = random_euclidean(milp.MAX_NODES + 30, seed=1, budget=150.0)
+    with pytest.raises(milp.TooLargeError, match=r"instance\.n: milp models at most"):
+        milp.solve(big, time_limit=30.0)

@@ -77,3 +77,9 @@ def test_bad_params(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
     """Bad routing parameters raise ValueError naming the parameter."""
     with pytest.raises(ValueError, match=fragment):
         routing.RoutingParams(**kwargs)
+
+
+def test_too_many_reachable_nodes_are_refused_before_the_model() -> None:
+    big = random_euclidean(routing.MAX_NODES + 30, seed=1, budget=150.0)
+    with pytest.raises(routing.TooLargeError, match=r"instance\.n: routing models at most"):
+        routing.solve(big, time_limit=30.0)
