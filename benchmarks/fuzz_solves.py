@@ -72,12 +72,11 @@ def draw(seed: int) -> Instance:
         Exponential(float(rng.uniform(0.1, 0.99)), float(rng.uniform(5, 100))),
     ]
     frontload = frontloads[int(rng.integers(len(frontloads)))]
-    mode = str(rng.choice(["free", "fixed", "closed"])) if n >= 2 else "free"
+    end = [None, 1, 0][int(rng.integers(3))]  # free, fixed at node 1, closed tour
     budget = float(rng.choice([rng.uniform(0, 30), rng.uniform(30, 200), 1e4]))
     return Instance(
-        costs=costs, rewards=rewards, budget=max(budget, 1e-6), end_mode=mode,
-        end=1 if mode == "fixed" else None, frontload=frontload,
-    )  # fmt: skip
+        costs=costs, rewards=rewards, budget=max(budget, 1e-6), end=end, frontload=frontload
+    )
 
 
 def _kwargs(name: str) -> dict[str, Any]:
