@@ -10,6 +10,7 @@ import argparse
 import hashlib
 import json
 import logging
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -42,6 +43,7 @@ from figop_opt.instance_set import write_instance_set
 from figop_opt.io import FormatError, atomic_write_text, read_instance, write_instance
 from figop_opt.io.errors import INTEGER
 from figop_opt.io.reading import read_bytes
+from figop_opt.provenance import instance_digest
 from figop_opt.result import Result
 from figop_opt.solvers import SOLVERS, get_solver
 
@@ -115,9 +117,11 @@ def _build_parser() -> Parser:
     p.add_argument(
         "--path", required=True, type=_path_arg, help="comma-separated nodes, e.g. 0,4,2"
     )
+    p.add_argument("--json", action="store_true", help="print the evaluation as JSON")
 
     p = sub.add_parser("validate", help="check that an instance file is well formed")
     p.add_argument("instance")
+    p.add_argument("--json", action="store_true", help="print the instance's summary as JSON")
 
     p = sub.add_parser("convert", help="convert an instance (KU Leuven, OPLib, JSON) to figop JSON")
     p.add_argument("input")
@@ -228,6 +232,20 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     instance = _load(args.instance)
     ev = evaluate(instance, args.path)
+    if args.json:
+        finite = math.isfinite(ev.objective) and math.isfinite(ev.total_cost)
+        record = {
+            "instance": os.path.basename(args.instance),
+            "path": list(ev.path),
+            "feasible": ev.feasible,
+            "reasons": list(ev.reasons),
+            "objective": ev.objective if finite else None,
+            "total_cost": ev.total_cost if finite else None,
+            "budget": instance.budget,
+            "arrival": [float(a) for a in ev.arrival] if finite else None,
+        }
+        print(json.dumps(record, indent=2))
+        return 0 if ev.feasible else 1
     print(f"feasible    {'yes' if ev.feasible else 'no'}")
     for reason in ev.reasons:
         print(f"  reason    {reason}")
@@ -243,6 +261,21 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     instance = _load(args.instance)
+    if args.json:
+        record = {
+            "instance": os.path.basename(args.instance),
+            "valid": True,
+            "sha256": hashlib.sha256(read_bytes(args.instance)).hexdigest(),
+            "digest": instance_digest(instance),
+            "n": instance.n,
+            "budget": instance.budget,
+            "root": instance.root,
+            "end": instance.end,
+            "end_mode": instance.end_mode,
+            "frontload": instance.frontload.to_dict(),
+        }
+        print(json.dumps(record, indent=2))
+        return 0
     print(
         f"{args.instance}: valid, n={instance.n}, budget={instance.budget:g}, "
         f"root={instance.root}, end={instance.end_mode}"

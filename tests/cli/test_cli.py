@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from figop_opt import Result
+from figop_opt import Result, evaluate
 from figop_opt.cli import main
-from figop_opt.io import read_instance
+from figop_opt.generate import random_euclidean
+from figop_opt.io import read_instance, write_instance
 
 
 def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -223,3 +224,30 @@ def test_console_script_has_no_traceback(tmp_path: Path) -> None:
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_evaluate_and_validate_print_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--json``: the evaluation (feasibility, reasons, objective, arrivals) and the
+    instance's summary (file SHA-256, content digest, n, end mode, F) as JSON."""
+    import hashlib
+
+    from figop_opt.provenance import instance_digest
+
+    path = tmp_path / "i.json"
+    inst = random_euclidean(5, seed=0, budget=500.0)
+    write_instance(inst, path)
+    capsys.readouterr()
+    assert main(["evaluate", str(path), "--path", "0,2,1", "--json"]) == 0
+    ev = json.loads(capsys.readouterr().out)
+    assert ev["feasible"] is True and ev["path"] == [0, 2, 1] and len(ev["arrival"]) == 3
+    assert ev["objective"] == pytest.approx(evaluate(inst, [0, 2, 1]).objective)
+    assert main(["evaluate", str(path), "--path", "0,9", "--json"]) == 1
+    bad = json.loads(capsys.readouterr().out)
+    assert bad["feasible"] is False and bad["objective"] is None and bad["reasons"]
+    assert main(["validate", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert info["digest"] == instance_digest(inst) and info["n"] == 5
+    assert info["end_mode"] == "free"
