@@ -136,8 +136,10 @@ def _is_metric(costs: NDArray[np.float64]) -> bool:
     return bool(kern.is_metric(costs))
 
 
-def problem_of(instance: Instance) -> Problem:
-    """Build the kernels' arrays of an instance."""
+def problem_of(instance: Instance, *, metric: bool = True) -> Problem:
+    """Build the kernels' arrays of an instance; ``metric``: check the triangle
+    inequality for the local search's refill bound (O(n^3), 6 s at n = 2,000; the
+    greedy baseline, which has no such bound, does not ask)."""
     kind, fpar = frontload_code(instance.frontload)
     mode = instance.end_mode
     root = instance.root
@@ -153,7 +155,7 @@ def problem_of(instance: Instance) -> Problem:
     limit = instance.budget * (1.0 + _KERNEL_RTOL)
     par = np.array([*fpar, limit, tail_reward, 1.0], dtype=np.float64)
     costs = np.ascontiguousarray(instance.costs, dtype=np.float64).copy()
-    ip = np.array([kind, root, tail, int(_is_metric(costs))], dtype=np.int64)
+    ip = np.array([kind, root, tail, int(metric and _is_metric(costs))], dtype=np.int64)
     return Problem(costs, rewards, par, ip, used, root, tail)
 
 
