@@ -57,8 +57,6 @@ class _Package(types.ModuleType):
     the attribute to the submodule, which ``sys.modules`` still holds)."""
 
     def __setattr__(self, name: str, value: Any) -> None:
-        if name in _LAZY and isinstance(value, types.ModuleType) and name in self.__dict__:
-            return
         if name in _LAZY and isinstance(value, types.ModuleType):
             value = getattr(value, name)
         super().__setattr__(name, value)

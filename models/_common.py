@@ -25,6 +25,8 @@ __all__ = [
     "certified_gap",
     "check_common",
     "conflicting_pairs",
+    "earliest_bound",
+    "over_reach",
     "reach_bound",
     "reachable_at_least",
     "single_source",
@@ -161,48 +163,64 @@ def single_source(
     return dist
 
 
+def _reach(instance: Instance, slack: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """The least arrival cost at every node (O(n^2)) and the optional nodes some path
+    within the budget times ``1 + slack`` could visit."""
+    n, root = instance.n, instance.root
+    head = single_source(instance.costs, root)
+    if instance.end_mode == "free":
+        tail = np.zeros(n)
+    else:
+        sink = root if instance.end_mode == "closed" else int(instance.end)  # type: ignore[arg-type]
+        tail = single_source(instance.costs, sink, reverse=True)
+    keep = head + tail <= budget_limit(instance.budget) * (1.0 + slack)
+    keep[root] = False
+    if instance.end_mode == "fixed":
+        keep[int(instance.end)] = False  # type: ignore[arg-type]
+    return head, keep
+
+
 def reachable_at_least(instance: Instance) -> int:
     """A lower bound, in O(n^2), on the optional nodes :func:`build_graph` keeps (those
     some path within the budget visits): the count under a budget smaller by a relative
     1e-9, so that a summation order different from the closure's cannot add a node.
     A solver that holds at most ``m`` nodes refuses an instance for which this is over
     ``m`` before any cubic work."""
-    n, root = instance.n, instance.root
-    limit = budget_limit(instance.budget) * (1.0 - 1e-9)
-    head = single_source(instance.costs, root)
-    mode = instance.end_mode
-    if mode == "free":
-        tail = np.zeros(n)
-        sink = -1
-    else:
-        sink = root if mode == "closed" else int(instance.end)  # type: ignore[arg-type]
-        tail = single_source(instance.costs, sink, reverse=True)
-    keep = head + tail <= limit
-    keep[root] = False
-    if mode == "fixed":
-        keep[sink] = False
-    return int(keep.sum())
+    return int(_reach(instance, -1e-9)[1].sum())
+
+
+def over_reach(instance: Instance, most: int) -> int | None:
+    """:func:`reachable_at_least` if it is over ``most``, else None; skipped (None) when
+    the instance has no more than ``most`` optional nodes at all."""
+    if instance.n - 1 <= most:
+        return None
+    least = reachable_at_least(instance)
+    return least if least > most else None
 
 
 def reach_bound(instance: Instance) -> float:
     """An upper bound on the objective, in O(n^2): every node some path within the
     budget could visit, at its reward times ``F`` of its earliest arrival (``F`` never
     increases).  Loose; the bound an exact solver that cannot model the instance
-    states."""
-    n, root = instance.n, instance.root
-    limit = budget_limit(instance.budget) * (1.0 + 1e-9)
-    head = single_source(instance.costs, root)
-    mode = instance.end_mode
-    if mode == "free":
-        tail = np.zeros(n)
-    else:
-        sink = root if mode == "closed" else int(instance.end)  # type: ignore[arg-type]
-        tail = single_source(instance.costs, sink, reverse=True)
-    keep = head + tail <= limit
-    keep[root] = False
+    states.  The fixed end counts too."""
+    head, keep = _reach(instance, 1e-9)
+    if instance.end_mode == "fixed":
+        end = int(instance.end)  # type: ignore[arg-type]
+        keep[end] = head[end] <= budget_limit(instance.budget) * (1.0 + 1e-9)
     if not keep.any():
         return 0.0
     return float(np.sum(instance.rewards[keep] * instance.frontload(head[keep])))
+
+
+def earliest_bound(graph: Graph, safety: float) -> float:
+    """Every node of ``graph`` at its earliest arrival, times ``1 + safety``: a bound
+    that holds whatever a model's solver reaches (``F`` never increases)."""
+    inst = graph.instance
+    return sum(
+        float(inst.rewards[v]) * float(inst.frontload(graph.lb[v]))
+        for v in graph.timed
+        if v in graph.lb
+    ) * (1.0 + safety)
 
 
 def build_graph(instance: Instance) -> Graph:

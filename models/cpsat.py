@@ -40,9 +40,10 @@ from figop_opt.models._common import (
     Graph,
     build_graph,
     conflicting_pairs,
+    earliest_bound,
     finish,
     infeasible,
-    reachable_at_least,
+    over_reach,
     reward_scale_for,
 )
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
@@ -356,7 +357,7 @@ def solve(
         worth).
     """
     prm = CPSATParams.coerce(params)
-    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+    if (least := over_reach(instance, MAX_NODES)) is not None:
         raise TooLargeError(
             f"instance.n: cpsat models at most {MAX_NODES} reachable optional nodes, got "
             f"at least {least} (the exact portfolio gives FIG-GLS's path and a bound)"
@@ -384,11 +385,7 @@ def solve(
         return infeasible(instance, "cpsat", version, t0, stats, CPSATStats)
     # Every node at its earliest arrival: a bound that holds whatever CP-SAT reaches
     # (on every arc: computed before the pruning).
-    first_bound = sum(
-        float(instance.rewards[v]) * float(instance.frontload(graph.lb[v]))
-        for v in graph.timed
-        if v in graph.lb
-    ) * (1.0 + 1e-9)
+    first_bound = earliest_bound(graph, 1e-9)
     nogoods: list[list[tuple[int, int]]] = []
     prune = prm.prune if prm.prune is not None else constant
     # Every path the pruned model leaves out is worth at most ``floor``.

@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
-from figop_opt.models._common import reachable_at_least
+from figop_opt.models._common import over_reach
 from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
@@ -172,7 +172,7 @@ class _Search:
         self.mode = instance.end_mode
         self.root = instance.root
         self.end = instance.end
-        if n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+        if (least := over_reach(instance, MAX_NODES)) is not None:
             # Before the all-pairs closure below: O(n^3), seconds at n = 1,000.
             raise TooManyNodesError(
                 f"instance.n: the DP handles at most {MAX_NODES} reachable nodes besides "

@@ -78,7 +78,7 @@ from figop_opt.models._common import (
     check_common,
     finish,
     infeasible,
-    reachable_at_least,
+    over_reach,
 )
 from figop_opt.models._incumbent import beam_applies, begin, first_incumbent, improve
 from figop_opt.models.bounds import (
@@ -673,7 +673,7 @@ def solve(
     params = DSSRParams.coerce(params)
     del seed
     check_common(instance, time_limit, initial)
-    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+    if (least := over_reach(instance, MAX_NODES)) is not None:
         # Before build_graph's all-pairs closure: O(n^3), seconds at n = 1,000.
         raise TooManyNodesError(
             f"instance.n: the label search holds at most {MAX_NODES} reachable optional "

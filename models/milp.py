@@ -75,9 +75,10 @@ from figop_opt.models._common import (
     build_graph,
     conflicting_pairs,
     decode_successors,
+    earliest_bound,
     finish,
     infeasible,
-    reachable_at_least,
+    over_reach,
 )
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
 from figop_opt.models._rounds import Rounds
@@ -834,7 +835,7 @@ def solve(
         path and the best certified bound, with TIME_LIMIT (or what HiGHS reported).
     """
     prm = MILPParams.coerce(params)
-    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+    if (least := over_reach(instance, MAX_NODES)) is not None:
         raise TooLargeError(
             f"instance.n: milp models at most {MAX_NODES} reachable optional nodes, got "
             f"at least {least} (the exact portfolio gives FIG-GLS's path and a bound)"
@@ -858,9 +859,7 @@ def solve(
     if not graph.arcs:
         return infeasible(instance, "milp", version, t0, stats, MILPStats)
     # Every node at its earliest arrival: a bound that holds whatever HiGHS reaches.
-    first_bound = sum(
-        float(instance.rewards[v]) * float(f(graph.lb[v])) for v in graph.timed if v in graph.lb
-    ) * (1.0 + prm.bound_safety)
+    first_bound = earliest_bound(graph, prm.bound_safety)
     state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound)
 
     prefixes = None

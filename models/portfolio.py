@@ -45,7 +45,7 @@ from typing import Any, ClassVar
 from figop_opt.heuristics import gls
 from figop_opt.instance import Instance
 from figop_opt.models import cpsat, dp, dssr, milp
-from figop_opt.models._common import build_graph, certified_gap, reach_bound, reachable_at_least
+from figop_opt.models._common import build_graph, certified_gap, over_reach, reach_bound
 from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
@@ -181,19 +181,13 @@ def _stage_params(order: Sequence[str], k: int) -> Any:
     return cpsat.CPSATParams(beam=0, prune=False if k == 1 else None)
 
 
-def too_large(instance: Instance) -> bool:
-    """Whether ``instance`` has more reachable optional nodes than any model holds
-    (:data:`figop_opt.models.cpsat.MAX_NODES`), counted in O(n^2)."""
-    return instance.n - 1 > cpsat.MAX_NODES and reachable_at_least(instance) > cpsat.MAX_NODES
-
-
 def choose(instance: Instance) -> list[str]:
-    """The methods ``auto`` runs on ``instance``, in order (``["gls"]``: no model holds
-    it, :func:`too_large`)."""
-    if too_large(instance):
-        return ["gls"]
-    if instance.n - 1 > dssr.MAX_NODES and reachable_at_least(instance) > dssr.MAX_NODES:
-        return ["cpsat"]  # known without the all-pairs closure of build_graph
+    """The methods ``auto`` runs on ``instance``, in order (``["gls"]``: more reachable
+    optional nodes than any model holds, :data:`figop_opt.models.cpsat.MAX_NODES`,
+    counted in O(n^2) before the all-pairs closure of build_graph)."""
+    least = over_reach(instance, dssr.MAX_NODES)
+    if least is not None:
+        return ["gls"] if least > cpsat.MAX_NODES else ["cpsat"]
     reachable = len(build_graph(instance).nodes)
     if reachable > dssr.MAX_NODES:
         return ["cpsat"]

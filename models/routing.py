@@ -37,7 +37,7 @@ from figop_opt.models._common import (
     best_of,
     build_graph,
     infeasible,
-    reachable_at_least,
+    over_reach,
     reward_scale_for,
     trivial_path,
 )
@@ -214,7 +214,7 @@ def solve(
         ``bound`` None; status TIME_LIMIT (or CONVERGED when the library reports it).
     """
     params = RoutingParams.coerce(params)
-    if instance.n - 1 > MAX_NODES and (least := reachable_at_least(instance)) > MAX_NODES:
+    if (least := over_reach(instance, MAX_NODES)) is not None:
         raise TooLargeError(
             f"instance.n: routing models at most {MAX_NODES} reachable optional nodes, got "
             f"at least {least}"
