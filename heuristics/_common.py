@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,6 +23,7 @@ __all__ = [
     "Problem",
     "WarmStart",
     "check_args",
+    "halt_at",
     "initial_sequence",
     "path_keys",
     "problem_of",
@@ -130,16 +135,55 @@ class Problem:
         return int(self.C.shape[0])
 
 
-def _is_metric(costs: NDArray[np.float64]) -> bool:
-    """Whether ``costs`` obey the triangle inequality (to a relative 1e-12): the refill
-    bound of the kernels needs it."""
-    return bool(kern.is_metric(costs))
+def _is_metric(costs: NDArray[np.float64], ip: NDArray[np.int64]) -> bool:
+    """Whether ``costs`` obey the triangle inequality (to a relative 1e-12), the refill
+    bound's condition; no once the halt flag of ``ip`` is set."""
+    return bool(kern.is_metric(costs, ip))
 
 
-def problem_of(instance: Instance, *, metric: bool = True) -> Problem:
-    """Build the kernels' arrays of an instance; ``metric``: check the triangle
-    inequality for the local search's refill bound (O(n^3), 6 s at n = 2,000; the
-    greedy baseline, which has no such bound, does not ask)."""
+def _set_halt(ip: NDArray[np.int64]) -> None:
+    ip[kern.I_HALT] = 1
+
+
+@contextmanager
+def halt_at(ip: NDArray[np.int64], at: float) -> Iterator[None]:
+    """Within the block, set the halt flag of ``ip`` at the :func:`time.perf_counter`
+    instant ``at`` (``math.inf``: never), from a timer thread; cleared on leaving.
+
+    The kernels release the GIL, so the timer runs while one of them works, and the
+    kernel returns at its next check (:func:`figop_opt.heuristics._kernels.halted`):
+    a time limit then holds inside a local search too, which at n = 2,000 takes tens
+    of seconds.
+    """
+    ip[kern.I_HALT] = 0
+    timer = None
+    if math.isfinite(at):
+        delay = at - time.perf_counter()
+        if delay <= 0.0:
+            _set_halt(ip)
+        else:
+            timer = threading.Timer(delay, _set_halt, args=(ip,))
+            timer.daemon = True
+            timer.start()
+    try:
+        yield
+    finally:
+        if timer is not None:
+            timer.cancel()
+            timer.join()
+        ip[kern.I_HALT] = 0
+
+
+def problem_of(
+    instance: Instance, *, metric: bool = True, metric_seconds: float = math.inf
+) -> Problem:
+    """Build the kernels' arrays of an instance.
+
+    ``metric``: check the triangle inequality for the local search's refill bound
+    (O(n^3), 6 s at n = 2,000; the greedy baseline, which has no such bound, does not
+    ask); a check still running after ``metric_seconds`` stops and counts as a no,
+    which costs only that bound's pruning, never a result.
+    """
     kind, fpar = frontload_code(instance.frontload)
     mode = instance.end_mode
     root = instance.root
@@ -155,7 +199,10 @@ def problem_of(instance: Instance, *, metric: bool = True) -> Problem:
     limit = instance.budget * (1.0 + _KERNEL_RTOL)
     par = np.array([*fpar, limit, tail_reward, 1.0], dtype=np.float64)
     costs = np.ascontiguousarray(instance.costs, dtype=np.float64).copy()
-    ip = np.array([kind, root, tail, int(metric and _is_metric(costs))], dtype=np.int64)
+    ip = np.array([kind, root, tail, 0, 0], dtype=np.int64)
+    if metric:
+        with halt_at(ip, time.perf_counter() + metric_seconds):
+            ip[kern.I_METRIC] = int(_is_metric(costs, ip))
     return Problem(costs, rewards, par, ip, used, root, tail)
 
 

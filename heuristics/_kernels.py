@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 from numba.core import config as numba_config
+from numba.core import types
+from numba.extending import intrinsic
 
 __all__ = ["INFO", "IP", "MOVES", "PAR"]
 
@@ -43,9 +45,11 @@ PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha")
 P_F0, P_F1, P_F2, P_LIMIT, P_TAIL_REWARD, P_ALPHA = range(len(PAR))
 #: Layout of ``ip``: frontload kind (:data:`CONSTANT`, :data:`LOGISTIC`,
 #: :data:`EXPONENTIAL`), root, tail (-1 for a free end), 1 when the costs obey the
-#: triangle inequality (else 0).
-IP = ("kind", "root", "tail", "metric")
-I_KIND, I_ROOT, I_TAIL, I_METRIC = range(len(IP))
+#: triangle inequality (else 0), and the *halt* flag: another thread sets it to 1 at the
+#: time limit, and every kernel then returns at its next check with the solution it
+#: holds, which is always a valid one (see :func:`halted`).
+IP = ("kind", "root", "tail", "metric", "halt")
+I_KIND, I_ROOT, I_TAIL, I_METRIC, I_HALT = range(len(IP))
 #: Frontload kinds.
 CONSTANT, LOGISTIC, EXPONENTIAL = 0, 1, 2
 #: Layout of ``info``, the best solution's record: its objective, its length, its cost.
@@ -102,6 +106,28 @@ def fval(a: float, par: np.ndarray, kind: int) -> float:
             return float(1.0 + par[P_F0] * e / (1.0 + e))
         return float(1.0 + par[P_F0] / (1.0 + math.exp(x)))
     return math.exp(min(float(par[P_F0]) * a, 709.0))
+
+
+@intrinsic
+def _halt_flag(typingctx, ip):  # type: ignore[no-untyped-def]
+    """``ip[I_HALT]`` read as an atomic (monotonic) load: a plain read may be hoisted
+    out of a loop that writes no memory (the triangle check was), and then a flag set
+    by another thread is never seen."""
+    sig = types.int64(ip)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        ptr = builder.gep(ary.data, [context.get_constant(types.intp, I_HALT)])
+        return builder.load_atomic(ptr, "monotonic", 8)
+
+    return sig, codegen
+
+
+@njit(cache=True, nogil=True, inline="always")
+def halted(ip):  # type: ignore[no-untyped-def]
+    """Whether the halt flag of ``ip`` is set.  The kernels ask between whole moves (and
+    between the trials of a compound move), so a set flag never leaves a half-made move."""
+    return _halt_flag(ip) != 0  # type: ignore[call-arg]  # numba passes the typing context
 
 
 @njit(cache=True, nogil=True)
@@ -202,7 +228,7 @@ def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[
     arc_sums(seq, k, C, root, fw, bw)
     moves = 0
     improved = True
-    while improved and moves < cap:
+    while improved and moves < cap and not halted(ip):
         improved = False
         for i in range(lo, k - 1):
             before = root if i == 0 else seq[i - 1]
@@ -255,7 +281,7 @@ def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # 
     ctol = EPS * (1.0 + cost)
     moves = 0
     improved = True
-    while improved and moves < cap:
+    while improved and moves < cap and not halted(ip):
         improved = False
         for seg in range(1, min(max_len, k - 1) + 1):
             i = lo
@@ -326,7 +352,7 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
     obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
     moves = 0
     improved = True
-    while improved and moves < cap:
+    while improved and moves < cap and not halted(ip):
         improved = False
         for ii in range(k):
             i = k - 1 - ii if backward else ii
@@ -347,11 +373,15 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
 
 
 @njit(cache=True, nogil=True)
-def is_metric(C):  # type: ignore[no-untyped-def]
+def is_metric(C, ip):  # type: ignore[no-untyped-def]
     """Whether ``C`` obeys the triangle inequality ``C[i, k] <= C[i, j] + C[j, k]`` (to
-    a relative 1e-12); stops at the first violation."""
+    a relative 1e-12); stops at the first violation.  False, too, once the halt flag of
+    ``ip`` is set (checked once a row): the check is O(n^3) and only serves a pruning
+    bound, so a caller may cut it short and lose nothing but that bound."""
     n = C.shape[0]
     for i in range(n):
+        if halted(ip):
+            return False
         for j in range(n):
             cij = C[i, j]
             for k in range(n):
@@ -380,7 +410,7 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
-    while True:
+    while not halted(ip):
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         tol = EPS * (1.0 + abs(obj))
         ctol = EPS * (1.0 + cost)
@@ -427,6 +457,7 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
         seq[best_p] = best_u
         used[best_u] = True
         k += 1
+    return k
 
 
 @njit(cache=True, nogil=True)
@@ -449,6 +480,8 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
         best_u = -1
         best_p = -1
         for q in range(k):
+            if halted(ip):
+                break  # the best exchange found so far is still made
             v = seq[q]
             a = root if q == 0 else seq[q - 1]
             b = seq[q + 1] if q + 1 < k else tail
@@ -501,6 +534,8 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
         used[v] = False
         used[best_u] = True
         moves += 1
+        if halted(ip):
+            break
     return moves
 
 
@@ -593,6 +628,8 @@ def local_search(  # type: ignore[no-untyped-def]
         moves = 0
         # Cheap neighbourhoods first; the compound moves only once these are exhausted.
         for step in range(len(MOVES)):
+            if halted(ip):
+                break
             if step == REFILL and (moves > 0 or not (compound or changed)):
                 break
             if step == TWO_OPT:
@@ -640,7 +677,7 @@ def local_search(  # type: ignore[no-untyped-def]
                 info[B_OBJECTIVE] = obj
                 info[B_LENGTH] = k
                 info[B_COST] = cost
-        if moves == 0:
+        if moves == 0 or halted(ip):
             break
         changed = True
     return k, ls
@@ -711,6 +748,8 @@ def refill(  # type: ignore[no-untyped-def]
         best_q = -1
         best_len = 0
         for q in range(k):
+            if halted(ip):
+                break  # the best refill found so far is still made
             for si in range(max_len + 1):
                 # Runs of 1..max_len nodes, and the whole tail from q on.
                 seg = si + 1 if si < max_len else k - q
@@ -749,6 +788,8 @@ def refill(  # type: ignore[no-untyped-def]
             seq[t] = wseq[t]
         k = filled
         moves += 1
+        if halted(ip):
+            break
     return k, moves
 
 
@@ -800,6 +841,8 @@ def flip_refill(  # type: ignore[no-untyped-def]
         best_cost = cost
         best = (-1, -1, False)
         for i in range(k - 1):
+            if halted(ip):
+                break  # the best flip found so far is still made
             for j in range(i + 1, min(k, i + max_len + 1)):
                 for keep in (True, False):
                     if not keep and j == k - 1:
@@ -824,6 +867,8 @@ def flip_refill(  # type: ignore[no-untyped-def]
         for t in range(k):
             seq[t] = wseq[t]
         moves += 1
+        if halted(ip):
+            break
     return k, moves
 
 
@@ -906,7 +951,7 @@ def insert_repair(  # type: ignore[no-untyped-def]
     out = np.zeros(n + 1, dtype=np.int64)
     for r in range(min(ncand, n)):
         u = order[r]
-        if score[u] < 0.0:
+        if score[u] < 0.0 or halted(ip):
             break
         p = where[u]
         for t in range(p):

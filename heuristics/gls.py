@@ -102,6 +102,7 @@ from figop_opt.heuristics._common import (
     Problem,
     WarmStart,
     check_args,
+    halt_at,
     initial_sequence,
     problem_of,
     reach_end,
@@ -521,11 +522,35 @@ def run(
     t0 = time.perf_counter()
     compile_time = warm_up()
     check_args(instance, time_limit, max_iterations, initial)
-    problem = problem_of(instance)
+    stop_ = criterion(stop, time_limit, max_iterations, start=t0)
+    deadline = stop_.deadline()
+    # The triangle check is O(n^3) and serves only a pruning bound: a fifth of the time.
+    problem = problem_of(
+        instance, metric_seconds=_METRIC_SHARE * max(0.0, deadline - time.perf_counter())
+    )
+    with halt_at(problem.ip, deadline):
+        return _run(instance, problem, stop_, t0, compile_time, seed, initial, params, solver)
+
+
+#: The share of the time left that the triangle inequality check may take.
+_METRIC_SHARE = 0.2
+
+
+def _run(
+    instance: Instance,
+    problem: Problem,
+    stop_: AnyOf,
+    t0: float,
+    compile_time: float,
+    seed: int | np.random.Generator,
+    initial: Sequence[int] | WarmStart | None,
+    params: GLSParams | Mapping[str, Any] | None,
+    solver: str,
+) -> Result:
+    """:func:`run` once the problem is built, under its halt flag's timer."""
     size = int(np.count_nonzero(~problem.used & (problem.R > 0)))
     prm = GLSParams.coerce(params).resolve(size, warm=initial is not None)
     rng = as_generator(seed)
-    stop_ = criterion(stop, time_limit, max_iterations, start=t0)
 
     seq = initial_sequence(instance, problem, initial)
     if (

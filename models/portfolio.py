@@ -229,8 +229,8 @@ def _unmodelled(
         "path with the reach bound (every reachable node at its earliest arrival)",
         cpsat.MAX_NODES,
     )
+    bound = reach_bound(instance)  # first: FIG-GLS then has what is left of the limit
     res = gls.solve(instance, stop=crit, seed=seed, initial=initial)
-    bound = reach_bound(instance)
     if res.objective is not None:
         bound = max(bound, res.objective)
     gap = _gap(res.objective, bound)

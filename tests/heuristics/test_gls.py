@@ -204,7 +204,7 @@ def test_refill_bound_prunes_only_what_cannot_win(monkeypatch) -> None:  # type:
     ]
     assert all(_common.problem_of(inst).ip[3] == 1 for inst in cases)
     with_bound = [gls.solve(inst) for inst in cases]
-    monkeypatch.setattr(_common, "_is_metric", lambda costs: False)
+    monkeypatch.setattr(_common, "_is_metric", lambda costs, ip: False)
     assert all(_common.problem_of(inst).ip[3] == 0 for inst in cases)
     without = [gls.solve(inst) for inst in cases]
     for a, b in zip(with_bound, without, strict=True):
