@@ -39,7 +39,13 @@ from figop_opt.evaluate import evaluate
 from figop_opt.frontload import PAPER_FIG, Constant, Exponential, Frontload
 from figop_opt.generate import random_euclidean
 from figop_opt.instance import Instance
-from figop_opt.instance_set import write_instance_set
+from figop_opt.instance_set import (
+    MANIFEST,
+    is_manifest,
+    read_entry,
+    read_manifest,
+    write_instance_set,
+)
 from figop_opt.io import FormatError, atomic_write_text, read_instance, write_instance
 from figop_opt.io.errors import INTEGER
 from figop_opt.io.reading import read_bytes
@@ -119,9 +125,29 @@ def _build_parser() -> Parser:
     )
     p.add_argument("--json", action="store_true", help="print the evaluation as JSON")
 
-    p = sub.add_parser("validate", help="check that an instance file is well formed")
-    p.add_argument("instance")
-    p.add_argument("--json", action="store_true", help="print the instance's summary as JSON")
+    p = sub.add_parser(
+        "validate", help="check that an instance file, or a set's manifest, is well formed"
+    )
+    p.add_argument(
+        "instance",
+        help="instance file, or a set (its folder or manifest.json): every listed file "
+        "is read and its SHA-256 and repeated fields checked",
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+    p = sub.add_parser("plot", help="PNG of an instance, with a result's path or a given path")
+    p.add_argument("instance", help="instance file (figop JSON, KU Leuven .txt or OPLib .oplib)")
+    drawn = p.add_mutually_exclusive_group()
+    drawn.add_argument(
+        "--result", default=None, metavar="FILE", help="a result JSON (figop solve -o)"
+    )
+    drawn.add_argument(
+        "--path", type=_path_arg, default=None, help="comma-separated nodes, e.g. 0,4,2"
+    )
+    p.add_argument("--out", required=True, metavar="FILE.png", help="the PNG to write")
+    p.add_argument(
+        "--title", default=None, help="figure title (default: the instance and path figures)"
+    )
 
     p = sub.add_parser("convert", help="convert an instance (KU Leuven, OPLib, JSON) to figop JSON")
     p.add_argument("input")
@@ -260,6 +286,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    if is_manifest(args.instance):
+        return _validate_set(args)
     instance = _load(args.instance)
     if args.json:
         record = {
@@ -282,6 +310,81 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         + ("" if instance.end_mode != "fixed" else f" ({instance.end})")
         + f", frontload={instance.frontload.to_dict()}"
     )
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from figop_opt.plot import plot_instance  # matplotlib: loaded only for a picture
+
+    check_output(args.out, inputs=[args.instance, args.result], suffixes=(".png",))
+    instance = _load(args.instance)
+    path = args.path
+    if args.result is not None:
+        result = _load_result(args.result)
+        digest = result.provenance.get("instance", {}).get("digest")
+        if isinstance(digest, str) and digest != instance_digest(instance):
+            raise UsageError(
+                f"{args.result}: the result of another instance (its digest {digest[:12]}... "
+                f"is not {args.instance}'s)"
+            )
+        if result.path is None:
+            raise UsageError(f"{args.result}: the result has no path ({result.status.value})")
+        path = list(result.path)
+    try:
+        plot_instance(instance, args.out, path=path, title=args.title)
+    except (ValueError, IndexError, TypeError) as exc:
+        raise UsageError(str(exc)) from None
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _load_result(path: str) -> Result:
+    try:
+        data = read_bytes(path)
+    except FileNotFoundError as exc:
+        raise UsageError(str(exc)) from None
+    except FormatError as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        return Result.from_json(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise UsageError(f"{path}: not a result JSON (not UTF-8 text)") from None
+    except (FormatError, ValueError, TypeError) as exc:
+        raise UsageError(f"{path}: {exc}") from None
+
+
+def _validate_set(args: argparse.Namespace) -> int:
+    """Every entry of a set read and checked; one line (or JSON record) per entry, and
+    exit 2 with one line on stderr when any is invalid."""
+    source = Path(args.instance)
+    manifest = source / MANIFEST if source.is_dir() else source
+    try:
+        entries = read_manifest(manifest)
+    except (FormatError, FileNotFoundError) as exc:
+        raise UsageError(str(exc)) from None
+    records: list[dict[str, Any]] = []
+    for entry, file in entries:
+        record: dict[str, Any] = {"file": entry["file"]}
+        try:
+            inst = read_entry(entry, file)
+        except (FormatError, FileNotFoundError) as exc:
+            record.update(valid=False, error=str(exc))
+        else:
+            record.update(valid=True, n=inst.n, budget=inst.budget, end_mode=inst.end_mode)
+        records.append(record)
+    bad = [r for r in records if not r["valid"]]
+    if args.json:
+        print(json.dumps({"manifest": str(manifest), "valid": not bad, "instances": records},
+                         indent=2))  # fmt: skip
+    else:
+        for r in records:
+            state = (f"valid, n={r['n']}, budget={r['budget']:g}, end={r['end_mode']}"
+                     if r["valid"] else f"INVALID: {r['error']}")  # fmt: skip
+            print(f"{r['file']}: {state}")
+        print(f"{manifest}: {len(records) - len(bad)} of {len(records)} instances valid")
+    if bad:
+        raise UsageError(f"{manifest}: {len(bad)} of {len(records)} instances invalid "
+                         f"(first: {bad[0]['error']})")  # fmt: skip
     return 0
 
 
@@ -412,6 +515,7 @@ _COMMANDS = {
     "evaluate": _cmd_evaluate,
     "validate": _cmd_validate,
     "convert": _cmd_convert,
+    "plot": _cmd_plot,
     "random": _cmd_random,
     "random-set": _cmd_random_set,
     "demo": _cmd_demo,

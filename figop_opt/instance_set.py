@@ -32,6 +32,7 @@ __all__ = [
     "MANIFEST",
     "SHIPPED",
     "SOLUTIONS",
+    "is_manifest",
     "load",
     "read_entry",
     "read_instance_set",
@@ -47,6 +48,22 @@ SOLUTIONS = "solutions.json"
 #: (a clone, or an editable install of one).
 SHIPPED = Path(__file__).resolve().parent.parent / "instances"
 _FORMAT = "figop-instance-set"
+
+
+def is_manifest(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a set: a folder holding a manifest, or a JSON file whose
+    ``format`` is a manifest's.  A file that cannot be read as JSON is not one (its
+    reader then says why)."""
+    p = Path(path)
+    if p.is_dir():
+        return (p / MANIFEST).is_file()
+    if p.suffix.lower() != ".json" or not p.is_file():
+        return False
+    try:
+        data = load_json_file(p)
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and data.get("format") == _FORMAT
 
 
 def _sha256(data: bytes) -> str:

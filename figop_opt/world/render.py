@@ -8,28 +8,21 @@ traces.  Both write a PNG and return its path.
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from figop_opt.io import atomic_write
+from figop_opt.plot import STYLE, figure, save
 from figop_opt.world.explorer import World
 from figop_opt.world.metric import FREE, OCCUPIED
 from figop_opt.world.mission import MissionTrace
 
 __all__ = ["render_coverage", "render_world", "study_plots"]
-
-
-def _figure(width: float, height: float):  # type: ignore[no-untyped-def]
-    import matplotlib  # heavy: loaded only when a picture is drawn
-
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure  # heavy: see above
-
-    return Figure(figsize=(width, height), dpi=100)
 
 
 def render_world(
@@ -48,8 +41,10 @@ def render_world(
     path
         Output file (``.png``).
     plan
-        Planned path as node keys (``"robot"`` then cluster keys), drawn as a polyline
-        through the cluster centroids.
+        Planned path as node keys (``"robot"`` then cluster keys), drawn along the
+        routes the robot would drive: the first leg as :meth:`World.route` gives it,
+        the later ones along the topological graph between the clusters' frontier
+        nodes (a straight dashed line where there is none).
     title
         Figure title; the map name and mission time by default.
 
@@ -61,7 +56,7 @@ def render_world(
     g = world.map
     w, h = g.size_m
     ox, oy = g.origin
-    fig = _figure(min(16.0, 3 + 10 * w / max(w, h)), min(12.0, 1 + 10 * h / max(w, h)))
+    fig = figure(min(16.0, 3 + 10 * w / max(w, h)), min(12.0, 1 + 10 * h / max(w, h)))
     ax = fig.add_subplot(1, 1, 1)
     extent = (ox, ox + w, oy, oy + h)
     ax.imshow(
@@ -145,11 +140,8 @@ def render_world(
                 textcoords="offset points",
             )
     if plan:
-        where = {c.key: c.centroid for c in world.clusters}
-        pts = [world.pose] + [where[k] for k in plan[1:] if k in where]
-        xy = np.asarray(pts)
-        ax.plot(xy[:, 0], xy[:, 1], "-o", color="magenta", ms=3, lw=1.2, label="plan")
-    ax.plot(*world.pose, marker="*", color="black", ms=12, label="robot")
+        _draw_plan(ax, world, plan)
+    ax.plot(*world.pose, marker="*", color=STYLE["start"], ms=12, ls="none", label="robot")
     ax.set_xlim(ox, ox + w)
     ax.set_ylim(oy, oy + h)
     ax.set_aspect("equal")
@@ -160,12 +152,100 @@ def render_world(
         or f"{g.name}: t = {world.time:.0f} s, {len(world.clusters)} clusters, "
         f"coverage {world.coverage.free_area:.0f} m²"
     )
-    ax.legend(loc="upper right", fontsize=6, markerscale=1.5)
-    return _save(fig, Path(path))
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(
+        handles=handles + _shading_handles(), loc="upper right",
+        fontsize=STYLE["legend_size"] - 1, markerscale=1.5,
+    )  # fmt: skip
+    return save(fig, path)
+
+
+def _shading_handles() -> list[Any]:
+    """Legend entries of what is drawn as shading, a box or thin lines (imshow layers
+    and edges have no legend entries of their own)."""
+    from matplotlib.lines import Line2D  # heavy: see figure
+    from matplotlib.patches import Patch  # heavy: see figure
+
+    bone = _cmap("bone")
+    return [
+        Patch(color=_cmap("Greens")(0.33), alpha=0.35, label="seen (coverage)"),
+        Patch(color=bone(1.2 / 1.4), label="local map: believed free"),
+        Patch(color=bone(0.2 / 1.4), label="local map: believed occupied"),
+        Line2D([], [], color="black", lw=0.8, ls="--", label="local map extent"),
+        Line2D([], [], color="tab:blue", lw=0.8, alpha=0.6, label="topological edges"),
+        Patch(color="0.55", alpha=0.5, label="walls (true map)"),
+    ]
+
+
+def _cmap(name: str) -> Any:
+    from matplotlib import colormaps  # heavy: see figure
+
+    return colormaps[name]
+
+
+def _cells_xy(world: World, cells: NDArray[np.intp]) -> NDArray[np.float64]:
+    """Plane positions of world cells (row, column): their centres."""
+    g = world.map
+    ox, oy = g.origin
+    res = g.resolution
+    return np.column_stack([ox + (cells[:, 1] + 0.5) * res, oy + (cells[:, 0] + 0.5) * res])
+
+
+def _draw_plan(ax: Any, world: World, plan: Sequence[str]) -> None:
+    """The plan's legs along their routes (see :func:`render_world`), the clusters it
+    visits numbered in order."""
+    known = {c.key: c for c in world.clusters}
+    visits = [known[k] for k in plan[1:] if k in known]
+    if not visits:
+        return
+    legs: list[tuple[NDArray[np.float64], bool]] = []
+    first = world.route(visits[0])
+    if len(first):
+        legs.append((_cells_xy(world, first), True))
+    else:
+        legs.append((np.asarray([world.pose, visits[0].centroid]), False))
+    for a, b in itertools.pairwise(visits):
+        cells = _topo_route(world, a.representative, b.representative)
+        if cells is None:
+            legs.append((np.asarray([a.centroid, b.centroid]), False))
+        else:
+            legs.append((_cells_xy(world, cells), True))
+    label_real, label_straight = "plan (its routes)", "plan (no route known: straight)"
+    for xy, real in legs:
+        ax.plot(
+            xy[:, 0], xy[:, 1], color=STYLE["path"], lw=1.2, ls="-" if real else ":",
+            label=label_real if real else label_straight,
+        )  # fmt: skip
+        if real:
+            label_real = "_"
+        else:
+            label_straight = "_"
+    for k, c in enumerate(visits, start=1):
+        ax.annotate(
+            str(k), c.centroid, fontsize=STYLE["label_size"] + 1, color=STYLE["path"],
+            fontweight="bold", xytext=(-8, -8), textcoords="offset points",
+        )  # fmt: skip
+
+
+def _topo_route(world: World, u: int, v: int) -> NDArray[np.intp] | None:
+    """World cells along the topological graph from node ``u`` to node ``v``, or None
+    when the graph does not join them."""
+    topo = world.topo
+    dist, order, pred = topo.shortest([u])
+    index = {node: k for k, node in enumerate(order)}
+    if v not in index or not np.isfinite(dist[0, index[v]]):
+        return None
+    nodes = topo.route(order, pred[0], v)
+    if len(nodes) < 2:
+        return None
+    parts = [topo.edge_cells(nodes[0], nodes[1])]
+    for p, q in itertools.pairwise(nodes[1:]):
+        parts.append(topo.edge_cells(p, q)[1:])
+    return np.concatenate(parts)
 
 
 def _rect(ext: tuple[float, float, float, float]):  # type: ignore[no-untyped-def]
-    from matplotlib.patches import Rectangle  # heavy: see _figure
+    from matplotlib.patches import Rectangle  # heavy: see figure
 
     return Rectangle(
         (ext[0], ext[2]), ext[1] - ext[0], ext[3] - ext[2], fill=False, ec="black", lw=0.8, ls="--"
@@ -183,23 +263,20 @@ def render_coverage(
     items = [traces] if isinstance(traces, MissionTrace) else list(traces)
     if labels is not None and len(labels) != len(items):
         raise ValueError(f"labels has {len(labels)} entries for {len(items)} traces")
-    fig = _figure(7.0, 4.0)
+    fig = figure(7.0, 4.0)
     ax = fig.add_subplot(1, 1, 1)
     for k, tr in enumerate(items):
         share = 100 * tr.free_coverages() / tr.reachable_area
         ax.step(tr.times(), share, where="post", label=labels[k] if labels else tr.map_name)
     ax.set_xlabel("mission time (s)")
     ax.set_ylabel("covered free area (% of reachable)")
-    ax.set_ylim(0, 100)
+    # Scaled to what is reached: a short run's curve is not a flat line at the bottom.
+    top = max((float(np.max(100 * tr.free_coverages() / tr.reachable_area)) for tr in items),
+              default=100.0)  # fmt: skip
+    ax.set_ylim(0, min(100.0, max(5.0, 1.1 * top)))
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return _save(fig, Path(path))
-
-
-def _save(fig, out: Path) -> Path:  # type: ignore[no-untyped-def]
-    # Atomic: an interrupted write never leaves a cut PNG in place of the old one.
-    atomic_write(out, lambda fh: fig.savefig(fh, bbox_inches="tight", format="png"))
-    return out
+    ax.legend(fontsize=STYLE["legend_size"] + 1)
+    return save(fig, path)
 
 
 def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) -> list[Path]:
@@ -212,7 +289,7 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
     table = [r for r in rows if r["kind"] == "table"]
     worlds = list(dict.fromkeys(r["world"] for r in table))
     for world in worlds:
-        fig = _figure(7.0, 4.0)
+        fig = figure(7.0, 4.0)
         ax = fig.add_subplot(1, 1, 1)
         for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
             rs = [r for r in table if r["world"] == world and r["planner"] == p]
@@ -227,14 +304,14 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         ax.set_title(f"{world}: mean and min-max over seeds")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        written.append(_save(fig, out / f"coverage_{_slug(world)}.png"))
+        written.append(save(fig, out / f"coverage_{_slug(world)}.png"))
     for field, label, name in (
         ("t95", "time to 95 % of the free area (min)", "box_t95.png"),
         ("coverage_30", "coverage at 30 min (m²)", "box_coverage30.png"),
     ):
         if not table:
             break
-        fig = _figure(3.5 * max(1, len(worlds)), 4.0)
+        fig = figure(3.5 * max(1, len(worlds)), 4.0)
         for k, world in enumerate(worlds):
             ax = fig.add_subplot(1, len(worlds), k + 1)
             names, data = [], []
@@ -248,10 +325,10 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
                 ax.text(0.5, 0.5, "95 % not reached", ha="center", transform=ax.transAxes)
             ax.set_title(world)
             ax.set_ylabel(label)
-        written.append(_save(fig, out / name))
+        written.append(save(fig, out / name))
     reg = [r for r in rows if r["kind"] == "regularization"]
     if reg:
-        fig = _figure(5.0, 4.0)
+        fig = figure(5.0, 4.0)
         ax = fig.add_subplot(1, 1, 1)
         names = list(dict.fromkeys(r["planner"] for r in reg))
         data = [
@@ -261,7 +338,7 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         _boxes(ax, data, names)
         ax.set_ylabel("heading change between episodes (deg)")
         ax.set_title("mine, noisy risk estimates")
-        written.append(_save(fig, out / "box_heading.png"))
+        written.append(save(fig, out / "box_heading.png"))
     return written
 
 

@@ -251,3 +251,29 @@ def test_evaluate_and_validate_print_json(
     assert info["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
     assert info["digest"] == instance_digest(inst) and info["n"] == 5
     assert info["end_mode"] == "free"
+
+
+def test_validate_checks_every_entry_of_a_set(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``figop validate`` on a set's folder or manifest reads every listed file: all
+    valid gives exit 0 and a line each; a changed file is named (its checksum) with
+    exit 2 and one line on stderr; ``--json`` gives a record per entry."""
+    folder = tmp_path / "set"
+    assert main(["random-set", str(folder), "--nodes", "5,6", "--seeds", "0,1"]) == 0
+    capsys.readouterr()
+    code, out, _ = run(["validate", str(folder)], capsys)
+    assert code == 0 and "4 of 4 instances valid" in out
+    code, out, _ = run(["validate", str(folder / "manifest.json"), "--json"], capsys)
+    record = json.loads(out)
+    assert code == 0 and record["valid"] and len(record["instances"]) == 4
+    victim = sorted(folder.glob("rand-*.json"))[1]
+    victim.write_text(victim.read_text() + " ")
+    code, out, err = run(["validate", str(folder), "--json"], capsys)
+    record = json.loads(out)
+    assert code == 2 and not record["valid"]
+    assert [r["valid"] for r in record["instances"]].count(False) == 1
+    assert victim.name in err and "SHA-256" in err and len(err.strip().splitlines()) == 1
+    (folder / "manifest.json").write_text('{"format": "figop-instance-set", "version": 9}')
+    code, _, err = run(["validate", str(folder)], capsys)
+    assert code == 2 and "'version' must be 1" in err
