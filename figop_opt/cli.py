@@ -52,10 +52,14 @@ from figop_opt.io.reading import read_bytes
 from figop_opt.provenance import instance_digest
 from figop_opt.result import Result
 from figop_opt.solvers import SOLVERS, get_solver
+from figop_opt.stop import run_interruptibly
 
 __all__ = ["main"]
 
 logger = logging.getLogger("figop_opt.cli")
+
+#: The exit status after a Ctrl-C (128 + SIGINT), as shells give.
+EXIT_INTERRUPTED = 130
 
 
 def _path_arg(text: str) -> list[int]:
@@ -238,8 +242,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if solver.exact:
             raise UsageError(f"--max-iterations applies to the heuristics, not to {args.solver}")
         kwargs["max_iterations"] = args.max_iterations
+    logger.info("solving %s with %s", args.instance, args.solver)
     try:
-        result = solver.solve(instance, **kwargs)
+        # Ctrl-C stops the solver, which returns what it has: written, then exit 130.
+        result, stopped = run_interruptibly(solver.solve, instance, **kwargs)
     except (ValueError, TypeError, IndexError) as exc:
         raise UsageError(f"{args.solver}: {exc}") from None
     prov = dict(result.provenance)
@@ -252,6 +258,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     print(result.to_json() if args.json else result.summary())
     if args.output:
         atomic_write_text(args.output, result.to_json() + "\n")
+    if stopped:
+        print("figop: interrupted; the result is the solver's best when stopped",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_INTERRUPTED
     return 0
 
 
@@ -539,7 +549,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("figop: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except OSError as exc:
         print(f"figop: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

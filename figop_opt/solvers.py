@@ -16,7 +16,8 @@ from typing import Any
 
 from figop_opt.instance import Instance
 from figop_opt.provenance import provenance
-from figop_opt.result import Result
+from figop_opt.result import Result, Termination
+from figop_opt.stop import interrupted
 
 __all__ = ["SOLVERS", "SolverInfo", "get_solver"]
 
@@ -46,10 +47,22 @@ class SolverInfo:
 
     def solve(self, instance: Instance, **kwargs: Any) -> Result:
         """Run the solver: ``solve(instance, **kwargs)`` of its module, its result with
-        its provenance (:func:`figop_opt.provenance.provenance`)."""
+        its provenance (:func:`figop_opt.provenance.provenance`).
+
+        A solve that an interrupt stopped (:func:`figop_opt.stop.interrupt`: Ctrl-C
+        under :func:`figop_opt.stop.run_interruptibly`) has status ``interrupted``,
+        with the path and bound the solver had; a proof it completed stays a proof."""
         fn: SolveFn = importlib.import_module(self.module).solve
         result = fn(instance, **kwargs)
-        return replace(result, provenance=provenance(instance, self.name, **kwargs))
+        status = result.status
+        if interrupted() and status in _STOPPED:
+            status = Termination.INTERRUPTED
+        return replace(result, status=status, provenance=provenance(instance, self.name, **kwargs))
+
+
+#: The statuses of a solve that stopped before its end: an interrupt turns them into
+#: INTERRUPTED (a proof, an infeasibility or an error stays what it is).
+_STOPPED = frozenset({Termination.TIME_LIMIT, Termination.ITERATION_LIMIT, Termination.CONVERGED})
 
 
 SOLVERS: dict[str, SolverInfo] = {

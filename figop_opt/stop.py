@@ -10,6 +10,14 @@ routing library).  A solver that runs others for parts of its time (the exact
 portfolio, an exact solver's heuristic start) gives each part
 ``stop.share(fraction)``: a fresh criterion for that fraction of what is left.
 
+An *interrupt* (:func:`interrupt`, which :func:`run_interruptibly` calls on Ctrl-C) is
+a time limit that comes now, for every solve in progress: every criterion says stop
+and has no seconds left, a raw deadline counts as passed (:func:`passed`), and the
+hooks the solvers registered with :func:`on_interrupt` stop the engines that run on a
+clock of their own (FIG-GLS's kernels, CP-SAT, HiGHS, the routing search).  Each solver
+then returns its best path and valid bound as at a time limit; the solver registry
+(:mod:`figop_opt.solvers`) reports such a result with status ``interrupted``.
+
 The design follows PyVRP's and ALNS's stopping criteria; :meth:`share` and
 :meth:`seconds_left` are what an exact solver needs beyond them.
 
@@ -21,10 +29,14 @@ affected, and an exact solver never runs unbounded by accident.  Pass
 
 from __future__ import annotations
 
+import logging
 import math
 import operator
+import threading
 import time
-from typing import Protocol, runtime_checkable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 from figop_opt._checks import finite, short_repr
 from figop_opt.result import Termination
@@ -36,8 +48,16 @@ __all__ = [
     "MaxIterations",
     "MaxRuntime",
     "StoppingCriterion",
+    "clear_interrupt",
     "criterion",
+    "interrupt",
+    "interrupted",
+    "on_interrupt",
+    "passed",
+    "run_interruptibly",
 ]
+
+logger = logging.getLogger(__name__)
 
 DEFAULT_TIME_LIMIT = 60.0
 """Seconds every solver runs at most when given neither ``stop`` nor ``time_limit``."""
@@ -92,10 +112,13 @@ class Deadline:
         self.reserve = 0.0
 
     def __call__(self, best: float) -> bool:
-        return time.perf_counter() + self.reserve >= self.deadline
+        return _INTERRUPT.is_set() or time.perf_counter() + self.reserve >= self.deadline
 
     def seconds_left(self) -> float:
-        """Seconds until the deadline (0 once past it; ``math.inf`` for none)."""
+        """Seconds until the deadline (0 once past it or after an interrupt;
+        ``math.inf`` for none)."""
+        if _INTERRUPT.is_set():
+            return 0.0
         return max(0.0, self.deadline - time.perf_counter())
 
     def share(self, fraction: float, at_most: float | None = None) -> Deadline:
@@ -172,6 +195,9 @@ class AnyOf:
         self.stopped_by: StoppingCriterion | None = None
 
     def __call__(self, best: float) -> bool:
+        if _INTERRUPT.is_set():
+            self.stopped_by = _INTERRUPTED
+            return True
         for c in self.criteria:
             if c(best):
                 self.stopped_by = c
@@ -179,7 +205,8 @@ class AnyOf:
         return False
 
     def reason(self) -> Termination | None:
-        """The termination of the criterion that stopped the search, or None."""
+        """The termination of the criterion that stopped the search (INTERRUPTED for
+        an interrupt), or None."""
         return None if self.stopped_by is None else self.stopped_by.termination
 
     @property
@@ -189,7 +216,10 @@ class AnyOf:
         return self.reason() or Termination.TIME_LIMIT
 
     def seconds_left(self) -> float:
-        """The least of the members' seconds left (``math.inf`` with no time limit)."""
+        """The least of the members' seconds left (``math.inf`` with no time limit; 0
+        after an interrupt)."""
+        if _INTERRUPT.is_set():
+            return 0.0
         left = [c.seconds_left() for c in self.criteria if hasattr(c, "seconds_left")]
         return min(left, default=math.inf)
 
@@ -247,3 +277,114 @@ def criterion(
     if not members:
         members.append(MaxRuntime(DEFAULT_TIME_LIMIT, start))
     return AnyOf(*members)
+
+
+# -- interrupts ---------------------------------------------------------------------
+
+_INTERRUPT = threading.Event()
+_HOOKS: dict[int, Callable[[], object]] = {}
+_HOOKS_LOCK = threading.Lock()
+_T = TypeVar("_T")
+
+
+class _Interrupted:
+    """What :meth:`AnyOf.reason` names after an interrupt."""
+
+    termination = Termination.INTERRUPTED
+
+    def __call__(self, best: float) -> bool:
+        return _INTERRUPT.is_set()
+
+
+_INTERRUPTED = _Interrupted()
+
+
+def interrupted() -> bool:
+    """Whether an interrupt came (and was not cleared since)."""
+    return _INTERRUPT.is_set()
+
+
+def interrupt() -> None:
+    """Stop every solve in progress as a time limit would, now, and every solve started
+    before :func:`clear_interrupt` at its first check.  Safe from any thread and from a
+    signal handler; runs the hooks of :func:`on_interrupt`."""
+    _INTERRUPT.set()
+    with _HOOKS_LOCK:
+        hooks = list(_HOOKS.values())
+    for hook in hooks:
+        try:
+            hook()
+        except Exception:  # a hook's failure must not stop the others
+            logger.exception("an interrupt hook failed")
+
+
+def clear_interrupt() -> None:
+    """Forget an interrupt, so that later solves run."""
+    _INTERRUPT.clear()
+
+
+@contextmanager
+def on_interrupt(hook: Callable[[], object]) -> Iterator[None]:
+    """Within the block, call ``hook()`` (from the interrupting thread) when an
+    interrupt comes, or at once if one has come: the way a solver stops an engine that
+    runs on a clock of its own."""
+    key = id(hook)
+    with _HOOKS_LOCK:
+        _HOOKS[key] = hook
+    try:
+        if _INTERRUPT.is_set():
+            hook()
+        yield
+    finally:
+        with _HOOKS_LOCK:
+            _HOOKS.pop(key, None)
+
+
+def passed(deadline: float) -> bool:
+    """Whether the :func:`time.perf_counter` instant ``deadline`` has passed, or an
+    interrupt came: the check of a loop that holds a raw deadline."""
+    return _INTERRUPT.is_set() or time.perf_counter() > deadline
+
+
+def run_interruptibly(fn: Callable[..., _T], /, *args: Any, **kwargs: Any) -> tuple[_T, bool]:
+    """``fn(*args, **kwargs)`` in a worker thread, with Ctrl-C turned into an interrupt.
+
+    The calling (main) thread waits; a first Ctrl-C there calls :func:`interrupt` and
+    keeps waiting for ``fn`` to return what it has, a second raises
+    ``KeyboardInterrupt``.  (A solver running in the main thread would only see the
+    Ctrl-C once its compiled or third-party code returned.)  The interrupt is cleared
+    before and after.  Returns ``(value, whether it was interrupted)``; an exception
+    of ``fn`` is raised here.
+    """
+    box: dict[str, Any] = {}
+    done = threading.Event()
+
+    def target() -> None:
+        try:
+            box["value"] = fn(*args, **kwargs)
+        except BaseException as exc:  # carried over to the waiting thread
+            box["error"] = exc
+        finally:
+            done.set()
+
+    clear_interrupt()
+    # Waited for on an event, not with Thread.join: a join that a KeyboardInterrupt
+    # cuts short can leave is_alive() False while the thread still runs.
+    worker = threading.Thread(target=target, name="figop-solve", daemon=True)
+    try:
+        worker.start()
+        while not done.is_set():
+            try:
+                done.wait(0.05)
+            except KeyboardInterrupt:
+                if _INTERRUPT.is_set():
+                    raise
+                logger.warning("interrupted: stopping the solver (Ctrl-C again to quit now)")
+                interrupt()
+        stopped = _INTERRUPT.is_set()
+    finally:
+        if done.is_set():
+            clear_interrupt()
+    if "error" in box:
+        raise box["error"]
+    return box["value"], stopped

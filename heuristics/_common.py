@@ -18,6 +18,7 @@ from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
 from figop_opt.heuristics import _kernels as kern
 from figop_opt.instance import Instance, Key, _is_int
+from figop_opt.stop import on_interrupt
 
 __all__ = [
     "Problem",
@@ -148,7 +149,8 @@ def _set_halt(ip: NDArray[np.int64]) -> None:
 @contextmanager
 def halt_at(ip: NDArray[np.int64], at: float) -> Iterator[None]:
     """Within the block, set the halt flag of ``ip`` at the :func:`time.perf_counter`
-    instant ``at`` (``math.inf``: never), from a timer thread; cleared on leaving.
+    instant ``at`` (``math.inf``: never), from a timer thread, or at an interrupt
+    (:func:`figop_opt.stop.interrupt`); cleared on leaving.
 
     The kernels release the GIL, so the timer runs while one of them works, and the
     kernel returns at its next check (:func:`figop_opt.heuristics._kernels.halted`):
@@ -157,6 +159,8 @@ def halt_at(ip: NDArray[np.int64], at: float) -> Iterator[None]:
     """
     ip[kern.I_HALT] = 0
     timer = None
+    hook = on_interrupt(lambda: _set_halt(ip))
+    hook.__enter__()
     if math.isfinite(at):
         delay = at - time.perf_counter()
         if delay <= 0.0:
@@ -168,6 +172,7 @@ def halt_at(ip: NDArray[np.int64], at: float) -> Iterator[None]:
     try:
         yield
     finally:
+        hook.__exit__(None, None, None)
         if timer is not None:
             timer.cancel()
             timer.join()

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from figop_opt.evaluate import budget_limit
 from figop_opt.instance import Instance
 from figop_opt.models._common import Graph
+from figop_opt.stop import passed
 
 __all__ = [
     "Net",
@@ -385,7 +386,7 @@ def priced(
     mu = 2.0
     stale = 0
     for _ in range(iterations):
-        if best <= target or time.perf_counter() > deadline:
+        if best <= target or passed(deadline):
             break
         w, pick = dp.solve(lam, choice=True)
         total = float(lam.sum())

@@ -53,7 +53,7 @@ from figop_opt.models.pwl import PiecewiseOverEstimator
 from figop_opt.params import Params
 from figop_opt.result import GAP_TINY, TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import AnyOf, StoppingCriterion
+from figop_opt.stop import AnyOf, StoppingCriterion, on_interrupt
 from figop_opt.sweep import threads
 
 __all__ = ["MAX_NODES", "CPSATParams", "CPSATStats", "TooLargeError", "map_status", "solve"]
@@ -427,7 +427,11 @@ def solve(
             solver.parameters.linearization_level = lin
         solver.parameters.random_seed = int(seed) % 2**31  # an int32 there
         solver.parameters.log_search_progress = prm.log
-        code = solver.solve(built.model)
+        # Ctrl-C is the caller's (figop_opt.stop.interrupt stops the search), not taken
+        # by CP-SAT's own handler and lost to the caller.
+        solver.parameters.catch_sigint_signal = False
+        with on_interrupt(solver.stop_search):
+            code = solver.solve(built.model)
         term, has = map_status(code)
         info: dict[str, Any] = {
             "status": solver.status_name(code),

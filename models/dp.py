@@ -54,7 +54,7 @@ from figop_opt.models._common import over_reach
 from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion, criterion
+from figop_opt.stop import StoppingCriterion, criterion, passed
 
 __all__ = ["MAX_NODES", "DPParams", "DPStats", "TooManyNodesError", "beam_search", "solve"]
 
@@ -220,7 +220,7 @@ class _Search:
     # --- pieces -------------------------------------------------------------------------
 
     def check_time(self) -> None:
-        if self.deadline is not None and time.perf_counter() > self.deadline:
+        if passed(math.inf if self.deadline is None else self.deadline):
             raise _TimeoutError
 
     def close_value(

@@ -94,7 +94,7 @@ from figop_opt.models.bounds import (
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import StoppingCriterion
+from figop_opt.stop import StoppingCriterion, passed
 
 __all__ = [
     "MAX_NODES",
@@ -361,7 +361,7 @@ class _Search:
         labels = 0
         try:
             while buckets:
-                if time.perf_counter() > self.deadline:
+                if passed(self.deadline):
                     raise _TimeoutError
                 key = min(buckets)
                 parts = buckets.pop(key)
@@ -416,7 +416,7 @@ class _Search:
                 if not node.size:
                     continue
                 for lo in range(0, node.size, _CHUNK):
-                    if lo and time.perf_counter() > self.deadline:
+                    if lo and passed(self.deadline):
                         # The rest of the bucket is settled but not extended: it stays
                         # open, and the bound covers it.
                         rest = slice(lo, None)
@@ -770,7 +770,7 @@ def solve(
         if gap is not None and gap <= params.tolerance:
             status = Termination.OPTIMAL
             break
-        if timed_out or time.perf_counter() > deadline:
+        if timed_out or passed(deadline):
             status = Termination.TIME_LIMIT
             break
         grow: set[int] = set()

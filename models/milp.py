@@ -86,7 +86,7 @@ from figop_opt.models.pwl import PiecewiseOverEstimator
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import StoppingCriterion
+from figop_opt.stop import StoppingCriterion, interrupted, on_interrupt, passed
 from figop_opt.sweep import threads_capped
 
 __all__ = [
@@ -397,7 +397,7 @@ def _constraints(deadline: float) -> Callable[..., pyo.Constraint]:
     (and whose expression form checks it once)."""
 
     def check() -> None:
-        if time.perf_counter() > deadline:
+        if passed(deadline):
             raise BuildTimeout
 
     def con(*index: Any, rule: Callable[..., Any] | None = None, expr: Any = None) -> Any:
@@ -687,14 +687,15 @@ def _root_cuts(
     try:
         for _ in range(rounds):
             remaining = deadline - time.perf_counter()
-            if remaining <= 0:
+            if remaining <= 0 or passed(deadline):
                 break
-            res = opt.solve(
-                model,
-                load_solutions=False,
-                raise_exception_on_nonoptimal_result=False,
-                time_limit=None if math.isinf(remaining) else remaining,
-            )
+            with on_interrupt(_canceller(opt)):
+                res = opt.solve(
+                    model,
+                    load_solutions=False,
+                    raise_exception_on_nonoptimal_result=False,
+                    time_limit=None if math.isinf(remaining) else remaining,
+                )
             if res.termination_condition is not TC.convergenceCriteriaSatisfied:
                 break
             value = res.incumbent_objective
@@ -794,6 +795,20 @@ def _set_warm_start(
     except Exception as exc:  # a private interface: never let it break a solve
         logger.debug("milp: warm start not set (%s)", exc)
         return False
+
+
+def _canceller(opt: Any) -> Callable[[], None]:
+    """What stops the HiGHS run behind ``opt`` at an interrupt: ``cancelSolve`` of its
+    persistent ``highspy.Highs`` object (private API), which Pyomo makes interruptible
+    before every run (``HandleKeyboardInterrupt``, HiGHS 1.8 on).  Without that
+    interface an interrupt waits for HiGHS's own time limit."""
+
+    def cancel() -> None:
+        highs = getattr(opt, "_solver_model", None)
+        if highs is not None and hasattr(highs, "cancelSolve"):
+            highs.cancelSolve()
+
+    return cancel
 
 
 def solve(
@@ -930,16 +945,17 @@ def solve(
                 if cut_rounds == 0:
                     return Termination.TIME_LIMIT
                 break
-            res = opt.solve(
-                model,
-                tee=prm.log,
-                load_solutions=False,
-                raise_exception_on_nonoptimal_result=False,
-                time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
-                rel_gap=prm.tolerance / 2 if prm.mip_gap is None else prm.mip_gap,
-                threads=prm.threads if prm.threads is not None else threads_capped(),
-                solver_options=options,
-            )
+            with on_interrupt(_canceller(opt)):
+                res = opt.solve(
+                    model,
+                    tee=prm.log,
+                    load_solutions=False,
+                    raise_exception_on_nonoptimal_result=False,
+                    time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
+                    rel_gap=prm.tolerance / 2 if prm.mip_gap is None else prm.mip_gap,
+                    threads=prm.threads if prm.threads is not None else threads_capped(),
+                    solver_options=options,
+                )
             if warm and _start_misread(model, res):
                 # HiGHS mis-mapped the start into its presolved space (its reported
                 # incumbent value is not its solution's): solve again without it.
@@ -950,6 +966,8 @@ def solve(
                 if crit.seconds_left() > 0:
                     continue
             cond = map_termination(res.termination_condition)
+            if cond is Termination.ERROR and interrupted():
+                cond = Termination.TIME_LIMIT  # HiGHS cancelled: its status is "unknown"
             if formulation != "dfj" or res.solution_status not in _HAS_SOLUTION:
                 break
             cycles = _subtours(_successors(model, res), instance.root)

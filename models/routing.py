@@ -45,7 +45,7 @@ from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion
+from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion, on_interrupt
 
 __all__ = ["MAX_NODES", "RoutingParams", "RoutingStats", "TooLargeError", "map_status", "solve"]
 
@@ -311,11 +311,12 @@ def solve(
         if route:
             routing.CloseModelWithParameters(search)
             start_assignment = routing.ReadAssignmentFromRoutes([route], True)
-    solution = (
-        routing.SolveFromAssignmentWithParameters(start_assignment, search)
-        if start_assignment is not None
-        else routing.SolveWithParameters(search)
-    )
+    with on_interrupt(routing.CancelSearch):
+        solution = (
+            routing.SolveFromAssignmentWithParameters(start_assignment, search)
+            if start_assignment is not None
+            else routing.SolveWithParameters(search)
+        )
     term, has = map_status(routing.status())
     stats.update(
         {

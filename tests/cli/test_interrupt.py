@@ -3,9 +3,12 @@
 The command runs in a child process that marks a file once the package itself is
 imported (before that, about 0.1 s, the interpreter starts and imports ``figop_opt``,
 whose ``__init__`` loads nothing heavy); SIGINT then comes at delays within the loading
-of the command line (over a second: numpy, scipy, Pyomo). Later, a solver that installs
-its own SIGINT handler (HiGHS, CP-SAT) may take the Ctrl-C for itself: one interrupted
-status from every solver is still to be built (the newcomer issue).
+of the command line (over a second: numpy, scipy, Pyomo).
+
+A Ctrl-C while ``figop solve`` runs a solver stops the solver, which returns its best
+path and a valid bound with status ``interrupted``; the command writes that result and
+exits 130 (every solver, in a child process).  Through the API the same comes from
+:func:`figop_opt.stop.interrupt`.
 """
 
 from __future__ import annotations
@@ -18,6 +21,13 @@ import time
 from pathlib import Path
 
 import pytest
+
+from figop_opt import stop
+from figop_opt.evaluate import evaluate
+from figop_opt.generate import random_euclidean
+from figop_opt.io import read_instance, write_instance
+from figop_opt.result import Result, Termination
+from figop_opt.solvers import SOLVERS, get_solver
 
 CHILD = """
 import sys
@@ -46,3 +56,96 @@ def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
     _, err = child.communicate(timeout=120)
     assert child.returncode == 130, err.decode()
     assert err.decode().splitlines() == ["figop: interrupted"]
+
+
+#: The solvers of ``figop solve`` and an instance each runs on for far longer than the
+#: half second before the Ctrl-C (the DP and the label search refuse n = 320; FIG-GLS
+#: alone takes over 5 s at n = 600).
+_LONG = {"dp": "n60", "dssr": "n60", "gls": "n600"}
+
+
+@pytest.fixture(scope="module")
+def long_instances(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("long")
+    made = {
+        "n60": random_euclidean(60, seed=1, budget=300.0),
+        "n320": random_euclidean(320, seed=1, budget=150.0),
+        "n600": random_euclidean(600, seed=1, budget=100.0),
+    }
+    out = {}
+    for name, inst in made.items():
+        out[name] = folder / f"{name}.json"
+        write_instance(inst, out[name])
+    return out
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process is POSIX")
+@pytest.mark.parametrize("solver", sorted(set(SOLVERS) - {"greedy", "op", "exp"}))
+def test_ctrl_c_stops_the_solver_writes_its_result_and_exits_130(
+    solver: str, long_instances: dict[str, Path], tmp_path: Path
+) -> None:
+    """Half a second into the solve, SIGINT: exit 130, and the result file holds the
+    solver's best path (feasible) and bound (not below it) with status interrupted.
+    (The greedy baseline ends in milliseconds, and the OP and EXP baselines are FIG-GLS
+    on another F: the API test below covers them.)"""
+    inst = long_instances[_LONG.get(solver, "n320")]
+    out = tmp_path / "r.json"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "figop_opt.cli", "-v", "solve", str(inst), "--solver", solver,
+         "--time-limit", "300", "-o", str(out)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert child.stderr is not None
+    seen = []
+    for line in child.stderr:
+        seen.append(line)
+        if "solving" in line:
+            break
+    time.sleep(0.5)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=300)
+    assert child.returncode == 130, "".join(seen) + err
+    result = Result.from_json(out.read_text())
+    assert result.status is Termination.INTERRUPTED
+    if result.path is not None:
+        assert evaluate(read_instance(inst), result.path).feasible
+    if result.bound is not None and result.objective is not None:
+        assert result.bound >= result.objective - 1e-9
+    assert err.strip().splitlines()[-1].startswith("figop: interrupted")
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVERS))
+def test_an_interrupt_stops_every_solver_through_the_registry(solver: str) -> None:
+    """With an interrupt come, a solve through the registry stops at its first check:
+    status interrupted (or a proof it finished first), a feasible path, a valid bound;
+    once cleared, solves run again."""
+    inst = random_euclidean(12, seed=3, budget=150.0)
+    try:
+        stop.interrupt()
+        res = get_solver(solver).solve(inst, time_limit=60)
+    finally:
+        stop.clear_interrupt()
+    assert res.status is Termination.INTERRUPTED or res.is_optimal, res.status
+    if res.path is not None:
+        assert evaluate(inst, res.path).feasible
+    if res.bound is not None and res.objective is not None:
+        assert res.bound >= res.objective - 1e-9
+    assert get_solver(solver).solve(inst, time_limit=2).status is not Termination.INTERRUPTED
+
+
+def test_run_interruptibly_turns_the_first_ctrl_c_into_an_interrupt() -> None:
+    """A KeyboardInterrupt in the waiting thread (a Ctrl-C) interrupts the worker, which
+    returns what it has; the interrupt is cleared after."""
+    import _thread
+    import threading
+
+    def work() -> str:
+        threading.Timer(0.05, _thread.interrupt_main).start()  # a Ctrl-C, soon
+        while not stop.interrupted():
+            time.sleep(0.01)
+        return "stopped"
+
+    value, stopped = stop.run_interruptibly(work)
+    assert (value, stopped) == ("stopped", True)
+    assert not stop.interrupted()
+    assert stop.run_interruptibly(lambda: 7) == (7, False)
