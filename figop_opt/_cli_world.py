@@ -34,6 +34,7 @@ from figop_opt.world.generate import GENERATORS
 from figop_opt.world.mission import (
     MissionTrace,
     Planner,
+    exact_planner,
     method_planner,
     nearest_frontier,
     run_mission,
@@ -47,7 +48,9 @@ __all__ = ["COMMANDS", "add_parsers"]
 
 logger = logging.getLogger("figop_opt.cli")
 
-PLANNERS = ("nearest", "gls", "op", "exp", "greedy", "fig")  # "fig": gls's deprecated name
+#: ``exact``: FIG-GLS's plan, then the exact portfolio on episodes of at most 25 clusters
+#: (1 s each); ``fig``: gls's deprecated name.
+PLANNERS = ("nearest", "gls", "op", "exp", "greedy", "exact", "fig")
 
 
 def _seeds(text: str) -> list[int]:
@@ -91,7 +94,11 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         help="merge K x K cells (any occupied -> occupied): for fine real maps",
     )
     p.add_argument(
-        "--planner", choices=PLANNERS, default="nearest", help="planner (default nearest)"
+        "--planner",
+        choices=PLANNERS,
+        default="nearest",
+        help="planner (default nearest; exact: FIG-GLS, then the exact portfolio on "
+        "episodes of at most 25 clusters, 1 s each)",
     )
     p.add_argument("--fidelity", choices=("multi", "low"), default="multi")
     p.add_argument(
@@ -221,6 +228,8 @@ def _world_map(args: argparse.Namespace) -> GridMap:
 def _planner(args: argparse.Namespace) -> Planner:
     if args.planner == "nearest":
         return nearest_frontier
+    if args.planner == "exact":
+        return exact_planner(seed=args.seed)
     return method_planner(args.planner, seed=args.seed)
 
 

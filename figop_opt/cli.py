@@ -7,12 +7,14 @@ and exits with status 2, without a traceback; nothing already written is changed
 from __future__ import annotations
 
 import argparse
+import csv
 import hashlib
 import json
 import logging
 import math
 import os
 import sys
+import tomllib
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -52,7 +54,7 @@ from figop_opt.io.reading import read_bytes
 from figop_opt.provenance import instance_digest
 from figop_opt.result import Result
 from figop_opt.solvers import SOLVERS, get_solver
-from figop_opt.stop import run_interruptibly
+from figop_opt.stop import DEFAULT_TIME_LIMIT, run_interruptibly
 
 __all__ = ["main"]
 
@@ -60,6 +62,29 @@ logger = logging.getLogger("figop_opt.cli")
 
 #: The exit status after a Ctrl-C (128 + SIGINT), as shells give.
 EXIT_INTERRUPTED = 130
+
+
+def _print_csv(rows: Sequence[dict[str, Any]]) -> None:
+    """``rows`` as CSV on stdout, the first row's keys as the header; a list (a path)
+    as its items joined by spaces, None as an empty field."""
+    if not rows:
+        return
+    writer = csv.DictWriter(sys.stdout, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({
+            k: " ".join(map(str, v)) if isinstance(v, (list, tuple)) else ("" if v is None else v)
+            for k, v in row.items()
+        })  # fmt: skip
+
+
+def _run_record(instance: str, result: Result) -> dict[str, Any]:
+    """A result's row: what a table of runs shows."""
+    return {
+        "instance": instance, "solver": result.solver, "status": result.status.value,
+        "objective": result.objective, "bound": result.bound, "gap": result.gap,
+        "runtime": result.runtime, "path": None if result.path is None else list(result.path),
+    }  # fmt: skip
 
 
 def _path_arg(text: str) -> list[int]:
@@ -98,9 +123,29 @@ def _build_parser() -> Parser:
     )  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
-    p = sub.add_parser("solve", help="solve an instance and print a summary")
+    p = sub.add_parser(
+        "solve",
+        help="solve an instance and print a summary",
+        epilog="solvers:\n"
+        + "\n".join(f"  {name:<8} {info.description}" for name, info in sorted(SOLVERS.items())),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("instance", help="instance file (figop JSON, KU Leuven .txt or OPLib .oplib)")
     p.add_argument("--solver", default="dp", choices=sorted(SOLVERS), help="solver (default: dp)")
+    p.add_argument(
+        "--params", default=None, metavar="FILE.toml",
+        help="the solver's parameters from a TOML file: its table ([gls] for gls, op and "
+        "exp; [dp], [dssr], [milp], [cpsat], [routing], [exact]) or its top level",
+    )  # fmt: skip
+    p.add_argument(
+        "--solver-log", action="store_true",
+        help="show the engine's own log (HiGHS for milp, CP-SAT for cpsat, the routing "
+        "search for routing) on stdout",
+    )  # fmt: skip
+    p.add_argument(
+        "--write-model", default=None, metavar="FILE.lp|FILE.mps",
+        help="milp: also write the first round's model (LP or MPS format)",
+    )  # fmt: skip
     stop = p.add_argument_group("stopping criteria")
     stop.add_argument(
         "--time-limit",
@@ -120,14 +165,20 @@ def _build_parser() -> Parser:
     p.add_argument(
         "--output", "-o", default=None, metavar="FILE", help="write the result JSON here"
     )
-    p.add_argument("--json", action="store_true", help="print the result JSON instead of a summary")
+    out_fmt = p.add_mutually_exclusive_group()
+    out_fmt.add_argument(
+        "--json", action="store_true", help="print the result JSON instead of a summary"
+    )
+    out_fmt.add_argument("--csv", action="store_true", help="print one CSV row (with a header)")
 
     p = sub.add_parser("evaluate", help="evaluate a path on an instance")
     p.add_argument("instance")
     p.add_argument(
         "--path", required=True, type=_path_arg, help="comma-separated nodes, e.g. 0,4,2"
     )
-    p.add_argument("--json", action="store_true", help="print the evaluation as JSON")
+    out_fmt = p.add_mutually_exclusive_group()
+    out_fmt.add_argument("--json", action="store_true", help="print the evaluation as JSON")
+    out_fmt.add_argument("--csv", action="store_true", help="print one CSV row (with a header)")
 
     p = sub.add_parser(
         "validate", help="check that an instance file, or a set's manifest, is well formed"
@@ -137,7 +188,11 @@ def _build_parser() -> Parser:
         help="instance file, or a set (its folder or manifest.json): every listed file "
         "is read and its SHA-256 and repeated fields checked",
     )
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    out_fmt = p.add_mutually_exclusive_group()
+    out_fmt.add_argument("--json", action="store_true", help="print the summary as JSON")
+    out_fmt.add_argument(
+        "--csv", action="store_true", help="print a CSV row per instance (with a header)"
+    )
 
     p = sub.add_parser("plot", help="PNG of an instance, with a result's path or a given path")
     p.add_argument("instance", help="instance file (figop JSON, KU Leuven .txt or OPLib .oplib)")
@@ -223,6 +278,9 @@ def _build_parser() -> Parser:
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
     p.add_argument("--seed", type=seed_arg, default=0)
     p.add_argument("--time-limit", type=time_limit_arg, default=5.0, metavar="S", help="per run")
+    out_fmt = p.add_mutually_exclusive_group()
+    out_fmt.add_argument("--json", action="store_true", help="print the runs as a JSON list")
+    out_fmt.add_argument("--csv", action="store_true", help="print a CSV row per run")
 
     _cli_world.add_parsers(sub)
     for command in sub.choices.values():  # -v before or after the command: the same
@@ -233,11 +291,52 @@ def _build_parser() -> Parser:
     return parser
 
 
+#: The TOML table of each solver's parameters (the baselines are FIG-GLS's).
+_PARAMS_TABLE = {"exact": "exact", "dp": "dp", "dssr": "dssr", "milp": "milp",
+                 "cpsat": "cpsat", "routing": "routing", "gls": "gls", "op": "gls",
+                 "exp": "gls"}  # fmt: skip
+
+
+def _params_of(args: argparse.Namespace) -> dict[str, Any] | None:
+    """The solver's parameters from ``--params`` and ``--write-model``, or None."""
+    params: dict[str, Any] = {}
+    if args.params is not None:
+        table = _PARAMS_TABLE.get(args.solver)
+        if table is None:
+            raise UsageError(f"--params: {args.solver} has no parameters")
+        try:
+            data = tomllib.loads(read_bytes(args.params).decode("utf-8"))
+        except FileNotFoundError as exc:
+            raise UsageError(str(exc)) from None
+        except FormatError as exc:
+            raise UsageError(str(exc)) from None
+        except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise UsageError(f"{args.params}: not TOML ({exc})") from None
+        chosen = data.get(table, data)
+        if not isinstance(chosen, dict):
+            raise UsageError(f"{args.params}: [{table}] must be a table")
+        params.update(chosen)
+    if args.solver_log:
+        if args.solver not in ("milp", "cpsat", "routing"):
+            raise UsageError(f"--solver-log applies to milp, cpsat and routing, not to "
+                             f"{args.solver} (-v shows every solver's progress)")  # fmt: skip
+        params["log"] = True
+    if args.write_model is not None:
+        if args.solver != "milp":
+            raise UsageError(f"--write-model applies to milp, not to {args.solver}")
+        check_output(args.write_model, inputs=[args.instance], suffixes=(".lp", ".mps"))
+        params["write_model"] = args.write_model
+    return params or None
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
-    check_output(args.output, inputs=[args.instance], suffixes=(".json",))
+    check_output(args.output, inputs=[args.instance, args.params], suffixes=(".json",))
+    params = _params_of(args)
     instance = _load(args.instance)
     solver = get_solver(args.solver)
     kwargs: dict[str, Any] = {"time_limit": args.time_limit, "seed": args.seed}
+    if params is not None:
+        kwargs["params"] = params
     if args.max_iterations is not None:
         if solver.exact:
             raise UsageError(f"--max-iterations applies to the heuristics, not to {args.solver}")
@@ -255,7 +354,13 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         "sha256": hashlib.sha256(read_bytes(args.instance)).hexdigest(),
     }
     result = replace(result, provenance=prov)
-    print(result.to_json() if args.json else result.summary())
+    if args.csv:
+        inst = result.provenance.get("instance", {})
+        _print_csv([{**_run_record(os.path.basename(args.instance), result),
+                     "sha256": inst.get("sha256"), "seed": args.seed,
+                     "time_limit": args.time_limit or DEFAULT_TIME_LIMIT}])  # fmt: skip
+    else:
+        print(result.to_json() if args.json else result.summary())
     if args.output:
         atomic_write_text(args.output, result.to_json() + "\n")
     if stopped:
@@ -268,6 +373,15 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     instance = _load(args.instance)
     ev = evaluate(instance, args.path)
+    if args.csv:
+        finite = math.isfinite(ev.objective) and math.isfinite(ev.total_cost)
+        _print_csv([{
+            "instance": os.path.basename(args.instance), "feasible": ev.feasible,
+            "objective": ev.objective if finite else None,
+            "total_cost": ev.total_cost if finite else None, "budget": instance.budget,
+            "path": list(ev.path), "reasons": "; ".join(ev.reasons),
+        }])  # fmt: skip
+        return 0 if ev.feasible else 1
     if args.json:
         finite = math.isfinite(ev.objective) and math.isfinite(ev.total_cost)
         record = {
@@ -299,7 +413,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     if is_manifest(args.instance):
         return _validate_set(args)
     instance = _load(args.instance)
-    if args.json:
+    if args.json or args.csv:
         record = {
             "instance": os.path.basename(args.instance),
             "valid": True,
@@ -312,7 +426,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             "end_mode": instance.end_mode,
             "frontload": instance.frontload.to_dict(),
         }
-        print(json.dumps(record, indent=2))
+        if args.csv:
+            record["frontload"] = json.dumps(record["frontload"])
+            _print_csv([record])
+        else:
+            print(json.dumps(record, indent=2))
         return 0
     print(
         f"{args.instance}: valid, n={instance.n}, budget={instance.budget:g}, "
@@ -386,6 +504,10 @@ def _validate_set(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"manifest": str(manifest), "valid": not bad, "instances": records},
                          indent=2))  # fmt: skip
+    elif args.csv:
+        _print_csv([{"file": r["file"], "valid": r["valid"], "n": r.get("n"),
+                     "budget": r.get("budget"), "end_mode": r.get("end_mode"),
+                     "error": r.get("error")} for r in records])  # fmt: skip
     else:
         for r in records:
             state = (f"valid, n={r['n']}, budget={r['budget']:g}, end={r['end_mode']}"
@@ -470,34 +592,52 @@ def _fmt(x: float | None, spec: str = ".4f") -> str:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    from tqdm import tqdm  # only for a long command's progress bar
+
+    table = not (args.json or args.csv)
     header = (
         f"{'instance':<15} {'solver':<8} {'objective':>10} {'bound':>10} {'gap %':>8} "
         f"{'status':<11} {'time s':>7}"
     )
-    print(
-        f"figop-opt {__version__} demo: random Euclidean instances (seed {args.seed}), "
-        f"every solver, time limit {args.time_limit:g} s each"
-    )
-    print(header)
-    print("-" * len(header))
-    results: list[tuple[str, Result]] = []
-    for name, n, budget, end_mode, frontload in DEMO_CASES:
-        instance = random_euclidean(
-            n, seed=args.seed, budget=budget, frontload=frontload, end_mode=end_mode
+    if table:
+        print(
+            f"figop-opt {__version__} demo: random Euclidean instances (seed {args.seed}), "
+            f"every solver, time limit {args.time_limit:g} s each"
         )
-        for info in SOLVERS.values():
-            res = info.solve(instance, time_limit=args.time_limit, seed=args.seed)
-            results.append((name, res))
+        print(header)
+        print("-" * len(header))
+    results: list[tuple[str, Result]] = []
+    runs = [(case, info) for case in DEMO_CASES for info in SOLVERS.values()]
+    # A bar on a terminal only, and only when the table does not show each run already.
+    bar = tqdm(total=len(runs), unit="run", disable=table or not sys.stderr.isatty())
+    instances: dict[str, Instance] = {}
+    for (name, n, budget, end_mode, frontload), info in runs:
+        if name not in instances:
+            instances[name] = random_euclidean(
+                n, seed=args.seed, budget=budget, frontload=frontload, end_mode=end_mode
+            )
+        bar.set_postfix_str(f"{name} {info.name}")
+        res = info.solve(instances[name], time_limit=args.time_limit, seed=args.seed)
+        bar.update()
+        results.append((name, res))
+        if table:
             gap = None if res.gap is None else 100 * res.gap
             print(
                 f"{name:<15} {info.name:<8} {_fmt(res.objective):>10} {_fmt(res.bound):>10} "
                 f"{_fmt(gap, '.4f'):>8} {res.status.value:<11} {res.runtime:>7.3f}"
             )
-    proven = sum(1 for _, r in results if r.is_optimal)
-    print(
-        f"{proven} of {len(results)} runs proved optimal; objectives are the evaluator's, "
-        "bounds are certified upper bounds on the true optimum."
-    )
+    bar.close()
+    records = [_run_record(name, res) for name, res in results]
+    if args.json:
+        print(json.dumps(records, indent=2))
+    elif args.csv:
+        _print_csv(records)
+    else:
+        proven = sum(1 for _, r in results if r.is_optimal)
+        print(
+            f"{proven} of {len(results)} runs proved optimal; objectives are the "
+            "evaluator's, bounds are certified upper bounds on the true optimum."
+        )
     return 0
 
 
@@ -538,10 +678,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)
+        # -v / -vv raise the package's own level only: a third party's debug output
+        # (Pyomo writes thousands of lines a solve) stays off; --solver-log shows the
+        # engines' own logs.
         logging.basicConfig(
-            level=logging.WARNING - 10 * min(args.verbose + args.verbose_after, 2),
-            format="%(levelname)s %(name)s: %(message)s",
-            stream=sys.stderr,
+            level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr
+        )
+        logging.getLogger("figop_opt").setLevel(
+            logging.WARNING - 10 * min(args.verbose + args.verbose_after, 2)
         )
         return {**_COMMANDS, **_cli_world.COMMANDS}[args.command](args)
     except UsageError as exc:

@@ -10,6 +10,7 @@ entry's module exists and follows the one ``solve`` contract.
 from __future__ import annotations
 
 import importlib
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
@@ -18,6 +19,8 @@ from figop_opt.instance import Instance
 from figop_opt.provenance import provenance
 from figop_opt.result import Result, Termination
 from figop_opt.stop import interrupted
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["SOLVERS", "SolverInfo", "get_solver"]
 
@@ -57,7 +60,18 @@ class SolverInfo:
         status = result.status
         if interrupted() and status in _STOPPED:
             status = Termination.INTERRUPTED
+        if logger.isEnabledFor(logging.INFO):
+            gap = result.gap
+            logger.info(
+                "%s  %.1f s  objective %s  bound %s  gap %s  (%s)",
+                self.name, result.runtime, _num(result.objective), _num(result.bound),
+                "-" if gap is None else f"{100 * gap:.2f} %", status.value,
+            )  # fmt: skip
         return replace(result, status=status, provenance=provenance(instance, self.name, **kwargs))
+
+
+def _num(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
 
 
 #: The statuses of a solve that stopped before its end: an interrupt turns them into

@@ -110,6 +110,7 @@ from figop_opt.heuristics._common import (
 )
 from figop_opt.instance import Instance
 from figop_opt.params import Params
+from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
 from figop_opt.stop import AnyOf, Deadline, MaxIterations, StoppingCriterion, criterion
@@ -318,6 +319,7 @@ class _State:
         self.best = np.zeros(n + 1, dtype=np.int64)
         self.tabu = np.zeros(0, dtype=np.int64)
         self.clock: Deadline | None = None
+        self.progress: Progress | None = None
         self.last = np.zeros(0, dtype=np.int64)
         self.info = np.zeros(3, dtype=np.float64)
         self.remember()
@@ -377,6 +379,8 @@ class _State:
             # Stop before a search that would probably overrun the time limit: reserve
             # the longest local search so far.
             self.clock.reserve = max(self.clock.reserve, time.perf_counter() - started)
+        if self.progress is not None:
+            self.progress.update(self.best_objective)
         return passes
 
     def _local_search(self, params: GLSParams) -> int:
@@ -443,6 +447,7 @@ class _State:
         multi-start changes Insert's exponent) and buffers, for another chain."""
         other = _State(replace(self.p, par=self.p.par.copy()), self.best_seq.tolist())
         other.clock = self.clock
+        other.progress = self.progress
         return other
 
     def adopt_best(self, other: _State) -> None:
@@ -569,6 +574,8 @@ def _run(
         seq = reach
     state = _State(problem, seq)
     state.clock = stop_.clock()
+    if not getattr(_WARMING, "active", False):  # the warm-up's searches are not reported
+        state.progress = Progress(logger, solver, start=t0)
     start_objective = state.best_objective
     state.insert()
     state.remember()

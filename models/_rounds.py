@@ -20,6 +20,7 @@ from typing import Any
 from figop_opt.instance import Instance
 from figop_opt.models._common import BUDGET_SLACK, Graph, arrivals, best_of, certified_gap
 from figop_opt.models.pwl import PiecewiseOverEstimator, overestimator
+from figop_opt.progress import Progress
 from figop_opt.result import Termination
 from figop_opt.stop import AnyOf
 
@@ -45,6 +46,8 @@ class Rounds:
         The first incumbent and its objective.
     bound
         A bound known before the first round (``math.inf``: none).
+    progress
+        Where the incumbent and bound are reported after every change (INFO lines).
     """
 
     def __init__(
@@ -56,7 +59,9 @@ class Rounds:
         path: list[int] | None,
         value: float,
         bound: float = math.inf,
+        progress: Progress | None = None,
     ) -> None:
+        self.progress = progress
         self.instance = instance
         self.graph = graph
         self.stop = stop
@@ -66,6 +71,8 @@ class Rounds:
         self.bound = bound
         # The first estimator is already exact at the incumbent's arrival costs.
         self.points: list[float] = arrivals(instance, path)
+        if progress is not None:
+            progress.update(value if path is not None else None, bound, note="start")
 
     def overestimator(self, segments: int) -> PiecewiseOverEstimator | None:
         """The over-estimator of ``F`` exact at the breakpoints so far (None for a
@@ -83,6 +90,8 @@ class Rounds:
     def tighten(self, bound: float) -> None:
         """Take a valid bound on the true optimum."""
         self.bound = min(self.bound, bound)
+        if self.progress is not None:
+            self.progress.update(self.value if self.path is not None else None, self.bound)
 
     def settle(
         self,
@@ -98,6 +107,8 @@ class Rounds:
         self.path, self.value = best_of(self.instance, self.path, path)
         if bound is not None and math.isfinite(bound):
             self.tighten(bound)
+        elif self.progress is not None and self.path is not None:
+            self.progress.update(self.value)
         gap = self.gap()
         info["true_objective"] = None if self.path is None else self.value
         info["certified_gap"] = gap
@@ -118,6 +129,12 @@ class Rounds:
     def run(self, rounds: int, one: Callable[[int], Termination | None]) -> Termination:
         """Run ``one(round_no)`` for at most ``rounds`` rounds, or until it returns a
         status or the criterion stops them (its termination)."""
+        status = self._run(rounds, one)
+        if self.progress is not None:
+            self.progress.update(self.value if self.path is not None else None, self.bound)
+        return status
+
+    def _run(self, rounds: int, one: Callable[[int], Termination | None]) -> Termination:
         for round_no in range(rounds):
             if self.stop(self.value):
                 return self.stop.reason() or Termination.TIME_LIMIT

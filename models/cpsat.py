@@ -51,6 +51,7 @@ from figop_opt.models._rounds import Rounds
 from figop_opt.models.bounds import eliminate_arcs, grain_floor, value_grain
 from figop_opt.models.pwl import PiecewiseOverEstimator
 from figop_opt.params import Params
+from figop_opt.progress import Progress
 from figop_opt.result import GAP_TINY, TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import AnyOf, StoppingCriterion, on_interrupt
@@ -398,7 +399,8 @@ def solve(
         stats["build_time"] += time.perf_counter() - tb
         stats["arcs_kept"] = len(graph.arcs)
         stats["prune_floor"] = floor
-    state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound)
+    state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound,
+                   Progress(logger, "cpsat", start=t0))  # fmt: skip
     if proved:
         # No path beats the pruning's threshold: the incumbent is within it.
         state.tighten(max(floor, value))

@@ -92,6 +92,7 @@ from figop_opt.models.bounds import (
     walk_bound,
 )
 from figop_opt.params import Params
+from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import StoppingCriterion, passed
@@ -727,6 +728,8 @@ def solve(
         return grain_floor(bound, grain)
 
     limit = math.inf if params.label_limit is None else params.label_limit
+    progress = Progress(logger, "dssr", start=t0)
+    progress.update(best_value if best_path is not None else None, best_bound)
     for _ in range(params.max_rounds):
         if crit(best_value):
             status = crit.reason() or Termination.TIME_LIMIT
@@ -763,6 +766,7 @@ def solve(
             }
         )
         logger.debug("dssr round %s", stats["rounds"][-1])
+        progress.update(best_value if best_path is not None else None, best_bound)
         if best_path is None and not found.routes and not timed_out:
             status = Termination.INFEASIBLE
             break

@@ -84,6 +84,7 @@ from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
 from figop_opt.models._rounds import Rounds
 from figop_opt.models.pwl import PiecewiseOverEstimator
 from figop_opt.params import Params
+from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import StoppingCriterion, interrupted, on_interrupt, passed
@@ -875,7 +876,8 @@ def solve(
         return infeasible(instance, "milp", version, t0, stats, MILPStats)
     # Every node at its earliest arrival: a bound that holds whatever HiGHS reaches.
     first_bound = earliest_bound(graph, prm.bound_safety)
-    state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound)
+    state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound,
+                   Progress(logger, "milp", start=t0))  # fmt: skip
 
     prefixes = None
     if prm.prefixes > 0 and not f.is_constant and formulation != "dfj":

@@ -40,6 +40,7 @@ FLOORS: list[tuple[str, list[str]]] = [
             "figop_opt.io",
             "figop_opt.params",
             "figop_opt.plot",
+            "figop_opt.progress",
             "figop_opt.provenance",
             "figop_opt.result",
             "figop_opt.stats",

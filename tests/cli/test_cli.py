@@ -277,3 +277,105 @@ def test_validate_checks_every_entry_of_a_set(
     (folder / "manifest.json").write_text('{"format": "figop-instance-set", "version": 9}')
     code, _, err = run(["validate", str(folder)], capsys)
     assert code == 2 and "'version' must be 1" in err
+
+
+def test_solve_takes_params_from_toml_and_writes_the_milp_model(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--params FILE.toml`` (the solver's table or the top level) reaches the solver and
+    its provenance; ``--write-model`` writes the MILP's model; a bad file, an unknown
+    field, a solver without parameters or a wrong extension is one line, exit 2."""
+    inst = tmp_path / "i.json"
+    write_instance(random_euclidean(8, seed=1), inst)
+    good = tmp_path / "p.toml"
+    good.write_text("[gls]\nmax_alg = 5\n[dp]\nbeam = 3\n")
+    capsys.readouterr()
+    code, out, _ = run(["solve", str(inst), "--solver", "gls", "--params", str(good), "--json"],
+                       capsys)  # fmt: skip
+    record = json.loads(out)
+    assert code == 0 and record["stats"]["params"]["max_alg"] == 5
+    assert record["provenance"]["params"] == {"max_alg": 5}
+    top = tmp_path / "top.toml"
+    top.write_text("max_alg = 4\n")
+    code, out, _ = run(["solve", str(inst), "--solver", "op", "--params", str(top), "--json"],
+                       capsys)  # fmt: skip
+    assert code == 0 and json.loads(out)["stats"]["params"]["max_alg"] == 4
+    lp = tmp_path / "m.lp"
+    code, _, _ = run(["solve", str(inst), "--solver", "milp", "--write-model", str(lp)], capsys)
+    assert code == 0 and lp.read_text().rstrip().endswith("end") and "max" in lp.read_text()
+    bad_field = tmp_path / "f.toml"
+    bad_field.write_text("[gls]\nmax_al = 5\n")
+    not_toml = tmp_path / "z.toml"
+    not_toml.write_text("x =")
+    for argv, fragment in [
+        (["--solver", "gls", "--params", str(bad_field)], "max_al"),
+        (["--solver", "gls", "--params", str(not_toml)], "not TOML"),
+        (["--solver", "gls", "--params", str(tmp_path / "none.toml")], "no such file"),
+        (["--solver", "greedy", "--params", str(good)], "no parameters"),
+        (["--solver", "gls", "--write-model", str(tmp_path / "m2.lp")], "applies to milp"),
+        (["--solver", "milp", "--write-model", str(tmp_path / "m.txt")], ".lp or .mps"),
+    ]:
+        code, _, err = run(["solve", str(inst), *argv], capsys)
+        assert code == 2 and fragment in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "m2.lp").exists() and not (tmp_path / "m.txt").exists()
+
+
+def test_solve_help_describes_every_solver(capsys: pytest.CaptureFixture[str]) -> None:
+    from figop_opt.solvers import SOLVERS
+
+    with pytest.raises(SystemExit):
+        main(["solve", "--help"])
+    out = capsys.readouterr().out
+    for name, info in SOLVERS.items():
+        assert f"{name:<8} {info.description}" in out
+
+
+def test_csv_output_of_solve_evaluate_and_validate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--csv``: a header and a row, the path as space-separated nodes, which reads back
+    with the csv module to the same figures as ``--json``."""
+    import csv
+    import io
+
+    inst = tmp_path / "i.json"
+    write_instance(random_euclidean(8, seed=2), inst)
+    capsys.readouterr()
+    code, out, _ = run(["solve", str(inst), "--solver", "greedy", "--csv"], capsys)
+    (row,) = list(csv.DictReader(io.StringIO(out)))
+    code_j, out_j, _ = run(["solve", str(inst), "--solver", "greedy", "--json"], capsys)
+    res = Result.from_json(out_j)
+    assert code == code_j == 0 and row["solver"] == "greedy" and row["time_limit"] == "60.0"
+    assert [int(v) for v in row["path"].split()] == list(res.path or [])
+    assert float(row["objective"]) == pytest.approx(res.objective)
+    code, out, _ = run(["evaluate", str(inst), "--path", "0,3,5", "--csv"], capsys)
+    (row,) = list(csv.DictReader(io.StringIO(out)))
+    ev = evaluate(read_instance(inst), [0, 3, 5])
+    assert row["feasible"] == str(ev.feasible) and float(row["objective"]) == ev.objective
+    code, out, _ = run(["validate", str(inst), "--csv"], capsys)
+    (row,) = list(csv.DictReader(io.StringIO(out)))
+    assert code == 0 and row["n"] == "8" and row["end_mode"] == "free"
+    with pytest.raises(SystemExit) as stop:
+        main(["evaluate", str(inst), "--path", "0,3", "--json", "--csv"])
+    assert stop.value.code == 2 and "not allowed" in capsys.readouterr().err
+
+
+def test_demo_prints_json_and_csv(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``figop demo --json`` / ``--csv``: a record per run (instance, solver, status,
+    objective, bound, gap, runtime, path) and nothing else on stdout."""
+    import csv
+    import io
+
+    from figop_opt import cli
+    from figop_opt.solvers import SOLVERS
+
+    monkeypatch.setattr(cli, "DEMO_CASES", cli.DEMO_CASES[:1])
+    code, out, _ = run(["demo", "--time-limit", "1", "--json"], capsys)
+    records = json.loads(out)
+    assert code == 0 and len(records) == len(SOLVERS)
+    assert {r["instance"] for r in records} == {cli.DEMO_CASES[0][0]}
+    code, out, _ = run(["demo", "--time-limit", "1", "--csv"], capsys)
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert code == 0 and len(rows) == len(SOLVERS) and set(rows[0]) == set(records[0])

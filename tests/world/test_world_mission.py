@@ -221,3 +221,13 @@ def test_cli_world_bad_input_one_line(argv, fragment, tmp_path: Path, capsys) ->
     err = capsys.readouterr().err.strip()
     assert fragment in err and len(err.splitlines()) == 1
     assert not any(tmp_path.iterdir())
+
+
+def test_cli_mission_with_the_exact_planner(tmp_path: Path) -> None:
+    """``figop mission --planner exact``: FIG-GLS's plan, then the exact portfolio on
+    small episodes; every episode records whether its plan was proved."""
+    trace = tmp_path / "t.json"
+    assert main(["mission", "--map", "cave", "--duration", "20", "--planner", "exact",
+                 "--out", str(trace)]) == 0  # fmt: skip
+    back = MissionTrace.from_json(trace.read_text())
+    assert back.episodes and all(isinstance(e.proved, bool) for e in back.episodes)
