@@ -30,7 +30,10 @@ from figop_opt.result import Result, Termination
 from figop_opt.solvers import SOLVERS, get_solver
 
 CHILD = """
-import sys
+import signal, sys
+# A shell without job control starts background jobs with SIGINT ignored, which Python
+# keeps (no KeyboardInterrupt); a terminal's Ctrl-C is what is tested here.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from figop_opt._entry import main
 open(sys.argv[1], "w").close()
 sys.argv = ["figop", "demo"]
@@ -64,6 +67,14 @@ def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
 _LONG = {"dp": "n60", "dssr": "n60", "gls": "n600"}
 
 
+#: Run argv[1:] with SIGINT at its default (see CHILD), so that Python turns it into
+#: KeyboardInterrupt.
+_WITH_SIGINT = (
+    "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+    "os.execv(sys.argv[1], sys.argv[1:])"
+)
+
+
 @pytest.fixture(scope="module")
 def long_instances(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("long")
@@ -90,9 +101,10 @@ def test_ctrl_c_stops_the_solver_writes_its_result_and_exits_130(
     on another F: the API test below covers them.)"""
     inst = long_instances[_LONG.get(solver, "n320")]
     out = tmp_path / "r.json"
+    argv = [sys.executable, "-m", "figop_opt.cli", "-v", "solve", str(inst),
+            "--solver", solver, "--time-limit", "300", "-o", str(out)]  # fmt: skip
     child = subprocess.Popen(
-        [sys.executable, "-m", "figop_opt.cli", "-v", "solve", str(inst), "--solver", solver,
-         "--time-limit", "300", "-o", str(out)],
+        [sys.executable, "-c", _WITH_SIGINT, *argv],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
     )  # fmt: skip
     assert child.stderr is not None
@@ -103,7 +115,11 @@ def test_ctrl_c_stops_the_solver_writes_its_result_and_exits_130(
             break
     time.sleep(0.5)
     child.send_signal(signal.SIGINT)
-    _, err = child.communicate(timeout=300)
+    try:
+        _, err = child.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        raise
     assert child.returncode == 130, "".join(seen) + err
     result = Result.from_json(out.read_text())
     assert result.status is Termination.INTERRUPTED
