@@ -48,9 +48,17 @@ from figop_opt.instance_set import (
     read_manifest,
     write_instance_set,
 )
-from figop_opt.io import FormatError, atomic_write_text, read_instance, write_instance
+from figop_opt.io import (
+    TSPLIB_SUFFIXES,
+    FormatError,
+    atomic_write_text,
+    read_instance,
+    read_tsplib,
+    write_instance,
+)
 from figop_opt.io.errors import INTEGER
 from figop_opt.io.reading import read_bytes
+from figop_opt.io.tsplib import REWARDS
 from figop_opt.provenance import instance_digest
 from figop_opt.result import Result
 from figop_opt.solvers import SOLVERS, get_solver
@@ -99,7 +107,19 @@ def _path_arg(text: str) -> list[int]:
     return [int(tok) for tok in tokens]
 
 
-def _load(path: str) -> Instance:
+def _load(path: str, args: argparse.Namespace | None = None) -> Instance:
+    """The instance at ``path``; a TSPLIB/VRPLIB file with the command's ``--budget``
+    and ``--rewards``."""
+    if Path(path).suffix.lower() in TSPLIB_SUFFIXES:
+        budget = None if args is None else getattr(args, "budget", None)
+        if budget is None:
+            raise UsageError(f"{path}: a TSPLIB/VRPLIB file has no budget: give --budget B")
+        try:
+            return read_tsplib(path, budget=budget, rewards=args.rewards if args else None)
+        except FileNotFoundError as exc:
+            raise UsageError(str(exc)) from None
+        except (FormatError, ValueError, TypeError) as exc:
+            raise UsageError(str(exc)) from None
     try:
         return read_instance(path)
     except FileNotFoundError as exc:
@@ -108,6 +128,25 @@ def _load(path: str) -> Instance:
         raise UsageError(f"{path}: is a directory, not an instance file") from None
     except FormatError as exc:
         raise UsageError(str(exc)) from None
+
+
+_INSTANCE_HELP = (
+    "instance file (figop JSON, KU Leuven .txt, OPLib .oplib, TSPLIB .tsp, VRPLIB .vrp)"
+)
+
+
+def _tsplib_options(p: argparse.ArgumentParser) -> None:
+    """``--budget`` and ``--rewards``: what a TSPLIB/VRPLIB file lacks."""
+    group = p.add_argument_group("TSPLIB .tsp / VRPLIB .vrp input")
+    group.add_argument(
+        "--budget", type=lambda t: number(t, name="--budget", minimum=0.0), default=None,
+        metavar="B", help="the tour's cost limit (required for these files)",
+    )  # fmt: skip
+    group.add_argument(
+        "--rewards", choices=REWARDS, default=None,
+        help="demand (a .vrp's DEMAND_SECTION, its default), gen1 (every node 1, a .tsp's "
+        "default), gen2 or gen3 (OPLib's score generations)",
+    )  # fmt: skip
 
 
 def _build_parser() -> Parser:
@@ -130,7 +169,10 @@ def _build_parser() -> Parser:
         + "\n".join(f"  {name:<8} {info.description}" for name, info in sorted(SOLVERS.items())),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("instance", help="instance file (figop JSON, KU Leuven .txt or OPLib .oplib)")
+    p.add_argument(
+        "instance",
+        help="instance file (figop JSON, KU Leuven .txt, OPLib .oplib, TSPLIB .tsp, VRPLIB .vrp)",
+    )
     p.add_argument("--solver", default="dp", choices=sorted(SOLVERS), help="solver (default: dp)")
     p.add_argument(
         "--params", default=None, metavar="FILE.toml",
@@ -170,6 +212,7 @@ def _build_parser() -> Parser:
         "--json", action="store_true", help="print the result JSON instead of a summary"
     )
     out_fmt.add_argument("--csv", action="store_true", help="print one CSV row (with a header)")
+    _tsplib_options(p)
 
     p = sub.add_parser("evaluate", help="evaluate a path on an instance")
     p.add_argument("instance")
@@ -179,6 +222,7 @@ def _build_parser() -> Parser:
     out_fmt = p.add_mutually_exclusive_group()
     out_fmt.add_argument("--json", action="store_true", help="print the evaluation as JSON")
     out_fmt.add_argument("--csv", action="store_true", help="print one CSV row (with a header)")
+    _tsplib_options(p)
 
     p = sub.add_parser(
         "validate", help="check that an instance file, or a set's manifest, is well formed"
@@ -193,9 +237,13 @@ def _build_parser() -> Parser:
     out_fmt.add_argument(
         "--csv", action="store_true", help="print a CSV row per instance (with a header)"
     )
+    _tsplib_options(p)
 
     p = sub.add_parser("plot", help="PNG of an instance, with a result's path or a given path")
-    p.add_argument("instance", help="instance file (figop JSON, KU Leuven .txt or OPLib .oplib)")
+    p.add_argument(
+        "instance",
+        help="instance file (figop JSON, KU Leuven .txt, OPLib .oplib, TSPLIB .tsp, VRPLIB .vrp)",
+    )
     drawn = p.add_mutually_exclusive_group()
     drawn.add_argument(
         "--result", default=None, metavar="FILE", help="a result JSON (figop solve -o)"
@@ -207,10 +255,12 @@ def _build_parser() -> Parser:
     p.add_argument(
         "--title", default=None, help="figure title (default: the instance and path figures)"
     )
+    _tsplib_options(p)
 
     p = sub.add_parser("convert", help="convert an instance (KU Leuven, OPLib, JSON) to figop JSON")
     p.add_argument("input")
     p.add_argument("output")
+    _tsplib_options(p)
 
     p = sub.add_parser("random", help="write a random Euclidean instance")
     p.add_argument("output", help="output JSON file")
@@ -332,7 +382,7 @@ def _params_of(args: argparse.Namespace) -> dict[str, Any] | None:
 def _cmd_solve(args: argparse.Namespace) -> int:
     check_output(args.output, inputs=[args.instance, args.params], suffixes=(".json",))
     params = _params_of(args)
-    instance = _load(args.instance)
+    instance = _load(args.instance, args)
     solver = get_solver(args.solver)
     kwargs: dict[str, Any] = {"time_limit": args.time_limit, "seed": args.seed}
     if params is not None:
@@ -371,7 +421,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    instance = _load(args.instance)
+    instance = _load(args.instance, args)
     ev = evaluate(instance, args.path)
     if args.csv:
         finite = math.isfinite(ev.objective) and math.isfinite(ev.total_cost)
@@ -412,7 +462,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_validate(args: argparse.Namespace) -> int:
     if is_manifest(args.instance):
         return _validate_set(args)
-    instance = _load(args.instance)
+    instance = _load(args.instance, args)
     if args.json or args.csv:
         record = {
             "instance": os.path.basename(args.instance),
@@ -445,7 +495,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from figop_opt.plot import plot_instance  # matplotlib: loaded only for a picture
 
     check_output(args.out, inputs=[args.instance, args.result], suffixes=(".png",))
-    instance = _load(args.instance)
+    instance = _load(args.instance, args)
     path = args.path
     if args.result is not None:
         result = _load_result(args.result)
@@ -522,7 +572,7 @@ def _validate_set(args: argparse.Namespace) -> int:
 
 def _cmd_convert(args: argparse.Namespace) -> int:
     check_output(args.output, inputs=[args.input], suffixes=(".json",))
-    instance = _load(args.input)
+    instance = _load(args.input, args)
     write_instance(instance, args.output)
     print(f"wrote {args.output} (n={instance.n})")
     return 0

@@ -140,7 +140,7 @@ def test_python_started_in_the_clone_root_imports_the_subpackages(tmp_path: Path
 COMPILE = r"""
 import numpy as np
 from figop_opt.heuristics import _kernels
-assert _kernels.is_metric(np.zeros((3, 3)))  # compiled and cached on first call
+assert _kernels.is_metric(np.zeros((3, 3)), np.zeros(5, dtype=np.int64))  # compiled, cached
 print(_kernels.cache_dir())
 """
 

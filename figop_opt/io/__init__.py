@@ -5,7 +5,9 @@ strict JSON).
 
 - the package's JSON format (:mod:`figop_opt.io.json_format`);
 - the KU Leuven OP text format of Tsiligirides and Chao (:mod:`figop_opt.io.kuleuven`);
-- OPLib ``.oplib`` instances and ``.sol`` solutions (:mod:`figop_opt.io.oplib`).
+- OPLib ``.oplib`` instances and ``.sol`` solutions (:mod:`figop_opt.io.oplib`);
+- TSPLIB ``.tsp`` and VRPLIB ``.vrp`` files, with a budget the caller gives
+  (:func:`read_tsplib`, :mod:`figop_opt.io.tsplib`: parsed by vrplib).
 
 Every reader raises :class:`FormatError` (a ``ValueError``) naming the file and line.
 """
@@ -31,6 +33,7 @@ from figop_opt.io.oplib import (
     tsplib_distances,
 )
 from figop_opt.io.reading import load_json_file, loads_json, read_bytes, read_text
+from figop_opt.io.tsplib import read_tsplib
 
 __all__ = [
     "FormatError",
@@ -52,6 +55,7 @@ __all__ = [
     "read_instance",
     "read_oplib_solution",
     "read_text",
+    "read_tsplib",
     "schema",
     "solution_path",
     "tsplib_distances",
@@ -59,6 +63,8 @@ __all__ = [
 ]
 
 InstanceFormat = Literal["json", "kuleuven", "oplib"]
+#: The suffixes of the routing files that :func:`read_tsplib` reads (with a budget).
+TSPLIB_SUFFIXES = (".tsp", ".vrp")
 
 
 def detect_format(path: str | os.PathLike[str], text: str) -> InstanceFormat:
@@ -100,6 +106,12 @@ def read_instance(path: str | os.PathLike[str], format: InstanceFormat | None = 
         If it is malformed; the message names the file and, where it can, the line.
     """
     source = os.fspath(path)
+    if format is None and Path(path).suffix.lower() in TSPLIB_SUFFIXES:
+        raise FormatError(
+            "a TSPLIB/VRPLIB file has no budget: read it with "
+            "figop_opt.io.read_tsplib(path, budget=...) (on the command line, --budget)",
+            source=source,
+        )
     text = _read_text(path)
     fmt = format or detect_format(path, text)
     name = Path(path).stem
