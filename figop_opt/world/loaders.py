@@ -17,6 +17,7 @@ Every malformed file raises :class:`~figop_opt.io.errors.FormatError` naming the
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -86,31 +87,25 @@ def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
     return pixels.reshape(height, width) * (255.0 / maxval)
 
 
-def _simple_yaml(text: str, source: str) -> dict[str, Any]:
-    """The ``key: value`` lines of a map_server YAML (scalars and one flat list)."""
-    out: dict[str, Any] = {}
-    for lineno, raw in enumerate(text.splitlines(), 1):
-        line = raw.split("#", 1)[0].strip()
-        if not line:
-            continue
-        key, sep, value = line.partition(":")
-        if not sep:
-            raise FormatError(
-                f"expected 'key: value', got {raw.strip()!r}", source=source, line=lineno
-            )
-        value = value.strip().strip("'\"")
-        if value.startswith("["):
-            if not value.endswith("]"):
-                raise FormatError(f"unclosed list for {key.strip()}", source=source, line=lineno)
-            try:
-                out[key.strip()] = [float(v) for v in value[1:-1].split(",") if v.strip()]
-            except ValueError:
-                raise FormatError(
-                    f"{key.strip()} must be numbers", source=source, line=lineno
-                ) from None
-        else:
-            out[key.strip()] = value
-    return out
+def _ros_yaml(data: bytes, source: str) -> dict[str, Any]:
+    """A map_server YAML read with PyYAML's safe loader: a mapping of keys to values."""
+    import yaml  # PyYAML: only for a ROS map's YAML
+
+    try:
+        cfg = yaml.safe_load(data)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        raise FormatError(
+            f"not YAML: {exc.problem or exc}", source=source,
+            line=None if mark is None else mark.line + 1,
+        ) from None  # fmt: skip
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise FormatError(f"not YAML: {exc}", source=source) from None
+    if not isinstance(cfg, dict):
+        raise FormatError(
+            f"must be a mapping of 'key: value' lines, got {type(cfg).__name__}", source=source
+        )
+    return cfg
 
 
 def _num(cfg: dict[str, Any], key: str, source: str, default: float | None = None) -> float:
@@ -118,10 +113,14 @@ def _num(cfg: dict[str, Any], key: str, source: str, default: float | None = Non
         if default is None:
             raise FormatError(f"missing {key}", source=source)
         return default
-    try:
-        return float(cfg[key])
-    except (TypeError, ValueError):
-        raise FormatError(f"{key} must be a number, got {cfg[key]!r}", source=source) from None
+    value = cfg[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise FormatError(f"{key} must be a finite number, got {value!r}", source=source)
+    return float(value)
+
+
+def _finite_number(value: object) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 def load_pgm(
@@ -175,12 +174,20 @@ def load_ros_map(path: PathLike) -> GridMap:
         For a malformed YAML or PGM, naming the file.
     """
     source = os.fspath(path)
-    cfg = _simple_yaml(_read_bytes(path).decode("utf-8", errors="replace"), source)
+    cfg = _ros_yaml(_read_bytes(path), source)
     if "image" not in cfg:
         raise FormatError("missing image", source=source)
+    if not isinstance(cfg["image"], str):
+        raise FormatError(f"image must be a file name, got {cfg['image']!r}", source=source)
     origin = cfg.get("origin", [0.0, 0.0])
-    if not isinstance(origin, list) or len(origin) < 2:
-        raise FormatError(f"origin must be a list [x, y, yaw], got {origin!r}", source=source)
+    if (
+        not isinstance(origin, list)
+        or len(origin) < 2
+        or not all(_finite_number(v) for v in origin)
+    ):
+        raise FormatError(
+            f"origin must be a list [x, y, yaw] of numbers, got {origin!r}", source=source
+        )
     resolution = _num(cfg, "resolution", source)
     if resolution <= 0:
         raise FormatError(f"resolution must be > 0, got {resolution!r}", source=source)
