@@ -157,11 +157,17 @@ def test_run_interruptibly_turns_the_first_ctrl_c_into_an_interrupt() -> None:
 
     def work() -> str:
         threading.Timer(0.05, _thread.interrupt_main).start()  # a Ctrl-C, soon
-        while not stop.interrupted():
+        waited = time.monotonic()
+        while not stop.interrupted() and time.monotonic() - waited < 60.0:
             time.sleep(0.01)
         return "stopped"
 
-    value, stopped = stop.run_interruptibly(work)
+    # interrupt_main does nothing where SIGINT is ignored (a background job): handle it.
+    saved = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        value, stopped = stop.run_interruptibly(work)
+    finally:
+        signal.signal(signal.SIGINT, saved)
     assert (value, stopped) == ("stopped", True)
     assert not stop.interrupted()
     assert stop.run_interruptibly(lambda: 7) == (7, False)
