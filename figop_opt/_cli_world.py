@@ -234,6 +234,19 @@ def _planner(args: argparse.Namespace) -> Planner:
 
 
 def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> MissionTrace:
+    """Run the command's mission; on a terminal with a progress bar over mission time."""
+    from tqdm import tqdm  # only for the progress bar
+
+    bar = tqdm(
+        total=round(args.duration), unit="s", desc=f"mission on {grid.name}",
+        disable=not sys.stderr.isatty(), leave=False,
+    )  # fmt: skip
+
+    def episode(world: World, inst: Instance, k: int) -> bool:
+        bar.update(max(0, min(round(world.time), bar.total) - bar.n))
+        bar.set_postfix_str(f"{len(world.clusters)} clusters")
+        return bool(hook(world, inst, k)) if hook is not None else False
+
     try:
         return run_mission(
             grid,
@@ -246,10 +259,12 @@ def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> Missi
             frontload=args.frontload,
             seed=args.seed,
             start=args.start,
-            on_episode=hook,
+            on_episode=episode,
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    finally:
+        bar.close()
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
