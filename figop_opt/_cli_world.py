@@ -100,7 +100,11 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         help="planner (default nearest; exact: FIG-GLS, then the exact portfolio on "
         "episodes of at most 25 clusters, 1 s each)",
     )
-    p.add_argument("--fidelity", choices=("multi", "low"), default="multi")
+    p.add_argument(
+        "--fidelity", choices=("multi", "low"), default="multi",
+        help="action costs: multi (local metric map, then the topological map; the "
+        "paper's) or low (the topological map only)",
+    )  # fmt: skip
     p.add_argument(
         "--start",
         type=_point,
@@ -170,7 +174,10 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--certify", action="store_true", help="also write solutions.json (exact portfolio)"
     )
-    p.add_argument("--exact-time-limit", type=time_limit_arg, default=None, metavar="S")
+    p.add_argument(
+        "--exact-time-limit", type=time_limit_arg, default=None, metavar="S",
+        help="seconds per exact run with --certify (default: 60)",
+    )  # fmt: skip
     p.add_argument(
         "--workers",
         type=workers_arg,

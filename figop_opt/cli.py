@@ -215,7 +215,7 @@ def _build_parser() -> Parser:
     _tsplib_options(p)
 
     p = sub.add_parser("evaluate", help="evaluate a path on an instance")
-    p.add_argument("instance")
+    p.add_argument("instance", help=_INSTANCE_HELP)
     p.add_argument(
         "--path", required=True, type=_path_arg, help="comma-separated nodes, e.g. 0,4,2"
     )
@@ -258,20 +258,22 @@ def _build_parser() -> Parser:
     _tsplib_options(p)
 
     p = sub.add_parser("convert", help="convert an instance (KU Leuven, OPLib, JSON) to figop JSON")
-    p.add_argument("input")
-    p.add_argument("output")
+    p.add_argument("input", help=_INSTANCE_HELP)
+    p.add_argument("output", help="the figop JSON file to write")
     _tsplib_options(p)
 
     p = sub.add_parser("random", help="write a random Euclidean instance")
     p.add_argument("output", help="output JSON file")
     p.add_argument(
-        "--nodes", "-n", type=lambda t: int_arg(t, name="--nodes", minimum=1), required=True
-    )
-    p.add_argument("--seed", type=seed_arg, default=0)
+        "--nodes", "-n", type=lambda t: int_arg(t, name="--nodes", minimum=1), required=True,
+        help="nodes, the root included",
+    )  # fmt: skip
+    p.add_argument("--seed", type=seed_arg, default=0, help="random seed (default 0)")
     p.add_argument(
         "--budget",
         type=lambda t: number(t, name="--budget", minimum=0.0, strict=True),
         default=150.0,
+        help="the budget a_max (default 150)",
     )
     p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
     p.add_argument(
@@ -289,7 +291,10 @@ def _build_parser() -> Parser:
     p.add_argument("--budgets", type=float_list("--budgets"), default=[150.0], help="e.g. 150,250")
     p.add_argument("--seeds", type=int_list("--seeds", 0), default=[0, 1, 2], help="e.g. 0,1,2")
     p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
-    p.add_argument("--frontload", type=frontload_arg, default=PAPER_FIG)
+    p.add_argument(
+        "--frontload", type=frontload_arg, default=PAPER_FIG,
+        help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
+    )  # fmt: skip
     p.add_argument("--name", default=None, help="the set's name (default: the folder's)")
 
     p = sub.add_parser(
@@ -300,9 +305,15 @@ def _build_parser() -> Parser:
         "--solver", default="gls", help="comma-separated solvers to certify (default gls)"
     )
     p.add_argument("--exact", default="exact", help="the exact solver giving the bounds, or 'none'")
-    p.add_argument("--time-limit", type=time_limit_arg, default=None, metavar="S")
-    p.add_argument("--exact-time-limit", type=time_limit_arg, default=None, metavar="S")
-    p.add_argument("--seed", type=seed_arg, default=0)
+    p.add_argument(
+        "--time-limit", type=time_limit_arg, default=None, metavar="S",
+        help="seconds per heuristic run (default: 60)",
+    )  # fmt: skip
+    p.add_argument(
+        "--exact-time-limit", type=time_limit_arg, default=None, metavar="S",
+        help="seconds per exact run (default: 60)",
+    )  # fmt: skip
+    p.add_argument("--seed", type=seed_arg, default=0, help="random seed (default 0)")
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
@@ -326,7 +337,7 @@ def _build_parser() -> Parser:
     p.add_argument("--out", default="certify", help="output folder (default ./certify)")
 
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
-    p.add_argument("--seed", type=seed_arg, default=0)
+    p.add_argument("--seed", type=seed_arg, default=0, help="instances' and solvers' seed")
     p.add_argument("--time-limit", type=time_limit_arg, default=5.0, metavar="S", help="per run")
     out_fmt = p.add_mutually_exclusive_group()
     out_fmt.add_argument("--json", action="store_true", help="print the runs as a JSON list")

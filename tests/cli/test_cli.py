@@ -379,3 +379,18 @@ def test_demo_prints_json_and_csv(
     code, out, _ = run(["demo", "--time-limit", "1", "--csv"], capsys)
     rows = list(csv.DictReader(io.StringIO(out)))
     assert code == 0 and len(rows) == len(SOLVERS) and set(rows[0]) == set(records[0])
+
+
+def test_every_argument_has_help_text() -> None:
+    """Each command's every argument says what it is in ``--help``."""
+    import argparse
+
+    from figop_opt.cli import _build_parser
+
+    parser = _build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    missing = {
+        name: [a.dest for a in command._actions if not a.help]
+        for name, command in sub.choices.items()
+    }
+    assert not {k: v for k, v in missing.items() if v}
