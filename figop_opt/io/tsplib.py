@@ -141,6 +141,8 @@ def _costs(
                 f"shape {coords.shape}",
                 source=source,
             )
+        if not np.isfinite(coords).all():
+            raise FormatError("NODE_COORD_SECTION: coordinates must be finite", source=source)
         return tsplib_distances(coords, kind), coords
     if kind == "EXPLICIT":
         fmt = str(data.get("edge_weight_format", "")).upper()

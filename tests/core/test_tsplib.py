@@ -72,6 +72,10 @@ def test_bad_files_and_arguments_are_named(tmp_path: Path) -> None:
         read_tsplib(short, budget=5.0)
     with pytest.raises(FileNotFoundError):
         read_tsplib(tmp_path / "none.tsp", budget=5.0)
+    far = tmp_path / "far.tsp"
+    far.write_text((DATA / "a5.tsp").read_text().replace("2 3 4", "2 inf 4"))
+    with pytest.raises(FormatError, match="coordinates must be finite"):
+        read_tsplib(far, budget=5.0)
 
 
 def test_cli_solves_and_converts_a_tsp_with_a_budget(
