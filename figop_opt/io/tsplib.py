@@ -77,12 +77,24 @@ def read_tsplib(
     source = os.fspath(path)
     if rewards is not None and rewards not in REWARDS:
         raise ValueError(f"rewards must be one of {', '.join(REWARDS)}, got {rewards!r}")
+    limit = Instance._check_budget(budget)  # the caller's argument: its own error
     text = read_text(path)
     _check_weight_format(text, source)
     try:
         data = parse_vrplib(text, compute_edge_weights=False)
     except Exception as exc:  # vrplib raises many kinds for a malformed file
         raise FormatError(f"not a TSPLIB/VRPLIB file vrplib reads ({exc})", source=source) from None
+    try:
+        return _instance(data, limit, rewards, source)
+    except FormatError:
+        raise
+    except (ValueError, TypeError, IndexError) as exc:  # what Instance finds in the data
+        raise FormatError(str(exc), source=source) from None
+
+
+def _instance(
+    data: dict[str, Any], budget: float, rewards: Rewards | None, source: str
+) -> Instance:
     n = _dimension(data, source)
     costs, coords = _costs(data, n, source)
     depot = _depot(data, n, source)

@@ -130,6 +130,37 @@ def test_oplib_text_read_or_refused(lines: list[str]) -> None:
     _reads_or_refuses(lambda: parse_oplib_solution(text, "x.sol"))
 
 
+_TSPLIB_KEYS = ["NAME", "TYPE", "DIMENSION", "EDGE_WEIGHT_TYPE", "EDGE_WEIGHT_FORMAT",
+                "CAPACITY"]  # fmt: skip
+_TSPLIB_SECTIONS = ["NODE_COORD_SECTION", "DEMAND_SECTION", "DEPOT_SECTION",
+                    "EDGE_WEIGHT_SECTION", "EOF"]  # fmt: skip
+_TSPLIB_WORDS = st.sampled_from(["EUC_2D", "CEIL_2D", "ATT", "GEO", "EXPLICIT", "FULL_MATRIX",
+                                 "LOWER_ROW", "UPPER_ROW", "TSP", "CVRP", "x"])  # fmt: skip
+
+
+@FUZZ
+@given(
+    lines=st.lists(
+        st.one_of(
+            st.tuples(st.sampled_from(_TSPLIB_KEYS), st.one_of(number_text, _TSPLIB_WORDS)).map(
+                lambda kv: f"{kv[0]} : {kv[1]}"),
+            st.sampled_from(_TSPLIB_SECTIONS),
+            st.lists(number_text, min_size=1, max_size=3).map(" ".join),
+        ),
+        max_size=25,
+    ),
+    rewards=st.sampled_from([None, "gen1", "gen2", "gen3", "demand"]),
+)  # fmt: skip
+def test_tsplib_text_read_or_refused(
+    lines: list[str], rewards: Any, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    from figop_opt.io import read_tsplib
+
+    path = tmp_path_factory.mktemp("tsp") / "x.vrp"
+    path.write_text("\n".join(lines))
+    _reads_or_refuses(lambda: read_tsplib(path, budget=10.0, rewards=rewards))
+
+
 def _valid_result() -> dict[str, Any]:
     inst = Instance(costs=[[0, 1, 2], [1, 0, 1], [2, 1, 0]], rewards=[0, 3, 4], budget=4)
     return Result.build(
