@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
-from figop_opt.io.errors import FormatError
+from figop_opt.io.errors import NUMBER, FormatError
 from figop_opt.io.oplib import tsplib_distances
 from figop_opt.io.reading import read_text
 
@@ -80,6 +80,7 @@ def read_tsplib(
     limit = Instance._check_budget(budget)  # the caller's argument: its own error
     text = read_text(path)
     _check_weight_format(text, source)
+    _check_numbers(text, source)
     try:
         data = parse_vrplib(text, compute_edge_weights=False)
     except Exception as exc:  # vrplib raises many kinds for a malformed file
@@ -132,6 +133,35 @@ def _check_weight_format(text: str, source: str) -> None:
             source=source,
             line=line,
         )
+
+
+_KEYWORD = re.compile(r"^\s*([A-Z_][A-Z0-9_]*)\s*:?")
+_NUMERIC_KEYS = ("DIMENSION", "CAPACITY")
+
+
+def _check_numbers(text: str, source: str) -> None:
+    """Every number of the file as the package's readers take one (plain ASCII decimals:
+    no ``nan``, ``inf``, ``1_0``, which vrplib, through Python's ``float`` and ``int``,
+    would take), refused with its line."""
+    for lineno, raw in enumerate(text.splitlines(), 1):
+        line = raw.strip()
+        if not line or line == "EOF":
+            continue
+        key = _KEYWORD.match(line)
+        if key and (":" in line or key.group(1).endswith("_SECTION")):
+            name, _, value = line.partition(":")
+            if name.strip() in _NUMERIC_KEYS and not NUMBER.fullmatch(value.strip()):
+                raise FormatError(
+                    f"{name.strip()} must be a number, got {value.strip()[:40]!r}",
+                    source=source, line=lineno,
+                )  # fmt: skip
+            continue
+        for token in line.split():
+            if not NUMBER.fullmatch(token):
+                raise FormatError(
+                    f"section data must be numbers, got {token[:40]!r}", source=source,
+                    line=lineno,
+                )  # fmt: skip
 
 
 def _dimension(data: dict[str, Any], source: str) -> int:

@@ -72,9 +72,13 @@ def test_bad_files_and_arguments_are_named(tmp_path: Path) -> None:
         read_tsplib(short, budget=5.0)
     with pytest.raises(FileNotFoundError):
         read_tsplib(tmp_path / "none.tsp", budget=5.0)
+    lenient = tmp_path / "lenient.tsp"
+    lenient.write_text((DATA / "a5.tsp").read_text().replace("2 3 4", "2 1_0 4"))
+    with pytest.raises(FormatError, match=r"line 8: section data must be numbers, got '1_0'"):
+        read_tsplib(lenient, budget=5.0)
     far = tmp_path / "far.tsp"
     far.write_text((DATA / "a5.tsp").read_text().replace("2 3 4", "2 inf 4"))
-    with pytest.raises(FormatError, match="coordinates must be finite"):
+    with pytest.raises(FormatError, match="line 8: section data must be numbers, got 'inf'"):
         read_tsplib(far, budget=5.0)
 
 
