@@ -21,7 +21,20 @@ import time
 
 from figop_opt.result import certified_gap
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "line"]
+
+
+def line(
+    solver: str, seconds: float, objective: float | None, bound: float | None, note: str = ""
+) -> str:
+    """The progress line: solver, elapsed seconds, objective, bound, certified gap and
+    an optional note in parentheses."""
+    gap = certified_gap(objective, bound)
+    return (
+        f"{solver}  {seconds:.1f} s  objective {'-' if objective is None else f'{objective:.6g}'}"
+        f"  bound {'-' if bound is None else f'{bound:.6g}'}"
+        f"  gap {'-' if gap is None else f'{100 * gap:.2f} %'}{f'  ({note})' if note else ''}"
+    )
 
 
 class Progress:
@@ -74,13 +87,6 @@ class Progress:
     def _write(self, now: float, note: str) -> None:
         self._last_line = now
         self._shown = (self.objective, self.bound)
-        gap = certified_gap(self.objective, self.bound)
         self.logger.info(
-            "%s  %.1f s  objective %s  bound %s  gap %s%s",
-            self.solver,
-            now - self.start,
-            "-" if self.objective is None else f"{self.objective:.6g}",
-            "-" if self.bound is None else f"{self.bound:.6g}",
-            "-" if gap is None else f"{100 * gap:.2f} %",
-            f"  ({note})" if note else "",
+            "%s", line(self.solver, now - self.start, self.objective, self.bound, note)
         )

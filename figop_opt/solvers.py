@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from figop_opt.instance import Instance
+from figop_opt.progress import line as progress_line
 from figop_opt.provenance import provenance
 from figop_opt.result import Result, Termination
 from figop_opt.stop import interrupted
@@ -61,17 +62,12 @@ class SolverInfo:
         if interrupted() and status in _STOPPED:
             status = Termination.INTERRUPTED
         if logger.isEnabledFor(logging.INFO):
-            gap = result.gap
             logger.info(
-                "%s  %.1f s  objective %s  bound %s  gap %s  (%s)",
-                self.name, result.runtime, _num(result.objective), _num(result.bound),
-                "-" if gap is None else f"{100 * gap:.2f} %", status.value,
+                "%s",
+                progress_line(self.name, result.runtime, result.objective, result.bound,
+                              status.value),
             )  # fmt: skip
         return replace(result, status=status, provenance=provenance(instance, self.name, **kwargs))
-
-
-def _num(x: float | None) -> str:
-    return "-" if x is None else f"{x:.6g}"
 
 
 #: The statuses of a solve that stopped before its end: an interrupt turns them into

@@ -159,20 +159,18 @@ def halt_at(ip: NDArray[np.int64], at: float) -> Iterator[None]:
     """
     ip[kern.I_HALT] = 0
     timer = None
-    hook = on_interrupt(lambda: _set_halt(ip))
-    hook.__enter__()
-    if math.isfinite(at):
-        delay = at - time.perf_counter()
-        if delay <= 0.0:
-            _set_halt(ip)
-        else:
-            timer = threading.Timer(delay, _set_halt, args=(ip,))
-            timer.daemon = True
-            timer.start()
     try:
-        yield
+        with on_interrupt(lambda: _set_halt(ip)):
+            if math.isfinite(at):
+                delay = at - time.perf_counter()
+                if delay <= 0.0:
+                    _set_halt(ip)
+                else:
+                    timer = threading.Timer(delay, _set_halt, args=(ip,))
+                    timer.daemon = True
+                    timer.start()
+            yield
     finally:
-        hook.__exit__(None, None, None)
         if timer is not None:
             timer.cancel()
             timer.join()

@@ -18,7 +18,6 @@ cluster the robot cannot reach on its maps is left out of the instance.
 
 from __future__ import annotations
 
-import itertools
 import logging
 import math
 from dataclasses import dataclass, field
@@ -364,8 +363,8 @@ class World:
             return np.zeros((0, 2), dtype=np.intp)
         local.search(here, [local.from_world(self.topo.cell(nodes[1]))])  # type: ignore[list-item]
         parts = [local.path(local.from_world(self.topo.cell(nodes[1])))]  # type: ignore[arg-type]
-        for u, v in itertools.pairwise(nodes[1:]):
-            parts.append(self.topo.edge_cells(u, v)[1:])
+        if len(nodes) > 2:
+            parts.append(self.topo.cells_along(nodes[1:])[1:])
         return np.concatenate(parts)
 
     def advance(self, path: NDArray[np.intp], distance: float) -> tuple[NDArray[np.intp], float]:

@@ -236,12 +236,7 @@ def _topo_route(world: World, u: int, v: int) -> NDArray[np.intp] | None:
     if v not in index or not np.isfinite(dist[0, index[v]]):
         return None
     nodes = topo.route(order, pred[0], v)
-    if len(nodes) < 2:
-        return None
-    parts = [topo.edge_cells(nodes[0], nodes[1])]
-    for p, q in itertools.pairwise(nodes[1:]):
-        parts.append(topo.edge_cells(p, q)[1:])
-    return np.concatenate(parts)
+    return None if len(nodes) < 2 else topo.cells_along(nodes)
 
 
 def _rect(ext: tuple[float, float, float, float]):  # type: ignore[no-untyped-def]

@@ -28,8 +28,10 @@ the plan turns away from the frontier it is about to reach.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -318,3 +320,10 @@ class TopologicalMap:
         """World cells of the edge's grid path from ``u`` to ``v``."""
         cells: NDArray[np.intp] = self.graph.edges[u, v]["cells"]
         return cells if u < v else cells[::-1]
+
+    def cells_along(self, nodes: Sequence[int]) -> NDArray[np.intp]:
+        """World cells of the walk through ``nodes`` (at least two) along their edges,
+        each node's cell once."""
+        parts = [self.edge_cells(nodes[0], nodes[1])]
+        parts += [self.edge_cells(u, v)[1:] for u, v in itertools.pairwise(nodes[1:])]
+        return np.concatenate(parts)

@@ -112,18 +112,21 @@ _OPLIB_SECTIONS = ["NODE_COORD_SECTION", "NODE_SCORE_SECTION", "DEPOT_SECTION",
                    "NODE_SEQUENCE_SECTION", "EOF"]  # fmt: skip
 
 
-@FUZZ
-@given(
-    st.lists(
+def _header_text(keys: list[str], words: Any, sections: list[str]) -> Any:
+    """Lines of a TSPLIB-style file: ``KEY : value``, section names, rows of numbers."""
+    return st.lists(
         st.one_of(
-            st.tuples(st.sampled_from(_OPLIB_KEYS), st.one_of(number_text, _WORDS)).map(
+            st.tuples(st.sampled_from(keys), st.one_of(number_text, words)).map(
                 lambda kv: f"{kv[0]} : {kv[1]}"),
-            st.sampled_from(_OPLIB_SECTIONS),
+            st.sampled_from(sections),
             st.lists(number_text, min_size=1, max_size=3).map(" ".join),
         ),
         max_size=25,
-    )
-)  # fmt: skip
+    )  # fmt: skip
+
+
+@FUZZ
+@given(_header_text(_OPLIB_KEYS, _WORDS, _OPLIB_SECTIONS))
 def test_oplib_text_read_or_refused(lines: list[str]) -> None:
     text = "\n".join(lines)
     _reads_or_refuses(lambda: instance_from_oplib(parse_oplib(text, "x.oplib"), "x"))
@@ -140,15 +143,7 @@ _TSPLIB_WORDS = st.sampled_from(["EUC_2D", "CEIL_2D", "ATT", "GEO", "EXPLICIT", 
 
 @FUZZ
 @given(
-    lines=st.lists(
-        st.one_of(
-            st.tuples(st.sampled_from(_TSPLIB_KEYS), st.one_of(number_text, _TSPLIB_WORDS)).map(
-                lambda kv: f"{kv[0]} : {kv[1]}"),
-            st.sampled_from(_TSPLIB_SECTIONS),
-            st.lists(number_text, min_size=1, max_size=3).map(" ".join),
-        ),
-        max_size=25,
-    ),
+    lines=_header_text(_TSPLIB_KEYS, _TSPLIB_WORDS, _TSPLIB_SECTIONS),
     rewards=st.sampled_from([None, "gen1", "gen2", "gen3", "demand"]),
 )  # fmt: skip
 def test_tsplib_text_read_or_refused(
