@@ -116,9 +116,7 @@ def _load(path: str, args: argparse.Namespace | None = None) -> Instance:
             raise UsageError(f"{path}: a TSPLIB/VRPLIB file has no budget: give --budget B")
         try:
             return read_tsplib(path, budget=budget, rewards=args.rewards if args else None)
-        except FileNotFoundError as exc:
-            raise UsageError(str(exc)) from None
-        except (FormatError, ValueError, TypeError) as exc:
+        except (FileNotFoundError, FormatError, ValueError, TypeError) as exc:
             raise UsageError(str(exc)) from None
     try:
         return read_instance(path)
@@ -367,9 +365,7 @@ def _params_of(args: argparse.Namespace) -> dict[str, Any] | None:
             raise UsageError(f"--params: {args.solver} has no parameters")
         try:
             data = tomllib.loads(read_bytes(args.params).decode("utf-8"))
-        except FileNotFoundError as exc:
-            raise UsageError(str(exc)) from None
-        except FormatError as exc:
+        except (FileNotFoundError, FormatError) as exc:
             raise UsageError(str(exc)) from None
         except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise UsageError(f"{args.params}: not TOML ({exc})") from None
@@ -530,9 +526,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 def _load_result(path: str) -> Result:
     try:
         data = read_bytes(path)
-    except FileNotFoundError as exc:
-        raise UsageError(str(exc)) from None
-    except FormatError as exc:
+    except (FileNotFoundError, FormatError) as exc:
         raise UsageError(str(exc)) from None
     try:
         return Result.from_json(data.decode("utf-8"))
