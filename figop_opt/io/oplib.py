@@ -1,5 +1,8 @@
 """OPLib ``.oplib`` instances and ``.sol`` solutions (TSPLIB header plus OP fields).
 
+An ``.oplib`` file is read by vrplib (PyVRP's TSPLIB/VRPLIB reader) after the package's
+line-by-line check; the ``.sol`` files, which vrplib does not read, by this module.
+
 The route is a closed tour through the depot, with TSPLIB distance rounding: ``EUC_2D``
 is ``nint`` of the Euclidean distance, ``CEIL_2D`` its ceiling, ``ATT`` the
 pseudo-Euclidean distance and ``GEO`` the geographical one; ``F = 1``.  OPLib counts the
@@ -17,6 +20,7 @@ from numpy.typing import NDArray
 
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
+from figop_opt.io._tsplib_text import check
 from figop_opt.io.errors import FormatError, parse_integer, parse_number
 
 __all__ = [
@@ -78,26 +82,13 @@ def _need(header: dict[str, tuple[str, int]], key: str, source: str) -> tuple[st
     return header[key]
 
 
-def _depot(sections: dict[str, list[tuple[int, list[str]]]], source: str, n: int) -> int:
-    rows = sections.get("DEPOT_SECTION")
-    if rows is None:
-        return 0
-    depots: list[int] = []
-    for no, parts in rows:
-        for tok in parts:
-            value = parse_integer(tok, "depot", source, no)
-            if value == -1:
-                break
-            if not 1 <= value <= n:
-                raise FormatError(f"depot {value} is not a node in 1..{n}", source=source, line=no)
-            depots.append(value - 1)
-    if len(depots) != 1:
-        raise FormatError(f"expected exactly one depot, got {len(depots)}", source=source)
-    return depots[0]
-
-
 def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
     """Parse an ``.oplib`` file into a dictionary.
+
+    The text is checked line by line (:func:`figop_opt.io._tsplib_text.check`: strict
+    numbers, node ids, counts, with the line of each problem) and then read by vrplib,
+    TSPLIB's keywords and sections as well as OPLib's ``COST_LIMIT`` and
+    ``NODE_SCORE_SECTION``.
 
     Returns
     -------
@@ -113,13 +104,16 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
         that does not match ``DIMENSION``, an unsupported ``EDGE_WEIGHT_TYPE`` or a
         missing ``EOF``.
     """
-    header, sections = _split(text, source)
-    dim_text, dim_line = _need(header, "DIMENSION", source)
-    n = parse_integer(dim_text, "DIMENSION", source, dim_line)
-    if n < 1:
-        raise FormatError(f"DIMENSION must be >= 1, got {n}", source=source, line=dim_line)
-    limit_text, limit_line = _need(header, "COST_LIMIT", source)
-    cost_limit = parse_number(limit_text, "COST_LIMIT", source, limit_line)
+    from vrplib.parse import (  # type: ignore[import-untyped]  # no stubs; only for these files
+        parse_vrplib,
+    )
+
+    layout = check(text, source, numeric_keys=("DIMENSION", "COST_LIMIT"))
+    if not layout.eof:
+        raise FormatError("no EOF line: the file is truncated", source=source)
+    header = layout.header
+    n = int(_need(header, "DIMENSION", source)[0])
+    cost_limit = float(_need(header, "COST_LIMIT", source)[0])
     wtype, wline = _need(header, "EDGE_WEIGHT_TYPE", source)
     if wtype not in _WEIGHT_TYPES:
         raise FormatError(
@@ -127,44 +121,26 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
             source=source,
             line=wline,
         )
-
-    def table(name: str, width: int) -> list[list[float]]:
-        if name not in sections:
-            raise FormatError(f"missing {name}", source=source)
-        rows = sections[name]
-        out: list[list[float]] = []
-        for no, parts in rows:
-            if len(parts) != width + 1:
-                raise FormatError(
-                    f"{name} line must be 'id' and {width} number(s), got {len(parts)} field(s)",
-                    source=source,
-                    line=no,
-                )
-            ident = parse_integer(parts[0], "node id", source, no)
-            if ident != len(out) + 1:
-                raise FormatError(
-                    f"expected node id {len(out) + 1}, got {ident}", source=source, line=no
-                )
-            out.append(
-                [parse_number(tok, name.split("_")[1].lower(), source, no) for tok in parts[1:]]
-            )
-        if len(out) != n:
-            raise FormatError(
-                f"{name} has {len(out)} node(s), DIMENSION says {n}: the file is truncated",
-                source=source,
-            )
-        return out
-
-    coords = table("NODE_COORD_SECTION", 2)
-    scores = [row[0] for row in table("NODE_SCORE_SECTION", 1)]
+    for section in ("NODE_COORD_SECTION", "NODE_SCORE_SECTION"):
+        if section not in layout.sections:
+            raise FormatError(f"missing {section}", source=source)
+    try:
+        data = parse_vrplib(text, compute_edge_weights=False)
+    except Exception as exc:  # vrplib raises many kinds; check() lets few through
+        raise FormatError(f"vrplib cannot read the file ({exc})", source=source) from None
+    coords = np.asarray(data["node_coord"], dtype=np.float64).reshape(n, 2)
+    scores = np.asarray(data["node_score"], dtype=np.float64).reshape(n)
+    depots = np.asarray(data.get("depot", [0]), dtype=np.int64).reshape(-1)
+    if depots.size != 1:
+        raise FormatError(f"expected exactly one depot, got {depots.size}", source=source)
     return {
         "name": header.get("NAME", ("", 0))[0],
         "dimension": n,
         "cost_limit": cost_limit,
         "edge_weight_type": wtype,
-        "coords": coords,
-        "scores": scores,
-        "depot": _depot(sections, source, n),
+        "coords": coords.tolist(),
+        "scores": scores.tolist(),
+        "depot": int(depots[0]),
         "header": {k: v for k, (v, _) in header.items()},
     }
 

@@ -22,7 +22,6 @@ explicit matrices as vrplib reads them (``FULL_MATRIX`` and ``LOWER_ROW``).
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
 from typing import Any, Literal
 
@@ -31,7 +30,8 @@ from numpy.typing import NDArray
 
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
-from figop_opt.io.errors import NUMBER, FormatError
+from figop_opt.io._tsplib_text import Layout, check
+from figop_opt.io.errors import FormatError
 from figop_opt.io.oplib import tsplib_distances
 from figop_opt.io.reading import read_text
 
@@ -79,8 +79,7 @@ def read_tsplib(
         raise ValueError(f"rewards must be one of {', '.join(REWARDS)}, got {rewards!r}")
     limit = Instance._check_budget(budget)  # the caller's argument: its own error
     text = read_text(path)
-    _check_weight_format(text, source)
-    _check_numbers(text, source)
+    _check_weight_format(check(text, source, numeric_keys=("CAPACITY",)), source)
     try:
         data = parse_vrplib(text, compute_edge_weights=False)
     except Exception as exc:  # vrplib raises many kinds for a malformed file
@@ -118,50 +117,18 @@ def _instance(
     )
 
 
-_WEIGHT_FORMAT = re.compile(r"^\s*EDGE_WEIGHT_FORMAT\s*:\s*(\S*)", re.MULTILINE)
-
-
-def _check_weight_format(text: str, source: str) -> None:
+def _check_weight_format(layout: Layout, source: str) -> None:
     """Refuse, with its line, an explicit matrix format vrplib does not read (before
     vrplib's own, less precise, error)."""
-    found = _WEIGHT_FORMAT.search(text)
-    if found and found.group(1).upper() not in _EXPLICIT_FORMATS:
-        line = text.count("\n", 0, found.start()) + 1
-        raise FormatError(
-            f"EDGE_WEIGHT_FORMAT {found.group(1)!r} is not read (vrplib reads "
-            f"{' and '.join(_EXPLICIT_FORMATS)})",
-            source=source,
-            line=line,
-        )
-
-
-_KEYWORD = re.compile(r"^\s*([A-Z_][A-Z0-9_]*)\s*:?")
-_NUMERIC_KEYS = ("DIMENSION", "CAPACITY")
-
-
-def _check_numbers(text: str, source: str) -> None:
-    """Every number of the file as the package's readers take one (plain ASCII decimals:
-    no ``nan``, ``inf``, ``1_0``, which vrplib, through Python's ``float`` and ``int``,
-    would take), refused with its line."""
-    for lineno, raw in enumerate(text.splitlines(), 1):
-        line = raw.strip()
-        if not line or line == "EOF":
-            continue
-        key = _KEYWORD.match(line)
-        if key and (":" in line or key.group(1).endswith("_SECTION")):
-            name, _, value = line.partition(":")
-            if name.strip() in _NUMERIC_KEYS and not NUMBER.fullmatch(value.strip()):
-                raise FormatError(
-                    f"{name.strip()} must be a number, got {value.strip()[:40]!r}",
-                    source=source, line=lineno,
-                )  # fmt: skip
-            continue
-        for token in line.split():
-            if not NUMBER.fullmatch(token):
-                raise FormatError(
-                    f"section data must be numbers, got {token[:40]!r}", source=source,
-                    line=lineno,
-                )  # fmt: skip
+    if "EDGE_WEIGHT_FORMAT" in layout.header:
+        fmt, line = layout.header["EDGE_WEIGHT_FORMAT"]
+        if fmt.upper() not in _EXPLICIT_FORMATS:
+            raise FormatError(
+                f"EDGE_WEIGHT_FORMAT {fmt!r} is not read (vrplib reads "
+                f"{' and '.join(_EXPLICIT_FORMATS)})",
+                source=source,
+                line=line,
+            )
 
 
 def _dimension(data: dict[str, Any], source: str) -> int:

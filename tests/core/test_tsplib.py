@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -68,17 +69,18 @@ def test_bad_files_and_arguments_are_named(tmp_path: Path) -> None:
     short = tmp_path / "short.tsp"
     short.write_text("NAME : s\nTYPE : TSP\nDIMENSION : 4\nEDGE_WEIGHT_TYPE : EUC_2D\n"
                      "NODE_COORD_SECTION\n1 0 0\n2 1 1\n")  # fmt: skip
-    with pytest.raises(FormatError, match=r"short\.tsp"):
+    with pytest.raises(FormatError, match=r"short\.tsp: NODE_COORD_SECTION has 2 node\(s\), "
+                       "DIMENSION says 4"):  # fmt: skip
         read_tsplib(short, budget=5.0)
     with pytest.raises(FileNotFoundError):
         read_tsplib(tmp_path / "none.tsp", budget=5.0)
     lenient = tmp_path / "lenient.tsp"
     lenient.write_text((DATA / "a5.tsp").read_text().replace("2 3 4", "2 1_0 4"))
-    with pytest.raises(FormatError, match=r"line 8: section data must be numbers, got '1_0'"):
+    with pytest.raises(FormatError, match=r"line 8: coord must be a number, got '1_0'"):
         read_tsplib(lenient, budget=5.0)
     far = tmp_path / "far.tsp"
     far.write_text((DATA / "a5.tsp").read_text().replace("2 3 4", "2 inf 4"))
-    with pytest.raises(FormatError, match="line 8: section data must be numbers, got 'inf'"):
+    with pytest.raises(FormatError, match="line 8: coord must be a number, got 'inf'"):
         read_tsplib(far, budget=5.0)
 
 
@@ -94,3 +96,51 @@ def test_cli_solves_and_converts_a_tsp_with_a_budget(
     assert main(["solve", str(DATA / "a5.tsp")]) == 2
     err = capsys.readouterr().err
     assert "give --budget" in err and len(err.strip().splitlines()) == 1
+
+
+_A5 = (DATA / "a5.tsp").read_text()
+
+
+@pytest.mark.parametrize(
+    ("edit", "message", "line"),
+    [
+        (("5 7 1\n", "5 7 1\nNODE_COORD_SECTION\n"), "NODE_COORD_SECTION appears twice", 12),
+        (("5 7 1\n", "5 7 1\nNAME : again\n"), "keyword NAME after a section", 12),
+        (("COMMENT : five points", "COMMENT : stops at EOF here"), "only the last line", 3),
+        (("COMMENT : five points", "COMMENT : see NODE_COORD_SECTION"), "_SECTION", 3),
+        (("2 3 4\n", "3 3 4\n"), "expected node id 2, got 3", 8),
+        (("2 3 4\n", "2 3\n"), "'id' and 2 number(s), got 2 field(s)", 8),
+        (("DIMENSION : 5", "DIMENSION : 5.0"), "DIMENSION must be an integer", 4),
+        (("NAME : a5\n", "NAME : a5\nNAME : b5\n"), "keyword NAME appears twice", 2),
+        (("5 7 1\n", "5 7 1\nDEPOT_SECTION\n1 -1 2\n"), "depot 2 after the -1", 13),
+        (("5 7 1\n", "5 7 1\nDEPOT_SECTION\n9\n-1\n"), "depot 9 is not a node in 1..5", 13),
+    ],
+)
+def test_the_family_check_names_the_line(
+    edit: tuple[str, str], message: str, line: int, tmp_path: Path
+) -> None:
+    """What vrplib would read leniently (or cut short) is refused with its line."""
+    path = tmp_path / "x.tsp"
+    path.write_text(_A5.replace(*edit))
+    with pytest.raises(FormatError, match=re.escape(message)) as info:
+        read_tsplib(path, budget=20.0)
+    assert info.value.line == line
+
+
+def test_oplib_goes_through_the_same_check(tmp_path: Path) -> None:
+    """An OPLib file is checked by the same rules, OPLib's own keywords included."""
+    text = (
+        "NAME : t\nTYPE : OP\nDIMENSION : 3\nCOST_LIMIT : 1_0\nEDGE_WEIGHT_TYPE : EUC_2D\n"
+        "NODE_COORD_SECTION\n1 0 0\n2 1 0\n3 0 1\nNODE_SCORE_SECTION\n1 0\n2 5\n3 7\n"
+        "DEPOT_SECTION\n1\n-1\nEOF\n"
+    )
+    path = tmp_path / "t.oplib"
+    path.write_text(text)
+    with pytest.raises(FormatError, match="line 4: COST_LIMIT must be a number, got '1_0'"):
+        read_instance(path)
+    path.write_text(text.replace("1_0", "10").replace("3 7\n", "3 7\n4 1\n"))
+    with pytest.raises(FormatError, match=r"has 4 node\(s\), DIMENSION says 3: rows past"):
+        read_instance(path)
+    path.write_text(text.replace("1_0", "10"))
+    inst = read_instance(path)
+    assert (inst.n, inst.budget, inst.root, list(inst.rewards)) == (3, 10.0, 0, [0.0, 5.0, 7.0])
