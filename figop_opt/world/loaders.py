@@ -1,10 +1,10 @@
 """Readers of real 2D maps into :class:`~figop_opt.world.grid.GridMap`.
 
 - ROS map_server: a YAML file (``image``, ``resolution``, ``origin``, ``negate``,
-  ``occupied_thresh``, ``free_thresh``) and its PGM; a cell is occupied when its
-  occupancy probability ``p`` (``(255 - v) / 255``, or ``v / 255`` with ``negate``) is
-  above ``occupied_thresh``, free when below ``free_thresh``, and unknown otherwise;
-  unknown cells are obstacles of the true world.
+  ``occupied_thresh``, ``free_thresh``), read with PyYAML, and its PGM, decoded by
+  Pillow; a cell is occupied when its occupancy probability ``p`` (``(255 - v) / 255``,
+  or ``v / 255`` with ``negate``) is above ``occupied_thresh``, free when below
+  ``free_thresh``, and unknown otherwise; unknown cells are obstacles of the true world.
 - PNG (or any bitmap imageio reads) with a given resolution: dark pixels (luminance under
   ``threshold``) are obstacles.
 - Moving AI ``.map`` grids (``type``/``height``/``width``/``map`` header, or the
@@ -39,7 +39,15 @@ def _read_bytes(path: PathLike) -> bytes:
 
 
 def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
-    """Pixel values of a P2 or P5 PGM scaled to [0, 255], top row first."""
+    """Pixel values of a P2 or P5 PGM scaled to [0, 255], top row first.
+
+    The header (magic, width, height, maxval) and the amount of pixel data are checked
+    here, before anything of the image's size is allocated; Pillow then decodes it.
+    """
+    import io
+
+    from PIL import Image  # Pillow (matplotlib's and imageio's dependency): PGM only
+
     tokens: list[bytes] = []
     pos = 0
     # Header: magic, width, height, maxval, with # comments; then one whitespace byte.
@@ -59,32 +67,29 @@ def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
     magic = tokens[0]
     if magic not in (b"P2", b"P5"):
         raise FormatError("not a PGM file (its magic must be P2 or P5)", source=source)
-    try:
-        width, height, maxval = (int(t) for t in tokens[1:])
-    except ValueError:
+    if not all(INTEGER.fullmatch(t.decode("latin-1")) for t in tokens[1:]):
         raise FormatError(
             "bad PGM header (width, height and maxval must be integers)", source=source
-        ) from None
+        )
+    width, height, maxval = (int(t) for t in tokens[1:])
     if width < 1 or height < 1 or not 0 < maxval < 65536:
         raise FormatError(f"bad PGM size {width}x{height} or maxval {maxval}", source=source)
-    if magic == b"P5":
-        body = data[pos + 1 :]
-        dtype = np.dtype(">u2") if maxval > 255 else np.dtype("u1")
-        need = width * height * dtype.itemsize
-        if len(body) < need:
-            raise FormatError(
-                f"truncated PGM data: {len(body)} bytes for {width}x{height}", source=source
-            )
-        pixels = np.frombuffer(body[:need], dtype=dtype).astype(float)
-    else:
-        try:
-            pixels = np.array(data[pos:].split(), dtype=float)
-        except ValueError:
-            raise FormatError("non-numeric P2 pixel data", source=source) from None
-        if pixels.size < width * height:
-            raise FormatError(f"truncated PGM data for {width}x{height}", source=source)
-        pixels = pixels[: width * height]
-    return pixels.reshape(height, width) * (255.0 / maxval)
+    body = len(data) - pos - 1
+    if magic == b"P5" and body < width * height * (2 if maxval > 255 else 1):
+        raise FormatError(f"truncated PGM data: {body} bytes for {width}x{height}", source=source)
+    if magic == b"P2" and len(data[pos:].split()) < width * height:
+        raise FormatError(f"truncated PGM data for {width}x{height}", source=source)
+    try:
+        with Image.open(io.BytesIO(data), formats=["PPM"]) as image:
+            pixels = np.asarray(image, dtype=np.float64)
+    except (OSError, ValueError, SyntaxError) as exc:  # Pillow's errors for bad data
+        raise FormatError(f"bad PGM pixel data ({exc})", source=source) from None
+    if pixels.shape != (height, width):
+        raise FormatError(
+            f"PGM decoded to {pixels.shape}, its header says {height}x{width}", source=source
+        )
+    # Pillow scales to 255 (8-bit) or 65535 (16-bit) whatever the file's maxval.
+    return pixels * (255.0 / (255.0 if maxval <= 255 else 65535.0))
 
 
 def _ros_yaml(data: bytes, source: str) -> dict[str, Any]:

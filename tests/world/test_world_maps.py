@@ -169,6 +169,26 @@ def test_pgm_semantics_unknown_is_obstacle_and_rows_flip(tmp_path: Path) -> None
     assert np.array_equal(r.occupied, g.occupied)
 
 
+@pytest.mark.parametrize("maxval", [1, 100, 255, 1000, 65535])
+def test_pgm_any_maxval_plain_or_binary_scales_to_255(maxval: int, tmp_path: Path) -> None:
+    """P2 and P5 at 8 and 16 bits read to the same map_server values (Pillow decodes)."""
+    px = np.array([[0, maxval // 2, maxval], [maxval, 0, maxval // 3]])
+    wide = ">u2" if maxval > 255 else "u1"
+    header = b"%d %d\n%d\n" % (3, 2, maxval)
+    (tmp_path / "b.pgm").write_bytes(b"P5\n" + header + px.astype(wide).tobytes())
+    (tmp_path / "a.pgm").write_bytes(
+        b"P2\n" + header + " ".join(map(str, px.ravel())).encode() + b"\n"
+    )
+    a = load_pgm(tmp_path / "a.pgm", 1.0)
+    b = load_pgm(tmp_path / "b.pgm", 1.0)
+    p = (255.0 - px * 255.0 / maxval) / 255.0
+    assert np.array_equal(a.occupied, b.occupied)
+    assert np.array_equal(np.flipud(a.occupied), ~(p < 0.196))
+    (tmp_path / "c.pgm").write_bytes(b"P2\n" + header + b"1 2 x 4 5 6\n")
+    with pytest.raises(FormatError, match=r"c\.pgm: bad PGM pixel data"):
+        load_pgm(tmp_path / "c.pgm", 1.0)
+
+
 BAD_FILES = [
     ("bad_magic.pgm", "not a PGM file"),
     ("truncated.pgm", "truncated PGM data"),
