@@ -605,6 +605,9 @@ def _cmd_random_set(args: argparse.Namespace) -> int:
             raise UsageError(f"{flag}: {twice[0]:g} is given twice")
     if args.end == "fixed" and min(args.nodes) < 2:
         raise UsageError("--nodes must be >= 2 with --end fixed")
+    from tqdm import tqdm  # only for a long command's progress bar
+
+    grid = [(b, n, s) for b in args.budgets for n in args.nodes for s in args.seeds]
     items = [
         (
             f"rand-n{n:03d}-b{budget:g}-s{seed}",
@@ -612,9 +615,7 @@ def _cmd_random_set(args: argparse.Namespace) -> int:
                 n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end
             ),
         )
-        for budget in args.budgets
-        for n in args.nodes
-        for seed in args.seeds
+        for budget, n, seed in tqdm(grid, unit="instance", disable=not sys.stderr.isatty())
     ]
     manifest = write_instance_set(
         items,

@@ -394,3 +394,15 @@ def test_every_argument_has_help_text() -> None:
         for name, command in sub.choices.items()
     }
     assert not {k: v for k, v in missing.items() if v}
+
+
+def test_long_commands_draw_a_bar_on_a_terminal_only(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``random-set`` draws a tqdm bar on stderr when it is a terminal, and writes
+    nothing there when it is not (a log or a pipe)."""
+    assert main(["random-set", str(tmp_path / "quiet"), "--nodes", "5,6"]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["random-set", str(tmp_path / "bar"), "--nodes", "5,6"]) == 0
+    assert "6/6" in capsys.readouterr().err
