@@ -113,7 +113,7 @@ def test_demo_runs_every_solver(capsys: pytest.CaptureFixture[str]) -> None:
     from figop_opt.cli import DEMO_CASES
     from figop_opt.solvers import SOLVERS
 
-    code, out, _ = run(["demo", "--time-limit", "2"], capsys)
+    code, out, _ = run(["demo", "--time-limit", "1"], capsys)
     assert code == 0
     rows = [
         line.split()

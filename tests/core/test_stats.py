@@ -16,7 +16,8 @@ from figop_opt.stats import Stats
 @pytest.mark.parametrize("name", list(SOLVERS))
 def test_every_solver_reports_typed_stats(name: str) -> None:
     inst = random_euclidean(8, seed=2, budget=120.0)
-    res = SOLVERS[name].solve(inst, time_limit=20.0)
+    # The routing search always runs to its limit; the others stop by themselves.
+    res = SOLVERS[name].solve(inst, time_limit=1.0 if name == "routing" else 20.0)
     stats = res.stats
     assert isinstance(stats, Stats) and dataclasses.is_dataclass(stats), type(stats)
     doc = type(stats).__doc__ or ""

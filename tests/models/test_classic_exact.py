@@ -12,10 +12,21 @@ from helpers import TSILIGIRIDES_2
 from figop_opt.io import read_instance
 from figop_opt.models import cpsat, dssr, milp
 
+#: Budgets left out for the MILP (6-7 s each; the suite's time):
+#: ``benchmarks/study_exact_speed.py --classic --methods milp`` runs every budget.
+_MILP_SKIPS = (27, 30, 38)
+
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["cpsat", "milp", "dssr"])
-@pytest.mark.parametrize(("budget", "optimum"), sorted(TSILIGIRIDES_2.items()))
+@pytest.mark.parametrize(
+    ("method", "budget", "optimum"),
+    [
+        (method, budget, optimum)
+        for method in ("cpsat", "milp", "dssr")
+        for budget, optimum in sorted(TSILIGIRIDES_2.items())
+        if method != "milp" or budget not in _MILP_SKIPS
+    ],
+)
 def test_tsiligirides_set_2(op_data: Path, method: str, budget: int, optimum: int) -> None:
     """The proven optimum equals the published value at every budget."""
     inst = read_instance(op_data / "Tsiligirides_2" / f"tsiligirides_problem_2_budget_{budget}.txt")

@@ -94,7 +94,7 @@ def test_arc_elimination_keeps_every_arc_of_a_better_path(mode: str, family: str
     unbounded on one side of an arc and impossible on the other (an inf + -inf that
     once dropped arcs of optimal paths)."""
     checked = 0
-    for seed in range(12):
+    for seed in range(6):  # 90 instances over the 15 cases; about 0.5 s each
         inst = random_instance(7, mode, family, 4241 + seed)
         ref = dp.solve(inst)
         if ref.path is None or ref.objective is None:
