@@ -6,13 +6,24 @@ action costs, **rounded up** to integers of ``1 / scale`` so that every route th
 library accepts is within the true budget, with capacity ``floor(budget * scale)``.
 
 The frontloading reward becomes a step function by duplicating each node into one
-copy per arrival-cost interval ``[a_k, a_{k+1})``; all copies of a node are in one
-disjunction (at most one is visited), each copy's cumul is allowed only inside its
-interval and it is paid ``r_v * F(a_{k+1})``, the lower ``F`` of the interval.  The
-library minimises arc costs plus the penalties of dropped disjunctions, so a node's
-penalty is ``r_v * F(0)`` and entering copy ``k`` costs ``r_v * (F(0) - F(a_{k+1}))``:
-minimising their sum maximises the step-function reward.  Intervals are placed where
-``F`` falls fastest (equal drops of ``F``).
+copy per arrival-cost interval ``[a_k, a_{k+1})`` (3 by default; intervals placed with
+equal drops of ``F``); all copies of a node are in one disjunction (at most one is
+visited), each copy's cumul is allowed only inside its interval and it is paid
+``r_v * F((a_k + a_{k+1}) / 2)``, ``F`` at the interval's middle.  The library
+minimises arc costs plus the penalties of dropped disjunctions, so a node's penalty is
+``r_v * F(0)`` and entering copy ``k`` costs the reward lost against ``F(0)``.  Each arc
+also costs its integer cost units, about 1e-4 of the reward scale: among routes of one
+step reward the search prefers the shorter (which leaves budget for insertions), and
+the metaheuristics have arcs to tell apart when ``F`` is constant.  Fewer, coarser
+copies searched better than finer ones (``benchmarks/study_peers.py``): the search is
+the bottleneck, not the step function, since every route is re-scored exactly.
+
+The search is a plan of rounds (``first_solution="PORTFOLIO"``, the default): a fresh
+start from each of seven first-solution strategies with tabu search, which often stops
+at a local optimum well before its time (the seven share half of the limit, at least
+0.1 s each), then guided local search and tabu search again from the best route found,
+until the limit.  A closed model keeps its first search's operators, so every round
+builds a fresh ``RoutingModel`` from the same matrices (C++-side, no Python callback).
 
 The route found is scored by the evaluator under the true costs and ``F``.  The
 library proves nothing, so ``bound`` is None and the status is never OPTIMAL.
@@ -43,6 +54,7 @@ from figop_opt.models._common import (
 )
 from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
+from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
 from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion, on_interrupt
@@ -84,6 +96,8 @@ def _names(enum: Any) -> dict[str, int]:
 
 
 _FIRST_NAMES = _names(_FIRST)
+#: The ``first_solution`` that runs the searches of :data:`_PORTFOLIO` in turn.
+PORTFOLIO = "PORTFOLIO"
 _META_NAMES = _names(_META)
 _STATUS_NAMES = {v: k for k, v in _names(_RS).items()}
 
@@ -118,7 +132,9 @@ class RoutingStats(Stats):
     scale
         Integer units per cost unit.
     warm_start
-        Whether the search started from the given path.
+        Whether the first search started from the given path.
+    rounds
+        Searches run: the fresh starts of the plan, then searches from the best path.
     """
 
     first_solution: str | None = None
@@ -127,6 +143,7 @@ class RoutingStats(Stats):
     copies: int | None = None
     scale: float | None = None
     warm_start: bool | None = None
+    rounds: int | None = None
 
 
 @dataclass(frozen=True)
@@ -143,23 +160,28 @@ class RoutingParams(Params):
         Arrival-cost intervals per node (``>= 1``); 1 with a constant ``F``.
     scale
         Integer units per cost unit, or None for ``10**k`` with the budget near ``1e5``.
+    distance_weight
+        Weight of a hop's cost units in the arc cost, beside the reward it loses (0: the
+        reward alone).
     log
         The library's search log.
     """
 
-    first_solution: str = "PATH_CHEAPEST_ARC"
-    metaheuristic: str = "GUIDED_LOCAL_SEARCH"
-    copies: int = 6
+    first_solution: str = "PORTFOLIO"
+    metaheuristic: str = "TABU_SEARCH"
+    copies: int = 3
     scale: float | None = None
+    distance_weight: int = 1
     log: bool = False
 
     TOML_TABLE: ClassVar[str] = "routing"
 
     def __post_init__(self) -> None:
-        self._choice("first_solution", list(_FIRST_NAMES))
+        self._choice("first_solution", [PORTFOLIO, *_FIRST_NAMES])
         self._choice("metaheuristic", list(_META_NAMES))
         self._int("copies", 1)
         self._number("scale", 0.0, open_low=True, optional=True)
+        self._int("distance_weight", 0)
         self._bool("log")
 
 
@@ -228,121 +250,54 @@ def solve(
     }
     if not graph.arcs:
         return infeasible(instance, "routing", version, t0, stats, RoutingStats)
-    f = instance.frontload
-    scale = params.scale or 10.0 ** math.floor(math.log10(1e5 / instance.budget))
-    ends = _intervals(instance, params.copies)
-    mode = instance.end_mode
-    root = instance.root
-    # Routing nodes: 0 the root, then (node, interval) copies, then the sink.
-    copies: list[tuple[int, int]] = [
-        (v, k)
-        for v in graph.nodes
-        for k in range(len(ends) - 1)
-        if ends[k] <= graph.ub[v] and ends[k + 1] >= graph.lb[v]
-    ]
-    orig = [root] + [v for v, _ in copies] + [graph.sink if mode == "fixed" else -1]
-    sink_index = len(orig) - 1
-    manager = pywrapcp.RoutingIndexManager(len(orig), 1, [0], [sink_index])
-    routing = pywrapcp.RoutingModel(manager)
-    costs = instance.costs
-
-    # transit[i, j]: the cost of hop i -> j in integer units (0 into the start, none
-    # out of the sink; a copy to another copy of its node costs nothing).
-    o = np.asarray(orig[:-1], dtype=np.intp)
-    n_r = len(orig)
-    hop = np.zeros((n_r, n_r))
-    hop[:-1, :-1] = costs[np.ix_(o, o)]
-    hop[:-1, :-1][o[:, None] == o[None, :]] = 0.0
-    if mode == "fixed":
-        hop[:-1, -1] = costs[o, graph.sink]
-    elif mode == "closed":
-        hop[:-1, -1] = costs[o, root]
-    transit = np.ceil(hop * scale - 1e-9).astype(np.int64)
-    np.fill_diagonal(transit, 0)
-    transit[:, 0] = 0
-    transit[-1, :] = 0
-    transit = np.maximum(transit, 0)
-    transit_list = transit.tolist()
-
-    def transit_cb(i: int, j: int) -> int:
-        value: int = transit_list[manager.IndexToNode(i)][manager.IndexToNode(j)]
-        return value
-
-    transit_idx = routing.RegisterTransitCallback(transit_cb)
-    capacity = math.floor(instance.budget * scale)
-    routing.AddDimension(transit_idx, 0, capacity, True, "cost")
-    dim = routing.GetDimensionOrDie("cost")
-    top = float(instance.rewards.sum()) * float(f(0.0))
-    reward_scale = reward_scale_for(top)
-    f0 = float(f(0.0))
-    loss = np.zeros(n_r, dtype=np.int64)
-    for idx, (v, k) in enumerate(copies, start=1):
-        r = float(instance.rewards[v])
-        loss[idx] = round(r * (f0 - float(f(ends[k + 1]))) * reward_scale)
-        dim.CumulVar(manager.NodeToIndex(idx)).SetRange(
-            math.floor(ends[k] * scale), math.floor(ends[k + 1] * scale)
-        )
-    loss_list = loss.tolist()
-
-    def arc_cb(i: int, j: int) -> int:
-        value: int = loss_list[manager.IndexToNode(j)]
-        return value
-
-    routing.SetArcCostEvaluatorOfAllVehicles(routing.RegisterTransitCallback(arc_cb))
-    by_node: dict[int, list[int]] = {}
-    for idx, (v, _) in enumerate(copies, start=1):
-        by_node.setdefault(v, []).append(manager.NodeToIndex(idx))
-    for v, indices in by_node.items():
-        penalty = round(float(instance.rewards[v]) * f0 * reward_scale)
-        routing.AddDisjunction(indices, penalty, 1)
-
-    search = pywrapcp.DefaultRoutingSearchParameters()
-    search.first_solution_strategy = _FIRST_NAMES[params.first_solution]
-    search.local_search_metaheuristic = _META_NAMES[params.metaheuristic]
-    left = crit.seconds_left()
-    search.time_limit.FromMilliseconds(
-        max(1, int(1000 * (DEFAULT_TIME_LIMIT if math.isinf(left) else left)))
-    )
-    search.log_search = params.log
-    start_assignment = None
+    model = _Model(instance, graph, params)
     warm, _ = best_of(instance, initial)
-    if warm is not None:
-        route = _route_of(warm, copies, ends, instance, mode)
-        if route:
-            routing.CloseModelWithParameters(search)
-            start_assignment = routing.ReadAssignmentFromRoutes([route], True)
-    with on_interrupt(routing.CancelSearch):
-        solution = (
-            routing.SolveFromAssignmentWithParameters(start_assignment, search)
-            if start_assignment is not None
-            else routing.SolveWithParameters(search)
-        )
-    term, has = map_status(routing.status())
+    best, value = best_of(instance, warm, trivial_path(instance))
+    total = crit.seconds_left()
+    total = DEFAULT_TIME_LIMIT if math.isinf(total) else total
+    plan = _rounds(params)
+    fresh = sum(1 for start_fresh, _, _ in plan if start_fresh)
+    # The fresh starts share half of the time (each at least 0.1 s, a search often
+    # ends sooner); the rounds from the best path take the rest.
+    slice_ = max(0.1, 0.5 * total / max(fresh, 1))
+    done: list[str] = []
+    progress = Progress(logger, "routing", start=t0)
+    term = Termination.TIME_LIMIT
+    warm_used = False
+    i = 0
+    while True:
+        left = crit.seconds_left()
+        if crit(value) or left < 0.01:
+            break
+        start_fresh, first, meta = plan[min(i, len(plan) - 1)]
+        start = None if start_fresh and i < len(plan) else best
+        if i == 0 and warm is not None:
+            start, warm_used = warm, True
+        seconds = min(left, slice_) if start_fresh and i < len(plan) else left
+        path, code = model.run(first, meta, seconds, start)
+        done.append(f"{first}/{meta}:{_STATUS_NAMES.get(code, str(code))}")
+        found, found_value = best_of(instance, path)
+        if found is not None and found_value > value:
+            best, value = found, found_value
+        progress.update(value if best is not None else None, note=f"round {len(done)}: {first}")
+        term, _ = map_status(code)
+        if term is Termination.INFEASIBLE:
+            break
+        i += 1
     stats.update(
         {
-            "status": _STATUS_NAMES.get(routing.status(), str(routing.status())),
-            "copies": len(ends) - 1,
-            "scale": scale,
-            "warm_start": start_assignment is not None,
+            "status": done[-1].split(":")[-1] if done else None,
+            "copies": len(model.ends) - 1,
+            "scale": model.scale,
+            "warm_start": warm_used,
+            "rounds": len(done),
         }
     )
-    path = None
-    if has and solution is not None:
-        nodes = [root]
-        index = routing.Start(0)
-        index = solution.Value(routing.NextVar(index))
-        while not routing.IsEnd(index):
-            nodes.append(orig[manager.IndexToNode(index)])
-            index = solution.Value(routing.NextVar(index))
-        if mode == "fixed":
-            nodes.append(graph.sink)
-        elif mode == "closed" and len(nodes) > 1:
-            nodes.append(root)
-        path = nodes if evaluate(instance, nodes).feasible else None
-    best, _ = best_of(instance, path, warm, trivial_path(instance))
-    status = term
-    if best is None and term is not Termination.INFEASIBLE:
-        status = Termination.TIME_LIMIT if term is Termination.TIME_LIMIT else term
+    # The searches run until the time is up (an interrupt included: the registry reads
+    # it); the library proves nothing, so no bound and never OPTIMAL.
+    status = Termination.TIME_LIMIT
+    if best is None and term is Termination.INFEASIBLE:
+        status = Termination.INFEASIBLE
     return Result.build(
         instance,
         best,
@@ -353,6 +308,143 @@ def solve(
         solver_version=version,
         stats=RoutingStats.from_dict(stats),
     )
+
+
+#: The fresh starts of the default plan: OR-Tools' first-solution strategies that give
+#: a route quickly on orienteering models (``BEST_INSERTION`` is too slow to be one).
+_PORTFOLIO = (
+    "PARALLEL_CHEAPEST_INSERTION",
+    "SAVINGS",
+    "LOCAL_CHEAPEST_INSERTION",
+    "SEQUENTIAL_CHEAPEST_INSERTION",
+    "ALL_UNPERFORMED",
+    "PATH_CHEAPEST_ARC",
+    "GLOBAL_CHEAPEST_ARC",
+)
+
+
+def _rounds(params: RoutingParams) -> list[tuple[bool, str, str]]:
+    """The searches, in order: (from scratch?, first-solution strategy, metaheuristic).
+    The last one repeats, from the best path, until the time is up."""
+    if params.first_solution != PORTFOLIO:
+        return [(True, params.first_solution, params.metaheuristic),
+                (False, params.first_solution, params.metaheuristic)]  # fmt: skip
+    fresh = [(True, name, params.metaheuristic) for name in _PORTFOLIO]
+    return [*fresh, (False, "LOCAL_CHEAPEST_INSERTION", "GUIDED_LOCAL_SEARCH"),
+            (False, "LOCAL_CHEAPEST_INSERTION", params.metaheuristic)]  # fmt: skip
+
+
+class _Model:
+    """The routing model's data, built once; :meth:`run` makes a fresh ``RoutingModel``
+    of it for each search (a closed model keeps its first search's operators)."""
+
+    def __init__(self, instance: Instance, graph: Any, params: RoutingParams) -> None:
+        f = instance.frontload
+        self.instance = instance
+        self.params = params
+        self.scale = params.scale or 10.0 ** math.floor(math.log10(1e5 / instance.budget))
+        self.ends = ends = _intervals(instance, params.copies)
+        self.mode = mode = instance.end_mode
+        root = instance.root
+        self.sink = graph.sink
+        # Routing nodes: 0 the root, then (node, interval) copies, then the sink.
+        self.copies = copies = [
+            (v, k)
+            for v in graph.nodes
+            for k in range(len(ends) - 1)
+            if ends[k] <= graph.ub[v] and ends[k + 1] >= graph.lb[v]
+        ]
+        self.orig = orig = [root] + [v for v, _ in copies] + [graph.sink if mode == "fixed" else -1]
+        n_r = len(orig)
+        costs = instance.costs
+        # transit[i, j]: the cost of hop i -> j in integer units (0 into the start, none
+        # out of the sink; a copy to another copy of its node costs nothing).
+        o = np.asarray(orig[:-1], dtype=np.intp)
+        hop = np.zeros((n_r, n_r))
+        hop[:-1, :-1] = costs[np.ix_(o, o)]
+        hop[:-1, :-1][o[:, None] == o[None, :]] = 0.0
+        if mode == "fixed":
+            hop[:-1, -1] = costs[o, graph.sink]
+        elif mode == "closed":
+            hop[:-1, -1] = costs[o, root]
+        transit = np.ceil(hop * self.scale - 1e-9).astype(np.int64)
+        np.fill_diagonal(transit, 0)
+        transit[:, 0] = 0
+        transit[-1, :] = 0
+        transit = np.maximum(transit, 0)
+        self.capacity = math.floor(instance.budget * self.scale)
+        top = float(instance.rewards.sum()) * float(f(0.0))
+        reward_scale = reward_scale_for(top)
+        f0 = float(f(0.0))
+        loss = np.zeros(n_r, dtype=np.int64)
+        self.ranges: list[tuple[int, int]] = []
+        for idx, (v, k) in enumerate(copies, start=1):
+            r = float(instance.rewards[v])
+            loss[idx] = round(r * (f0 - float(f(0.5 * (ends[k] + ends[k + 1])))) * reward_scale)
+            self.ranges.append(
+                (math.floor(ends[k] * self.scale), math.floor(ends[k + 1] * self.scale))
+            )
+        # The arc cost: the reward lost by entering j late, plus the hop's cost units as
+        # a tie-break (about 1e5 against rewards near 1e9): among routes of one reward
+        # the search prefers the shorter, which leaves budget to insert more nodes, and
+        # the metaheuristics have arcs to tell apart even when F is constant.
+        self.transit = transit.tolist()
+        self.arc = (loss[None, :] + params.distance_weight * transit).tolist()
+        by_node: dict[int, list[int]] = {}
+        for idx, (v, _) in enumerate(copies, start=1):
+            by_node.setdefault(v, []).append(idx)
+        self.disjunctions = [
+            (nodes, round(float(instance.rewards[v]) * f0 * reward_scale))
+            for v, nodes in by_node.items()
+        ]
+
+    def run(
+        self, first: str, meta: str, seconds: float, start: Sequence[int] | None
+    ) -> tuple[list[int] | None, int]:
+        """One search of ``seconds`` from ``start`` (or the first-solution strategy):
+        the feasible path it ends with (None if none) and the library's status."""
+        manager = pywrapcp.RoutingIndexManager(len(self.orig), 1, [0], [len(self.orig) - 1])
+        routing = pywrapcp.RoutingModel(manager)
+        routing.AddDimension(
+            routing.RegisterTransitMatrix(self.transit), 0, self.capacity, True, "cost"
+        )
+        dim = routing.GetDimensionOrDie("cost")
+        for idx, (low, high) in enumerate(self.ranges, start=1):
+            dim.CumulVar(manager.NodeToIndex(idx)).SetRange(low, high)
+        routing.SetArcCostEvaluatorOfAllVehicles(routing.RegisterTransitMatrix(self.arc))
+        for nodes, penalty in self.disjunctions:
+            routing.AddDisjunction([manager.NodeToIndex(i) for i in nodes], penalty, 1)
+        search = pywrapcp.DefaultRoutingSearchParameters()
+        search.first_solution_strategy = _FIRST_NAMES[first]
+        search.local_search_metaheuristic = _META_NAMES[meta]
+        search.time_limit.FromMilliseconds(max(1, int(1000 * seconds)))
+        search.log_search = self.params.log
+        assignment = None
+        if start is not None:
+            route = _route_of(start, self.copies, self.ends, self.instance, self.mode)
+            if route:
+                routing.CloseModelWithParameters(search)
+                assignment = routing.ReadAssignmentFromRoutes([route], True)
+        with on_interrupt(routing.CancelSearch):
+            solution = (
+                routing.SolveFromAssignmentWithParameters(assignment, search)
+                if assignment is not None
+                else routing.SolveWithParameters(search)
+            )
+        status = int(routing.status())
+        _, has = map_status(status)
+        if not has or solution is None:
+            return None, status
+        nodes = [self.orig[0]]
+        index = solution.Value(routing.NextVar(routing.Start(0)))
+        while not routing.IsEnd(index):
+            nodes.append(self.orig[manager.IndexToNode(index)])
+            index = solution.Value(routing.NextVar(index))
+        if self.mode == "fixed":
+            nodes.append(self.sink)
+        elif self.mode == "closed" and len(nodes) > 1:
+            nodes.append(self.orig[0])
+        return (nodes if evaluate(self.instance, nodes).feasible else None), status
 
 
 def _route_of(
