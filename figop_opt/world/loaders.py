@@ -17,6 +17,7 @@ Every malformed file raises :class:`~figop_opt.io.errors.FormatError` naming the
 
 from __future__ import annotations
 
+import io
 import math
 import os
 from pathlib import Path
@@ -44,8 +45,6 @@ def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
     The header (magic, width, height, maxval) and the amount of pixel data are checked
     here, before anything of the image's size is allocated; Pillow then decodes it.
     """
-    import io
-
     from PIL import Image  # Pillow (matplotlib's and imageio's dependency): PGM only
 
     tokens: list[bytes] = []
