@@ -22,8 +22,11 @@ The search is a plan of rounds (``first_solution="PORTFOLIO"``, the default): a 
 start from each of seven first-solution strategies with tabu search, which often stops
 at a local optimum well before its time (the seven share half of the limit, at least
 0.1 s each), then guided local search and tabu search again from the best route found,
-until the limit.  A closed model keeps its first search's operators, so every round
-builds a fresh ``RoutingModel`` from the same matrices (C++-side, no Python callback).
+until the limit, or until each of them has ended early without improving the route
+(status CONVERGED: the searches are deterministic but for their time limits).  Another
+``metaheuristic`` replaces tabu search in both places, with no guided local search.
+A closed model keeps its first search's operators, so every round builds a fresh
+``RoutingModel`` from the same matrices (C++-side, no Python callback).
 
 The route found is scored by the evaluator under the true costs and ``F``.  The
 library proves nothing, so ``bound`` is None and the status is never OPTIMAL.
@@ -153,9 +156,11 @@ class RoutingParams(Params):
     Attributes
     ----------
     first_solution
-        A ``FirstSolutionStrategy`` name (default ``PATH_CHEAPEST_ARC``).
+        ``PORTFOLIO`` (the default: the plan of rounds of the module's docstring) or
+        one ``FirstSolutionStrategy`` name (one search from it, then searches from the
+        best route).
     metaheuristic
-        A ``LocalSearchMetaheuristic`` name (default ``GUIDED_LOCAL_SEARCH``).
+        A ``LocalSearchMetaheuristic`` name (default ``TABU_SEARCH``).
     copies
         Arrival-cost intervals per node (``>= 1``); 1 with a constant ``F``.
     scale
@@ -255,35 +260,44 @@ def solve(
     best, value = best_of(instance, warm, trivial_path(instance))
     total = crit.seconds_left()
     total = DEFAULT_TIME_LIMIT if math.isinf(total) else total
-    plan = _rounds(params)
-    fresh = sum(1 for start_fresh, _, _ in plan if start_fresh)
+    fresh, cycle = _rounds(params)
     # The fresh starts share half of the time (each at least 0.1 s, a search often
-    # ends sooner); the rounds from the best path take the rest.
-    slice_ = max(0.1, 0.5 * total / max(fresh, 1))
+    # ends sooner); the rounds from the best path take the rest, in turn.  A search is
+    # deterministic but for its time limit, so once every kind of round from the best
+    # path has ended early without improving it, the next ones would too: the solve
+    # has converged.
+    slice_ = max(0.1, 0.5 * total / max(len(fresh), 1))
     done: list[str] = []
     progress = Progress(logger, "routing", start=t0)
     term = Termination.TIME_LIMIT
     warm_used = False
-    i = 0
-    while True:
+    stale = 0
+    while stale < len(cycle):
         left = crit.seconds_left()
         if crit(value) or left < 0.01:
             break
-        start_fresh, first, meta = plan[min(i, len(plan) - 1)]
-        start = None if start_fresh and i < len(plan) else best
+        i = len(done)
+        from_scratch = i < len(fresh)
+        first, meta = fresh[i] if from_scratch else cycle[(i - len(fresh)) % len(cycle)]
+        start = None if from_scratch else best
         if i == 0 and warm is not None:
             start, warm_used = warm, True
-        seconds = min(left, slice_) if start_fresh and i < len(plan) else left
+        seconds = min(left, slice_) if from_scratch else left
+        t_round = time.perf_counter()
         path, code = model.run(first, meta, seconds, start)
+        early = time.perf_counter() - t_round < 0.9 * seconds
         done.append(f"{first}/{meta}:{_STATUS_NAMES.get(code, str(code))}")
         found, found_value = best_of(instance, path)
-        if found is not None and found_value > value:
+        improved = found is not None and found_value > value
+        if improved:
             best, value = found, found_value
+        if not from_scratch:
+            stale = 0 if improved or not early else stale + 1
         progress.update(value if best is not None else None, note=f"round {len(done)}: {first}")
         term, _ = map_status(code)
         if term is Termination.INFEASIBLE:
             break
-        i += 1
+    converged = stale >= len(cycle)
     stats.update(
         {
             "status": done[-1].split(":")[-1] if done else None,
@@ -294,8 +308,8 @@ def solve(
         }
     )
     # The searches run until the time is up (an interrupt included: the registry reads
-    # it); the library proves nothing, so no bound and never OPTIMAL.
-    status = Termination.TIME_LIMIT
+    # it) or converge; the library proves nothing, so no bound and never OPTIMAL.
+    status = Termination.CONVERGED if converged else Termination.TIME_LIMIT
     if best is None and term is Termination.INFEASIBLE:
         status = Termination.INFEASIBLE
     return Result.build(
@@ -323,15 +337,17 @@ _PORTFOLIO = (
 )
 
 
-def _rounds(params: RoutingParams) -> list[tuple[bool, str, str]]:
-    """The searches, in order: (from scratch?, first-solution strategy, metaheuristic).
-    The last one repeats, from the best path, until the time is up."""
+def _rounds(params: RoutingParams) -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
+    """The searches: the fresh starts (first-solution strategy, metaheuristic), each
+    once, then the kinds of search from the best path, in turn until the limit."""
     if params.first_solution != PORTFOLIO:
-        return [(True, params.first_solution, params.metaheuristic),
-                (False, params.first_solution, params.metaheuristic)]  # fmt: skip
-    fresh = [(True, name, params.metaheuristic) for name in _PORTFOLIO]
-    return [*fresh, (False, "LOCAL_CHEAPEST_INSERTION", "GUIDED_LOCAL_SEARCH"),
-            (False, "LOCAL_CHEAPEST_INSERTION", params.metaheuristic)]  # fmt: skip
+        one = (params.first_solution, params.metaheuristic)
+        return [one], [one]
+    fresh = [(name, params.metaheuristic) for name in _PORTFOLIO]
+    cycle = [("LOCAL_CHEAPEST_INSERTION", params.metaheuristic)]
+    if params.metaheuristic == "TABU_SEARCH":  # the default: guided local search first
+        cycle.insert(0, ("LOCAL_CHEAPEST_INSERTION", "GUIDED_LOCAL_SEARCH"))
+    return fresh, cycle
 
 
 class _Model:
