@@ -428,6 +428,11 @@ class _Model:
         for idx, (low, high) in enumerate(self.ranges, start=1):
             dim.CumulVar(manager.NodeToIndex(idx)).SetRange(low, high)
         routing.SetArcCostEvaluatorOfAllVehicles(routing.RegisterTransitMatrix(self.arc))
+        # The library holds the GIL through a solve and gives it up only to call
+        # Python; with the matrices C++-side, no other thread (the interrupt's, a
+        # timer's, the command line's wait for Ctrl-C) would run until the search
+        # ends. A Python call at each solution the search accepts lets them in.
+        routing.AddAtSolutionCallback(_let_threads_run)
         for nodes, penalty in self.disjunctions:
             routing.AddDisjunction([manager.NodeToIndex(i) for i in nodes], penalty, 1)
         search = pywrapcp.DefaultRoutingSearchParameters()
@@ -461,6 +466,10 @@ class _Model:
         elif self.mode == "closed" and len(nodes) > 1:
             nodes.append(self.orig[0])
         return (nodes if evaluate(self.instance, nodes).feasible else None), status
+
+
+def _let_threads_run() -> None:
+    time.sleep(0)  # gives up the GIL for a moment
 
 
 def _route_of(

@@ -83,3 +83,29 @@ def test_too_many_reachable_nodes_are_refused_before_the_model() -> None:
     big = random_euclidean(routing.MAX_NODES + 30, seed=1, budget=150.0)
     with pytest.raises(routing.TooLargeError, match=r"instance\.n: routing models at most"):
         routing.solve(big, time_limit=30.0)
+
+
+@pytest.mark.parametrize("mode", ["free", "fixed", "closed"])
+def test_rounded_costs_never_give_a_route_over_the_true_budget(mode: str) -> None:
+    """Costs with fractions below the model's unit and a budget equal to a tight
+    path's exact cost: the integer model rounds hops up, so every route it returns is
+    within the budget under the true costs; the default plan ends as CONVERGED or at
+    its limit, never OPTIMAL."""
+    import numpy as np
+
+    from figop_opt import Instance, Logistic
+
+    rng = np.random.default_rng(7)
+    n = 12
+    xy = rng.uniform(0, 10, (n, 2))
+    costs = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) / 3.0 + 1e-7
+    np.fill_diagonal(costs, 0.0)
+    end = {"free": None, "fixed": n - 1, "closed": 0}[mode]
+    tight = [0, 3, 5, 7] + ([n - 1] if mode == "fixed" else [0] if mode == "closed" else [])
+    budget = float(sum(costs[a, b] for a, b in zip(tight, tight[1:], strict=False)))
+    inst = Instance(costs, rng.uniform(1, 9, n), budget, root=0, end=end,
+                    frontload=Logistic(1.0, budget / 2, budget / 10))  # fmt: skip
+    res = routing.solve(inst, time_limit=1.0)
+    assert res.path is not None and res.status is not Termination.OPTIMAL
+    ev = evaluate(inst, res.path)
+    assert ev.feasible and ev.objective == res.objective
