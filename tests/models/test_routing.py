@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import itertools
+
+import numpy as np
 import pytest
 from helpers import random_instance
 
-from figop_opt import Termination, evaluate
+from figop_opt import Instance, Logistic, Termination, evaluate
 from figop_opt.generate import random_euclidean
 from figop_opt.models import dp, routing
 
@@ -91,10 +94,6 @@ def test_rounded_costs_never_give_a_route_over_the_true_budget(mode: str) -> Non
     path's exact cost: the integer model rounds hops up, so every route it returns is
     within the budget under the true costs; the default plan ends as CONVERGED or at
     its limit, never OPTIMAL."""
-    import numpy as np
-
-    from figop_opt import Instance, Logistic
-
     rng = np.random.default_rng(7)
     n = 12
     xy = rng.uniform(0, 10, (n, 2))
@@ -102,7 +101,7 @@ def test_rounded_costs_never_give_a_route_over_the_true_budget(mode: str) -> Non
     np.fill_diagonal(costs, 0.0)
     end = {"free": None, "fixed": n - 1, "closed": 0}[mode]
     tight = [0, 3, 5, 7] + ([n - 1] if mode == "fixed" else [0] if mode == "closed" else [])
-    budget = float(sum(costs[a, b] for a, b in zip(tight, tight[1:], strict=False)))
+    budget = float(sum(costs[a, b] for a, b in itertools.pairwise(tight)))
     inst = Instance(costs, rng.uniform(1, 9, n), budget, root=0, end=end,
                     frontload=Logistic(1.0, budget / 2, budget / 10))  # fmt: skip
     res = routing.solve(inst, time_limit=1.0)
