@@ -406,3 +406,47 @@ def test_long_commands_draw_a_bar_on_a_terminal_only(
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     assert main(["random-set", str(tmp_path / "bar"), "--nodes", "5,6"]) == 0
     assert "6/6" in capsys.readouterr().err
+
+
+def _readme_commands() -> list[str]:
+    """Every ``figop ...`` command line the README shows, in code blocks or inline
+    code, without its trailing comment."""
+    import re
+
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    spans = re.findall(r"```[a-z]*\n(.*?)```", text, flags=re.S)
+    spans += re.findall(r"`([^`\n]+)`", re.sub(r"```.*?```", "", text, flags=re.S))
+    lines = [line.split(" #")[0] for span in spans for line in span.splitlines()]
+    return [line[line.index("figop ") :] for line in lines if "figop " in line]
+
+
+def test_every_flag_the_readme_names_exists() -> None:
+    """Each ``--flag`` (or ``-x``) the README gives a ``figop`` command is an option of
+    that command (or of ``figop`` itself, before the command)."""
+    import argparse
+    import re
+
+    from figop_opt.cli import _build_parser
+
+    def commands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+        found = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        return dict(found[0].choices) if found else {}
+
+    top = _build_parser()
+    unknown, checked = [], 0
+    for line in _readme_commands():
+        words = line.split()[1:]
+        parser, options = top, set(top._option_string_actions)
+        for word in words:
+            if word.startswith("-"):
+                continue
+            sub = commands(parser).get(word.strip("[]|"))
+            if sub is None:
+                break
+            parser = sub
+            options |= set(sub._option_string_actions)
+        for flag in re.findall(r"(?<![\w-])(--?[a-zA-Z][\w-]*)", " ".join(words)):
+            checked += 1
+            if flag not in options:
+                unknown.append(f"{flag} in {line!r}")
+    assert checked > 40 and not unknown, unknown
