@@ -18,8 +18,13 @@ and of every run here; a *hit* is a gap below 1e-9.  Writes ``peers.csv`` (a row
 run), ``table.md`` and ``profile.png`` (a performance profile per limit: the share of
 instances within a gap) to ``--out``.
 
+``--random 50,100,200`` adds generated FIG-OP instances (``figop random``, budgets 150
+and 250, ``--seeds``), whose reference is the best run: the sizes where FIG-GLS's
+quality at a robot's replanning budget (0.1 s) is measured.
+
 Run:  python benchmarks/study_peers.py --out peers
       python benchmarks/study_peers.py --limits 1 --every 2 --out peers-quick
+      python benchmarks/study_peers.py --sets "" --random 50,100,200 --limits 0.1,1,5
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ from figop_opt.io import read_instance
 from figop_opt.models import routing
 
 ROOT = Path(__file__).resolve().parents[1] / "instances"
-SETS = ("tsiligirides-v1", "chao-v1", "oplib-v1", "random-v1")
+SETS = ("tsiligirides-v1", "chao-v1", "oplib-v1", "random-v1", "generated")
 
 
 def _gls(inst: Instance, seconds: float) -> list[int] | None:
@@ -73,13 +78,28 @@ def load(name: str, every: int) -> list[tuple[str, Instance, float]]:
     return out
 
 
+def generated(sizes: list[int], seeds: list[int]) -> list[tuple[str, Instance, float]]:
+    """``figop random`` instances (FIG-OP, free end, budgets 150 and 250) of the given
+    sizes; they have no certificate (reference: the best run)."""
+    from figop_opt.generate import random_euclidean
+
+    return [
+        (f"rand-n{n:03d}-b{budget:g}-s{seed}", random_euclidean(n, seed=seed, budget=budget), 0.0)
+        for n in sizes
+        for budget in (150.0, 250.0)
+        for seed in seeds
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--sets", default=",".join(SETS), help="instance sets under instances/")
+    ap.add_argument("--sets", default=",".join(SETS[:-1]), help="instance sets under instances/")
     ap.add_argument("--limits", default="0.1,1,5", help="time limits in seconds")
     ap.add_argument("--every", type=int, default=1, help="every k-th instance of each set")
     ap.add_argument("--methods", default=None, help="a subset of the methods, by name")
     ap.add_argument("--out", default="peers", help="output folder")
+    ap.add_argument("--random", default="", help="also generated FIG-OP sizes, e.g. 50,100,200")
+    ap.add_argument("--seeds", default="0,1,2", help="seeds of the generated instances")
     args = ap.parse_args(argv)
     limits = [float(x) for x in args.limits.split(",")]
     run = methods()
@@ -89,8 +109,13 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, object]] = []
     print(f"# machine: {machine()}", flush=True)
-    for name in args.sets.split(","):
-        for file, inst, cert in load(name, args.every):
+    gls.warm_up()  # FIG-GLS's compiled kernels load off the clock (0.5 s on a first call)
+    sets = [(name, load(name, args.every)) for name in args.sets.split(",") if name]
+    if args.random:
+        sizes = [int(x) for x in args.random.split(",")]
+        sets.append(("generated", generated(sizes, [int(x) for x in args.seeds.split(",")])))
+    for name, items in sets:
+        for file, inst, cert in items:
             for limit in limits:
                 for method, solve in run.items():
                     t0 = time.perf_counter()
