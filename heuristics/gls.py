@@ -478,8 +478,11 @@ def warm_up() -> float:
     numba compiles a kernel on its first call and caches it on disk.  Without this the
     compiling would fall inside the first searches' time limits: on a fresh install a
     0.1 s search took 19.7-22.9 s, because a kernel first reached in it was compiled then.
-    FIG-GLS, and every exact solver that may run it, calls this before its clock starts
-    and reports the seconds in ``stats["compile_time"]``.  It searches a 12-node
+    Every exact solver that may run FIG-GLS calls this before its clock starts. FIG-GLS
+    itself calls it on its own clock, so that its time limit holds on a fresh install
+    too: a first search in a process whose limit is shorter than the load returns the
+    trivial path (call this first where that matters, as a planner's start-up).  Both
+    report the seconds in ``stats["compile_time"]``.  It searches a 12-node
     instance for 50 iterations, from scratch and from its own path, which reaches every
     kernel with every argument type the search uses (tested).  The first call in a
     process takes about 0.2 s with the cache and 20-25 s without it; later calls return
