@@ -45,7 +45,6 @@ from typing import Any, ClassVar
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
 from figop_opt.models._common import (
     best_of,
@@ -418,7 +417,8 @@ class _Model:
         self, first: str, meta: str, seconds: float, start: Sequence[int] | None
     ) -> tuple[list[int] | None, int]:
         """One search of ``seconds`` from ``start`` (or the first-solution strategy):
-        the feasible path it ends with (None if none) and the library's status."""
+        the path it ends with (None if none; the caller's ``best_of`` drops it when
+        infeasible) and the library's status."""
         manager = pywrapcp.RoutingIndexManager(len(self.orig), 1, [0], [len(self.orig) - 1])
         routing = pywrapcp.RoutingModel(manager)
         routing.AddDimension(
@@ -465,7 +465,7 @@ class _Model:
             nodes.append(self.sink)
         elif self.mode == "closed" and len(nodes) > 1:
             nodes.append(self.orig[0])
-        return (nodes if evaluate(self.instance, nodes).feasible else None), status
+        return nodes, status
 
 
 def _let_threads_run() -> None:

@@ -63,7 +63,7 @@ def check(text: str, source: str, *, numeric_keys: tuple[str, ...] = ()) -> Layo
         On the first problem, with its line (none for a count that does not match).
     """
     header: dict[str, tuple[str, int]] = {}
-    sections: dict[str, tuple[int, int]] = {}
+    starts: dict[str, int] = {}  # each section's header line
     rows: dict[str, int] = {}
     current: str | None = None
     closed = False  # the DEPOT_SECTION's -1 was seen
@@ -89,9 +89,9 @@ def check(text: str, source: str, *, numeric_keys: tuple[str, ...] = ()) -> Layo
                     f"{name} must stand on its own line, got {sec.group(2)[:40]!r} after it",
                     source=source, line=lineno,
                 )  # fmt: skip
-            if name in sections:
+            if name in starts:
                 raise FormatError(f"section {name} appears twice", source=source, line=lineno)
-            sections[name] = (lineno, 0)
+            starts[name] = lineno
             rows[name] = 0
             current = name
             continue
@@ -112,7 +112,7 @@ def check(text: str, source: str, *, numeric_keys: tuple[str, ...] = ()) -> Layo
             if word in header:
                 raise FormatError(f"keyword {word} appears twice", source=source, line=lineno)
             header[word] = (value, lineno)
-            if word in numeric_keys and word != "DIMENSION":
+            if word in numeric_keys:
                 parse_number(value, word, source, lineno)
             if word == "DIMENSION":
                 n = parse_integer(value, "DIMENSION", source, lineno)
@@ -129,12 +129,12 @@ def check(text: str, source: str, *, numeric_keys: tuple[str, ...] = ()) -> Layo
         closed = _row(current, line.split(), rows[current], n, closed, source, lineno)
         rows[current] += 1
     for name, count in rows.items():
-        sections[name] = (sections[name][0], count)
         if name in TABLES and n is not None and count != n:
             why = "the file is truncated" if count < n else "rows past DIMENSION"
             raise FormatError(
                 f"{name} has {count} node(s), DIMENSION says {n}: {why}", source=source
             )
+    sections = {name: (starts[name], rows[name]) for name in starts}
     return Layout(header=header, sections=sections, eof=eof)
 
 

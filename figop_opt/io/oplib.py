@@ -108,7 +108,7 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
         parse_vrplib,
     )
 
-    layout = check(text, source, numeric_keys=("DIMENSION", "COST_LIMIT"))
+    layout = check(text, source, numeric_keys=("COST_LIMIT",))
     if not layout.eof:
         raise FormatError("no EOF line: the file is truncated", source=source)
     header = layout.header
