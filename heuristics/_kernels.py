@@ -40,9 +40,10 @@ __all__ = ["INFO", "IP", "MOVES", "PAR"]
 # names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
 
 #: Layout of ``par``: the three frontload parameters, the budget limit, the tail's reward,
-#: the exponent of the added cost in Insert's gain-per-cost ratio.
-PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha")
-P_F0, P_F1, P_F2, P_LIMIT, P_TAIL_REWARD, P_ALPHA = range(len(PAR))
+#: the exponent of the added cost in Insert's gain-per-cost ratio, and about how many
+#: whole-tail removals a refill pass tries (``inf``: every one).
+PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha", "refill_tail")
+P_F0, P_F1, P_F2, P_LIMIT, P_TAIL_REWARD, P_ALPHA, P_REFILL_TAIL = range(len(PAR))
 #: Layout of ``ip``: frontload kind (:data:`CONSTANT`, :data:`LOGISTIC`,
 #: :data:`EXPONENTIAL`), root, tail (-1 for a free end), 1 when the costs obey the
 #: triangle inequality (else 0), and the *halt* flag: another thread sets it to 1 at the
@@ -401,19 +402,26 @@ def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
 @njit(cache=True, nogil=True)
 def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains: each time the (node, position) of the
-    largest augmented-objective gain per unit of added cost.  Returns the new length.
+    largest augmented-objective gain per unit of added cost (on a tie, the first in
+    node-then-position order).  Returns the new length.
 
     A candidate is scored only if its added cost fits the budget and the gain it could
-    at most bring (its own reward at its arrival: F never rises, so the nodes after it,
-    arriving later, only lose) can beat the best ratio so far.
+    at most bring can beat the best ratio so far.  That gain is first bounded by the
+    node's reward at the arrival of the node before the position (``F`` there is
+    computed once per position: costs are non-negative and ``F`` never rises), then by
+    its reward at its own arrival (the nodes after it, arriving later, only lose).
     """
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
+    alpha = par[P_ALPHA]
+    f_at = np.empty(seq.shape[0] + 1, dtype=np.float64)
     while not halted(ip):
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         tol = EPS * (1.0 + abs(obj))
         ctol = EPS * (1.0 + cost)
+        for p in range(k + 1):
+            f_at[p] = fval(0.0 if p == 0 else arr[p - 1], par, kind)
         best_ratio = -1.0
         best_u = -1
         best_p = -1
@@ -426,16 +434,21 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                 d = arc_in(C, prev, u, nxt)
                 if cost + d > limit:
                     continue
-                a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
-                ub = R[u] * fval(a_u, par, kind) - pen[u]
+                ub = R[u] * f_at[p] - pen[u]
                 if ub <= tol:
                     continue
-                if d >= 0.0 and ub / max(d, ctol) ** par[P_ALPHA] <= best_ratio:
+                if d >= 0.0 and ub / max(d, ctol) ** alpha <= best_ratio:
                     continue
                 if kind == CONSTANT:
                     o = obj + R[u]
                     c = cost + d
                 else:
+                    a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
+                    ub = R[u] * fval(a_u, par, kind) - pen[u]
+                    if ub <= tol:
+                        continue
+                    if d >= 0.0 and ub / max(d, ctol) ** alpha <= best_ratio:
+                        continue
                     cand[p] = u
                     for t in range(p, k):
                         cand[t + 1] = seq[t]
@@ -445,7 +458,7 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                 gain = o - pen[u] - obj
                 if gain <= tol:
                     continue
-                ratio = gain / max(c - cost, ctol) ** par[P_ALPHA]
+                ratio = gain / max(c - cost, ctol) ** alpha
                 if ratio > best_ratio:
                     best_ratio = ratio
                     best_u = u
@@ -737,10 +750,19 @@ def refill(  # type: ignore[no-untyped-def]
     with Insert; keep the best such result when it raises the augmented objective.
 
     This is the Replace of a visited run by unvisited nodes, as many as then fit, so a
-    node that closes a dead end can give way to several.  Returns (new length, moves).
+    node that closes a dead end can give way to several.  The whole tails from a
+    position on are removed too: all of them, or with ``par[P_REFILL_TAIL]`` = t < k
+    those whose length is a multiple of ceil(k / t), about t of them.  Returns (new
+    length, moves).
     """
     moves = 0
+    tails = par[P_REFILL_TAIL]
     while moves < cap:
+        # At most about ``tails`` whole-tail removals, evenly spaced from the end.
+        stride = 1
+        if tails < k:
+            t = max(1, int(tails))
+            stride = (k + t - 1) // t
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         pens = penalty_of(pen, seq, k)
         best_aug = obj - pens
@@ -753,7 +775,7 @@ def refill(  # type: ignore[no-untyped-def]
             for si in range(max_len + 1):
                 # Runs of 1..max_len nodes, and the whole tail from q on.
                 seg = si + 1 if si < max_len else k - q
-                if q + seg > k or (si == max_len and seg <= max_len):
+                if q + seg > k or (si == max_len and (seg <= max_len or (k - q) % stride)):
                     continue
                 m = 0
                 for t in range(k):

@@ -64,6 +64,22 @@ the quality study of ``benchmarks/README.md``):
   best, then ``restarts`` further runs of it from the best solution disturbed (every
   other one by reversing a random run instead), penalties cleared.  A warm start runs
   Algorithm 1 once, as the paper does (a replan starts close to a good solution).
+- *OP start* (``op_start``, cold starts): one construction is the classic-OP one,
+  Insert and a local search with ``F = 1``, then a local search under the true ``F``.
+  With frontloading, the search on the true ``F`` alone can settle on a path that takes
+  the wrong way first, where the OP path (which only collects) re-ordered does better:
+  without this start the OP baseline beat FIG-GLS on 6 of 40 generated instances with
+  n = 20-200, by up to 5 % (``benchmarks/README.md``, "FIG-GLS anytime").
+- *Sparse tail refills* (``refill_tails``, above 30 nodes): the refill's whole-tail
+  removals rebuild the path's end greedily, each costing a construction; with all of
+  them a refill pass is O(n k^3) for k visited nodes, most of FIG-GLS's time from
+  n = 100 on (23-36 s at n = 400, budget 250).  About ``refill_tails`` tails, evenly
+  spaced in length, cut that by k / ``refill_tails``; the time saved pays for more
+  restarts, which gained more than the tails left out cost.
+- *Until the limit* (``until_limit``): after the default run, the chains go on
+  restarting from the best until the stopping criterion ends the search, so that a
+  time budget (a robot's replanning period) is used whole.  The default run comes
+  first and unchanged, so a longer limit never returns less than the default run.
 - *Chains*: the constructions and the restarts are dealt round robin to ``chains``
   (2) independent chains, each restarting from its own best with its own seeded
   generator; the best of the chains is kept (the earlier chain on a tie).  The chains
@@ -169,8 +185,9 @@ class GLSStats(Stats):
     own_objective: float | None = None
 
 
-#: Sizes (insertable nodes) up to which the automatic effort is "small" and "medium".
-SMALL, MEDIUM = 30, 100
+#: Sizes (insertable nodes) up to which the automatic effort is "small", "medium" and
+#: "large".
+SMALL, MEDIUM, LARGE = 30, 100, 200
 
 
 @dataclass(frozen=True)
@@ -210,13 +227,26 @@ class GLSParams(Params):
         Whether the compound TSP-then-Insert move runs.
     reorder
         Whether every other restart reverses a random run instead of removing one.
+    refill_tails
+        About how many whole-tail removals Replace-by-refill tries per pass, their
+        lengths evenly spaced (None: every tail).  Auto: every tail up to 30 nodes and
+        when warm-started, else 6.
     starts
         Exponents of the added cost in Insert's ratio for the extra constructions of the
-        multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 30
-        nodes, (0.5, 2) up to 100, none above, and none when warm-started.
+        multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 200
+        nodes, (0.5,) above, and none when warm-started.
     restarts
         Further runs of Algorithm 1 from the disturbed best solution.  Auto: 4 up to 30
-        nodes, 2 up to 100, 0 above, and 0 when warm-started (the paper's single run).
+        nodes, 8 up to 200, 2 above, and 0 when warm-started (the paper's single run).
+    op_start
+        Whether one construction is the classic-OP one (Insert and a local search with
+        ``F = 1``, then a local search under the true ``F``).  Auto: on for a cold
+        start, off when warm-started.
+    until_limit
+        After the default run, go on restarting from the best until the stopping
+        criterion (``time_limit``, ``max_iterations`` or ``stop``) ends the search.
+        Without one of them the search runs to the default time limit
+        (:data:`figop_opt.stop.DEFAULT_TIME_LIMIT`).
     patience
         Stop a chain's restarts after this many in a row that do not improve its best
         (None: run them all).
@@ -244,6 +274,7 @@ class GLSParams(Params):
     penalty_weight: float = 0.1
     or_opt_length: int | None = None
     refill_length: int | None = None
+    refill_tails: int | None = None
     repair_candidates: int | None = None
     flip_length: int | None = None
     squeeze: bool = True
@@ -255,20 +286,24 @@ class GLSParams(Params):
     threads: int | None = None
     move_cap: int = 10_000
     skip_repeats: bool = False
+    until_limit: bool = False
+    op_start: bool | None = None
 
     TOML_TABLE: ClassVar[str] = "gls"
 
     def __post_init__(self) -> None:
         for name in ("max_ls", "move_cap", "chains"):
             self._int(name, 1)
-        for name in ("max_alg", "or_opt_length", "patience", "threads"):
+        for name in ("max_alg", "or_opt_length", "patience", "threads", "refill_tails"):
             self._int(name, 1, optional=True)
         for name in ("restarts", "refill_length", "repair_candidates", "flip_length"):
             self._int(name, 0, optional=True)
         self._number("disturb_fraction", 0.0, 1.0, open_low=True)
         self._number("penalty_weight", 0.0)
-        for name in ("squeeze", "reorder", "skip_repeats"):
+        for name in ("squeeze", "reorder", "skip_repeats", "until_limit"):
             self._bool(name)
+        if self.op_start is not None:
+            self._bool("op_start")
         given: object = self.starts
         if given is not None:
             if isinstance(given, (str, bytes)) or not isinstance(given, (Sequence, np.ndarray)):
@@ -285,16 +320,18 @@ class GLSParams(Params):
     def resolve(self, size: int, warm: bool) -> GLSParams:
         """These parameters with every None field chosen for ``size`` insertable nodes
         (and a warm start when ``warm``)."""
-        small, medium = size <= SMALL, size <= MEDIUM
+        small, medium, large = size <= SMALL, size <= MEDIUM, size <= LARGE
         auto: dict[str, Any] = {
             "max_alg": 8 if warm else 20,
             "or_opt_length": max(3, size) if small else 3,
             "refill_length": 2 if medium else 1,
+            "refill_tails": None if small or warm else 6,
             "repair_candidates": 5 if medium else 0,
-            "starts": () if warm or not medium else ((0.5, 2.0, 0.0, 1.5) if small else (0.5, 2.0)),
+            "starts": () if warm else ((0.5, 2.0, 0.0, 1.5) if large else (0.5,)),
             "flip_length": 6 if small else 0,
-            "restarts": 0 if warm or not medium else (4 if small else 2),
+            "restarts": 0 if warm else (4 if small else 8 if large else 2),
             "threads": min(2, thread_count()),
+            "op_start": not warm,
         }
         return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
 
@@ -559,6 +596,8 @@ def _run(
     size = int(np.count_nonzero(~problem.used & (problem.R > 0)))
     prm = GLSParams.coerce(params).resolve(size, warm=initial is not None)
     rng = as_generator(seed)
+    tails = prm.refill_tails
+    problem.par[kern.P_REFILL_TAIL] = math.inf if tails is None else float(tails)
 
     seq = initial_sequence(instance, problem, initial)
     if (
@@ -603,7 +642,7 @@ def _run(
     # With an iteration limit the chains share one counter: run them one after another,
     # so that the result stays the same on any machine.
     threads = 1 if _counts_iterations(stop_) else prm.threads
-    chains = min(prm.chains, max(prm.restarts, 1))
+    chains = min(prm.chains, max(prm.restarts, len(prm.starts), 1))
 
     # The chains: each runs its share of the constructions (round robin), Algorithm 1
     # once from its best, and its share of the restarts; the best of all is kept.
@@ -612,7 +651,10 @@ def _run(
     tasks = []
     for c in range(chains):
         share, alphas = len(range(c, prm.restarts, chains)), prm.starts[c::chains]
-        tasks.append(_task(_chain, forks[c], alphas, share, prm, stop_, rngs[c], unit))
+        op_first = prm.op_start and c == chains - 1
+        tasks.append(
+            _task(_chain, forks[c], alphas, share, prm, stop_, rngs[c], unit, False, op_first)
+        )
     done = _in_parallel(tasks, threads)
     status = _merge(state, forks, done, stats)
     problem.par[kern.P_ALPHA] = 1.0
@@ -623,6 +665,8 @@ def _run(
         state.pen[:] = 0.0
         state.load(state.best_seq)
         stats["ls_passes"] += state.local_search(prm)
+        if prm.until_limit:
+            status = _until_limit(state, prm, stop_, rng, unit, threads, stats)
 
     path = to_path(problem, state.best_seq)
     logger.debug("%s: %s", solver, stats)
@@ -636,6 +680,41 @@ def _run(
         solver_version=solver_version(),
         stats=GLSStats.from_dict(stats),
     )
+
+
+def _until_limit(
+    state: _State,
+    prm: GLSParams,
+    stop: AnyOf,
+    rng: np.random.Generator,
+    unit: float,
+    threads: int,
+    stats: dict[str, Any],
+) -> Termination:
+    """The search after the default run has converged: every chain restarts from the
+    best (disturbed, or a run reversed) until the stopping criterion ends it; ``state``
+    keeps the best of all.  Returns the criterion's status."""
+    assert prm.chains is not None
+    forks = [state.fork() for _ in range(prm.chains)]
+    rngs = _children(rng, prm.chains)
+    endless = replace(prm, patience=None)
+    tasks = [
+        _task(_chain, fork, (), _ENDLESS, endless, stop, r, unit, True)
+        for fork, r in zip(forks, rngs, strict=True)
+    ]
+    done = _in_parallel(tasks, threads)
+    status = Termination.CONVERGED
+    for fork, (st, part) in zip(forks, done, strict=True):
+        _add(stats, part)
+        if status is Termination.CONVERGED:
+            status = st
+        if kern.better(fork.best_objective, fork.best_cost, state.best_objective, state.best_cost):
+            state.adopt_best(fork)
+    return status
+
+
+#: Restarts of a chain that runs until its stopping criterion ends it.
+_ENDLESS = 2**62
 
 
 def _counts_iterations(stop: StoppingCriterion) -> bool:
@@ -752,6 +831,27 @@ def _children(rng: np.random.Generator, count: int) -> list[np.random.Generator]
         return [np.random.default_rng(int(s)) for s in rng.integers(0, 2**63 - 1, size=count)]
 
 
+def _op_start(state: _State, prm: GLSParams) -> int:
+    """The classic-OP construction: Insert and one local search with ``F = 1`` (the
+    frontload's height set to 0, in a state of its own), loaded into ``state`` (and
+    kept as its best if it is, under the true ``F``); the caller then runs a local
+    search from it under the true ``F``.  With frontloading, the search on the true
+    ``F`` alone can settle on a path that goes the wrong way first, where the OP path
+    (which only collects) re-ordered does better.  Returns the local-search passes."""
+    flat = replace(state.p, par=state.p.par.copy())
+    flat.par[kern.P_F0] = 0.0  # the Logistic's height k1, or the Exponential's rate
+    op = _State(flat, [])
+    op.clock = state.clock
+    op.insert()
+    op.remember()
+    passes = op.local_search(prm)
+    state.load(op.best_seq)
+    obj, cost, ok = state.evaluate()
+    if ok and kern.better(obj, cost, state.best_objective, state.best_cost):
+        state.remember()
+    return passes
+
+
 def _chain(
     state: _State,
     alphas: Sequence[float],
@@ -760,12 +860,22 @@ def _chain(
     stop: AnyOf,
     rng: np.random.Generator,
     unit: float,
+    perturb_first: bool = False,
+    op_first: bool = False,
 ) -> tuple[Termination, _Stats]:
     """One chain: constructions with the given Insert exponents (one local search
     each), Algorithm 1 from the chain's best, then ``restarts`` runs of it from the
     chain's best disturbed (the 1st, 3rd, ...) or with a run reversed (the 2nd, 4th,
-    ...), penalties cleared each time."""
+    ...), penalties cleared each time; with ``perturb_first`` the first run starts
+    from the best disturbed too, with ``op_first`` the constructions begin with the
+    classic-OP one (:func:`_op_start`)."""
     st: _Stats = {"iterations": 0, "ls_passes": 0, "runs": 0, "disturbances": 0}
+    if op_first and state.p.ip[kern.I_KIND] != kern.CONSTANT:
+        for step in range(2):
+            if stop(float(state.best_objective)):
+                return stop.reason() or Termination.CONVERGED, st
+            st["iterations"] += 1
+            st["ls_passes"] += _op_start(state, prm) if step == 0 else state.local_search(prm)
     for alpha in alphas:
         if stop(float(state.best_objective)):
             return stop.reason() or Termination.CONVERGED, st
@@ -783,7 +893,7 @@ def _chain(
         state.pen[:] = 0.0
         counts[:] = 0.0
         state.load(state.best_seq)
-        if i > 0:
+        if i > 0 or perturb_first:
             if i % 2 == 0 and prm.reorder:
                 state.reorder(rng)
             else:

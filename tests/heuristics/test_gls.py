@@ -285,6 +285,9 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"chains": 2.0}, TypeError, "GLSParams.chains"),
         ({"threads": 0}, ValueError, "GLSParams.threads"),
         ({"threads": "2"}, TypeError, "GLSParams.threads"),
+        ({"refill_tails": 0}, ValueError, "GLSParams.refill_tails"),
+        ({"until_limit": 1}, TypeError, "GLSParams.until_limit"),
+        ({"op_start": "yes"}, TypeError, "GLSParams.op_start"),
         ({"nonsense": 1}, ValueError, "nonsense"),
     ],
 )
@@ -335,6 +338,41 @@ def test_stopping_by_time_and_iterations() -> None:
     assert r1.stats["iterations"] == 0
     r2 = gls.solve(inst, max_iterations=3)
     assert r2.stats["iterations"] <= 3
+
+
+@pytest.mark.parametrize(
+    ("n", "budget", "seed"),
+    # The OP baseline beat FIG-GLS's default on the last two before FIG-GLS had its OP
+    # start (306.41 against 303.33, 290.68 against 286.06).
+    [(20, 250.0, 0), (50, 150.0, 2), (60, 250.0, 1), (100, 250.0, 0), (100, 250.0, 3)],
+)
+def test_gls_is_never_below_the_op_baseline(n: int, budget: float, seed: int) -> None:
+    """On fixed instances FIG-GLS's default run scores at least the OP baseline's path
+    on its own objective (the true ``F``); both end by themselves, so no clock decides."""
+    inst = random_euclidean(n, seed=seed, budget=budget)
+    fig, base = gls.solve(inst), op.solve(inst)
+    assert fig.status is base.status is Termination.CONVERGED
+    assert fig.objective >= base.objective - 1e-9 * abs(base.objective)
+
+
+@pytest.mark.parametrize(("n", "budget", "seed"), [(20, 250.0, 0), (50, 250.0, 1)])
+def test_a_longer_limit_is_never_worse(n: int, budget: float, seed: int) -> None:
+    """With ``until_limit`` the same seed and a longer iteration limit never give less,
+    and a limit past the default run gives at least the default run's result (the
+    default run comes first, unchanged).  Iteration limits, so that no clock decides."""
+    inst = random_euclidean(n, seed=seed, budget=budget)
+    default = gls.solve(inst)
+    done = int(default.stats["iterations"])
+    last = -np.inf
+    for limit in (5, 20, done, done + 40, done + 160):
+        r = gls.solve(inst, max_iterations=limit, params={"until_limit": True})
+        assert r.status is Termination.ITERATION_LIMIT
+        assert r.stats["iterations"] <= limit
+        assert evaluate(inst, r.path).feasible
+        assert r.objective >= last - 1e-12
+        last = r.objective
+        if limit >= done:
+            assert r.objective >= default.objective - 1e-12
 
 
 _WARM_CHECK = """
