@@ -14,6 +14,11 @@ Protocol, per mode (default params, seed 0, one run per instance unless stated):
   plus the depot's score, as OPLib counts it) against the EA4OP score, with a 2 s limit.
 - ``routing``: ``figop random`` n = 20, 50, 100 (budget 150 and 250, seeds 0..S-1):
   FIG-GLS and the OR-Tools routing formulation under the same time limit.
+- ``anytime``: ``figop random`` n = 50, 100, 200 (budgets 150 and 250, seeds
+  0..S-1): FIG-GLS's default run (its time and gap), FIG-GLS with ``until_limit`` at
+  each time limit, and the OP baseline, against the best known: the best of every run
+  of the study and of ``until_limit`` runs of ``--reference`` seconds on seeds 0-2.
+  Then the default run at n = 400.
 
 Usage::
 
@@ -21,6 +26,7 @@ Usage::
     python benchmarks/study_gls.py classic
     python benchmarks/study_gls.py oplib
     python benchmarks/study_gls.py routing --seeds 10 --time-limit 2
+    python benchmarks/study_gls.py anytime --seeds 5 --limits 0.1,0.2,1,2 --reference 10
 """
 
 from __future__ import annotations
@@ -39,7 +45,7 @@ from figop_opt import Constant, Exponential, evaluate
 from figop_opt.certify import certify
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.generate import random_euclidean
-from figop_opt.heuristics import gls
+from figop_opt.heuristics import gls, op
 from figop_opt.io import read_instance
 from figop_opt.models import dp, routing
 
@@ -138,8 +144,8 @@ def classic(work: Path, workers: int | None) -> None:
     print(f"| all | {tot[0]} | {tot[1]} | {tot[2]} of {tot[1]} | | |")
 
 
-def oplib(limit: float) -> None:
-    print(f"machine: {machine()}\n")
+def oplib(limit: float, params: dict[str, object]) -> None:
+    print(f"machine: {machine()}, params {params}\n")
     print("| instance | EA4OP score | GLS score | gap | GLS s |")
     print("|---|---:|---:|---:|---:|")
     gaps, times = [], []
@@ -151,15 +157,18 @@ def oplib(limit: float) -> None:
                 raise FileNotFoundError(f"no EA4OP solution for {f.name}")
             depot = depot_score(inst)
             t0 = time.perf_counter()
-            res = gls.solve(inst, time_limit=limit)
+            res = gls.solve(inst, time_limit=limit, params=params)
             wall = time.perf_counter() - t0
             score = res.objective + depot
             g = (ref - score) / ref
             gaps.append(g)
             times.append(wall)
             print(f"| {f.stem} | {ref:g} | {score:g} | {100 * g:.2f} % | {wall:.2f} |")
+    wins = sum(g < -1e-9 for g in gaps)
+    losses = sum(g > 1e-9 for g in gaps)
     print(
-        f"\n{len(gaps)} instances: mean gap {100 * statistics.mean(gaps):.3f} %, "
+        f"\nagainst EA4OP: {wins} wins, {len(gaps) - wins - losses} ties, {losses} losses; "
+        f"{len(gaps)} instances: mean gap {100 * statistics.mean(gaps):.3f} %, "
         f"worst {100 * max(gaps):.2f} %, best {100 * min(gaps):.2f} %, "
         f"median time {statistics.median(times):.2f} s, max {max(times):.2f} s"
     )
@@ -191,6 +200,65 @@ def versus_routing(seeds: int, limit: float) -> None:
         )
 
 
+def anytime(seeds: int, sizes: list[int], limits: list[float], reference: float) -> None:
+    print(f"machine: {machine()}\n")
+    gls.warm_up()
+    until = {"until_limit": True}
+    rows: list[dict[str, object]] = []
+    for n in sizes:
+        for budget in (150.0, 250.0):
+            for seed in range(seeds):
+                inst = random_euclidean(n, seed=seed, budget=budget)
+                default = gls.solve(inst)
+                row: dict[str, object] = {
+                    "n": n, "budget": budget, "seed": seed,
+                    "default": default.objective, "default_s": default.runtime,
+                    "op": op.solve(inst).objective,
+                }  # fmt: skip
+                for limit in limits:
+                    row[f"t{limit:g}"] = gls.solve(inst, time_limit=limit, params=until).objective
+                ref = [
+                    gls.solve(inst, time_limit=reference, seed=s, params=until) for s in range(3)
+                ]
+                values = [v for k, v in row.items() if k in ("default", "op") or k[0] == "t"]
+                row["best"] = max([*(float(v) for v in values), *(r.objective for r in ref)])  # type: ignore[arg-type]
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+    print("\n| n | default: mean gap | worst | median s | max s |"
+          + "".join(f" {limit:g} s: mean | worst |" for limit in limits)
+          + " OP above default |")  # fmt: skip
+    print("|---:|---:|---:|---:|---:|" + "---:|---:|" * len(limits) + "---:|")
+    for n in sizes:
+        mine = [r for r in rows if r["n"] == n]
+
+        def gaps(key: str, rs: list[dict[str, object]] = mine) -> list[float]:
+            return [100 * _gap(float(r["best"]), float(r[key])) for r in rs]  # type: ignore[arg-type]
+
+        secs = [float(r["default_s"]) for r in mine]  # type: ignore[arg-type]
+        cells = [
+            f"{statistics.mean(gaps('default')):.2f} %", f"{max(gaps('default')):.2f} %",
+            f"{statistics.median(secs):.2f}", f"{max(secs):.2f}",
+        ]  # fmt: skip
+        for limit in limits:
+            g = gaps(f"t{limit:g}")
+            cells += [f"{statistics.mean(g):.2f} %", f"{max(g):.2f} %"]
+        above = [r for r in mine if float(r["op"]) > float(r["default"]) * (1 + 1e-9)]  # type: ignore[arg-type]
+        worst = max((100 * _gap(float(r["op"]), float(r["default"])) for r in above), default=0.0)  # type: ignore[arg-type]
+        cells.append(f"{len(above)} of {len(mine)} (by <= {worst:.2f} %)")
+        print(f"| {n} | " + " | ".join(cells) + " |")
+    worse = [
+        (r["n"], r["budget"], r["seed"], limit)
+        for r in rows
+        for limit in limits
+        if limit >= float(r["default_s"]) and float(r[f"t{limit:g}"]) < float(r["default"]) - 1e-9  # type: ignore[arg-type]
+    ]
+    print(f"\nuntil_limit below the default run at a limit past its time: {worse or 'never'}")
+    for budget in (150.0, 250.0):
+        secs = [gls.solve(random_euclidean(400, seed=s, budget=budget)).runtime for s in range(3)]
+        print(f"n = 400, budget {budget:g}: default run {statistics.median(secs):.2f} s median "
+              f"(seeds 0-2: {', '.join(f'{t:.2f}' for t in secs)})")  # fmt: skip
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="mode", required=True)
@@ -205,6 +273,12 @@ def main() -> int:
     c.add_argument("--workers", type=int, default=None)
     o = sub.add_parser("oplib")
     o.add_argument("--time-limit", type=float, default=2.0)
+    o.add_argument("--params", default="{}", help="GLS params as JSON")
+    a = sub.add_parser("anytime")
+    a.add_argument("--seeds", type=int, default=5)
+    a.add_argument("--sizes", default="50,100,200")
+    a.add_argument("--limits", default="0.1,0.2,1,2")
+    a.add_argument("--reference", type=float, default=10.0, help="seconds of each reference run")
     r = sub.add_parser("routing")
     r.add_argument("--seeds", type=int, default=10)
     r.add_argument("--time-limit", type=float, default=2.0)
@@ -219,8 +293,15 @@ def main() -> int:
         )
     elif args.mode == "classic":
         classic(args.work, args.workers)
+    elif args.mode == "anytime":
+        anytime(
+            args.seeds,
+            [int(x) for x in args.sizes.split(",")],
+            [float(x) for x in args.limits.split(",")],
+            args.reference,
+        )
     elif args.mode == "oplib":
-        oplib(args.time_limit)
+        oplib(args.time_limit, json.loads(args.params))
     else:
         versus_routing(args.seeds, args.time_limit)
     return 0
