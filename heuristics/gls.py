@@ -229,8 +229,8 @@ class GLSParams(Params):
         Whether every other restart reverses a random run instead of removing one.
     refill_tails
         About how many whole-tail removals Replace-by-refill tries per pass, their
-        lengths evenly spaced (None: every tail).  Auto: every tail up to 30 nodes and
-        when warm-started, else 6.
+        lengths evenly spaced; one at least the path's length tries every tail.  Auto:
+        every tail up to 30 nodes and when warm-started, else 6.
     starts
         Exponents of the added cost in Insert's ratio for the extra constructions of the
         multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 200

@@ -375,6 +375,29 @@ def test_a_longer_limit_is_never_worse(n: int, budget: float, seed: int) -> None
             assert r.objective >= default.objective - 1e-12
 
 
+def test_until_limit_runs_to_the_time_limit() -> None:
+    """With ``until_limit`` a search that would end by itself goes on to its time limit
+    and says so; the path stays feasible."""
+    inst = random_euclidean(12, seed=4, budget=150.0)
+    assert gls.solve(inst).status is Termination.CONVERGED
+    r = gls.solve(inst, time_limit=0.3, params={"until_limit": True})
+    assert r.status is Termination.TIME_LIMIT
+    assert evaluate(inst, r.path).feasible
+    assert r.stats["runs"] > gls.solve(inst).stats["runs"]
+
+
+def test_refill_tails_at_least_the_path_tries_every_tail() -> None:
+    """``refill_tails`` no smaller than the path is every tail: the same search as the
+    automatic choice up to 30 nodes (every tail); a small one is still feasible."""
+    inst = random_euclidean(25, seed=4, budget=250.0)
+    every = gls.solve(inst)
+    assert every.stats["params"]["refill_tails"] is None
+    many = gls.solve(inst, params={"refill_tails": 1000})
+    assert many.path == every.path and many.stats["iterations"] == every.stats["iterations"]
+    few = gls.solve(inst, params={"refill_tails": 1})
+    assert evaluate(inst, few.path).feasible
+
+
 _WARM_CHECK = """
 import json
 from numba.core.registry import CPUDispatcher
