@@ -52,8 +52,11 @@ import heapq
 import itertools
 import logging
 import math
+import signal
+import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from importlib.metadata import version
 from typing import Any, ClassVar, Literal
@@ -690,7 +693,7 @@ def _root_cuts(
             remaining = deadline - time.perf_counter()
             if remaining <= 0 or passed(deadline):
                 break
-            with on_interrupt(_canceller(opt)):
+            with on_interrupt(_canceller(opt)), _ctrl_c_cancels(_canceller(opt)):
                 res = opt.solve(
                     model,
                     load_solutions=False,
@@ -810,6 +813,37 @@ def _canceller(opt: Any) -> Callable[[], None]:
             highs.cancelSolve()
 
     return cancel
+
+
+@contextmanager
+def _ctrl_c_cancels(cancel: Callable[[], None]) -> Iterator[None]:
+    """Within the block (a HiGHS run), a Ctrl-C in the main thread cancels HiGHS and is
+    raised as ``KeyboardInterrupt`` once HiGHS has returned.
+
+    highspy runs HiGHS in a thread of its own and catches the ``KeyboardInterrupt``
+    itself: it cancels the run, prints to stdout and returns, so a caller in the main
+    thread (``figop demo``, a script) would never see the Ctrl-C and would go on to its
+    next solve.  Only where Python's own handler is installed (not where SIGINT is
+    ignored or handled by someone else) and only in the main thread."""
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield
+        return
+    hit: list[int] = []
+
+    def handler(signum: int, frame: object) -> None:
+        hit.append(signum)
+        cancel()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hit:
+        raise KeyboardInterrupt
 
 
 def solve(
@@ -947,7 +981,7 @@ def solve(
                 if cut_rounds == 0:
                     return Termination.TIME_LIMIT
                 break
-            with on_interrupt(_canceller(opt)):
+            with on_interrupt(_canceller(opt)), _ctrl_c_cancels(_canceller(opt)):
                 res = opt.solve(
                     model,
                     tee=prm.log,

@@ -61,6 +61,41 @@ def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
     assert err.decode().splitlines() == ["figop: interrupted"]
 
 
+MILP_CHILD = """
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
+from figop_opt.generate import random_euclidean
+from figop_opt.models import milp
+inst = random_euclidean(60, seed=1, budget=300.0)
+open(sys.argv[1], "w").close()
+milp.solve(inst, time_limit=120)
+print("returned")
+"""
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process is POSIX")
+def test_ctrl_c_during_highs_reaches_the_caller(tmp_path: Path) -> None:
+    """highspy catches a Ctrl-C during its run itself (it cancels HiGHS and returns);
+    the MILP raises it again, so a caller in the main thread (``figop demo``, a
+    script) stops instead of going on to its next solve."""
+    marker = tmp_path / "started"
+    child = subprocess.Popen(
+        [sys.executable, "-c", MILP_CHILD, str(marker)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=tmp_path,
+    )
+    deadline = time.monotonic() + 120
+    while not marker.exists() and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    time.sleep(4.0)  # past the MILP's heuristic start (about 2 s here): HiGHS runs
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=120)
+    assert child.returncode != 0
+    assert b"returned" not in out
+    assert b"KeyboardInterrupt" in err
+
+
 #: The solvers of ``figop solve`` and an instance each runs on for far longer than the
 #: half second before the Ctrl-C (the DP and the label search refuse n = 320; FIG-GLS
 #: alone takes over 5 s at n = 600).
