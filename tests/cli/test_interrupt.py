@@ -41,13 +41,15 @@ sys.exit(main())
 """
 
 
-@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process is POSIX")
-@pytest.mark.parametrize("delay", [0.0, 0.02, 0.1, 0.3])
-def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
+def _interrupted(
+    code: str, tmp_path: Path, delay: float
+) -> tuple[subprocess.Popen[bytes], bytes, bytes]:
+    """Run ``code`` in a child process; SIGINT ``delay`` seconds after it marks its
+    start (the file named by its argv[1]).  Returns the child, stdout and stderr."""
     marker = tmp_path / "started"
     child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(marker)],
-        stdout=subprocess.DEVNULL,
+        [sys.executable, "-c", code, str(marker)],
+        stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         cwd=tmp_path,
     )
@@ -56,7 +58,14 @@ def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
         time.sleep(0.005)
     time.sleep(delay)
     child.send_signal(signal.SIGINT)
-    _, err = child.communicate(timeout=120)
+    out, err = child.communicate(timeout=120)
+    return child, out, err
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process is POSIX")
+@pytest.mark.parametrize("delay", [0.0, 0.02, 0.1, 0.3])
+def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
+    child, _, err = _interrupted(CHILD, tmp_path, delay)
     assert child.returncode == 130, err.decode()
     assert err.decode().splitlines() == ["figop: interrupted"]
 
@@ -78,19 +87,8 @@ def test_ctrl_c_during_highs_reaches_the_caller(tmp_path: Path) -> None:
     """highspy catches a Ctrl-C during its run itself (it cancels HiGHS and returns);
     the MILP raises it again, so a caller in the main thread (``figop demo``, a
     script) stops instead of going on to its next solve."""
-    marker = tmp_path / "started"
-    child = subprocess.Popen(
-        [sys.executable, "-c", MILP_CHILD, str(marker)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        cwd=tmp_path,
-    )
-    deadline = time.monotonic() + 120
-    while not marker.exists() and child.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.005)
-    time.sleep(4.0)  # past the MILP's heuristic start (about 2 s here): HiGHS runs
-    child.send_signal(signal.SIGINT)
-    out, err = child.communicate(timeout=120)
+    # 4 s: past the MILP's heuristic start (about 2 s here), while HiGHS runs.
+    child, out, err = _interrupted(MILP_CHILD, tmp_path, 4.0)
     assert child.returncode != 0
     assert b"returned" not in out
     assert b"KeyboardInterrupt" in err
