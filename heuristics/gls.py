@@ -702,15 +702,7 @@ def _until_limit(
         _task(_chain, fork, (), _ENDLESS, endless, stop, r, unit, True)
         for fork, r in zip(forks, rngs, strict=True)
     ]
-    done = _in_parallel(tasks, threads)
-    status = Termination.CONVERGED
-    for fork, (st, part) in zip(forks, done, strict=True):
-        _add(stats, part)
-        if status is Termination.CONVERGED:
-            status = st
-        if kern.better(fork.best_objective, fork.best_cost, state.best_objective, state.best_cost):
-            state.adopt_best(fork)
-    return status
+    return _merge(state, forks, _in_parallel(tasks, threads), stats)
 
 
 #: Restarts of a chain that runs until its stopping criterion ends it.

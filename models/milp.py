@@ -693,7 +693,7 @@ def _root_cuts(
             remaining = deadline - time.perf_counter()
             if remaining <= 0 or passed(deadline):
                 break
-            with on_interrupt(_canceller(opt)), _ctrl_c_cancels(_canceller(opt)):
+            with _stoppable(opt):
                 res = opt.solve(
                     model,
                     load_solutions=False,
@@ -816,15 +816,25 @@ def _canceller(opt: Any) -> Callable[[], None]:
 
 
 @contextmanager
-def _ctrl_c_cancels(cancel: Callable[[], None]) -> Iterator[None]:
-    """Within the block (a HiGHS run), a Ctrl-C in the main thread cancels HiGHS and is
-    raised as ``KeyboardInterrupt`` once HiGHS has returned.
+def _stoppable(opt: Any) -> Iterator[None]:
+    """Within the block (a HiGHS run of ``opt``), an interrupt
+    (:func:`figop_opt.stop.interrupt`) cancels HiGHS; so does a Ctrl-C in the main
+    thread, which is then raised as ``KeyboardInterrupt`` once HiGHS has returned.
 
     highspy runs HiGHS in a thread of its own and catches the ``KeyboardInterrupt``
     itself: it cancels the run, prints to stdout and returns, so a caller in the main
     thread (``figop demo``, a script) would never see the Ctrl-C and would go on to its
-    next solve.  Only where Python's own handler is installed (not where SIGINT is
-    ignored or handled by someone else) and only in the main thread."""
+    next solve.  The Ctrl-C is taken over only where Python's own handler is installed
+    (not where SIGINT is ignored or handled by someone else), in the main thread."""
+    cancel = _canceller(opt)
+    with on_interrupt(cancel), _ctrl_c_cancels(cancel):
+        yield
+
+
+@contextmanager
+def _ctrl_c_cancels(cancel: Callable[[], None]) -> Iterator[None]:
+    """Within the block, a Ctrl-C in the main thread calls ``cancel`` and is raised as
+    ``KeyboardInterrupt`` at the block's end (see :func:`_stoppable`)."""
     if (
         threading.current_thread() is not threading.main_thread()
         or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
@@ -981,7 +991,7 @@ def solve(
                 if cut_rounds == 0:
                     return Termination.TIME_LIMIT
                 break
-            with on_interrupt(_canceller(opt)), _ctrl_c_cancels(_canceller(opt)):
+            with _stoppable(opt):
                 res = opt.solve(
                     model,
                     tee=prm.log,
