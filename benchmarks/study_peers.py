@@ -6,6 +6,8 @@ Every method runs on every instance at every time limit, side by side in one pro
 
 - ``FIG-GLS``: ``gls.solve`` with its default parameters, the limit a cap (it stops by
   itself when its search ends);
+- ``FIG-GLS until``: the same with ``until_limit`` (the default run, then restarts
+  from the best until the limit);
 - ``routing``: the package's OR-Tools formulation (``figop_opt.models.routing``);
 - ``OR-Tools plain``: a prize-collecting routing model as the OR-Tools guide builds one
   (``benchmarks/_peers.py``);
@@ -54,6 +56,10 @@ def _gls(inst: Instance, seconds: float) -> list[int] | None:
     return gls.solve(inst, time_limit=seconds).path
 
 
+def _gls_until(inst: Instance, seconds: float) -> list[int] | None:
+    return gls.solve(inst, time_limit=seconds, params={"until_limit": True}).path
+
+
 def _routing(inst: Instance, seconds: float) -> list[int] | None:
     return routing.solve(inst, time_limit=seconds).path
 
@@ -61,6 +67,7 @@ def _routing(inst: Instance, seconds: float) -> list[int] | None:
 def methods() -> dict[str, Callable[[Instance, float], list[int] | None]]:
     found: dict[str, Callable[[Instance, float], list[int] | None]] = {
         "FIG-GLS": _gls,
+        "FIG-GLS until": _gls_until,
         "routing": _routing,
         "OR-Tools plain": ortools_plain,
     }
@@ -127,7 +134,21 @@ def main(argv: list[str] | None = None) -> int:
                     rows.append({"set": name, "instance": file, "limit": limit,
                                  "method": method, "objective": ev.objective if ev else 0.0,
                                  "seconds": seconds, "certificate": cert})  # fmt: skip
+            _write(rows, out / "peers.csv")  # after each instance: a long run keeps its rows
             print(f"{name} {file} done", file=sys.stderr, flush=True)
+    if not rows:
+        print("study_peers: no instances selected (--sets, --every, --random)", file=sys.stderr)
+        return 2
+    table = _table(rows, machine())
+    (out / "table.md").write_text(table)
+    print(table)
+    _profile(rows, limits, list(run), out / "profile.png")
+    return 0
+
+
+def _write(rows: list[dict[str, object]], path: Path) -> None:
+    """Give every row its gap against its instance's reference (the certificate and
+    every run so far) and write them all to ``path``, atomically."""
     ref: dict[tuple[str, str], float] = {}
     for r in rows:
         key = (str(r["set"]), str(r["instance"]))
@@ -135,15 +156,12 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         best = ref[(str(r["set"]), str(r["instance"]))]
         r["gap"] = 0.0 if best <= 0 else max(0.0, (best - float(r["objective"])) / best)  # type: ignore[arg-type]
-    with (out / "peers.csv").open("w", newline="") as fh:
+    tmp = path.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    table = _table(rows, machine())
-    (out / "table.md").write_text(table)
-    print(table)
-    _profile(rows, limits, list(run), out / "profile.png")
-    return 0
+    tmp.replace(path)
 
 
 def _table(rows: list[dict[str, object]], where: str) -> str:
