@@ -79,8 +79,9 @@ class ExactStats(Stats):
     Attributes
     ----------
     compile_time
-        Seconds spent making FIG-GLS's compiled kernels ready (on the clock)
-        (:func:`figop_opt.heuristics.gls.warm_up`), not part of ``Result.runtime``.
+        Seconds spent making FIG-GLS's compiled kernels ready
+        (:func:`figop_opt.heuristics.gls.warm_up`): on the time limit's clock and part
+        of ``Result.runtime`` (0 once they are ready in the process).
     build_time
         Seconds spent building models or bound tables (part of ``Result.runtime``).
     rounds

@@ -16,7 +16,9 @@ and has no seconds left, a raw deadline counts as passed (:func:`passed`), and t
 hooks the solvers registered with :func:`on_interrupt` stop the engines that run on a
 clock of their own (FIG-GLS's kernels, CP-SAT, HiGHS, the routing search).  Each solver
 then returns its best path and valid bound as at a time limit; the solver registry
-(:mod:`figop_opt.solvers`) reports such a result with status ``interrupted``.
+(:mod:`figop_opt.solvers`) reports such a result with status ``interrupted``.  Every
+solver's ``solve`` is :func:`stoppable`: called in the main thread, a Ctrl-C interrupts
+it so and is then raised as ``KeyboardInterrupt``.
 
 The design follows PyVRP's and ALNS's stopping criteria; :meth:`share` and
 :meth:`seconds_left` are what an exact solver needs beyond them.
@@ -29,14 +31,16 @@ affected, and an exact solver never runs unbounded by accident.  Pass
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import operator
+import signal
 import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, Protocol, TypeVar, runtime_checkable
+from typing import Any, ParamSpec, Protocol, TypeVar, runtime_checkable
 
 from figop_opt._checks import finite, short_repr
 from figop_opt.result import Termination
@@ -55,6 +59,7 @@ __all__ = [
     "on_interrupt",
     "passed",
     "run_interruptibly",
+    "stoppable",
 ]
 
 logger = logging.getLogger(__name__)
@@ -285,6 +290,7 @@ _INTERRUPT = threading.Event()
 _HOOKS: dict[int, Callable[[], object]] = {}
 _HOOKS_LOCK = threading.Lock()
 _T = TypeVar("_T")
+_P = ParamSpec("_P")
 
 
 class _Interrupted:
@@ -346,16 +352,11 @@ def passed(deadline: float) -> bool:
     return _INTERRUPT.is_set() or time.perf_counter() > deadline
 
 
-def run_interruptibly(fn: Callable[..., _T], /, *args: Any, **kwargs: Any) -> tuple[_T, bool]:
-    """``fn(*args, **kwargs)`` in a worker thread, with Ctrl-C turned into an interrupt.
-
-    The calling (main) thread waits; a first Ctrl-C there calls :func:`interrupt` and
-    keeps waiting for ``fn`` to return what it has, a second raises
-    ``KeyboardInterrupt``.  (A solver running in the main thread would only see the
-    Ctrl-C once its compiled or third-party code returned.)  The interrupt is cleared
-    before and after.  Returns ``(value, whether it was interrupted)``; an exception
-    of ``fn`` is raised here.
-    """
+def _in_worker(fn: Callable[..., _T], args: Any, kwargs: Any) -> tuple[dict[str, Any], bool]:
+    """``fn(*args, **kwargs)`` in a worker thread while the calling (main) thread waits;
+    a first Ctrl-C there calls :func:`interrupt` and keeps waiting for ``fn`` to return
+    what it has, a second raises ``KeyboardInterrupt``.  Returns ``fn``'s value or
+    exception (``"value"`` or ``"error"``) and whether a Ctrl-C came."""
     box: dict[str, Any] = {}
     done = threading.Event()
 
@@ -367,24 +368,72 @@ def run_interruptibly(fn: Callable[..., _T], /, *args: Any, **kwargs: Any) -> tu
         finally:
             done.set()
 
-    clear_interrupt()
+    hit = False
     # Waited for on an event, not with Thread.join: a join that a KeyboardInterrupt
     # cuts short can leave is_alive() False while the thread still runs.
     worker = threading.Thread(target=target, name="figop-solve", daemon=True)
-    try:
-        worker.start()
-        while not done.is_set():
-            try:
-                done.wait(0.05)
-            except KeyboardInterrupt:
-                if _INTERRUPT.is_set():
-                    raise
-                logger.warning("interrupted: stopping the solver (Ctrl-C again to quit now)")
-                interrupt()
-        stopped = _INTERRUPT.is_set()
-    finally:
-        if done.is_set():
-            clear_interrupt()
+    worker.start()
+    while not done.is_set():
+        try:
+            done.wait(0.05)
+        except KeyboardInterrupt:
+            if hit:
+                raise
+            hit = True
+            logger.warning("interrupted: stopping the solver (Ctrl-C again to quit now)")
+            interrupt()
+    return box, hit
+
+
+def run_interruptibly(fn: Callable[..., _T], /, *args: Any, **kwargs: Any) -> tuple[_T, bool]:
+    """``fn(*args, **kwargs)`` in a worker thread, with Ctrl-C turned into an interrupt.
+
+    The calling (main) thread waits; a first Ctrl-C there calls :func:`interrupt` and
+    keeps waiting for ``fn`` to return what it has, a second raises
+    ``KeyboardInterrupt``.  (A solver running in the main thread would only see the
+    Ctrl-C once its compiled or third-party code returned.)  The interrupt is cleared
+    before and after.  Returns ``(value, whether it was interrupted)``; an exception
+    of ``fn`` is raised here.
+    """
+    clear_interrupt()
+    box, _ = _in_worker(fn, args, kwargs)  # a second Ctrl-C leaves the interrupt set
+    stopped = _INTERRUPT.is_set()
+    clear_interrupt()
     if "error" in box:
         raise box["error"]
     return box["value"], stopped
+
+
+def stoppable(fn: Callable[_P, _T]) -> Callable[_P, _T]:
+    """Make a solver's ``solve`` stop at a Ctrl-C when it is called in the main thread.
+
+    Python runs its SIGINT handler only in the main thread and only between bytecodes,
+    so a solve in the main thread would go on for as long as the compiled or
+    third-party code it is in: the routing library ran to its time limit and returned
+    as if nothing had happened, CP-SAT ran to its limit before the
+    ``KeyboardInterrupt``, and a local search of FIG-GLS at n = 600 took 23 s to
+    return.  Called in the main thread where Python's own SIGINT handler is installed,
+    the decorated function runs in a worker thread instead; a Ctrl-C stops it as
+    :func:`interrupt` does (every engine, at once) and, once it has returned, is raised
+    as ``KeyboardInterrupt``; a second Ctrl-C raises at once.  Elsewhere (a worker
+    thread, as under :func:`run_interruptibly`, or where SIGINT is handled by someone
+    else) it is called as it is.
+    """
+
+    @functools.wraps(fn)
+    def solve(*args: _P.args, **kwargs: _P.kwargs) -> _T:
+        if (
+            threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+        ):
+            return fn(*args, **kwargs)
+        box, hit = _in_worker(fn, args, kwargs)
+        if hit:
+            clear_interrupt()
+            raise KeyboardInterrupt
+        if "error" in box:
+            raise box["error"]
+        value: _T = box["value"]
+        return value
+
+    return solve

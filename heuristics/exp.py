@@ -14,7 +14,7 @@ from figop_opt.heuristics.baselines import solve_with
 from figop_opt.heuristics.gls import GLSParams
 from figop_opt.instance import Instance
 from figop_opt.result import Result
-from figop_opt.stop import StoppingCriterion
+from figop_opt.stop import StoppingCriterion, stoppable
 
 __all__ = ["FRONTLOAD", "solve"]
 
@@ -22,6 +22,7 @@ __all__ = ["FRONTLOAD", "solve"]
 FRONTLOAD = PAPER_EXP
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

@@ -129,7 +129,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import AnyOf, Deadline, MaxIterations, StoppingCriterion, criterion
+from figop_opt.stop import AnyOf, Deadline, MaxIterations, StoppingCriterion, criterion, stoppable
 from figop_opt.sweep import threads as thread_count
 
 __all__ = ["GLSParams", "GLSStats", "solve", "warm_up"]
@@ -900,6 +900,7 @@ def _chain(
     return Termination.CONVERGED, st
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

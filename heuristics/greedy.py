@@ -22,7 +22,7 @@ from figop_opt.heuristics._common import WarmStart, check_args, problem_of, reac
 from figop_opt.instance import Instance
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion, criterion
+from figop_opt.stop import StoppingCriterion, criterion, stoppable
 
 __all__ = ["GreedyStats", "solve"]
 
@@ -44,6 +44,7 @@ class GreedyStats(Stats):
     reason: str | None = None
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

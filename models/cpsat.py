@@ -54,7 +54,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import GAP_TINY, TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import AnyOf, StoppingCriterion, on_interrupt
+from figop_opt.stop import AnyOf, StoppingCriterion, on_interrupt, stoppable
 from figop_opt.sweep import threads
 
 __all__ = ["MAX_NODES", "CPSATParams", "CPSATStats", "TooLargeError", "map_status", "solve"]
@@ -318,6 +318,7 @@ def _build(
     return _Model(m, arcs, visit)
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

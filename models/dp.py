@@ -54,7 +54,7 @@ from figop_opt.models._common import over_reach
 from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion, criterion, passed
+from figop_opt.stop import StoppingCriterion, criterion, passed, stoppable
 
 __all__ = ["MAX_NODES", "DPParams", "DPStats", "TooManyNodesError", "beam_search", "solve"]
 
@@ -491,6 +491,7 @@ def beam_search(
     return search.best_path
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

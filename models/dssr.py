@@ -95,7 +95,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import StoppingCriterion, passed
+from figop_opt.stop import StoppingCriterion, passed, stoppable
 
 __all__ = [
     "MAX_NODES",
@@ -631,6 +631,7 @@ def _to_path(graph: Graph, seq: Sequence[int]) -> list[int] | None:
     return graph.to_path(succ)
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

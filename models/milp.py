@@ -52,8 +52,6 @@ import heapq
 import itertools
 import logging
 import math
-import signal
-import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -90,7 +88,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import StoppingCriterion, interrupted, on_interrupt, passed
+from figop_opt.stop import StoppingCriterion, interrupted, on_interrupt, passed, stoppable
 from figop_opt.sweep import threads_capped
 
 __all__ = [
@@ -818,44 +816,18 @@ def _canceller(opt: Any) -> Callable[[], None]:
 @contextmanager
 def _stoppable(opt: Any) -> Iterator[None]:
     """Within the block (a HiGHS run of ``opt``), an interrupt
-    (:func:`figop_opt.stop.interrupt`) cancels HiGHS; so does a Ctrl-C in the main
-    thread, which is then raised as ``KeyboardInterrupt`` once HiGHS has returned.
+    (:func:`figop_opt.stop.interrupt`) cancels HiGHS.
 
-    highspy runs HiGHS in a thread of its own and catches the ``KeyboardInterrupt``
-    itself: it cancels the run, prints to stdout and returns, so a caller in the main
-    thread (``figop demo``, a script) would never see the Ctrl-C and would go on to its
-    next solve.  The Ctrl-C is taken over only where Python's own handler is installed
-    (not where SIGINT is ignored or handled by someone else), in the main thread."""
-    cancel = _canceller(opt)
-    with on_interrupt(cancel), _ctrl_c_cancels(cancel):
+    highspy runs HiGHS in a thread of its own and, called in the main thread, catches
+    a Ctrl-C itself: it cancels the run, prints to stdout and returns, so the caller
+    (``figop demo``, a script) would never see the Ctrl-C and would go on to its next
+    solve.  :func:`solve` is :func:`figop_opt.stop.stoppable`: in the main thread it
+    runs in a worker, where the Ctrl-C reaches the caller instead."""
+    with on_interrupt(_canceller(opt)):
         yield
 
 
-@contextmanager
-def _ctrl_c_cancels(cancel: Callable[[], None]) -> Iterator[None]:
-    """Within the block, a Ctrl-C in the main thread calls ``cancel`` and is raised as
-    ``KeyboardInterrupt`` at the block's end (see :func:`_stoppable`)."""
-    if (
-        threading.current_thread() is not threading.main_thread()
-        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
-    ):
-        yield
-        return
-    hit: list[int] = []
-
-    def handler(signum: int, frame: object) -> None:
-        hit.append(signum)
-        cancel()
-
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if hit:
-        raise KeyboardInterrupt
-
-
+@stoppable
 def solve(
     instance: Instance,
     *,

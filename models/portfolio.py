@@ -50,7 +50,7 @@ from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion
+from figop_opt.stop import StoppingCriterion, stoppable
 
 logger = logging.getLogger(__name__)
 
@@ -262,6 +262,7 @@ def _gap(objective: float | None, bound: float | None) -> float:
     return math.inf if gap is None else gap
 
 
+@stoppable
 def solve_exact(
     instance: Instance,
     time_limit: float | None = None,
@@ -307,6 +308,7 @@ def solve_exact(
     )  # fmt: skip
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

@@ -59,7 +59,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion, on_interrupt
+from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion, on_interrupt, stoppable
 
 __all__ = ["MAX_NODES", "RoutingParams", "RoutingStats", "TooLargeError", "map_status", "solve"]
 
@@ -203,6 +203,7 @@ def _intervals(instance: Instance, copies: int) -> list[float]:
     return [float(x) for x in np.unique(ends)]
 
 
+@stoppable
 def solve(
     instance: Instance,
     *,

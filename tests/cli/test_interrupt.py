@@ -42,13 +42,14 @@ sys.exit(main())
 
 
 def _interrupted(
-    code: str, tmp_path: Path, delay: float
+    code: str, tmp_path: Path, delay: float, *args: str
 ) -> tuple[subprocess.Popen[bytes], bytes, bytes]:
-    """Run ``code`` in a child process; SIGINT ``delay`` seconds after it marks its
-    start (the file named by its argv[1]).  Returns the child, stdout and stderr."""
+    """Run ``code`` in a child process (``args`` after its argv[1]); SIGINT ``delay``
+    seconds after it marks its start (the file named by its argv[1]).  Returns the
+    child, stdout and stderr."""
     marker = tmp_path / "started"
     child = subprocess.Popen(
-        [sys.executable, "-c", code, str(marker)],
+        [sys.executable, "-c", code, str(marker), *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         cwd=tmp_path,
@@ -70,28 +71,38 @@ def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
     assert err.decode().splitlines() == ["figop: interrupted"]
 
 
-MILP_CHILD = """
+SOLVE_CHILD = """
 import signal, sys
 signal.signal(signal.SIGINT, signal.default_int_handler)
 from figop_opt.generate import random_euclidean
-from figop_opt.models import milp
-inst = random_euclidean(60, seed=1, budget=300.0)
+from figop_opt.solvers import get_solver
+inst = random_euclidean(int(sys.argv[3]), seed=1, budget=300.0)
+solver = get_solver(sys.argv[2])
 open(sys.argv[1], "w").close()
-milp.solve(inst, time_limit=120)
+solver.solve(inst, time_limit=600)
 print("returned")
 """
 
+#: A size each solver runs on for far longer than the delay before the Ctrl-C (the
+#: DP refuses more than 62 nodes); greedy has nothing to stop.
+_MAIN_THREAD = {"exact": 60, "dp": 60, "dssr": 60, "milp": 60, "cpsat": 40,
+                "routing": 60, "gls": 600, "op": 600, "exp": 600}  # fmt: skip
+
 
 @pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process is POSIX")
-def test_ctrl_c_during_highs_reaches_the_caller(tmp_path: Path) -> None:
-    """highspy catches a Ctrl-C during its run itself (it cancels HiGHS and returns);
-    the MILP raises it again, so a caller in the main thread (``figop demo``, a
-    script) stops instead of going on to its next solve."""
-    # 4 s: past the MILP's heuristic start (about 2 s here), while HiGHS runs.
-    child, out, err = _interrupted(MILP_CHILD, tmp_path, 4.0)
-    assert child.returncode != 0
+@pytest.mark.parametrize("solver", sorted(_MAIN_THREAD))
+def test_ctrl_c_stops_a_solve_in_the_main_thread(solver: str, tmp_path: Path) -> None:
+    """A script's ``solve`` in the main thread raises ``KeyboardInterrupt`` at a Ctrl-C
+    instead of running on to its 600 s limit.  Before ``stop.stoppable``, the routing
+    search ran to its limit and returned, CP-SAT ran to its limit before raising,
+    highspy swallowed the Ctrl-C (the script went on) and FIG-GLS's kernels at n = 600
+    held it for 23 s."""
+    # 3 s: past the imports, the kernels' warm-up and the exact solvers' heuristic
+    # start, while the engine runs.
+    child, out, err = _interrupted(SOLVE_CHILD, tmp_path, 3.0, solver, str(_MAIN_THREAD[solver]))
+    assert child.returncode != 0, err.decode()
     assert b"returned" not in out
-    assert b"KeyboardInterrupt" in err
+    assert err.decode().rstrip().splitlines()[-1] == "KeyboardInterrupt"
 
 
 #: The solvers of ``figop solve`` and an instance each runs on for far longer than the
