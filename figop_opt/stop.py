@@ -352,11 +352,14 @@ def passed(deadline: float) -> bool:
     return _INTERRUPT.is_set() or time.perf_counter() > deadline
 
 
-def _in_worker(fn: Callable[..., _T], args: Any, kwargs: Any) -> tuple[dict[str, Any], bool]:
+def _in_worker(
+    fn: Callable[..., _T], args: Any, kwargs: Any, level: int
+) -> tuple[dict[str, Any], bool]:
     """``fn(*args, **kwargs)`` in a worker thread while the calling (main) thread waits;
-    a first Ctrl-C there calls :func:`interrupt` and keeps waiting for ``fn`` to return
-    what it has, a second raises ``KeyboardInterrupt``.  Returns ``fn``'s value or
-    exception (``"value"`` or ``"error"``) and whether a Ctrl-C came."""
+    a first Ctrl-C there calls :func:`interrupt` (logged at ``level``) and keeps waiting
+    for ``fn`` to return what it has, a second raises ``KeyboardInterrupt``.  Returns
+    ``fn``'s value or exception (``"value"`` or ``"error"``) and whether a Ctrl-C
+    came."""
     box: dict[str, Any] = {}
     done = threading.Event()
 
@@ -380,7 +383,7 @@ def _in_worker(fn: Callable[..., _T], args: Any, kwargs: Any) -> tuple[dict[str,
             if hit:
                 raise
             hit = True
-            logger.warning("interrupted: stopping the solver (Ctrl-C again to quit now)")
+            logger.log(level, "interrupted: stopping the solver (Ctrl-C again to quit now)")
             interrupt()
     return box, hit
 
@@ -396,7 +399,8 @@ def run_interruptibly(fn: Callable[..., _T], /, *args: Any, **kwargs: Any) -> tu
     of ``fn`` is raised here.
     """
     clear_interrupt()
-    box, _ = _in_worker(fn, args, kwargs)  # a second Ctrl-C leaves the interrupt set
+    # A second Ctrl-C leaves the interrupt set.
+    box, _ = _in_worker(fn, args, kwargs, logging.WARNING)
     stopped = _INTERRUPT.is_set()
     clear_interrupt()
     if "error" in box:
@@ -427,7 +431,7 @@ def stoppable(fn: Callable[_P, _T]) -> Callable[_P, _T]:
             or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
         ):
             return fn(*args, **kwargs)
-        box, hit = _in_worker(fn, args, kwargs)
+        box, hit = _in_worker(fn, args, kwargs, logging.DEBUG)  # the caller sees it raised
         if hit:
             clear_interrupt()
             raise KeyboardInterrupt

@@ -394,6 +394,17 @@ class _QuietTimeout(logging.Filter):
 logging.getLogger("pyomo.core").addFilter(_QuietTimeout())
 
 
+class _QuietCancel(logging.Filter):
+    """Drops Pyomo's "unhandled status kInterrupt" warning after an interrupt cancelled
+    HiGHS (:func:`_canceller`): the stop is asked for, and the result says so."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not (interrupted() and "kInterrupt" in record.getMessage())
+
+
+logging.getLogger("pyomo.contrib.solver.solvers.highs").addFilter(_QuietCancel())
+
+
 def _constraints(deadline: float) -> Callable[..., pyo.Constraint]:
     """``pyo.Constraint`` whose rule checks ``deadline`` at every index it generates
     (and whose expression form checks it once)."""

@@ -1,9 +1,12 @@
-"""A Ctrl-C while the command line loads: one line on stderr, exit status 130.
+"""A Ctrl-C while the command line loads or ``figop demo`` solves: one line on stderr,
+exit status 130.
 
 The command runs in a child process that marks a file once the package itself is
 imported (before that, about 0.1 s, the interpreter starts and imports ``figop_opt``,
 whose ``__init__`` loads nothing heavy); SIGINT then comes at delays within the loading
-of the command line (over a second: numpy, scipy, Pyomo).
+of the command line (over a second: numpy, scipy, Pyomo) and within the demo's solves.
+A script's solve in the main thread raises ``KeyboardInterrupt`` (every solver with an
+engine to stop, in a child process).
 
 A Ctrl-C while ``figop solve`` runs a solver stops the solver, which returns its best
 path and a valid bound with status ``interrupted``; the command writes that result and
@@ -64,7 +67,9 @@ def _interrupted(
 
 
 @pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process is POSIX")
-@pytest.mark.parametrize("delay", [0.0, 0.02, 0.1, 0.3])
+# 0-0.3 s: while the command line loads; 6 and 12 s: while the demo's solvers run (the
+# exact solvers, HiGHS among them, on the first instances).
+@pytest.mark.parametrize("delay", [0.0, 0.02, 0.1, 0.3, 6.0, 12.0])
 def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
     child, _, err = _interrupted(CHILD, tmp_path, delay)
     assert child.returncode == 130, err.decode()
