@@ -44,17 +44,20 @@ def _end(inst: Instance) -> int:
     return inst.root if inst.end_mode == "closed" else inst.n
 
 
-def _path(inst: Instance, visits: list[int]) -> list[int]:
+def _path(inst: Instance, visits: list[int]) -> list[int] | None:
+    """The instance's path through ``visits`` (the clients in order); when that is
+    over the budget or empty, the trivial path (the root, then the end if it is fixed),
+    or None if that is over the budget too."""
     body = [v for v in visits if v not in (inst.root, inst.n) and v != inst.end]
     path = [inst.root, *body]
     if inst.end_mode == "fixed":
         path.append(int(inst.end))  # type: ignore[arg-type]
     elif inst.end_mode == "closed" and body:
         path.append(inst.root)
-    return path if evaluate(inst, path).feasible else [inst.root]
+    return path if evaluate(inst, path).feasible else (_path(inst, []) if body else None)
 
 
-def ortools_plain(inst: Instance, seconds: float) -> list[int]:
+def ortools_plain(inst: Instance, seconds: float) -> list[int] | None:
     """A routing model as the OR-Tools guide builds a prize-collecting one: disjunctions
     with penalties (the rewards), arc cost the distance, a distance dimension capped at
     the budget, PATH_CHEAPEST_ARC and guided local search."""
@@ -84,7 +87,7 @@ def ortools_plain(inst: Instance, seconds: float) -> list[int]:
     search.time_limit.FromMilliseconds(max(1, int(1000 * seconds)))
     solution = routing.SolveWithParameters(search)
     if solution is None:
-        return [inst.root]
+        return _path(inst, [])
     visits = []
     index = routing.Start(0)
     while not routing.IsEnd(index):
@@ -101,7 +104,7 @@ def pyvrp_available() -> bool:
     return True
 
 
-def pyvrp_solve(inst: Instance, seconds: float, seed: int = 0) -> list[int]:
+def pyvrp_solve(inst: Instance, seconds: float, seed: int = 0) -> list[int] | None:
     """PyVRP's prize-collecting model: optional clients with prizes, one vehicle whose
     ``max_distance`` is the budget, explicit edges."""
     import pyvrp
@@ -131,7 +134,7 @@ def pyvrp_solve(inst: Instance, seconds: float, seed: int = 0) -> list[int]:
     result = model.solve(stop=MaxRuntime(seconds), seed=seed, display=False)
     best = result.best
     if not best.is_feasible() or not best.routes():
-        return [inst.root]
+        return _path(inst, [])
     clients = list(where)  # a client activity's idx counts the clients, in this order
     visits = [clients[act.idx] for act in best.routes()[0] if act.is_client()]
     return _path(inst, visits)

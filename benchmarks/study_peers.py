@@ -24,6 +24,10 @@ instances within a gap) to ``--out``.
 and 250, ``--seeds``), whose reference is the best run: the sizes where FIG-GLS's
 quality at a robot's replanning budget (0.1 s) is measured.
 
+A run writes ``peers.csv`` after every instance; ``--resume`` keeps its rows and runs
+only the instances, limits and methods they lack (the same command line again after an
+interruption).
+
 Run:  python benchmarks/study_peers.py --out peers
       python benchmarks/study_peers.py --limits 1 --every 2 --out peers-quick
       python benchmarks/study_peers.py --sets "" --random 50,100,200 --limits 0.1,1,5
@@ -107,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="peers", help="output folder")
     ap.add_argument("--random", default="", help="also generated FIG-OP sizes, e.g. 50,100,200")
     ap.add_argument("--seeds", default="0,1,2", help="seeds of the generated instances")
+    ap.add_argument("--resume", action="store_true", help="keep --out's rows, run the rest")
     args = ap.parse_args(argv)
     limits = [float(x) for x in args.limits.split(",")]
     run = methods()
@@ -114,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         run = {k: v for k, v in run.items() if k in args.methods.split(",")}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows: list[dict[str, object]] = []
+    rows: list[dict[str, object]] = _kept(out / "peers.csv") if args.resume else []
+    have = {(r["set"], r["instance"], r["limit"], r["method"]) for r in rows}
     print(f"# machine: {machine()}", flush=True)
     gls.warm_up()  # FIG-GLS's compiled kernels load off the clock (0.5 s on a first call)
     sets = [(name, load(name, args.every)) for name in args.sets.split(",") if name]
@@ -123,8 +129,12 @@ def main(argv: list[str] | None = None) -> int:
         sets.append(("generated", generated(sizes, [int(x) for x in args.seeds.split(",")])))
     for name, items in sets:
         for file, inst, cert in items:
+            if all((name, file, lim, m) in have for lim in limits for m in run):
+                continue
             for limit in limits:
                 for method, solve in run.items():
+                    if (name, file, limit, method) in have:
+                        continue
                     t0 = time.perf_counter()
                     path = solve(inst, limit)
                     seconds = time.perf_counter() - t0
@@ -144,6 +154,20 @@ def main(argv: list[str] | None = None) -> int:
     print(table)
     _profile(rows, limits, list(run), out / "profile.png")
     return 0
+
+
+def _kept(path: Path) -> list[dict[str, object]]:
+    """The rows of an earlier run's ``peers.csv`` (none if there is no such file)."""
+    if not path.exists():
+        return []
+    with path.open(newline="") as fh:
+        rows: list[dict[str, object]] = []
+        for r in csv.DictReader(fh):
+            rows.append({"set": r["set"], "instance": r["instance"], "limit": float(r["limit"]),
+                         "method": r["method"], "objective": float(r["objective"]),
+                         "seconds": float(r["seconds"]),
+                         "certificate": float(r["certificate"])})  # fmt: skip
+    return rows
 
 
 def _write(rows: list[dict[str, object]], path: Path) -> None:
