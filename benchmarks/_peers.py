@@ -131,7 +131,12 @@ def pyvrp_solve(inst: Instance, seconds: float, seed: int = 0) -> list[int] | No
         for j, b in enumerate(locations):
             if i != j:
                 model.add_edge(a, b, distance=int(units[i, j]))
-    result = model.solve(stop=MaxRuntime(seconds), seed=seed, display=False)
+    # The prizes outweigh every route's length, so a unit of excess distance must be
+    # able to cost more than the largest prize: PyVRP's default cap on its penalty
+    # (1e5) left every route over the budget on OPLib's kroA100 (prizes up to 1e8).
+    top = prize * float(np.max(inst.rewards, initial=1.0))
+    params = pyvrp.SolveParams(penalty=pyvrp.PenaltyParams(max_penalty=max(1e5, 10.0 * top)))
+    result = model.solve(stop=MaxRuntime(seconds), seed=seed, display=False, params=params)
     best = result.best
     if not best.is_feasible() or not best.routes():
         return _path(inst, [])
