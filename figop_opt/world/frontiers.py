@@ -129,8 +129,9 @@ class FrontierDetector:
             r0 - p0 : r1 - p0, c0 - q0 : c1 - q0
         ]
         inside = self.world_mask[wr : wr + n, wc : wc + n]
-        self.mask = inside & (local.state == FREE)
-        return self.mask
+        mask: NDArray[np.bool_] = inside & (local.state == FREE)
+        self.mask = mask
+        return mask
 
     def segments(self, local: LocalMap) -> list[Segment]:
         """The frontier segments of the window with their information gain, largest
