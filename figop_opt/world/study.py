@@ -37,6 +37,7 @@ from __future__ import annotations
 import csv
 import io
 import logging
+import math
 import statistics
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -71,6 +72,7 @@ __all__ = [
     "PLANNERS",
     "Job",
     "jobs_for",
+    "paired",
     "read_rows",
     "report",
     "run_study",
@@ -379,6 +381,63 @@ def _by_planner(
             yield p, rs
 
 
+def paired(
+    rows: Sequence[dict[str, Any]], planner: str, other: str, field: str = "rate"
+) -> dict[str, Any] | None:
+    """``planner`` against ``other`` on the seeds both ran (rows of one world): the
+    ratio of their means minus one, the mean and standard error of the per-seed ratios
+    minus one, and on how many seeds ``planner`` is ahead; None with fewer than two
+    shared seeds.
+
+    A mission is chaotic (one different first target and the rest of it differs), so
+    two planners' means over five seeds differ by several per cent by chance alone;
+    pairing by seed (the same map and noise) and the standard error say how much of a
+    difference the seeds support.
+    """
+    a = {r["seed"]: float(r[field]) for r in rows if r["planner"] == planner}
+    b = {r["seed"]: float(r[field]) for r in rows if r["planner"] == other}
+    seeds = sorted(s for s in a.keys() & b.keys() if b[s] > 0)
+    if len(seeds) < 2:
+        return None
+    ratios = [a[s] / b[s] - 1.0 for s in seeds]
+    mean_a = statistics.fmean(a[s] for s in seeds)
+    mean_b = statistics.fmean(b[s] for s in seeds)
+    return {
+        "seeds": len(seeds),
+        "of_means": mean_a / mean_b - 1.0,
+        "mean": statistics.fmean(ratios),
+        "se": statistics.stdev(ratios) / math.sqrt(len(ratios)),
+        "ahead": sum(1 for v in ratios if v > 0),
+    }
+
+
+def _paired_markdown(rows: Sequence[dict[str, Any]], planners: Sequence[str]) -> str:
+    """The first planner (FIG-OP when it ran) against each other one, paired by seed."""
+    ran = [p for p in planners if any(r["planner"] == p for r in rows)]
+    if len(ran) < 2:
+        return ""
+    first = "FIG-OP" if "FIG-OP" in ran else ran[0]
+    lines = []
+    for other in ran:
+        if other == first:
+            continue
+        pr = paired(rows, first, other)
+        if pr is None:
+            continue
+        lines.append(
+            f"| {first} against {other} | {pr['seeds']} | {100 * pr['of_means']:+.1f} % "
+            f"| {100 * pr['mean']:+.1f} % ({100 * pr['se']:.1f} %) "
+            f"| {pr['ahead']} of {pr['seeds']} |\n"
+        )
+    if not lines:
+        return ""
+    head = (
+        "| coverage rate, paired by seed | seeds | ratio of the means | mean of the "
+        "per-seed ratios (standard error) | seeds ahead |\n|---|---|---|---|---|\n"
+    )
+    return head + "".join(lines) + "\n"
+
+
 def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """Table I beside the paper's, the mission breakdown, and the other groups."""
     out = io.StringIO()
@@ -418,6 +477,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
                 f"| {_ms([100 * r['idle_share'] for r in rs])} | {_ms(tc)} |\n"
             )
         out.write("\n")
+        out.write(_paired_markdown([r for r in table if r["world"] == world], planners))
     reg = [r for r in rows if r["kind"] == "regularization"]
     if reg:
         out.write(

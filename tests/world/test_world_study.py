@@ -67,6 +67,31 @@ def test_rows_measure_as_the_paper() -> None:
     assert row["reversals"] == trace.reversals()
 
 
+def test_planners_are_compared_paired_by_seed() -> None:
+    """paired() uses only the seeds both planners ran: the ratio of the means, the mean
+    and standard error of the per-seed ratios, the seeds ahead; table.md shows it."""
+    rates = {("FIG-OP", 0): 120.0, ("FIG-OP", 1): 90.0, ("FIG-OP", 2): 200.0}
+    rates |= {("OP", 0): 100.0, ("OP", 1): 100.0, ("Greedy", 0): 100.0}
+    rows = [{"planner": p, "seed": s, "rate": v} for (p, s), v in rates.items()]
+    pr = study.paired(rows, "FIG-OP", "OP")
+    assert pr is not None
+    assert pr["seeds"] == 2 and pr["ahead"] == 1
+    assert pr["of_means"] == pytest.approx(105.0 / 100.0 - 1.0)
+    assert pr["mean"] == pytest.approx(0.05)  # (+20 % - 10 %) / 2
+    assert pr["se"] == pytest.approx(0.15)  # stdev of (0.2, -0.1) over sqrt(2)
+    assert study.paired(rows, "FIG-OP", "Greedy") is None  # one shared seed
+    full = [
+        {**r, "kind": "table", "world": "maze", "t95": None, "coverage_30": 1.0,
+         "planning_mean": 0.0, "free_coverage_30": 1.0, "reversal_share": 0.0,
+         "reached": 0, "vanished": 0, "merged": 0, "replanned": 0,
+         "area_per_metre": 1.0, "idle_share": 0.0, "target_cost": 1.0}
+        for r in rows
+    ]  # fmt: skip
+    table = study.table_markdown(full)
+    assert "| FIG-OP against OP | 2 | +5.0 % | +5.0 % (15.0 %) | 1 of 2 |" in table
+    assert "FIG-OP against Greedy" not in table
+
+
 def test_bad_study_arguments_are_refused() -> None:
     """Unknown planners, worlds and worker counts raise ValueError naming them."""
     with pytest.raises(ValueError, match=r"planner must be one of .*got 'Best'"):
