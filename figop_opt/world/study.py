@@ -3,8 +3,9 @@
 :func:`run_study` runs planners x worlds x seeds of :func:`~figop_opt.world.run_mission`
 on a local process pool and appends one JSON line per mission to
 ``missions.jsonl`` in the output folder; :func:`report` turns those lines into
-``missions.csv``, ``table.md`` (Table I beside the paper's numbers, and the mission
-breakdown), coverage curves per world (mean and min-max band per planner, like Fig. 4c)
+``missions.csv``, ``table.md`` (Table I beside the paper's numbers, the mission
+breakdown, and FIG-OP against each other planner paired by seed, :func:`paired`),
+coverage curves per world (mean and min-max band per planner, like Fig. 4c)
 and box plots of the time to 95 % and of the coverage at 30 min.
 
 Three groups of missions (``kind``):
