@@ -414,8 +414,8 @@ def paired(
 
 def _paired_markdown(rows: Sequence[dict[str, Any]], planners: Sequence[str]) -> str:
     """The first planner (FIG-OP when it ran) against each other one, paired by seed."""
-    ran = [p for p in planners if any(r["planner"] == p for r in rows)]
-    if len(ran) < 2:
+    ran = [p for p, _ in _by_planner(rows, planners=planners)]
+    if not ran:
         return ""
     first = "FIG-OP" if "FIG-OP" in ran else ran[0]
     lines = []
