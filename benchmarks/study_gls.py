@@ -19,6 +19,9 @@ Protocol, per mode (default params, seed 0, one run per instance unless stated):
   each time limit, and the OP baseline, against the best known: the best of every run
   of the study and of ``until_limit`` runs of ``--reference`` seconds on seeds 0-2.
   Then the default run at n = 400.
+- ``scatter``: ``figop random`` n = 50, 100, 200 (budgets 150 and 250, seeds
+  0..S-1): ``until_limit`` with ``scatter_fraction`` 0 against 0.1, at the default
+  run's iterations plus each of ``--extra`` (iteration limits: no clock decides).
 
 Usage::
 
@@ -27,6 +30,7 @@ Usage::
     python benchmarks/study_gls.py oplib
     python benchmarks/study_gls.py routing --seeds 10 --time-limit 2
     python benchmarks/study_gls.py anytime --seeds 5 --limits 0.1,0.2,1,2 --reference 10
+    python benchmarks/study_gls.py scatter --seeds 6 --extra 300,1500
 """
 
 from __future__ import annotations
@@ -259,6 +263,38 @@ def anytime(seeds: int, sizes: list[int], limits: list[float], reference: float)
               f"(seeds 0-2: {', '.join(f'{t:.2f}' for t in secs)})")  # fmt: skip
 
 
+def scatter(seeds: int, extra: list[int]) -> None:
+    print(f"machine: {machine()}\n")
+    gls.warm_up()
+    wins = {e: 0 for e in extra}
+    losses = {e: 0 for e in extra}
+    diffs: dict[int, list[float]] = {e: [] for e in extra}
+    for n in (50, 100, 200):
+        for budget in (150.0, 250.0):
+            for seed in range(seeds):
+                inst = random_euclidean(n, seed=seed, budget=budget)
+                done = int(gls.solve(inst).stats["iterations"])
+                row = []
+                for e in extra:
+                    off, on = (
+                        gls.solve(
+                            inst, max_iterations=done + e,
+                            params={"until_limit": True, "scatter_fraction": f},
+                        ).objective
+                        for f in (0.0, 0.1)
+                    )  # fmt: skip
+                    wins[e] += on > off + 1e-9 * abs(off)
+                    losses[e] += on < off - 1e-9 * abs(off)
+                    diffs[e].append((on - off) / off)
+                    row.append(f"+{e}: {off:.3f} / {on:.3f}")
+                print(n, budget, seed, "  ".join(row), flush=True)
+    for e in extra:
+        print(
+            f"default + {e} iterations: scatter_fraction 0.1 better on {wins[e]}, worse on "
+            f"{losses[e]} of {len(diffs[e])}; mean {100 * statistics.mean(diffs[e]):+.3f} %"
+        )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="mode", required=True)
@@ -279,6 +315,9 @@ def main() -> int:
     a.add_argument("--sizes", default="50,100,200")
     a.add_argument("--limits", default="0.1,0.2,1,2")
     a.add_argument("--reference", type=float, default=10.0, help="seconds of each reference run")
+    sc = sub.add_parser("scatter")
+    sc.add_argument("--seeds", type=int, default=6)
+    sc.add_argument("--extra", default="300,1500", help="iterations past the default run")
     r = sub.add_parser("routing")
     r.add_argument("--seeds", type=int, default=10)
     r.add_argument("--time-limit", type=float, default=2.0)
@@ -300,6 +339,8 @@ def main() -> int:
             [float(x) for x in args.limits.split(",")],
             args.reference,
         )
+    elif args.mode == "scatter":
+        scatter(args.seeds, [int(x) for x in args.extra.split(",")])
     elif args.mode == "oplib":
         oplib(args.time_limit, json.loads(args.params))
     else:

@@ -80,6 +80,15 @@ the quality study of ``benchmarks/README.md``):
   restarting from the best until the stopping criterion ends the search, so that a
   time budget (a robot's replanning period) is used whole.  The default run comes
   first and unchanged, so a longer limit never returns less than the default run.
+- *Scattered removal* (``scatter_fraction``, off by default): a third perturbation for
+  the restarts until the limit, taking turns with Disturb and the reversed run: a share
+  of the visited nodes picked at random anywhere on the path is removed and kept out of
+  the next local search (the random removal of large-neighbourhood search).  The other
+  two change the path in one place; on OPLib's eil101-gen3 the optimum drops three nodes
+  of FIG-GLS's path, at its start and at its end, and takes two others, and only
+  restarts with the scattered removal found it.  It stays off because on generated
+  FIG-OP instances (n = 50-200) it did worse at equal iterations (the figures of both
+  are in ``benchmarks/README.md``, "FIG-GLS on OPLib against EA4OP").
 - *Chains*: the constructions and the restarts are dealt round robin to ``chains``
   (2) independent chains, each restarting from its own best with its own seeded
   generator; the best of the chains is kept (the earlier chain on a tie).  The chains
@@ -227,6 +236,10 @@ class GLSParams(Params):
         Whether the compound TSP-then-Insert move runs.
     reorder
         Whether every other restart reverses a random run instead of removing one.
+    scatter_fraction
+        Share of the visited nodes that the scattered removal of the ``until_limit``
+        restarts takes, picked at random along the path; 0 (the default) turns it off.
+        When on, those restarts take turns at it, Disturb and the reversed run.
     refill_tails
         About how many whole-tail removals Replace-by-refill tries per pass, their
         lengths evenly spaced; one at least the path's length tries every tail.  Auto:
@@ -279,6 +292,7 @@ class GLSParams(Params):
     flip_length: int | None = None
     squeeze: bool = True
     reorder: bool = True
+    scatter_fraction: float = 0.0
     starts: tuple[float, ...] | None = None
     restarts: int | None = None
     patience: int | None = None
@@ -299,6 +313,7 @@ class GLSParams(Params):
         for name in ("restarts", "refill_length", "repair_candidates", "flip_length"):
             self._int(name, 0, optional=True)
         self._number("disturb_fraction", 0.0, 1.0, open_low=True)
+        self._number("scatter_fraction", 0.0, 1.0)
         self._number("penalty_weight", 0.0)
         for name in ("squeeze", "reorder", "skip_repeats", "until_limit"):
             self._bool(name)
@@ -466,6 +481,21 @@ class _State:
         removed = self.seq[start : start + size].copy()
         self.seq[start : self.k - size] = self.seq[start + size : self.k]
         self.k -= size
+        self.used[removed] = False
+        self.tabu = removed
+
+    def scatter(self, fraction: float, rng: np.random.Generator) -> None:
+        """Remove ``ceil(fraction * k)`` visited nodes picked at random along the path;
+        they may not come back in the next local search."""
+        if self.k == 0:
+            return
+        size = min(self.k, max(1, math.ceil(fraction * self.k)))
+        out = np.zeros(self.k, dtype=np.bool_)
+        out[rng.choice(self.k, size=size, replace=False)] = True
+        removed = self.seq[: self.k][out].copy()
+        kept = self.seq[: self.k][~out].copy()
+        self.k = len(kept)
+        self.seq[: self.k] = kept
         self.used[removed] = False
         self.tabu = removed
 
@@ -857,9 +887,11 @@ def _chain(
 ) -> tuple[Termination, _Stats]:
     """One chain: constructions with the given Insert exponents (one local search
     each), Algorithm 1 from the chain's best, then ``restarts`` runs of it from the
-    chain's best disturbed (the 1st, 3rd, ...) or with a run reversed (the 2nd, 4th,
-    ...), penalties cleared each time; with ``perturb_first`` the first run starts
-    from the best disturbed too, with ``op_first`` the constructions begin with the
+    chain's best perturbed, penalties cleared each time, by the perturbations of
+    :func:`_perturbations` in turn (disturbed, then a run reversed, ...).  With
+    ``perturb_first`` (the restarts until the limit) the first run starts from the best
+    perturbed too, by the last of them, and the scattered removal is one of them when
+    ``scatter_fraction`` is on; with ``op_first`` the constructions begin with the
     classic-OP one (:func:`_op_start`)."""
     st: _Stats = {"iterations": 0, "ls_passes": 0, "runs": 0, "disturbances": 0}
     if op_first and state.p.ip[kern.I_KIND] != kern.CONSTANT:
@@ -878,6 +910,7 @@ def _chain(
         st["ls_passes"] += state.local_search(prm)
     state.p.par[kern.P_ALPHA] = 1.0
     counts = np.zeros(state.p.n, dtype=np.float64)
+    perturbations = _perturbations(state, prm, scatter=perturb_first)
     stale = 0
     for i in range(restarts + 1):
         if prm.patience is not None and stale >= prm.patience:
@@ -886,10 +919,7 @@ def _chain(
         counts[:] = 0.0
         state.load(state.best_seq)
         if i > 0 or perturb_first:
-            if i % 2 == 0 and prm.reorder:
-                state.reorder(rng)
-            else:
-                state.disturb(prm.disturb_fraction, rng)
+            perturbations[(i - 1) % len(perturbations)](rng)
             st["disturbances"] += 1
         st["runs"] += 1
         status, improved, part = _algorithm1(state, prm, stop, rng, counts, unit)
@@ -898,6 +928,21 @@ def _chain(
             return status, st
         stale = 0 if improved else stale + 1
     return Termination.CONVERGED, st
+
+
+def _perturbations(
+    state: _State, prm: GLSParams, scatter: bool
+) -> list[Callable[[np.random.Generator], None]]:
+    """The perturbations a chain's restarts take in turn: Disturb, the reversed run
+    (``reorder``), and with ``scatter`` the scattered removal (``scatter_fraction``)."""
+    found: list[Callable[[np.random.Generator], None]] = [
+        lambda rng: state.disturb(prm.disturb_fraction, rng)
+    ]
+    if prm.reorder:
+        found.append(state.reorder)
+    if scatter and prm.scatter_fraction > 0:
+        found.append(lambda rng: state.scatter(prm.scatter_fraction, rng))
+    return found
 
 
 @stoppable

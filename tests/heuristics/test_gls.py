@@ -4,6 +4,8 @@ instances, deterministic, warm-started correctly; its parameters and bad argumen
 from __future__ import annotations
 
 import functools
+import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -20,6 +22,7 @@ from figop_opt.heuristics import (
     op,
     path_keys,
 )
+from figop_opt.heuristics._common import problem_of
 from figop_opt.models import dp
 from figop_opt.planning import plan
 
@@ -288,6 +291,8 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"refill_tails": 0}, ValueError, "GLSParams.refill_tails"),
         ({"until_limit": 1}, TypeError, "GLSParams.until_limit"),
         ({"op_start": "yes"}, TypeError, "GLSParams.op_start"),
+        ({"scatter_fraction": -0.1}, ValueError, "GLSParams.scatter_fraction"),
+        ({"scatter_fraction": "0.1"}, TypeError, "GLSParams.scatter_fraction"),
         ({"nonsense": 1}, ValueError, "nonsense"),
     ],
 )
@@ -384,6 +389,29 @@ def test_until_limit_runs_to_the_time_limit() -> None:
     assert r.status is Termination.TIME_LIMIT
     assert evaluate(inst, r.path).feasible
     assert r.stats["runs"] > gls.solve(inst).stats["runs"]
+
+
+def test_scatter_removes_nodes_along_the_path_and_keeps_the_rest_in_order() -> None:
+    """The scattered removal takes ``ceil(fraction * k)`` visited nodes, keeps the
+    others in their order, frees the removed ones and keeps them out of the next local
+    search; only the restarts until the limit take it, and only when it is on."""
+    inst = random_euclidean(40, seed=2, budget=250.0)
+    path = gls.solve(inst).path
+    assert path is not None
+    state = gls._State(problem_of(inst), path[1:])
+    k = state.k
+    state.scatter(0.25, np.random.default_rng(3))
+    removed = set(state.tabu.tolist())
+    assert len(removed) == math.ceil(0.25 * k) and state.k == k - len(removed)
+    assert state.seq[: state.k].tolist() == [v for v in path[1:] if v not in removed]
+    assert not state.used[list(removed)].any() and state.used[state.seq[: state.k]].all()
+    prm = gls.GLSParams().resolve(40, warm=False)
+    assert prm.scatter_fraction == 0.0
+    assert len(gls._perturbations(state, prm, scatter=True)) == 2
+    on = replace(prm, scatter_fraction=0.1)
+    assert len(gls._perturbations(state, on, scatter=False)) == 2
+    assert len(gls._perturbations(state, on, scatter=True)) == 3
+    assert len(gls._perturbations(state, replace(prm, reorder=False), scatter=True)) == 1
 
 
 def test_refill_tails_at_least_the_path_tries_every_tail() -> None:
