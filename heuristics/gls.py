@@ -476,24 +476,30 @@ class _State:
         come back in the next local search."""
         if self.k == 0:
             return
-        size = min(self.k, max(1, math.ceil(fraction * self.k)))
+        size = self._share(fraction)
         start = int(rng.integers(0, self.k - size + 1))
-        removed = self.seq[start : start + size].copy()
-        self.seq[start : self.k - size] = self.seq[start + size : self.k]
-        self.k -= size
-        self.used[removed] = False
-        self.tabu = removed
+        out = np.zeros(self.k, dtype=np.bool_)
+        out[start : start + size] = True
+        self._remove(out)
 
     def scatter(self, fraction: float, rng: np.random.Generator) -> None:
         """Remove ``ceil(fraction * k)`` visited nodes picked at random along the path;
         they may not come back in the next local search."""
         if self.k == 0:
             return
-        size = min(self.k, max(1, math.ceil(fraction * self.k)))
         out = np.zeros(self.k, dtype=np.bool_)
-        out[rng.choice(self.k, size=size, replace=False)] = True
-        removed = self.seq[: self.k][out].copy()
-        kept = self.seq[: self.k][~out].copy()
+        out[rng.choice(self.k, size=self._share(fraction), replace=False)] = True
+        self._remove(out)
+
+    def _share(self, fraction: float) -> int:
+        """``ceil(fraction * k)`` visited nodes, at least one and at most all."""
+        return min(self.k, max(1, math.ceil(fraction * self.k)))
+
+    def _remove(self, out: NDArray[np.bool_]) -> None:
+        """Remove the visited nodes at the positions ``out`` marks, keeping the others
+        in order; the removed ones are freed and kept out of the next local search."""
+        removed = self.seq[: self.k][out]
+        kept = self.seq[: self.k][~out]
         self.k = len(kept)
         self.seq[: self.k] = kept
         self.used[removed] = False
