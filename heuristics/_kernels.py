@@ -391,6 +391,71 @@ def is_metric(C, ip):  # type: ignore[no-untyped-def]
     return True
 
 
+#: Largest |exponent| of the shifted evaluation (:func:`shift_prepare`): products of two
+#: such exponentials stay far from overflow and underflow.
+SHIFT_EXP = 300.0
+
+
+@njit(cache=True, nogil=True)
+def shift_prepare(seq, k, arr, R, par, kind, ex, rs):  # type: ignore[no-untyped-def]
+    """Prepare the *shifted* evaluation of ``seq[0:k]`` (see :func:`shifted_sum`).
+
+    A move that inserts a node before position ``p`` delays every later node by the
+    same added cost ``d``.  With the logistic F, ``R F(a + d) = R + R k1 / (1 + e E)``
+    with ``e = exp((a - k2) / k3)`` fixed per node and ``E = exp(d / k3)`` per move, so
+    the later nodes cost a division each instead of an exponential.  Fills ``ex`` (the
+    ``e`` of each node) and ``rs`` (``R k1``); returns False when an exponent is out of
+    :data:`SHIFT_EXP` (the caller then evaluates in full).  The exponential F needs no
+    arrays: a delay scales the whole suffix by ``exp(rate d)``.
+    """
+    if kind != LOGISTIC:
+        return kind == EXPONENTIAL
+    k1, k2, k3 = par[P_F0], par[P_F1], par[P_F2]
+    for t in range(k):
+        x = (arr[t] - k2) / k3
+        if abs(x) > SHIFT_EXP:
+            return False
+        ex[t] = math.exp(x)
+        rs[t] = R[seq[t]] * k1
+    return True
+
+
+@njit(cache=True, nogil=True)
+def shifted_sum(seq, lo, hi, ex, rs, objp, R, par, kind, d):  # type: ignore[no-untyped-def]
+    """The objective of ``seq[lo:hi]`` when each of those nodes arrives ``d`` later than
+    in the prepared arrays (:func:`shift_prepare`); NaN when ``d`` is out of range."""
+    if kind == EXPONENTIAL:
+        x = par[P_F0] * d
+        if abs(x) > SHIFT_EXP:
+            return np.nan
+        return (objp[hi - 1] - (objp[lo - 1] if lo > 0 else 0.0)) * math.exp(x)
+    x = d / par[P_F2]
+    if abs(x) > SHIFT_EXP:
+        return np.nan
+    e = math.exp(x)
+    s = 0.0
+    for t in range(lo, hi):
+        s += R[seq[t]] + rs[t] / (1.0 + ex[t] * e)
+    return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def powa(x, alpha):  # type: ignore[no-untyped-def]
+    """``x ** alpha`` for ``x > 0``, without a call to ``pow`` for the exponents that
+    the constructions use (0, 1/2, 1, 3/2, 2): Insert asks this of every candidate."""
+    if alpha == 1.0:
+        return x
+    if alpha == 0.0:
+        return 1.0
+    if alpha == 2.0:
+        return x * x
+    if alpha == 0.5:
+        return math.sqrt(x)
+    if alpha == 1.5:
+        return x * math.sqrt(x)
+    return x**alpha
+
+
 @njit(cache=True, nogil=True, inline="always")
 def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
     """Added cost of putting ``u`` between ``prev`` and ``nxt`` (-1: nothing after)."""
@@ -416,12 +481,18 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
     limit = par[P_LIMIT]
     alpha = par[P_ALPHA]
     f_at = np.empty(seq.shape[0] + 1, dtype=np.float64)
+    ex = np.empty(seq.shape[0], dtype=np.float64)
+    rs = np.empty(seq.shape[0], dtype=np.float64)
+    # Within this margin of the budget a candidate is evaluated in full, so that its
+    # feasibility is decided by the costs summed in path order, as the evaluator sums.
+    safe = limit - 1e-9 * (1.0 + abs(limit))
     while not halted(ip):
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         tol = EPS * (1.0 + abs(obj))
         ctol = EPS * (1.0 + cost)
         for p in range(k + 1):
             f_at[p] = fval(0.0 if p == 0 else arr[p - 1], par, kind)
+        fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
         best_ratio = -1.0
         best_u = -1
         best_p = -1
@@ -437,7 +508,7 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                 ub = R[u] * f_at[p] - pen[u]
                 if ub <= tol:
                     continue
-                if d >= 0.0 and ub / max(d, ctol) ** alpha <= best_ratio:
+                if d >= 0.0 and ub / powa(max(d, ctol), alpha) <= best_ratio:
                     continue
                 if kind == CONSTANT:
                     o = obj + R[u]
@@ -447,18 +518,27 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                     ub = R[u] * fval(a_u, par, kind) - pen[u]
                     if ub <= tol:
                         continue
-                    if d >= 0.0 and ub / max(d, ctol) ** alpha <= best_ratio:
+                    if d >= 0.0 and ub / powa(max(d, ctol), alpha) <= best_ratio:
                         continue
-                    cand[p] = u
-                    for t in range(p, k):
-                        cand[t + 1] = seq[t]
-                    ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, C, R, par, ip)
-                    if not ok:
-                        continue
+                    o = np.nan
+                    if fast and cost + d <= safe:
+                        c = cost + d
+                        o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
+                        if p < k:
+                            o += shifted_sum(seq, p, k, ex, rs, objp, R, par, kind, d)
+                        if tail >= 0:
+                            o += par[P_TAIL_REWARD] * fval(c, par, kind)
+                    if math.isnan(o):  # no shifted evaluation
+                        cand[p] = u
+                        for t in range(p, k):
+                            cand[t + 1] = seq[t]
+                        ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, C, R, par, ip)
+                        if not ok:
+                            continue
                 gain = o - pen[u] - obj
                 if gain <= tol:
                     continue
-                ratio = gain / max(c - cost, ctol) ** alpha
+                ratio = gain / powa(max(c - cost, ctol), alpha)
                 if ratio > best_ratio:
                     best_ratio = ratio
                     best_u = u
@@ -474,6 +554,31 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
 
 
 @njit(cache=True, nogil=True)
+def replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr, objp, C, R, par, kind, tail):  # type: ignore[no-untyped-def]
+    """The objective of ``seq[0:k]`` with ``seq[q]`` removed (which changes the cost by
+    ``d_rem``) and ``u`` put at position ``p`` of what is left, after ``prev`` (adding
+    ``d_ins``), for a total cost ``c``, by the shifted evaluation (see
+    :func:`shift_prepare`); NaN when a delay is out of its range.  The nodes between
+    the two changes arrive later by one of them, those after both by their sum."""
+    if p <= q:
+        a_u = (arr[p - 1] if p > 0 else 0.0) + C[prev, u]
+        o = (objp[p - 1] if p > 0 else 0.0) + R[u] * fval(a_u, par, kind)
+        if p < q:
+            o += shifted_sum(seq, p, q, ex, rs, objp, R, par, kind, d_ins)
+        lo = q + 1
+    else:
+        o = (objp[q - 1] if q > 0 else 0.0) + shifted_sum(seq, q + 1, p + 1, ex, rs, objp, R,
+                                                        par, kind, d_rem)  # fmt: skip
+        o += R[u] * fval(arr[p] + d_rem + C[prev, u], par, kind)
+        lo = p + 1
+    if lo < k:
+        o += shifted_sum(seq, lo, k, ex, rs, objp, R, par, kind, d_rem + d_ins)
+    if tail >= 0:
+        o += par[P_TAIL_REWARD] * fval(c, par, kind)
+    return o
+
+
+@njit(cache=True, nogil=True)
 def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange.
@@ -484,9 +589,13 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
+    safe = limit - 1e-9 * (1.0 + abs(limit))  # as in :func:`insert`
+    ex = np.empty(seq.shape[0], dtype=np.float64)
+    rs = np.empty(seq.shape[0], dtype=np.float64)
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
         tol = EPS * (1.0 + abs(obj))
         best_gain = tol
         best_q = -1
@@ -510,21 +619,27 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
                 for p in range(k):
                     prev = root if p == 0 else rem[p - 1]
                     nxt = rem[p] if p < k - 1 else tail
-                    c = cost + d_rem + arc_in(C, prev, u, nxt)
+                    d_ins = arc_in(C, prev, u, nxt)
+                    c = cost + d_rem + d_ins
                     if c > limit:
                         continue
                     if kind == CONSTANT:
                         o = obj - R[v] + R[u]
                     else:
-                        s = min(p, q)
-                        for t in range(s, p):
-                            cand[t] = rem[t]
-                        cand[p] = u
-                        for t in range(p, k - 1):
-                            cand[t + 1] = rem[t]
-                        ok, o, c = eval_from(cand, s, k, seq, arr, objp, C, R, par, ip)
-                        if not ok:
-                            continue
+                        o = np.nan
+                        if fast and c <= safe:
+                            o = replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr,
+                                         objp, C, R, par, kind, tail)  # fmt: skip
+                        if math.isnan(o):  # no shifted evaluation
+                            s = min(p, q)
+                            for t in range(s, p):
+                                cand[t] = rem[t]
+                            cand[p] = u
+                            for t in range(p, k - 1):
+                                cand[t + 1] = rem[t]
+                            ok, o, c = eval_from(cand, s, k, seq, arr, objp, C, R, par, ip)
+                            if not ok:
+                                continue
                     gain = o - pen[u] + pen[v] - obj
                     if gain > best_gain:
                         best_gain = gain

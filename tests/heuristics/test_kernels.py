@@ -108,3 +108,87 @@ def test_acceptance_is_transitive(points: list[tuple[float, float]], nudge: floa
     if ab and bc:
         assert _kernels.better(a, ca, c, cc)
     assert not (ab and _kernels.better(b, cb, a, ca))
+
+
+def _out_of_range(fast: float, delay: float, par: np.ndarray, kind: int) -> bool:
+    """Whether a shifted evaluation said NaN (the kernel then sums in full) because a
+    delay's exponent is out of range."""
+    from figop_opt.heuristics import _kernels as kern
+
+    scale = par[kern.P_F0] if kind == kern.EXPONENTIAL else 1.0 / par[kern.P_F2]
+    return bool(np.isnan(fast)) and abs(delay * scale) > kern.SHIFT_EXP
+
+
+@given(
+    st.integers(0, 10_000),
+    st.sampled_from(["logistic", "steep", "exponential"]),
+    st.sampled_from(["free", "fixed", "closed"]),
+)
+@settings(max_examples=150, deadline=None)
+def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str) -> None:
+    """Insert and Replace score a candidate from the delay it gives the later nodes
+    (:func:`shifted_sum`, :func:`replaced`); that is the objective :func:`eval_from`
+    sums node by node, to rounding, for every position of the added and the removed
+    node."""
+    from figop_opt.frontload import Exponential, Logistic
+    from figop_opt.heuristics import _kernels as kern
+    from figop_opt.heuristics._common import problem_of
+
+    rng = np.random.default_rng(seed)
+    frontload = {
+        "logistic": Logistic(float(rng.uniform(0, 3)), float(rng.uniform(0, 200)), 10.0),
+        "steep": Logistic(1.0, float(rng.uniform(0, 200)), float(rng.uniform(0.5, 5))),
+        "exponential": Exponential(float(rng.uniform(0.5, 0.99)), 50.0),
+    }[shape]
+    inst = random_euclidean(14, seed=seed, budget=1e4, frontload=frontload, end_mode=end)
+    pb = problem_of(inst)
+    C, R, par, ip = pb.C, pb.R, pb.par, pb.ip  # noqa: N806  (the kernels' names)
+    kind, root, tail = int(ip[kern.I_KIND]), int(ip[kern.I_ROOT]), int(ip[kern.I_TAIL])
+    free = [v for v in range(inst.n) if not pb.used[v]]
+    rng.shuffle(free)
+    k = int(rng.integers(1, 8))
+    seq = np.zeros(inst.n + 1, dtype=np.int64)
+    seq[:k] = free[:k]
+    u = int(free[k])
+    arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
+    ex, rs = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
+    _, cost, _ = kern.prefix(seq, k, C, R, par, ip, arr, objp)
+    if not kern.shift_prepare(seq, k, arr, R, par, kind, ex, rs):
+        # Only an exponent out of range turns it off (Insert then sums in full).
+        assert kind == kern.LOGISTIC
+        assert np.abs((arr[:k] - par[kern.P_F1]) / par[kern.P_F2]).max() > kern.SHIFT_EXP
+        return
+    cand = np.zeros(inst.n + 1, dtype=np.int64)
+    for p in range(k + 1):  # Insert: u before seq[p]
+        prev = root if p == 0 else int(seq[p - 1])
+        nxt = int(seq[p]) if p < k else tail
+        d = kern.arc_in(C, prev, u, nxt)
+        cand[: k + 1] = np.insert(seq[:k], p, u)
+        _, full, c = kern.eval_from(cand, 0, k + 1, seq, arr, objp, C, R, par, ip)
+        a_u = (arr[p - 1] if p else 0.0) + C[prev, u]
+        fast = (objp[p - 1] if p else 0.0) + R[u] * kern.fval(a_u, par, kind)
+        if p < k:
+            fast += kern.shifted_sum(seq, p, k, ex, rs, objp, R, par, kind, d)
+        if tail >= 0:
+            fast += par[kern.P_TAIL_REWARD] * kern.fval(cost + d, par, kind)
+        assert np.isclose(c, cost + d, rtol=1e-12)
+        assert np.isclose(fast, full, rtol=1e-9, atol=1e-9) or _out_of_range(fast, d, par, kind)
+    for q in range(k):  # Replace: seq[q] out, u in at position p of the rest
+        rem = np.delete(seq[:k], q)
+        a = root if q == 0 else int(seq[q - 1])
+        b = int(seq[q + 1]) if q + 1 < k else tail
+        d_rem = -kern.arc_in(C, a, int(seq[q]), b)
+        for p in range(k):
+            prev = root if p == 0 else int(rem[p - 1])
+            nxt = int(rem[p]) if p < k - 1 else tail
+            d_ins = kern.arc_in(C, prev, u, nxt)
+            c = cost + d_rem + d_ins
+            cand[:k] = np.insert(rem, p, u)
+            _, full, c_full = kern.eval_from(cand, 0, k, seq, arr, objp, C, R, par, ip)
+            fast = kern.replaced(
+                seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr, objp, C, R, par, kind, tail
+            )
+            assert np.isclose(c, c_full, rtol=1e-12)
+            assert np.isclose(fast, full, rtol=1e-9, atol=1e-9) or _out_of_range(
+                fast, max(abs(d_rem), abs(d_rem + d_ins), abs(d_ins)), par, kind
+            )
