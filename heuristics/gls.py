@@ -100,8 +100,10 @@ the quality study of ``benchmarks/README.md``):
   same with and without it (tested).
 
 The moves are compiled with numba (:mod:`figop_opt.heuristics._kernels`); the outer loop
-is Python and checks the stopping criteria once per iteration, so ``time_limit`` is met
-within one local search.
+is Python and checks the stopping criteria once per iteration.  At the time limit a
+timer sets the kernels' halt flag, and a local search then returns at its next move
+with the best solution it has seen, so the search uses the whole limit and ends within
+a move of it (a few milliseconds at n = 200).
 """
 
 from __future__ import annotations
@@ -138,7 +140,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import AnyOf, Deadline, MaxIterations, StoppingCriterion, criterion, stoppable
+from figop_opt.stop import AnyOf, MaxIterations, StoppingCriterion, criterion, stoppable
 from figop_opt.sweep import threads as thread_count
 
 __all__ = ["GLSParams", "GLSStats", "solve", "warm_up"]
@@ -370,7 +372,6 @@ class _State:
         self.used[self.seq[: self.k]] = True
         self.best = np.zeros(n + 1, dtype=np.int64)
         self.tabu = np.zeros(0, dtype=np.int64)
-        self.clock: Deadline | None = None
         self.progress: Progress | None = None
         self.last = np.zeros(0, dtype=np.int64)
         self.info = np.zeros(3, dtype=np.float64)
@@ -425,12 +426,7 @@ class _State:
         )  # fmt: skip
 
     def local_search(self, params: GLSParams) -> int:
-        started = time.perf_counter()
         passes = self._local_search(params)
-        if self.clock is not None:
-            # Stop before a search that would probably overrun the time limit: reserve
-            # the longest local search so far.
-            self.clock.reserve = max(self.clock.reserve, time.perf_counter() - started)
         if self.progress is not None:
             self.progress.update(self.best_objective)
         return passes
@@ -519,7 +515,6 @@ class _State:
         """A new state at this one's best, with its own problem parameters (the
         multi-start changes Insert's exponent) and buffers, for another chain."""
         other = _State(replace(self.p, par=self.p.par.copy()), self.best_seq.tolist())
-        other.clock = self.clock
         other.progress = self.progress
         return other
 
@@ -651,7 +646,6 @@ def _run(
             )  # fmt: skip
         seq = reach
     state = _State(problem, seq)
-    state.clock = stop_.clock()
     if not getattr(_WARMING, "active", False):  # the warm-up's searches are not reported
         state.progress = Progress(logger, solver, start=t0)
     start_objective = state.best_objective
@@ -869,7 +863,6 @@ def _op_start(state: _State, prm: GLSParams) -> int:
     flat = replace(state.p, par=state.p.par.copy())
     flat.par[kern.P_F0] = 0.0  # the Logistic's height k1, or the Exponential's rate
     op = _State(flat, [])
-    op.clock = state.clock
     op.insert()
     op.remember()
     passes = op.local_search(prm)
