@@ -473,8 +473,9 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
     A candidate is scored only if its added cost fits the budget and the gain it could
     at most bring can beat the best ratio so far.  That gain is first bounded by the
     node's reward at the arrival of the node before the position (``F`` there is
-    computed once per position: costs are non-negative and ``F`` never rises), then by
-    its reward at its own arrival (the nodes after it, arriving later, only lose).
+    computed once per position: costs are non-negative and ``F`` never rises, so once
+    that bound is gone no later position can bring a gain), then by its reward at its
+    own arrival (the nodes after it, arriving later, only lose).
     """
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -500,13 +501,13 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
             if used[u] or R[u] <= 0.0:
                 continue
             for p in range(k + 1):
+                ub = R[u] * f_at[p] - pen[u]
+                if ub <= tol:
+                    break  # F never rises along the path: no later position gains more
                 prev = root if p == 0 else seq[p - 1]
                 nxt = seq[p] if p < k else tail
                 d = arc_in(C, prev, u, nxt)
                 if cost + d > limit:
-                    continue
-                ub = R[u] * f_at[p] - pen[u]
-                if ub <= tol:
                     continue
                 if d >= 0.0 and ub / powa(max(d, ctol), alpha) <= best_ratio:
                     continue
@@ -584,7 +585,13 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     raises the augmented objective; each time the best such exchange.
 
     A candidate is scored only if its total cost, known from the four or six arcs it
-    changes, fits the budget.  Returns the number of exchanges made (at most ``cap``).
+    changes, fits the budget, and, with the triangle inequality, only if it can beat
+    the best exchange so far: putting ``u`` into what is left without the removed node
+    delays no node there, and ``u`` arrives no earlier than the node before it, so the
+    objective is at most that of what is left plus ``u``'s reward at that node's
+    arrival, which never rises along the path.  With a constant ``F`` the gain is the
+    same at every position, so only the first that fits is looked for.  Returns the
+    number of exchanges made (at most ``cap``).
     """
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -592,11 +599,17 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     safe = limit - 1e-9 * (1.0 + abs(limit))  # as in :func:`insert`
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
+    bounded = kind != CONSTANT and ip[I_METRIC] == 1
+    ra = np.empty(seq.shape[0], dtype=np.float64)
+    ro = np.empty(seq.shape[0], dtype=np.float64)
+    fb = np.empty(seq.shape[0], dtype=np.float64)
+    o_rem = 0.0
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
         tol = EPS * (1.0 + abs(obj))
+        slack = 1e-9 * (1.0 + abs(obj))  # far above rounding and the metric check's tolerance
         best_gain = tol
         best_q = -1
         best_u = -1
@@ -613,10 +626,20 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
                 if t != q:
                     rem[r] = seq[t]
                     r += 1
+            if bounded:
+                # What is left without seq[q]: its objective, and F at each arrival.
+                o_rem = prefix(rem, k - 1, C, R, par, ip, ra, ro)[0]
+                for p in range(k):
+                    fb[p] = fval(0.0 if p == 0 else ra[p - 1], par, kind)
             for u in range(n):
                 if used[u] or R[u] <= 0.0:
                     continue
+                if kind == CONSTANT and R[u] - pen[u] + pen[v] - R[v] <= best_gain:
+                    continue  # the gain is the same at every position
+                top = o_rem - pen[u] + pen[v] - obj + slack
                 for p in range(k):
+                    if bounded and top + R[u] * fb[p] <= best_gain:
+                        break  # see the docstring: no later position gains more either
                     prev = root if p == 0 else rem[p - 1]
                     nxt = rem[p] if p < k - 1 else tail
                     d_ins = arc_in(C, prev, u, nxt)
@@ -646,6 +669,8 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
                         best_q = q
                         best_u = u
                         best_p = p
+                    if kind == CONSTANT:
+                        break  # a later position has the same gain, so it is not taken
         if best_q < 0:
             return moves
         v = seq[best_q]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -110,6 +112,10 @@ def test_acceptance_is_transitive(points: list[tuple[float, float]], nudge: floa
     assert not (ab and _kernels.better(b, cb, a, ca))
 
 
+#: The kernels' relative tolerance on a gain (``_kernels.EPS``).
+EPS_GAIN = 1e-10
+
+
 def _out_of_range(fast: float, delay: float, par: np.ndarray, kind: int) -> bool:
     """Whether a shifted evaluation said NaN (the kernel then sums in full) because a
     delay's exponent is out of range."""
@@ -192,3 +198,79 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
             assert np.isclose(fast, full, rtol=1e-9, atol=1e-9) or _out_of_range(
                 fast, max(abs(d_rem), abs(d_rem + d_ins), abs(d_ins)), par, kind
             )
+
+
+@given(
+    st.integers(0, 10_000),
+    st.sampled_from(["constant", "logistic", "exponential"]),
+    st.sampled_from(["free", "fixed", "closed"]),
+)
+@settings(max_examples=60, deadline=None)
+def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
+    """Replace's pruning (the bound that needs the triangle inequality, and the first
+    fit with a constant F) makes the same exchanges as the search without it."""
+    from figop_opt.frontload import Constant, Exponential, Logistic
+    from figop_opt.heuristics import _kernels as kern
+    from figop_opt.heuristics._common import problem_of
+
+    rng = np.random.default_rng(seed)
+    frontload = {
+        "constant": Constant(),
+        "logistic": Logistic(float(rng.uniform(0.5, 3)), float(rng.uniform(0, 150)), 10.0),
+        "exponential": Exponential(float(rng.uniform(0.5, 0.99)), 50.0),
+    }[shape]
+    inst = random_euclidean(25, seed=seed, budget=180.0, frontload=frontload, end_mode=end)
+    pen = np.where(rng.random(inst.n) < 0.2, rng.uniform(0, 3, inst.n), 0.0)  # GLS penalties
+    runs = []
+    for metric in (1, 0):
+        pb = problem_of(inst)
+        assert pb.ip[kern.I_METRIC] == 1
+        pb.ip[kern.I_METRIC] = metric
+        used = pb.used.copy()
+        free = [v for v in range(inst.n) if not used[v]]
+        order = np.random.default_rng(seed).permutation(free)
+        seq = np.zeros(inst.n + 1, dtype=np.int64)
+        k = 0
+        for v in order:  # a feasible start of random nodes
+            seq[k] = v
+            arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
+            if not kern.prefix(seq, k + 1, pb.C, pb.R, pb.par, pb.ip, arr, objp)[2]:
+                break
+            used[v] = True
+            k += 1
+        buf = [np.zeros(inst.n + 1, dtype=np.int64) for _ in range(2)]
+        arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
+        moves = kern.replace(
+            seq, k, used, buf[0], buf[1], arr, objp, pb.C, pb.R, pen, pb.par, pb.ip, 50
+        )
+        runs.append((moves, seq[:k].tolist(), used.tolist()))
+    assert runs[0] == runs[1]
+    if shape == "constant":  # the first exchange, against the plain scan in Python
+        pb = problem_of(inst)
+        seq = np.zeros(inst.n + 1, dtype=np.int64)
+        seq[:k] = start = order[:k]
+        used = pb.used.copy()
+        used[start] = True
+        C, R, tail = pb.C, pb.R, int(pb.tail)  # noqa: N806  (the kernels' names)
+        path = [pb.root, *start.tolist(), *([tail] if tail >= 0 else [])]
+        best = (EPS_GAIN * (1 + float(R[start].sum())), None)  # the kernel's tolerance
+        for q in range(k):
+            rest = [*path[: q + 1], *path[q + 2 :]]
+            for u in range(inst.n):
+                if used[u] or R[u] <= 0:
+                    continue
+                for p in range(k):
+                    trial = [*rest[: p + 1], u, *rest[p + 1 :]]
+                    c = sum(C[a, b] for a, b in itertools.pairwise(trial))
+                    if c > pb.par[kern.P_LIMIT]:
+                        continue
+                    gain = R[u] - pen[u] + pen[path[q + 1]] - R[path[q + 1]]
+                    if gain > best[0]:
+                        best = (gain, trial[1 : len(trial) - (tail >= 0)])
+                    break  # every position has the same gain: the first that fits
+        arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
+        buf = [np.zeros(inst.n + 1, dtype=np.int64) for _ in range(2)]
+        moves = kern.replace(seq, k, used, buf[0], buf[1], arr, objp, C, R, pen, pb.par, pb.ip, 1)
+        assert (moves, seq[:k].tolist()) == (
+            (0, start.tolist()) if best[1] is None else (1, best[1])
+        )
