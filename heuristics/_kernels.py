@@ -837,7 +837,7 @@ def local_search(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip):  # type: ignore[no-untyped-def]
+def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, stop_at=np.inf):  # type: ignore[no-untyped-def]
     """An upper bound on the augmented objective of any path that Insert can make from
     ``wseq[0:m]`` (valid when the costs obey the triangle inequality).
 
@@ -847,13 +847,17 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip):  # type: ignore[
     path only if it alone fits (the final path, shortcut to ``wseq`` plus ``u``, costs
     at least ``wseq`` with ``u`` at a position) and then arrives no earlier than at its
     earliest position that fits.  The bound is ``wseq``'s augmented objective plus,
-    for every such node, its reward at that earliest arrival less its penalty.
+    for every such node, its reward at that earliest arrival less its penalty.  The
+    terms are never negative, so the sum stops (and is returned) once it reaches
+    ``stop_at``.
     """
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT] * (1.0 + 1e-12) + 1e-12
     obj, cost, _ = prefix(wseq, m, C, R, par, ip, arr, objp)
     bound = obj - penalty_of(pen, wseq, m)
+    if bound >= stop_at:
+        return bound
     for u in range(n):
         if used[u] or R[u] <= 0.0 or not math.isfinite(pen[u]):
             continue
@@ -868,6 +872,8 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip):  # type: ignore[
             gain = R[u] * fval(earliest, par, kind) - pen[u]
             if gain > 0.0:
                 bound += gain
+                if bound >= stop_at:
+                    return bound
     return bound
 
 
@@ -878,8 +884,8 @@ def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug):  # type:
     a margin far above rounding)."""
     if ip[I_METRIC] != 1:
         return False
-    bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip)
-    return bound < best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
+    threshold = best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
+    return refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, threshold) < threshold
 
 
 @njit(cache=True, nogil=True)
