@@ -482,6 +482,10 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
     limit = par[P_LIMIT]
     alpha = par[P_ALPHA]
     f_at = np.empty(seq.shape[0] + 1, dtype=np.float64)
+    # Per position: the node before, the node after (-1: none) and the arc between.
+    before = np.empty(seq.shape[0] + 1, dtype=np.int64)
+    after = np.empty(seq.shape[0] + 1, dtype=np.int64)
+    base = np.empty(seq.shape[0] + 1, dtype=np.float64)
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
     # Within this margin of the budget a candidate is evaluated in full, so that its
@@ -493,6 +497,9 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
         ctol = EPS * (1.0 + cost)
         for p in range(k + 1):
             f_at[p] = fval(0.0 if p == 0 else arr[p - 1], par, kind)
+            before[p] = root if p == 0 else seq[p - 1]
+            after[p] = seq[p] if p < k else tail
+            base[p] = C[before[p], after[p]] if after[p] >= 0 else 0.0
         fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
         best_ratio = -1.0
         best_u = -1
@@ -504,9 +511,9 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                 ub = R[u] * f_at[p] - pen[u]
                 if ub <= tol:
                     break  # F never rises along the path: no later position gains more
-                prev = root if p == 0 else seq[p - 1]
-                nxt = seq[p] if p < k else tail
-                d = arc_in(C, prev, u, nxt)
+                prev = before[p]
+                nxt = after[p]
+                d = C[prev, u] + C[u, nxt] - base[p] if nxt >= 0 else C[prev, u]  # arc_in
                 if cost + d > limit:
                     continue
                 if d >= 0.0 and ub / powa(max(d, ctol), alpha) <= best_ratio:
