@@ -11,7 +11,10 @@ Problem data are passed as ``C`` (costs), ``R`` (rewards), ``pen`` (the guided l
 search penalty of each node, in objective units), ``par`` (float parameters, see
 :data:`PAR`) and ``ip`` (integer parameters, see :data:`IP`).  Arrival costs are summed
 in path order, as the evaluator sums them, so a candidate accepted here has the
-evaluator's total cost; the driver still re-evaluates the final path.
+evaluator's total cost; the driver still re-evaluates the final path.  Insert and
+Replace score most candidates from the delay the move gives the later nodes
+(:func:`shift_prepare`), to rounding the same objective; a candidate within 1e-9 of the
+budget is summed in full, so feasibility is always decided by the sum in path order.
 
 Acceptance is lexicographic: a candidate is better when its (augmented) objective is
 higher by more than ``EPS`` relative, or no lower and its total cost lower.  The order
