@@ -26,7 +26,8 @@ quality at a robot's replanning budget (0.1 s) is measured.
 
 A run writes ``peers.csv`` after every instance; ``--resume`` keeps its rows and runs
 only the instances, limits and methods they lack (the same command line again after an
-interruption).
+interruption).  The kept rows take their set's certificate as it is now, so a resumed
+run with nothing left to run re-scores the study against the best known paths.
 
 Run:  python benchmarks/study_peers.py --out peers
       python benchmarks/study_peers.py --limits 1 --every 2 --out peers-quick
@@ -127,6 +128,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.random:
         sizes = [int(x) for x in args.random.split(",")]
         sets.append(("generated", generated(sizes, [int(x) for x in args.seeds.split(",")])))
+    certs = {(name, file): cert for name, items in sets for file, _, cert in items}
+    for r in rows:  # a certificate may have improved since the rows were written
+        r["certificate"] = certs.get((str(r["set"]), str(r["instance"])), r["certificate"])
     for name, items in sets:
         for file, inst, cert in items:
             if all((name, file, lim, m) in have for lim in limits for m in run):
@@ -149,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     if not rows:
         print("study_peers: no instances selected (--sets, --every, --random)", file=sys.stderr)
         return 2
+    _write(rows, out / "peers.csv")  # the gaps, also when every row was kept
     table = _table(rows, machine())
     (out / "table.md").write_text(table)
     print(table)
