@@ -13,8 +13,9 @@ search penalty of each node, in objective units), ``par`` (float parameters, see
 in path order, as the evaluator sums them, so a candidate accepted here has the
 evaluator's total cost; the driver still re-evaluates the final path.  Insert and
 Replace score most candidates from the delay the move gives the later nodes
-(:func:`shift_prepare`), to rounding the same objective; a candidate within 1e-9 of the
-budget is summed in full, so feasibility is always decided by the sum in path order.
+(:func:`shift_prepare`), to rounding the same objective; a candidate within
+:data:`FULL_SUM_MARGIN` of the budget is summed in full, so feasibility is always
+decided by the sum in path order.
 
 Acceptance is lexicographic: a candidate is better when its (augmented) objective is
 higher by more than ``EPS`` relative, or no lower and its total cost lower.  The order
@@ -394,6 +395,11 @@ def is_metric(C, ip):  # type: ignore[no-untyped-def]
     return True
 
 
+#: Relative margin below the budget within which Insert and Replace sum a candidate in
+#: full rather than by the shifted evaluation, so that its feasibility is decided by the
+#: costs summed in path order, as the evaluator sums them.
+FULL_SUM_MARGIN = 1e-9
+
 #: Largest |exponent| of the shifted evaluation (:func:`shift_prepare`): products of two
 #: such exponentials stay far from overflow and underflow.
 SHIFT_EXP = 300.0
@@ -491,9 +497,7 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
     base = np.empty(seq.shape[0] + 1, dtype=np.float64)
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
-    # Within this margin of the budget a candidate is evaluated in full, so that its
-    # feasibility is decided by the costs summed in path order, as the evaluator sums.
-    safe = limit - 1e-9 * (1.0 + abs(limit))
+    safe = limit - FULL_SUM_MARGIN * (1.0 + abs(limit))
     while not halted(ip):
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         tol = EPS * (1.0 + abs(obj))
@@ -606,7 +610,7 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
-    safe = limit - 1e-9 * (1.0 + abs(limit))  # as in :func:`insert`
+    safe = limit - FULL_SUM_MARGIN * (1.0 + abs(limit))
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
     bounded = kind != CONSTANT and ip[I_METRIC] == 1
