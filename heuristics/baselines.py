@@ -8,6 +8,7 @@ objective under its own ``F`` is in ``stats["own_objective"]``.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,9 @@ def solve_with(
     """Run FIG-GLS on ``instance`` with ``frontload`` in place of its own ``F``."""
     if not isinstance(instance, Instance):
         raise TypeError(f"instance must be an Instance, got {type(instance).__name__}")
+    prm = gls.GLSParams.coerce(params)
+    if prm.op_baseline is None:  # a baseline is its own search, not FIG-GLS's
+        prm = replace(prm, op_baseline=False)
     own = gls.run(
         instance.replace(frontload=frontload),
         stop=stop,
@@ -44,7 +48,7 @@ def solve_with(
         max_iterations=max_iterations,
         seed=seed,
         initial=initial,
-        params=params,
+        params=prm,
         solver=solver,
     )
     stats = gls.GLSStats.from_dict(

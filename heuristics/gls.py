@@ -70,6 +70,17 @@ the quality study of ``benchmarks/README.md``):
   the wrong way first, where the OP path (which only collects) re-ordered does better:
   without this start the OP baseline beat FIG-GLS on 6 of 40 generated instances with
   n = 20-200, by up to 5 % (``benchmarks/README.md``, "FIG-GLS anytime").
+- *The OP baseline inside* (``op_baseline``, cold starts under a frontloading ``F``):
+  after its own default run FIG-GLS runs the OP baseline's default run (the search
+  of :func:`figop_opt.heuristics.op.solve`, with the same parameters and seed) and a
+  local search under the true ``F`` from its path, and keeps the better.  The OP start
+  alone left the OP baseline above FIG-GLS on 8 of 80 generated instances (by up to
+  0.71 %), by the luck of the seed; with this FIG-GLS never scores below the OP
+  baseline run with the same integer seed, on its own objective.  The OP baseline's
+  run takes half of FIG-GLS's time or more (up to all of it at n = 20); with it,
+  half the restarts up to 200 nodes gave about the same quality as before
+  (``benchmarks/README.md``, "FIG-GLS anytime" and the quality study).  The baselines
+  run without it.
 - *Sparse tail refills* (``refill_tails``, above 30 nodes): the refill's whole-tail
   removals rebuild the path's end greedily, each costing a construction; with all of
   them a refill pass is O(n k^3) for k visited nodes, most of FIG-GLS's time from
@@ -122,7 +133,7 @@ from numpy.typing import NDArray
 
 from figop_opt._random import as_generator
 from figop_opt.evaluate import evaluate
-from figop_opt.frontload import PAPER_FIG
+from figop_opt.frontload import PAPER_FIG, Constant
 from figop_opt.generate import random_euclidean
 from figop_opt.heuristics import _kernels as kern
 from figop_opt.heuristics._common import (
@@ -252,11 +263,21 @@ class GLSParams(Params):
         nodes, (0.5,) above, and none when warm-started.
     restarts
         Further runs of Algorithm 1 from the disturbed best solution.  Auto: 4 up to 30
-        nodes, 8 up to 200, 2 above, and 0 when warm-started (the paper's single run).
+        nodes and 8 up to 200, half as many when ``op_baseline`` is on (the OP
+        baseline's run takes their time, for about the same quality), 2 above, and 0
+        when warm-started (the paper's single run).
     op_start
         Whether one construction is the classic-OP one (Insert and a local search with
         ``F = 1``, then a local search under the true ``F``).  Auto: on for a cold
         start, off when warm-started.
+    op_baseline
+        Whether the default run ends with the OP baseline (:func:`figop_opt.heuristics.op.solve`
+        with these parameters and seed, run here) and a local search under the true ``F``
+        from its path, which is kept when it scores more: FIG-GLS then never returns less
+        than the OP baseline with the same integer seed on its own objective.  It costs
+        the OP baseline's time, which fewer restarts make up.  Auto: on for a cold start
+        under a frontloading ``F``; always off under a constant one (the search is the
+        OP baseline's already) and off by default when warm-started.
     until_limit
         After the default run, go on restarting from the best until the stopping
         criterion (``time_limit``, ``max_iterations`` or ``stop``) ends the search.
@@ -304,6 +325,7 @@ class GLSParams(Params):
     skip_repeats: bool = False
     until_limit: bool = False
     op_start: bool | None = None
+    op_baseline: bool | None = None
 
     TOML_TABLE: ClassVar[str] = "gls"
 
@@ -319,8 +341,9 @@ class GLSParams(Params):
         self._number("penalty_weight", 0.0)
         for name in ("squeeze", "reorder", "skip_repeats", "until_limit"):
             self._bool(name)
-        if self.op_start is not None:
-            self._bool("op_start")
+        for name in ("op_start", "op_baseline"):
+            if getattr(self, name) is not None:
+                self._bool(name)
         given: object = self.starts
         if given is not None:
             if isinstance(given, (str, bytes)) or not isinstance(given, (Sequence, np.ndarray)):
@@ -334,10 +357,11 @@ class GLSParams(Params):
                 starts.append(float(a))
             object.__setattr__(self, "starts", tuple(starts))
 
-    def resolve(self, size: int, warm: bool) -> GLSParams:
+    def resolve(self, size: int, warm: bool, constant: bool = False) -> GLSParams:
         """These parameters with every None field chosen for ``size`` insertable nodes
-        (and a warm start when ``warm``)."""
+        (and a warm start when ``warm``, a constant ``F`` when ``constant``)."""
         small, medium, large = size <= SMALL, size <= MEDIUM, size <= LARGE
+        op_inside = not constant and (not warm if self.op_baseline is None else self.op_baseline)
         auto: dict[str, Any] = {
             "max_alg": 8 if warm else 20,
             "or_opt_length": max(3, size) if small else 3,
@@ -346,11 +370,19 @@ class GLSParams(Params):
             "repair_candidates": 5 if medium else 0,
             "starts": () if warm else ((0.5, 2.0, 0.0, 1.5) if large else (0.5,)),
             "flip_length": 6 if small else 0,
-            "restarts": 0 if warm else (4 if small else 8 if large else 2),
+            "restarts": 0
+            if warm
+            else (2 if op_inside else 4)
+            if small
+            else ((4 if op_inside else 8) if large else 2),
             "threads": min(2, thread_count()),
             "op_start": not warm,
+            "op_baseline": op_inside,
         }
-        return replace(self, **{k: v for k, v in auto.items() if getattr(self, k) is None})
+        chosen = {k: v for k, v in auto.items() if getattr(self, k) is None}
+        if constant:  # the search is the OP baseline's already
+            chosen["op_baseline"] = False
+        return replace(self, **chosen)
 
 
 class _State:
@@ -622,10 +654,13 @@ def _run(
     initial: Sequence[int] | WarmStart | None,
     params: GLSParams | Mapping[str, Any] | None,
     solver: str,
+    quiet: bool = False,
 ) -> Result:
-    """:func:`run` once the problem is built, under its halt flag's timer."""
+    """:func:`run` once the problem is built, under its halt flag's timer; ``quiet``: no
+    progress lines (a search inside another)."""
     size = int(np.count_nonzero(~problem.used & (problem.R > 0)))
-    prm = GLSParams.coerce(params).resolve(size, warm=initial is not None)
+    constant = bool(problem.ip[kern.I_KIND] == kern.CONSTANT)
+    prm = GLSParams.coerce(params).resolve(size, warm=initial is not None, constant=constant)
     rng = as_generator(seed)
     tails = prm.refill_tails
     problem.par[kern.P_REFILL_TAIL] = math.inf if tails is None else float(tails)
@@ -646,7 +681,7 @@ def _run(
             )  # fmt: skip
         seq = reach
     state = _State(problem, seq)
-    if not getattr(_WARMING, "active", False):  # the warm-up's searches are not reported
+    if not (quiet or getattr(_WARMING, "active", False)):  # nor the warm-up's searches
         state.progress = Progress(logger, solver, start=t0)
     start_objective = state.best_objective
     state.insert()
@@ -695,7 +730,9 @@ def _run(
         state.pen[:] = 0.0
         state.load(state.best_seq)
         stats["ls_passes"] += state.local_search(prm)
-        if prm.until_limit:
+        if prm.op_baseline and not constant:
+            status = _op_baseline(instance, problem, state, stop_, seed, params, prm, stats)
+        if prm.until_limit and status is Termination.CONVERGED:
             status = _until_limit(state, prm, stop_, rng, unit, threads, stats)
 
     path = to_path(problem, state.best_seq)
@@ -710,6 +747,50 @@ def _run(
         solver_version=solver_version(),
         stats=GLSStats.from_dict(stats),
     )
+
+
+def _op_baseline(
+    instance: Instance,
+    problem: Problem,
+    state: _State,
+    stop: AnyOf,
+    seed: int | np.random.Generator,
+    params: GLSParams | Mapping[str, Any] | None,
+    prm: GLSParams,
+    stats: dict[str, Any],
+) -> Termination:
+    """The OP baseline's default run (GLS with ``F = 1``: what
+    :func:`figop_opt.heuristics.op.solve` does with these parameters and ``seed``), then
+    a local search under the true ``F`` from its path; ``state`` keeps the better of that
+    and its best (``prm``: this run's resolved parameters).  Runs under ``stop``;
+    returns its status."""
+    flat_instance = instance.replace(frontload=Constant())
+    flat = problem_of(flat_instance, metric=False)
+    flat.ip[kern.I_METRIC] = problem.ip[kern.I_METRIC]  # the same costs
+    own = replace(GLSParams.coerce(params), until_limit=False)
+    with halt_at(flat.ip, stop.deadline()):
+        res = _run(
+            flat_instance, flat, stop, time.perf_counter(), 0.0, seed, None, own, "op", quiet=True
+        )
+    _add(stats, {k: int(res.stats[k]) for k in _COUNTS if res.stats.get(k) is not None})
+    if res.path is None:
+        return res.status
+    state.pen[:] = 0.0
+    state.load(np.array(initial_sequence(instance, problem, res.path), dtype=np.int64))
+    obj, cost, ok = state.evaluate()
+    if ok and kern.better(obj, cost, state.best_objective, state.best_cost):
+        state.remember()
+    if res.status is not Termination.CONVERGED:
+        return res.status
+    if stop(float(state.best_objective)):
+        return stop.reason() or Termination.CONVERGED
+    stats["iterations"] += 1
+    stats["ls_passes"] += state.local_search(prm)
+    return Termination.CONVERGED
+
+
+#: The counts of a run's statistics that add up over runs.
+_COUNTS = ("iterations", "ls_passes", "disturbances", "penalties", "runs", "early_returns")
 
 
 def _until_limit(

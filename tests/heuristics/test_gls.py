@@ -291,6 +291,7 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"refill_tails": 0}, ValueError, "GLSParams.refill_tails"),
         ({"until_limit": 1}, TypeError, "GLSParams.until_limit"),
         ({"op_start": "yes"}, TypeError, "GLSParams.op_start"),
+        ({"op_baseline": 1}, TypeError, "GLSParams.op_baseline"),
         ({"scatter_fraction": -0.1}, ValueError, "GLSParams.scatter_fraction"),
         ({"scatter_fraction": "0.1"}, TypeError, "GLSParams.scatter_fraction"),
         ({"nonsense": 1}, ValueError, "nonsense"),
@@ -347,10 +348,14 @@ def test_stopping_by_time_and_iterations() -> None:
 
 @pytest.mark.parametrize(
     ("n", "budget", "seed"),
-    # The OP baseline beat FIG-GLS's default on the last two before FIG-GLS had its OP
-    # start (306.41 against 303.33, 290.68 against 286.06).
-    [(20, 250.0, 0), (50, 150.0, 2), (60, 250.0, 1), (100, 250.0, 0), (100, 250.0, 3)],
-)
+    # The OP baseline beat FIG-GLS's default on (100, 250, 0) and (100, 250, 3) before
+    # FIG-GLS had its OP start (306.41 against 303.33, 290.68 against 286.06), and on
+    # (200, 150, 2) before it ran the OP baseline inside (294.86 against 293.09).
+    [
+        (20, 250.0, 0), (50, 150.0, 2), (60, 250.0, 1), (100, 250.0, 0), (100, 250.0, 3),
+        (200, 150.0, 2),
+    ],
+)  # fmt: skip
 def test_gls_is_never_below_the_op_baseline(n: int, budget: float, seed: int) -> None:
     """On fixed instances FIG-GLS's default run scores at least the OP baseline's path
     on its own objective (the true ``F``); both end by themselves, so no clock decides."""
@@ -358,6 +363,65 @@ def test_gls_is_never_below_the_op_baseline(n: int, budget: float, seed: int) ->
     fig, base = gls.solve(inst), op.solve(inst)
     assert fig.status is base.status is Termination.CONVERGED
     assert fig.objective >= base.objective - 1e-9 * abs(base.objective)
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("family", ["logistic", "logistic-steep", "exponential"])
+@pytest.mark.parametrize("seed", range(4))
+def test_the_op_baseline_inside_is_the_op_baselines_search(
+    mode: str, family: str, seed: int
+) -> None:
+    """FIG-GLS's default run holds the OP baseline's run with the same seed and
+    parameters: with it on, FIG-GLS scores at least what ``op.solve`` returns, on every
+    end mode, frontloading family and cost kind (non-metric ones too), for each seed and
+    for parameters given by hand, and at least what the same search without it scores;
+    its counts include the OP baseline's."""
+    inst = random_instance(18 + 3 * seed, mode, family, 991 + 37 * seed)
+    params = {"restarts": 1, "starts": (0.5,)} if seed % 2 else None
+    fig = gls.solve(inst, seed=seed, params=params)
+    base = op.solve(inst, seed=seed, params=params)
+    assert fig.status is base.status is Termination.CONVERGED
+    assert evaluate(inst, fig.path).feasible
+    assert fig.objective >= base.objective - 1e-9 * max(1.0, abs(base.objective))
+    # The same search without the OP baseline inside: FIG-GLS's part is the same run.
+    same = {**(params or {}), "op_baseline": False, "restarts": fig.stats["params"]["restarts"]}
+    without = gls.solve(inst, seed=seed, params=same)
+    assert fig.objective >= without.objective - 1e-9 * max(1.0, abs(without.objective))
+    assert fig.stats["iterations"] >= without.stats["iterations"] + base.stats["iterations"]
+    assert fig.stats["params"]["op_baseline"] is True
+
+
+def test_the_op_baseline_inside_takes_the_place_of_restarts() -> None:
+    """A cold start under a frontloading ``F`` runs the OP baseline and half the
+    restarts up to 200 nodes (4 instead of 8 from 31 nodes, 2 instead of 4 below);
+    without the OP baseline (asked for, or a constant ``F``) it runs them all."""
+    on = GLSParams().resolve(50, warm=False)
+    assert (on.op_baseline, on.restarts) == (True, 4)
+    off = GLSParams(op_baseline=False).resolve(50, warm=False)
+    assert (off.op_baseline, off.restarts) == (False, 8)
+    flat = GLSParams(op_baseline=True).resolve(50, warm=False, constant=True)
+    assert (flat.op_baseline, flat.restarts) == (False, 8)
+    warm = GLSParams().resolve(50, warm=True)
+    assert (warm.op_baseline, warm.restarts) == (False, 0)
+    assert GLSParams().resolve(20, warm=False).restarts == 2
+    assert GLSParams(op_baseline=False).resolve(20, warm=False).restarts == 4
+    assert GLSParams().resolve(300, warm=False).restarts == 2
+
+
+def test_the_op_baseline_inside_is_off_for_warm_starts_and_the_baselines() -> None:
+    """Warm starts (a replan: the paper's single run) and the baselines run without the
+    OP baseline inside: the same search with it asked for and not."""
+    inst = random_euclidean(30, seed=3, budget=250.0)
+    start = gls.solve(inst, params={"op_baseline": False}).path
+    assert start is not None
+    warm = gls.solve(inst, initial=start)
+    assert warm.stats["params"]["op_baseline"] is False
+    assert warm.stats["iterations"] == gls.solve(inst, initial=start, params={
+        "op_baseline": False}).stats["iterations"]  # fmt: skip
+    for baseline in (exp, op):
+        res = baseline.solve(inst)
+        assert res.stats["params"]["op_baseline"] is False
+        assert res.path == baseline.solve(inst, params={"op_baseline": False}).path
 
 
 @pytest.mark.parametrize(("n", "budget", "seed"), [(20, 250.0, 0), (50, 250.0, 1)])
