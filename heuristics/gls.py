@@ -271,13 +271,14 @@ class GLSParams(Params):
         ``F = 1``, then a local search under the true ``F``).  Auto: on for a cold
         start, off when warm-started.
     op_baseline
-        Whether the default run ends with the OP baseline (:func:`figop_opt.heuristics.op.solve`
-        with these parameters and seed, run here) and a local search under the true ``F``
-        from its path, which is kept when it scores more: FIG-GLS then never returns less
-        than the OP baseline with the same integer seed on its own objective.  It costs
-        the OP baseline's time, which fewer restarts make up.  Auto: on for a cold start
-        under a frontloading ``F``; always off under a constant one (the search is the
-        OP baseline's already) and off by default when warm-started.
+        Whether the default run ends with the OP baseline's run (what
+        :func:`figop_opt.heuristics.op.solve` does from scratch with these parameters and
+        seed) and a local search under the true ``F`` from its path, which is kept when
+        it scores more: FIG-GLS then never returns less than the OP baseline with the
+        same integer seed on its own objective.  It costs the OP baseline's time, which
+        fewer restarts make up.  Auto: on for a cold start under a frontloading ``F``;
+        always off under a constant one (the search is the OP baseline's already) and
+        off by default when warm-started.
     until_limit
         After the default run, go on restarting from the best until the stopping
         criterion (``time_limit``, ``max_iterations`` or ``stop``) ends the search.
