@@ -769,9 +769,10 @@ def _op_baseline(
     flat = problem_of(flat_instance, metric=False)
     flat.ip[kern.I_METRIC] = problem.ip[kern.I_METRIC]  # the same costs
     own = replace(GLSParams.coerce(params), until_limit=False)
+    inner = _OnBest(stop, lambda: state.best_objective)
     with halt_at(flat.ip, stop.deadline()):
         res = _run(
-            flat_instance, flat, stop, time.perf_counter(), 0.0, seed, None, own, "op", quiet=True
+            flat_instance, flat, inner, time.perf_counter(), 0.0, seed, None, own, "op", quiet=True
         )
     _add(stats, {k: int(res.stats[k]) for k in _COUNTS if res.stats.get(k) is not None})
     if res.path is None:
@@ -788,6 +789,25 @@ def _op_baseline(
     stats["iterations"] += 1
     stats["ls_passes"] += state.local_search(prm)
     return Termination.CONVERGED
+
+
+class _OnBest(AnyOf):
+    """``stop`` asked with ``best()`` whatever objective the search it stops passes:
+    the OP baseline's run inside FIG-GLS scores under ``F = 1``, and a criterion on the
+    objective (a target, say) must see FIG-GLS's best under the true ``F``."""
+
+    def __init__(self, stop: AnyOf, best: Callable[[], float]) -> None:
+        super().__init__(*stop.criteria)  # so that an iteration limit is seen
+        self.outer, self.best = stop, best
+
+    def __call__(self, best: float) -> bool:
+        return self.outer(self.best())
+
+    def reason(self) -> Termination | None:
+        return self.outer.reason()
+
+    def deadline(self) -> float:
+        return self.outer.deadline()
 
 
 #: The counts of a run's statistics that add up over runs.

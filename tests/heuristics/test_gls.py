@@ -391,6 +391,31 @@ def test_the_op_baseline_inside_is_the_op_baselines_search(
     assert fig.stats["params"]["op_baseline"] is True
 
 
+def test_a_criterion_sees_fig_gls_best_during_the_op_baselines_run() -> None:
+    """A stopping criterion is asked with FIG-GLS's best objective under the true ``F``
+    throughout, the OP baseline's run inside included (whose own objective, under
+    ``F = 1``, is lower here): with one chain the values it sees never go down."""
+
+    class Record:
+        termination = Termination.TIME_LIMIT
+
+        def __init__(self) -> None:
+            self.seen: list[float] = []
+
+        def __call__(self, best: float) -> bool:
+            self.seen.append(best)
+            return False
+
+    inst = random_euclidean(40, seed=1, budget=250.0)
+    record = Record()
+    res = gls.solve(inst, stop=record, params={"chains": 1})
+    assert res.status is Termination.CONVERGED and res.stats["params"]["op_baseline"]
+    base = op.solve(inst, params={"chains": 1})
+    assert len(record.seen) > base.stats["iterations"]
+    assert all(b >= a - 1e-12 for a, b in zip(record.seen, record.seen[1:], strict=False))
+    assert max(record.seen) <= res.objective + 1e-9
+
+
 def test_the_op_baseline_inside_takes_the_place_of_restarts() -> None:
     """A cold start under a frontloading ``F`` runs the OP baseline and half the
     restarts up to 200 nodes (4 instead of 8 from 31 nodes, 2 instead of 4 below);
