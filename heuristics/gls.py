@@ -51,7 +51,10 @@ the quality study of ``benchmarks/README.md``):
   search the visited node of largest utility ``detour / ((reward * F(arrival)) *
   (1 + p))`` (the least efficient node, as GLS penalizes the costliest feature) gets
   ``p += 1``; Insert and Replace then see the augmented objective ``objective -
-  penalty_weight * mean_reward * sum(p of visited nodes)``.  Order moves do not change
+  penalty_weight * mean_reward * sum(p of visited nodes)``; ``penalty_weight`` is 0.1,
+  or 0.3 for a cold start on the classic OP, where many paths tie on the objective and
+  the heavier penalties moved OPLib's hardest instances off their local optima
+  (``benchmarks/README.md``, "FIG-GLS on OPLib").  Order moves do not change
   the visited set, so penalties leave them alone.  The best solution is judged by the
   true objective, after every move.
 - *Disturb*: removes a contiguous run of ``ceil(disturb_fraction * k)`` nodes starting at
@@ -232,7 +235,8 @@ class GLSParams(Params):
         Share of the visited nodes that Disturb removes (a contiguous run), in (0, 1].
     penalty_weight
         Guided-local-search penalty per unit of ``p``, as a share of the mean positive
-        reward; 0 turns the penalties off.
+        reward; 0 turns the penalties off.  Auto: 0.3 for a cold start under a constant
+        ``F`` (the classic OP, and so the OP baseline's run), else 0.1.
     or_opt_length
         Longest segment that or-opt moves.  Auto: any length up to 30 nodes, else 3.
     refill_length
@@ -308,7 +312,7 @@ class GLSParams(Params):
     max_alg: int | None = None
     max_ls: int = 10
     disturb_fraction: float = 0.3
-    penalty_weight: float = 0.1
+    penalty_weight: float | None = None
     or_opt_length: int | None = None
     refill_length: int | None = None
     refill_tails: int | None = None
@@ -339,7 +343,8 @@ class GLSParams(Params):
             self._int(name, 0, optional=True)
         self._number("disturb_fraction", 0.0, 1.0, open_low=True)
         self._number("scatter_fraction", 0.0, 1.0)
-        self._number("penalty_weight", 0.0)
+        if self.penalty_weight is not None:
+            self._number("penalty_weight", 0.0)
         for name in ("squeeze", "reorder", "skip_repeats", "until_limit"):
             self._bool(name)
         for name in ("op_start", "op_baseline"):
@@ -363,6 +368,7 @@ class GLSParams(Params):
         (and a warm start when ``warm``, a constant ``F`` when ``constant``)."""
         small, medium, large = size <= SMALL, size <= MEDIUM, size <= LARGE
         op_inside = not constant and (not warm if self.op_baseline is None else self.op_baseline)
+        full = 4 if small else 8 if large else 2  # restarts without the OP baseline's run
         auto: dict[str, Any] = {
             "max_alg": 8 if warm else 20,
             "or_opt_length": max(3, size) if small else 3,
@@ -371,14 +377,11 @@ class GLSParams(Params):
             "repair_candidates": 5 if medium else 0,
             "starts": () if warm else ((0.5, 2.0, 0.0, 1.5) if large else (0.5,)),
             "flip_length": 6 if small else 0,
-            "restarts": 0
-            if warm
-            else (2 if op_inside else 4)
-            if small
-            else ((4 if op_inside else 8) if large else 2),
+            "restarts": 0 if warm else (full // 2 if op_inside and large else full),
             "threads": min(2, thread_count()),
             "op_start": not warm,
             "op_baseline": op_inside,
+            "penalty_weight": 0.3 if constant and not warm else 0.1,
         }
         chosen = {k: v for k, v in auto.items() if getattr(self, k) is None}
         if constant:  # the search is the OP baseline's already
@@ -701,6 +704,7 @@ def _run(
         "compile_time": compile_time,
     }
     positive = problem.R[problem.R > 0]
+    assert prm.penalty_weight is not None  # resolved above
     unit = prm.penalty_weight * (float(positive.mean()) if positive.size else 0.0)
 
     assert prm.starts is not None and prm.restarts is not None  # resolved above

@@ -416,6 +416,17 @@ def test_a_criterion_sees_fig_gls_best_during_the_op_baselines_run() -> None:
     assert max(record.seen) <= res.objective + 1e-9
 
 
+def test_a_cold_start_on_the_classic_op_takes_heavier_penalties() -> None:
+    """The automatic penalty weight is 0.3 for a cold start under a constant ``F`` (the
+    classic OP, and the OP baseline's run), 0.1 otherwise; a weight given is kept."""
+    assert GLSParams().resolve(50, warm=False, constant=True).penalty_weight == 0.3
+    assert GLSParams().resolve(50, warm=True, constant=True).penalty_weight == 0.1
+    assert GLSParams().resolve(50, warm=False).penalty_weight == 0.1
+    given = GLSParams(penalty_weight=0.2)
+    assert given.resolve(50, warm=False, constant=True).penalty_weight == 0.2
+    assert GLSParams(penalty_weight=0).resolve(50, warm=False).penalty_weight == 0
+
+
 def test_the_op_baseline_inside_takes_the_place_of_restarts() -> None:
     """A cold start under a frontloading ``F`` runs the OP baseline and half the
     restarts up to 200 nodes (4 instead of 8 from 31 nodes, 2 instead of 4 below);
