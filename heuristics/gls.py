@@ -78,7 +78,7 @@ the quality study of ``benchmarks/README.md``):
   of :func:`figop_opt.heuristics.op.solve`, with the same parameters and seed) and a
   local search under the true ``F`` from its path, and keeps the better.  The OP start
   alone left the OP baseline above FIG-GLS on 8 of 80 generated instances (by up to
-  0.71 %), by the luck of the seed; with this FIG-GLS never scores below the OP
+  3.2 %), by the luck of the seed; with this FIG-GLS never scores below the OP
   baseline run with the same integer seed, on its own objective.  The OP baseline's
   run takes half of FIG-GLS's time or more (up to all of it at n = 20); with it,
   half the restarts up to 200 nodes gave about the same quality as before
