@@ -380,13 +380,11 @@ class GLSParams(Params):
             "restarts": 0 if warm else (full // 2 if op_inside and large else full),
             "threads": min(2, thread_count()),
             "op_start": not warm,
-            "op_baseline": op_inside,
             "penalty_weight": 0.3 if constant and not warm else 0.1,
         }
         chosen = {k: v for k, v in auto.items() if getattr(self, k) is None}
-        if constant:  # the search is the OP baseline's already
-            chosen["op_baseline"] = False
-        return replace(self, **chosen)
+        # Off under a constant F even when asked for: the search is the OP baseline's.
+        return replace(self, op_baseline=op_inside, **chosen)
 
 
 class _State:
@@ -499,6 +497,10 @@ class _State:
                 self.seq, self.k, self.cand, self.arr, self.objp,
                 p.C, p.R, p.par, p.ip, backward, params.move_cap,
             )  # fmt: skip
+        self.keep_if_better()
+
+    def keep_if_better(self) -> None:
+        """Make the current solution the best one if it is feasible and better."""
         obj, cost, ok = self.evaluate()
         if ok and kern.better(obj, cost, self.best_objective, self.best_cost):
             self.remember()
@@ -783,9 +785,7 @@ def _op_baseline(
         return res.status
     state.pen[:] = 0.0
     state.load(np.array(initial_sequence(instance, problem, res.path), dtype=np.int64))
-    obj, cost, ok = state.evaluate()
-    if ok and kern.better(obj, cost, state.best_objective, state.best_cost):
-        state.remember()
+    state.keep_if_better()
     if res.status is not Termination.CONVERGED:
         return res.status
     if stop(float(state.best_objective)):
@@ -973,9 +973,7 @@ def _op_start(state: _State, prm: GLSParams) -> int:
     op.remember()
     passes = op.local_search(prm)
     state.load(op.best_seq)
-    obj, cost, ok = state.evaluate()
-    if ok and kern.better(obj, cost, state.best_objective, state.best_cost):
-        state.remember()
+    state.keep_if_better()
     return passes
 
 
