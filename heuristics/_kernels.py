@@ -345,6 +345,25 @@ def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # 
     return moves
 
 
+@njit(cache=True, nogil=True, inline="always")
+def swap_delta(seq, k, C, root, tail, i, j):  # type: ignore[no-untyped-def]
+    """The change of the total cost when the visited nodes at positions ``i < j``
+    change places (the arcs between them keep their direction)."""
+    a = root if i == 0 else seq[i - 1]
+    x = seq[i]
+    y = seq[j]
+    d = seq[j + 1] if j + 1 < k else tail
+    if j == i + 1:
+        old = C[a, x] + C[x, y] + link(C, y, d)
+        new = C[a, y] + C[y, x] + link(C, x, d)
+    else:
+        b = seq[i + 1]
+        c = seq[j - 1]
+        old = C[a, x] + C[x, b] + C[c, y] + link(C, y, d)
+        new = C[a, y] + C[y, b] + C[c, x] + link(C, x, d)
+    return new - old
+
+
 @njit(cache=True, nogil=True)
 def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore[no-untyped-def]
     """Exchange the positions of two visited nodes while that improves.
@@ -354,6 +373,10 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
     first (frontloading); an exchange that keeps the objective is made only if it cuts
     the total cost.  Returns the number of moves made (at most ``cap``).
     """
+    root, tail = ip[I_ROOT], ip[I_TAIL]
+    # The exchange's cost from the arcs it changes decides only what is over the budget
+    # by far more than rounding; the rest is evaluated in full.
+    over = par[P_LIMIT] + 1e-9 * (1.0 + abs(par[P_LIMIT]))
     obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
     moves = 0
     improved = True
@@ -364,6 +387,8 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
             for jj in range(k - 1 - ii):
                 j = i - 1 - jj if backward else i + 1 + jj
                 p = min(i, j)
+                if cost + swap_delta(seq, k, C, root, tail, p, max(i, j)) > over:
+                    continue
                 for t in range(p, k):
                     cand[t] = seq[t]
                 cand[i] = seq[j]
@@ -474,10 +499,42 @@ def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
+def least_added(seq, k, used, C, R, root, tail, out):  # type: ignore[no-untyped-def]
+    """``out[u]``: the least added cost (:func:`arc_in`) of each unvisited node ``u``
+    over the positions of ``seq[0:k]`` (inf for the others).  A path that keeps some of
+    these positions and adds others bounds its own from below by the minimum of this
+    and the added ones, each computed the same way, so a node that fits at none of
+    them is skipped without a scan."""
+    n = C.shape[0]
+    for u in range(n):
+        out[u] = np.inf
+        if used[u] or R[u] <= 0.0:
+            continue
+        least = np.inf
+        for p in range(k + 1):
+            prev = root if p == 0 else seq[p - 1]
+            nxt = seq[p] if p < k else tail
+            least = min(least, arc_in(C, prev, u, nxt))
+        out[u] = least
+
+
+@njit(cache=True, nogil=True)
 def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[no-untyped-def]
+    """Insert unvisited nodes while one gains (:func:`insert_from` knowing no bound on
+    their added costs).  Returns the new length."""
+    lowest = np.full(C.shape[0], -np.inf)
+    return insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest)
+
+
+@njit(cache=True, nogil=True)
+def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains: each time the (node, position) of the
     largest augmented-objective gain per unit of added cost (on a tie, the first in
     node-then-position order).  Returns the new length.
+
+    ``lowest[u]`` bounds ``u``'s added cost at every position of ``seq[0:k]`` from
+    below (-inf: no bound), each computed as :func:`arc_in` does; it is updated in
+    place as positions are seen and split.
 
     A candidate is scored only if its added cost fits the budget and the gain it could
     at most bring can beat the best ratio so far.  That gain is first bounded by the
@@ -497,6 +554,9 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
     base = np.empty(seq.shape[0] + 1, dtype=np.float64)
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
+    # lowest[u] bounds the added cost of u at every position from below (a scan that
+    # sees them all makes it their minimum).  Positions only split, so it stays a bound:
+    # when even it does not fit, no position does, and u is skipped without a scan.
     safe = limit - FULL_SUM_MARGIN * (1.0 + abs(limit))
     while not halted(ip):
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
@@ -512,15 +572,23 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
         best_u = -1
         best_p = -1
         for u in range(n):
-            if used[u] or R[u] <= 0.0:
+            if used[u] or R[u] <= 0.0 or cost + lowest[u] > limit:
                 continue
+            if (
+                lowest[u] >= 0.0
+                and (R[u] * f_at[0] - pen[u]) / powa(max(lowest[u], ctol), alpha) <= best_ratio
+            ):
+                continue  # its gain per added cost at any position is bounded by this
+            least = np.inf
             for p in range(k + 1):
                 ub = R[u] * f_at[p] - pen[u]
                 if ub <= tol:
+                    least = lowest[u]  # not every position seen
                     break  # F never rises along the path: no later position gains more
                 prev = before[p]
                 nxt = after[p]
                 d = C[prev, u] + C[u, nxt] - base[p] if nxt >= 0 else C[prev, u]  # arc_in
+                least = min(least, d)
                 if cost + d > limit:
                     continue
                 if d >= 0.0 and ub / powa(max(d, ctol), alpha) <= best_ratio:
@@ -558,13 +626,22 @@ def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[n
                     best_ratio = ratio
                     best_u = u
                     best_p = p
+            lowest[u] = least
         if best_u < 0:
             return k
+        prev = before[best_p]
+        nxt = after[best_p]
         for t in range(k, best_p, -1):
             seq[t] = seq[t - 1]
         seq[best_p] = best_u
         used[best_u] = True
         k += 1
+        # The position split in two: the bound takes in the two new ones.
+        for u in range(n):
+            if lowest[u] > -np.inf:
+                d1 = C[prev, u] + C[u, best_u] - C[prev, best_u]
+                d2 = C[best_u, u] + C[u, nxt] - C[best_u, nxt] if nxt >= 0 else C[best_u, u]
+                lowest[u] = min(lowest[u], d1, d2)
     return k
 
 
@@ -617,10 +694,12 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     ra = np.empty(seq.shape[0], dtype=np.float64)
     ro = np.empty(seq.shape[0], dtype=np.float64)
     fb = np.empty(seq.shape[0], dtype=np.float64)
+    lowest = np.empty(n, dtype=np.float64)
     o_rem = 0.0
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        least_added(seq, k, used, C, R, root, tail, lowest)
         fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
         tol = EPS * (1.0 + abs(obj))
         slack = 1e-9 * (1.0 + abs(obj))  # far above rounding and the metric check's tolerance
@@ -645,11 +724,16 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
                 o_rem = prefix(rem, k - 1, C, R, par, ip, ra, ro)[0]
                 for p in range(k):
                     fb[p] = fval(0.0 if p == 0 else ra[p - 1], par, kind)
+            left = cost + d_rem
             for u in range(n):
                 if used[u] or R[u] <= 0.0:
                     continue
                 if kind == CONSTANT and R[u] - pen[u] + pen[v] - R[v] <= best_gain:
                     continue  # the gain is the same at every position
+                # The positions left are the path's but the two around seq[q], which
+                # become the one from a to b: if u fits at none, skip it.
+                if left + min(lowest[u], arc_in(C, a, u, b)) > limit:
+                    continue
                 top = o_rem - pen[u] + pen[v] - obj + slack
                 for p in range(k):
                     if bounded and top + R[u] * fb[p] <= best_gain:
@@ -851,7 +935,7 @@ def local_search(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, stop_at=np.inf):  # type: ignore[no-untyped-def]
+def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, stop_at=np.inf):  # type: ignore[no-untyped-def]
     """An upper bound on the augmented objective of any path that Insert can make from
     ``wseq[0:m]`` (valid when the costs obey the triangle inequality).
 
@@ -863,7 +947,8 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, stop_at=np.inf): 
     earliest position that fits.  The bound is ``wseq``'s augmented objective plus,
     for every such node, its reward at that earliest arrival less its penalty.  The
     terms are never negative, so the sum stops (and is returned) once it reaches
-    ``stop_at``.
+    ``stop_at``.  ``lowest[u]`` bounds ``u``'s added cost at every position of ``wseq``
+    from below (-inf: no bound); a node that fits at none is skipped at once.
     """
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -873,7 +958,7 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, stop_at=np.inf): 
     if bound >= stop_at:
         return bound
     for u in range(n):
-        if used[u] or R[u] <= 0.0 or not math.isfinite(pen[u]):
+        if used[u] or R[u] <= 0.0 or not math.isfinite(pen[u]) or cost + lowest[u] > limit:
             continue
         earliest = np.inf
         for p in range(m + 1):
@@ -892,14 +977,15 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, stop_at=np.inf): 
 
 
 @njit(cache=True, nogil=True)
-def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug):  # type: ignore[no-untyped-def]
+def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, lowest):  # type: ignore[no-untyped-def]
     """Whether no Insert refill of ``wseq[0:m]`` can beat the augmented objective
     ``best_aug`` (by :func:`refill_bound`, so only with the triangle inequality; with
-    a margin far above rounding)."""
+    a margin far above rounding; ``lowest`` as there)."""
     if ip[I_METRIC] != 1:
         return False
     threshold = best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
-    return refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, threshold) < threshold
+    bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, threshold)
+    return bound < threshold
 
 
 @njit(cache=True, nogil=True)
@@ -915,6 +1001,10 @@ def refill(  # type: ignore[no-untyped-def]
     those whose length is a multiple of ceil(k / t), about t of them.  Returns (new
     length, moves).
     """
+    n = C.shape[0]
+    root, tail = ip[I_ROOT], ip[I_TAIL]
+    lowest = np.empty(n, dtype=np.float64)
+    here = np.empty(n, dtype=np.float64)
     moves = 0
     tails = par[P_REFILL_TAIL]
     while moves < cap:
@@ -929,6 +1019,7 @@ def refill(  # type: ignore[no-untyped-def]
         best_cost = cost
         best_q = -1
         best_len = 0
+        least_added(seq, k, used, C, R, root, tail, lowest)
         for q in range(k):
             if halted(ip):
                 break  # the best refill found so far is still made
@@ -942,10 +1033,16 @@ def refill(  # type: ignore[no-untyped-def]
                     if t < q or t >= q + seg:
                         wseq[m] = seq[t]
                         m += 1
-                if cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug):
+                # The positions left are the path's but those in and around the run,
+                # which become the one that closes the gap.
+                a = root if q == 0 else seq[q - 1]
+                b = seq[q + seg] if q + seg < k else tail
+                for u in range(n):
+                    here[u] = min(lowest[u], arc_in(C, a, u, b))
+                if cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, here):
                     continue  # no refill of this run can beat the best
                 # The removed run stays marked used, so Insert cannot put it back.
-                filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
+                filled = insert_from(wseq, m, used, cand, arr, objp, C, R, pen, par, ip, here)
                 o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
                 wp = penalty_of(pen, wseq, filled)
                 mark_used(used, wseq, filled, seq, k)
@@ -1016,6 +1113,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
     continues elsewhere, and every path between the two is over budget or worse.
     Returns (new length, moves).
     """
+    unknown = np.full(C.shape[0], -np.inf)  # reversed runs add positions of their own
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
@@ -1032,7 +1130,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
                     m = flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp)
                     filled = max(m, 0)
                     if m > 0 and not cannot_win(
-                        wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug
+                        wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, unknown
                     ):
                         filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
                         o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)

@@ -274,3 +274,153 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
         assert (moves, seq[:k].tolist()) == (
             (0, start.tolist()) if best[1] is None else (1, best[1])
         )
+
+
+def _random_state(
+    seed: int, shape: str, end: str, metric: bool
+) -> tuple[object, np.ndarray, int, np.ndarray, np.ndarray]:
+    """A problem (Euclidean costs, or asymmetric ones off the triangle inequality), a
+    feasible path of random nodes, its ``used`` mask and random GLS penalties."""
+    from figop_opt.frontload import Constant, Exponential, Logistic
+    from figop_opt.heuristics import _kernels as kern
+    from figop_opt.heuristics._common import problem_of
+
+    rng = np.random.default_rng(seed)
+    frontload = {
+        "constant": Constant(),
+        "logistic": Logistic(float(rng.uniform(0.5, 3)), float(rng.uniform(0, 150)), 10.0),
+        "exponential": Exponential(float(rng.uniform(0.5, 0.99)), 50.0),
+    }[shape]
+    inst = random_euclidean(30, seed=seed, budget=200.0, frontload=frontload, end_mode=end)
+    if not metric:
+        costs = inst.costs * rng.uniform(0.3, 1.7, size=inst.costs.shape)
+        np.fill_diagonal(costs, 0.0)
+        inst = inst.replace(costs=costs)
+    pb = problem_of(inst)
+    pen = np.where(rng.random(inst.n) < 0.2, rng.uniform(0, 3, inst.n), 0.0)
+    used = pb.used.copy()
+    seq = np.zeros(inst.n + 1, dtype=np.int64)
+    arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
+    k = 0
+    for v in rng.permutation([v for v in range(inst.n) if not used[v]]):
+        seq[k] = v
+        if not kern.prefix(seq, k + 1, pb.C, pb.R, pb.par, pb.ip, arr, objp)[2] or k >= 8:
+            break
+        used[v] = True
+        k += 1
+    return pb, seq, k, used, pen
+
+
+@given(
+    st.integers(0, 10_000),
+    st.sampled_from(["constant", "logistic", "exponential"]),
+    st.sampled_from(["free", "fixed", "closed"]),
+    st.booleans(),
+    st.sampled_from([0.0, 0.5, 1.0, 1.5, 2.0, 0.7]),
+)
+@settings(max_examples=120, deadline=None)
+def test_insert_skips_change_nothing(
+    seed: int, shape: str, end: str, metric: bool, alpha: float
+) -> None:
+    """Insert skips a node when the least added cost it has seen (its bound on every
+    position) does not fit or cannot beat the best ratio: with Euclidean costs the path
+    it builds is the plain greedy scan's, in Python, candidate by candidate; with the
+    bound known from the start (:func:`least_added`) it is the same path, and so it is
+    with asymmetric non-metric costs (where Insert's bounds on the gain, which assume
+    that an added node delays the later ones, make it differ from the plain scan)."""
+    from figop_opt.heuristics import _kernels as kern
+
+    pb, seq, k, used, pen = _random_state(seed, shape, end, metric)
+    C, R, par, ip = pb.C, pb.R, pb.par.copy(), pb.ip  # noqa: N806  (the kernels' names)
+    par[kern.P_ALPHA] = alpha
+    root, tail, n = int(pb.root), int(pb.tail), C.shape[0]
+    arr, objp = np.zeros(n + 1), np.zeros(n + 1)
+
+    want, free = seq[:k].tolist(), used.copy()
+    while metric:  # the plain scan: every node at every position, scored in full
+        cur = np.array([*want, 0], dtype=np.int64)
+        obj, cost, _ = kern.prefix(cur, len(want), C, R, par, ip, arr, objp)
+        tol, ctol = kern.EPS * (1 + abs(obj)), kern.EPS * (1 + cost)
+        best = (-1.0, None)
+        for u in range(n):
+            if free[u] or R[u] <= 0:
+                continue
+            for p in range(len(want) + 1):
+                trial = np.array([*want[:p], u, *want[p:], 0], dtype=np.int64)
+                ok, o, c = kern.eval_from(trial, 0, len(want) + 1, cur, arr, objp, C, R, par, ip)
+                if shape == "constant":  # the same gain at every position, as Insert has it
+                    o = obj + R[u]
+                gain = o - pen[u] - obj
+                if not ok or gain <= tol:
+                    continue
+                ratio = gain / kern.powa(max(c - cost, ctol), alpha)
+                if ratio > best[0]:
+                    best = (ratio, trial[:-1].tolist())
+        if best[1] is None:
+            break
+        want = best[1]
+        free[want] = True
+
+    lowest = np.zeros(n)
+    kern.least_added(seq, k, used, C, R, root, tail, lowest)
+    for u in range(n):
+        if not used[u] and R[u] > 0:
+            positions = [
+                kern.arc_in(C, root if p == 0 else seq[p - 1], u, seq[p] if p < k else tail)
+                for p in range(k + 1)
+            ]
+            assert lowest[u] == min(positions)
+    paths = []
+    for bound in (None, lowest):
+        s, mask = seq.copy(), used.copy()
+        cand = np.zeros(n + 1, dtype=np.int64)
+        if bound is None:
+            got = kern.insert(s, k, mask, cand, arr, objp, C, R, pen, par, ip)
+        else:
+            got = kern.insert_from(s, k, mask, cand, arr, objp, C, R, pen, par, ip, bound)
+        paths.append(s[:got].tolist())
+    assert paths[0] == paths[1]
+    if metric:
+        assert paths[0] == want
+
+
+@given(
+    st.integers(0, 10_000),
+    st.sampled_from(["constant", "logistic", "exponential"]),
+    st.sampled_from(["free", "fixed", "closed"]),
+    st.booleans(),
+    st.booleans(),
+)
+@settings(max_examples=120, deadline=None)
+def test_swap_cost_check_changes_nothing(
+    seed: int, shape: str, end: str, metric: bool, backward: bool
+) -> None:
+    """Swap drops an exchange whose cost, from the arcs it changes, is over the budget
+    by far more than rounding: the exchanges it makes are those of the plain scan that
+    scores every one in full."""
+    from figop_opt.heuristics import _kernels as kern
+
+    pb, seq, k, _, _ = _random_state(seed, shape, end, metric)
+    C, R, par, ip = pb.C, pb.R, pb.par, pb.ip  # noqa: N806  (the kernels' names)
+    n = C.shape[0]
+    arr, objp = np.zeros(n + 1), np.zeros(n + 1)
+    want = seq.copy()
+    obj, cost, _ = kern.prefix(want, k, C, R, par, ip, arr, objp)
+    improved = True
+    while improved:  # the plain scan, in the kernel's order
+        improved = False
+        for ii in range(k):
+            i = k - 1 - ii if backward else ii
+            for jj in range(k - 1 - ii):
+                j = i - 1 - jj if backward else i + 1 + jj
+                trial = want.copy()
+                trial[i], trial[j] = want[j], want[i]
+                ok, o, c = kern.eval_from(trial, 0, k, want, arr, objp, C, R, par, ip)
+                if ok and kern.better(o, c, obj, cost):
+                    want = trial
+                    obj, cost, _ = kern.prefix(want, k, C, R, par, ip, arr, objp)
+                    improved = True
+    got = seq.copy()
+    cand = np.zeros(n + 1, dtype=np.int64)
+    kern.swap(got, k, cand, arr, objp, C, R, par, ip, backward, 10_000)
+    assert got[:k].tolist() == want[:k].tolist()
