@@ -935,7 +935,7 @@ def local_search(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, stop_at=np.inf):  # type: ignore[no-untyped-def]
+def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, reach, stop_at=np.inf):  # type: ignore[no-untyped-def]
     """An upper bound on the augmented objective of any path that Insert can make from
     ``wseq[0:m]`` (valid when the costs obey the triangle inequality).
 
@@ -949,6 +949,11 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, stop_at=n
     terms are never negative, so the sum stops (and is returned) once it reaches
     ``stop_at``.  ``lowest[u]`` bounds ``u``'s added cost at every position of ``wseq``
     from below (-inf: no bound); a node that fits at none is skipped at once.
+
+    ``reach[u]`` is ``u``'s reward at the arc from the root (:func:`direct_reward`):
+    no path reaches ``u`` earlier, so the same sum with these terms bounds the bound,
+    and is returned without the search for the earliest positions when it is already
+    below ``stop_at``.
     """
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -957,6 +962,17 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, stop_at=n
     bound = obj - penalty_of(pen, wseq, m)
     if bound >= stop_at:
         return bound
+    # First the looser bound that takes each node's reward at the direct arc from the
+    # root (no path reaches it earlier), without looking for its earliest position.
+    loose = bound
+    for u in range(n):
+        if used[u] or R[u] <= 0.0 or not math.isfinite(pen[u]) or cost + lowest[u] > limit:
+            continue
+        gain = reach[u] - pen[u]
+        if gain > 0.0:
+            loose += gain
+    if loose < stop_at:
+        return loose
     for u in range(n):
         if used[u] or R[u] <= 0.0 or not math.isfinite(pen[u]) or cost + lowest[u] > limit:
             continue
@@ -977,15 +993,26 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, stop_at=n
 
 
 @njit(cache=True, nogil=True)
-def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, lowest):  # type: ignore[no-untyped-def]
+def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, lowest, reach):  # type: ignore[no-untyped-def]
     """Whether no Insert refill of ``wseq[0:m]`` can beat the augmented objective
     ``best_aug`` (by :func:`refill_bound`, so only with the triangle inequality; with
-    a margin far above rounding; ``lowest`` as there)."""
+    a margin far above rounding; ``lowest`` and ``reach`` as there)."""
     if ip[I_METRIC] != 1:
         return False
     threshold = best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
-    bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, threshold)
+    bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, reach, threshold)
     return bound < threshold
+
+
+@njit(cache=True, nogil=True)
+def direct_reward(C, R, par, ip):  # type: ignore[no-untyped-def]
+    """Each node's reward at the arc from the root, the earliest any path can reach it
+    when the costs obey the triangle inequality (F never rises)."""
+    kind, root = ip[I_KIND], ip[I_ROOT]
+    out = np.empty(C.shape[0], dtype=np.float64)
+    for u in range(C.shape[0]):
+        out[u] = R[u] * fval(C[root, u], par, kind)
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -1005,6 +1032,7 @@ def refill(  # type: ignore[no-untyped-def]
     root, tail = ip[I_ROOT], ip[I_TAIL]
     lowest = np.empty(n, dtype=np.float64)
     here = np.empty(n, dtype=np.float64)
+    reach = direct_reward(C, R, par, ip)
     moves = 0
     tails = par[P_REFILL_TAIL]
     while moves < cap:
@@ -1039,7 +1067,7 @@ def refill(  # type: ignore[no-untyped-def]
                 b = seq[q + seg] if q + seg < k else tail
                 for u in range(n):
                     here[u] = min(lowest[u], arc_in(C, a, u, b))
-                if cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, here):
+                if cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, here, reach):
                     continue  # no refill of this run can beat the best
                 # The removed run stays marked used, so Insert cannot put it back.
                 filled = insert_from(wseq, m, used, cand, arr, objp, C, R, pen, par, ip, here)
@@ -1114,6 +1142,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
     Returns (new length, moves).
     """
     unknown = np.full(C.shape[0], -np.inf)  # reversed runs add positions of their own
+    reach = direct_reward(C, R, par, ip)
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
@@ -1130,7 +1159,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
                     m = flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp)
                     filled = max(m, 0)
                     if m > 0 and not cannot_win(
-                        wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, unknown
+                        wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, unknown, reach
                     ):
                         filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
                         o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
