@@ -83,8 +83,11 @@ from figop_opt.generate import random_euclidean
 from figop_opt.solvers import get_solver
 inst = random_euclidean(int(sys.argv[3]), seed=1, budget=300.0)
 solver = get_solver(sys.argv[2])
+# FIG-GLS and its baselines restart until the limit: how soon their default run ends
+# depends on the machine's speed.
+params = {"until_limit": True} if sys.argv[2] in ("gls", "op", "exp") else None
 open(sys.argv[1], "w").close()
-solver.solve(inst, time_limit=600)
+solver.solve(inst, time_limit=600, params=params)
 print("returned")
 """
 
@@ -112,7 +115,7 @@ def test_ctrl_c_stops_a_solve_in_the_main_thread(solver: str, tmp_path: Path) ->
 
 #: The solvers of ``figop solve`` and an instance each runs on for far longer than the
 #: half second before the Ctrl-C (the DP and the label search refuse n = 320; FIG-GLS
-#: alone takes over 5 s at n = 600).
+#: restarts until the limit, on the largest instance for long kernel calls).
 _LONG = {"dp": "n60", "dssr": "n60", "gls": "n600"}
 
 
@@ -152,6 +155,9 @@ def test_ctrl_c_stops_the_solver_writes_its_result_and_exits_130(
     out = tmp_path / "r.json"
     argv = [sys.executable, "-m", "figop_opt.cli", "-v", "solve", str(inst),
             "--solver", solver, "--time-limit", "300", "-o", str(out)]  # fmt: skip
+    if solver == "gls":  # restarts until the limit, however fast the machine
+        (tmp_path / "until.toml").write_text("until_limit = true\n")
+        argv += ["--params", str(tmp_path / "until.toml")]
     child = subprocess.Popen(
         [sys.executable, "-c", _WITH_SIGINT, *argv],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path,

@@ -348,8 +348,14 @@ def test_insert_skips_change_nothing(
             for p in range(len(want) + 1):
                 trial = np.array([*want[:p], u, *want[p:], 0], dtype=np.int64)
                 ok, o, c = kern.eval_from(trial, 0, len(want) + 1, cur, arr, objp, C, R, par, ip)
-                if shape == "constant":  # the same gain at every position, as Insert has it
-                    o = obj + R[u]
+                if shape == "constant":
+                    # As Insert has it: the same gain at every position, and the cost
+                    # from the added arcs (so that a tie, a position and its mirror on
+                    # a closed tour, goes to the first).
+                    prev = root if p == 0 else want[p - 1]
+                    nxt = want[p] if p < len(want) else tail
+                    c = cost + kern.arc_in(C, prev, u, nxt)
+                    o, ok = obj + R[u], c <= par[kern.P_LIMIT]
                 gain = o - pen[u] - obj
                 if not ok or gain <= tol:
                     continue
