@@ -90,6 +90,10 @@ the quality study of ``benchmarks/README.md``):
   n = 100 on (23-36 s at n = 400, budget 250).  About ``refill_tails`` tails, evenly
   spaced in length, cut that by k / ``refill_tails``; the time saved pays for more
   restarts, which gained more than the tails left out cost.
+- *Above 200 nodes* the default run has two Insert exponents (0.5 and 2) and 4
+  restarts, where it had one and 2 before the kernels skipped the nodes that cannot
+  fit: on 46 generated instances with n = 250-600 that was better on 24 and worse on
+  5, at 30-50 % more time (``benchmarks/README.md``, "FIG-GLS speed").
 - *Until the limit* (``until_limit``): after the default run, the chains go on
   restarting from the best until the stopping criterion ends the search, so that a
   time budget (a robot's replanning period) is used whole.  The default run comes
@@ -264,11 +268,11 @@ class GLSParams(Params):
     starts
         Exponents of the added cost in Insert's ratio for the extra constructions of the
         multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 200
-        nodes, (0.5,) above, and none when warm-started.
+        nodes, (0.5, 2) above, and none when warm-started.
     restarts
         Further runs of Algorithm 1 from the disturbed best solution.  Auto: 4 up to 30
         nodes and 8 up to 200, half as many when ``op_baseline`` is on (the OP
-        baseline's run takes their time, for about the same quality), 2 above, and 0
+        baseline's run takes their time, for about the same quality), 4 above, and 0
         when warm-started (the paper's single run).
     op_start
         Whether one construction is the classic-OP one (Insert and a local search with
@@ -368,14 +372,14 @@ class GLSParams(Params):
         (and a warm start when ``warm``, a constant ``F`` when ``constant``)."""
         small, medium, large = size <= SMALL, size <= MEDIUM, size <= LARGE
         op_inside = not constant and (not warm if self.op_baseline is None else self.op_baseline)
-        full = 4 if small else 8 if large else 2  # restarts without the OP baseline's run
+        full = 8 if large and not small else 4  # restarts without the OP baseline's run
         auto: dict[str, Any] = {
             "max_alg": 8 if warm else 20,
             "or_opt_length": max(3, size) if small else 3,
             "refill_length": 2 if medium else 1,
             "refill_tails": None if small or warm else 6,
             "repair_candidates": 5 if medium else 0,
-            "starts": () if warm else ((0.5, 2.0, 0.0, 1.5) if large else (0.5,)),
+            "starts": () if warm else ((0.5, 2.0, 0.0, 1.5) if large else (0.5, 2.0)),
             "flip_length": 6 if small else 0,
             "restarts": 0 if warm else (full // 2 if op_inside and large else full),
             "threads": min(2, thread_count()),

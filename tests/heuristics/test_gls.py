@@ -441,7 +441,7 @@ def test_the_op_baseline_inside_takes_the_place_of_restarts() -> None:
     assert (warm.op_baseline, warm.restarts) == (False, 0)
     assert GLSParams().resolve(20, warm=False).restarts == 2
     assert GLSParams(op_baseline=False).resolve(20, warm=False).restarts == 4
-    assert GLSParams().resolve(300, warm=False).restarts == 2
+    assert GLSParams().resolve(300, warm=False).restarts == 4
 
 
 def test_the_op_baseline_inside_is_off_for_warm_starts_and_the_baselines() -> None:
