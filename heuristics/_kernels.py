@@ -534,7 +534,9 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
 
     ``lowest[u]`` bounds ``u``'s added cost at every position of ``seq[0:k]`` from
     below (-inf: no bound), each computed as :func:`arc_in` does; it is updated in
-    place as positions are seen and split.
+    place as positions are seen and split (positions only split, so it stays a bound,
+    and a scan that sees them all makes it their minimum).  A node that does not fit
+    even at that cost fits nowhere and is skipped without a scan.
 
     A candidate is scored only if its added cost fits the budget and the gain it could
     at most bring can beat the best ratio so far.  That gain is first bounded by the
@@ -554,9 +556,6 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
     base = np.empty(seq.shape[0] + 1, dtype=np.float64)
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
-    # lowest[u] bounds the added cost of u at every position from below (a scan that
-    # sees them all makes it their minimum).  Positions only split, so it stays a bound:
-    # when even it does not fit, no position does, and u is skipped without a scan.
     safe = limit - FULL_SUM_MARGIN * (1.0 + abs(limit))
     while not halted(ip):
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)

@@ -200,6 +200,17 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
             )
 
 
+def _frontload(rng: np.random.Generator, shape: str) -> object:
+    """A constant, logistic or exponential ``F`` with parameters drawn from ``rng``."""
+    from figop_opt.frontload import Constant, Exponential, Logistic
+
+    return {
+        "constant": Constant(),
+        "logistic": Logistic(float(rng.uniform(0.5, 3)), float(rng.uniform(0, 150)), 10.0),
+        "exponential": Exponential(float(rng.uniform(0.5, 0.99)), 50.0),
+    }[shape]
+
+
 @given(
     st.integers(0, 10_000),
     st.sampled_from(["constant", "logistic", "exponential"]),
@@ -209,16 +220,11 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
 def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
     """Replace's pruning (the bound that needs the triangle inequality, and the first
     fit with a constant F) makes the same exchanges as the search without it."""
-    from figop_opt.frontload import Constant, Exponential, Logistic
     from figop_opt.heuristics import _kernels as kern
     from figop_opt.heuristics._common import problem_of
 
     rng = np.random.default_rng(seed)
-    frontload = {
-        "constant": Constant(),
-        "logistic": Logistic(float(rng.uniform(0.5, 3)), float(rng.uniform(0, 150)), 10.0),
-        "exponential": Exponential(float(rng.uniform(0.5, 0.99)), 50.0),
-    }[shape]
+    frontload = _frontload(rng, shape)
     inst = random_euclidean(25, seed=seed, budget=180.0, frontload=frontload, end_mode=end)
     pen = np.where(rng.random(inst.n) < 0.2, rng.uniform(0, 3, inst.n), 0.0)  # GLS penalties
     runs = []
@@ -281,16 +287,11 @@ def _random_state(
 ) -> tuple[object, np.ndarray, int, np.ndarray, np.ndarray]:
     """A problem (Euclidean costs, or asymmetric ones off the triangle inequality), a
     feasible path of random nodes, its ``used`` mask and random GLS penalties."""
-    from figop_opt.frontload import Constant, Exponential, Logistic
     from figop_opt.heuristics import _kernels as kern
     from figop_opt.heuristics._common import problem_of
 
     rng = np.random.default_rng(seed)
-    frontload = {
-        "constant": Constant(),
-        "logistic": Logistic(float(rng.uniform(0.5, 3)), float(rng.uniform(0, 150)), 10.0),
-        "exponential": Exponential(float(rng.uniform(0.5, 0.99)), 50.0),
-    }[shape]
+    frontload = _frontload(rng, shape)
     inst = random_euclidean(30, seed=seed, budget=200.0, frontload=frontload, end_mode=end)
     if not metric:
         costs = inst.costs * rng.uniform(0.3, 1.7, size=inst.costs.shape)
