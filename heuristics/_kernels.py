@@ -672,6 +672,17 @@ def replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr, objp, C, R, pa
 @njit(cache=True, nogil=True)
 def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
+    raises the augmented objective; each time the best such exchange (see
+    :func:`replace_in`).  Returns the number of exchanges made (at most ``cap``)."""
+    return replace_in(
+        seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, False,
+        np.zeros(0, dtype=np.bool_),
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narrow, focus):  # type: ignore[no-untyped-def]
+    """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange.
 
     A candidate is scored only if its total cost, known from the four or six arcs it
@@ -680,8 +691,12 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
     delays no node there, and ``u`` arrives no earlier than the node before it, so the
     objective is at most that of what is left plus ``u``'s reward at that node's
     arrival, which never rises along the path.  With a constant ``F`` the gain is the
-    same at every position, so only the first that fits is looked for.  Returns the
-    number of exchanges made (at most ``cap``).
+    same at every position, so only the first that fits is looked for.
+
+    With ``narrow``, the first scan removes only the visited nodes that ``focus``
+    marks (see :func:`local_search`: the gain of removing any other is what it was
+    when the same scan found nothing).  Returns the number of exchanges made (at most
+    ``cap``).
     """
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -710,6 +725,8 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
             if halted(ip):
                 break  # the best exchange found so far is still made
             v = seq[q]
+            if narrow and not focus[v]:
+                continue
             a = root if q == 0 else seq[q - 1]
             b = seq[q + 1] if q + 1 < k else tail
             d_rem = -arc_in(C, a, v, b)
@@ -784,6 +801,7 @@ def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # typ
         used[v] = False
         used[best_u] = True
         moves += 1
+        narrow = False
         if halted(ip):
             break
     return moves
@@ -857,8 +875,10 @@ def local_search(  # type: ignore[no-untyped-def]
     cap,
     best,
     info,
-    compound=True,
-    flip_len=0,
+    compound,
+    flip_len,
+    narrow,
+    focus,
 ):
     """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
     Replace, repeated while the solution changes, at most ``max_ls`` times.
@@ -866,22 +886,40 @@ def local_search(  # type: ignore[no-untyped-def]
     With ``compound`` False the compound moves are skipped until a cheap move changes
     the solution (the caller knows they found nothing from this solution last time).
 
+    With ``narrow`` the caller knows that a search that ended by converging (see below)
+    found no move from this very solution, under the same parameters and the same
+    penalties but for those of the visited nodes that ``focus`` marks.  The first pass
+    then looks only where a move may now be found, which gives the same search as a
+    full pass (up to rounding in the sums of penalties): TSP, Swap and Insert score
+    no visited node's penalty and are skipped; Squeeze and Insert-repair keep every
+    visited node, so their results change by the path's own penalties and are
+    skipped; Replace and the refill try only the removals of a marked node.  After the
+    first move, every move looks everywhere again.
+
     The best solution under the *true* objective seen after any move is kept in
     ``best`` (``info``: its objective, length and total cost, see :data:`INFO`), so a
     good solution passed through while the penalties steer elsewhere is not lost.
-    Returns (new length, passes made).
+    Returns (new length, passes made, whether the search converged: its last pass ran
+    every move and none found anything).
     """
     ls = 0
     changed = False
+    converged = False
     while ls < max_ls:
         ls += 1
         moves = 0
+        compounds = False
         # Cheap neighbourhoods first; the compound moves only once these are exhausted.
         for step in range(len(MOVES)):
             if halted(ip):
                 break
             if step == REFILL and (moves > 0 or not (compound or changed)):
                 break
+            compounds = compounds or step == REFILL
+            # Only in the first pass, and only until a move is made.
+            near = narrow and ls == 1 and moves == 0
+            if near and step != REPLACE and step != REFILL and step != FLIP:
+                continue  # found nothing from here before, and still finds nothing
             if step == TWO_OPT:
                 moves += two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
             elif step == OR_OPT:
@@ -895,12 +933,15 @@ def local_search(  # type: ignore[no-untyped-def]
                 moves += k2 - k
                 k = k2
             elif step == REPLACE:
-                moves += replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap)
+                moves += replace_in(
+                    seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, near, focus
+                )
             elif step == REFILL:
                 if refill_len > 0:
-                    k, m = refill(
-                        seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, refill_len, cap
-                    )
+                    k, m = refill_in(
+                        seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, refill_len, cap,
+                        near, focus,
+                    )  # fmt: skip
                     moves += m
             elif step == SQUEEZE:
                 if squeeze_on:
@@ -928,9 +969,10 @@ def local_search(  # type: ignore[no-untyped-def]
                 info[B_LENGTH] = k
                 info[B_COST] = cost
         if moves == 0 or halted(ip):
+            converged = moves == 0 and compounds and not halted(ip)
             break
         changed = True
-    return k, ls
+    return k, ls, converged
 
 
 @njit(cache=True, nogil=True)
@@ -1019,12 +1061,29 @@ def refill(  # type: ignore[no-untyped-def]
     seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap
 ):
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
+    with Insert; keep the best such result when it raises the augmented objective (see
+    :func:`refill_in`).  Returns (new length, moves)."""
+    return refill_in(
+        seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap, False,
+        np.zeros(0, dtype=np.bool_),
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def refill_in(  # type: ignore[no-untyped-def]
+    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap, narrow, focus
+):
+    """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
     with Insert; keep the best such result when it raises the augmented objective.
 
     This is the Replace of a visited run by unvisited nodes, as many as then fit, so a
     node that closes a dead end can give way to several.  The whole tails from a
     position on are removed too: all of them, or with ``par[P_REFILL_TAIL]`` = t < k
-    those whose length is a multiple of ceil(k / t), about t of them.  Returns (new
+    those whose length is a multiple of ceil(k / t), about t of them.
+
+    With ``narrow``, the first scan tries only the runs with a node that ``focus``
+    marks (see :func:`local_search`: Insert refills any other run as it did when the
+    same scan found nothing, and its penalties change as the path's do).  Returns (new
     length, moves).
     """
     n = C.shape[0]
@@ -1055,6 +1114,12 @@ def refill(  # type: ignore[no-untyped-def]
                 seg = si + 1 if si < max_len else k - q
                 if q + seg > k or (si == max_len and (seg <= max_len or (k - q) % stride)):
                     continue
+                if narrow:
+                    hit = False
+                    for t in range(q, q + seg):
+                        hit = hit or focus[seq[t]]
+                    if not hit:
+                        continue
                 m = 0
                 for t in range(k):
                     if t < q or t >= q + seg:
@@ -1094,6 +1159,7 @@ def refill(  # type: ignore[no-untyped-def]
             seq[t] = wseq[t]
         k = filled
         moves += 1
+        narrow = False
         if halted(ip):
             break
     return k, moves

@@ -412,6 +412,13 @@ class _State:
         self.tabu = np.zeros(0, dtype=np.int64)
         self.progress: Progress | None = None
         self.last = np.zeros(0, dtype=np.int64)
+        # What the last local search ended at, when it converged: the penalties, used
+        # marks and parameters it ran under (see _focus).
+        self.last_pen = np.zeros(n, dtype=np.float64)
+        self.last_used = self.used.copy()
+        self.last_par = problem.par.copy()
+        self.converged = False
+        self.focus = np.zeros(n, dtype=np.bool_)
         self.info = np.zeros(3, dtype=np.float64)
         self.remember()
 
@@ -476,23 +483,42 @@ class _State:
         self.pen[self.tabu] = np.inf
         # The compound moves found nothing from this very solution last time: under
         # penalties that moved by one unit since, skip them until something changes.
-        same = (
-            params.skip_repeats
-            and self.k == len(self.last)
-            and bool(np.array_equal(self.seq[: self.k], self.last))
-        )
-        k, passes = kern.local_search(
+        here = self.k == len(self.last) and bool(np.array_equal(self.seq[: self.k], self.last))
+        same = params.skip_repeats and here
+        narrow = here and self._focus()
+        k, passes, converged = kern.local_search(
             self.seq, self.k, self.used, self.cand, self.rem, self.work, self.arr, self.objp,
             p.C, p.R, self.pen, p.par, p.ip,
             params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
             params.repair_candidates, params.move_cap, self.best, self.info, not same,
-            params.flip_length,
+            params.flip_length, narrow, self.focus,
         )  # fmt: skip
         self.k = int(k)
         self.last = self.seq[: self.k].copy()
+        self.converged = bool(converged)
+        if self.converged:
+            self.last_pen[:] = self.pen
+            self.last_used[:] = self.used
+            self.last_par[:] = p.par
         self.pen[self.tabu] = saved
         self.tabu = self.tabu[:0]
         return int(passes)
+
+    def _focus(self) -> bool:
+        """Whether the local search about to start may begin narrowed (the current
+        solution is the one the last search converged at, and only the penalties of
+        visited nodes differ from what they were then); marks those nodes in
+        ``focus``.  The penalties are those the search runs under, tabu included."""
+        if not self.converged:
+            return False
+        if not (
+            np.array_equal(self.used, self.last_used) and np.array_equal(self.p.par, self.last_par)
+        ):
+            return False
+        np.not_equal(self.pen, self.last_pen, out=self.focus)
+        visited = np.zeros_like(self.focus)
+        visited[self.seq[: self.k]] = True
+        return not bool(np.any(self.focus & ~visited))
 
     def swaps(self, params: GLSParams) -> None:
         p = self.p

@@ -431,3 +431,57 @@ def test_swap_cost_check_changes_nothing(
     cand = np.zeros(n + 1, dtype=np.int64)
     kern.swap(got, k, cand, arr, objp, C, R, par, ip, backward, 10_000)
     assert got[:k].tolist() == want[:k].tolist()
+
+
+@given(
+    st.integers(0, 10_000),
+    st.sampled_from(["constant", "logistic", "exponential"]),
+    st.sampled_from(["free", "fixed", "closed"]),
+    st.booleans(),
+    st.integers(1, 3),
+)
+@settings(max_examples=120, deadline=None)
+def test_a_narrowed_local_search_is_the_full_one(
+    seed: int, shape: str, end: str, metric: bool, changed: int
+) -> None:
+    """From the solution the last local search converged at, with the penalties of a
+    few visited nodes changed (up or down, as Algorithm 1's penalties and their reset
+    do), the narrowed search (:meth:`_State._focus`) makes the same moves as a full one;
+    a changed penalty of an unvisited node turns the narrowing off."""
+    from figop_opt.heuristics import gls
+
+    pb, seq, k, _, pen = _random_state(seed, shape, end, metric)
+    rng = np.random.default_rng(seed + 1)
+    prm = gls.GLSParams(
+        refill_length=int(rng.integers(1, 3)),
+        repair_candidates=int(rng.integers(0, 4)),
+        flip_length=int(rng.choice([0, 6])),
+        refill_tails=None,
+    ).resolve(pb.n, warm=False)
+    state = gls._State(pb, seq[:k].tolist())
+    state.pen[:] = pen
+    for _ in range(50):  # to a solution where a search converges
+        state.local_search(prm)
+        if state.converged:
+            break
+    assert state.converged
+    visited = state.seq[: state.k].copy()
+    if visited.size == 0:
+        return
+    for v in rng.choice(visited, size=min(changed, visited.size), replace=False):
+        state.pen[v] = max(0.0, state.pen[v] + float(rng.choice([-1.0, 1.0, 2.5])))
+    full = gls._State(pb, visited.tolist())
+    full.pen[:] = state.pen
+    full.best[:], full.info[:] = state.best, state.info
+    assert state._focus() and not full._focus()
+    passes = [s.local_search(prm) for s in (state, full)]
+    assert passes[0] <= passes[1]
+    assert state.seq[: state.k].tolist() == full.seq[: full.k].tolist()
+    assert state.best_seq.tolist() == full.best_seq.tolist()
+    assert state.converged == full.converged
+    # An unvisited node's penalty changed: a move may now be anywhere.
+    if state.converged:
+        free = np.flatnonzero(~state.used & (pb.R > 0))
+        if free.size:
+            state.pen[free[0]] += 1.0
+            assert not state._focus()
