@@ -412,11 +412,16 @@ def is_metric(C, ip):  # type: ignore[no-untyped-def]
     for i in range(n):
         if halted(ip):
             return False
+        ci = C[i]
         for j in range(n):
             cij = C[i, j]
+            cj = C[j]
+            # Counted without a branch, so that the loop over k is vectorised.
+            bad = 0
             for k in range(n):
-                if C[i, k] > (cij + C[j, k]) * (1.0 + 1e-12) + 1e-12:
-                    return False
+                bad += ci[k] > (cij + cj[k]) * (1.0 + 1e-12) + 1e-12
+            if bad:
+                return False
     return True
 
 
