@@ -884,6 +884,8 @@ def local_search(  # type: ignore[no-untyped-def]
     flip_len,
     narrow,
     focus,
+    delta,
+    memo,
 ):
     """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
     Replace, repeated while the solution changes, at most ``max_ls`` times.
@@ -893,7 +895,8 @@ def local_search(  # type: ignore[no-untyped-def]
 
     With ``narrow`` the caller knows that a search that ended by converging (see below)
     found no move from this very solution, under the same parameters and the same
-    penalties but for those of the visited nodes that ``focus`` marks.  The first pass
+    penalties but for those of the visited nodes that ``focus`` marks (changed by
+    ``delta``; ``memo``: the refill's, see :func:`refill_in`).  The first pass
     then looks only where a move may now be found, which gives the same search as a
     full pass (up to rounding in the sums of penalties): TSP, Swap and Insert score
     no visited node's penalty and are skipped; Squeeze and Insert-repair keep every
@@ -945,7 +948,7 @@ def local_search(  # type: ignore[no-untyped-def]
                 if refill_len > 0:
                     k, m = refill_in(
                         seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, refill_len, cap,
-                        near, focus,
+                        near, focus, delta, memo,
                     )  # fmt: skip
                     moves += m
             elif step == SQUEEZE:
@@ -1043,11 +1046,19 @@ def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, lowest, r
     """Whether no Insert refill of ``wseq[0:m]`` can beat the augmented objective
     ``best_aug`` (by :func:`refill_bound`, so only with the triangle inequality; with
     a margin far above rounding; ``lowest`` and ``reach`` as there)."""
+    return not math.isnan(losing_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug,
+                                       lowest, reach))  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def losing_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, lowest, reach):  # type: ignore[no-untyped-def]
+    """The bound of :func:`refill_bound` when it shows that no Insert refill of
+    ``wseq[0:m]`` can beat ``best_aug`` (see :func:`cannot_win`), else NaN."""
     if ip[I_METRIC] != 1:
-        return False
+        return np.nan
     threshold = best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
     bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, reach, threshold)
-    return bound < threshold
+    return bound if bound < threshold else np.nan
 
 
 @njit(cache=True, nogil=True)
@@ -1070,14 +1081,15 @@ def refill(  # type: ignore[no-untyped-def]
     :func:`refill_in`).  Returns (new length, moves)."""
     return refill_in(
         seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap, False,
-        np.zeros(0, dtype=np.bool_),
+        np.zeros(0, dtype=np.bool_), np.zeros(0), np.empty((k + 1, max_len + 1)),
     )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
 def refill_in(  # type: ignore[no-untyped-def]
-    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap, narrow, focus
-):
+    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap, narrow, focus,
+    delta, memo,
+):  # fmt: skip
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
     with Insert; keep the best such result when it raises the augmented objective.
 
@@ -1086,10 +1098,15 @@ def refill_in(  # type: ignore[no-untyped-def]
     position on are removed too: all of them, or with ``par[P_REFILL_TAIL]`` = t < k
     those whose length is a multiple of ceil(k / t), about t of them.
 
-    With ``narrow``, the first scan tries only the runs with a node that ``focus``
-    marks (see :func:`local_search`: Insert refills any other run as it did when the
-    same scan found nothing, and its penalties change as the path's do).  Returns (new
-    length, moves).
+    ``memo[q, i]`` keeps, for the run of ``i + 1`` nodes from ``q`` (the whole tail
+    for ``i = max_len``), its refill's augmented objective less the path's, or the
+    refill bound's when that pruned it: what a scan that found nothing saw.  With
+    ``narrow``, the first scan tries only the runs with a node that ``focus`` marks
+    (see :func:`local_search`): Insert refills any other run as it did in that scan,
+    and its penalties change as the path's do.  A marked run's refill is the same too
+    (its nodes are kept out of it); only the path's penalties changed, by ``delta``,
+    so the memo less their change says whether it can now win, and it is refilled only
+    then.  Returns (new length, moves).
     """
     n = C.shape[0]
     root, tail = ip[I_ROOT], ip[I_TAIL]
@@ -1111,6 +1128,9 @@ def refill_in(  # type: ignore[no-untyped-def]
         best_q = -1
         best_len = 0
         least_added(seq, k, used, C, R, root, tail, lowest)
+        here_aug = best_aug
+        # Far above the rounding of the sums; a run this close to winning is refilled.
+        margin = -1e-7 * (1.0 + abs(here_aug))
         for q in range(k):
             if halted(ip):
                 break  # the best refill found so far is still made
@@ -1121,10 +1141,16 @@ def refill_in(  # type: ignore[no-untyped-def]
                     continue
                 if narrow:
                     hit = False
+                    lift = 0.0
                     for t in range(q, q + seg):
-                        hit = hit or focus[seq[t]]
+                        if focus[seq[t]]:
+                            hit = True
+                            lift += delta[seq[t]]
                     if not hit:
                         continue
+                    if memo[q, si] + lift < margin:
+                        memo[q, si] += lift
+                        continue  # it still loses
                 m = 0
                 for t in range(k):
                     if t < q or t >= q + seg:
@@ -1136,13 +1162,18 @@ def refill_in(  # type: ignore[no-untyped-def]
                 b = seq[q + seg] if q + seg < k else tail
                 for u in range(n):
                     here[u] = min(lowest[u], arc_in(C, a, u, b))
-                if cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, here, reach):
+                bound = losing_bound(
+                    wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, here, reach
+                )
+                if not math.isnan(bound):
+                    memo[q, si] = bound - here_aug
                     continue  # no refill of this run can beat the best
                 # The removed run stays marked used, so Insert cannot put it back.
                 filled = insert_from(wseq, m, used, cand, arr, objp, C, R, pen, par, ip, here)
                 o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
                 wp = penalty_of(pen, wseq, filled)
                 mark_used(used, wseq, filled, seq, k)
+                memo[q, si] = o - wp - here_aug if ok else -np.inf
                 if ok and better(o - wp, c, best_aug, best_cost):
                     best_aug = o - wp
                     best_cost = c

@@ -419,6 +419,8 @@ class _State:
         self.last_par = problem.par.copy()
         self.converged = False
         self.focus = np.zeros(n, dtype=np.bool_)
+        self.delta = np.zeros(n, dtype=np.float64)
+        self.memo = np.zeros((n + 1, 1), dtype=np.float64)  # the refill's, see _kernels
         self.info = np.zeros(3, dtype=np.float64)
         self.remember()
 
@@ -485,13 +487,17 @@ class _State:
         # penalties that moved by one unit since, skip them until something changes.
         here = self.k == len(self.last) and bool(np.array_equal(self.seq[: self.k], self.last))
         same = params.skip_repeats and here
+        runs = (params.refill_length or 0) + 1
+        if self.memo.shape[1] != runs:
+            self.memo = np.zeros((self.p.n + 1, runs), dtype=np.float64)
+            self.converged = False  # no memo of the refill for these parameters
         narrow = here and self._focus()
         k, passes, converged = kern.local_search(
             self.seq, self.k, self.used, self.cand, self.rem, self.work, self.arr, self.objp,
             p.C, p.R, self.pen, p.par, p.ip,
             params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
             params.repair_candidates, params.move_cap, self.best, self.info, not same,
-            params.flip_length, narrow, self.focus,
+            params.flip_length, narrow, self.focus, self.delta, self.memo,
         )  # fmt: skip
         self.k = int(k)
         self.last = self.seq[: self.k].copy()
@@ -508,7 +514,8 @@ class _State:
         """Whether the local search about to start may begin narrowed (the current
         solution is the one the last search converged at, and only the penalties of
         visited nodes differ from what they were then); marks those nodes in
-        ``focus``.  The penalties are those the search runs under, tabu included."""
+        ``focus`` and their changes in ``delta``.  The penalties are those the search
+        runs under, tabu included."""
         if not self.converged:
             return False
         if not (
@@ -518,7 +525,11 @@ class _State:
         np.not_equal(self.pen, self.last_pen, out=self.focus)
         visited = np.zeros_like(self.focus)
         visited[self.seq[: self.k]] = True
-        return not bool(np.any(self.focus & ~visited))
+        if np.any(self.focus & ~visited):
+            return False
+        self.delta[:] = 0.0
+        np.subtract(self.pen, self.last_pen, out=self.delta, where=self.focus)
+        return True
 
     def swaps(self, params: GLSParams) -> None:
         p = self.p
