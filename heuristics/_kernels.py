@@ -1112,6 +1112,7 @@ def refill_in(  # type: ignore[no-untyped-def]
     root, tail = ip[I_ROOT], ip[I_TAIL]
     lowest = np.empty(n, dtype=np.float64)
     here = np.empty(n, dtype=np.float64)
+    kept = np.empty(seq.shape[0], dtype=np.int64)  # the best refill so far
     reach = direct_reward(C, R, par, ip)
     moves = 0
     tails = par[P_REFILL_TAIL]
@@ -1178,22 +1179,17 @@ def refill_in(  # type: ignore[no-untyped-def]
                     best_aug = o - wp
                     best_cost = c
                     best_q = q
-                    best_len = seg
+                    best_len = filled
+                    for t in range(filled):
+                        kept[t] = wseq[t]
         if best_q < 0:
             return k, moves
-        m = 0
         for t in range(k):
-            if t < best_q or t >= best_q + best_len:
-                wseq[m] = seq[t]
-                m += 1
-            else:
-                used[seq[t]] = True
-        filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
-        for t in range(best_q, best_q + best_len):
             used[seq[t]] = False
-        for t in range(filled):
-            seq[t] = wseq[t]
-        k = filled
+        for t in range(best_len):
+            seq[t] = kept[t]
+            used[kept[t]] = True
+        k = best_len
         moves += 1
         narrow = False
         if halted(ip):

@@ -116,6 +116,13 @@ the quality study of ``benchmarks/README.md``):
   cannot beat the best (its remaining objective plus, for every node that alone still
   fits, its reward at the earliest arrival it could have) is skipped; the search is the
   same with and without it (tested).
+- *Narrowed search*: most of Algorithm 1's local searches start where the last one
+  converged, with one visited node's penalty raised.  Such a search first looks only
+  where a move may now be: the removals of that node by Replace and the refill (whose
+  memo of each run's last refill says whether it can now win).  The other moves found
+  nothing there and still find nothing, as their scores do not depend on that
+  penalty, or shift with it as the path's own.  The search is the same (tested
+  against the full one); at n = 200 the default run is about a third faster.
 
 The moves are compiled with numba (:mod:`figop_opt.heuristics._kernels`); the outer loop
 is Python and checks the stopping criteria once per iteration.  At the time limit a
