@@ -858,6 +858,37 @@ def order_moves(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap):  # ty
 
 
 @njit(cache=True, nogil=True)
+def narrowable(seq, k, last, used, last_used, pen, last_pen, par, last_par, focus, delta):  # type: ignore[no-untyped-def]
+    """Whether a local search from ``seq[0:k]`` may begin narrowed (see
+    :func:`local_search`), given what the last one converged at: its path ``last``, its
+    ``used`` marks, penalties and parameters.  Marks in ``focus`` the visited nodes
+    whose penalty changed, by ``delta``; no if another node's penalty changed."""
+    if k != last.shape[0] or par.shape[0] != last_par.shape[0]:
+        return False
+    for t in range(k):
+        if seq[t] != last[t]:
+            return False
+    for u in range(used.shape[0]):
+        if used[u] != last_used[u]:
+            return False
+    for i in range(par.shape[0]):
+        if par[i] != last_par[i]:
+            return False  # a NaN parameter too: then never narrowed
+    for u in range(focus.shape[0]):
+        focus[u] = False
+        delta[u] = 0.0
+    for t in range(k):
+        v = seq[t]
+        if pen[v] != last_pen[v]:
+            focus[v] = True
+            delta[v] = pen[v] - last_pen[v]
+    clean = True
+    for u in range(pen.shape[0]):
+        clean = clean and (pen[u] == last_pen[u] or focus[u])
+    return clean
+
+
+@njit(cache=True, nogil=True)
 def local_search(  # type: ignore[no-untyped-def]
     seq,
     k,

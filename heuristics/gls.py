@@ -492,13 +492,16 @@ class _State:
         self.pen[self.tabu] = np.inf
         # The compound moves found nothing from this very solution last time: under
         # penalties that moved by one unit since, skip them until something changes.
-        here = self.k == len(self.last) and bool(np.array_equal(self.seq[: self.k], self.last))
-        same = params.skip_repeats and here
+        same = (
+            params.skip_repeats
+            and self.k == len(self.last)
+            and bool(np.array_equal(self.seq[: self.k], self.last))
+        )
         runs = (params.refill_length or 0) + 1
         if self.memo.shape[1] != runs:
             self.memo = np.zeros((self.p.n + 1, runs), dtype=np.float64)
             self.converged = False  # no memo of the refill for these parameters
-        narrow = here and self._focus()
+        narrow = self._focus()
         k, passes, converged = kern.local_search(
             self.seq, self.k, self.used, self.cand, self.rem, self.work, self.arr, self.objp,
             p.C, p.R, self.pen, p.par, p.ip,
@@ -510,9 +513,9 @@ class _State:
         self.last = self.seq[: self.k].copy()
         self.converged = bool(converged)
         if self.converged:
-            self.last_pen[:] = self.pen
-            self.last_used[:] = self.used
-            self.last_par[:] = p.par
+            np.copyto(self.last_pen, self.pen)
+            np.copyto(self.last_used, self.used)
+            np.copyto(self.last_par, p.par)
         self.pen[self.tabu] = saved
         self.tabu = self.tabu[:0]
         return int(passes)
@@ -523,20 +526,12 @@ class _State:
         visited nodes differ from what they were then); marks those nodes in
         ``focus`` and their changes in ``delta``.  The penalties are those the search
         runs under, tabu included."""
-        if not self.converged:
-            return False
-        if not (
-            np.array_equal(self.used, self.last_used) and np.array_equal(self.p.par, self.last_par)
-        ):
-            return False
-        np.not_equal(self.pen, self.last_pen, out=self.focus)
-        visited = np.zeros_like(self.focus)
-        visited[self.seq[: self.k]] = True
-        if np.any(self.focus & ~visited):
-            return False
-        self.delta[:] = 0.0
-        np.subtract(self.pen, self.last_pen, out=self.delta, where=self.focus)
-        return True
+        return self.converged and bool(
+            kern.narrowable(
+                self.seq, self.k, self.last, self.used, self.last_used, self.pen,
+                self.last_pen, self.p.par, self.last_par, self.focus, self.delta,
+            )
+        )  # fmt: skip
 
     def swaps(self, params: GLSParams) -> None:
         p = self.p
