@@ -76,6 +76,51 @@ def test_ctrl_c_is_one_line_and_exit_130(delay: float, tmp_path: Path) -> None:
     assert err.decode().splitlines() == ["figop: interrupted"]
 
 
+TRAPPED_CHILD = """
+import os, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
+MARK = sys.argv[1]
+
+
+class Trap:
+    # A Ctrl-C inside numpy's import, turned into an ImportError as numpy's extension
+    # modules turn one that lands in their initialisation.
+    def find_spec(self, name, path=None, target=None):
+        if name == "numpy":
+            sys.meta_path.remove(self)
+            open(MARK, "w").close()
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                sum(range(1000))  # the handler runs here
+            except KeyboardInterrupt:
+                raise ImportError("numpy._core.umath failed to import") from None
+        return None
+
+
+sys.meta_path.insert(0, Trap())
+from figop_opt._entry import main
+sys.argv = ["figop", "--version"]
+sys.exit(main())
+"""
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process is POSIX")
+def test_ctrl_c_inside_an_extension_import_is_one_line_and_exit_130(tmp_path: Path) -> None:
+    """A Ctrl-C that lands inside numpy's import, where it would come out as an
+    ``ImportError``, is still one line and 130: while the command line loads, the
+    interrupt is noted and acted on after the imports."""
+    marker = tmp_path / "trapped"
+    child = subprocess.run(
+        [sys.executable, "-c", TRAPPED_CHILD, str(marker)],
+        capture_output=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert marker.exists(), "numpy was imported before the command line loads"
+    assert child.returncode == 130, child.stderr.decode()
+    assert child.stderr.decode().splitlines() == ["figop: interrupted"]
+
+
 SOLVE_CHILD = """
 import signal, sys
 signal.signal(signal.SIGINT, signal.default_int_handler)
