@@ -122,7 +122,7 @@ the quality study of ``benchmarks/README.md``):
   memo of each run's last refill says whether it can now win).  The other moves found
   nothing there and still find nothing, as their scores do not depend on that
   penalty, or shift with it as the path's own.  The search is the same (tested
-  against the full one); at n = 200 the default run is about a third faster.
+  against the full one); at n = 200 the default run takes about a third less time.
 
 The moves are compiled with numba (:mod:`figop_opt.heuristics._kernels`); the outer loop
 is Python and checks the stopping criteria once per iteration.  At the time limit a
