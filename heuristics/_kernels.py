@@ -113,6 +113,19 @@ def fval(a: float, par: np.ndarray, kind: int) -> float:
     return math.exp(min(float(par[P_F0]) * a, 709.0))
 
 
+@njit(cache=True, nogil=True, inline="always")
+def lesser(a, b):  # type: ignore[no-untyped-def]
+    """``min(a, b)`` as numba's ``min`` computes it (``b`` only when ``b < a``), inlined:
+    the builtin is a call in the hot loops."""
+    return b if b < a else a
+
+
+@njit(cache=True, nogil=True, inline="always")
+def greater(a, b):  # type: ignore[no-untyped-def]
+    """``max(a, b)`` as numba's ``max`` computes it (``b`` only when ``b > a``), inlined."""
+    return b if b > a else a
+
+
 @intrinsic
 def _halt_flag(typingctx, ip):  # type: ignore[no-untyped-def]
     """``ip[I_HALT]`` read as an atomic (monotonic) load: a plain read may be hoisted
@@ -319,7 +332,7 @@ def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # 
                             continue
                         if kind == CONSTANT and not c < cost - ctol:
                             continue
-                        p = min(i, j)
+                        p = lesser(i, j)
                         for t in range(p, j):
                             cand[t] = rem[t]
                         for s in range(seg):
@@ -386,8 +399,8 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
             i = k - 1 - ii if backward else ii
             for jj in range(k - 1 - ii):
                 j = i - 1 - jj if backward else i + 1 + jj
-                p = min(i, j)
-                if cost + swap_delta(seq, k, C, root, tail, p, max(i, j)) > over:
+                p = lesser(i, j)
+                if cost + swap_delta(seq, k, C, root, tail, p, greater(i, j)) > over:
                     continue
                 for t in range(p, k):
                     cand[t] = seq[t]
@@ -459,7 +472,7 @@ def shift_prepare(seq, k, arr, R, par, kind, ex, rs):  # type: ignore[no-untyped
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def shifted_sum(seq, lo, hi, ex, rs, objp, R, par, kind, d):  # type: ignore[no-untyped-def]
     """The objective of ``seq[lo:hi]`` when each of those nodes arrives ``d`` later than
     in the prepared arrays (:func:`shift_prepare`); NaN when ``d`` is out of range."""
@@ -519,7 +532,7 @@ def least_added(seq, k, used, C, R, root, tail, out):  # type: ignore[no-untyped
         for p in range(k + 1):
             prev = root if p == 0 else seq[p - 1]
             nxt = seq[p] if p < k else tail
-            least = min(least, arc_in(C, prev, u, nxt))
+            least = lesser(least, arc_in(C, prev, u, nxt))
         out[u] = least
 
 
@@ -580,7 +593,7 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
                 continue
             if (
                 lowest[u] >= 0.0
-                and (R[u] * f_at[0] - pen[u]) / powa(max(lowest[u], ctol), alpha) <= best_ratio
+                and (R[u] * f_at[0] - pen[u]) / powa(greater(lowest[u], ctol), alpha) <= best_ratio
             ):
                 continue  # its gain per added cost at any position is bounded by this
             least = np.inf
@@ -592,10 +605,10 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
                 prev = before[p]
                 nxt = after[p]
                 d = C[prev, u] + C[u, nxt] - base[p] if nxt >= 0 else C[prev, u]  # arc_in
-                least = min(least, d)
+                least = lesser(least, d)
                 if cost + d > limit:
                     continue
-                if d >= 0.0 and ub / powa(max(d, ctol), alpha) <= best_ratio:
+                if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
                     continue
                 if kind == CONSTANT:
                     o = obj + R[u]
@@ -605,7 +618,7 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
                     ub = R[u] * fval(a_u, par, kind) - pen[u]
                     if ub <= tol:
                         continue
-                    if d >= 0.0 and ub / powa(max(d, ctol), alpha) <= best_ratio:
+                    if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
                         continue
                     o = np.nan
                     if fast and cost + d <= safe:
@@ -625,7 +638,7 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
                 gain = o - pen[u] - obj
                 if gain <= tol:
                     continue
-                ratio = gain / powa(max(c - cost, ctol), alpha)
+                ratio = gain / powa(greater(c - cost, ctol), alpha)
                 if ratio > best_ratio:
                     best_ratio = ratio
                     best_u = u
@@ -645,7 +658,7 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
             if lowest[u] > -np.inf:
                 d1 = C[prev, u] + C[u, best_u] - C[prev, best_u]
                 d2 = C[best_u, u] + C[u, nxt] - C[best_u, nxt] if nxt >= 0 else C[best_u, u]
-                lowest[u] = min(lowest[u], d1, d2)
+                lowest[u] = lesser(lesser(lowest[u], d1), d2)
     return k
 
 
@@ -753,7 +766,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
                     continue  # the gain is the same at every position
                 # The positions left are the path's but the two around seq[q], which
                 # become the one from a to b: if u fits at none, skip it.
-                if left + min(lowest[u], arc_in(C, a, u, b)) > limit:
+                if left + lesser(lowest[u], arc_in(C, a, u, b)) > limit:
                     continue
                 top = o_rem - pen[u] + pen[v] - obj + slack
                 for p in range(k):
@@ -1193,7 +1206,7 @@ def refill_in(  # type: ignore[no-untyped-def]
                 a = root if q == 0 else seq[q - 1]
                 b = seq[q + seg] if q + seg < k else tail
                 for u in range(n):
-                    here[u] = min(lowest[u], arc_in(C, a, u, b))
+                    here[u] = lesser(lowest[u], arc_in(C, a, u, b))
                 bound = losing_bound(
                     wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, here, reach
                 )
