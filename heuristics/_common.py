@@ -200,7 +200,7 @@ def problem_of(
         used[tail] = True
         rewards[tail] = 0.0
     limit = instance.budget * (1.0 + _KERNEL_RTOL)
-    par = np.array([*fpar, limit, tail_reward, 1.0, np.inf], dtype=np.float64)
+    par = np.array([*fpar, limit, tail_reward, 1.0, np.inf, 1.0], dtype=np.float64)
     costs = np.ascontiguousarray(instance.costs, dtype=np.float64).copy()
     ip = np.array([kind, root, tail, 0, 0], dtype=np.int64)
     if metric:

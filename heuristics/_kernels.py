@@ -44,10 +44,11 @@ __all__ = ["INFO", "IP", "MOVES", "PAR"]
 # names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
 
 #: Layout of ``par``: the three frontload parameters, the budget limit, the tail's reward,
-#: the exponent of the added cost in Insert's gain-per-cost ratio, and about how many
-#: whole-tail removals a refill pass tries (``inf``: every one).
-PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha", "refill_tail")
-P_F0, P_F1, P_F2, P_LIMIT, P_TAIL_REWARD, P_ALPHA, P_REFILL_TAIL = range(len(PAR))
+#: the exponent of the added cost in Insert's gain-per-cost ratio, about how many
+#: whole-tail removals a refill pass tries (``inf``: every one), and the share of the
+#: path those removals reach (1: up to the whole path).
+PAR = ("f0", "f1", "f2", "limit", "tail_reward", "alpha", "refill_tail", "refill_reach")
+P_F0, P_F1, P_F2, P_LIMIT, P_TAIL_REWARD, P_ALPHA, P_REFILL_TAIL, P_REFILL_REACH = range(len(PAR))
 #: Layout of ``ip``: frontload kind (:data:`CONSTANT`, :data:`LOGISTIC`,
 #: :data:`EXPONENTIAL`), root, tail (-1 for a free end), 1 when the costs obey the
 #: triangle inequality (else 0), and the *halt* flag: another thread sets it to 1 at the
@@ -1139,8 +1140,9 @@ def refill_in(  # type: ignore[no-untyped-def]
 
     This is the Replace of a visited run by unvisited nodes, as many as then fit, so a
     node that closes a dead end can give way to several.  The whole tails from a
-    position on are removed too: all of them, or with ``par[P_REFILL_TAIL]`` = t < k
-    those whose length is a multiple of ceil(k / t), about t of them.
+    position on are removed too, those no longer than ``s = ceil(r k)`` nodes
+    (``r = par[P_REFILL_REACH]``): all of them, or with ``par[P_REFILL_TAIL]`` = t < s
+    those whose length is a multiple of ceil(s / t), about t of them.
 
     ``memo[q, i]`` keeps, for the run of ``i + 1`` nodes from ``q`` (the whole tail
     for ``i = max_len``), its refill's augmented objective less the path's, or the
@@ -1160,12 +1162,17 @@ def refill_in(  # type: ignore[no-untyped-def]
     reach = direct_reward(C, R, par, ip)
     moves = 0
     tails = par[P_REFILL_TAIL]
+    share = par[P_REFILL_REACH]
     while moves < cap:
-        # At most about ``tails`` whole-tail removals, evenly spaced from the end.
+        # At most about ``tails`` whole-tail removals, evenly spaced from the end over
+        # the ``span`` last positions.
+        span = k
+        if share < 1.0:
+            span = max(1, math.ceil(share * k))
         stride = 1
-        if tails < k:
+        if tails < span:
             t = max(1, int(tails))
-            stride = (k + t - 1) // t
+            stride = (span + t - 1) // t
         obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
         pens = penalty_of(pen, seq, k)
         best_aug = obj - pens
@@ -1182,7 +1189,9 @@ def refill_in(  # type: ignore[no-untyped-def]
             for si in range(max_len + 1):
                 # Runs of 1..max_len nodes, and the whole tail from q on.
                 seg = si + 1 if si < max_len else k - q
-                if q + seg > k or (si == max_len and (seg <= max_len or (k - q) % stride)):
+                if q + seg > k or (
+                    si == max_len and (seg <= max_len or seg > span or (k - q) % stride)
+                ):
                     continue
                 if narrow:
                     hit = False

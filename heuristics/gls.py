@@ -89,7 +89,12 @@ the quality study of ``benchmarks/README.md``):
   them a refill pass is O(n k^3) for k visited nodes, most of FIG-GLS's time from
   n = 100 on (23-36 s at n = 400, budget 250).  About ``refill_tails`` tails, evenly
   spaced in length, cut that by k / ``refill_tails``; the time saved pays for more
-  restarts, which gained more than the tails left out cost.
+  restarts, which gained more than the tails left out cost.  Those tails reach the last
+  half of the path only (``refill_reach``): a removal of more than half the path
+  rebuilds most of it with one construction, costs more than any other and seldom
+  wins, and the tails left are spaced twice as closely.  At n = 200 the default run
+  took a quarter to a third less time, and the gap at 0.2 s with ``until_limit`` went
+  from 1.09 % to 0.67 % (``benchmarks/README.md``, "FIG-GLS anytime").
 - *Above 200 nodes* the default run has two Insert exponents (0.5 and 2) and 4
   restarts, where it had one and 2 before the kernels skipped the nodes that cannot
   fit: on 46 generated instances with n = 250-600 that was better on 24 and worse on
@@ -270,8 +275,14 @@ class GLSParams(Params):
         When on, those restarts take turns at it, Disturb and the reversed run.
     refill_tails
         About how many whole-tail removals Replace-by-refill tries per pass, their
-        lengths evenly spaced; one at least the path's length tries every tail.  Auto:
-        every tail up to 30 nodes and when warm-started, else 6.
+        lengths evenly spaced up to ``refill_reach``; one at least the path's length
+        tries every tail.  Auto: every tail up to 30 nodes and when warm-started, else 6.
+    refill_reach
+        The share of the path, in (0, 1], that those whole-tail removals reach: the
+        longest removes ``ceil(refill_reach * k)`` of the ``k`` visited nodes.  Auto: 0.5
+        where ``refill_tails`` is chosen automatically and is not every tail (above 30
+        nodes, cold start), else 1.  A removal of more than half the path rebuilds most
+        of it with one construction: it costs more than any other and seldom wins.
     starts
         Exponents of the added cost in Insert's ratio for the extra constructions of the
         multi-start phase (one local search each).  Auto: (0.5, 2, 0, 1.5) up to 200
@@ -327,6 +338,7 @@ class GLSParams(Params):
     or_opt_length: int | None = None
     refill_length: int | None = None
     refill_tails: int | None = None
+    refill_reach: float | None = None
     repair_candidates: int | None = None
     flip_length: int | None = None
     squeeze: bool = True
@@ -354,6 +366,7 @@ class GLSParams(Params):
             self._int(name, 0, optional=True)
         self._number("disturb_fraction", 0.0, 1.0, open_low=True)
         self._number("scatter_fraction", 0.0, 1.0)
+        self._number("refill_reach", 0.0, 1.0, open_low=True, optional=True)
         if self.penalty_weight is not None:
             self._number("penalty_weight", 0.0)
         for name in ("squeeze", "reorder", "skip_repeats", "until_limit"):
@@ -385,6 +398,7 @@ class GLSParams(Params):
             "or_opt_length": max(3, size) if small else 3,
             "refill_length": 2 if medium else 1,
             "refill_tails": None if small or warm else 6,
+            "refill_reach": 1.0 if small or warm or self.refill_tails is not None else 0.5,
             "repair_candidates": 5 if medium else 0,
             "starts": () if warm else ((0.5, 2.0, 0.0, 1.5) if large else (0.5, 2.0)),
             "flip_length": 6 if small else 0,
@@ -713,6 +727,8 @@ def _run(
     rng = as_generator(seed)
     tails = prm.refill_tails
     problem.par[kern.P_REFILL_TAIL] = math.inf if tails is None else float(tails)
+    assert prm.refill_reach is not None  # resolved above
+    problem.par[kern.P_REFILL_REACH] = prm.refill_reach
 
     seq = initial_sequence(instance, problem, initial)
     if (

@@ -289,6 +289,9 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"threads": 0}, ValueError, "GLSParams.threads"),
         ({"threads": "2"}, TypeError, "GLSParams.threads"),
         ({"refill_tails": 0}, ValueError, "GLSParams.refill_tails"),
+        ({"refill_reach": 0.0}, ValueError, "GLSParams.refill_reach"),
+        ({"refill_reach": 1.5}, ValueError, "GLSParams.refill_reach"),
+        ({"refill_reach": "half"}, TypeError, "GLSParams.refill_reach"),
         ({"until_limit": 1}, TypeError, "GLSParams.until_limit"),
         ({"op_start": "yes"}, TypeError, "GLSParams.op_start"),
         ({"op_baseline": 1}, TypeError, "GLSParams.op_baseline"),
@@ -524,6 +527,22 @@ def test_refill_tails_at_least_the_path_tries_every_tail() -> None:
     assert many.path == every.path and many.stats["iterations"] == every.stats["iterations"]
     few = gls.solve(inst, params={"refill_tails": 1})
     assert evaluate(inst, few.path).feasible
+
+
+def test_the_whole_tail_removals_reach_half_the_path_where_they_are_sparse() -> None:
+    """The automatic ``refill_reach`` is 0.5 where ``refill_tails`` is chosen and sparse
+    (a cold start above 30 nodes), else 1: every tail up to 30 nodes and when
+    warm-started, and a ``refill_tails`` the caller sets keeps its meaning."""
+    assert gls.GLSParams().resolve(40, warm=False).refill_reach == 0.5
+    assert gls.GLSParams().resolve(30, warm=False).refill_reach == 1.0
+    assert gls.GLSParams().resolve(200, warm=True).refill_reach == 1.0
+    assert gls.GLSParams(refill_tails=6).resolve(200, warm=False).refill_reach == 1.0
+    assert gls.GLSParams(refill_reach=0.3).resolve(20, warm=False).refill_reach == 0.3
+    inst = random_euclidean(60, seed=1, budget=250.0)
+    half = gls.solve(inst)
+    assert half.stats["params"]["refill_reach"] == 0.5
+    whole = gls.solve(inst, params={"refill_reach": 1.0})
+    assert evaluate(inst, whole.path).feasible and evaluate(inst, half.path).feasible
 
 
 _WARM_CHECK = """

@@ -485,3 +485,49 @@ def test_a_narrowed_local_search_is_the_full_one(
         if free.size:
             state.pen[free[0]] += 1.0
             assert not state._focus()
+
+
+@given(
+    st.integers(0, 10_000),
+    st.sampled_from(["constant", "logistic", "exponential"]),
+    st.sampled_from(["free", "fixed", "closed"]),
+    st.booleans(),
+    st.sampled_from([0.2, 0.5, 0.75, 1.0]),
+    st.sampled_from([np.inf, 1.0, 2.0, 3.0]),
+)
+@settings(max_examples=120, deadline=None)
+def test_the_refill_tries_the_whole_tails_within_reach(
+    seed: int, shape: str, end: str, metric: bool, reach: float, tails: float
+) -> None:
+    """The refill's whole-tail removals are those no longer than ``ceil(reach * k)``
+    nodes, every one or (about ``tails`` of them) each ``ceil(span / tails)``-th in
+    length: with no shorter runs (``max_len`` 0) its move is the best of those tails,
+    each refilled by Insert with its own nodes kept out, found here one by one."""
+    import math
+
+    from figop_opt.heuristics import _kernels as kern
+
+    pb, seq, k, used, pen = _random_state(seed, shape, end, metric)
+    C, R, par, ip = pb.C, pb.R, pb.par.copy(), pb.ip  # noqa: N806  (the kernels' names)
+    par[kern.P_REFILL_TAIL], par[kern.P_REFILL_REACH] = tails, reach
+    n = C.shape[0]
+    arr, objp, cand = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1, dtype=np.int64)
+    span = max(1, math.ceil(reach * k))
+    stride = math.ceil(span / max(1, int(tails))) if tails < span else 1
+
+    obj, cost, _ = kern.prefix(seq, k, C, R, par, ip, arr, objp)
+    best_aug, best_cost, want = obj - kern.penalty_of(pen, seq, k), cost, seq[:k].tolist()
+    for q in range(k):
+        if k - q > span or (k - q) % stride:
+            continue
+        wseq, free = seq.copy(), used.copy()  # the removed tail stays marked used
+        filled = kern.insert(wseq, q, free, cand, arr, objp, C, R, pen, par, ip)
+        o, c, ok = kern.prefix(wseq, filled, C, R, par, ip, arr, objp)
+        aug = o - kern.penalty_of(pen, wseq, filled)
+        if ok and kern.better(aug, c, best_aug, best_cost):
+            best_aug, best_cost, want = aug, c, wseq[:filled].tolist()
+
+    got, mask, wseq = seq.copy(), used.copy(), np.zeros(n + 1, dtype=np.int64)
+    k2, moves = kern.refill(got, k, mask, wseq, cand, arr, objp, C, R, pen, par, ip, 0, 1)
+    assert got[:k2].tolist() == want
+    assert moves == (want != seq[:k].tolist())
