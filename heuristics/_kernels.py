@@ -1166,9 +1166,7 @@ def refill_in(  # type: ignore[no-untyped-def]
     while moves < cap:
         # At most about ``tails`` whole-tail removals, evenly spaced from the end over
         # the ``span`` last positions.
-        span = k
-        if share < 1.0:
-            span = max(1, math.ceil(share * k))
+        span = max(1, math.ceil(share * k))  # k itself at share 1
         stride = 1
         if tails < span:
             t = max(1, int(tails))

@@ -276,7 +276,8 @@ class GLSParams(Params):
     refill_tails
         About how many whole-tail removals Replace-by-refill tries per pass, their
         lengths evenly spaced up to ``refill_reach``; one at least the path's length
-        tries every tail.  Auto: every tail up to 30 nodes and when warm-started, else 6.
+        tries every tail within that reach.  Auto: every tail up to 30 nodes and when
+        warm-started, else 6.
     refill_reach
         The share of the path, in (0, 1], that those whole-tail removals reach: the
         longest removes ``ceil(refill_reach * k)`` of the ``k`` visited nodes.  Auto: 0.5
