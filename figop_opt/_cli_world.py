@@ -201,11 +201,24 @@ def add_parsers(sub: Any) -> None:
         "--seeds", type=_seeds, default=list(range(5)), help="comma-separated (default 0-4)"
     )
     p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
-    p.add_argument(
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
         "--workers",
         type=workers_arg,
         default=None,
         help="processes (default: the cores)",
+    )
+    where.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="run the missions on a Dask cluster: tcp://HOST:PORT of its scheduler, or local",
+    )
+    p.add_argument(
+        "--roadmap",
+        choices=("sparse", "dense"),
+        default="sparse",
+        help="the topological map: sparse (the paper's, default) or dense",
     )
     p.add_argument(
         "--no-regularization",
@@ -382,13 +395,17 @@ def _cmd_study(args: argparse.Namespace) -> int:
             args.duration,
             regularization=not args.no_regularization,
             exact=args.exact,
-            threads=max(1, cpus() // workers),
+            threads=1 if args.dask is not None else max(1, cpus() // workers),
+            roadmap=args.roadmap,
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = Path(args.out)
     check_output(args.out, folder=True)
-    rows = study.run_study(out, jobs, workers=workers)
+    try:
+        rows = study.run_study(out, jobs, workers=workers, dask=args.dask)
+    except (ImportError, OSError, TypeError) as exc:
+        raise UsageError(f"--dask {args.dask!r}: {exc}") from None
     keys = {j.key for j in jobs}
     written = study.report([r for r in rows if r["key"] in keys], out)
     print(

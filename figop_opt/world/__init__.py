@@ -8,7 +8,7 @@ pictures."""
 from figop_opt.world.clusters import Cluster, ClusterTracker
 from figop_opt.world.explorer import World, WorldParams
 from figop_opt.world.frontiers import FrontierDetector, Segment, frontier_cells
-from figop_opt.world.generate import GENERATOR_VERSION, cave, maze, mine, subway
+from figop_opt.world.generate import GENERATOR_VERSION, cave, maze, mine, station, subway
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import (
     load_map,
@@ -61,5 +61,6 @@ __all__ = [
     "render_coverage",
     "render_world",
     "run_mission",
+    "station",
     "subway",
 ]

@@ -33,15 +33,18 @@ from figop_opt.world.clusters import Cluster, ClusterTracker
 from figop_opt.world.frontiers import FrontierDetector
 from figop_opt.world.generate import GENERATOR_VERSION
 from figop_opt.world.grid import GridMap
-from figop_opt.world.metric import LocalMap
+from figop_opt.world.metric import RISK_MODELS, LocalMap
 from figop_opt.world.sensing import Coverage, Lidar
-from figop_opt.world.topo import IGMemory, TopologicalMap
+from figop_opt.world.topo import DEFAULT_RADIUS, ROADMAPS, IGMemory, Roadmap, TopologicalMap
 
-__all__ = ["Fidelity", "World", "WorldParams"]
+__all__ = ["LOOKAHEAD", "Fidelity", "World", "WorldParams"]
 
 logger = logging.getLogger(__name__)
 
 Fidelity = Literal["multi", "low"]
+
+#: Distance (m) ahead along the route to which the robot's heading points.
+LOOKAHEAD = 1.0
 
 
 def check_number(name: str, value: object, *, minimum: float = 0.0, strict: bool = True) -> None:
@@ -64,11 +67,30 @@ class WorldParams:
         The sensor (``r_sense`` 10 m, ``r_long`` 30 m, 1 degree).
     local_size
         Side of the rolling local map (m).
+    risk_model
+        ``step`` (default: the error grows with range, is spatially correlated and
+        persists until the cell is seen from closer) or ``iid`` (fresh independent noise
+        per cell and scan); see :mod:`figop_opt.world.metric`.
     risk_noise, risk_weight
-        Noise of the risk estimate and ``w`` of the local planner's ``1 + w * risk``.
+        Standard deviation of the risk estimate's error (under ``step``: at ``r_sense``;
+        0.2, a fifth of the risk scale, for a cell seen at the edge of reliable range)
+        and ``w`` of the local planner's ``1 + w * risk``.
+    risk_correlation
+        Correlation length (m) of the ``step`` error: 1 m, the patch a traversability
+        fit is made over, about the robot's size.
+    roadmap
+        ``sparse`` (default, the paper's Global Information Roadmap) or ``dense``; see
+        :mod:`figop_opt.world.topo`.
     spacing, radius, match
-        Breadcrumb spacing, neighbourhood radius of the topological map, frontier
-        matching distance (m).
+        Breadcrumb spacing, neighbourhood radius of the topological map (None: 3 m for
+        the sparse roadmap, 10 m for the dense one), frontier matching distance (m).
+    turn_rate
+        How fast the robot turns (rad/s) in the mission clock; None: turns take no time.
+        1 rad/s by default: the paper's Husky could turn in place at 3.6 rad/s with both
+        wheels at its 1 m/s (0.555 m track), but skid steering on rough ground and the
+        navigation stack's caps keep autonomous turns near 1 rad/s, so a reversal out of
+        a dead end costs about 3 s.  The robot turns while it drives
+        (:meth:`World.advance`).  Turning is not part of the planner's action cost.
     eps
         DBSCAN neighbourhood of the frontier clusters (m).
     min_frontier, depth_scale
@@ -84,25 +106,53 @@ class WorldParams:
 
     lidar: Lidar = field(default_factory=Lidar)
     local_size: float = 40.0
-    risk_noise: float = 0.1
+    risk_model: str = "step"
+    risk_noise: float = 0.2
     risk_weight: float = 5.0
+    risk_correlation: float = 1.0
+    roadmap: Roadmap = "sparse"
     spacing: float = 2.0
-    radius: float = 10.0
+    radius: float | None = None
     match: float = 1.0
     eps: float = 3.0
     min_frontier: float = 0.5
     depth_scale: float = 10.0
     ig_memory: IGMemory = "peak"
+    turn_rate: float | None = 1.0
 
     def __post_init__(self) -> None:
         if self.ig_memory not in ("peak", "latest"):
             raise ValueError(f"ig_memory must be 'peak' or 'latest', got {self.ig_memory!r}")
+        if self.roadmap not in ROADMAPS:
+            raise ValueError(f"roadmap must be 'sparse' or 'dense', got {self.roadmap!r}")
+        if self.risk_model not in RISK_MODELS:
+            raise ValueError(f"risk_model must be 'step' or 'iid', got {self.risk_model!r}")
         if not isinstance(self.lidar, Lidar):
             raise TypeError(f"lidar must be a Lidar, got {self.lidar!r}")
-        for name in ("local_size", "spacing", "radius", "eps", "depth_scale"):
+        for name in ("local_size", "spacing", "eps", "depth_scale"):
             check_number(name, getattr(self, name))
-        for name in ("risk_noise", "risk_weight", "match", "min_frontier"):
+        for name in ("radius", "turn_rate"):
+            if getattr(self, name) is not None:
+                check_number(name, getattr(self, name))
+        for name in ("risk_noise", "risk_weight", "risk_correlation", "match", "min_frontier"):
             check_number(name, getattr(self, name), strict=False)
+
+    @property
+    def neighbourhood(self) -> float:
+        """The topological map's radius (m): ``radius``, or the roadmap's default."""
+        return DEFAULT_RADIUS[self.roadmap] if self.radius is None else float(self.radius)
+
+    @classmethod
+    def version1(cls, **changes: Any) -> WorldParams:
+        """The world model of generator version 1 (the ``-v1`` sets' and the first mission
+        studies'): the dense roadmap, independent risk noise of 0.1, free turns."""
+        base: dict[str, Any] = {
+            "risk_model": "iid",
+            "risk_noise": 0.1,
+            "roadmap": "dense",
+            "turn_rate": None,
+        }
+        return cls(**{**base, **changes})
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (the lidar as its three numbers)."""
@@ -161,10 +211,17 @@ class World:
             risk_noise=p.risk_noise,
             risk_weight=p.risk_weight,
             seed=seed,
+            risk_model=p.risk_model,
+            risk_correlation=p.risk_correlation,
+            r_sense=p.lidar.r_sense,
         )
         self.detector = FrontierDetector(min_length=p.min_frontier, depth_scale=p.depth_scale)
         self.topo = TopologicalMap(
-            spacing=p.spacing, radius=p.radius, match=p.match, ig_memory=p.ig_memory
+            spacing=p.spacing,
+            radius=p.neighbourhood,
+            match=p.match,
+            ig_memory=p.ig_memory,
+            roadmap=p.roadmap,
         )
         self.tracker = ClusterTracker(p.eps)
         self.coverage = Coverage(true_map)
@@ -172,6 +229,9 @@ class World:
         self.pose: tuple[float, float] = (float(true_map.start[0]), float(true_map.start[1]))
         self.time = 0.0
         self.travelled = 0.0
+        #: Heading (rad) and the mission time (s) spent turning so far.
+        self.heading = 0.0
+        self.turning = 0.0
         self.clusters: list[Cluster] = []
         #: Frontier nodes of clusters the robot found no route to.
         self.exhausted: set[int] = set()
@@ -367,22 +427,48 @@ class World:
             parts.append(self.topo.cells_along(nodes[1:])[1:])
         return np.concatenate(parts)
 
-    def advance(self, path: NDArray[np.intp], distance: float) -> tuple[NDArray[np.intp], float]:
-        """Drive up to ``distance`` metres along a path of world cells (cell centres, the
-        robot's cell first); return the rest of the path and the distance driven."""
+    def advance(
+        self, path: NDArray[np.intp], seconds: float
+    ) -> tuple[NDArray[np.intp], float, float]:
+        """Drive up to ``seconds`` of mission time along a path of world cells (cell
+        centres, the robot's cell first); return the rest of the path, the distance
+        driven and the time used.
+
+        The robot is a unicycle that turns while it drives: a stretch between two path
+        points takes ``max(length / speed, turn / turn_rate)``, where ``turn`` is the
+        change of heading to the direction of the path's point :data:`LOOKAHEAD` metres
+        ahead (so a grid path's 45-degree zigzags along a straight line are not turns,
+        and a corner is turned while driving round it).  A reversal, or a turn towards a
+        target behind, costs ``pi / turn_rate`` with little driving; the time beyond the
+        driving is added to :attr:`turning`.  With ``turn_rate`` None, turns take no
+        time."""
         res = self.map.resolution
         pts = (path[:, ::-1] + 0.5) * res + np.asarray(self.map.origin)
-        driven = 0.0
+        rate = self.params.turn_rate
+        ahead = max(1, round(LOOKAHEAD / res))
+        driven = used = 0.0
         k = 1
         pose = np.asarray(self.pose)
-        while k < len(pts) and driven < distance:
+        while k < len(pts) and used < seconds - 1e-12:
             step = float(np.hypot(*(pts[k] - pose)))
-            if driven + step <= distance:
+            turn = 0.0
+            if rate is not None:
+                aim = pts[min(k - 1 + ahead, len(pts) - 1)] - pose
+                if float(np.hypot(*aim)) > 1e-9:
+                    want = math.atan2(float(aim[1]), float(aim[0]))
+                    turn = (want - self.heading + math.pi) % (2 * math.pi) - math.pi
+            drive_time = step / self.speed
+            need = max(drive_time, abs(turn) / rate) if rate is not None else drive_time
+            frac = 1.0 if used + need <= seconds else (seconds - used) / need
+            self.heading += frac * turn
+            self.turning += frac * (need - drive_time)
+            used += frac * need
+            if frac >= 1.0:
                 pose, driven, k = pts[k], driven + step, k + 1
             else:
-                frac = (distance - driven) / step
                 pose = pose + frac * (pts[k] - pose)
-                driven = distance
+                driven += frac * step
+                used = seconds
         # Stay inside free space: between two centres of an 8-connected free path the
         # segment lies in those two cells (or their shared corner).
         cell = self.map.cell_of(float(pose[0]), float(pose[1]))
@@ -391,4 +477,4 @@ class World:
         self.pose = (float(pose[0]), float(pose[1]))
         self.travelled += driven
         rest = path[k - 1 :]
-        return rest, driven
+        return rest, driven, used

@@ -1,8 +1,34 @@
-"""Seeded generators of true worlds: ``maze``, ``subway``, ``mine`` and ``cave``.
+"""Seeded generators of true worlds: ``maze``, ``subway``, ``station``, ``mine`` and
+``cave``.
 
 Each returns a :class:`~figop_opt.world.grid.GridMap` whose free space is one connected
 region (anything not joined to the largest region is filled in), with the start in it;
 same arguments, same map (:meth:`GridMap.digest`).
+
+True traversal risk (:func:`terrain_risk`), after STEP (Fan et al. 2021), whose risk
+the paper's local planner minimises: "mobility stressing features in the environment,
+such as obstacles, slopes, and ground roughness" (the paper, Section IV-A).  Each world
+has three sources, combined as independent hazards (``1 - prod(1 - r_k)``):
+
+- **near walls**: collision risk ``wall * exp(-d / WALL_DECAY)`` at a clearance ``d``
+  (m) from the nearest wall, the same in every world (0.5 at the wall, 0.07 a metre
+  away: a robot about 0.7 m wide, the paper's Husky, brushes the wall within 0.35 m);
+- **rough patches**: a smooth random field of correlation length ``ROUGH_LENGTH``
+  (3 m), its top share ``patches`` of the free area rough, up to risk ``rough`` at a
+  patch's core (rubble, puddles, cables, uneven floor);
+- **steps and slopes** where the map has them: the subway's stairwells.
+
+The terrain's draws come after the geometry's, so a world's geometry is the same with
+``terrain=False`` (the worlds of generator version 1, the ``-v1`` sets).  Per world,
+from what the paper says of it and physical sense (fixed before any mission study was
+run on it):
+
+| world | rough (peak) | patches | steps |
+|---|---|---|---|
+| maze ("a large irregular network of passages", simulated) | 0.4 | 10 % | none |
+| subway, station (indoor floors: debris, cables) | 0.3 | 5 % | stairwells 0.3 |
+| mine (rubble, uneven floor; the paper's Fig. 6b mine) | 0.6 | 25 % | none |
+| cave (natural floor) | 0.6 | 30 % | none |
 """
 
 from __future__ import annotations
@@ -16,10 +42,83 @@ from scipy import ndimage
 from figop_opt._random import as_generator
 from figop_opt.world.grid import EIGHT, GridMap, check_cells
 
-__all__ = ["GENERATORS", "GENERATOR_VERSION", "cave", "maze", "mine", "subway"]
+__all__ = [
+    "GENERATORS",
+    "GENERATOR_VERSION",
+    "ROUGH_LENGTH",
+    "WALL_DECAY",
+    "WALL_RISK",
+    "cave",
+    "maze",
+    "mine",
+    "station",
+    "subway",
+    "terrain_risk",
+]
 
-#: Bumped whenever a generator's output for the same arguments changes.
-GENERATOR_VERSION = 1
+#: Bumped whenever a generator's output for the same arguments changes (2: the terrain
+#: risk; the default ``subway`` is the paper's size, the former one is ``station``).
+GENERATOR_VERSION = 2
+
+#: Collision risk at a wall, and the clearance (m) over which it falls by ``e``.
+WALL_RISK, WALL_DECAY = 0.5, 0.5
+#: Correlation length (m) of the rough patches.
+ROUGH_LENGTH = 3.0
+
+
+def terrain_risk(
+    free: np.ndarray,
+    resolution: float,
+    rng: np.random.Generator,
+    *,
+    rough: float,
+    patches: float,
+    base: np.ndarray | None = None,
+) -> np.ndarray:
+    """True risk on a free-space mask: walls, rough patches and ``base`` (steps, slopes)
+    combined as independent hazards (see the module docstring); 0 on occupied cells.
+
+    Parameters
+    ----------
+    free
+        Free-space mask.
+    resolution
+        Metres per cell.
+    rng
+        The generator's random stream (drawn from after the geometry).
+    rough
+        Peak risk of a rough patch, in [0, 1].
+    patches
+        Share of the free area that is rough, in [0, 1).
+    base
+        Risk already on the map (stairwells), or None.
+
+    Raises
+    ------
+    ValueError
+        Naming a bad ``rough`` or ``patches``.
+    """
+    if not 0 <= rough <= 1:
+        raise ValueError(f"rough must be in [0, 1], got {rough!r}")
+    if not 0 <= patches < 1:
+        raise ValueError(f"patches must be in [0, 1), got {patches!r}")
+    clearance = ndimage.distance_transform_edt(free) * resolution - resolution / 2
+    wall = WALL_RISK * np.exp(-np.maximum(clearance, 0.0) / WALL_DECAY)
+    field = ndimage.gaussian_filter(
+        rng.standard_normal(free.shape), sigma=ROUGH_LENGTH / resolution, mode="reflect"
+    )
+    patch = np.zeros(free.shape)
+    if patches > 0 and rough > 0 and free.any():
+        cut = float(np.quantile(field[free], 1.0 - patches))
+        top = float(field[free].max())
+        # Zero at a patch's rim, the peak from halfway to its core on.
+        span = max((top - cut) / 2.0, 1e-12)
+        patch = rough * np.clip((field - cut) / span, 0.0, 1.0)
+    risk = 1.0 - (1.0 - wall) * (1.0 - patch)
+    if base is not None:
+        risk = 1.0 - (1.0 - risk) * (1.0 - base)
+    out: np.ndarray = np.where(free, np.clip(risk, 0.0, 1.0), 0.0)
+    return out
 
 
 def _positive(name: str, value: float) -> float:
@@ -48,6 +147,7 @@ def maze(
     loops: float = 0.08,
     resolution: float = 0.2,
     risk: float = 0.0,
+    terrain: bool = True,
 ) -> GridMap:
     """A large irregular maze: a random spanning tree of passages (long branches, by a
     depth-first carve), with a share ``loops`` of extra openings that close loops.
@@ -67,7 +167,10 @@ def maze(
     resolution
         Metres per cell.
     risk
-        Largest traversal risk; each passage segment gets a uniform risk in [0, risk].
+        Largest extra traversal risk; each passage segment gets a uniform one in
+        [0, risk].
+    terrain
+        Add the terrain risk (walls, rough patches: :func:`terrain_risk`).
 
     Raises
     ------
@@ -137,14 +240,17 @@ def maze(
         if rng.random() < loops:
             open_between(i, j, i2, j2)
     free = _keep_largest(free)
+    riskmap = np.where(free, riskmap, 0.0)
+    if terrain:
+        riskmap = terrain_risk(free, res, rng, rough=0.4, patches=0.1, base=riskmap)
     return GridMap(
         ~free,
         res,
-        risk=np.where(free, riskmap, 0.0),
+        risk=riskmap,
         name="maze",
         meta={
             "generator": "maze",
-            "version": GENERATOR_VERSION,
+            "version": GENERATOR_VERSION if terrain else 1,
             "size": [width, height],
             "corridor": cw,
             "wall": ww,
@@ -161,6 +267,7 @@ def cave(
     steps: int = 5,
     cell: float = 1.0,
     resolution: float = 0.2,
+    terrain: bool = True,
 ) -> GridMap:
     """Cellular-automaton caverns: rock drawn with probability ``fill`` on a lattice of
     ``cell`` metres, smoothed ``steps`` times (a cell becomes rock with at least five
@@ -192,13 +299,15 @@ def cave(
         raise ValueError(f"fill {fill!r} left no cavern; lower it")
     k = max(1, round(cm / res))
     fine = np.kron(free, np.ones((k, k), dtype=bool))
+    riskmap = terrain_risk(fine, res, rng, rough=0.6, patches=0.3) if terrain else None
     return GridMap(
         ~fine,
         res,
+        risk=riskmap,
         name="cave",
         meta={
             "generator": "cave",
-            "version": GENERATOR_VERSION,
+            "version": GENERATOR_VERSION if terrain else 1,
             "size": [width, height],
             "fill": fill,
         },
@@ -214,12 +323,14 @@ def mine(
     roughness: float = 0.8,
     collapsed: float = 0.1,
     resolution: float = 0.2,
+    terrain: bool = True,
 ) -> GridMap:
     """A room-and-pillar mine: a lattice of rock pillars whose gaps are the drifts
     (along x) and crosscuts (along y), pillar sizes jittered by up to 20 %, walls made
     irregular by eroding the rock up to ``roughness`` metres with smooth noise (so no
     passage is narrower than ``drift``), and a share ``collapsed`` of the passages
-    between neighbouring pillars blocked by rock falls.
+    between neighbouring pillars blocked by rock falls; with ``terrain``, the terrain
+    risk (:func:`terrain_risk`).
 
     Raises
     ------
@@ -274,13 +385,15 @@ def mine(
         rock &= depth > roughness * noise  # erode only: passages get wider, never narrower
     rock[0, :] = rock[-1, :] = rock[:, 0] = rock[:, -1] = True
     free = _keep_largest(~rock)
+    riskmap = terrain_risk(free, res, rng, rough=0.6, patches=0.25) if terrain else None
     return GridMap(
         ~free,
         res,
+        risk=riskmap,
         name="mine",
         meta={
             "generator": "mine",
-            "version": GENERATOR_VERSION,
+            "version": GENERATOR_VERSION if terrain else 1,
             "size": [width, height],
             "drift": dw,
             "pillar": pw,
@@ -305,15 +418,54 @@ def _chamfered(free: np.ndarray, r0: int, r1: int, c0: int, c1: int, cut: int) -
     free[r0:r1, c0:c1] |= d >= cut
 
 
+#: The default subway's size (m): about 2,000 m^2 reachable (1,990 on average over seeds
+#: 0-5), what the paper's Table I implies: a coverage rate of 163.7 m^2/min over the 12.07
+#: min to 95 % is 1,976 m^2 of footprint at 95 %, so about 2,050 m^2 in all.
+SUBWAY_SIZE = (70.0, 62.0)
+#: The larger station (5,831 m^2 reachable at seed 0) that was the default subway of
+#: generator version 1.
+STATION_SIZE = (150.0, 80.0)
+
+
 def subway(
     seed: int | np.random.Generator = 0,
     *,
-    size: tuple[float, float] = (150.0, 80.0),
+    size: tuple[float, float] = SUBWAY_SIZE,
     corridor: float = 3.0,
     platform: float = 8.0,
     pillar: float = 1.0,
     stairs_risk: float = 0.3,
     resolution: float = 0.2,
+    terrain: bool = True,
+) -> GridMap:
+    """The paper's simulated subway: a station of interconnected polygonal rooms of
+    about 2,000 m^2 (:data:`SUBWAY_SIZE`); :func:`station` with a smaller ``size``.
+
+    See :func:`station` for the layout and the parameters.
+    """
+    return _station(
+        seed,
+        size=size,
+        corridor=corridor,
+        platform=platform,
+        pillar=pillar,
+        stairs_risk=stairs_risk,
+        resolution=resolution,
+        terrain=terrain,
+        name="subway",
+    )
+
+
+def station(
+    seed: int | np.random.Generator = 0,
+    *,
+    size: tuple[float, float] = STATION_SIZE,
+    corridor: float = 3.0,
+    platform: float = 8.0,
+    pillar: float = 1.0,
+    stairs_risk: float = 0.3,
+    resolution: float = 0.2,
+    terrain: bool = True,
 ) -> GridMap:
     """A subway station of interconnected polygonal rooms.
 
@@ -343,12 +495,40 @@ def subway(
         Traversal risk in [0, 1] on the stairwells.
     resolution
         Metres per cell.
+    terrain
+        Add the terrain risk (walls, rough patches: :func:`terrain_risk`); with False,
+        the station of generator version 1.
 
     Raises
     ------
     ValueError
         Naming a bad parameter.
     """
+    return _station(
+        seed,
+        size=size,
+        corridor=corridor,
+        platform=platform,
+        pillar=pillar,
+        stairs_risk=stairs_risk,
+        resolution=resolution,
+        terrain=terrain,
+        name="station",
+    )
+
+
+def _station(
+    seed: int | np.random.Generator,
+    *,
+    size: tuple[float, float],
+    corridor: float,
+    platform: float,
+    pillar: float,
+    stairs_risk: float,
+    resolution: float,
+    terrain: bool,
+    name: str,
+) -> GridMap:
     rng = as_generator(seed)
     width, height = (_positive("size", v) for v in size)
     cw, pw, pl, res = (
@@ -459,15 +639,20 @@ def subway(
     sr = a0 + (p - pil) // 2 - c // 2 - 1
     sc = int(start_cols[int(rng.integers(len(start_cols)))])
     start = ((sc + 0.5) * res, (sr + 0.5) * res)
+    risk = np.where(free, risk, 0.0)
+    if terrain:
+        risk = terrain_risk(free, res, rng, rough=0.3, patches=0.05, base=risk)
+    # Version 1 named both the station and its generator "subway".
+    label = name if terrain else "subway"
     return GridMap(
         ~free,
         res,
-        risk=np.where(free, risk, 0.0),
+        risk=risk,
         start=start,
-        name="subway",
+        name=label,
         meta={
-            "generator": "subway",
-            "version": GENERATOR_VERSION,
+            "generator": label,
+            "version": GENERATOR_VERSION if terrain else 1,
             "size": [width, height],
             "corridor": cw,
             "platform": pw,
@@ -481,6 +666,7 @@ def subway(
 GENERATORS: dict[str, Callable[..., GridMap]] = {
     "maze": maze,
     "subway": subway,
+    "station": station,
     "mine": mine,
     "cave": cave,
 }

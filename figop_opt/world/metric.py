@@ -1,10 +1,34 @@
 """The rolling local metric map: the robot's belief near it, and its action cost ``rho_l``.
 
 A square window (default 40 x 40 m, the true map's resolution) centred on the robot
-holds, per cell, unknown / free / occupied and an estimated traversal risk: the true
-risk plus Gaussian noise re-drawn at every observation (clipped to [0, 1]), so that
-estimates fluctuate as the paper describes.  When the robot moves, the window rolls:
-cells that leave it are forgotten, cells that enter it are unknown.
+holds, per cell, unknown / free / occupied and an estimated traversal risk.  When the
+robot moves, the window rolls: cells that leave it are forgotten, cells that enter it
+are unknown.
+
+The risk estimate follows one of two models (``risk_model``):
+
+- ``"step"`` (default), after STEP (Fan et al. 2021, the paper's local planner, whose
+  risk comes from obstacles, slopes and roughness fitted to the aggregated point cloud):
+  the estimate of a cell is the true risk plus an error that
+
+  - grows with the range it was seen from: the LiDAR's returns on the ground thin out as
+    ``1 / r**2`` at a fixed angular resolution, so the standard deviation of a fit over
+    a cell's returns grows as ``r``; it is ``risk_noise`` at ``r_sense`` and
+    ``risk_noise * r / r_sense`` nearer, floored at :data:`NEAR_RANGE`;
+  - is spatially correlated: one scan's errors are a Gaussian random field of
+    correlation length ``risk_correlation`` (1 m by default, the size of the patch a
+    traversability fit is made over), not independent per cell;
+  - persists: a cell keeps the estimate of the closest range it has been seen from,
+    and is re-estimated (a fresh error) only when seen from closer, or anew after the
+    rolling window forgot it.
+
+  So ``rho_l`` now can differ from what the same cells cost when the topological map
+  weighted an edge over them from afar, and estimates change as terrain is seen anew
+  (the paper's Section IV: "local action costs ... are prone to fluctuations when
+  estimates of traversability risk unexpectedly change").  The estimate is clipped to
+  [0, 1].
+- ``"iid"``: the true risk plus independent Gaussian noise of standard deviation
+  ``risk_noise`` re-drawn per cell at every observation (clipped to [0, 1]).
 
 ``rho_l(a, b)`` is the cost of the risk-weighted shortest 8-connected path on the
 belief: a step between two cells costs its length times ``1 + w * risk`` averaged over
@@ -18,15 +42,22 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
 from figop_opt._random import as_generator
 from figop_opt.world.grid import GridMap
 from figop_opt.world.sensing import Scan
 
-__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "LocalMap"]
+__all__ = ["FREE", "NEAR_RANGE", "OCCUPIED", "RISK_MODELS", "UNKNOWN", "LocalMap"]
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
+
+#: The risk-estimate models (see the module docstring).
+RISK_MODELS = ("step", "iid")
+#: Range (m) below which the ``step`` model's error stops shrinking: the robot's own
+#: footprint, where the returns come from the sensor's nearest ring.
+NEAR_RANGE = 1.0
 
 
 class LocalMap:
@@ -44,6 +75,14 @@ class LocalMap:
         ``w`` in ``1 + w * risk``, ``>= 0``.
     seed
         Seed of the noise.
+    risk_model
+        ``"step"`` (default) or ``"iid"`` (see the module docstring).
+    risk_correlation
+        Correlation length (m) of the ``step`` model's error, ``>= 0`` (0: independent
+        per cell).
+    r_sense
+        Reliable range (m) of the sensor, at which the ``step`` model's error has
+        standard deviation ``risk_noise``, ``> 0``.
 
     Raises
     ------
@@ -59,7 +98,16 @@ class LocalMap:
         risk_noise: float = 0.1,
         risk_weight: float = 5.0,
         seed: int | np.random.Generator = 0,
+        risk_model: str = "step",
+        risk_correlation: float = 1.0,
+        r_sense: float = 10.0,
     ) -> None:
+        if risk_model not in RISK_MODELS:
+            raise ValueError(f"risk_model must be 'step' or 'iid', got {risk_model!r}")
+        if not (math.isfinite(risk_correlation) and risk_correlation >= 0):
+            raise ValueError(f"risk_correlation must be >= 0 and finite, got {risk_correlation!r}")
+        if not (math.isfinite(r_sense) and r_sense > 0):
+            raise ValueError(f"r_sense must be > 0 and finite, got {r_sense!r}")
         if not (math.isfinite(size) and size > 0):
             raise ValueError(f"size must be > 0 and finite, got {size!r}")
         if not (math.isfinite(risk_noise) and risk_noise >= 0):
@@ -70,9 +118,14 @@ class LocalMap:
         self.cells = max(3, round(size / world.resolution))
         self.risk_noise = float(risk_noise)
         self.risk_weight = float(risk_weight)
+        self.risk_model = risk_model
+        self.risk_correlation = float(risk_correlation)
+        self.r_sense = float(r_sense)
         self.rng = as_generator(seed)
         self.state = np.zeros((self.cells, self.cells), dtype=np.int8)
         self.risk = np.zeros((self.cells, self.cells))
+        #: Range (m) each cell's risk estimate was made from (inf: never estimated).
+        self.seen_from = np.full((self.cells, self.cells), np.inf)
         #: Long-range evidence (free beyond r_sense) not yet known from reliable range.
         self.long = np.zeros((self.cells, self.cells), dtype=bool)
         self.corner = (0, 0)  # world cell of window cell (0, 0)
@@ -91,6 +144,7 @@ class LocalMap:
         state = np.zeros_like(self.state)
         risk = np.zeros_like(self.risk)
         long = np.zeros_like(self.long)
+        seen_from = np.full_like(self.seen_from, np.inf)
         n = self.cells
         src_r = slice(max(0, dr), min(n, n + dr))
         dst_r = slice(max(0, -dr), min(n, n - dr))
@@ -100,7 +154,9 @@ class LocalMap:
             state[dst_r, dst_c] = self.state[src_r, src_c]
             risk[dst_r, dst_c] = self.risk[src_r, src_c]
             long[dst_r, dst_c] = self.long[src_r, src_c]
+            seen_from[dst_r, dst_c] = self.seen_from[src_r, src_c]
         self.state, self.risk, self.long, self.corner = state, risk, long, new
+        self.seen_from = seen_from
         self._mcp = None
 
     def window(self, grid: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], tuple[slice, slice]]:
@@ -114,8 +170,9 @@ class LocalMap:
         return grid[wr, wc], (lr, lc)
 
     def integrate(self, scan: Scan) -> None:
-        """Mark what a scan saw (within ``r_sense``) and re-draw the risk estimates of the
-        cells it observed."""
+        """Mark what a scan saw (within ``r_sense``) and update the risk estimates of the
+        cells it observed (all of them under ``iid``; under ``step`` those seen from
+        closer than before)."""
         free, (lr, lc) = self.window(scan.free)
         occ, _ = self.window(scan.occupied)
         truth, _ = self.window(np.asarray(self.world.risk))
@@ -124,12 +181,48 @@ class LocalMap:
         block[free] = FREE
         block[occ] = OCCUPIED
         est = self.risk[lr, lc]
-        noise = self.rng.normal(0.0, self.risk_noise, truth.shape) if self.risk_noise else 0.0
-        est[seen] = np.clip(truth + noise, 0.0, 1.0)[seen]
+        if self.risk_model == "iid":
+            noise = self.rng.normal(0.0, self.risk_noise, truth.shape) if self.risk_noise else 0.0
+            est[seen] = np.clip(truth + noise, 0.0, 1.0)[seen]
+        else:
+            self._estimate_step(scan, seen, truth, est, lr, lc)
         far, _ = self.window(scan.long_free)
         self.long[lr, lc] |= far
         self.long &= self.state == UNKNOWN
         self._mcp = None
+
+    def _estimate_step(
+        self,
+        scan: Scan,
+        seen: NDArray[np.bool_],
+        truth: NDArray[np.float64],
+        est: NDArray[np.float64],
+        lr: slice,
+        lc: slice,
+    ) -> None:
+        """The ``step`` model's update of the cells ``seen`` (views of the window)."""
+        res = self.world.resolution
+        rows = np.arange(lr.start, lr.stop) + self.corner[0]
+        cols = np.arange(lc.start, lc.stop) + self.corner[1]
+        r = np.hypot(rows[:, None] - scan.origin[0], cols[None, :] - scan.origin[1]) * res
+        before = self.seen_from[lr, lc]
+        update = seen & (r < before)
+        if not update.any():
+            return
+        if self.risk_noise > 0:
+            z = self.rng.standard_normal(truth.shape)
+            length = self.risk_correlation / res
+            if length > 0:
+                z = ndimage.gaussian_filter(z, sigma=length, mode="wrap")
+                # A Gaussian kernel of width s (cells) shrinks the variance of white noise
+                # to 1 / (4 pi s^2) in 2D; bring it back to one.
+                z *= math.sqrt(4.0 * math.pi) * length
+            sd = self.risk_noise * np.maximum(r, NEAR_RANGE) / self.r_sense
+            value = np.clip(truth + sd * z, 0.0, 1.0)
+        else:
+            value = truth
+        est[update] = value[update]
+        before[update] = r[update]
 
     def local_cell(self, x: float, y: float) -> tuple[int, int] | None:
         """The window cell of a world point, or None outside the window."""

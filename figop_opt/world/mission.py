@@ -13,7 +13,9 @@ pieces of the loop and what each is for:
   robot, multi-fidelity costs, IG per cluster, budget = min(horizon, distance left));
   the planner is called with the previous plan's keys, its warm start.
 - **Motion**: the robot drives along the grid path to the plan's first node (the metric
-  path inside the local map, topological waypoints outside it).  The route is kept
+  path inside the local map, topological waypoints outside it), turning at the world's
+  ``turn_rate`` where its heading changes (:meth:`World.advance`): turns take mission
+  time, though the planner's action cost is distance and risk only.  The route is kept
   while the target stays the same, so that replanning the motion every period does not
   make the robot dither between equal-cost ways.
 - **Reaching** a target whose frontier is still there after looking from its own cell
@@ -175,6 +177,8 @@ class MissionTrace:
         Footprint area at the end (m^2; free cells and walls hit, the paper's measure).
     travelled
         Distance driven (m).
+    turning
+        Mission time (s) spent turning (:attr:`WorldParams.turn_rate`).
     wall_time
         Wall time of the whole mission (s).
     """
@@ -190,6 +194,7 @@ class MissionTrace:
     final_free_coverage: float = 0.0
     final_coverage: float = 0.0
     travelled: float = 0.0
+    turning: float = 0.0
     wall_time: float = 0.0
 
     def times(self) -> np.ndarray:
@@ -285,7 +290,7 @@ class MissionTrace:
         if not isinstance(data, dict):
             raise ValueError(f"a mission trace must be a JSON object, got {type(data).__name__}")
         names = [f for f in cls.__dataclass_fields__ if f != "episodes"]
-        optional = {"final_coverage"}
+        optional = {"final_coverage", "turning"}
         missing = [f for f in [*names, "episodes"] if f not in data and f not in optional]
         if missing:
             raise ValueError(f"mission trace: field {missing[0]!r} is missing")
@@ -477,7 +482,7 @@ def run_mission(
         since = 0.0
         while since < replan_period - 1e-9 and world.time < duration - 1e-9:
             dt = min(step, replan_period - since, duration - world.time)
-            route, moved = world.advance(route, speed * dt)
+            route, moved, _ = world.advance(route, dt)
             world.time += dt
             since += dt
             ts = time.perf_counter()
@@ -501,5 +506,6 @@ def run_mission(
     trace.final_free_coverage = world.coverage.free_area
     trace.final_coverage = world.coverage.area
     trace.travelled = world.travelled
+    trace.turning = world.turning
     trace.wall_time = time.perf_counter() - wall0
     return trace

@@ -12,9 +12,11 @@ Three groups of missions (``kind``):
 
 - ``table``: the paper's planners (FIG-OP, OP, Greedy, FIG-LF) and EXP on the default
   maze and subway, five seeds, 1800 s.
-- ``regularization`` (Fig. 6b): FIG-OP, EXP and OP on a room-and-pillar mine whose
-  risk estimates fluctuate (:data:`NOISY_RISK`); the absolute change of heading to the
-  first target between consecutive episodes, as box plots.
+- ``regularization`` (Fig. 6b): FIG-OP, EXP and OP on a room-and-pillar mine, whose
+  rough floor (:func:`~figop_opt.world.generate.terrain_risk`) and range-dependent,
+  persistent risk estimates (:mod:`figop_opt.world.metric`) change as terrain is seen
+  anew; the absolute change of heading to the first target between consecutive
+  episodes, as box plots.
 - ``exact`` (with ``exact=True``): the exact planner
   (:func:`~figop_opt.world.planners.exact_planner`) against FIG-OP on the subway, and,
   along recorded FIG-OP missions, the certified gap of FIG-GLS's plan at sampled
@@ -27,6 +29,12 @@ the *coverage rate* is the coverage divided by the time at that moment, or at th
 of the mission when 95 % was never reached (so a world explored early is not charged
 for the idle minutes after; the paper's subway rates and 95 % times agree with this
 reading).  Free-area figures are also given, marked as such.
+
+The world model is :class:`~figop_opt.world.explorer.WorldParams`' default (the
+paper's sparse roadmap, STEP-like risk, a robot that turns) unless a study names the
+``dense`` roadmap (:attr:`Job.roadmap`), today's dense topological map, so both can be
+shown.  The missions run on a local process pool, or on a Dask cluster
+(``dask=`` an address or ``"local"``), with the same rows.
 
 Resuming: the store is append-only; a killed study started again with the same folder
 skips the missions already there and runs the rest; a partly written last line is
@@ -68,7 +76,6 @@ from figop_opt.world.render import study_plots
 
 __all__ = [
     "DEFAULT_PLANNERS",
-    "NOISY_RISK",
     "PAPER",
     "PLANNERS",
     "Job",
@@ -94,9 +101,6 @@ PLANNERS: dict[str, tuple[str, Fidelity, float]] = {
 }
 #: The paper's planners and EXP.
 DEFAULT_PLANNERS = ("FIG-OP", "OP", "Greedy", "FIG-LF", "EXP")
-#: Standard deviation of the risk estimates' noise in the regularization world (the
-#: default world's is 0.1), fixed before the study was run.
-NOISY_RISK = 0.3
 #: The exact planner's budget per episode (s) and node cap in the exact group.
 EXACT_EPISODE_LIMIT, EXACT_MAX_NODES = 1.0, 25
 #: Offline gap study: every how many episodes an instance is taken (1: all), and the
@@ -127,11 +131,14 @@ class Job:
     seed: int
     duration: float
     threads: int = 1
+    #: The topological map (:attr:`WorldParams.roadmap`).
+    roadmap: str = "sparse"
 
     @property
     def key(self) -> str:
-        """The row's identity in the store."""
-        return f"{self.kind}/{self.world}/{self.planner}/{self.seed}/{self.duration:g}"
+        """The row's identity in the store (the roadmap named when not the default)."""
+        key = f"{self.kind}/{self.world}/{self.planner}/{self.seed}/{self.duration:g}"
+        return key if self.roadmap == "sparse" else f"{key}/{self.roadmap}"
 
 
 def jobs_for(
@@ -143,14 +150,17 @@ def jobs_for(
     regularization: bool = True,
     exact: bool = False,
     threads: int = 1,
+    roadmap: str = "sparse",
 ) -> list[Job]:
     """The missions of a study.
 
     Raises
     ------
     ValueError
-        For an unknown planner or world, naming it.
+        For an unknown planner, world or roadmap, naming it.
     """
+    if roadmap not in ("sparse", "dense"):
+        raise ValueError(f"roadmap must be 'sparse' or 'dense', got {roadmap!r}")
     for p in planners:
         if p not in PLANNERS:
             raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {p!r}")
@@ -160,22 +170,23 @@ def jobs_for(
                 f"world must be one of {', '.join(GENERATORS)} or a map file, got {w!r}"
             )
     seeds = list(seeds)
+    r = roadmap
     jobs = [
-        Job("table", w, p, s, duration, threads) for w in worlds for p in planners for s in seeds
+        Job("table", w, p, s, duration, threads, r) for w in worlds for p in planners for s in seeds
     ]
     if regularization:
         jobs += [
-            Job("regularization", "mine", p, s, duration, threads)
+            Job("regularization", "mine", p, s, duration, threads, r)
             for p in ("FIG-OP", "EXP", "OP")
             for s in seeds
         ]
     if exact:
         jobs += [
-            Job("exact", "subway", p, s, duration, threads)
+            Job("exact", "subway", p, s, duration, threads, r)
             for p in ("FIG-OP", "Exact")
             for s in seeds
         ]
-        jobs += [Job("gap", w, "FIG-OP", s, duration, threads) for w in worlds for s in seeds]
+        jobs += [Job("gap", w, "FIG-OP", s, duration, threads, r) for w in worlds for s in seeds]
     return jobs
 
 
@@ -206,7 +217,7 @@ def run_job(job: Job) -> dict[str, Any]:
     """Run one mission and return its row (see the module docstring for the measures)."""
     grid = _map(job.world, job.seed)
     planner, fidelity = _planner(job.planner, job.seed, job.threads)
-    params = WorldParams(risk_noise=NOISY_RISK) if job.kind == "regularization" else None
+    params = WorldParams(roadmap=job.roadmap)  # type: ignore[arg-type]
     recorded: list[tuple[Any, list[int]]] = []
     if job.kind == "gap":
         inner = planner
@@ -224,7 +235,14 @@ def run_job(job: Job) -> dict[str, Any]:
         grid, planner, duration=job.duration, fidelity=fidelity, params=params, seed=job.seed
     )
     row = summarize(trace)
-    row.update(key=job.key, kind=job.kind, world=job.world, planner=job.planner, seed=job.seed)
+    row.update(
+        key=job.key,
+        kind=job.kind,
+        world=job.world,
+        planner=job.planner,
+        seed=job.seed,
+        roadmap=job.roadmap,
+    )
     if job.kind == "regularization":
         row["headings"] = [float(v) for v in trace.heading_changes()]
     if job.kind == "gap":
@@ -316,6 +334,7 @@ def run_study(
     *,
     workers: int | None = None,
     progress: bool | None = None,
+    dask: Any = None,
 ) -> list[dict[str, Any]]:
     """Run the missions not yet in ``out/missions.jsonl`` and return every row
     (:func:`figop_opt.sweep.run_tasks`).
@@ -330,6 +349,10 @@ def run_study(
         Processes (default: the cores this process may use); 1 runs in this process.
     progress
         A tqdm bar (default: when stderr is a terminal); log lines otherwise.
+    dask
+        A Dask scheduler's address, ``"local"`` (a ``LocalCluster``) or a
+        ``distributed.Client``: run the missions there instead of the pool (the same
+        rows; ``workers`` is then ignored).
 
     Raises
     ------
@@ -340,14 +363,14 @@ def run_study(
     folder.mkdir(parents=True, exist_ok=True)
     return run_tasks(
         jobs, run_job, RowStore(folder / "missions.jsonl"), _job_key,
-        workers=workers, progress=progress, unit="mission",
+        workers=workers, progress=progress, unit="mission", dask=dask,
     )  # fmt: skip
 
 
 # -- the report --------------------------------------------------------------------------
 
 CSV_FIELDS = (
-    "kind", "world", "planner", "seed", "map", "duration", "end_time", "end_reason",
+    "kind", "world", "roadmap", "planner", "seed", "map", "duration", "end_time", "end_reason",
     "rate", "free_rate", "coverage_30", "free_coverage_30", "final_coverage",
     "final_free_coverage", "reachable_area", "t95", "planning_mean", "planning_sd",
     "episodes", "reversals", "reversal_share", "reached", "vanished", "merged",

@@ -3,12 +3,34 @@
 A :class:`networkx.Graph` whose nodes carry ``kind`` (``"breadcrumb"`` or
 ``"frontier"``), ``pos`` (world metres) and ``cell`` (world cell), and frontier nodes
 also ``ig``.  A breadcrumb is dropped whenever the robot is ``spacing`` metres from every
-existing one (retracing old ground adds none).  Every new node is joined to the nodes
-within ``radius`` that lie on known free cells of the local map, and always to the
-latest breadcrumb, by the local planner's cost ``rho_l`` (edge attribute ``weight``) and
-the grid path it found (``cells``, world cells from the lower-numbered end): weighted
-once, at creation, never updated afterwards, as in the paper.  ``rho_g`` is the shortest
-path on this graph (Dijkstra, with ``scipy.sparse.csgraph`` on the graph's adjacency).
+existing one (retracing old ground adds none).  Every edge is weighted by the local
+planner's cost ``rho_l`` (edge attribute ``weight``) over the grid path it found
+(``cells``, world cells from the lower-numbered end): once, at creation, never updated
+afterwards ("due to range and computational limitations, edge weights are computed only
+once, despite changes in risk assessment over time", the paper, Section IV-A).
+``rho_g`` is the shortest path on this graph (Dijkstra, with ``scipy.sparse.csgraph``
+on the graph's adjacency).
+
+Which edges are made depends on ``roadmap``:
+
+- ``"sparse"`` (default), the paper's topological map, PLGRIM's Global Information
+  Roadmap (Kim et al. 2021): a sparse graph of breadcrumbs "generated in the robot's
+  wake" and frontiers, with edges "between two nodes within a neighborhood".  A new
+  breadcrumb is joined to the previous one (the stretch the robot just drove) and to the
+  nodes within ``radius`` (3 m by default: 1.5 breadcrumb spacings, so that a crumb
+  meets the crumbs of a pass beside or across its own; loops close there); when the
+  robot comes back within ``spacing`` of an old breadcrumb, the way from the previous
+  breadcrumb to it is an edge too.  A frontier node is joined to the roadmap node it was
+  seen from (the robot's breadcrumb at the time; if the local planner does not connect
+  the two, the nearest node it does connect within the window) and to the nodes within
+  ``radius``: no frontier is dropped for want of a node within a radius.  A path between
+  two places therefore follows the robot's trail, and ``rho_g`` is longer than the
+  direct ``rho_l`` wherever the trail wanders (the loops the paper's Fig. 4 shows the
+  metric map closing).
+- ``"dense"``: every new node is joined to every node within ``radius`` (10 m by
+  default) that lies on known free cells of the local map, and always to the latest
+  breadcrumb; so ``rho_g`` is nearly the local shortest path wherever the window reached
+  (the roadmap of generator version 1 and the ``-v1`` sets).
 
 Frontier nodes follow the frontier segments of the local map: a segment keeps the
 nearest frontier node within ``match`` metres of it (its IG refreshed), so that a
@@ -44,7 +66,7 @@ from scipy.sparse.csgraph import dijkstra
 from figop_opt.world.frontiers import Segment
 from figop_opt.world.metric import LocalMap
 
-__all__ = ["FrontierChange", "IGMemory", "TopologicalMap"]
+__all__ = ["DEFAULT_RADIUS", "ROADMAPS", "FrontierChange", "IGMemory", "Roadmap", "TopologicalMap"]
 
 logger = logging.getLogger(__name__)
 
@@ -52,6 +74,12 @@ logger = logging.getLogger(__name__)
 #: segment has had (the gain of what lies beyond the frontier, as first seen); ``latest``,
 #: the segment's current value (which falls as the robot approaches and sees part of it).
 IGMemory = Literal["peak", "latest"]
+
+#: How the roadmap's edges are made (see the module docstring).
+Roadmap = Literal["sparse", "dense"]
+ROADMAPS = ("sparse", "dense")
+#: The neighbourhood radius (m) of each roadmap when none is given.
+DEFAULT_RADIUS: dict[str, float] = {"sparse": 3.0, "dense": 10.0}
 
 #: Edge weights are clamped to this (m) so that coincident nodes stay joined in the
 #: sparse adjacency, where a zero entry means "no edge".
@@ -75,12 +103,15 @@ class TopologicalMap:
     spacing
         Distance (m) between breadcrumbs, ``> 0``.
     radius
-        Neighbourhood radius (m) within which a new node is joined to others, ``> 0``.
+        Neighbourhood radius (m) within which a new node is joined to others, ``> 0``;
+        None: :data:`DEFAULT_RADIUS` of the roadmap.
     match
         Distance (m) within which a frontier segment keeps an existing frontier node,
         ``>= 0``.
     ig_memory
         ``peak`` (default) or ``latest``: how a kept node's IG follows its segment.
+    roadmap
+        ``sparse`` (default, the paper's) or ``dense`` (see the module docstring).
 
     Raises
     ------
@@ -92,10 +123,15 @@ class TopologicalMap:
         self,
         *,
         spacing: float = 2.0,
-        radius: float = 10.0,
+        radius: float | None = None,
         match: float = 1.0,
         ig_memory: IGMemory = "peak",
+        roadmap: Roadmap = "sparse",
     ) -> None:
+        if roadmap not in ROADMAPS:
+            raise ValueError(f"roadmap must be 'sparse' or 'dense', got {roadmap!r}")
+        if radius is None:
+            radius = DEFAULT_RADIUS[roadmap]
         for name, value, strict in (
             ("spacing", spacing, True),
             ("radius", radius, True),
@@ -108,6 +144,7 @@ class TopologicalMap:
             raise ValueError(f"ig_memory must be 'peak' or 'latest', got {ig_memory!r}")
         self.spacing, self.radius, self.match = float(spacing), float(radius), float(match)
         self.ig_memory: IGMemory = ig_memory
+        self.roadmap: Roadmap = roadmap
         self.graph = nx.Graph()
         #: World cells of frontier nodes reached without their frontier going away.
         self.blocked: list[tuple[int, int]] = []
@@ -145,6 +182,30 @@ class TopologicalMap:
         costs = local.search(source, [cells[i] for i in usable])  # type: ignore[misc]
         return {near[i]: float(c) for i, c in zip(usable, costs, strict=True) if math.isfinite(c)}
 
+    def _seen_from(
+        self, local: LocalMap, source: tuple[int, int], reached: dict[int, float]
+    ) -> dict[int, float]:
+        """The sparse roadmap's tie of a new frontier node (at window cell ``source``)
+        when the search within the neighbourhood found no node: the nearest node of the
+        window the local planner connects, by ``rho_l`` (the latest breadcrumb, the one
+        it was seen from, is among those tried first)."""
+        if reached:
+            return reached
+        nodes = list(self.graph.nodes)
+        cells = [local.from_world(self.cell(v)) for v in nodes]
+        usable = [i for i, c in enumerate(cells) if local.is_free(c)]
+        if not usable:
+            return {}
+        costs = local.search(source, [cells[i] for i in usable])  # type: ignore[misc]
+        finite = [
+            (float(c), nodes[i]) for i, c in zip(usable, costs, strict=True) if math.isfinite(c)
+        ]
+        if not finite:
+            return {}
+        cost, node = min(finite)
+        local.search(source, [local.from_world(self.cell(node))])  # type: ignore[list-item]
+        return {node: cost}
+
     def _add(self, kind: str, cell: tuple[int, int], local: LocalMap, **attrs: float) -> int | None:
         """Add a node at a world cell and join it; None (nothing added) if it reaches no
         node of the graph (the first node excepted)."""
@@ -153,9 +214,13 @@ class TopologicalMap:
             return None
         assert window is not None
         pos = local.world.centre_of(*cell)
+        reached = self.reach(local, window, pos)
+        if self.roadmap == "sparse" and kind == "frontier" and not reached:
+            reached = self._seen_from(local, window, reached)
+        # The last search (of reach, or of the fallback) settled every node reached.
         edges = [
             (other, max(cost, _TINY), local.path(local.from_world(self.cell(other))))  # type: ignore[arg-type]
-            for other, cost in self.reach(local, window, pos).items()
+            for other, cost in reached.items()
         ]
         if self.graph.number_of_nodes() and not edges:
             return None
@@ -177,6 +242,8 @@ class TopologicalMap:
             near = int(np.argmin(d))
             if d[near] < self.spacing:
                 # Retracing old ground: the nearest crumb is the robot's way in.
+                if self.roadmap == "sparse":
+                    self._join_trail(local, crumbs[near])
                 self.last_crumb = crumbs[near]
                 return None
         cell = local.world.cell_of(x, y)
@@ -186,6 +253,25 @@ class TopologicalMap:
         if node is not None:
             self.last_crumb = node
         return node
+
+    def _join_trail(self, local: LocalMap, crumb: int) -> None:
+        """The sparse roadmap's edge from the previous breadcrumb to the old one the
+        robot came back to (the stretch it just drove), if the two are not yet joined
+        and the local planner connects them."""
+        last = self.last_crumb
+        if last is None or last == crumb or self.graph.has_edge(last, crumb):
+            return
+        a, b = local.from_world(self.cell(last)), local.from_world(self.cell(crumb))
+        if not (local.is_free(a) and local.is_free(b)):
+            return
+        cost = float(local.search(a, [b])[0])  # type: ignore[arg-type, list-item]
+        if not math.isfinite(cost):
+            return
+        path = local.path(b)  # type: ignore[arg-type]
+        lo, hi = (last, crumb) if last < crumb else (crumb, last)
+        self.graph.add_edge(
+            lo, hi, weight=max(cost, _TINY), cells=path if last == lo else path[::-1]
+        )
 
     def update_frontiers(self, local: LocalMap, segments: list[Segment]) -> FrontierChange:
         """Follow the local map's frontier segments (see the module docstring)."""

@@ -4,13 +4,16 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from helpers import DATA, MAPS, RESOLUTION, shipped_maps
+from scipy import ndimage
 
 from figop_opt.io.errors import FormatError
 from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine, subway
+from figop_opt.world.generate import station, terrain_risk
 
 BAD = DATA / "bad_maps"
 
@@ -95,19 +98,60 @@ def test_mine_drifts_at_least_the_requested_width(drift: float) -> None:
 def test_subway_corridors_at_least_the_requested_width(corridor: float) -> None:
     """Every subway corridor, door, stairwell and pillar clearance is at least
     ``corridor`` wide (to one cell of rounding)."""
-    g = subway(1, corridor=corridor, platform=2 * corridor + 1.5)
+    g = station(1, corridor=corridor, platform=2 * corridor + 1.5)
     assert g.corridor_width() >= corridor - g.resolution
 
 
-def test_subway_default_is_a_station_of_about_150_by_80_m() -> None:
-    """The default station is about 150 x 80 m, starts on a platform, has stairwells
-    (risk) and scales to 1 km as one connected station."""
-    g = subway(0)
+def test_the_station_is_about_150_by_80_m() -> None:
+    """The station is about 150 x 80 m, starts on a platform, has stairwells (risk 0.3;
+    without terrain exactly the stairs) and scales to 1 km as one connected station."""
+    g = station(0)
     assert 145 <= g.size_m[0] <= 150 and 75 <= g.size_m[1] <= 80
-    assert g.meta["generator"] == "subway" and np.asarray(g.risk).max() == pytest.approx(0.3)
-    assert g.start[1] < 12.0
-    long = subway(0, size=(1000.0, 80.0))
+    assert g.meta["generator"] == "station" and g.start[1] < 12.0
+    plain = station(0, terrain=False)
+    assert plain.meta["generator"] == "subway" and plain.meta["version"] == 1
+    assert np.asarray(plain.risk).max() == pytest.approx(0.3)
+    assert (plain.occupied == g.occupied).all() and plain.start == g.start
+    long = station(0, size=(1000.0, 80.0))
     assert long.regions()[1] == 1 and long.size_m[0] > 990
+
+
+def test_the_default_subway_is_the_papers_size() -> None:
+    """The paper's subway: about 2,000 m^2 reachable (its Table I implies about 2,050),
+    on every seed within 15 %, one connected station with stairwells."""
+    areas = [subway(s).reachable_area() for s in range(6)]
+    assert all(1700 <= a <= 2300 for a in areas), areas
+    assert 1900 <= float(np.mean(areas)) <= 2100
+    g = subway(0)
+    assert g.meta["generator"] == "subway" and g.meta["version"] == 2
+    assert g.regions()[1] == 1
+
+
+@pytest.mark.parametrize("make", [maze, subway, station, mine, cave])
+def test_every_world_has_a_terrain_risk_model(make: Any) -> None:
+    """Risk near walls (the highest next to them, falling with clearance), rough patches
+    away from walls, steps where the map has them; geometry the same without terrain."""
+    g, plain = make(3), make(3, terrain=False)
+    assert (g.occupied == plain.occupied).all()
+    risk = np.asarray(g.risk)
+    assert risk.min() >= 0.0 and risk.max() <= 1.0 and (risk[g.occupied] == 0).all()
+    clearance = ndimage.distance_transform_edt(g.free) * g.resolution
+    by_wall = risk[g.free & (clearance <= g.resolution)]
+    assert by_wall.min() >= 0.4  # WALL_RISK at the wall, less half a cell of decay
+    # Rough patches: away from the walls (where their risk is under 0.03) some cells are
+    # rough, most are not.
+    rough = risk[g.free & (clearance > 1.5)] > 0.1
+    assert 0.0 < rough.mean() < 0.6
+    assert not np.array_equal(risk, np.asarray(plain.risk))
+
+
+def test_terrain_risk_refuses_bad_values() -> None:
+    rng = np.random.default_rng(0)
+    free = np.ones((20, 20), dtype=bool)
+    with pytest.raises(ValueError, match="rough must be in"):
+        terrain_risk(free, 0.2, rng, rough=1.5, patches=0.1)
+    with pytest.raises(ValueError, match="patches must be in"):
+        terrain_risk(free, 0.2, rng, rough=0.5, patches=1.0)
 
 
 def test_maze_default_is_about_100_m() -> None:
@@ -245,7 +289,7 @@ def test_known_map_facts() -> None:
 def test_coarsened_map_never_frees_a_wall(factor: int) -> None:
     """A coarse cell is free only when all its fine cells are; resolution and start
     follow; the free area can only shrink."""
-    g = maze(4, size=(30.0, 30.0), resolution=0.1, risk=0.5)
+    g = maze(4, size=(30.0, 30.0), resolution=0.1, risk=0.5, terrain=False)
     c = g.coarsened(factor)
     assert c.resolution == pytest.approx(0.1 * factor)
     for r, q in np.argwhere(~c.occupied)[:: max(1, factor * 7)]:

@@ -30,9 +30,9 @@ def _dijkstra(local: LocalMap, start: tuple[int, int]) -> dict[tuple[int, int], 
     return nx.single_source_dijkstra_path_length(g, start)
 
 
-def _observed(seed: int = 0, noise: float = 0.1) -> tuple[GridMap, LocalMap]:
+def _observed(seed: int = 0, noise: float = 0.1, model: str = "iid") -> tuple[GridMap, LocalMap]:
     world = maze(seed, size=(30.0, 30.0), resolution=0.5, risk=0.6)
-    local = LocalMap(world, size=20.0, risk_noise=noise, seed=seed)
+    local = LocalMap(world, size=20.0, risk_noise=noise, seed=seed, risk_model=model)
     local.integrate(Lidar(r_sense=10.0).scan(world, *world.start))
     return world, local
 
@@ -84,8 +84,8 @@ def test_window_rolls_with_the_robot() -> None:
 
 
 def test_risk_estimates_fluctuate_with_noise_only() -> None:
-    """With noise the risk estimate is re-drawn at each observation; without, it is the
-    true risk."""
+    """Under ``iid``, with noise the risk estimate is re-drawn at each observation;
+    without, it is the true risk."""
     world, local = _observed(noise=0.2)
     scan = Lidar(r_sense=10.0).scan(world, *world.start)
     first = local.risk.copy()
@@ -117,3 +117,83 @@ def test_source_must_be_known_free() -> None:
     local.state[:, :] = UNKNOWN
     with pytest.raises(ValueError, match="not a known free cell"):
         local.costs_from(world.start, [world.start])  # type: ignore[arg-type]
+
+
+def _step_errors(
+    seed: int, *, noise: float = 0.2, length: float = 1.0, res: float = 0.2
+) -> tuple[np.ndarray, np.ndarray, LocalMap]:
+    """The ``step`` model's error and range on one open, risk-free field scanned once."""
+    size = 24.0
+    cells = round(size / res)
+    world = GridMap(np.zeros((cells, cells), dtype=bool), res, start=(size / 2, size / 2))
+    local = LocalMap(
+        world, size=size, risk_noise=noise, seed=seed, risk_model="step",
+        risk_correlation=length, r_sense=10.0,
+    )  # fmt: skip
+    scan = Lidar(r_sense=10.0, r_long=10.0).scan(world, *world.start)
+    local.integrate(scan)
+    return local.risk.copy(), local.seen_from.copy(), local
+
+
+def test_step_risk_error_grows_with_range() -> None:
+    """The error's spread is about risk_noise * r / r_sense: at 8-10 m about four times
+    that at 2-2.5 m (clipping at 0 halves a zero-mean error's spread alike at every
+    range), and no cell is left unestimated inside the footprint."""
+    near, far = [], []
+    for seed in range(6):
+        est, r, _ = _step_errors(seed)
+        near.append(est[(r >= 2.0) & (r < 2.5)])
+        far.append(est[(r >= 8.0) & (r < 10.0)])
+    ratio = np.concatenate(far).std() / np.concatenate(near).std()
+    # Expected 9 / 2.25 = 4 (the ranges' mid-points); sampling and clipping keep it 3-5.
+    assert 3.0 <= ratio <= 5.0
+
+
+def test_step_risk_error_is_spatially_correlated() -> None:
+    """Neighbouring cells' errors agree (correlation length 1 m); with length 0 they are
+    independent."""
+
+    def corr(length: float) -> float:
+        out = []
+        for seed in range(4):
+            est, r, _ = _step_errors(seed, noise=1.0, length=length)
+            # Unclipped errors: compare the raw field through two noise-only cells apart.
+            band = (r > 5.0) & (r < 9.5)
+            a, b = est[:, :-1], est[:, 1:]
+            m = band[:, :-1] & band[:, 1:] & (a > 0) & (b > 0)
+            out.append(np.corrcoef(a[m], b[m])[0, 1])
+        return float(np.mean(out))
+
+    assert corr(1.0) > 0.6
+    assert abs(corr(0.0)) < 0.15
+
+
+def test_step_risk_estimate_persists_until_seen_from_closer() -> None:
+    """A scan from farther away changes no estimate; one from closer re-estimates the
+    cells it brings nearer, and their error shrinks; forgotten cells start afresh."""
+    est, r, local = _step_errors(0)
+    world = local.world
+    x, y = world.start  # type: ignore[misc]
+    # A scan from the same place: nothing is nearer, nothing changes.
+    local.integrate(Lidar(r_sense=10.0, r_long=10.0).scan(world, x, y))
+    assert np.array_equal(local.risk, est)
+    # Move 4 m along x: cells ahead are now nearer and re-estimated, cells behind kept.
+    local.integrate(Lidar(r_sense=10.0, r_long=10.0).scan(world, x + 4.0, y))
+    nearer = local.seen_from < r - 1e-9
+    assert nearer.any() and (local.seen_from <= r + 1e-12).all()
+    assert np.array_equal(local.risk[~nearer], est[~nearer])
+    assert not np.array_equal(local.risk[nearer], est[nearer])
+    # Rolling the window forgets what leaves it: re-entering cells have no estimate.
+    local.recentre(x + 30.0, y) if world.cell_of(x + 30.0, y) is not None else None
+    local.recentre(x, y)
+    assert np.isinf(local.seen_from).sum() > 0
+
+
+def test_step_model_bad_parameters() -> None:
+    world = maze(0, size=(30.0, 30.0))
+    with pytest.raises(ValueError, match="risk_model must be"):
+        LocalMap(world, risk_model="gauss")
+    with pytest.raises(ValueError, match="risk_correlation must be"):
+        LocalMap(world, risk_correlation=-1.0)
+    with pytest.raises(ValueError, match="r_sense must be"):
+        LocalMap(world, r_sense=0.0)

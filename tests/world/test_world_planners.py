@@ -201,14 +201,16 @@ def test_the_subway_livelock_is_gone() -> None:
     """A small subway (seed 1, 70 x 64 m) where FIG-OP's first target used to alternate
     between two clusters (19 A -> B -> A patterns in the first 45 episodes, the robot
     moving back and forth, 350 m^2 covered; before twin frontier nodes and falling IG
-    were fixed): now at most 2 such patterns and the robot covers more."""
-    from figop_opt.world import subway
+    were fixed): now at most 2 such patterns and the robot covers more.  In the world
+    the livelock was found in (generator and world model of version 1)."""
+    from figop_opt.world import WorldParams, subway
 
     trace = run_mission(
-        subway(1, size=(70.0, 64.0)),
+        subway(1, size=(70.0, 64.0), terrain=False),
         method_planner("gls", seed=0),
         duration=300.0,
         seed=1,
+        params=WorldParams.version1(),
         on_episode=lambda world, inst, k: k >= 45,
     )
     assert len(trace.episodes) == 45

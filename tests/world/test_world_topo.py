@@ -72,7 +72,7 @@ def test_rho_g_equals_networkx_dijkstra_and_edge_paths_connect() -> None:
         route = world.route(world.clusters[0])
         if len(route) <= 1:
             break
-        route, _ = world.advance(route, 2.0)
+        route, _, _ = world.advance(route, 2.0)
         world.time += 2.0
         world.observe()
     topo = world.topo
@@ -237,3 +237,138 @@ def test_a_blocked_anchor_moves_the_frontier_node_along_its_segment() -> None:
     assert len(left) > 0 and np.all(np.abs(left[:, 1] - 20) * 0.2 > 1.0)
     topo.blocked += [(10, 12), (10, 27)]
     assert len(topo._unblocked(cells, 0.2)) == 0
+
+
+def _explore(params: WorldParams, episodes: int = 40, seed: int = 2) -> World:
+    """A robot in a small maze driving to its first cluster, replanning every 2 s."""
+    world = World(maze(seed, size=(40.0, 40.0)), params, seed=seed)
+    for _ in range(episodes):
+        world.refresh()
+        if not world.clusters:
+            break
+        route = world.route(world.clusters[0])
+        if len(route) <= 1:
+            break
+        route, _, _ = world.advance(route, 2.0)
+        world.time += 2.0
+        world.observe()
+    world.refresh()
+    return world
+
+
+@pytest.mark.parametrize("roadmap", ["sparse", "dense"])
+def test_every_frontier_node_is_attached_and_every_edge_was_connected(roadmap: str) -> None:
+    """Every frontier node has an edge; every edge holds the local planner's path
+    between its two nodes over free cells, and its weight is at least that path's
+    length; on the sparse roadmap breadcrumbs are joined only to near nodes or along
+    the trail (within two spacings and a motion step)."""
+    world = _explore(WorldParams(roadmap=roadmap))  # type: ignore[arg-type]
+    topo, g = world.topo, world.topo.graph
+    fronts = topo.nodes_of("frontier")
+    assert fronts and all(g.degree(v) >= 1 for v in fronts)
+    res = world.map.resolution
+    for u, v, w in g.edges(data="weight"):
+        cells = topo.edge_cells(u, v)
+        assert tuple(cells[0]) == topo.cell(u) and tuple(cells[-1]) == topo.cell(v)
+        assert not world.map.occupied[cells[:, 0], cells[:, 1]].any()
+        length = float(np.hypot(*np.diff(cells, axis=0).T).sum()) * res
+        assert w >= length - 1e-6
+        if roadmap == "sparse" and g.nodes[u]["kind"] == g.nodes[v]["kind"] == "breadcrumb":
+            assert math.dist(topo.pos(u), topo.pos(v)) <= 2 * 2.0 + 2.0 + 1e-9
+
+
+def test_the_sparse_roadmap_is_sparse_and_its_costs_crude() -> None:
+    """The sparse roadmap has far fewer edges than the dense one on the same walk, and
+    its rho_g between frontier nodes in the window exceeds the direct rho_l (the
+    paper's "crude estimate"), where the dense map's is about equal to it."""
+
+    def ratios(roadmap: str) -> tuple[float, float]:
+        world = _explore(WorldParams(roadmap=roadmap, risk_noise=0.0))  # type: ignore[arg-type]
+        topo, local = world.topo, world.local
+        cells = {v: local.from_world(topo.cell(v)) for v in topo.nodes_of("frontier")}
+        nodes = [v for v, c in cells.items() if local.is_free(c)]
+        dist, order, _ = topo.shortest(nodes)
+        col = {v: k for k, v in enumerate(order)}
+        out = []
+        for a, u in enumerate(nodes):
+            rho_l = local.search(cells[u], [cells[v] for v in nodes])  # type: ignore[arg-type, misc]
+            for b, v in enumerate(nodes):
+                if v != u and np.isfinite(rho_l[b]) and rho_l[b] > 1.0:
+                    out.append(dist[a, col[v]] / rho_l[b])
+        degree = 2 * topo.graph.number_of_edges() / topo.graph.number_of_nodes()
+        return float(np.median(out)), degree
+
+    sparse, sparse_degree = ratios("sparse")
+    dense, dense_degree = ratios("dense")
+    assert sparse_degree < dense_degree / 2
+    assert dense < 1.1 and sparse > 1.1
+
+
+def test_the_sparse_roadmap_joins_the_trail_when_the_robot_returns() -> None:
+    """Driving out and back along a corridor, the breadcrumbs of the way back are the
+    old ones, and the previous crumb is joined to the old crumb the robot came back to."""
+    world = World(_corridor(), WorldParams(risk_noise=0.0))
+    _walk(world, 12.0, step=0.5)
+    crumbs = world.topo.nodes_of("breadcrumb")
+    while world.pose[0] > 4.0:
+        world.pose = (world.pose[0] - 0.5, world.pose[1])
+        world.observe()
+    assert world.topo.nodes_of("breadcrumb") == crumbs
+    g = world.topo.graph
+    assert nx.is_connected(g.subgraph(crumbs))
+
+
+def test_turns_take_mission_time_at_the_turn_rate() -> None:
+    """Straight driving costs length / speed; a reversal costs pi / turn_rate more; a
+    90-degree corner is turned while driving round it; free turns cost nothing."""
+    world = World(_corridor(), WorldParams(turn_rate=1.0))
+    here = world.map.cell_of(*world.pose)
+    assert here is not None
+    r, c = here
+    world.pose = world.map.centre_of(r, c)
+    east = np.asarray([(r, c + k) for k in range(0, 26)])  # 5 m east
+    world.heading = 0.0
+    rest, driven, used = world.advance(east, 100.0)
+    assert driven == pytest.approx(5.0) and used == pytest.approx(5.0) and len(rest) == 1
+    assert world.turning == pytest.approx(0.0, abs=1e-9)
+    back = east[::-1]
+    rest, driven, used = world.advance(back, 100.0)
+    assert driven == pytest.approx(5.0)
+    # pi s of turning, less the first cell's 0.2 s of driving that overlaps it.
+    assert world.turning == pytest.approx(math.pi - 0.2, abs=1e-6)
+    assert used == pytest.approx(5.0 + world.turning, rel=1e-9)
+    # A time budget shorter than the turn: the robot turns part of the way, drives little.
+    world.pose = world.map.centre_of(*back[0])
+    world.heading = 0.0
+    world.turning = 0.0
+    rest, driven, used = world.advance(back, 1.0)
+    assert used == pytest.approx(1.0) and driven < 0.2
+    assert abs(world.heading) == pytest.approx(1.0, rel=0.25)
+    # A corner: 3 m east then 3 m north (rows grow northwards), turned while driving.
+    world = World(_corridor(), WorldParams(turn_rate=1.0))
+    world.pose = world.map.centre_of(r, c)
+    world.heading = 0.0
+    corner = [(r, c + k) for k in range(0, 16)] + [(r + k, c + 15) for k in range(1, 16)]
+    _, driven, used = world.advance(np.asarray(corner), 100.0)
+    # 90 degrees at 1 rad/s is 1.57 s, spread over the lookahead's metre of driving: about
+    # 0.57 s more than driving it, against 1.57 s for a stop-and-turn.
+    assert driven == pytest.approx(6.0) and 0.3 < world.turning < 0.8
+    free = World(_corridor(), WorldParams(turn_rate=None))
+    free.pose = world.map.centre_of(*back[0])
+    _, driven, used = free.advance(back, 100.0)
+    assert used == pytest.approx(driven) and free.turning == 0.0
+
+
+def test_version1_world_parameters() -> None:
+    """WorldParams.version1() is the dense roadmap with iid noise 0.1 and free turns."""
+    p = WorldParams.version1()
+    assert (p.roadmap, p.risk_model, p.risk_noise, p.turn_rate) == ("dense", "iid", 0.1, None)
+    assert p.neighbourhood == 10.0 and WorldParams().neighbourhood == 3.0
+    for kwargs, fragment in (
+        ({"roadmap": "grid"}, "roadmap must be"),
+        ({"risk_model": "x"}, "risk_model must be"),
+        ({"turn_rate": 0.0}, "turn_rate must be"),
+        ({"radius": -1.0}, "radius must be"),
+    ):
+        with pytest.raises(ValueError, match=fragment):
+            WorldParams(**kwargs)  # type: ignore[arg-type]
