@@ -175,7 +175,8 @@ class LocalMap:
         closer than before)."""
         free, (lr, lc) = self.window(scan.free)
         occ, _ = self.window(scan.occupied)
-        truth, _ = self.window(np.asarray(self.world.risk))
+        truth_block, _ = self.window(np.asarray(self.world.risk))
+        truth: NDArray[np.float64] = np.asarray(truth_block, dtype=float)
         seen = free | occ
         block = self.state[lr, lc]
         block[free] = FREE

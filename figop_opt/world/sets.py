@@ -3,7 +3,11 @@ for byte.
 
 A map-derived set is the instances a robot meets in FIG-OP missions: for each seed (and,
 for a set made from real maps, each map of ``instances/sources/maps``), a mission (the
-package's FIG-GLS planner, the paper's frontloading, the default world model), and every
+package's FIG-GLS planner, the paper's frontloading, the world model of the set's
+version: ``-v1`` sets the generators' version-1 worlds, without terrain risk, and
+:meth:`WorldParams.version1` (dense roadmap, independent risk noise, free turns);
+``-v2`` sets the current default world, the paper's sparse roadmap, STEP-like risk and
+a robot that turns), and every
 ``every``-th planning episode's instance kept, so that the number of clusters spreads from
 a few at the start to many later. Each instance records its provenance in ``meta``
 (generator or map, package version, seed, mission time) and the manifest its SHA-256. The
@@ -38,6 +42,7 @@ from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.result import certified_gap
 from figop_opt.stop import Deadline
 from figop_opt.sweep import RowStore
+from figop_opt.world.explorer import WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import load_map
@@ -82,6 +87,9 @@ class Recipe:
     maps
         For ``world="map"``: ``(file, metres per cell or None for its YAML)`` of each map,
         the file relative to ``instances/sources/maps``.
+    version
+        The world model: 1 (generators without terrain risk, the former station as
+        ``subway``, :meth:`WorldParams.version1`) or 2 (the current defaults).
     """
 
     name: str
@@ -91,8 +99,11 @@ class Recipe:
     per_mission: int = 32
     duration: float = 1800.0
     maps: tuple[tuple[str, float | None], ...] = ()
+    version: int = 2
 
     def __post_init__(self) -> None:
+        if self.version not in (1, 2):
+            raise ValueError(f"version must be 1 or 2, got {self.version!r}")
         if self.world != "map" and self.world not in GENERATORS:
             raise ValueError(
                 f"world must be 'map' or one of {', '.join(GENERATORS)}, got {self.world!r}"
@@ -121,51 +132,58 @@ class ClassicRecipe:
 
 
 _CLASSIC_CITE = "cite the source's paper (instances/sources/op/README.md)"
+#: The real building maps of the ``building`` sets (file, metres per cell or None).
+_BUILDINGS: tuple[tuple[str, float | None], ...] = (
+    ("stage_willow-full.pgm", 0.1),
+    ("nav2_depot.yaml", None),
+    ("mrpb_shopping_mall.yaml", None),
+    ("intel_freiburg_radish.pgm", 0.05),
+)
+
+
+def _map_recipes(version: int) -> tuple[Recipe, ...]:
+    """The map-derived sets of one world-model version."""
+    return (
+        *(Recipe(f"{w}-v{version}", w, (0, 1, 2, 3), version=version) for w in _WORLDS),
+        Recipe(f"building-v{version}", "map", (0, 1), maps=_BUILDINGS, version=version),
+    )
+
+
+_WORLDS = ("maze", "subway", "mine", "cave")
 
 #: The published sets, map-derived and classic.
-RECIPES: dict[str, Recipe | ClassicRecipe] = {
-    r.name: r
-    for r in (
-        Recipe("maze-v1", "maze", (0, 1, 2, 3)),
-        Recipe("subway-v1", "subway", (0, 1, 2, 3)),
-        Recipe("mine-v1", "mine", (0, 1, 2, 3)),
-        Recipe("cave-v1", "cave", (0, 1, 2, 3)),
-        Recipe(
-            "building-v1",
-            "map",
-            (0, 1),
-            maps=(
-                ("stage_willow-full.pgm", 0.1),
-                ("nav2_depot.yaml", None),
-                ("mrpb_shopping_mall.yaml", None),
-                ("intel_freiburg_radish.pgm", 0.05),
-            ),
-        ),
-        ClassicRecipe(
-            "tsiligirides-v1",
-            ("Tsiligirides_*/*.txt",),
-            "Tsiligirides (1984) sets 1-3, 32, 21 and 33 points, one instance a budget; "
-            f"classic OP (F = 1), open path from point 1 to point 2; {_CLASSIC_CITE}",
-        ),
-        ClassicRecipe(
-            "chao-v1",
-            ("ChaoSet_*/*.txt",),
-            "Chao, Golden and Wasil (1996) sets of 64 and 66 points, one instance a budget; "
-            f"classic OP (F = 1), open path from point 1 to point 2; {_CLASSIC_CITE}",
-        ),
-        ClassicRecipe(
-            "oplib-v1",
-            ("OPLib/gen*/*.oplib",),
-            "OPLib generations 1-3 (Fischetti, Salazar-Gonzalez and Toth 1998) on TSPLIB "
-            f"graphs of 48 to 101 nodes at half the TSP budget; closed tours, F = 1; "
-            f"{_CLASSIC_CITE}",
-        ),
-    )
-}
+_ALL: tuple[Recipe | ClassicRecipe, ...] = (
+    *_map_recipes(1),
+    *_map_recipes(2),
+    ClassicRecipe(
+        "tsiligirides-v1",
+        ("Tsiligirides_*/*.txt",),
+        "Tsiligirides (1984) sets 1-3, 32, 21 and 33 points, one instance a budget; "
+        f"classic OP (F = 1), open path from point 1 to point 2; {_CLASSIC_CITE}",
+    ),
+    ClassicRecipe(
+        "chao-v1",
+        ("ChaoSet_*/*.txt",),
+        "Chao, Golden and Wasil (1996) sets of 64 and 66 points, one instance a budget; "
+        f"classic OP (F = 1), open path from point 1 to point 2; {_CLASSIC_CITE}",
+    ),
+    ClassicRecipe(
+        "oplib-v1",
+        ("OPLib/gen*/*.oplib",),
+        "OPLib generations 1-3 (Fischetti, Salazar-Gonzalez and Toth 1998) on TSPLIB "
+        f"graphs of 48 to 101 nodes at half the TSP budget; closed tours, F = 1; "
+        f"{_CLASSIC_CITE}",
+    ),
+)
+RECIPES: dict[str, Recipe | ClassicRecipe] = {r.name: r for r in _ALL}
 
 
 def _grid(recipe: Recipe, source: str | None, seed: int) -> GridMap:
     if source is None:
+        if recipe.version == 1:
+            # Version 1's subway is today's station, under its former name.
+            world = "station" if recipe.world == "subway" else recipe.world
+            return GENERATORS[world](seed, terrain=False)
         return GENERATORS[recipe.world](seed)
     resolution = dict(recipe.maps)[source]
     grid = load_map(SOURCES / "maps" / source, resolution=resolution)
@@ -194,7 +212,8 @@ def _snapshots(recipe: Recipe, source: str | None, seed: int) -> list[tuple[str,
             out.append((f"{label}-s{seed}-e{episode:04d}", inst.replace(meta=meta)))
         return len(out) >= recipe.per_mission
 
-    run_mission(grid, planner, duration=recipe.duration, seed=seed, on_episode=keep)
+    params = WorldParams.version1() if recipe.version == 1 else WorldParams()
+    run_mission(grid, planner, duration=recipe.duration, seed=seed, on_episode=keep, params=params)
     return out
 
 

@@ -15,7 +15,7 @@ from helpers import DATA, MAPS, RESOLUTION, shipped_maps
 
 from figop_opt.cli import main
 from figop_opt.instance_set import read_instance_set
-from figop_opt.world import GridMap, cave, load_map, load_mine24, maze, mine, subway
+from figop_opt.world import GridMap, WorldParams, cave, load_map, load_mine24, maze, mine, subway
 from figop_opt.world.mission import (
     MissionTrace,
     method_planner,
@@ -53,6 +53,27 @@ def test_mission_on_each_generator_runs_to_the_end(make) -> None:  # type: ignor
     trace = run_mission(grid, duration=150.0)
     assert trace.episodes and trace.travelled > 0
     _check_trace(trace, grid)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("make", "roadmap"),
+    [
+        (lambda: maze(1, size=(40.0, 40.0)), "sparse"),
+        (lambda: mine(0, size=(60.0, 50.0)), "sparse"),
+        (lambda: cave(1, size=(40.0, 40.0)), "sparse"),
+        (lambda: maze(1, size=(40.0, 40.0)), "dense"),
+    ],
+    ids=["maze", "mine", "cave", "maze-dense"],
+)
+def test_no_frontier_means_the_world_is_explored(make, roadmap: str) -> None:  # type: ignore[no-untyped-def]
+    """Run to the end on small worlds (Greedy: no clock in the loop), a mission that
+    ends with "no frontier" has covered at least 99 % of the reachable free area: no
+    frontier was dropped for want of a roadmap node near it."""
+    grid = make()
+    trace = run_mission(grid, duration=1800.0, params=WorldParams(roadmap=roadmap))
+    assert trace.end_reason == "no frontier"
+    assert trace.final_free_coverage >= 0.99 * trace.reachable_area
 
 
 @pytest.mark.parametrize(

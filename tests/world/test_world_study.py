@@ -145,3 +145,34 @@ def test_exact_group_records_proofs_and_gaps(tmp_path: Path) -> None:
     assert 0 < len(gaps) <= next(r for r in rows if r["kind"] == "gap")["episodes"]
     table = study.table_markdown(rows)
     assert "exact planning in missions" in table and "against the exact bound" in table
+
+
+@pytest.mark.slow
+def test_a_study_on_a_dask_local_cluster_gives_the_pools_rows(tmp_path: Path) -> None:
+    """The same missions on the process pool and on a Dask LocalCluster: the same rows
+    but for wall times (Greedy's missions are seeded and nothing in them reads the
+    clock)."""
+    jobs = jobs_for(["Greedy"], ["subway"], [0, 1], 40.0, regularization=False)
+    pool = run_study(tmp_path / "pool", jobs, workers=2, progress=False)
+    dask = run_study(tmp_path / "dask", jobs, dask="local", progress=False)
+
+    def same(row: dict[str, object]) -> dict[str, object]:
+        timing = ("wall_time", "planning_mean", "planning_sd")
+        return {k: v for k, v in row.items() if k not in timing}
+
+    assert [same(r) for r in dask] == [same(r) for r in pool]
+    assert (tmp_path / "dask" / "missions.jsonl").stat().st_size > 0
+
+
+def test_the_dense_roadmap_is_its_own_mission(tmp_path: Path) -> None:
+    """A study on the dense roadmap keys its rows apart from the default's, records the
+    roadmap in each row, and a bad roadmap is refused naming it."""
+    jobs = jobs_for(["Greedy"], ["maze"], [0], 8.0, regularization=False, roadmap="dense")
+    assert jobs[0].key.endswith("/dense")
+    assert jobs_for(["Greedy"], ["maze"], [0], 8.0, regularization=False)[0].key == (
+        "table/maze/Greedy/0/8"
+    )
+    rows = run_study(tmp_path, jobs, workers=1, progress=False)
+    assert rows[0]["roadmap"] == "dense"
+    with pytest.raises(ValueError, match="roadmap must be 'sparse' or 'dense', got 'grid'"):
+        jobs_for(["Greedy"], roadmap="grid")
