@@ -72,16 +72,31 @@ def rows_of(name: str, work: Path) -> list[str]:
 
 
 def write_table(names: list[str], work: Path) -> None:
+    """Rewrite the rows of the sets ``names`` from their stores; the other sets' rows
+    stay as they are, every set in :func:`published`'s order."""
     head = [
         "| set | solver | hits | mean gap % | worst gap % | within 1 % | median s |",
         "|---|---|---:|---:|---:|---:|---:|",
     ]
-    body = [line for name in names for line in rows_of(name, work)]
     text = README.read_text(encoding="utf-8")
     if BEGIN not in text or END not in text:
         raise SystemExit(f"{README}: no {BEGIN} ... {END} markers")
     before, rest = text.split(BEGIN, 1)
-    _, after = rest.split(END, 1)
+    old, after = rest.split(END, 1)
+    kept: dict[str, list[str]] = {}
+    for line in old.strip().splitlines()[2:]:
+        name = line.split("|")[1].strip().strip("`")
+        kept.setdefault(name, []).append(line)
+    for name in names:
+        kept[name] = rows_of(name, work)
+    order = published()
+    body = [
+        line
+        for name in sorted(
+            kept, key=lambda n: (n not in order, order.index(n) if n in order else 0, n)
+        )
+        for line in kept[name]
+    ]
     table = "\n".join([*head, *body])
     atomic_write_text(README, f"{before}{BEGIN}\n{table}\n{END}{after}")
 
@@ -99,7 +114,7 @@ def main() -> int:
         for name in names:
             print(f"{name} ...", file=sys.stderr, flush=True)
             run(name, work, args.workers)
-    write_table(published() if args.sets is None else names, work)
+    write_table(names, work)
     print(f"wrote the leaderboard of {len(names)} sets into {README}")
     return 0
 

@@ -29,7 +29,7 @@ from figop_opt.instance_set import write_instance_set
 from figop_opt.io import atomic_write_text, read_text
 from figop_opt.sweep import cpus
 from figop_opt.world import GridMap, load_map, sets, study
-from figop_opt.world.explorer import World
+from figop_opt.world.explorer import World, WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.mission import (
     MissionTrace,
@@ -76,7 +76,7 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--map",
         default="maze",
-        help="maze, subway, mine, cave (generated from --seed) or a map file "
+        help="maze, subway, station, mine, cave (generated from --seed) or a map file "
         "(.yaml, .pgm, .png, .map, mine .txt); default maze",
     )
     p.add_argument("--seed", type=seed_arg, default=0, help="map and noise seed (default 0)")
@@ -121,6 +121,22 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         type=frontload_arg,
         default=PAPER_FIG,
         help="the instances' F (default logistic:1,50,10)",
+    )
+    p.add_argument(
+        "--roadmap",
+        choices=("sparse", "dense"),
+        default="sparse",
+        help="the topological map: sparse (the paper's trail roadmap, default) or dense "
+        "(every node within 10 m)",
+    )
+    p.add_argument(
+        "--turn-rate",
+        type=lambda t: (
+            None if t == "none" else number(t, name="--turn-rate", minimum=0.0, strict=True)
+        ),
+        default=1.0,
+        metavar="RAD_PER_S",
+        help="how fast the robot turns, rad/s, or none for free turns (default 1)",
     )
 
 
@@ -223,7 +239,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--no-regularization",
         action="store_true",
-        help="skip the heading study on the noisy mine",
+        help="skip the heading study (Fig. 6b) on the mine",
     )
     p.add_argument(
         "--exact", action="store_true", help="add the exact planner and the offline gap study"
@@ -280,6 +296,7 @@ def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> Missi
             seed=args.seed,
             start=args.start,
             on_episode=episode,
+            params=WorldParams(roadmap=args.roadmap, turn_rate=args.turn_rate),
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None

@@ -332,7 +332,7 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         ]
         _boxes(ax, data, names)
         ax.set_ylabel("heading change between episodes (deg)")
-        ax.set_title("mine, noisy risk estimates")
+        ax.set_title("mine: heading change between episodes")
         written.append(save(fig, out / "box_heading.png"))
     return written
 

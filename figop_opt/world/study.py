@@ -309,6 +309,7 @@ def summarize(trace: MissionTrace) -> dict[str, Any]:
         "area_per_metre": trace.area_per_metre(),
         "idle_share": trace.idle_share(),
         "travelled": trace.travelled,
+        "turning": trace.turning,
         "target_cost": statistics.fmean(costs) if costs else None,
         "proved_share": trace.proved_share(),
         "wall_time": trace.wall_time,
@@ -374,7 +375,7 @@ CSV_FIELDS = (
     "rate", "free_rate", "coverage_30", "free_coverage_30", "final_coverage",
     "final_free_coverage", "reachable_area", "t95", "planning_mean", "planning_sd",
     "episodes", "reversals", "reversal_share", "reached", "vanished", "merged",
-    "replanned", "area_per_metre", "idle_share", "travelled", "target_cost",
+    "replanned", "area_per_metre", "idle_share", "travelled", "turning", "target_cost",
     "proved_share", "wall_time",
 )  # fmt: skip
 
@@ -486,7 +487,8 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
         out.write(
             "\n| planner | free coverage at 30 min m² | A→B→A share % | target changes: "
             "reached / vanished / merged / replanned | free m² per m driven | idle driving % "
-            "| mean cost to target m |\n|---|---|---|---|---|---|---|\n"
+            "| turning % of the time | mean cost to target m |\n"
+            "|---|---|---|---|---|---|---|---|\n"
         )
         for p, rs in _by_planner(table, world, planners):
             ch = "/".join(
@@ -494,18 +496,25 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
                 for c in ("reached", "vanished", "merged", "replanned")
             )
             tc = [r["target_cost"] for r in rs if r["target_cost"] is not None]
+            turning = [
+                100 * r["turning"] / r["end_time"]
+                for r in rs
+                if "turning" in r and r["end_time"] > 0
+            ]
             out.write(
                 f"| {p} | {_ms([r['free_coverage_30'] for r in rs], 0)} "
                 f"| {_ms([100 * r['reversal_share'] for r in rs], 2)} | {ch} "
                 f"| {_ms([r['area_per_metre'] for r in rs], 2)} "
-                f"| {_ms([100 * r['idle_share'] for r in rs])} | {_ms(tc)} |\n"
+                f"| {_ms([100 * r['idle_share'] for r in rs])} "
+                f"| {_ms(turning)} "
+                f"| {_ms(tc)} |\n"
             )
         out.write("\n")
         out.write(_paired_markdown([r for r in table if r["world"] == world], planners))
     reg = [r for r in rows if r["kind"] == "regularization"]
     if reg:
         out.write(
-            "### regularization (mine, noisy risk)\n\n| planner | seeds | heading change "
+            "### regularization (mine)\n\n| planner | seeds | heading change "
             "median deg | mean deg | 75th percentile deg | coverage at 30 min m² |\n"
             "|---|---|---|---|---|---|\n"
         )

@@ -25,8 +25,8 @@ Which edges are made depends on ``roadmap``:
   the two, the nearest node it does connect within the window) and to the nodes within
   ``radius``: no frontier is dropped for want of a node within a radius.  A path between
   two places therefore follows the robot's trail, and ``rho_g`` is longer than the
-  direct ``rho_l`` wherever the trail wanders (the loops the paper's Fig. 4 shows the
-  metric map closing).
+  direct ``rho_l`` wherever the trail wanders (the loops that the paper's figure of the
+  multi-fidelity graph shows the metric map closing).
 - ``"dense"``: every new node is joined to every node within ``radius`` (10 m by
   default) that lies on known free cells of the local map, and always to the latest
   breadcrumb; so ``rho_g`` is nearly the local shortest path wherever the window reached
@@ -182,15 +182,11 @@ class TopologicalMap:
         costs = local.search(source, [cells[i] for i in usable])  # type: ignore[misc]
         return {near[i]: float(c) for i, c in zip(usable, costs, strict=True) if math.isfinite(c)}
 
-    def _seen_from(
-        self, local: LocalMap, source: tuple[int, int], reached: dict[int, float]
-    ) -> dict[int, float]:
+    def _seen_from(self, local: LocalMap, source: tuple[int, int]) -> dict[int, float]:
         """The sparse roadmap's tie of a new frontier node (at window cell ``source``)
-        when the search within the neighbourhood found no node: the nearest node of the
-        window the local planner connects, by ``rho_l`` (the latest breadcrumb, the one
-        it was seen from, is among those tried first)."""
-        if reached:
-            return reached
+        when neither the breadcrumb it was seen from nor a node within the neighbourhood
+        is connected to it on the local map: the nearest node of the window that is, by
+        ``rho_l``; empty if none is."""
         nodes = list(self.graph.nodes)
         cells = [local.from_world(self.cell(v)) for v in nodes]
         usable = [i for i, c in enumerate(cells) if local.is_free(c)]
@@ -216,7 +212,7 @@ class TopologicalMap:
         pos = local.world.centre_of(*cell)
         reached = self.reach(local, window, pos)
         if self.roadmap == "sparse" and kind == "frontier" and not reached:
-            reached = self._seen_from(local, window, reached)
+            reached = self._seen_from(local, window)
         # The last search (of reach, or of the fallback) settled every node reached.
         edges = [
             (other, max(cost, _TINY), local.path(local.from_world(self.cell(other))))  # type: ignore[arg-type]
