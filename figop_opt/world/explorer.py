@@ -37,7 +37,7 @@ from figop_opt.world.metric import RISK_MODELS, LocalMap
 from figop_opt.world.sensing import Coverage, Lidar
 from figop_opt.world.topo import DEFAULT_RADIUS, ROADMAPS, IGMemory, Roadmap, TopologicalMap
 
-__all__ = ["LOOKAHEAD", "Fidelity", "World", "WorldParams"]
+__all__ = ["LATER_FIELDS", "LOOKAHEAD", "Fidelity", "World", "WorldParams"]
 
 logger = logging.getLogger(__name__)
 
@@ -45,6 +45,14 @@ Fidelity = Literal["multi", "low"]
 
 #: Distance (m) ahead along the route to which the robot's heading points.
 LOOKAHEAD = 1.0
+#: The :class:`WorldParams` fields that came after the world model of version 1, with
+#: their version-1 values (``risk_correlation`` has no meaning under ``iid``).
+LATER_FIELDS: dict[str, Any] = {
+    "risk_model": "iid",
+    "risk_correlation": 1.0,
+    "roadmap": "dense",
+    "turn_rate": None,
+}
 
 
 def check_number(name: str, value: object, *, minimum: float = 0.0, strict: bool = True) -> None:
@@ -155,8 +163,17 @@ class WorldParams:
         return cls(**{**base, **changes})
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (the lidar as its three numbers)."""
+        """JSON-ready form (the lidar as its three numbers; ``radius`` None stands for
+        the roadmap's default).
+
+        A version-1 world (every field of :data:`LATER_FIELDS` at its version-1 value)
+        is written as version 1 wrote it: without those fields and with its radius, so
+        that the ``-v1`` sets are made again byte for byte."""
         out: dict[str, Any] = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        if all(out[k] == v for k, v in LATER_FIELDS.items() if k != "risk_correlation"):
+            out["radius"] = self.neighbourhood
+            for k in LATER_FIELDS:
+                del out[k]
         lidar = self.lidar
         out["lidar"] = {
             "r_sense": lidar.r_sense,
@@ -371,7 +388,8 @@ class World:
             "mission_time": self.time,
             "robot_pose": list(self.pose),
             "fidelity": fidelity,
-            "generator_version": GENERATOR_VERSION,
+            # The generator that made the map (a loaded map: the package's).
+            "generator_version": self.map.meta.get("version", GENERATOR_VERSION),
             "anchors": anchors,
             "world_params": self.params.to_dict(),
         }

@@ -117,3 +117,21 @@ def test_cli_refuses_an_unknown_set(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["publish", "nothing-v1"])
     assert exc.value.code == 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["maze-v1", "maze-v2"])
+def test_the_published_map_sets_are_made_again_byte_for_byte(name: str, tmp_path: Path) -> None:
+    """The first instances of seed 0 of maze-v1 (the version-1 world: no terrain, the
+    dense roadmap, iid noise, free turns) and of maze-v2 (the paper's world), made again
+    from their recipes, equal the shipped files byte for byte."""
+    recipe = RECIPES[name]
+    assert isinstance(recipe, Recipe)
+    short = Recipe(name, recipe.world, (0,), every=recipe.every, per_mission=2,
+                   version=recipe.version)  # fmt: skip
+    built = build_set(short, tmp_path / name).parent
+    shipped = ROOT / "instances" / name
+    files = sorted(p.name for p in built.glob("*.json") if p.name != "manifest.json")
+    assert len(files) == 2
+    for f in files:
+        assert (built / f).read_bytes() == (shipped / f).read_bytes(), f
