@@ -15,9 +15,10 @@ The risk estimate follows one of two models (``risk_model``):
     ``1 / r**2`` at a fixed angular resolution, so the standard deviation of a fit over
     a cell's returns grows as ``r``; it is ``risk_noise`` at ``r_sense`` and
     ``risk_noise * r / r_sense`` nearer, floored at :data:`NEAR_RANGE`;
-  - is spatially correlated: one scan's errors are a Gaussian random field of
-    correlation length ``risk_correlation`` (1 m by default, the size of the patch a
-    traversability fit is made over), not independent per cell;
+  - is spatially correlated: one scan's errors are white noise smoothed by a Gaussian
+    kernel of standard deviation ``risk_correlation`` (1 m by default, the size of the
+    patch a traversability fit is made over) and scaled back to unit variance, not
+    independent per cell;
   - persists: a cell keeps the estimate of the closest range it has been seen from,
     and is re-estimated (a fresh error) only when seen from closer, or anew after the
     rolling window forgot it.
@@ -78,8 +79,8 @@ class LocalMap:
     risk_model
         ``"step"`` (default) or ``"iid"`` (see the module docstring).
     risk_correlation
-        Correlation length (m) of the ``step`` model's error, ``>= 0`` (0: independent
-        per cell).
+        Width (m, the smoothing kernel's standard deviation) of the ``step`` model's
+        correlated error, ``>= 0`` (0: independent per cell).
     r_sense
         Reliable range (m) of the sensor, at which the ``step`` model's error has
         standard deviation ``risk_noise``, ``> 0``.

@@ -160,7 +160,10 @@ def test_a_study_on_a_dask_local_cluster_gives_the_pools_rows(tmp_path: Path) ->
         timing = ("wall_time", "planning_mean", "planning_sd")
         return {k: v for k, v in row.items() if k not in timing}
 
-    assert [same(r) for r in dask] == [same(r) for r in pool]
+    # Rows come back as the missions end, in any order: compare them by key.
+    assert sorted(r["key"] for r in dask) == sorted(j.key for j in jobs)
+    by_key = {r["key"]: same(r) for r in pool}
+    assert all(same(r) == by_key[r["key"]] for r in dask)
     assert (tmp_path / "dask" / "missions.jsonl").stat().st_size > 0
 
 
