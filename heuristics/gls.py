@@ -1126,8 +1126,10 @@ def solve(
     instance
         The instance; its ``frontload`` is the objective's ``F``.
     time_limit
-        Seconds of wall time (checked once per outer iteration); None: no limit, the
-        search ends by itself.  The first call in a process makes the kernels ready
+        Seconds of wall time (checked once per outer iteration); None: no limit of its
+        own, so the search runs under ``stop`` or ``max_iterations`` when either is
+        given, and under :data:`~figop_opt.stop.DEFAULT_TIME_LIMIT` (60 s) when neither
+        is (the default run usually ends by itself well before).  The first call in a process makes the kernels ready
         first (:func:`warm_up`: loading numba's cache, about a second; compiling them on
         a fresh install, tens of seconds), within this limit and ``Result.runtime``, so
         that the call's wall time holds the limit; call :func:`warm_up` beforehand to
