@@ -483,7 +483,7 @@ def station(
     seed
         Seed or generator.
     size
-        Length and depth in metres (default 150 x 80 m, the paper's station).
+        Length and depth in metres (default 150 x 80 m; ``subway`` is the paper's size).
     corridor
         Width of every corridor, door and stairwell, and the least clearance around
         pillars (m).

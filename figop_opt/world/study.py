@@ -32,7 +32,7 @@ reading).  Free-area figures are also given, marked as such.
 
 The world model is :class:`~figop_opt.world.explorer.WorldParams`' default (the
 paper's sparse roadmap, STEP-like risk, a robot that turns) unless a study names the
-``dense`` roadmap (:attr:`Job.roadmap`), today's dense topological map, so both can be
+``dense`` roadmap (:attr:`Job.roadmap`), the former dense topological map, so both can be
 shown.  The missions run on a local process pool, or on a Dask cluster
 (``dask=`` an address or ``"local"``), with the same rows.
 
