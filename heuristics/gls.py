@@ -708,6 +708,20 @@ def run(
 _METRIC_SHARE = 0.2
 
 
+def _construct(state: _State) -> None:
+    """Insert's greedy construction, completed even when the halt flag went up before or
+    during it (a limit spent loading the kernels, or shorter than the construction): the
+    flag is lowered for the rest of the construction and raised again, so the search
+    after it stops at once.  The timer sets the flag once, so nothing raises it again
+    meanwhile but an interrupt, which then stops the construction where it is."""
+    ip = state.p.ip
+    state.insert()
+    if ip[kern.I_HALT]:
+        ip[kern.I_HALT] = 0
+        state.insert()
+        ip[kern.I_HALT] = 1
+
+
 def _run(
     instance: Instance,
     problem: Problem,
@@ -750,7 +764,7 @@ def _run(
     if not (quiet or getattr(_WARMING, "active", False)):  # nor the warm-up's searches
         state.progress = Progress(logger, solver, start=t0)
     start_objective = state.best_objective
-    state.insert()
+    _construct(state)
     state.remember()
     stats: dict[str, Any] = {
         "params": prm.to_dict(),
@@ -1129,11 +1143,12 @@ def solve(
         Seconds of wall time (checked once per outer iteration); None: no limit of its
         own, so the search runs under ``stop`` or ``max_iterations`` when either is
         given, and under :data:`~figop_opt.stop.DEFAULT_TIME_LIMIT` (60 s) when neither
-        is (the default run usually ends by itself well before).  The first call in a process makes the kernels ready
-        first (:func:`warm_up`: loading numba's cache, about a second; compiling them on
-        a fresh install, tens of seconds), within this limit and ``Result.runtime``, so
-        that the call's wall time holds the limit; call :func:`warm_up` beforehand to
-        keep it out.
+        is (the default run usually ends by itself well before).  The first call in a
+        process makes the kernels ready first (:func:`warm_up`: loading numba's cache,
+        about a second; compiling them on a fresh install, tens of seconds), within
+        this limit and ``Result.runtime``; call :func:`warm_up` beforehand to keep it
+        out.  However short the limit, Insert's greedy construction is completed (a few
+        milliseconds), so a result always has a path when one fits the budget.
     max_iterations
         Most outer iterations (local searches) over all runs; None: no limit.
     seed

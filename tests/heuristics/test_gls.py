@@ -594,3 +594,20 @@ def test_warm_up_reaches_every_kernel_a_search_calls() -> None:
     assert out["compile"] == 0.0
     assert out["after"] == out["before"]
     assert any(v > 0 for v in out["before"].values())
+
+
+@pytest.mark.parametrize("n", [20, 120])
+def test_a_limit_spent_before_the_search_still_returns_the_construction(n: int) -> None:
+    """A time limit already over when the search starts (1 ns: spent on building the
+    problem, as a first call's is on loading the kernels) still gives Insert's whole
+    greedy construction, a feasible path of positive objective, not the root alone;
+    the same on any machine (the construction has no clock in it)."""
+    inst = random_euclidean(n, seed=n, budget=250.0)
+    res = gls.solve(inst, time_limit=1e-9, seed=0)
+    assert res.status is Termination.TIME_LIMIT
+    assert res.path is not None and len(res.path) > 2
+    ev = evaluate(inst, res.path)
+    assert ev.feasible and ev.objective == pytest.approx(res.objective)
+    assert res.objective == pytest.approx(res.stats.construct_objective)  # type: ignore[union-attr]
+    again = gls.solve(inst, time_limit=1e-9, seed=1)
+    assert again.path == res.path
