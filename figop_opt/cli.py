@@ -171,7 +171,12 @@ def _build_parser() -> Parser:
         "instance",
         help="instance file (figop JSON, KU Leuven .txt, OPLib .oplib, TSPLIB .tsp, VRPLIB .vrp)",
     )
-    p.add_argument("--solver", default="dp", choices=sorted(SOLVERS), help="solver (default: dp)")
+    p.add_argument(
+        "--solver",
+        default="exact",
+        choices=sorted(SOLVERS),
+        help="solver (default: exact, the portfolio, which picks an exact method by size)",
+    )
     p.add_argument(
         "--params", default=None, metavar="FILE.toml",
         help="the solver's parameters from a TOML file: its table ([gls] for gls, op and "

@@ -62,6 +62,8 @@ logger = logging.getLogger(__name__)
 
 #: Most nodes (besides the root and the end) the bitmask of a label can hold.
 MAX_NODES = 62
+#: What a size refusal adds: the solvers that take larger instances.
+_LARGER = "; the exact portfolio (exact), cpsat or milp take larger instances"
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,7 +178,7 @@ class _Search:
             # Before the all-pairs closure below: O(n^3), seconds at n = 1,000.
             raise TooManyNodesError(
                 f"instance.n: the DP handles at most {MAX_NODES} reachable nodes besides "
-                f"root and end, got at least {least}"
+                f"root and end, got at least {least}{_LARGER}"
             )
         sp = instance.shortest_paths
         costs = instance.costs
@@ -190,7 +192,7 @@ class _Search:
         if len(reach) > MAX_NODES:
             raise TooManyNodesError(
                 f"instance.n: the DP handles at most {MAX_NODES} reachable nodes besides "
-                f"root and end, got {len(reach)}"
+                f"root and end, got {len(reach)}{_LARGER}"
             )
         self.cand = np.asarray(reach, dtype=np.intp)
         m = self.m = len(reach)

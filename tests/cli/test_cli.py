@@ -450,3 +450,17 @@ def test_every_flag_the_readme_names_exists() -> None:
             if flag not in options:
                 unknown.append(f"{flag} in {line!r}")
     assert checked > 40 and not unknown, unknown
+
+
+def test_solve_defaults_to_the_exact_portfolio(capsys: pytest.CaptureFixture[str]) -> None:
+    """figop solve with no --solver runs the exact portfolio, which takes a Chao file of
+    66 points (64 reachable) that the DP refuses; the DP's refusal names the solvers
+    that take it."""
+    chao = Path(__file__).resolve().parents[2] / "instances/sources/op/ChaoSet_66/set_66_1_130.txt"
+    code, out, _ = run(["solve", str(chao), "--json"], capsys)
+    res = json.loads(out)
+    assert code == 0 and res["solver"].startswith("exact")
+    assert res["provenance"]["solver"] == "exact"
+    assert evaluate(read_instance(chao), res["path"]).feasible
+    code, _, err = run(["solve", str(chao), "--solver", "dp"], capsys)
+    assert code == 2 and "exact portfolio (exact)" in err and "instance.n" in err
