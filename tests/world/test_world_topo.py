@@ -64,17 +64,7 @@ def test_breadcrumbs_at_their_spacing_and_edges_weighted_once() -> None:
 def test_rho_g_equals_networkx_dijkstra_and_edge_paths_connect() -> None:
     """rho_g from the sparse Dijkstra equals networkx's on the same graph; each stored
     edge path runs between its two nodes' cells over free cells."""
-    world = World(maze(2, size=(40.0, 40.0)), WorldParams(risk_noise=0.0))
-    for _ in range(30):
-        world.refresh()
-        if not world.clusters:
-            break
-        route = world.route(world.clusters[0])
-        if len(route) <= 1:
-            break
-        route, _, _ = world.advance(route, 2.0)
-        world.time += 2.0
-        world.observe()
+    world = _explore(WorldParams(risk_noise=0.0), episodes=30)
     topo = world.topo
     g = topo.graph
     nodes = list(g.nodes)
