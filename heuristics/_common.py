@@ -161,8 +161,10 @@ def halt_at(ip: NDArray[np.int64], at: float) -> Iterator[None]:
     timer = None
     try:
         with on_interrupt(lambda: _set_halt(ip)):
-            if math.isfinite(at):
-                delay = at - time.perf_counter()
+            delay = at - time.perf_counter() if math.isfinite(at) else math.inf
+            # A deadline past threading's longest wait (292 years) needs no timer; the
+            # timer thread's wait would fail with OverflowError.
+            if delay < threading.TIMEOUT_MAX:
                 if delay <= 0.0:
                     _set_halt(ip)
                 else:

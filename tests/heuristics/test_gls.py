@@ -611,3 +611,17 @@ def test_a_limit_spent_before_the_search_still_returns_the_construction(n: int) 
     assert res.objective == pytest.approx(res.stats.construct_objective)  # type: ignore[union-attr]
     again = gls.solve(inst, time_limit=1e-9, seed=1)
     assert again.path == res.path
+
+
+def test_a_limit_beyond_threadings_longest_wait_starts_no_failing_timer(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """time_limit=1e12 (past threading.TIMEOUT_MAX, 292 years) runs to convergence with
+    no exception in any thread; the halt timer's wait used to fail with OverflowError."""
+    import threading
+
+    errors: list[BaseException | None] = []
+    monkeypatch.setattr(threading, "excepthook", lambda args: errors.append(args.exc_value))
+    inst = random_euclidean(12, seed=4)
+    res = gls.solve(inst, time_limit=1e12, seed=0)
+    assert res.status is Termination.CONVERGED and errors == []
