@@ -122,6 +122,11 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         default=PAPER_FIG,
         help="the instances' F (default logistic:1,50,10)",
     )
+    _add_world_model_args(p)
+
+
+def _add_world_model_args(p: argparse.ArgumentParser) -> None:
+    """The world model's options of ``generate``, ``mission`` and ``show``."""
     p.add_argument(
         "--roadmap",
         choices=("sparse", "dense"),

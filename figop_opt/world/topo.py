@@ -199,8 +199,7 @@ class TopologicalMap:
         if not finite:
             return {}
         cost, node = min(finite)
-        local.search(source, [local.from_world(self.cell(node))])  # type: ignore[list-item]
-        return {node: cost}
+        return {node: cost}  # settled by the search above, so its path can be traced
 
     def _add(self, kind: str, cell: tuple[int, int], local: LocalMap, **attrs: float) -> int | None:
         """Add a node at a world cell and join it; None (nothing added) if it reaches no
