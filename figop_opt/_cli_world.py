@@ -9,9 +9,10 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from figop_opt._cli_args import (
     UsageError,
@@ -24,33 +25,35 @@ from figop_opt._cli_args import (
     workers_arg,
 )
 from figop_opt.frontload import PAPER_FIG
-from figop_opt.instance import Instance
-from figop_opt.instance_set import write_instance_set
 from figop_opt.io import atomic_write_text, read_text
 from figop_opt.sweep import cpus
-from figop_opt.world import GridMap, load_map, sets, study
-from figop_opt.world.explorer import World, WorldParams
+from figop_opt.world import sets
 from figop_opt.world.generate import GENERATORS
-from figop_opt.world.mission import (
-    MissionTrace,
-    Planner,
-    exact_planner,
-    method_planner,
-    nearest_frontier,
-    run_mission,
-)
-from figop_opt.world.planners import path_of
-from figop_opt.world.render import render_coverage, render_world
-from figop_opt.world.study import DEFAULT_PLANNERS
-from figop_opt.world.study import PLANNERS as STUDY_PLANNERS
+from figop_opt.world.names import ALIASES, DEFAULT_PLANNER, DEFAULT_PLANNERS, PLANNERS, planner_name
+
+if TYPE_CHECKING:  # the mission loop imports the solvers: loaded when a command runs
+    from figop_opt.instance import Instance
+    from figop_opt.world.explorer import World
+    from figop_opt.world.grid import GridMap
+    from figop_opt.world.mission import MissionTrace
 
 __all__ = ["COMMANDS", "add_parsers"]
 
 logger = logging.getLogger("figop_opt.cli")
 
-#: ``exact``: FIG-GLS's plan, then the exact portfolio on episodes of at most 25 clusters
-#: (1 s each); ``fig``: gls's deprecated name.
-PLANNERS = ("nearest", "gls", "op", "exp", "greedy", "exact", "fig")
+_PLANNER_HELP = (
+    f"{', '.join(PLANNERS)}, or the solver names {', '.join(ALIASES)} "
+    "(nearest is Greedy), in any case"
+)
+
+
+def _planner_arg(text: str) -> str:
+    try:
+        return planner_name(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--planner must be one of {_PLANNER_HELP}, got {text!r}"
+        ) from None
 
 
 def _seeds(text: str) -> list[int]:
@@ -95,15 +98,16 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--planner",
-        choices=PLANNERS,
-        default="nearest",
-        help="planner (default nearest; exact: FIG-GLS, then the exact portfolio on "
-        "episodes of at most 25 clusters, 1 s each)",
+        type=_planner_arg,
+        default=DEFAULT_PLANNER,
+        help=f"{_PLANNER_HELP} (default {DEFAULT_PLANNER}; Exact: FIG-GLS, then the exact "
+        "portfolio on episodes of at most 25 clusters, 1 s each)",
     )
     p.add_argument(
-        "--fidelity", choices=("multi", "low"), default="multi",
+        "--fidelity", choices=("multi", "low"), default=None,
         help="action costs: multi (local metric map, then the topological map; the "
-        "paper's) or low (the topological map only)",
+        "paper's) or low (the topological map only); default: the planner's (low for "
+        "FIG-LF, multi for the others)",
     )  # fmt: skip
     p.add_argument(
         "--start",
@@ -112,10 +116,23 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         metavar="X,Y",
         help="the robot's start in metres (default: the map's)",
     )
-    p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
-    p.add_argument("--speed", type=_positive("--speed"), default=1.0, help="m/s")
-    p.add_argument("--replan", type=_positive("--replan"), default=2.0, help="replan period, s")
-    p.add_argument("--horizon", type=_positive("--horizon"), default=200.0, help="budget cap")
+    p.add_argument(
+        "--duration", type=_positive("--duration"), default=1800.0, metavar="S",
+        help="mission time budget, s (default 1800)",
+    )  # fmt: skip
+    p.add_argument(
+        "--speed", type=_positive("--speed"), default=1.0, metavar="M_PER_S",
+        help="robot speed, m/s (default 1)",
+    )  # fmt: skip
+    p.add_argument(
+        "--replan", type=_positive("--replan"), default=2.0, metavar="S",
+        help="replanning period, s (default 2)",
+    )  # fmt: skip
+    p.add_argument(
+        "--horizon", type=_positive("--horizon"), default=200.0, metavar="COST",
+        help="planning horizon: the instances' budget cap, in action cost (metres of "
+        "risk-weighted driving; default 200)",
+    )  # fmt: skip
     p.add_argument(
         "--frontload",
         type=frontload_arg,
@@ -165,24 +182,47 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("--out", required=True, help="output folder (created if missing)")
 
-    p = sub.add_parser("mission", help="run an exploration mission and write its trace JSON")
+    p = sub.add_parser(
+        "mission", help="run an exploration mission; write its trace JSON and its pictures"
+    )
     _add_world_args(p)
     p.add_argument("--out", required=True, help="trace JSON file")
+    p.add_argument(
+        "--picture", default=None, metavar="PNG",
+        help="also draw the world model of this mission, at --time (default: its last "
+        "planning episode)",
+    )  # fmt: skip
+    p.add_argument(
+        "--time", type=lambda t: number(t, name="--time", minimum=0.0), default=None,
+        metavar="S", help="mission time of --picture: its first planning episode at or "
+        "after it (s; default the last episode)",
+    )  # fmt: skip
+    p.add_argument(
+        "--coverage", default=None, metavar="PNG",
+        help="also draw this mission's coverage curve",
+    )  # fmt: skip
 
-    p = sub.add_parser("show", help="PNG of the world model at a mission time, and coverage curves")
+    p = sub.add_parser(
+        "show",
+        help="coverage curves of recorded missions (--trace), or a new mission's world "
+        "model at a mission time",
+    )
     _add_world_args(p)
     p.add_argument(
         "--trace",
         nargs="+",
         default=None,
         metavar="TRACE",
-        help="draw only the coverage curves of these trace files (from figop mission)",
+        help="draw the coverage curves these recorded missions (figop mission's trace "
+        "files) reached; no mission is run",
     )
     p.add_argument(
         "--time",
         type=lambda t: number(t, name="--time", minimum=0.0),
         default=120.0,
-        help="mission time of the picture (s, default 120)",
+        metavar="S",
+        help="mission time of the picture (s, default 120): the new mission runs until "
+        "then; with --trace, the coverage each recorded mission had then is printed",
     )
     p.add_argument("--out", required=True, help="world PNG file (coverage PNG with --trace)")
     p.add_argument("--coverage", default=None, help="also write the coverage curve PNG here")
@@ -212,8 +252,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--planners",
         default=",".join(DEFAULT_PLANNERS),
-        help=f"comma-separated, of {', '.join(STUDY_PLANNERS)} "
-        f"(default {','.join(DEFAULT_PLANNERS)})",
+        help=f"comma-separated, of {_PLANNER_HELP} (default {','.join(DEFAULT_PLANNERS)})",
     )
     p.add_argument(
         "--worlds", default="maze,subway", help="generators or map files (default maze,subway)"
@@ -252,6 +291,8 @@ def add_parsers(sub: Any) -> None:
 
 
 def _world_map(args: argparse.Namespace) -> GridMap:
+    from figop_opt.world.loaders import load_map  # late: keeps --help light
+
     name = args.map
     try:
         if name in GENERATORS:
@@ -266,18 +307,17 @@ def _world_map(args: argparse.Namespace) -> GridMap:
         raise UsageError(f"--map {name}: {exc}") from None
 
 
-def _planner(args: argparse.Namespace) -> Planner:
-    if args.planner == "nearest":
-        return nearest_frontier
-    if args.planner == "exact":
-        return exact_planner(seed=args.seed)
-    return method_planner(args.planner, seed=args.seed)
-
-
-def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> MissionTrace:
+def _mission(
+    args: argparse.Namespace, grid: GridMap, hook: Any = None, on_plan: Any = None
+) -> MissionTrace:
     """Run the command's mission; on a terminal with a progress bar over mission time."""
     from tqdm import tqdm  # only for the progress bar
 
+    from figop_opt.world.explorer import WorldParams  # late: keeps --help light
+    from figop_opt.world.mission import run_mission  # late: keeps --help light
+    from figop_opt.world.planners import named_planner  # late: keeps --help light
+
+    planner, fidelity = named_planner(args.planner, seed=args.seed)
     bar = tqdm(
         total=round(args.duration), unit="s", desc=f"mission on {grid.name}",
         disable=not sys.stderr.isatty(), leave=False,
@@ -291,17 +331,19 @@ def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> Missi
     try:
         return run_mission(
             grid,
-            _planner(args),
+            planner,
             duration=args.duration,
             speed=args.speed,
             replan_period=args.replan,
             horizon=args.horizon,
-            fidelity=args.fidelity,
+            fidelity=args.fidelity or fidelity,
             frontload=args.frontload,
             seed=args.seed,
             start=args.start,
             on_episode=episode,
+            on_plan=on_plan,
             params=WorldParams(roadmap=args.roadmap, turn_rate=args.turn_rate),
+            name=args.planner,
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -310,6 +352,8 @@ def _mission(args: argparse.Namespace, grid: GridMap, hook: Any = None) -> Missi
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
+    from figop_opt.instance_set import write_instance_set  # late: keeps --help light
+
     out = Path(args.out)
     check_output(args.out, folder=True)
     grid = _world_map(args)
@@ -329,8 +373,8 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         name=out.name,
         description=(
             f"FIG-OP instances from an exploration mission on {grid.name} (seed {args.seed}, "
-            f"planner {args.planner}, fidelity {args.fidelity}), one every {args.every} "
-            "planning episodes"
+            f"planner {args.planner}, fidelity {args.fidelity or 'the planner default'}), one "
+            f"every {args.every} planning episodes"
         ),
     )
     if len(snaps) < args.snapshots:
@@ -344,30 +388,73 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plan_keys(inst: Instance, path: list[int]) -> list[str]:
+    assert inst.keys is not None
+    return [str(inst.keys[v]) for v in path]
+
+
 def _cmd_mission(args: argparse.Namespace) -> int:
+    from figop_opt.world.render import render_coverage, render_world  # late: keeps --help light
+
+    outputs = [o for o in (args.out, args.picture, args.coverage) if o is not None]
+    if len(set(map(os.path.abspath, outputs))) < len(outputs):
+        raise UsageError("--out, --picture and --coverage must be different files")
     check_output(args.out, inputs=[args.map], suffixes=(".json",))
+    for option in (args.picture, args.coverage):
+        check_output(option, inputs=[args.map], suffixes=(".png",))
     grid = _world_map(args)
-    trace = _mission(args, grid)
+    last: dict[str, Any] = {}
+
+    def on_plan(world: World, inst: Instance, path: list[int], k: int) -> None:
+        if args.picture is None or "drawn" in last:
+            return
+        if args.time is not None and world.time >= args.time - 1e-9:
+            render_world(world, args.picture, plan=_plan_keys(inst, path))
+            last["drawn"] = world.time
+        else:
+            last["world"], last["plan"] = world, _plan_keys(inst, path)
+
+    trace = _mission(args, grid, on_plan=on_plan)
     atomic_write_text(Path(args.out), trace.to_json() + "\n")
+    written = [args.out]
+    if args.picture is not None:
+        if "drawn" not in last and "world" in last:
+            # the world as it is after the mission's last drive, with its last plan
+            render_world(last["world"], args.picture, plan=last["plan"])
+            last["drawn"] = trace.end_time
+        if "drawn" in last:
+            written.append(f"{args.picture} (at {last['drawn']:.0f} s)")
+        else:
+            logger.warning("the mission had no planning episode to draw; no %s", args.picture)
+    if args.coverage is not None:
+        render_coverage(trace, args.coverage)
+        written.append(args.coverage)
     t95 = trace.time_to(0.95)
     why = trace.end_reason
     if why == "time" and trace.end_time < trace.duration - 1e-6:
         left = trace.duration - trace.end_time
         why = f"time: the {left:.0f} s left reached no frontier"
     print(
-        f"{grid.name}: ended at {trace.end_time:.0f} s of {trace.duration:.0f} s ({why}), covered "
-        f"{trace.final_free_coverage:.0f} of {trace.reachable_area:.0f} m^2 "
-        f"({100 * trace.final_free_coverage / trace.reachable_area:.1f} %), "
-        f"time to 95 %: {'-' if t95 is None else f'{t95:.0f} s'}, "
+        f"{grid.name} ({trace.planner}): ended at {trace.end_time:.0f} s of "
+        f"{trace.duration:.0f} s ({why}), free area covered {trace.final_free_coverage:.0f} "
+        f"of {trace.reachable_area:.0f} m^2 reachable "
+        f"({100 * trace.final_free_coverage / trace.reachable_area:.1f} %; sensor footprint "
+        f"{trace.final_coverage:.0f} m^2), time to 95 %: "
+        f"{'-' if t95 is None else f'{t95:.0f} s'}, "
         f"A->B->A {trace.reversals()} of {len(trace.episodes)} episodes, "
         f"{trace.area_per_metre():.2f} m^2 per m driven, "
-        f"wall {trace.wall_time:.1f} s; trace in {args.out}"
+        f"wall {trace.wall_time:.1f} s; wrote {', '.join(written)}"
     )
     return 0
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
+    from figop_opt.world.mission import MissionTrace  # late: keeps --help light
+    from figop_opt.world.render import render_coverage, render_world  # late: keeps --help light
+
     inputs = [args.map, *(args.trace or [])]
+    if args.coverage is not None and os.path.abspath(args.coverage) == os.path.abspath(args.out):
+        raise UsageError("--out and --coverage must be different files")
     check_output(args.out, inputs=inputs, suffixes=(".png",))
     check_output(args.coverage, inputs=inputs, suffixes=(".png",))
     if args.trace is not None:
@@ -377,33 +464,50 @@ def _cmd_show(args: argparse.Namespace) -> int:
                 traces.append(MissionTrace.from_json(read_text(file)))
             except (ValueError, TypeError) as exc:
                 raise UsageError(f"{file}: {exc}") from None
-        render_coverage(traces, args.out, labels=[Path(f).stem for f in args.trace])
+        render_coverage(traces, args.out)
+        for file, tr in zip(args.trace, traces, strict=True):
+            at = tr.coverage_at(float(args.time))
+            print(
+                f"{file}: {tr.planner or 'planner not recorded'} on {tr.map_name}, free area "
+                f"covered at {float(args.time):g} s: {at:.0f} m^2 "
+                f"({100 * at / tr.reachable_area:.1f} % of {tr.reachable_area:.0f} reachable)"
+            )
         print(f"wrote {args.out}")
         return 0
     grid = _world_map(args)
     seen: dict[str, Any] = {}
 
-    def hook(world: World, inst: Instance, episode: int) -> bool:
-        seen["world"], seen["instance"] = world, inst
-        return world.time >= float(args.time)
+    def on_plan(world: World, inst: Instance, path: list[int], k: int) -> None:
+        if "drawn" in seen:
+            return
+        seen["world"], seen["instance"], seen["plan"] = world, inst, _plan_keys(inst, path)
+        if world.time >= float(args.time) - 1e-9:
+            render_world(world, args.out, plan=seen["plan"])
+            seen["drawn"] = world.time
 
-    trace = _mission(args, grid, hook)
+    trace = _mission(args, grid, lambda world, inst, k: "drawn" in seen, on_plan)
+    if "world" not in seen:
+        raise UsageError(f"the mission ended ({trace.end_reason}) before any planning episode")
     world, inst = seen["world"], seen["instance"]
-    keys: list[str] = []
-    if inst.n > 1:
-        plan = path_of(_planner(args)(inst, None), inst)
-        keys = [str(inst.keys[v]) for v in plan]
-    render_world(world, args.out, plan=keys)
+    if "drawn" not in seen:  # the mission ended first: the world at its end
+        render_world(world, args.out, plan=seen["plan"])
+        seen["drawn"] = world.time
     written = [args.out]
     if args.coverage is not None:
         render_coverage(trace, args.coverage)
         written.append(args.coverage)
-    print(f"wrote {', '.join(written)}")
+    print(
+        f"a new mission ({args.planner}, {args.duration:g} s budget) drawn at "
+        f"{seen['drawn']:.0f} s: free area covered {trace.final_free_coverage:.0f} m^2; wrote "
+        f"{', '.join(written)} (figop mission --picture draws a recorded mission's own)"
+    )
     logger.info("instance at the picture: %s", json.dumps({"n": inst.n, "budget": inst.budget}))
     return 0
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
+    from figop_opt.world import study  # late: keeps --help light
+
     if not sys.stderr.isatty():
         logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]

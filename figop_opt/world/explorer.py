@@ -21,7 +21,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +34,7 @@ from figop_opt.world.frontiers import FrontierDetector
 from figop_opt.world.generate import GENERATOR_VERSION
 from figop_opt.world.grid import GridMap
 from figop_opt.world.metric import RISK_MODELS, LocalMap
+from figop_opt.world.names import Fidelity
 from figop_opt.world.sensing import Coverage, Lidar
 from figop_opt.world.topo import DEFAULT_RADIUS, ROADMAPS, IGMemory, Roadmap, TopologicalMap
 
@@ -41,7 +42,6 @@ __all__ = ["LATER_FIELDS", "LOOKAHEAD", "Fidelity", "World", "WorldParams"]
 
 logger = logging.getLogger(__name__)
 
-Fidelity = Literal["multi", "low"]
 
 #: Distance (m) ahead along the route to which the robot's heading points.
 LOOKAHEAD = 1.0

@@ -181,6 +181,8 @@ class MissionTrace:
         Mission time (s) spent turning (:attr:`WorldParams.turn_rate`).
     wall_time
         Wall time of the whole mission (s).
+    planner
+        The planner's name, as the caller gave it (``""``: not given).
     """
 
     map_name: str
@@ -196,6 +198,7 @@ class MissionTrace:
     travelled: float = 0.0
     turning: float = 0.0
     wall_time: float = 0.0
+    planner: str = ""
 
     def times(self) -> np.ndarray:
         """Episode times and the end time (s)."""
@@ -290,7 +293,7 @@ class MissionTrace:
         if not isinstance(data, dict):
             raise ValueError(f"a mission trace must be a JSON object, got {type(data).__name__}")
         names = [f for f in cls.__dataclass_fields__ if f != "episodes"]
-        optional = {"final_coverage", "turning"}
+        optional = {"final_coverage", "turning", "planner"}
         missing = [f for f in [*names, "episodes"] if f not in data and f not in optional]
         if missing:
             raise ValueError(f"mission trace: field {missing[0]!r} is missing")
@@ -337,6 +340,8 @@ def run_mission(
     seed: int = 0,
     start: tuple[float, float] | None = None,
     on_episode: Callable[[World, Instance, int], bool | None] | None = None,
+    on_plan: Callable[[World, Instance, list[int], int], None] | None = None,
+    name: str = "",
 ) -> MissionTrace:
     """Run one exploration mission.
 
@@ -372,6 +377,11 @@ def run_mission(
         Called as ``on_episode(world, instance, episode_index)`` after each instance
         is built (instance generation hooks in here); returning True ends the mission
         (reason ``stopped``).
+    on_plan
+        Called as ``on_plan(world, instance, path, episode_index)`` once the episode's
+        plan is made, before the robot moves (a mission's pictures hook in here).
+    name
+        The planner's name, recorded in :attr:`MissionTrace.planner`.
 
     Returns
     -------
@@ -394,7 +404,7 @@ def run_mission(
     wall0 = time.perf_counter()
     world = World(true_map, params, speed=speed, duration=duration, seed=seed)
     trace = MissionTrace(
-        true_map.name, true_map.digest(), true_map.reachable_area(), duration, speed
+        true_map.name, true_map.digest(), true_map.reachable_area(), duration, speed, planner=name
     )
     previous: list[Key] | None = None
     last_target: str | None = None
@@ -417,6 +427,8 @@ def run_mission(
         answer: Sequence[int] | Any = [0] if inst.n == 1 else planner(inst, previous)
         t2 = time.perf_counter()
         path = path_of(answer, inst)
+        if on_plan is not None:
+            on_plan(world, inst, path, episode)
         target = path[1] if len(path) > 1 else None
         heading = objective = target_cost = None
         assert inst.keys is not None

@@ -13,6 +13,7 @@ instead of a bare path; the mission then records whether the plan was proved opt
   nodes dropped, the clusters new since the previous episode put at its front;
 - :func:`exact_planner`: the exact portfolio when the episode's instance is small
   enough to be proved within the planning budget, FIG-GLS otherwise;
+- :func:`named_planner`: a planner by its name in :mod:`figop_opt.world.names`;
 - :class:`Commitment`: wraps any planner so that the robot keeps its current target
   unless the new plan is better by a margin (see its docstring for what it changes).
 """
@@ -33,16 +34,21 @@ from figop_opt.models import portfolio
 from figop_opt.planning import Method, canonical_method, plan
 from figop_opt.result import Result, SolutionStatus
 from figop_opt.stop import StoppingCriterion
+from figop_opt.world.names import PLANNERS, Fidelity, planner_name
 
 __all__ = [
     "Commitment",
     "Planner",
     "exact_planner",
     "method_planner",
+    "named_planner",
     "nearest_frontier",
 ]
 
 logger = logging.getLogger(__name__)
+
+#: The Exact planner's budget per episode (s) and its node cap.
+EXACT_EPISODE_LIMIT, EXACT_MAX_NODES = 1.0, 25
 
 
 class Planner(Protocol):
@@ -259,3 +265,39 @@ def proved_optimal(plan: Sequence[int] | Result) -> bool | None:
     if isinstance(plan, Result):
         return plan.solution is SolutionStatus.OPTIMAL
     return None
+
+
+def named_planner(
+    name: str, *, seed: int = 0, threads: int | None = None
+) -> tuple[Planner, Fidelity]:
+    """The planner called ``name`` in :mod:`figop_opt.world.names` (FIG-OP, OP, Greedy,
+    FIG-LF, EXP, FIG-OP+commit, Exact, or an alias), and the fidelity of its instances.
+
+    Parameters
+    ----------
+    name
+        The planner's name or alias, in any case.
+    seed
+        The solver's seed.
+    threads
+        FIG-GLS's threads per episode (None: its default).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, naming the known ones.
+    """
+    method, fidelity, margin = PLANNERS[planner_name(name)]
+    planner: Planner
+    if method == "nearest":
+        planner = nearest_frontier
+    elif method == "exact":
+        planner = exact_planner(
+            time_limit=EXACT_EPISODE_LIMIT, max_nodes=EXACT_MAX_NODES, seed=seed
+        )
+    else:
+        params = None if threads is None else {"threads": threads}
+        planner = method_planner(method, seed=seed, params=params)  # type: ignore[arg-type]
+    if margin > 0:
+        planner = Commitment(planner, margin)
+    return planner, fidelity

@@ -9,6 +9,7 @@ traces.  Both write a PNG and return its path.
 from __future__ import annotations
 
 import itertools
+import logging
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,6 +24,8 @@ from figop_opt.world.metric import FREE, OCCUPIED
 from figop_opt.world.mission import MissionTrace
 
 __all__ = ["render_coverage", "render_world", "study_plots"]
+
+logger = logging.getLogger(__name__)
 
 
 def render_world(
@@ -150,7 +153,7 @@ def render_world(
     ax.set_title(
         title
         or f"{g.name}: t = {world.time:.0f} s, {len(world.clusters)} clusters, "
-        f"coverage {world.coverage.free_area:.0f} m²"
+        f"free area seen {world.coverage.free_area:.0f} m²"
     )
     handles, _ = ax.get_legend_handles_labels()
     ax.legend(
@@ -168,7 +171,7 @@ def _shading_handles() -> list[Any]:
 
     bone = _cmap("bone")
     return [
-        Patch(color=_cmap("Greens")(0.33), alpha=0.35, label="seen (coverage)"),
+        Patch(color=_cmap("Greens")(0.33), alpha=0.35, label="seen (free area covered)"),
         Patch(color=bone(1.2 / 1.4), label="local map: believed free"),
         Patch(color=bone(0.2 / 1.4), label="local map: believed occupied"),
         Line2D([], [], color="black", lw=0.8, ls="--", label="local map extent"),
@@ -254,7 +257,8 @@ def render_coverage(
     labels: Sequence[str] | None = None,
 ) -> Path:
     """Write a PNG of covered free area (share of the reachable area) versus mission
-    time for one or more traces."""
+    time for one or more traces, each labelled by its planner and map unless ``labels``
+    are given."""
     items = [traces] if isinstance(traces, MissionTrace) else list(traces)
     if labels is not None and len(labels) != len(items):
         raise ValueError(f"labels has {len(labels)} entries for {len(items)} traces")
@@ -262,7 +266,8 @@ def render_coverage(
     ax = fig.add_subplot(1, 1, 1)
     for k, tr in enumerate(items):
         share = 100 * tr.free_coverages() / tr.reachable_area
-        ax.step(tr.times(), share, where="post", label=labels[k] if labels else tr.map_name)
+        name = f"{tr.planner} on {tr.map_name}" if tr.planner else tr.map_name
+        ax.step(tr.times(), share, where="post", label=labels[k] if labels else name)
     ax.set_xlabel("mission time (s)")
     ax.set_ylabel("covered free area (% of reachable)")
     # Scaled to what is reached: a short run's curve is not a flat line at the bottom.
@@ -300,12 +305,20 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         written.append(save(fig, out / f"coverage_{_slug(world)}.png"))
+    at = min(1800.0, max((r.get("duration", 1800.0) for r in table), default=1800.0))
     for field, label, name in (
         ("t95", "time to 95 % of the free area (min)", "box_t95.png"),
-        ("coverage_30", "coverage at 30 min (m²)", "box_coverage30.png"),
+        (
+            "coverage_30",
+            f"coverage at {at / 60:g} min (m², sensor footprint)",
+            "box_coverage30.png",
+        ),
     ):
         if not table:
             break
+        if field == "t95" and all(r["t95"] is None for r in table):
+            logger.info("no mission reached 95 %% of the free area: no %s", name)
+            continue
         fig = figure(3.5 * max(1, len(worlds)), 4.0)
         for k, world in enumerate(worlds):
             ax = fig.add_subplot(1, len(worlds), k + 1)
@@ -335,6 +348,10 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         ax.set_title("mine: heading change between episodes")
         written.append(save(fig, out / "box_heading.png"))
     return written
+
+
+def _minutes(seconds: float) -> str:
+    return f"{seconds / 60:g} min" if seconds % 60 == 0 else f"{seconds:g} s"
 
 
 def _hold(curve: np.ndarray, t: np.ndarray) -> np.ndarray:

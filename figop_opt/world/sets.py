@@ -42,12 +42,9 @@ from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.result import certified_gap
 from figop_opt.stop import Deadline
 from figop_opt.sweep import RowStore
-from figop_opt.world.explorer import WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import load_map
-from figop_opt.world.mission import run_mission
-from figop_opt.world.planners import method_planner
 
 __all__ = [
     "RECIPES",
@@ -191,6 +188,11 @@ def _grid(recipe: Recipe, source: str | None, seed: int) -> GridMap:
 
 
 def _snapshots(recipe: Recipe, source: str | None, seed: int) -> list[tuple[str, Instance]]:
+    # late: the mission loop imports the solvers, which a set's name does not need
+    from figop_opt.world.explorer import WorldParams
+    from figop_opt.world.mission import run_mission  # late: keeps --help light
+    from figop_opt.world.planners import method_planner  # late: keeps --help light
+
     grid = _grid(recipe, source, seed)
     # The plan must not depend on the clock: FIG-GLS ends by itself.
     planner = method_planner("gls", seed=seed, stop=Deadline(math.inf))

@@ -6,7 +6,8 @@ on a local process pool and appends one JSON line per mission to
 ``missions.csv``, ``table.md`` (Table I beside the paper's numbers, the mission
 breakdown, and FIG-OP against each other planner paired by seed, :func:`paired`),
 coverage curves per world (mean and min-max band per planner, like Fig. 4c)
-and box plots of the time to 95 % and of the coverage at 30 min.
+and box plots of the time to 95 % and of the coverage at 30 min (or at the missions'
+end, if they are shorter).
 
 Three groups of missions (``kind``):
 
@@ -59,19 +60,13 @@ from figop_opt.evaluate import evaluate
 from figop_opt.io import atomic_write_text
 from figop_opt.models import portfolio
 from figop_opt.sweep import RowStore, run_tasks
-from figop_opt.world.explorer import Fidelity, WorldParams
+from figop_opt.world.explorer import WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import load_map
 from figop_opt.world.mission import MissionTrace, run_mission
-from figop_opt.world.planners import (
-    Commitment,
-    Planner,
-    exact_planner,
-    method_planner,
-    nearest_frontier,
-    path_of,
-)
+from figop_opt.world.names import DEFAULT_PLANNERS, PLANNERS, planner_name
+from figop_opt.world.planners import named_planner, path_of
 from figop_opt.world.render import study_plots
 
 __all__ = [
@@ -88,21 +83,6 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-#: Planner names of the study: (method for :func:`method_planner` or ``nearest``,
-#: fidelity, commitment margin).
-PLANNERS: dict[str, tuple[str, Fidelity, float]] = {
-    "FIG-OP": ("gls", "multi", 0.0),
-    "OP": ("op", "multi", 0.0),
-    "Greedy": ("nearest", "multi", 0.0),
-    "FIG-LF": ("gls", "low", 0.0),
-    "EXP": ("exp", "multi", 0.0),
-    "FIG-OP+commit": ("gls", "multi", 0.1),
-    "Exact": ("exact", "multi", 0.0),
-}
-#: The paper's planners and EXP.
-DEFAULT_PLANNERS = ("FIG-OP", "OP", "Greedy", "FIG-LF", "EXP")
-#: The exact planner's budget per episode (s) and node cap in the exact group.
-EXACT_EPISODE_LIMIT, EXACT_MAX_NODES = 1.0, 25
 #: Offline gap study: every how many episodes an instance is taken (1: all), and the
 #: exact portfolio's time limit on each (s).
 GAP_EVERY, GAP_LIMIT = 1, 5.0
@@ -152,7 +132,8 @@ def jobs_for(
     threads: int = 1,
     roadmap: str = "sparse",
 ) -> list[Job]:
-    """The missions of a study.
+    """The missions of a study.  A planner is named as in
+    :mod:`figop_opt.world.names` (an alias becomes the planner's name).
 
     Raises
     ------
@@ -161,9 +142,7 @@ def jobs_for(
     """
     if roadmap not in ("sparse", "dense"):
         raise ValueError(f"roadmap must be 'sparse' or 'dense', got {roadmap!r}")
-    for p in planners:
-        if p not in PLANNERS:
-            raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {p!r}")
+    planners = list(dict.fromkeys(planner_name(p) for p in planners))
     for w in worlds:
         if w not in GENERATORS and not Path(w).is_file():
             raise ValueError(
@@ -197,26 +176,10 @@ def _map(world: str, seed: int) -> GridMap:
     return load_map(world)
 
 
-def _planner(name: str, seed: int, threads: int) -> tuple[Planner, Fidelity]:
-    method, fidelity, margin = PLANNERS[name]
-    planner: Planner
-    if method == "nearest":
-        planner = nearest_frontier
-    elif method == "exact":
-        planner = exact_planner(
-            time_limit=EXACT_EPISODE_LIMIT, max_nodes=EXACT_MAX_NODES, seed=seed
-        )
-    else:
-        planner = method_planner(method, seed=seed, params={"threads": threads})  # type: ignore[arg-type]
-    if margin > 0:
-        planner = Commitment(planner, margin)
-    return planner, fidelity
-
-
 def run_job(job: Job) -> dict[str, Any]:
     """Run one mission and return its row (see the module docstring for the measures)."""
     grid = _map(job.world, job.seed)
-    planner, fidelity = _planner(job.planner, job.seed, job.threads)
+    planner, fidelity = named_planner(job.planner, seed=job.seed, threads=job.threads)
     params = WorldParams(roadmap=job.roadmap)  # type: ignore[arg-type]
     recorded: list[tuple[Any, list[int]]] = []
     if job.kind == "gap":
@@ -232,7 +195,13 @@ def run_job(job: Job) -> dict[str, Any]:
 
         planner = recording
     trace = run_mission(
-        grid, planner, duration=job.duration, fidelity=fidelity, params=params, seed=job.seed
+        grid,
+        planner,
+        duration=job.duration,
+        fidelity=fidelity,
+        params=params,
+        seed=job.seed,
+        name=job.planner,
     )
     row = summarize(trace)
     row.update(
@@ -469,23 +438,46 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
     table = [r for r in rows if r["kind"] == "table"]
     worlds = list(dict.fromkeys(r["world"] for r in table))
     planners = list(dict.fromkeys(r["planner"] for r in table))
+    # The paper's figures are of 30-minute missions: beside a study of other missions
+    # they would compare different things.
+    at = min(1800.0, max((r.get("duration", 1800.0) for r in table), default=1800.0))
+    at_label = f"{at / 60:g} min" if at % 60 == 0 else f"{at:g} s"
+    with_paper = all(r.get("duration", 1800.0) >= 1800.0 for r in table)
+    if table:
+        out.write(
+            "Figures are the mean over seeds with the standard deviation in parentheses. "
+            "Coverage is the sensor footprint (free cells seen and walls hit, the paper's "
+            "measure); free coverage is the true free area seen. "
+            + (
+                "The paper's columns are its Table I (mean and standard deviation).\n\n"
+                if with_paper
+                else f"These missions last {at_label}, so the paper's Table I (30-minute "
+                "missions) is not beside them.\n\n"
+            )
+        )
+    paper_head = " paper |" if with_paper else ""
     for world in worlds:
         out.write(f"### {world}\n\n")
-        out.write(
-            "| planner | seeds | coverage rate m²/min | paper | coverage at 30 min m² | "
-            "paper | 95 % time min (reached) | paper | planning s | paper |\n"
-            "|---|---|---|---|---|---|---|---|---|---|\n"
-        )
+        heads = [
+            f"coverage rate m²/min |{paper_head}",
+            f" coverage at {at_label} m² |{paper_head}",
+            f" 95 % time min (reached) |{paper_head}",
+            f" planning s |{paper_head}",
+        ]
+        cols = 2 + (8 if with_paper else 4)
+        out.write("| planner | seeds | " + "".join(heads) + "\n" + "|---" * cols + "|\n")
         for p, rs in _by_planner(table, world, planners):
             t95 = [r["t95"] / 60 for r in rs if r["t95"] is not None]
-            out.write(
-                f"| {p} | {len(rs)} | {_ms([r['rate'] for r in rs])} | {_paper(world, p, 0, 1)} "
-                f"| {_ms([r['coverage_30'] for r in rs], 0)} | {_paper(world, p, 2, 0)} "
-                f"| {_ms(t95, 2)} ({len(t95)}/{len(rs)}) | {_paper(world, p, 4, 2)} "
-                f"| {_ms([r['planning_mean'] for r in rs], 3)} | {_paper(world, p, 6, 2)} |\n"
-            )
+            cells = [
+                (_ms([r["rate"] for r in rs]), _paper(world, p, 0, 1)),
+                (_ms([r["coverage_30"] for r in rs], 0), _paper(world, p, 2, 0)),
+                (f"{_ms(t95, 2)} ({len(t95)}/{len(rs)})", _paper(world, p, 4, 2)),
+                (_ms([r["planning_mean"] for r in rs], 3), _paper(world, p, 6, 2)),
+            ]
+            line = "".join(f" {a} | {b} |" if with_paper else f" {a} |" for a, b in cells)
+            out.write(f"| {p} | {len(rs)} |{line}\n")
         out.write(
-            "\n| planner | free coverage at 30 min m² | A→B→A share % | target changes: "
+            f"\n| planner | free coverage at {at_label} m² | A→B→A share % | target changes: "
             "reached / vanished / merged / replanned | free m² per m driven | idle driving % "
             "| turning % of the time | mean cost to target m |\n"
             "|---|---|---|---|---|---|---|---|\n"
@@ -515,7 +507,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
     if reg:
         out.write(
             "### regularization (mine)\n\n| planner | seeds | heading change "
-            "median deg | mean deg | 75th percentile deg | coverage at 30 min m² |\n"
+            f"median deg | mean deg | 75th percentile deg | coverage at {at_label} m² |\n"
             "|---|---|---|---|---|---|\n"
         )
         for p, rs in _by_planner(reg):

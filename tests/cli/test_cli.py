@@ -464,3 +464,27 @@ def test_solve_defaults_to_the_exact_portfolio(capsys: pytest.CaptureFixture[str
     assert evaluate(read_instance(chao), res["path"]).feasible
     code, _, err = run(["solve", str(chao), "--solver", "dp"], capsys)
     assert code == 2 and "exact portfolio (exact)" in err and "instance.n" in err
+
+
+def test_help_imports_no_solver_backend() -> None:
+    """``figop --help`` (and every command's) imports no Pyomo, OR-Tools, HiGHS, numba,
+    scikit-learn or matplotlib: the parser needs names only, the commands load the rest."""
+    import subprocess
+
+    heavy = ("pyomo", "ortools", "highspy", "numba", "sklearn", "matplotlib")
+    code = (
+        "import sys\n"
+        "from figop_opt.cli import main\n"
+        "for argv in (['--help'], ['solve', '--help'], ['mission', '--help'], "
+        "['study', '--help'], ['publish', '--help']):\n"
+        "    try:\n"
+        "        main(argv)\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        f"print(','.join(m for m in {heavy!r} if m in sys.modules), file=sys.stderr)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert done.stderr.strip().splitlines()[-1:] in ([], [""])
+    assert "usage: figop" in done.stdout

@@ -208,6 +208,30 @@ def test_cli_show_and_mission_write_their_files(tmp_path: Path) -> None:
     assert curves.read_bytes()[:4] == b"\x89PNG"
 
 
+def test_cli_mission_draws_its_own_pictures(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``figop mission --picture --coverage`` draws the mission it ran (FIG-OP by
+    default, recorded in the trace); ``show --trace`` reads the coverage the recorded
+    mission had at ``--time`` from its trace, without running one."""
+    trace, png, cov = tmp_path / "t.json", tmp_path / "w.png", tmp_path / "c.png"
+    argv = ["mission", "--map", "cave", "--duration", "30", "--out", str(trace)]
+    assert main([*argv, "--picture", str(png), "--time", "10", "--coverage", str(cov)]) == 0
+    out = capsys.readouterr().out
+    assert "(FIG-OP)" in out and "w.png (at 1" in out  # the first episode at or after 10 s
+    for p in (png, cov):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    back = MissionTrace.from_json(trace.read_text())
+    assert back.planner == "FIG-OP"
+    assert (
+        main(["show", "--trace", str(trace), "--time", "20", "--out", str(tmp_path / "s.png")]) == 0
+    )
+    line = capsys.readouterr().out.splitlines()[0]
+    assert f"{back.coverage_at(20.0):.0f} m^2" in line and "FIG-OP on cave" in line
+    same = tmp_path / "same.png"
+    assert main([*argv[:-1], str(tmp_path / "u.json"), "--picture", str(same), "--coverage",
+                 str(same)]) == 2  # fmt: skip
+    assert not same.exists()
+
+
 def test_trace_reader_names_the_bad_field(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     """A malformed trace file gives a ValueError naming the field, and one line on the
     command line."""

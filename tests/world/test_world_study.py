@@ -92,6 +92,12 @@ def test_planners_are_compared_paired_by_seed() -> None:
     assert "FIG-OP against Greedy" not in table
 
 
+def test_planners_are_named_in_one_vocabulary() -> None:
+    """The paper's names, the registry's as aliases, in any case; repeats dropped."""
+    jobs = jobs_for(["gls", "nearest", "fig-lf", "FIG-OP"], ["maze"], [0], regularization=False)
+    assert [j.planner for j in jobs] == ["FIG-OP", "Greedy", "FIG-LF"]
+
+
 def test_bad_study_arguments_are_refused() -> None:
     """Unknown planners, worlds and worker counts raise ValueError naming them."""
     with pytest.raises(ValueError, match=r"planner must be one of .*got 'Best'"):
@@ -118,9 +124,13 @@ def test_small_study_end_to_end_through_the_cli(tmp_path: Path, capsys) -> None:
     assert ("table", "FIG-OP") in kinds and ("table", "Greedy") in kinds
     assert ("regularization", "EXP") in kinds
     table = (out / "table.md").read_text(encoding="utf-8")
-    assert "| FIG-OP | 1 |" in table and "150.3 (7.4)" in table and "regularization" in table
-    for name in ("coverage_maze.png", "box_t95.png", "box_coverage30.png", "box_heading.png"):
+    assert "| FIG-OP | 1 |" in table and "regularization" in table
+    # 20 s missions: their own time in the labels, the paper's 30-minute figures not beside
+    assert "coverage at 20 s" in table and "at 30 min" not in table
+    assert "150.3 (7.4)" not in table and "standard deviation in parentheses" in table
+    for name in ("coverage_maze.png", "box_coverage30.png", "box_heading.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (out / "box_t95.png").exists()  # no mission reached 95 %: no empty plot
     capsys.readouterr()
     assert main(["study", "missions", "--out", str(out), "--planners", "Nope"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
