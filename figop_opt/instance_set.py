@@ -44,9 +44,17 @@ MANIFEST = "manifest.json"
 #: A set's certificate file, beside its manifest: per instance file the best path, its
 #: objective, the best bound, the gap, whether it is proved, the solver and its version.
 SOLUTIONS = "solutions.json"
-#: Where the project's published sets are: ``instances/`` beside the package's source
-#: (a clone, or an editable install of one).
-SHIPPED = Path(__file__).resolve().parent.parent / "instances"
+
+
+def _shipped() -> Path:
+    inside = Path(__file__).resolve().parent / "instances"  # an installed wheel's data
+    return inside if inside.is_dir() else Path(__file__).resolve().parent.parent / "instances"
+
+
+#: Where the project's published sets (and their sources) are: ``figop_opt/instances``
+#: in an installed package, ``instances/`` beside ``figop_opt/`` in a clone or an
+#: editable install of one.
+SHIPPED = _shipped()
 _FORMAT = "figop-instance-set"
 
 

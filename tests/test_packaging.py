@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PROJECT_FILES = ["pyproject.toml", "README.md", "figop_opt", "models", "heuristics"]
+PROJECT_FILES = ["pyproject.toml", "README.md", "figop_opt", "models", "heuristics", "instances"]
 
 CHECK = r"""
 import importlib, importlib.util, json
@@ -32,6 +32,11 @@ out = {
     "schema": schema("instance")["title"],
     "typed": importlib.resources.files("figop_opt").joinpath("py.typed").is_file(),
 }
+from figop_opt.instance_set import SHIPPED, load
+out["shipped"] = str(SHIPPED)
+out["sets"] = {name: len(load(name)) for name in ("maze-v1", "maze-v2", "chao-v1", "random-v1")}
+out["manifests"] = len(list(SHIPPED.glob("*/manifest.json")))
+out["sources"] = len(list((SHIPPED / "sources").rglob("*.*")))
 print(json.dumps(out))
 """
 
@@ -99,14 +104,18 @@ def _install(tmp: Path, editable: bool) -> dict[str, object]:
 @pytest.mark.parametrize("editable", [False, True], ids=["regular", "editable"])
 def test_install_gives_figop_opt_namespace_only(tmp_path: Path, editable: bool) -> None:
     """Both install modes import figop_opt.models and figop_opt.heuristics from the
-    project's models/ and heuristics/, ship the schema and py.typed, and expose no
-    top-level models or heuristics."""
+    project's models/ and heuristics/, ship the schema, py.typed and the published
+    instance sets with their sources, and expose no top-level models or heuristics."""
     info = _install(tmp_path, editable)
     assert info["top_models"] is False and info["top_heuristics"] is False
     assert info["schema"] == "figop-opt instance, version 1" and info["typed"] is True
     base = str(info["src"]) if editable else str(info["site"])
-    for key in ("figop_opt", "models", "dp", "heuristics"):
+    for key in ("figop_opt", "models", "dp", "heuristics", "shipped"):
         assert str(info[key]).startswith(base), (key, info[key], base)
+    # The published sets and their sources install with the package (no clone needed).
+    assert info["sets"] == {"maze-v1": 128, "maze-v2": 128, "chao-v1": 40, "random-v1": 66}
+    assert info["manifests"] == len(list((ROOT / "instances").glob("*/manifest.json")))
+    assert info["sources"] == len(list((ROOT / "instances" / "sources").rglob("*.*")))
     assert str(info["models"]).endswith(("models/__init__.py", "figop_opt/models/__init__.py"))
     if editable:
         assert str(info["dp"]) == str(Path(str(info["src"])) / "models" / "dp.py")
