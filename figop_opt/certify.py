@@ -6,18 +6,21 @@ solver's own bound, status, runtime, version, parameters. The store is append-on
 resumable (:class:`figop_opt.sweep.RowStore`). An instance whose optimum a stored row
 already proves is not solved exactly again unless ``recertify`` is asked; nor is one
 whose optimum the set's own certificate file proves (``solutions.json`` beside its
-manifest, as the published sets have): its stored path is checked by the evaluator and
-its bound joins the summary as a row of the solver ``certificate``.
+manifest, as the published sets have, also when the set's files are named by a glob or
+one by one): its stored path is checked by the evaluator and its bound joins the
+summary as a row of the solver ``certificate``.
 
 :func:`summarize` reads the rows and certifies each one against the instance's best
 bound (the smallest valid bound any row holds): the certified gap of a row is ``(bound
 - objective) / bound``, never negative since every bound is at least every feasible
 objective, and 0 only where the bound is the row's own objective. Per solver it reports
 the hits of the optimum (on the instances whose optimum is proved), the mean, median
-and worst certified gap, the shares within 0.1 % and 1 %, and the median time; as
-Markdown and CSV, with a performance profile (Dolan and Moré 2002: the share of
-instances on which a solver is within a factor of the best) and the gap against ``n``
-as pictures.
+and worst certified gap, apart for the instances whose optimum is proved (the gap to
+the optimum) and the others (the gap against a bound that is not proved), the shares
+within 0.1 % and 1 %, and the median time; as Markdown and CSV, with a performance
+profile (Dolan and Moré 2002: the share of instances on which a solver is within a
+factor of the best) and the gap against ``n`` as pictures (hollow markers: against an
+unproved bound).
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ from figop_opt.solvers import SOLVERS, get_solver
 from figop_opt.sweep import RowStore, cpus, run_tasks, thread_budget
 
 __all__ = [
+    "FOLDER_SUFFIXES",
     "ROWS",
     "Member",
     "Summary",
@@ -60,6 +64,8 @@ logger = logging.getLogger(__name__)
 
 #: The store's file name in the output folder.
 ROWS = "rows.jsonl"
+#: The instance files a folder without a manifest contributes (the readers' formats).
+FOLDER_SUFFIXES = (".json", ".txt", ".oplib", ".tsp", ".vrp")
 #: Solvers whose params take a thread count, and the field.
 _THREADS = {"gls": "threads", "op": "threads", "exp": "threads", "milp": "threads"}
 
@@ -78,8 +84,9 @@ def _sha256(path: Path) -> str:
 
 
 def open_set(spec: str | os.PathLike[str] | Sequence[str]) -> list[Member]:
-    """The instances of a set: a folder with a manifest, a manifest, a glob, or a list of
-    files.
+    """The instances of a set: a folder with a manifest, a manifest, a glob, a list of
+    files, or a folder of instance files without a manifest (its files whose suffix is
+    in :data:`FOLDER_SUFFIXES`, in name order).
 
     Raises
     ------
@@ -98,9 +105,19 @@ def open_set(spec: str | os.PathLike[str] | Sequence[str]) -> list[Member]:
         return [Member(str(f), str(f), _sha256(f)) for f in files]
     path = Path(spec)
     if path.is_dir():
+        if not (path / MANIFEST).is_file():
+            files = sorted(
+                f for f in path.iterdir()
+                if f.is_file() and f.suffix.lower() in FOLDER_SUFFIXES
+                and f.name not in (MANIFEST, SOLUTIONS) and not f.name.startswith(".")
+            )  # fmt: skip
+            if not files:
+                raise FileNotFoundError(
+                    f"set {spec!r}: no {MANIFEST} and no instance files "
+                    f"({', '.join(FOLDER_SUFFIXES)}) in it"
+                )
+            return [Member(str(f), str(f), _sha256(f)) for f in files]
         path = path / MANIFEST
-        if not path.is_file():
-            raise FileNotFoundError(f"set {spec!r}: no {MANIFEST} in it")
     if path.is_file() and _is_manifest(path):
         return _manifest_members(path)
     if path.is_file():
@@ -121,15 +138,36 @@ def _manifest_members(path: Path) -> list[Member]:
     return members
 
 
-def _solutions_file(spec: str | os.PathLike[str] | Sequence[str]) -> Path | None:
-    """The certificate file of the set ``spec`` names, if it is a set that has one."""
-    if not isinstance(spec, (str, os.PathLike)):
-        return None
-    path = Path(spec)
-    folder = path if path.is_dir() else path.parent if path.name == MANIFEST else None
-    if folder is None or not (folder / SOLUTIONS).is_file():
-        return None
-    return folder / SOLUTIONS
+def _certificates(
+    members: Sequence[Member], spec: str | os.PathLike[str] | Sequence[str]
+) -> list[dict[str, Any]]:
+    """The rows the members' certificate files give them (:func:`certificate_rows`).
+
+    A set named by its folder or manifest has its ``solutions.json`` beside the
+    manifest, keyed by the manifest's names.  Files named one by one, by a glob or by a
+    folder without a manifest take the ``solutions.json`` of their own folder (a
+    published set's, say), keyed by their names in it; their rows keep the names the
+    caller gave.
+    """
+    if isinstance(spec, (str, os.PathLike)):
+        path = Path(spec)
+        folder = path if path.is_dir() else path.parent if path.name == MANIFEST else None
+        if folder is not None and (folder / MANIFEST).is_file():
+            solutions = folder / SOLUTIONS
+            return certificate_rows(members, solutions) if solutions.is_file() else []
+    by_folder: dict[Path, list[Member]] = {}
+    for m in members:
+        by_folder.setdefault(Path(m.path).resolve().parent, []).append(m)
+    rows: list[dict[str, Any]] = []
+    for folder, ms in by_folder.items():
+        if not (folder / SOLUTIONS).is_file():
+            continue
+        local = {Path(m.path).name: m for m in ms}
+        renamed = [Member(name, m.path, m.sha256) for name, m in local.items()]
+        for row in certificate_rows(renamed, folder / SOLUTIONS):
+            row["instance"] = local[row["instance"]].name
+            rows.append(row)
+    return rows
 
 
 def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[str, Any]]:
@@ -158,9 +196,14 @@ def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[st
             continue
         try:
             path, objective, bound = list(cert["path"]), float(cert["objective"]), cert["bound"]
-            proved = bool(cert["proved"])
+            proved = cert["proved"]
         except (KeyError, TypeError, ValueError):
             raise ValueError(f"{solutions}: certificate of {m.name!r} lacks a field") from None
+        if not isinstance(proved, bool):
+            raise ValueError(
+                f"{solutions}: certificate of {m.name!r}: proved must be true or false, "
+                f"got {proved!r}"
+            )
         inst = read_instance(m.path)
         ev = evaluate(inst, path)
         scale = max(1.0, abs(objective))
@@ -277,10 +320,12 @@ class Summary:
         two within the tolerance).
     table
         One row per solver (and time limit): instances run, hits of the optimum (on
-        proved instances), mean / median / worst certified gap, shares within 0.1 % and
-        1 %, median runtime.
+        proved instances), mean / median / worst certified gap over every instance with
+        a bound, the same split into gaps to a proved optimum (``proved_*``) and gaps
+        against a bound that is not proved (``unproved_*``: an upper bound on the true
+        gap, as loose as the bound), shares within 0.1 % and 1 %, median runtime.
     gaps
-        Per solver, ``(n, certified gap)`` of every instance with a bound.
+        Per solver, ``(n, certified gap, proved)`` of every instance with a bound.
     ratios
         Per solver, the performance ratio of every instance (best objective over its
         objective; 1 is the best, ``inf`` for no path).
@@ -288,25 +333,31 @@ class Summary:
 
     instances: dict[str, dict[str, Any]] = field(default_factory=dict)
     table: list[dict[str, Any]] = field(default_factory=list)
-    gaps: dict[str, list[tuple[int, float]]] = field(default_factory=dict)
+    gaps: dict[str, list[tuple[int, float, bool]]] = field(default_factory=dict)
     ratios: dict[str, list[float]] = field(default_factory=dict)
 
     def markdown(self) -> str:
         """The table as Markdown."""
-        head = ("solver", "instances", "hits", "mean gap %", "median gap %", "worst gap %",
+        head = ("solver", "instances", "hits", "gap to optimum: mean %", "worst %",
+                "gap to an unproved bound: instances", "mean %", "worst %",
                 "within 0.1 %", "within 1 %", "median s")  # fmt: skip
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in self.table:
             lines.append(
                 f"| {r['solver']} | {r['instances']} | {r['hits']}/{r['proved']} | "
-                f"{_pct(r['mean_gap'])} | {_pct(r['median_gap'])} | {_pct(r['worst_gap'])} | "
+                f"{_pct(r['proved_mean_gap'])} | {_pct(r['proved_worst_gap'])} | "
+                f"{r['unproved']} | {_pct(r['unproved_mean_gap'])} | "
+                f"{_pct(r['unproved_worst_gap'])} | "
                 f"{_share(r['within_0.1'])} | {_share(r['within_1'])} | {r['median_s']:.3f} |"
             )
         proved = sum(1 for i in self.instances.values() if i["proved"])
         lines.append("")
         lines.append(
-            f"{len(self.instances)} instances, {proved} with a proved optimum; a gap is "
-            "(best bound - objective) / best bound; hits count the proved instances."
+            f"{len(self.instances)} instances, {proved} with a proved optimum. A gap is "
+            "(best bound - objective) / best bound: to the optimum where the bound is "
+            "proved, otherwise an upper bound on the true gap, as loose as the bound. "
+            "Hits count the proved instances; the shares within 0.1 % and 1 % count "
+            "every instance with a bound."
         )
         return "\n".join(lines) + "\n"
 
@@ -314,7 +365,9 @@ class Summary:
         """The table as CSV."""
         buf = io.StringIO()
         fields = ["solver", "instances", "proved", "hits", "mean_gap", "median_gap",
-                  "worst_gap", "within_0.1", "within_1", "median_s"]  # fmt: skip
+                  "worst_gap", "proved_mean_gap", "proved_worst_gap", "unproved",
+                  "unproved_mean_gap", "unproved_worst_gap", "within_0.1", "within_1",
+                  "median_s"]  # fmt: skip
         w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
         w.writeheader()
         for r in self.table:
@@ -360,6 +413,7 @@ def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -
             per_solver.setdefault(_label(r), []).append(r)
     for label, rs in per_solver.items():
         gaps: list[float] = []
+        split: dict[bool, list[float]] = {True: [], False: []}
         hits = proved = 0
         ratios: list[float] = []
         for r in rs:
@@ -371,7 +425,8 @@ def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -
             g = certified_gap(o, b)
             if g is not None:
                 gaps.append(g)
-                out.gaps.setdefault(label, []).append((int(r["n"]), g))
+                split[bool(inst["proved"])].append(g)
+                out.gaps.setdefault(label, []).append((int(r["n"]), g, bool(inst["proved"])))
             if inst["proved"]:
                 proved += 1
                 hits += g is not None and g <= tolerance
@@ -392,6 +447,11 @@ def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -
                 "mean_gap": statistics.fmean(gaps) if gaps else None,
                 "median_gap": statistics.median(gaps) if gaps else None,
                 "worst_gap": max(gaps) if gaps else None,
+                "proved_mean_gap": statistics.fmean(split[True]) if split[True] else None,
+                "proved_worst_gap": max(split[True], default=None),
+                "unproved": len(split[False]),
+                "unproved_mean_gap": statistics.fmean(split[False]) if split[False] else None,
+                "unproved_worst_gap": max(split[False], default=None),
                 "within_0.1": sum(g <= 1e-3 for g in gaps) / len(gaps) if gaps else None,
                 "within_1": sum(g <= 1e-2 for g in gaps) / len(gaps) if gaps else None,
                 "median_s": statistics.median(r["runtime"] for r in rs),
@@ -415,31 +475,51 @@ def _plots(summary: Summary, out: Path) -> list[Path]:
 
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure  # heavy: see above
+    from matplotlib.ticker import MaxNLocator  # heavy: see above
 
     paths = []
     fig = Figure(figsize=(6.0, 4.0), dpi=120)
     ax = fig.add_subplot()
     finite = [r for rs in summary.ratios.values() for r in rs if math.isfinite(r)]
     top = max([1.01, *finite]) * 1.02
-    for label, ratios in sorted(summary.ratios.items()):
+    styles = ["-", "--", "-.", ":"]
+    for k, (label, ratios) in enumerate(sorted(summary.ratios.items())):
         taus = sorted({1.0, *[r for r in ratios if math.isfinite(r)], top})
         shares = [sum(r <= t for r in ratios) / len(ratios) for t in taus]
-        ax.step(taus, shares, where="post", label=label)
+        # Lines that reach 1 at once would lie on the frame: the axes leave room above
+        # it, and each solver has its own dash so that equal lines stay apart.
+        ax.step(taus, shares, where="post", label=label, ls=styles[k % len(styles)], lw=1.5)
     ax.set_xlabel("within a factor tau of the best objective")
     ax.set_ylabel("share of instances")
-    ax.set_ylim(0, 1.02)
+    ax.set_ylim(-0.02, 1.08)
+    ax.set_xlim(1.0 - 0.02 * (top - 1.0), top)
     ax.set_title("performance profile")
     if ax.get_legend_handles_labels()[1]:
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="lower right")
     paths.append(_save(fig, out / "profile.png"))
     fig = Figure(figsize=(6.0, 4.0), dpi=120)
     ax = fig.add_subplot()
-    for label, pts in sorted(summary.gaps.items()):
-        if pts:
-            ax.scatter([p[0] for p in pts], [100 * p[1] for p in pts], s=8, label=label)
+    markers = ["o", "s", "^", "D", "v", "P", "X"]
+    labels = sorted(summary.gaps)
+    for k, label in enumerate(labels):
+        pts = summary.gaps[label]
+        # Solvers side by side at each n (a small offset), unproved gaps hollow.
+        dx = 0.15 * (k - (len(labels) - 1) / 2)
+        for proved in (True, False):
+            sel = [p for p in pts if p[2] is proved]
+            if not sel:
+                continue
+            color = f"C{k % 10}"
+            name = label if proved else f"{label} (bound not proved)"
+            ax.scatter(
+                [p[0] + dx for p in sel], [100 * p[1] for p in sel], s=14, alpha=0.8,
+                marker=markers[k % len(markers)], label=name,
+                facecolors=color if proved else "none", edgecolors=color,
+            )  # fmt: skip
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("nodes n")
     ax.set_ylabel("certified gap %")
-    ax.set_title("certified gap against n")
+    ax.set_title("certified gap against n (hollow: against an unproved bound)")
     if ax.get_legend_handles_labels()[1]:
         ax.legend(fontsize=7)
     paths.append(_save(fig, out / "gap_vs_n.png"))
@@ -525,8 +605,7 @@ def certify(
     if threads is None:
         threads = 1 if dask is not None else max(1, cpus() // (workers or cpus()))
     stored = store.rows()
-    solutions = None if recertify else _solutions_file(spec)
-    certified = [] if solutions is None else certificate_rows(members, solutions)
+    certified = [] if recertify else _certificates(members, spec)
     proved = {
         r["sha256"]
         for r in [*stored, *certified]

@@ -73,8 +73,15 @@ def test_summary_on_a_hand_made_store() -> None:
     assert q["hits"] == 0 and q["mean_gap"] == pytest.approx(0.25)
     assert s.ratios["gls"] == [1.0, 1.0]
     assert s.ratios["greedy"] == pytest.approx([100 / 90, 80 / 60])
-    assert "| gls | 2 | 1/1 |" in s.markdown()
-    assert s.csv().splitlines()[0].startswith("solver,instances,proved,hits")
+    # The gap to A's proved optimum apart from the gap against B's unproved bound.
+    assert g["proved_mean_gap"] == 0.0 and g["proved_worst_gap"] == 0.0
+    assert g["unproved"] == 1 and g["unproved_worst_gap"] == pytest.approx(0.2)
+    assert q["proved_worst_gap"] == pytest.approx(0.1)
+    assert q["unproved_mean_gap"] == pytest.approx(0.4)
+    assert s.gaps["gls"] == [(8, 0.0, True), (30, pytest.approx(0.2), False)]
+    assert "| gls | 2 | 1/1 | 0.000 | 0.000 | 1 | 20.000 | 20.000 |" in s.markdown()
+    header = s.csv().splitlines()[0]
+    assert header.startswith("solver,instances,proved,hits") and "unproved_worst_gap" in header
 
 
 def _small_set(tmp_path: Path) -> Path:
@@ -171,6 +178,30 @@ def test_cli_certifies_a_glob(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert code == 0 and "| gls | 2 | 2/2 |" in printed
 
 
+def test_a_glob_or_a_bare_folder_of_a_set_uses_its_certificates(tmp_path: Path) -> None:
+    """Files of a published set named by a glob (or one by one) take the certificates
+    of the set's solutions.json: no exact run, every instance proved.  A folder of
+    instance files without a manifest is a set of its files."""
+    folder = ROOT / "instances" / "tsiligirides-v1"
+    spec = str(folder / "tsiligirides_problem_1_budget_[01][05].json")
+    members = open_set(spec)
+    assert len(members) >= 2
+    summary = certify(spec, ["greedy"], out=tmp_path / "a", workers=1, progress=False)
+    rows = [json.loads(line) for line in (tmp_path / "a" / ROWS).read_text().splitlines()]
+    assert {r["solver"] for r in rows} == {"greedy"}  # no exact run
+    assert len(summary.instances) == len(members)
+    assert all(i["proved"] for i in summary.instances.values())
+    assert {i["name"] for i in summary.instances.values()} == {m.name for m in members}
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    for m in members:
+        shutil.copy(m.path, bare / Path(m.path).name)
+    (bare / "notes.md").write_text("not an instance")
+    assert [Path(m.path).name for m in open_set(bare)] == sorted(Path(m.path).name for m in members)
+    with pytest.raises(FileNotFoundError, match="no manifest.json and no instance files"):
+        open_set(tmp_path / "a")  # rows.jsonl and pictures only
+
+
 def test_a_sets_own_certificates_are_reused_and_checked(tmp_path: Path) -> None:
     """A set with solutions.json is not solved exactly again: its certificates give the
     bounds; a certificate recorded for another file is skipped; one whose path does not
@@ -200,5 +231,10 @@ def test_a_sets_own_certificates_are_reused_and_checked(tmp_path: Path) -> None:
     (folder / "solutions.json").write_text(json.dumps(sols))
     with pytest.raises(ValueError, match=r"scores .* not"):
         certify(folder, [], out=tmp_path / "c", workers=1, progress=False)
+    sols[first]["objective"] -= 1.0
+    sols[first]["proved"] = "false"  # a string is not a proof
+    (folder / "solutions.json").write_text(json.dumps(sols))
+    with pytest.raises(ValueError, match="proved must be true or false, got 'false'"):
+        certify(folder, [], out=tmp_path / "e", workers=1, progress=False)
     certify(folder, [], out=tmp_path / "d", workers=1, progress=False, recertify=True)
     assert len((tmp_path / "d" / ROWS).read_text().splitlines()) == 3
