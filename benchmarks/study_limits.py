@@ -11,16 +11,24 @@ when that wall time is at most ``1.1 * limit + 1`` s, whether it solved the inst
 refused it; the result is re-evaluated by the evaluator (feasible path, objective) and
 its bound checked against the objective.
 
+With ``--cold`` every run starts on an empty numba cache (``NUMBA_CACHE_DIR`` a new
+folder), as the first run after a fresh install does: FIG-GLS's kernels are then
+compiled in a child process while the solve runs (``figop_opt.heuristics._ready``); the
+next run starts only once that child is done, so that it does not share the cores.
+A run also fails when it returns no path.
+
 Usage::
 
     python benchmarks/study_limits.py                  # the issue's sizes and limits
     python benchmarks/study_limits.py --sizes 40:10,320:10 --solvers milp,cpsat
+    python benchmarks/study_limits.py --cold --sizes 40:5,320:5   # first runs
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -80,10 +88,18 @@ def _instances(n: int, folder: Path) -> dict[str, Path]:
     return out
 
 
+def _wait_for_compile_child(cache: Path, cap: float = 300.0) -> None:
+    """Until the kernel compile child of that cache (if one started) has ended."""
+    end = time.monotonic() + cap
+    while time.monotonic() < end and list(cache.glob("figop-kernels-*.lock")):
+        time.sleep(0.5)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", default=",".join(f"{n}:{t:g}" for n, t in SIZES))
     parser.add_argument("--solvers", default=",".join(SOLVERS))
+    parser.add_argument("--cold", action="store_true", help="an empty numba cache each run")
     args = parser.parse_args()
     sizes = [(int(a), float(b)) for a, b in (tok.split(":") for tok in args.sizes.split(","))]
     solvers = args.solvers.split(",")
@@ -96,11 +112,15 @@ def main() -> None:
             for kind, path in _instances(n, Path(tmp)).items():
                 for name in solvers:
                     cap = 3 * limit + 60
+                    env = dict(os.environ)
+                    if args.cold:
+                        cache = Path(tmp) / f"numba-{n}-{kind}-{name}"
+                        env["NUMBA_CACHE_DIR"] = str(cache)
                     t0 = time.perf_counter()
                     try:
                         proc = subprocess.run(
                             [sys.executable, "-c", CHILD, str(path), name, str(limit)],
-                            capture_output=True, text=True, timeout=cap,
+                            capture_output=True, text=True, timeout=cap, env=env,
                         )  # fmt: skip
                         lines = proc.stdout.strip().splitlines()
                         row = (
@@ -110,6 +130,8 @@ def main() -> None:
                         )
                     except subprocess.TimeoutExpired:
                         row = {"wall": cap, "crash": f"still running after {cap:g} s"}
+                    if args.cold:
+                        _wait_for_compile_child(cache)
                     ok = row["wall"] <= 1.1 * limit + 1 and "crash" not in row
                     if "refused" in row:
                         outcome = "refused: " + row["refused"]
@@ -125,7 +147,7 @@ def main() -> None:
                                 < row["objective"] - 1e-6 * max(1, abs(row["objective"]))
                             )
                         )
-                        ok = ok and not bad and not low
+                        ok = ok and not bad and not low and row["objective"] is not None
                         outcome = (
                             f"{row['status']}, objective {row['objective']}, bound {row['bound']}"
                             + (" INFEASIBLE OR MISEVALUATED" if bad else "")

@@ -113,7 +113,7 @@ def plan(
     if method == "exact":
         start: Sequence[int] | None
         if isinstance(initial, WarmStart):
-            problem = problem_of(instance)
+            problem = problem_of(instance, metric=False)
             start = to_path(problem, initial_sequence(instance, problem, initial))
         else:
             start = initial

@@ -155,6 +155,7 @@ from figop_opt.evaluate import evaluate
 from figop_opt.frontload import PAPER_FIG, Constant
 from figop_opt.generate import random_euclidean
 from figop_opt.heuristics import _kernels as kern
+from figop_opt.heuristics import _ready
 from figop_opt.heuristics._common import (
     Problem,
     WarmStart,
@@ -173,7 +174,7 @@ from figop_opt.stats import Stats
 from figop_opt.stop import AnyOf, MaxIterations, StoppingCriterion, criterion, stoppable
 from figop_opt.sweep import threads as thread_count
 
-__all__ = ["GLSParams", "GLSStats", "solve", "warm_up"]
+__all__ = ["GLSParams", "GLSStats", "prepare", "ready", "solve", "warm_up"]
 
 logger = logging.getLogger(__name__)
 logger.addHandler(logging.NullHandler())
@@ -636,21 +637,58 @@ _WARMED = threading.Event()
 _WARMING = threading.local()
 
 
-def warm_up() -> float:
-    """Compile FIG-GLS's kernels now, or load them from numba's cache.
+def ready() -> bool:
+    """Whether FIG-GLS's kernels are loaded in this process (a search starts at once)."""
+    return _WARMED.is_set()
 
-    numba compiles a kernel on its first call and caches it on disk.  Without this the
-    compiling would fall inside the first searches' time limits: on a fresh install a
-    0.1 s search took 19.7-22.9 s, because a kernel first reached in it was compiled then.
-    Every exact solver that may run FIG-GLS calls this before its clock starts. FIG-GLS
-    itself calls it on its own clock, so that its time limit holds on a fresh install
-    too: a first search in a process whose limit is shorter than the load returns the
-    trivial path (call this first where that matters, as a planner's start-up).  Both
-    report the seconds in ``stats["compile_time"]``.  It searches a 12-node
-    instance for 50 iterations, from scratch and from its own path, which reaches every
-    kernel with every argument type the search uses (tested).  The first call in a
-    process takes about 0.2 s with the cache and 20-25 s without it; later calls return
-    at once.
+
+def warm_up() -> float:
+    """Make FIG-GLS's kernels ready, however long that takes: load them from numba's
+    cache, or have them compiled into it first (:mod:`figop_opt.heuristics._ready`: one
+    child process, 20-25 s on a fresh install) and then load them.
+
+    Call this where waiting is fine (a planner's start-up, a benchmark's set-up) so that
+    the first searches' times are the search's.  A solve does not need it: its time
+    limit holds on a fresh install too (see :func:`prepare`).  Later calls return at
+    once.
+
+    Returns
+    -------
+    float
+        The seconds this call spent; 0.0 once the kernels are ready.
+    """
+    return prepare(math.inf)[1]
+
+
+def prepare(deadline: float) -> tuple[bool, float]:
+    """Make the kernels ready by the :func:`time.perf_counter` instant ``deadline``, if
+    that can be done: load them from numba's cache (under a second), or, on a fresh
+    install, start the child that compiles them (once) and wait for it until
+    ``deadline``.  Where no child can run, they are compiled here.
+
+    Returns
+    -------
+    tuple
+        Whether they are ready, and the seconds this call spent.
+    """
+    if _WARMED.is_set() or getattr(_WARMING, "active", False):
+        return True, 0.0  # ready, or this is the warm-up's own search
+    t0 = time.perf_counter()
+    if not _ready.cached() and not _ready.failed():
+        _ready.start_compiling()
+        if not _ready.wait(deadline) and not _ready.failed():
+            return False, time.perf_counter() - t0
+    _load()
+    return True, time.perf_counter() - t0
+
+
+def _load() -> float:
+    """Compile the kernels in this process, or load them from numba's cache.
+
+    numba compiles a kernel on its first call and caches it on disk.  This searches a
+    12-node instance for 50 iterations, from scratch and from its own path, which
+    reaches every kernel with every argument type the search uses (tested).  It takes
+    about 0.2-0.7 s with the cache and 20-25 s without it; later calls return at once.
 
     Returns
     -------
@@ -690,11 +728,15 @@ def run(
     solver: str,
 ) -> Result:
     """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``; the
-    kernels are made ready first (:func:`warm_up`), on the time limit's clock."""
+    kernels are made ready first (:func:`prepare`), on the time limit's clock: when the
+    limit ends before they are (a fresh install), the answer is
+    :func:`_without_kernels`'s."""
     t0 = time.perf_counter()
-    compile_time = warm_up()
     check_args(instance, time_limit, max_iterations, initial)
     stop_ = criterion(stop, time_limit, max_iterations, start=t0)
+    ready_, compile_time = prepare(stop_.deadline())
+    if not ready_:
+        return _without_kernels(instance, t0, compile_time, initial, solver)
     deadline = stop_.deadline()
     # The triangle check is O(n^3) and serves only a pruning bound: a fifth of the time.
     problem = problem_of(
@@ -702,6 +744,40 @@ def run(
     )
     with halt_at(problem.ip, deadline):
         return _run(instance, problem, stop_, t0, compile_time, seed, initial, params, solver)
+
+
+def _without_kernels(
+    instance: Instance,
+    t0: float,
+    compile_time: float,
+    initial: Sequence[int] | WarmStart | None,
+    solver: str,
+) -> Result:
+    """The answer of a search whose time ended before the kernels were ready: the better
+    of the greedy baseline's path and the start (cut to the budget), built with numpy
+    alone; never worse than the start, as a search's answer."""
+    from figop_opt.heuristics import greedy  # late: greedy is FIG-GLS's fallback only
+
+    problem = problem_of(instance, metric=False)
+    start = to_path(problem, initial_sequence(instance, problem, initial))
+    quick = greedy.solve(instance)
+    stats = GLSStats(
+        reason="kernels not ready: greedy path or the start", compile_time=compile_time
+    )
+    paths = [p for p in (quick.path, start) if p is not None and evaluate(instance, p).feasible]
+    if not paths:
+        return Result.build(
+            instance, None, bound=None, status=Termination.INFEASIBLE,
+            runtime=time.perf_counter() - t0, solver=solver, solver_version=solver_version(),
+            stats=replace(stats, reason="fixed end out of reach"),
+        )  # fmt: skip
+    best = max(paths, key=lambda p: evaluate(instance, p).objective)
+    logger.info("%s: the kernels are still compiling; answered with a greedy path", solver)
+    return Result.build(
+        instance, best, bound=None, status=Termination.TIME_LIMIT,
+        runtime=time.perf_counter() - t0, solver=solver, solver_version=solver_version(),
+        stats=stats,
+    )  # fmt: skip
 
 
 #: The share of the time left that the triangle inequality check may take.
@@ -1144,11 +1220,14 @@ def solve(
         own, so the search runs under ``stop`` or ``max_iterations`` when either is
         given, and under :data:`~figop_opt.stop.DEFAULT_TIME_LIMIT` (60 s) when neither
         is (the default run usually ends by itself well before).  The first call in a
-        process makes the kernels ready first (:func:`warm_up`: loading numba's cache,
-        about a second; compiling them on a fresh install, tens of seconds), within
-        this limit and ``Result.runtime``; call :func:`warm_up` beforehand to keep it
-        out.  However short the limit, Insert's greedy construction is completed (a few
-        milliseconds), so a result always has a path when one fits the budget.
+        process makes the kernels ready first (:func:`prepare`: loading numba's cache,
+        under a second), within this limit and ``Result.runtime``; on a fresh install,
+        where they are compiled in a child process first (20-25 s, once), a limit that
+        ends before they are ready returns the better of the greedy baseline's path and
+        ``initial``, with status ``time_limit``.  Call :func:`warm_up` beforehand to
+        keep the loading out.  However short the limit, Insert's greedy construction is
+        completed (a few milliseconds), so a result always has a path when one fits the
+        budget.
     max_iterations
         Most outer iterations (local searches) over all runs; None: no limit.
     seed

@@ -14,7 +14,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from figop_opt.heuristics import gls
+from figop_opt.heuristics import gls, greedy
 from figop_opt.instance import Instance
 from figop_opt.models import dp
 from figop_opt.models._common import Graph, best_of, build_graph, check_common, trivial_path
@@ -111,7 +111,10 @@ def first_incumbent(
             )
         if start is None:
             part = clock(stop).share(SHARES.start_share, at_most=SHARES.start_seconds)
-            if part.seconds_left() > 0:
+            if not gls.ready():  # a fresh install: not waiting for the kernels' compiling
+                found = greedy.solve(instance).path
+                start = None if found is None else tuple(found)
+            elif part.seconds_left() > 0:
                 found = gls.solve(instance, stop=part).path
                 start = None if found is None else tuple(found)
     return best_of(instance, initial, start, trivial_path(instance))
@@ -130,21 +133,23 @@ def improve(
     time_part = clock(stop)
     left = time_part.seconds_left()
     part = time_part if left >= SHARES.improve_whole_from else time_part.share(SHARES.improve_share)
-    if part.seconds_left() <= 0.01:
+    if part.seconds_left() <= 0.01 or not gls.ready():  # not waiting for a compile
         return best_of(instance, path)
     return best_of(instance, path, gls.solve(instance, stop=part).path)
 
 
 def warm_heuristics() -> float:
-    """Make FIG-GLS's compiled kernels ready.
+    """Make FIG-GLS's compiled kernels ready if that is quick.
 
-    Every exact solver that may run FIG-GLS for a start calls this first, on its clock
-    (the call's wall time holds the time limit), so that numba's compiling (once, on a
-    fresh install) or loading from its cache (once a process) happens before the time
-    is shared out; the solver reports the seconds in ``stats["compile_time"]``.  See
-    :func:`figop_opt.heuristics.gls.warm_up`.
+    Every exact solver that may run FIG-GLS for a start calls this first, on its clock:
+    the kernels are loaded from numba's cache (under a second, once a process) before
+    the time is shared out.  On a fresh install, where there is no cache yet, it starts
+    their compiling in a child process (:func:`figop_opt.heuristics.gls.prepare`) and
+    returns at once: the solver proves without FIG-GLS (:func:`first_incumbent` and
+    :func:`improve` then take the greedy path) until they are ready.  The solver reports
+    the seconds in ``stats["compile_time"]``.
     """
-    return gls.warm_up()
+    return gls.prepare(time.perf_counter())[1]
 
 
 def begin(

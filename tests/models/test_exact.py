@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 from helpers import random_instance
 
@@ -75,20 +77,21 @@ def test_negative_time_limit(name: str) -> None:
 
 @pytest.mark.parametrize("name", ["milp", "cpsat", "dssr", "exact"])
 def test_compile_time_reported_apart(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Every exact solver that may run FIG-GLS makes its kernels ready first and reports
-    the seconds in ``stats["compile_time"]`` (here a stand-in's 12.5)."""
+    """Every exact solver that may run FIG-GLS makes its kernels ready first, without
+    waiting for a compile (:func:`gls.prepare` at once), and reports the seconds in
+    ``stats["compile_time"]`` (here a stand-in's 12.5)."""
     from figop_opt.heuristics import gls
     from figop_opt.models import dssr, solve_exact
 
-    calls: list[int] = []
+    calls: list[float] = []
 
-    def fake_warm_up() -> float:
-        calls.append(1)
-        return 12.5
+    def fake_prepare(deadline: float) -> tuple[bool, float]:
+        calls.append(deadline)
+        return True, 12.5
 
-    monkeypatch.setattr(gls, "warm_up", fake_warm_up)
+    monkeypatch.setattr(gls, "prepare", fake_prepare)
     solve = {"milp": milp.solve, "cpsat": cpsat.solve, "dssr": dssr.solve}.get(name)
     inst = random_euclidean(6, seed=2, budget=150.0)
     res = solve(inst, time_limit=10) if solve else solve_exact(inst, 10)
     assert res.stats["compile_time"] == 12.5
-    assert calls
+    assert calls and calls[0] <= time.perf_counter()  # no wait: the deadline is now

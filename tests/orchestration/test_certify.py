@@ -198,7 +198,7 @@ def test_a_glob_or_a_bare_folder_of_a_set_uses_its_certificates(tmp_path: Path) 
         shutil.copy(m.path, bare / Path(m.path).name)
     (bare / "notes.md").write_text("not an instance")
     assert [Path(m.path).name for m in open_set(bare)] == sorted(Path(m.path).name for m in members)
-    with pytest.raises(FileNotFoundError, match="no manifest.json and no instance files"):
+    with pytest.raises(FileNotFoundError, match=r"no manifest\.json and no instance files"):
         open_set(tmp_path / "a")  # rows.jsonl and pictures only
 
 

@@ -1,0 +1,101 @@
+"""FIG-GLS's kernels off the critical path: a solve whose time ends before they are
+compiled answers with a greedy path (never worse than its start), exact solvers prove
+without waiting for them, and the child process fills numba's cache once."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from figop_opt import evaluate
+from figop_opt.generate import random_euclidean
+from figop_opt.heuristics import gls, greedy
+from figop_opt.models import dp, portfolio
+from figop_opt.result import Termination
+
+
+def _not_ready(monkeypatch: pytest.MonkeyPatch) -> None:
+    """As on a fresh install whose compile child is still at work."""
+    monkeypatch.setattr(gls, "prepare", lambda deadline: (False, 0.0))
+    monkeypatch.setattr(gls, "ready", lambda: False)
+
+
+@pytest.mark.parametrize("end", ["free", "closed", "fixed"])
+def test_a_solve_before_the_kernels_answers_with_a_real_path(
+    monkeypatch: pytest.MonkeyPatch, end: str
+) -> None:
+    """The better of the greedy path and the start, feasible, status time_limit, and
+    never worse than the start."""
+    inst = random_euclidean(30, seed=3, budget=200.0, end_mode=end)
+    start = gls.solve(inst, max_iterations=30, seed=1).path
+    assert start is not None
+    _not_ready(monkeypatch)
+    for initial in (None, start):
+        res = gls.solve(inst, time_limit=0.5, initial=initial)
+        assert res.status is Termination.TIME_LIMIT and res.path is not None
+        assert "kernels not ready" in str(res.stats.get("reason"))
+        ev = evaluate(inst, res.path)
+        assert ev.feasible and ev.objective == pytest.approx(res.objective)
+        floor = greedy.solve(inst).objective if initial is None else evaluate(inst, start).objective
+        assert res.objective >= floor - 1e-9
+
+
+def test_exact_solvers_prove_without_waiting_for_the_kernels(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Before the kernels are ready the exact portfolio never calls FIG-GLS, and still
+    proves the optimum (the label search's)."""
+    inst = random_euclidean(14, seed=5, budget=150.0)
+    _not_ready(monkeypatch)
+
+    def no_gls(*args: object, **kwargs: object) -> None:
+        raise AssertionError("FIG-GLS was called before its kernels were ready")
+
+    monkeypatch.setattr(gls, "solve", no_gls)
+    res = portfolio.solve(inst, time_limit=600.0)
+    assert res.status is Termination.OPTIMAL
+    assert res.objective == pytest.approx(dp.solve(inst).objective, rel=1e-4)
+
+
+CHILD = r"""
+import json, sys, time
+from figop_opt.generate import random_euclidean
+from figop_opt.heuristics import _ready, gls
+first = sys.argv[1] == "first"
+inst = random_euclidean(20, seed=2, budget=150.0)
+if first:
+    res = gls.solve(inst, max_iterations=20)  # no deadline: waits for the compile child
+    out = {"reason": res.stats.get("reason"), "path": res.path, "cached": _ready.cached()}
+else:
+    ready, _ = gls.prepare(time.perf_counter())  # no wait: ready only from the cache
+    out = {"ready": ready}
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.slow
+def test_the_compile_child_fills_the_cache_once(tmp_path: Path) -> None:
+    """On an empty numba cache, a search with no deadline waits for the child and then
+    searches; the marker is written; a later process finds the kernels ready at once."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    runs = []
+    for which in ("first", "later"):
+        done = subprocess.run(
+            [sys.executable, "-c", CHILD, which], capture_output=True, text=True, env=env,
+            timeout=600, check=True,
+        )  # fmt: skip
+        runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    first, later = runs
+    assert (
+        first["cached"] is True
+        and first["path"]
+        and first["reason"] != ("kernels not ready: greedy path or the start")
+    )
+    assert later == {"ready": True}
+    assert list((tmp_path / "numba").glob("figop-kernels-*.ready"))
+    assert not list((tmp_path / "numba").glob("figop-kernels-*.lock"))
