@@ -60,7 +60,7 @@ from figop_opt.io.errors import INTEGER
 from figop_opt.io.reading import read_bytes
 from figop_opt.io.tsplib import REWARDS
 from figop_opt.provenance import instance_digest
-from figop_opt.result import Result
+from figop_opt.result import NUMBER, Result
 from figop_opt.solvers import SOLVERS, get_solver
 from figop_opt.stop import DEFAULT_TIME_LIMIT, run_interruptibly
 
@@ -260,9 +260,17 @@ def _build_parser() -> Parser:
     )
     _tsplib_options(p)
 
-    p = sub.add_parser("convert", help="convert an instance (KU Leuven, OPLib, JSON) to figop JSON")
+    p = sub.add_parser(
+        "convert",
+        help="convert an instance between figop JSON, OPLib (.oplib) and the KU Leuven text",
+    )
     p.add_argument("input", help=_INSTANCE_HELP)
-    p.add_argument("output", help="the figop JSON file to write")
+    p.add_argument(
+        "output",
+        help="the file to write, its format by its suffix: .json (figop JSON, any "
+        "instance), .oplib (a classic-OP closed tour with TSPLIB distances) or .txt (the "
+        "KU Leuven text: a classic OP with a fixed end or a closed tour, Euclidean costs)",
+    )
     _tsplib_options(p)
 
     p = sub.add_parser("random", help="write a random Euclidean instance")
@@ -461,12 +469,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     print(f"feasible    {'yes' if ev.feasible else 'no'}")
     for reason in ev.reasons:
         print(f"  reason    {reason}")
-    print(f"objective   {ev.objective:.10g}")
-    print(f"total cost  {ev.total_cost:.10g} (budget {instance.budget:.10g})")
+    print(f"objective   {ev.objective:{NUMBER}}")
+    print(f"total cost  {ev.total_cost:{NUMBER}} (budget {instance.budget:{NUMBER}})")
     if ev.arrival.size:
         print(
             "arrival     "
-            + ", ".join(f"{v}@{a:.6g}" for v, a in zip(ev.path, ev.arrival, strict=True))
+            + ", ".join(f"{v}@{a:{NUMBER}}" for v, a in zip(ev.path, ev.arrival, strict=True))
         )
     return 0 if ev.feasible else 1
 
@@ -581,9 +589,20 @@ def _validate_set(args: argparse.Namespace) -> int:
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
-    check_output(args.output, inputs=[args.input], suffixes=(".json",))
+    from figop_opt.io.kuleuven import dumps_kuleuven
+    from figop_opt.io.oplib import dumps_oplib
+
+    check_output(args.output, inputs=[args.input], suffixes=(".json", ".oplib", ".txt"))
     instance = _load(args.input, args)
-    write_instance(instance, args.output)
+    suffix = Path(args.output).suffix.lower()
+    if suffix == ".json":
+        write_instance(instance, args.output)
+    else:
+        try:
+            text = dumps_oplib(instance) if suffix == ".oplib" else dumps_kuleuven(instance)
+        except ValueError as exc:
+            raise UsageError(f"{args.output}: {exc}") from None
+        atomic_write_text(args.output, text)
     print(f"wrote {args.output} (n={instance.n})")
     return 0
 
@@ -648,7 +667,7 @@ DEMO_CASES: tuple[tuple[str, int, float, EndMode, Frontload], ...] = (
 )
 
 
-def _fmt(x: float | None, spec: str = ".4f") -> str:
+def _fmt(x: float | None, spec: str = NUMBER) -> str:
     return "-" if x is None else format(x, spec)
 
 

@@ -26,6 +26,7 @@ from figop_opt.stats import Stats
 __all__ = [
     "GAP_TINY",
     "TOLERANCE",
+    "NUMBER",
     "Result",
     "SolutionStatus",
     "Termination",
@@ -83,6 +84,12 @@ def certified_gap(objective: float | None, bound: float | None) -> float | None:
     if not math.isfinite(bound):
         return None
     return max(0.0, (bound - objective) / max(abs(bound), GAP_TINY))
+
+
+#: How the human-readable output (a summary, the command line's text and tables) writes
+#: objectives, bounds, costs and arrival times: 6 significant digits.  JSON and CSV
+#: carry every digit.
+NUMBER = ".6g"
 
 
 @dataclass(frozen=True, eq=False)
@@ -365,7 +372,7 @@ class Result:
         was one."""
 
         def fmt(x: float | None) -> str:
-            return "-" if x is None else f"{x:.6g}"
+            return "-" if x is None else format(x, NUMBER)
 
         gap = self.gap
         lines = [

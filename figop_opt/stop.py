@@ -18,7 +18,8 @@ clock of their own (FIG-GLS's kernels, CP-SAT, HiGHS, the routing search).  Each
 then returns its best path and valid bound as at a time limit; the solver registry
 (:mod:`figop_opt.solvers`) reports such a result with status ``interrupted``.  Every
 solver's ``solve`` is :func:`stoppable`: called in the main thread, a Ctrl-C interrupts
-it so and is then raised as ``KeyboardInterrupt``.
+it so and is then raised as :class:`Interrupted`, a ``KeyboardInterrupt`` that holds the
+solve's result (``exc.result``: the best path and bound it had).
 
 The design follows PyVRP's and ALNS's stopping criteria; :meth:`share` and
 :meth:`seconds_left` are what an exact solver needs beyond them.
@@ -47,6 +48,7 @@ from figop_opt.result import Termination
 
 __all__ = [
     "DEFAULT_TIME_LIMIT",
+    "Interrupted",
     "AnyOf",
     "Deadline",
     "MaxIterations",
@@ -293,6 +295,21 @@ _T = TypeVar("_T")
 _P = ParamSpec("_P")
 
 
+class Interrupted(KeyboardInterrupt):
+    """The ``KeyboardInterrupt`` of a Ctrl-C during a solve in the main thread, with the
+    result the solve returned when it stopped (:func:`stoppable`).
+
+    Attributes
+    ----------
+    result
+        What the solve returned: its best path and valid bound at the interrupt.
+    """
+
+    def __init__(self, result: Any) -> None:
+        super().__init__("interrupted; the solve's result is in .result")
+        self.result = result
+
+
 class _Interrupted:
     """What :meth:`AnyOf.reason` names after an interrupt."""
 
@@ -419,9 +436,10 @@ def stoppable(fn: Callable[_P, _T]) -> Callable[_P, _T]:
     return.  Called in the main thread where Python's own SIGINT handler is installed,
     the decorated function runs in a worker thread instead; a Ctrl-C stops it as
     :func:`interrupt` does (every engine, at once) and, once it has returned, is raised
-    as ``KeyboardInterrupt``; a second Ctrl-C raises at once.  Elsewhere (a worker
-    thread, as under :func:`run_interruptibly`, or where SIGINT is handled by someone
-    else) it is called as it is.
+    as :class:`Interrupted` holding its result (``except KeyboardInterrupt as exc:``
+    then ``exc.result``); a second Ctrl-C raises a plain ``KeyboardInterrupt`` at once.
+    Elsewhere (a worker thread, as under :func:`run_interruptibly`, or where SIGINT is
+    handled by someone else) it is called as it is.
     """
 
     @functools.wraps(fn)
@@ -434,6 +452,8 @@ def stoppable(fn: Callable[_P, _T]) -> Callable[_P, _T]:
         box, hit = _in_worker(fn, args, kwargs, logging.DEBUG)  # the caller sees it raised
         if hit:
             clear_interrupt()
+            if "value" in box:
+                raise Interrupted(box["value"])
             raise KeyboardInterrupt
         if "error" in box:
             raise box["error"]

@@ -14,7 +14,7 @@ from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
 from figop_opt.io.errors import FormatError, parse_number
 
-__all__ = ["instance_from_kuleuven", "parse_kuleuven"]
+__all__ = ["dumps_kuleuven", "instance_from_kuleuven", "parse_kuleuven"]
 
 
 def parse_kuleuven(text: str, source: str = "<string>") -> dict[str, Any]:
@@ -80,3 +80,53 @@ def instance_from_kuleuven(data: dict[str, Any], name: str = "") -> Instance:
         coords=coords,
         meta={"format": "kuleuven", "name": name, "distance": "euclidean"},
     )
+
+
+def _number(x: float) -> str:
+    """A number as the shortest text that reads back as the same float."""
+    return str(int(x)) if float(x).is_integer() and abs(x) < 2**53 else repr(float(x))
+
+
+def dumps_kuleuven(instance: Instance) -> str:
+    """The KU Leuven text of a classic-OP instance whose costs are the Euclidean
+    distances of its coordinates: ``Tmax 1``, then the start, the end and the other
+    points as ``x y score`` lines.  A closed tour is written with its end a copy of the
+    start (score 0), which the format reads as the same problem.
+
+    Raises
+    ------
+    ValueError
+        If the format cannot hold the instance exactly: an ``F`` other than the
+        constant, a free end, no coordinates, or costs other than their Euclidean
+        distances.
+    """
+    if not instance.frontload.is_constant:
+        raise ValueError("the KU Leuven format holds the classic OP only (F = 1)")
+    if instance.end_mode == "free":
+        raise ValueError("the KU Leuven format needs an end node; the instance has a free end")
+    if instance.coords is None:
+        raise ValueError("the KU Leuven format needs coordinates; the instance has none")
+    coords = np.asarray(instance.coords, dtype=np.float64)
+    diff = coords[:, None, :] - coords[None, :, :]
+    euclid = np.sqrt((diff**2).sum(axis=-1))
+    costs = np.asarray(instance.costs, dtype=np.float64)
+    if not np.allclose(costs, euclid, rtol=1e-12, atol=1e-12):
+        raise ValueError(
+            "the KU Leuven format holds Euclidean distances only; the instance's costs "
+            "are not the Euclidean distances of its coordinates"
+        )
+    root = instance.root
+    rewards = np.asarray(instance.rewards, dtype=np.float64)
+    if instance.end_mode == "closed":
+        order = [root, root, *[i for i in range(instance.n) if i != root]]
+        scores = [rewards[root], 0.0, *[rewards[i] for i in order[2:]]]
+    else:
+        end = int(instance.end or 0)
+        order = [root, end, *[i for i in range(instance.n) if i not in (root, end)]]
+        scores = [float(rewards[i]) for i in order]
+    lines = [f"{_number(instance.budget)} 1"]
+    lines += [
+        f"{_number(coords[i, 0])} {_number(coords[i, 1])} {_number(s)}"
+        for i, s in zip(order, scores, strict=True)
+    ]
+    return "\n".join(lines) + "\n"

@@ -24,6 +24,7 @@ from figop_opt.io._tsplib_text import check
 from figop_opt.io.errors import FormatError, parse_integer, parse_number
 
 __all__ = [
+    "dumps_oplib",
     "instance_from_oplib",
     "parse_oplib",
     "parse_oplib_solution",
@@ -280,3 +281,63 @@ def solution_path(solution: dict[str, Any], instance: Instance) -> list[int]:
             f"solution starts at node {seq[0] + 1}, not at the depot {instance.root + 1}"
         )
     return [*seq, instance.root] if len(seq) > 1 else seq
+
+
+def dumps_oplib(instance: Instance, name: str = "") -> str:
+    """The ``.oplib`` text of a classic-OP closed tour whose costs are a TSPLIB weight
+    type of its coordinates (:data:`_WEIGHT_TYPES`: the instance's
+    ``meta["edge_weight_type"]`` if it has one, else the first that gives its costs).
+
+    Raises
+    ------
+    ValueError
+        If the format cannot hold the instance exactly: an ``F`` other than the
+        constant, an end other than the root (OPLib's tours are closed), no
+        coordinates, or costs that no TSPLIB weight type of the coordinates gives.
+    """
+    if not instance.frontload.is_constant:
+        raise ValueError("the OPLib format holds the classic OP only (F = 1)")
+    if instance.end_mode != "closed":
+        raise ValueError(
+            f"the OPLib format holds closed tours only; the instance has a {instance.end_mode} "
+            "end (the KU Leuven text holds a fixed end)"
+        )
+    if instance.coords is None:
+        raise ValueError("the OPLib format needs coordinates; the instance has none")
+    coords = np.asarray(instance.coords, dtype=np.float64)
+    costs = np.asarray(instance.costs, dtype=np.float64)
+    stated = instance.meta.get("edge_weight_type")
+    kinds = [stated] if stated in _WEIGHT_TYPES else list(_WEIGHT_TYPES)
+    kind = next((k for k in kinds if np.array_equal(tsplib_distances(coords, k), costs)), None)
+    if kind is None:
+        raise ValueError(
+            "the OPLib format holds TSPLIB distances only; no EDGE_WEIGHT_TYPE of "
+            f"{', '.join(_WEIGHT_TYPES)} gives the instance's costs (the KU Leuven text "
+            "holds Euclidean ones)"
+        )
+    label = (name or str(instance.meta.get("name") or "figop")).split()[0]
+    rewards = np.asarray(instance.rewards, dtype=np.float64)
+    scores = [float(v) for v in rewards]
+    if "depot_score" in instance.meta:
+        scores[instance.root] = float(instance.meta["depot_score"])
+
+    def num(x: float) -> str:
+        return str(int(x)) if float(x).is_integer() and abs(x) < 2**53 else repr(float(x))
+
+    lines = [
+        f"NAME : {label}",
+        "COMMENT : written by figop-opt",
+        "TYPE : OP",
+        f"DIMENSION : {instance.n}",
+        f"COST_LIMIT : {num(instance.budget)}",
+        f"EDGE_WEIGHT_TYPE : {kind}",
+        "NODE_COORD_SECTION",
+        *(f"{i + 1} {num(x)} {num(y)}" for i, (x, y) in enumerate(coords)),
+        "NODE_SCORE_SECTION",
+        *(f"{i + 1} {num(s)}" for i, s in enumerate(scores)),
+        "DEPOT_SECTION",
+        f"{instance.root + 1}",
+        "-1",
+        "EOF",
+    ]
+    return "\n".join(lines) + "\n"

@@ -43,7 +43,7 @@ def test_random_then_solve_then_evaluate(
     assert res.is_optimal
     assert res.path is not None
     code, out, _ = run(["evaluate", str(inst_path), "--path", ",".join(map(str, res.path))], capsys)
-    assert code == 0 and "feasible    yes" in out and f"{res.objective:.10g}" in out
+    assert code == 0 and "feasible    yes" in out and f"objective   {res.objective:.6g}" in out
 
 
 def test_solve_json_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

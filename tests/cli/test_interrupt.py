@@ -132,7 +132,12 @@ solver = get_solver(sys.argv[2])
 # depends on the machine's speed.
 params = {"until_limit": True} if sys.argv[2] in ("gls", "op", "exp") else None
 open(sys.argv[1], "w").close()
-solver.solve(inst, time_limit=600, params=params)
+try:
+    solver.solve(inst, time_limit=600, params=params)
+except KeyboardInterrupt as exc:
+    res = exc.result
+    print(type(exc).__name__, res.path is not None, res.objective, flush=True)
+    raise
 print("returned")
 """
 
@@ -146,7 +151,8 @@ _MAIN_THREAD = {"exact": 60, "dp": 60, "dssr": 60, "milp": 60, "cpsat": 40,
 @pytest.mark.parametrize("solver", sorted(_MAIN_THREAD))
 def test_ctrl_c_stops_a_solve_in_the_main_thread(solver: str, tmp_path: Path) -> None:
     """A script's ``solve`` in the main thread raises ``KeyboardInterrupt`` at a Ctrl-C
-    instead of running on to its 600 s limit.  Before ``stop.stoppable``, the routing
+    instead of running on to its 600 s limit: an ``Interrupted`` that holds the result
+    the solve had, with its path.  Before ``stop.stoppable``, the routing
     search ran to its limit and returned, CP-SAT ran to its limit before raising,
     highspy swallowed the Ctrl-C (the script went on) and FIG-GLS's kernels at n = 600
     held it for 23 s."""
@@ -155,7 +161,8 @@ def test_ctrl_c_stops_a_solve_in_the_main_thread(solver: str, tmp_path: Path) ->
     child, out, err = _interrupted(SOLVE_CHILD, tmp_path, 3.0, solver, str(_MAIN_THREAD[solver]))
     assert child.returncode != 0, err.decode()
     assert b"returned" not in out
-    assert err.decode().rstrip().splitlines()[-1] == "KeyboardInterrupt"
+    assert out.decode().split()[:2] == ["Interrupted", "True"], (out, err)
+    assert err.decode().rstrip().splitlines()[-1].startswith("figop_opt.stop.Interrupted")
 
 
 #: The solvers of ``figop solve`` and an instance each runs on for far longer than the

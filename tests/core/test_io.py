@@ -284,3 +284,47 @@ def test_solution_path_checks_nodes() -> None:
     with pytest.raises(ValueError, match="not at the depot"):
         solution_path({"sequence": [2, 1]}, inst)
     assert solution_path({"sequence": [1, 3, 2]}, inst) == [0, 2, 1, 0]
+
+
+def test_classic_instances_write_back_to_their_own_formats(tmp_path: Path) -> None:
+    """``.oplib`` and KU Leuven text written from a read instance read back to the same
+    costs, scores, budget, root and end; a closed Euclidean tour goes to KU Leuven text
+    with its end a copy of the start; what a format cannot hold is refused, naming why."""
+    from figop_opt.frontload import Constant
+    from figop_opt.generate import random_euclidean
+    from figop_opt.io.kuleuven import dumps_kuleuven
+    from figop_opt.io.oplib import dumps_oplib
+
+    src = Path(__file__).resolve().parents[2] / "instances" / "sources" / "op"
+    cases = [
+        (next((src / "OPLib" / "gen1").glob("*.oplib")), dumps_oplib, ".oplib"),
+        (next((src / "OPLib" / "gen3").glob("*.oplib")), dumps_oplib, ".oplib"),
+        (src / "Tsiligirides_2" / "tsiligirides_problem_2_budget_15.txt", dumps_kuleuven, ".txt"),
+        (next((src / "ChaoSet_66").glob("*.txt")), dumps_kuleuven, ".txt"),
+    ]
+    for path, dumps, suffix in cases:
+        inst = read_instance(path)
+        out = tmp_path / f"{path.stem}{suffix}"
+        out.write_text(dumps(inst))
+        back = read_instance(out)
+        np.testing.assert_allclose(back.costs, inst.costs, rtol=0, atol=0)
+        np.testing.assert_array_equal(back.rewards, inst.rewards)
+        assert (back.budget, back.root, back.end, back.n) == (
+            inst.budget,
+            inst.root,
+            inst.end,
+            inst.n,
+        )
+    closed = random_euclidean(9, seed=4, budget=180.0, frontload=Constant(), end_mode="closed")
+    (tmp_path / "c.txt").write_text(dumps_kuleuven(closed))
+    back = read_instance(tmp_path / "c.txt")
+    assert back.n == closed.n + 1 and back.end == 1 and back.costs[0, 1] == 0.0
+    np.testing.assert_allclose(back.costs[2:, 2:], np.delete(np.delete(closed.costs, 0, 0), 0, 1))
+    with pytest.raises(ValueError, match="classic OP only"):
+        dumps_kuleuven(random_euclidean(5, seed=0))
+    with pytest.raises(ValueError, match="free end"):
+        dumps_kuleuven(random_euclidean(5, seed=0, frontload=Constant()))
+    with pytest.raises(ValueError, match="closed tours only"):
+        dumps_oplib(read_instance(cases[2][0]))
+    with pytest.raises(ValueError, match="TSPLIB distances only"):
+        dumps_oplib(closed)
