@@ -49,4 +49,6 @@ def install() -> None:
     ):
         return
     if not any(isinstance(f, SourceTreeFinder) for f in sys.meta_path):
-        sys.meta_path.append(SourceTreeFinder(parent))
+        # First: an editable install's finder (of another checkout, say) must not give
+        # this checkout's figop_opt the subpackages of that one.
+        sys.meta_path.insert(0, SourceTreeFinder(parent))

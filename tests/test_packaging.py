@@ -146,6 +146,25 @@ def test_python_started_in_the_clone_root_imports_the_subpackages(tmp_path: Path
     assert dp == str(src / "models" / "dp.py") and gls == str(src / "heuristics" / "gls.py")
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="venv layout differs")
+def test_a_checkout_on_the_path_keeps_its_own_subpackages(tmp_path: Path) -> None:
+    """With an editable install of one checkout, a second checkout put first on the
+    path (PYTHONPATH) imports its own ``models`` and ``heuristics``, not the installed
+    checkout's: two versions are never mixed."""
+    src, py = _venv(tmp_path)
+    _pip(py, "-e", str(src), cwd=tmp_path)
+    other = tmp_path / "other"
+    shutil.copytree(src, other, ignore=shutil.ignore_patterns("*.egg-info", "build"))
+    proc = subprocess.run(
+        [str(py), "-c", ROOT_IMPORT], check=True, cwd=tmp_path, capture_output=True, text=True,
+        env={"PATH": os.environ.get("PATH", ""), "PYTHONPATH": str(other)},
+    )  # fmt: skip
+    core, dp, gls = json.loads(proc.stdout)
+    assert core == str(other / "figop_opt" / "__init__.py")
+    assert dp == str(other / "models" / "dp.py") and gls == str(other / "heuristics" / "gls.py")
+
+
 COMPILE = r"""
 import numpy as np
 from figop_opt.heuristics import _kernels
