@@ -57,6 +57,8 @@ from figop_opt.io import (
     write_instance,
 )
 from figop_opt.io.errors import INTEGER
+from figop_opt.io.kuleuven import dumps_kuleuven
+from figop_opt.io.oplib import dumps_oplib
 from figop_opt.io.reading import read_bytes
 from figop_opt.io.tsplib import REWARDS
 from figop_opt.provenance import instance_digest
@@ -528,8 +530,16 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         if result.path is None:
             raise UsageError(f"{args.result}: the result has no path ({result.status.value})")
         path = list(result.path)
+    backdrop = None
+    if "map_digest" in instance.meta:
+        from figop_opt.world.sets import map_of  # the world model: only for a map's picture
+
+        backdrop = map_of(instance)
     try:
-        plot_instance(instance, args.out, path=path, title=args.title)
+        plot_instance(
+            instance, args.out, path=path, title=args.title, backdrop=backdrop,
+            name=Path(args.instance).stem,
+        )  # fmt: skip
     except (ValueError, IndexError, TypeError) as exc:
         raise UsageError(str(exc)) from None
     print(f"wrote {args.out}")
@@ -589,9 +599,6 @@ def _validate_set(args: argparse.Namespace) -> int:
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
-    from figop_opt.io.kuleuven import dumps_kuleuven
-    from figop_opt.io.oplib import dumps_oplib
-
     check_output(args.output, inputs=[args.input], suffixes=(".json", ".oplib", ".txt"))
     instance = _load(args.input, args)
     suffix = Path(args.output).suffix.lower()

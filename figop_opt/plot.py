@@ -23,7 +23,7 @@ from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
 from figop_opt.io import atomic_write
 
-__all__ = ["STYLE", "figure", "layout", "plot_instance", "save"]
+__all__ = ["NUMBERED", "STYLE", "figure", "layout", "plot_instance", "save"]
 
 #: Colours and sizes shared by every picture: the path or plan, the start, the end,
 #: nodes visited and not, and the font sizes of labels and legends.
@@ -84,14 +84,20 @@ def plot_instance(
     *,
     path: Sequence[int] | None = None,
     title: str | None = None,
+    backdrop: Any = None,
+    name: str | None = None,
 ) -> Path:
     """Write a PNG of ``instance``, with ``path`` drawn on it when given.
 
     Nodes are circles of area proportional to their reward (visited ones filled in the
-    path's colour); the root is a star, a fixed end a square.  The path is drawn node
-    to node with arrows, and each visited node is labelled with its arrival (the
-    accumulated cost, as :func:`figop_opt.evaluate.evaluate` sums it).  The title gives
-    the objective, the path's cost and the budget.
+    path's colour), numbered by their index (every node up to :data:`NUMBERED` nodes,
+    the path's beyond); the root is a star, a fixed end a square.  The path is drawn
+    node to node with arrows, and each visited node is labelled ``index @ arrival``
+    (the accumulated cost, as :func:`figop_opt.evaluate.evaluate` sums it).  Where the
+    costs are not the distances between the drawn positions (an instance from a map,
+    whose action costs follow its corridors), the picture says that its straight legs
+    are schematic.  The title names the instance and gives the objective, the path's
+    cost and the budget.
 
     Parameters
     ----------
@@ -102,8 +108,14 @@ def plot_instance(
     path
         A path as node indices from the root (checked by the evaluator).
     title
-        Figure title; by default the instance's name (its ``meta["name"]``), its size
-        and the path's figures.
+        Figure title; by default the instance's name, its size and the path's figures.
+    backdrop
+        The true map to draw behind the nodes (a
+        :class:`~figop_opt.world.grid.GridMap`, as
+        :func:`figop_opt.world.sets.map_of` makes it again from the instance's
+        provenance), or None.
+    name
+        The instance's name in the title when its ``meta`` has none (a file name).
 
     Returns
     -------
@@ -136,6 +148,15 @@ def plot_instance(
     ratio = min(max(ratio, 0.5), 2.0)
     fig = figure(3.0 + 6.0 * ratio, 1.5 + 6.0)
     ax = fig.add_subplot(1, 1, 1)
+    if backdrop is not None:
+        w, h = backdrop.size_m
+        ox, oy = backdrop.origin
+        ax.imshow(
+            np.where(backdrop.occupied, 0.55, 0.97), cmap="gray", vmin=0, vmax=1,
+            origin="lower", extent=(ox, ox + w, oy, oy + h), alpha=0.6,
+            interpolation="nearest",
+        )  # fmt: skip
+        ax.plot([], [], color="0.55", lw=4, label="walls (true map)")
     free = ~visited
     free[instance.root] = False
     ax.scatter(
@@ -147,6 +168,14 @@ def plot_instance(
             xy[visited, 0], xy[visited, 1], s=sizes[visited], c=STYLE["visited"],
             alpha=0.7, label="visited",
         )  # fmt: skip
+    on_path = set() if ev is None else set(ev.path)
+    if instance.n <= NUMBERED:
+        for v in range(instance.n):
+            if v not in on_path:
+                ax.annotate(
+                    str(v), tuple(xy[v]), fontsize=STYLE["label_size"] + 1, color="0.35",
+                    xytext=(3, -8), textcoords="offset points",
+                )  # fmt: skip
     if ev is not None and len(ev.path) > 1:
         pts = xy[list(ev.path)]
         for (x0, y0), (x1, y1) in itertools.pairwise(pts):
@@ -154,11 +183,13 @@ def plot_instance(
                 "", xy=(x1, y1), xytext=(x0, y0),
                 arrowprops={"arrowstyle": "->", "color": STYLE["path"], "lw": 1.2},
             )  # fmt: skip
-        ax.plot([], [], color=STYLE["path"], lw=1.2, label="path (labels: arrival cost)")
+        ax.plot([], [], color=STYLE["path"], lw=1.2, label="path (labels: node @ arrival cost)")
         for node, a in zip(ev.path[1:], ev.arrival[1:], strict=True):
             ax.annotate(
-                f"{a:.4g}", tuple(xy[node]), fontsize=STYLE["label_size"],
-                xytext=(4, 4), textcoords="offset points", color="darkred",
+                f"{node} @ {a:.4g}", tuple(xy[node]), fontsize=STYLE["label_size"] + 1,
+                xytext=_away(xy, node), textcoords="offset points", color="darkred",
+                ha="left" if _away(xy, node)[0] >= 0 else "right",
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.6},
             )  # fmt: skip
     end = instance.end
     if end is not None and end != instance.root:
@@ -168,17 +199,52 @@ def plot_instance(
         *xy[instance.root], marker="*", ms=14, color=STYLE["start"], ls="none",
         label=f"start{closed}",
     )  # fmt: skip
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(title or _title(instance, ev), fontsize=9)
+    ax.set_aspect("equal", adjustable="box" if backdrop is not None else "datalim")
+    if backdrop is not None:  # the nodes' part of the map, not the whole of it
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        pad = max(5.0, 0.15 * float(np.max(hi - lo)))
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_title(title or _title(instance, ev, name), fontsize=9)
     if instance.coords is None:
         ax.set_xlabel("scaled from the cost matrix (no coords)")
+    elif not _costs_are_distances(instance, xy):
+        ax.set_xlabel(
+            "schematic: legs drawn straight; the costs (labels) are the instance's action "
+            "costs" + (", along the map's corridors" if backdrop is not None else "")
+        )
     ax.legend(loc="best", fontsize=STYLE["legend_size"], markerscale=0.7)
     return save(fig, out)
 
 
-def _title(instance: Instance, ev: Any) -> str:
-    name = instance.meta.get("name")
-    head = f"{name}: " if isinstance(name, str) else ""
+#: Up to this many nodes, every node is numbered; beyond, only the path's.
+NUMBERED = 150
+
+
+def _away(xy: NDArray[np.float64], node: int) -> tuple[float, float]:
+    """A label's offset (points) from ``node``, away from its nearest other node, so
+    that the labels of near nodes part."""
+    d = np.hypot(*(xy - xy[node]).T)
+    d[node] = np.inf
+    if not np.isfinite(d).any():
+        return (4.0, 4.0)
+    dx, dy = xy[node] - xy[int(np.argmin(d))]
+    return (4.0 if dx >= 0 else -4.0, 4.0 if dy >= 0 else -10.0)
+
+
+def _costs_are_distances(instance: Instance, xy: NDArray[np.float64]) -> bool:
+    """Whether the costs are (to 5 %) the Euclidean distances of the drawn positions."""
+    d = np.sqrt(((xy[:, None, :] - xy[None, :, :]) ** 2).sum(axis=-1))
+    costs = np.asarray(instance.costs, dtype=np.float64)
+    off = ~np.eye(instance.n, dtype=bool) & np.isfinite(costs)
+    if not off.any():
+        return True
+    return bool(np.all(np.abs(costs[off] - d[off]) <= 0.05 * np.maximum(d[off], 1e-9) + 0.5))
+
+
+def _title(instance: Instance, ev: Any, fallback: str | None = None) -> str:
+    name = instance.meta.get("name") or fallback
+    head = f"{name}: " if isinstance(name, str) and name else ""
     head += f"n = {instance.n}, budget {instance.budget:.4g}"
     if ev is None:
         return head

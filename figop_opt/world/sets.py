@@ -48,6 +48,7 @@ from figop_opt.world.loaders import load_map
 
 __all__ = [
     "RECIPES",
+    "map_of",
     "SOLUTIONS",
     "SOURCES",
     "ClassicRecipe",
@@ -327,3 +328,34 @@ def _entries(folder: Path) -> list[dict[str, Any]]:
     data = load_json_file(folder / MANIFEST)
     entries: list[dict[str, Any]] = data["instances"]
     return entries
+
+
+def map_of(instance: Instance) -> GridMap | None:
+    """The true map an instance was taken from, made again from its provenance: the
+    recipe of its set (``meta["set"]``), or the generator and seed of a ``figop
+    generate`` run; None when the provenance cannot make it (a map file not shipped, no
+    provenance) or makes a map whose digest is not the instance's ``map_digest``."""
+    meta = instance.meta
+    digest, seed = meta.get("map_digest"), meta.get("seed")
+    if not isinstance(digest, str) or isinstance(seed, bool) or not isinstance(seed, int):
+        return None
+    candidates = []
+    recipe = RECIPES.get(str(meta.get("set")))
+    if isinstance(recipe, Recipe):
+        source = meta.get("map") if recipe.maps else None
+        if source is None or source in dict(recipe.maps):
+            candidates.append(lambda: _grid(recipe, source, seed))
+    world = meta.get("generator")
+    if world in GENERATORS:
+        candidates += [
+            lambda: GENERATORS[world](seed),
+            lambda: GENERATORS[world](seed, terrain=False),
+        ]
+    for make in candidates:
+        try:
+            grid = make()
+        except (OSError, ValueError):
+            continue
+        if grid.digest() == digest:
+            return grid
+    return None

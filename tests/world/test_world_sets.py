@@ -135,3 +135,24 @@ def test_the_published_map_sets_are_made_again_byte_for_byte(name: str, tmp_path
     assert len(files) == 2
     for f in files:
         assert (built / f).read_bytes() == (shipped / f).read_bytes(), f
+
+
+@pytest.mark.parametrize("name", ["maze-v1", "subway-v1", "maze-v2", "building-v2"])
+def test_an_instances_map_is_made_again_from_its_provenance(name: str, tmp_path: Path) -> None:
+    """map_of makes the true map of a published instance again (its digest the
+    instance's), and figop plot draws it behind the nodes; an instance without that
+    provenance has none."""
+    from figop_opt.generate import random_euclidean
+    from figop_opt.instance_set import load
+    from figop_opt.io import write_instance
+    from figop_opt.world.sets import map_of
+
+    _, inst = load(name)[3]
+    grid = map_of(inst)
+    assert grid is not None and grid.digest() == inst.meta["map_digest"]
+    assert map_of(random_euclidean(5, seed=0)) is None
+    assert map_of(inst.replace(meta={**inst.meta, "map_digest": "0" * 64})) is None
+    path = tmp_path / "i.json"
+    write_instance(inst, path)
+    assert main(["plot", str(path), "--path", "0", "--out", str(tmp_path / "p.png")]) == 0
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
