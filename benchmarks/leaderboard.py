@@ -13,9 +13,17 @@ solver is run, the gaps are against the stored bounds), then replaces the table
 between ``<!-- leaderboard -->`` and ``<!-- /leaderboard -->`` in instances/README.md.
 ``--table-only`` rewrites the table from the stores without running anything.
 
+Each run (a solver at a time limit) has its own store, ``WORK/SET/SOLVER@LIMIT``, and
+``--solvers`` picks the runs to make (``gls``, ``op``, ``exp``, ``greedy``,
+``gls@0.1``, ``routing@1``): after a change to one solver, ``--solvers gls,op,exp
+--fresh`` runs those again from empty stores (about 2 minutes on 2 cores for every
+set; the routing runs, 1 s an instance, take most of a full run's 20 minutes) and the
+table keeps the other solvers' rows as they are.
+
 Usage::
 
     python benchmarks/leaderboard.py --work lb [--sets maze-v1,...] [--workers 2]
+    python benchmarks/leaderboard.py --work lb --solvers gls,gls@0.1 --fresh
 """
 
 from __future__ import annotations
@@ -33,11 +41,20 @@ ROOT = Path(__file__).resolve().parents[1]
 INSTANCES = ROOT / "instances"
 README = INSTANCES / "README.md"
 BEGIN, END = "<!-- leaderboard -->", "<!-- /leaderboard -->"
-RUNS: list[tuple[list[str], float | None]] = [
-    (["gls", "op", "exp", "greedy"], None),
-    (["gls"], 0.1),
-    (["routing"], 1.0),
-]
+#: The runs: (solver, time limit or None for its default).
+RUNS: list[tuple[str, float | None]] = [
+    ("gls", None), ("op", None), ("exp", None), ("greedy", None), ("gls", 0.1), ("routing", 1.0),
+]  # fmt: skip
+
+
+def run_name(solver: str, limit: float | None) -> str:
+    """A run's name in ``--solvers`` and its store's folder: ``gls``, ``gls@0.1``."""
+    return solver if limit is None else f"{solver}@{limit:g}"
+
+
+def run_label(solver: str, limit: float | None) -> str:
+    """A run's label in the table (as certify's summary writes it)."""
+    return solver if limit is None else f"{solver} ({limit:g} s)"
 
 
 def published() -> list[str]:
@@ -46,15 +63,20 @@ def published() -> list[str]:
     return sorted(names, key=lambda n: (n != "random-v1", n))
 
 
-def run(name: str, work: Path, workers: int | None) -> None:
-    for solvers, limit in RUNS:
-        certify(INSTANCES / name, solvers, out=work / name, exact=None, time_limit=limit,
+def run(
+    name: str, work: Path, workers: int | None, runs: list[tuple[str, float | None]], fresh: bool
+) -> None:
+    for solver, limit in runs:
+        out = work / name / run_name(solver, limit)
+        if fresh and (out / ROWS).exists():
+            (out / ROWS).unlink()
+        certify(INSTANCES / name, [solver], out=out, exact=None, time_limit=limit,
                 workers=workers, report=False)  # fmt: skip
 
 
-def rows_of(name: str, work: Path) -> list[str]:
+def rows_of(name: str, work: Path, runs: list[tuple[str, float | None]]) -> list[str]:
     members = open_set(INSTANCES / name / MANIFEST)
-    rows = RowStore(work / name / ROWS).rows()
+    rows = [r for s, t in runs for r in RowStore(work / name / run_name(s, t) / ROWS).rows()]
     rows += certificate_rows(members, INSTANCES / name / SOLUTIONS)
     summary = summarize(rows)
     out = []
@@ -71,9 +93,10 @@ def rows_of(name: str, work: Path) -> list[str]:
     return out
 
 
-def write_table(names: list[str], work: Path) -> None:
-    """Rewrite the rows of the sets ``names`` from their stores; the other sets' rows
-    stay as they are, every set in :func:`published`'s order."""
+def write_table(names: list[str], work: Path, runs: list[tuple[str, float | None]]) -> None:
+    """Rewrite the rows of ``runs`` on the sets ``names`` from their stores; the other
+    rows stay as they are; every set in :func:`published`'s order, its rows by mean
+    gap."""
     head = [
         "| set | solver | hits | mean gap % | worst gap % | within 1 % | median s |",
         "|---|---|---:|---:|---:|---:|---:|",
@@ -87,8 +110,10 @@ def write_table(names: list[str], work: Path) -> None:
     for line in old.strip().splitlines()[2:]:
         name = line.split("|")[1].strip().strip("`")
         kept.setdefault(name, []).append(line)
+    labels = {run_label(s, t) for s, t in runs}
     for name in names:
-        kept[name] = rows_of(name, work)
+        other = [ln for ln in kept.get(name, []) if ln.split("|")[2].strip() not in labels]
+        kept[name] = sorted([*other, *rows_of(name, work, runs)], key=_mean_gap)
     order = published()
     body = [
         line
@@ -101,20 +126,35 @@ def write_table(names: list[str], work: Path) -> None:
     atomic_write_text(README, f"{before}{BEGIN}\n{table}\n{END}{after}")
 
 
+def _mean_gap(line: str) -> tuple[float, str]:
+    cells = [c.strip() for c in line.split("|")]
+    return (float(cells[4]) if cells[4] not in ("-", "") else float("inf"), cells[2])
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--work", default="lb", help="the stores, one folder a set")
     parser.add_argument("--sets", default=None, help="comma-separated (default: all)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--table-only", action="store_true")
+    parser.add_argument(
+        "--solvers", default=",".join(run_name(s, t) for s, t in RUNS),
+        help="the runs to make, comma-separated (default: all)",
+    )  # fmt: skip
+    parser.add_argument("--fresh", action="store_true", help="empty the runs' stores first")
     args = parser.parse_args()
     work = Path(args.work)
     names = published() if args.sets is None else args.sets.split(",")
+    by_name = {run_name(s, t): (s, t) for s, t in RUNS}
+    unknown = [r for r in args.solvers.split(",") if r not in by_name]
+    if unknown:
+        parser.error(f"--solvers: unknown run {unknown[0]!r}; runs: {', '.join(by_name)}")
+    runs = [by_name[r] for r in args.solvers.split(",")]
     if not args.table_only:
         for name in names:
             print(f"{name} ...", file=sys.stderr, flush=True)
-            run(name, work, args.workers)
-    write_table(names, work)
+            run(name, work, args.workers, runs, args.fresh)
+    write_table(names, work, runs)
     print(f"wrote the leaderboard of {len(names)} sets into {README}")
     return 0
 

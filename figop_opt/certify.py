@@ -271,7 +271,15 @@ def _task_key(task: Task) -> str:
 
 
 def run_task(task: Task) -> dict[str, Any]:
-    """Run one task; its row (the instance read again and checked against its SHA-256)."""
+    """Run one task; its row (the instance read again and checked against its SHA-256).
+
+    FIG-GLS's compiled kernels are made ready first, off the run's clock (once a
+    process: loading numba's cache, or waiting for its compiling on a fresh install),
+    so that a time limit measures the search and not the process's start.
+    """
+    from figop_opt.heuristics import gls  # late: numba, only once a sweep runs
+
+    gls.warm_up()
     path = Path(task.member.path)
     if _sha256(path) != task.member.sha256:
         raise ValueError(f"{path}: changed since the sweep started (SHA-256 differs)")

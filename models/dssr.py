@@ -20,8 +20,8 @@ every memory keeps, and searches again; a round whose best route is elementary h
 found the optimum, and ``Theta`` grows in every other round, so there are at most as
 many rounds as nodes.
 
-The search
-----------
+The label search
+----------------
 Labels are settled in buckets of their exact cost (bucket width: the smallest
 positive arc cost), so a label is extended after every label that could dominate it
 among cheaper ones.  Label ``A`` dominates ``B`` at the same node when ``A`` costs no

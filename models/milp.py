@@ -1,7 +1,7 @@
 """Exact MILP for FIG-OP: a Pyomo model solved by HiGHS, with a certified bound.
 
-The model
----------
+The MILP model
+--------------
 Arc binaries ``x_ij`` on the budget-pruned arcs (root to nodes, node to node, node to
 the sink: the fixed end, a copy of the root for a closed tour, a zero-cost dummy for a
 free end), visit binaries ``y_i``, arrival costs ``t_i``:

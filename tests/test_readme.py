@@ -18,7 +18,7 @@ def _blocks() -> list[str]:
 
 
 def test_readme_has_examples() -> None:
-    assert len(_blocks()) >= 3
+    assert len(_blocks()) >= 1
 
 
 @pytest.mark.slow

@@ -23,12 +23,14 @@ The terrain's draws come after the geometry's, so a world's geometry is the same
 from what the paper says of it and physical sense (fixed before any mission study was
 run on it):
 
-| world | rough (peak) | patches | steps |
-|---|---|---|---|
-| maze ("a large irregular network of passages", simulated) | 0.4 | 10 % | none |
-| subway, station (indoor floors: debris, cables) | 0.3 | 5 % | stairwells 0.3 |
-| mine (rubble, uneven floor; the paper's Fig. 6b mine) | 0.6 | 25 % | none |
-| cave (natural floor) | 0.6 | 30 % | none |
+==========================================================  ============  =======  ===============
+world                                                       rough (peak)  patches  steps
+==========================================================  ============  =======  ===============
+maze ("a large irregular network of passages", simulated)   0.4           10 %     none
+subway, station (indoor floors: debris, cables)             0.3           5 %      stairwells 0.3
+mine (rubble, uneven floor; the paper's Fig. 6b mine)       0.6           25 %     none
+cave (natural floor)                                        0.6           30 %     none
+==========================================================  ============  =======  ===============
 """
 
 from __future__ import annotations

@@ -409,20 +409,35 @@ def test_long_commands_draw_a_bar_on_a_terminal_only(
 
 
 def _readme_commands() -> list[str]:
-    """Every ``figop ...`` command line the README shows, in code blocks or inline
-    code, without its trailing comment."""
+    """Every ``figop ...`` command line the README and the documentation's pages show,
+    in code blocks or inline code, without its trailing comment."""
     import re
 
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
-    spans = re.findall(r"```[a-z]*\n(.*?)```", text, flags=re.S)
-    spans += re.findall(r"`([^`\n]+)`", re.sub(r"```.*?```", "", text, flags=re.S))
-    lines = [line.split(" #")[0] for span in spans for line in span.splitlines()]
+    root = Path(__file__).resolve().parents[2]
+    pages = [root / "README.md", *sorted((root / "docs").rglob("*.md"))]
+    spans: list[str] = []
+    for page in pages:
+        if "_build" in page.parts:
+            continue
+        prose, block, inside = [], [], False
+        for line in page.read_text(encoding="utf-8").splitlines():
+            if line.startswith("```"):
+                if inside:
+                    spans.append("\n".join(block))
+                    block = []
+                inside = not inside
+            elif inside:
+                block.append(line)
+            else:
+                prose.append(line)
+        spans += re.findall(r"`([^`\n]+)`", "\n".join(prose))
+    lines = [line.split(" #")[0].removeprefix("$ ") for span in spans for line in span.splitlines()]
     return [line[line.index("figop ") :] for line in lines if "figop " in line]
 
 
 def test_every_flag_the_readme_names_exists() -> None:
-    """Each ``--flag`` (or ``-x``) the README gives a ``figop`` command is an option of
-    that command (or of ``figop`` itself, before the command)."""
+    """Each ``--flag`` (or ``-x``) the README or the documentation gives a ``figop``
+    command is an option of that command (or of ``figop`` itself, before it)."""
     import argparse
     import re
 
