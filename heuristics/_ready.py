@@ -24,6 +24,7 @@ import hashlib
 import logging
 import math
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -134,7 +135,10 @@ def start_compiling() -> None:
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
-                start_new_session=True,  # a Ctrl-C of the caller does not cut it short
+                # Not in a session of its own: Linux schedules each session as a group
+                # with its own share of the CPU, and beside that group HiGHS's presolve,
+                # whose threads wait for each other, ran 5-9 times slower.  The child
+                # ignores SIGINT instead (_child), so a Ctrl-C of the caller leaves it.
             )
             os.write(fd, str(_CHILD.pid).encode("ascii"))
         except OSError as exc:
@@ -178,6 +182,11 @@ def _child() -> None:
     """The child: compile (or load) the kernels, then write the marker."""
     from figop_opt.heuristics import gls  # late: the child's own import
 
+    # A background job: a Ctrl-C in the caller's terminal does not cut it short, and
+    # the caller's solves come first.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(OSError, AttributeError):
+        os.nice(19)
     lock = _lock_file()
     try:
         gls._load()
