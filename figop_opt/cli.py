@@ -39,7 +39,7 @@ from figop_opt._cli_args import (
 )
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import PAPER_FIG, Constant, Exponential, Frontload
-from figop_opt.generate import random_euclidean
+from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.instance import Instance
 from figop_opt.instance_set import (
     MANIFEST,
@@ -275,8 +275,11 @@ def _build_parser() -> Parser:
     )
     _tsplib_options(p)
 
-    p = sub.add_parser("random", help="write a random Euclidean instance")
+    p = sub.add_parser(
+        "random", help="write a random instance (uniform, or clustered as a robot's)"
+    )
     p.add_argument("output", help="output JSON file")
+    _shape_options(p)
     p.add_argument(
         "--nodes", "-n", type=lambda t: int_arg(t, name="--nodes", minimum=1), required=True,
         help="nodes, the root included",
@@ -309,6 +312,7 @@ def _build_parser() -> Parser:
         help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
     )  # fmt: skip
     p.add_argument("--name", default=None, help="the set's name (default: the folder's)")
+    _shape_options(p)
 
     p = sub.add_parser(
         "certify", help="certified gaps of solvers over an instance set (pool or Dask)"
@@ -614,13 +618,38 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _shape_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--shape", choices=("uniform", "clustered"), default="uniform",
+        help="uniform: points uniform in a 100 x 100 square, rewards uniform in [1, 10] "
+        "(default); clustered: points in 2-4 Gaussian clusters of spread 10, Pareto(1.5) "
+        "rewards (figop_opt.generate.random_clustered)",
+    )  # fmt: skip
+    p.add_argument(
+        "--asymmetry", type=lambda t: number(t, name="--asymmetry", minimum=0.0), default=0.0,
+        metavar="A", help="clustered: each direction's cost times a factor in [1, 1 + A] "
+        "(default 0: symmetric)",
+    )  # fmt: skip
+
+
+def _random_instance(args: argparse.Namespace, n: int, seed: int, budget: float) -> Instance:
+    if args.shape == "uniform":
+        if args.asymmetry:
+            raise UsageError("--asymmetry applies to --shape clustered only")
+        return random_euclidean(
+            n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end
+        )
+    return random_clustered(
+        n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end,
+        asymmetry=args.asymmetry,
+    )  # fmt: skip
+
+
 def _cmd_random(args: argparse.Namespace) -> int:
     check_output(args.output, suffixes=(".json",))
     if args.end == "fixed" and args.nodes < 2:
         raise UsageError("--nodes must be >= 2 with --end fixed")
-    instance = random_euclidean(
-        args.nodes, seed=args.seed, budget=args.budget, frontload=args.frontload, end_mode=args.end
-    )
+    instance = _random_instance(args, args.nodes, args.seed, args.budget)
     write_instance(instance, args.output)
     print(f"wrote {args.output} (n={instance.n}, budget={instance.budget:g}, seed={args.seed})")
     return 0
@@ -641,10 +670,8 @@ def _cmd_random_set(args: argparse.Namespace) -> int:
     grid = [(b, n, s) for b in args.budgets for n in args.nodes for s in args.seeds]
     items = [
         (
-            f"rand-n{n:03d}-b{budget:g}-s{seed}",
-            random_euclidean(
-                n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end
-            ),
+            f"{'rand' if args.shape == 'uniform' else 'clus'}-n{n:03d}-b{budget:g}-s{seed}",
+            _random_instance(args, n, seed, budget),
         )
         for budget, n, seed in tqdm(grid, unit="instance", disable=not sys.stderr.isatty())
     ]
@@ -653,9 +680,15 @@ def _cmd_random_set(args: argparse.Namespace) -> int:
         out,
         name=args.name or out.name,
         description=(
-            "figop random instances: points uniform in a 100 x 100 square, rewards uniform "
-            f"in [1, 10], Euclidean costs, end {args.end}, frontload "
-            f"{json.dumps(args.frontload.to_dict())}"
+            (
+                "figop random instances: points uniform in a 100 x 100 square, rewards "
+                "uniform in [1, 10], Euclidean costs"
+                if args.shape == "uniform"
+                else "figop random instances: points in 2-4 Gaussian clusters of spread 10 "
+                "in a 100 x 100 square, Pareto(1.5) rewards, Euclidean costs times a factor "
+                f"in [1, {1 + args.asymmetry:g}] per direction"
+            )
+            + f", end {args.end}, frontload {json.dumps(args.frontload.to_dict())}"
         ),
     )
     print(f"wrote {len(items)} instances and {manifest}")

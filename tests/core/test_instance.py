@@ -277,3 +277,36 @@ def test_keys_lookup() -> None:
         inst.index_of_key("zz")
     with pytest.raises(ValueError, match="no keys"):
         Instance(**base()).index_of_key(1)
+
+
+def test_clustered_instances_are_seeded_and_shaped_as_a_robots() -> None:
+    """random_clustered: the same seed gives the same instance; nodes bunch around few
+    centres, rewards are heavy-tailed, asymmetry makes the two directions differ within
+    its factor; bad arguments are refused naming them."""
+    from figop_opt.generate import random_clustered, random_euclidean
+
+    a = random_clustered(200, seed=4, asymmetry=0.3)
+    b = random_clustered(200, seed=4, asymmetry=0.3)
+    assert np.array_equal(a.costs, b.costs) and np.array_equal(a.rewards, b.rewards)
+    assert a.meta["clusters"] in (2, 3, 4) and a.budget == 200.0
+    rewards = np.asarray(a.rewards)[1:]
+    assert rewards.min() >= 1.0 and rewards.max() > 8 * np.median(rewards)
+    xy = np.asarray(a.coords)
+    d = np.sqrt(((xy[:, None] - xy[None]) ** 2).sum(-1))
+    ratio = np.asarray(a.costs)[d > 0] / d[d > 0]
+    assert ratio.min() >= 1.0 - 1e-12 and ratio.max() <= 1.3 + 1e-12
+    assert not np.allclose(a.costs, np.asarray(a.costs).T)
+    # bunched: a node's nearest neighbour is nearer than among uniform points
+    uniform = np.asarray(random_euclidean(200, seed=4).coords)
+    du = np.sqrt(((uniform[:, None] - uniform[None]) ** 2).sum(-1))
+    np.fill_diagonal(d, np.inf)
+    np.fill_diagonal(du, np.inf)
+    assert np.median(d.min(axis=1)) < np.median(du.min(axis=1))
+    sym = random_clustered(30, seed=1)
+    assert np.allclose(sym.costs, np.asarray(sym.costs).T)
+    for kwargs, match in (
+        ({"spread": 0.0}, "spread"), ({"tail": -1.0}, "tail"), ({"asymmetry": -0.1}, "asymmetry"),
+        ({"clusters": 0}, "clusters"),
+    ):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            random_clustered(10, **kwargs)  # type: ignore[arg-type]
