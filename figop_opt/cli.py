@@ -400,8 +400,13 @@ def _params_of(args: argparse.Namespace) -> dict[str, Any] | None:
     if args.write_model is not None:
         if args.solver != "milp":
             raise UsageError(f"--write-model applies to milp, not to {args.solver}")
-        check_output(args.write_model, inputs=[args.instance], suffixes=(".lp", ".mps"))
         params["write_model"] = args.write_model
+    target = params.get("write_model")
+    if isinstance(target, str) and target:
+        # The same refusals whether the model's file comes from the command line or from
+        # the params file: never one of the inputs, nor the result's file.
+        inputs = [args.instance, args.params, args.output]
+        check_output(target, inputs=[i for i in inputs if i], suffixes=(".lp", ".mps"))
     return params or None
 
 

@@ -73,6 +73,20 @@ def shortest_path_matrix(costs: NDArray[np.float64]) -> NDArray[np.float64]:
     return dist
 
 
+def _check_no_overflow(rewards: NDArray[np.float64], frontload: object) -> None:
+    """Refuse rewards whose total, at ``F``'s largest value, overflows a float: every
+    objective and bound of the instance is at most that, so it must be finite."""
+    top = 1.0 + float(getattr(frontload, "k1", 0.0))  # F <= 1 + k1 (Logistic), else 1
+    with np.errstate(over="ignore"):
+        plain = float(np.sum(rewards))
+        total = plain * top
+    if not math.isfinite(total):
+        raise ValueError(
+            f"rewards: their sum times F's largest value overflows a float (sum {plain:.3g}, "
+            f"F up to {top:.3g}); scale the rewards down"
+        )
+
+
 @dataclass(frozen=True, eq=False)
 class Instance:
     """One FIG-OP instance on a complete directed graph.
@@ -130,6 +144,7 @@ class Instance:
                 "frontload must be a Logistic, Exponential or Constant, "
                 f"got {self.frontload!r} ({type(self.frontload).__name__})"
             )
+        _check_no_overflow(rewards, self.frontload)
         coords = None if self.coords is None else self._check_coords(self.coords, n)
         keys = None if self.keys is None else self._check_keys(self.keys, n)
         meta = self._check_meta(self.meta)

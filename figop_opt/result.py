@@ -86,6 +86,17 @@ def certified_gap(objective: float | None, bound: float | None) -> float | None:
     return max(0.0, (bound - objective) / max(abs(bound), GAP_TINY))
 
 
+def _finite(value: Any) -> Any:
+    """``value`` with every non-finite float, at any depth, replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
 #: How the human-readable output (a summary, the command line's text and tables) writes
 #: objectives, bounds, costs and arrival times: 6 significant digits.  JSON and CSV
 #: carry every digit.
@@ -269,7 +280,9 @@ class Result:
         }
 
     def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_dict(), indent=indent)
+        """Standard JSON: a non-finite number in ``stats`` (a solver's infinite bound of
+        a round, say) is written as null, never as ``Infinity`` or ``NaN``."""
+        return json.dumps(_finite(self.to_dict()), indent=indent, allow_nan=False)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Result:

@@ -209,3 +209,21 @@ def test_an_interrupted_set_rewrite_leaves_the_old_set_whole(tmp_path: Path) -> 
     assert sorted(p.name for p in folder.iterdir()) == ["j0.json", "manifest.json",
                                                          "solutions.json"]  # fmt: skip
     shutil.rmtree(folder)
+
+
+def test_a_params_files_write_model_cannot_overwrite_an_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``write_model`` in a ``--params`` file is refused as ``--write-model`` is when it
+    names the instance, the params file or the result file; nothing is changed."""
+    from figop_opt.generate import random_euclidean
+    from figop_opt.io import write_instance
+
+    inst = tmp_path / "inst.lp"  # an instance file whose name a model file could take
+    write_instance(random_euclidean(6, seed=1), inst)
+    before = inst.read_bytes()
+    params = tmp_path / "p.toml"
+    for target in (inst, params):
+        params.write_text(f'write_model = "{target}"\n')
+        one_line_exit_2(["solve", str(inst), "--solver", "milp", "--params", str(params)], capsys)
+        assert inst.read_bytes() == before

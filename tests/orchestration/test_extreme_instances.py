@@ -15,7 +15,7 @@ BASE = random_euclidean(7, seed=3)
 CASES = {
     "budget 1e12": BASE.replace(budget=1e12),
     "costs x 1e298": BASE.replace(costs=np.asarray(BASE.costs) * 1e298, budget=BASE.budget * 1e298),
-    "reward 1e308": BASE.replace(rewards=np.r_[np.asarray(BASE.rewards)[:-1], 1e308]),
+    "reward 1e300": BASE.replace(rewards=np.r_[np.asarray(BASE.rewards)[:-1], 1e300]),
     "budget 5e-324": BASE.replace(budget=5e-324),
     "budget 1e-9": BASE.replace(budget=1e-9),
     "costs x 1e-300": BASE.replace(
@@ -31,6 +31,31 @@ def _run(name: str, inst):  # type: ignore[no-untyped-def]
     if name == "routing":  # its greedy descent, which ends by itself
         kwargs = {"time_limit": 60.0, "params": {"metaheuristic": "GREEDY_DESCENT"}}
     return get_solver(name).solve(inst, **kwargs)
+
+
+def test_rewards_whose_objective_can_overflow_are_refused() -> None:
+    """Rewards whose total at F's largest value is not a finite float make no instance:
+    every objective would risk infinity (and non-standard JSON)."""
+    rewards = np.r_[np.asarray(BASE.rewards)[:-1], 1e308]
+    with pytest.raises(ValueError, match="rewards: their sum times F's largest value"):
+        BASE.replace(rewards=rewards)
+    with pytest.raises(ValueError, match="overflows"):
+        BASE.replace(rewards=np.full(BASE.n, 1e308) * [0, *[1] * (BASE.n - 1)])
+
+
+def test_a_result_is_standard_json() -> None:
+    """A non-finite number in a result's stats is written as null, never Infinity."""
+    import json
+
+    from figop_opt.result import Result, Termination
+
+    stats = {"bound": float("inf"), "rounds": [{"b": float("nan")}]}
+    res = Result.build(
+        BASE, [0], bound=None, status=Termination.CONVERGED, runtime=0.0, solver="x", stats=stats
+    )
+    text = res.to_json()
+    assert "Infinity" not in text and "NaN" not in text
+    assert json.loads(text)["stats"] == {"bound": None, "rounds": [{"b": None}]}
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
