@@ -206,8 +206,8 @@ def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[st
             )
         inst = read_instance(m.path)
         ev = evaluate(inst, path)
-        scale = max(1.0, abs(objective))
-        if not ev.feasible or abs(ev.objective - objective) > TOLERANCE * scale:
+        scale = max(abs(objective), abs(ev.objective))  # relative at every reward scale
+        if not ev.feasible or abs(ev.objective - objective) > 1e-9 * scale:
             raise ValueError(
                 f"{solutions}: the path of {m.name!r} scores {ev.objective!r} "
                 f"({'feasible' if ev.feasible else 'infeasible'}), not {objective!r}"

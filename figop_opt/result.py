@@ -77,13 +77,17 @@ class SolutionStatus(StrEnum):
 
 
 def certified_gap(objective: float | None, bound: float | None) -> float | None:
-    """``(bound - objective) / max(|bound|, GAP_TINY)``, never negative, or None without
-    a finite objective and bound: the one gap formula of the package."""
+    """``(bound - objective) / |bound|``, never negative (0 for a zero bound), or None
+    without a finite objective and bound: the one gap formula of the package.
+
+    Relative at every scale: rewards of 1e-20 are proved to the same 1e-4 as rewards of
+    1 (an absolute floor in the denominator would call a zero objective under a bound
+    of 1e-18 optimal)."""
     if objective is None or bound is None or not math.isfinite(objective):
         return None
     if not math.isfinite(bound):
         return None
-    return max(0.0, (bound - objective) / max(abs(bound), GAP_TINY))
+    return max(0.0, (bound - objective) / (abs(bound) if bound != 0 else 1.0))
 
 
 def _finite(value: Any) -> Any:
@@ -169,7 +173,8 @@ class Result:
 
     @property
     def gap(self) -> float | None:
-        """``(bound - objective) / max(|bound|, GAP_TINY)``, or None without both."""
+        """``(bound - objective) / |bound|`` (:func:`certified_gap`), or None without
+        both."""
         return certified_gap(self.objective, self.bound)
 
     @property
@@ -232,7 +237,7 @@ class Result:
             if math.isnan(bound):
                 raise ValueError(f"solver {solver!r} returned a NaN bound")
             if objective is not None and bound < objective:
-                if objective - bound > BOUND_SLACK * max(1.0, abs(objective)):
+                if objective - bound > BOUND_SLACK * abs(objective):
                     raise ValueError(
                         f"solver {solver!r} returned bound {bound!r} below the objective "
                         f"{objective!r} of its own path"

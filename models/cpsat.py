@@ -52,7 +52,7 @@ from figop_opt.models.bounds import eliminate_arcs, grain_floor, value_grain
 from figop_opt.models.pwl import PiecewiseOverEstimator
 from figop_opt.params import Params
 from figop_opt.progress import Progress
-from figop_opt.result import GAP_TINY, TOLERANCE, Result, Termination, solver_version
+from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import AnyOf, StoppingCriterion, on_interrupt, stoppable
 from figop_opt.sweep import threads
@@ -494,8 +494,8 @@ def _pruned(graph: Graph, value: float, tolerance: float, stop: AnyOf) -> tuple[
         # most the incumbent.
         floor = grain_floor(target, grain)
     else:
-        # Half the tolerance, in Result.gap's terms (relative, absolute near zero).
-        target = floor = value + 0.5 * tolerance * max(abs(value), GAP_TINY)
+        # Half the tolerance, in Result.gap's terms (relative at every scale).
+        target = floor = value + 0.5 * tolerance * abs(value)
     part = clock(stop).share(SHARES.prune)
     smaller, root_bound = eliminate_arcs(graph, target, deadline=part.deadline)
     return smaller, floor, root_bound <= target or not smaller.arcs

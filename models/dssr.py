@@ -701,7 +701,7 @@ def solve(
     def threshold_of(value: float) -> float:
         if best_path is None:
             return -math.inf
-        out = value + params.tolerance * max(abs(value), 1e-9)
+        out = value + params.tolerance * abs(value)  # relative at every reward scale
         if grain is not None:
             out = max(out, value + grain * (1 - 1e-6))
         return out

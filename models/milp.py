@@ -1071,7 +1071,7 @@ def _start_misread(model: pyo.ConcreteModel, res: Any) -> bool:
     claimed = float(res.incumbent_objective)
     res.solution_loader.load_vars(list(model.z.values()))
     actual = sum(float(pyo.value(v)) for v in model.z.values())
-    return abs(actual - claimed) > 1e-6 * max(1.0, abs(claimed))
+    return abs(actual - claimed) > 1e-6 * max(abs(claimed), abs(actual))
 
 
 def _subtours(succ: dict[int, int], root: int) -> list[list[int]]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 from helpers import random_instance
 
@@ -95,3 +96,22 @@ def test_compile_time_reported_apart(name: str, monkeypatch: pytest.MonkeyPatch)
     res = solve(inst, time_limit=10) if solve else solve_exact(inst, 10)
     assert res.stats["compile_time"] == 12.5
     assert calls and calls[0] <= time.perf_counter()  # no wait: the deadline is now
+
+
+@pytest.mark.parametrize("scale", [1e-20, 1e-200, 1e20])
+def test_proofs_are_relative_at_every_reward_scale(scale: float) -> None:
+    """A proof means a relative gap within the tolerance whatever the rewards' scale: a
+    zero objective under a bound of 1e-18 is no proof (an absolute floor made it one),
+    and a generous run proves the optimum the DP finds."""
+    from figop_opt.models import dssr, solve_exact
+    from figop_opt.result import certified_gap
+
+    assert certified_gap(0.0, 2.4e-18) == 1.0 and certified_gap(0.0, 0.0) == 0.0
+    base = random_euclidean(10, seed=2)
+    inst = base.replace(rewards=np.asarray(base.rewards) * scale)
+    quick = solve_exact(inst, 0.0)
+    assert quick.status is not Termination.OPTIMAL or quick.gap <= 1e-4
+    truth = dp.solve(inst, time_limit=600).objective
+    for res in (solve_exact(inst, 600.0), dssr.solve(inst, time_limit=600)):
+        assert res.status is Termination.OPTIMAL and res.gap <= 1e-4
+        assert res.objective == pytest.approx(truth, rel=1e-4)
