@@ -94,7 +94,7 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         type=lambda t: int_arg(t, name="--coarsen", minimum=1),
         default=1,
         metavar="K",
-        help="merge K x K cells (any occupied -> occupied): for fine real maps",
+        help="merge K x K cells (any occupied -> occupied): for fine real maps (default 1)",
     )
     p.add_argument(
         "--planner",
@@ -260,7 +260,10 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--seeds", type=_seeds, default=list(range(5)), help="comma-separated (default 0-4)"
     )
-    p.add_argument("--duration", type=_positive("--duration"), default=1800.0, help="s")
+    p.add_argument(
+        "--duration", type=_positive("--duration"), default=1800.0, metavar="S",
+        help="each mission's time budget, s (default 1800)",
+    )  # fmt: skip
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",

@@ -291,7 +291,10 @@ def _build_parser() -> Parser:
         default=150.0,
         help="the budget a_max (default 150)",
     )
-    p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
+    p.add_argument(
+        "--end", choices=("free", "fixed", "closed"), default="free",
+        help="end mode: free (default), fixed (at node 1) or closed (back at the root)",
+    )  # fmt: skip
     p.add_argument(
         "--frontload",
         type=frontload_arg,
@@ -304,9 +307,18 @@ def _build_parser() -> Parser:
     p.add_argument(
         "--nodes", "-n", type=int_list("--nodes", 1), required=True, help="e.g. 10,20,30"
     )
-    p.add_argument("--budgets", type=float_list("--budgets"), default=[150.0], help="e.g. 150,250")
-    p.add_argument("--seeds", type=int_list("--seeds", 0), default=[0, 1, 2], help="e.g. 0,1,2")
-    p.add_argument("--end", choices=("free", "fixed", "closed"), default="free", help="end mode")
+    p.add_argument(
+        "--budgets", type=float_list("--budgets"), default=[150.0],
+        help="comma-separated budgets, e.g. 150,250 (default 150)",
+    )  # fmt: skip
+    p.add_argument(
+        "--seeds", type=int_list("--seeds", 0), default=[0, 1, 2],
+        help="comma-separated seeds (default 0,1,2)",
+    )  # fmt: skip
+    p.add_argument(
+        "--end", choices=("free", "fixed", "closed"), default="free",
+        help="end mode: free (default), fixed (at node 1) or closed (back at the root)",
+    )  # fmt: skip
     p.add_argument(
         "--frontload", type=frontload_arg, default=PAPER_FIG,
         help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
@@ -321,7 +333,10 @@ def _build_parser() -> Parser:
     p.add_argument(
         "--solver", default="gls", help="comma-separated solvers to certify (default gls)"
     )
-    p.add_argument("--exact", default="exact", help="the exact solver giving the bounds, or 'none'")
+    p.add_argument(
+        "--exact", default="exact",
+        help="the exact solver giving the bounds, or 'none' (default exact, the portfolio)",
+    )  # fmt: skip
     p.add_argument(
         "--time-limit", type=time_limit_arg, default=None, metavar="S",
         help="seconds per heuristic run (default: 60)",
@@ -354,8 +369,13 @@ def _build_parser() -> Parser:
     p.add_argument("--out", default="certify", help="output folder (default ./certify)")
 
     p = sub.add_parser("demo", help="solve a few random instances with every solver")
-    p.add_argument("--seed", type=seed_arg, default=0, help="instances' and solvers' seed")
-    p.add_argument("--time-limit", type=time_limit_arg, default=5.0, metavar="S", help="per run")
+    p.add_argument(
+        "--seed", type=seed_arg, default=0, help="instances' and solvers' seed (default 0)"
+    )
+    p.add_argument(
+        "--time-limit", type=time_limit_arg, default=5.0, metavar="S",
+        help="seconds per run (default 5)",
+    )  # fmt: skip
     out_fmt = p.add_mutually_exclusive_group()
     out_fmt.add_argument("--json", action="store_true", help="print the runs as a JSON list")
     out_fmt.add_argument("--csv", action="store_true", help="print a CSV row per run")

@@ -396,6 +396,26 @@ def test_every_argument_has_help_text() -> None:
     assert not {k: v for k, v in missing.items() if v}
 
 
+def test_every_option_with_a_default_names_it_in_help() -> None:
+    """An option that has a default (not None, not a flag) says it in ``--help``."""
+    import argparse
+
+    from figop_opt.cli import _build_parser
+
+    parser = _build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    silent = [
+        (name, a.option_strings[0])
+        for name, command in sub.choices.items()
+        for a in command._actions
+        if a.option_strings
+        and a.default not in (None, False, argparse.SUPPRESS)
+        and not isinstance(a, (argparse._CountAction, argparse._HelpAction))
+        and "default" not in (a.help or "").lower()
+    ]
+    assert not silent
+
+
 def test_long_commands_draw_a_bar_on_a_terminal_only(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
