@@ -391,9 +391,14 @@ def _share(v: float | None) -> str:
     return "-" if v is None else f"{100 * v:.1f} %"
 
 
-def _label(row: Mapping[str, Any]) -> str:
+def _label(row: Mapping[str, Any], seeded: bool = False) -> str:
+    """A summary row's name: the solver, its time limit, and its seed when the store
+    holds runs of several seeds (each seed a row, never pooled)."""
     limit = row.get("time_limit")
-    return row["solver"] if limit is None else f"{row['solver']} ({limit:g} s)"
+    parts = [f"{limit:g} s"] if limit is not None else []
+    if seeded:
+        parts.append(f"seed {row.get('seed')}")
+    return row["solver"] + (f" ({', '.join(parts)})" if parts else "")
 
 
 def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -> Summary:
@@ -416,9 +421,10 @@ def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -
             "proved": gap is not None and gap <= tolerance,
         }
     per_solver: dict[str, list[Mapping[str, Any]]] = {}
+    seeded = len({r.get("seed") for r in rows if not r.get("exact")}) > 1
     for r in rows:
         if not r.get("exact"):
-            per_solver.setdefault(_label(r), []).append(r)
+            per_solver.setdefault(_label(r, seeded), []).append(r)
     for label, rs in per_solver.items():
         gaps: list[float] = []
         split: dict[bool, list[float]] = {True: [], False: []}

@@ -459,7 +459,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         inst = result.provenance.get("instance", {})
         _print_csv([{**_run_record(os.path.basename(args.instance), result),
                      "sha256": inst.get("sha256"), "seed": args.seed,
-                     "time_limit": args.time_limit or DEFAULT_TIME_LIMIT}])  # fmt: skip
+                     "time_limit": DEFAULT_TIME_LIMIT if args.time_limit is None
+                     else args.time_limit}])  # fmt: skip
     else:
         print(result.to_json() if args.json else result.summary())
     if args.output:

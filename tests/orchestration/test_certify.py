@@ -84,6 +84,20 @@ def test_summary_on_a_hand_made_store() -> None:
     assert header.startswith("solver,instances,proved,hits") and "unproved_worst_gap" in header
 
 
+def test_runs_of_several_seeds_are_summarized_apart() -> None:
+    """A store that holds two seeds of a solver (a sweep resumed with another --seed)
+    gives a row a seed, never one pooled row of twice the instances."""
+    rows = [
+        _row("A", "exact", 100.0, 100.0, exact=True),
+        {**_row("A", "gls", 100.0, None), "seed": 0},
+        {**_row("A", "gls", 90.0, None), "seed": 1},
+    ]
+    table = {r["solver"]: r for r in summarize(rows).table}
+    assert set(table) == {"gls (seed 0)", "gls (seed 1)"}
+    assert table["gls (seed 0)"]["hits"] == 1 and table["gls (seed 1)"]["hits"] == 0
+    assert {r["solver"] for r in summarize(rows[:2]).table} == {"gls"}
+
+
 def _small_set(tmp_path: Path) -> Path:
     insts = [(f"i{k}", random_euclidean(7 + k, seed=k, budget=120.0)) for k in range(4)]
     return write_instance_set(insts, tmp_path / "set", name="small").parent
