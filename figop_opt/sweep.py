@@ -124,17 +124,43 @@ class RowStore:
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
 
+    def _check(self) -> bool:
+        """Whether the store exists; a symlink or a non-regular file is refused, so that
+        an append never writes into another file (an input, say) through it.
+
+        Raises
+        ------
+        ValueError
+            Naming the store.
+        """
+        if self.path.is_symlink():
+            raise ValueError(
+                f"{self.path}: a store must be a regular file, not a symlink (to "
+                f"{os.readlink(self.path)!r}): appending would change that file"
+            )
+        if not self.path.exists():
+            return False
+        if not self.path.is_file():
+            raise ValueError(f"{self.path}: a store must be a regular file")
+        return True
+
     def rows(self) -> list[Row]:
         """The complete rows, in the order written.  A last line without its newline (a
         write cut short) is left out; a later row with a key already seen is left out
-        with a warning (a store written by two sweeps at once)."""
-        if not self.path.exists():
+        with a warning (a store written by two sweeps at once), as is a line that is not
+        UTF-8 JSON (each warning names the file and the line)."""
+        if not self._check():
             return []
         rows: list[Row] = []
         seen: set[str] = set()
         data = self.path.read_bytes()
         complete = data[: data.rfind(b"\n") + 1]
-        for no, line in enumerate(complete.decode("utf-8").splitlines(), 1):
+        for no, raw in enumerate(complete.split(b"\n"), 1):
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError:
+                logger.warning("%s:%d: not UTF-8; left out", self.path, no)
+                continue
             if not line.strip():
                 continue
             try:
@@ -158,7 +184,7 @@ class RowStore:
     def repair(self) -> None:
         """Cut a partly written last line off the file, so that appends start on a new
         line."""
-        if not self.path.exists():
+        if not self._check():
             return
         data = self.path.read_bytes()
         cut = data.rfind(b"\n") + 1
@@ -182,6 +208,7 @@ class RowStore:
         if key in (self.keys() if known is None else known):
             raise ValueError(f"{self.path}: row {key!r} is already stored")
         line = json.dumps(row, allow_nan=False) + "\n"
+        self._check()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with self.path.open("a", encoding="utf-8") as fh:
             fh.write(line)

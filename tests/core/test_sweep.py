@@ -116,3 +116,24 @@ def test_solvers_take_their_thread_counts_from_the_budget() -> None:
     with thread_budget(2):
         assert gls.solve(inst, time_limit=0.2).stats.threads == 2
         assert cpsat.solve(inst, time_limit=30).stats.workers == 2
+
+
+def test_a_store_through_a_symlink_or_with_a_bad_byte(tmp_path: Path) -> None:
+    """A store that is a symlink (to an input, say) is refused before anything is
+    written through it; a line that is not UTF-8 is left out, the rest read."""
+    target = tmp_path / "input.json"
+    target.write_text('{"format": "figop-instance"}\n')
+    before = target.read_bytes()
+    link = tmp_path / "rows.jsonl"
+    link.symlink_to(target)
+    store = RowStore(link)
+    for call in (store.rows, store.repair, lambda: store.append({"key": "a"})):
+        with pytest.raises(ValueError, match="not a symlink"):
+            call()
+    assert target.read_bytes() == before
+    good = RowStore(tmp_path / "good.jsonl")
+    good.append({"key": "a"})
+    with good.path.open("ab") as fh:
+        fh.write(b'{"key": "\xff"}\n')
+    good.append({"key": "b"})
+    assert [r["key"] for r in good.rows()] == ["a", "b"]
