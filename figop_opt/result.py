@@ -350,6 +350,22 @@ class Result:
             )
         if solution is SolutionStatus.OPTIMAL and bound is None:
             raise ValueError("field 'bound' is missing although 'solution' is 'optimal'")
+        if (status is Termination.OPTIMAL) != (solution is SolutionStatus.OPTIMAL):
+            raise ValueError(
+                f"fields 'status' ({status.value}) and 'solution' ({solution.value}) "
+                "disagree: a proved optimum is both"
+            )
+        if status is Termination.INFEASIBLE and path is not None:
+            raise ValueError("field 'path' is given although 'status' is 'infeasible'")
+        if (
+            bound is not None
+            and objective is not None
+            and objective - bound > BOUND_SLACK * abs(objective)
+        ):
+            raise ValueError(
+                f"field 'bound' ({bound!r}) is below field 'objective' ({objective!r}): "
+                "no valid bound is"
+            )
         if not isinstance(data["solver"], str):
             raise ValueError(f"field 'solver' must be a string, got {data['solver']!r}")
         stats = data.get("stats", {})

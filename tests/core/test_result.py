@@ -148,3 +148,22 @@ def test_summary_shows_a_compile_time_only_when_there_was_one() -> None:
     assert "compile    21.500 s" in summary({"compile_time": 21.5})
     assert "compile" not in summary({"compile_time": 0.0})
     assert "compile" not in summary({})
+
+
+def test_a_forged_result_file_is_refused() -> None:
+    """from_dict refuses a bound below the objective, an infeasible result with a path,
+    and a status and a solution that disagree about a proof, naming the fields."""
+    from figop_opt.generate import random_euclidean
+    from figop_opt.models import dp
+
+    good = dp.solve(random_euclidean(8, seed=1)).to_dict()
+    Result.from_dict(good)
+    forged = [
+        ({"bound": good["objective"] * 0.5}, "below field 'objective'"),
+        ({"status": "infeasible", "solution": "feasible"}, "'infeasible'"),
+        ({"status": "optimal", "solution": "feasible"}, "disagree"),
+        ({"status": "time_limit", "solution": "optimal"}, "disagree"),
+    ]
+    for change, match in forged:
+        with pytest.raises(ValueError, match=match):
+            Result.from_dict({**good, **change})
