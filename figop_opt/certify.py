@@ -55,6 +55,7 @@ __all__ = [
     "Task",
     "certificate_rows",
     "certify",
+    "check_rows",
     "open_set",
     "run_task",
     "summarize",
@@ -237,6 +238,46 @@ def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[st
             }
         )
     return rows
+
+
+def check_rows(rows: Sequence[Mapping[str, Any]], members: Sequence[Member], store: Path) -> None:
+    """Check the stored rows of the set's instances before they count: each path is
+    evaluated again on its instance (feasible, the stated objective), no bound is below
+    its row's objective, and an ``optimal`` row's gap is within the tolerance.
+
+    Raises
+    ------
+    ValueError
+        Naming the store, the row and what does not hold (a forged or damaged store;
+        remove the row, or certify into a new ``--out``).
+    """
+    by_sha = {m.sha256: m for m in members}
+    instances: dict[str, Any] = {}
+    for r in rows:
+        m = by_sha.get(r.get("sha256"))  # type: ignore[arg-type]
+        if m is None:
+            continue  # another set's row: not summarized
+        where = f"{store}: row {r.get('key')!r}"
+        objective, bound, path = r.get("objective"), r.get("bound"), r.get("path")
+        if path is not None:
+            if m.sha256 not in instances:
+                instances[m.sha256] = read_instance(m.path)
+            try:
+                ev = evaluate(instances[m.sha256], path)
+            except (TypeError, ValueError, IndexError) as exc:
+                raise ValueError(f"{where}: its path is not one of the instance: {exc}") from None
+            scale = max(abs(ev.objective), abs(objective or 0.0))
+            if not ev.feasible or objective is None or abs(ev.objective - objective) > 1e-9 * scale:
+                raise ValueError(
+                    f"{where}: its path scores {ev.objective!r} "
+                    f"({'feasible' if ev.feasible else 'infeasible'}), not {objective!r}"
+                )
+        if bound is not None and objective is not None and bound < objective * (1 - 1e-6):
+            raise ValueError(f"{where}: its bound {bound!r} is below its objective {objective!r}")
+        if r.get("solution") == "optimal":
+            gap = certified_gap(objective, bound)
+            if gap is None or gap > TOLERANCE:
+                raise ValueError(f"{where}: 'optimal' with a gap of {gap!r}")
 
 
 def _is_manifest(path: Path) -> bool:
@@ -619,6 +660,7 @@ def certify(
     if threads is None:
         threads = 1 if dask is not None else max(1, cpus() // (workers or cpus()))
     stored = store.rows()
+    check_rows(stored, members, store.path)
     certified = [] if recertify else _certificates(members, spec)
     proved = {
         r["sha256"]

@@ -252,3 +252,26 @@ def test_a_sets_own_certificates_are_reused_and_checked(tmp_path: Path) -> None:
         certify(folder, [], out=tmp_path / "e", workers=1, progress=False)
     certify(folder, [], out=tmp_path / "d", workers=1, progress=False, recertify=True)
     assert len((tmp_path / "d" / ROWS).read_text().splitlines()) == 3
+
+
+def test_a_forged_store_row_is_refused_when_read_back(tmp_path: Path) -> None:
+    """A stored row whose path does not score its objective, whose bound is below its
+    objective, or that calls a gap of 10 % optimal stops the resumed sweep, named."""
+    folder = _small_set(tmp_path)
+    out = tmp_path / "o"
+    certify(folder, ["greedy"], out=out, workers=1, progress=False, exact_time_limit=30)
+    lines = (out / ROWS).read_text().splitlines()
+    rows = [json.loads(line) for line in lines]
+    k = next(i for i, r in enumerate(rows) if r["exact"] and r["objective"])
+    forged = [
+        ({"objective": rows[k]["objective"] + 1.0}, "scores"),
+        ({"bound": rows[k]["objective"] * 0.5}, "below its objective"),
+        ({"bound": rows[k]["objective"] * 1.1, "solution": "optimal"}, "'optimal' with a gap"),
+    ]
+    for change, match in forged:
+        bad = [*lines[:k], json.dumps({**rows[k], **change}), *lines[k + 1 :]]
+        (out / ROWS).write_text("\n".join(bad) + "\n")
+        with pytest.raises(ValueError, match=match):
+            certify(folder, ["greedy"], out=out, workers=1, progress=False)
+    (out / ROWS).write_text("\n".join(lines) + "\n")
+    certify(folder, ["greedy"], out=out, workers=1, progress=False)  # the true rows hold
