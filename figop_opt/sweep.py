@@ -20,7 +20,9 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -257,12 +259,38 @@ def _results(fn: Callable[[T], Row], todo: Sequence[T], workers: int, dask: Any)
         return
     # Spawned, not forked: a fork of a process whose threads hold locks (FIG-GLS's thread
     # pool, numba's and the BLAS's) can deadlock in the child.
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers, mp_context=get_context("spawn"), initializer=_die_with_parent,
+        initargs=(os.getpid(),),
+    ) as pool:  # fmt: skip
         pending: set[Future[Row]] = {pool.submit(fn, t) for t in todo}
         while pending:
             ready, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in ready:
                 yield fut.result()
+
+
+def _die_with_parent(parent: int) -> None:
+    """A pool worker's start: end when the sweep's process ends, however it ends (a
+    SIGKILL leaves no time to shut the pool down, and a worker would run its task to
+    the end, past a resumed sweep's start).  Linux's parent-death signal, and a watcher
+    thread elsewhere."""
+    try:
+        import ctypes  # late: only in a pool worker
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        if libc.prctl(pr_set_pdeathsig, signal.SIGKILL) == 0 and os.getppid() == parent:
+            return
+    except (OSError, AttributeError):
+        pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="figop-parent-watch", daemon=True).start()
 
 
 def run_tasks(

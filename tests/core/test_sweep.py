@@ -4,6 +4,7 @@ and the runner: the same rows in this process, on a pool, and resumed."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -137,3 +138,53 @@ def test_a_store_through_a_symlink_or_with_a_bad_byte(tmp_path: Path) -> None:
         fh.write(b'{"key": "\xff"}\n')
     good.append({"key": "b"})
     assert [r["key"] for r in good.rows()] == ["a", "b"]
+
+
+KILLED_PARENT = r"""
+import os, sys, time
+from pathlib import Path
+from figop_opt.sweep import RowStore, run_tasks
+folder = Path(sys.argv[1])
+
+def task(k):
+    (folder / f"worker-{k}").write_text(str(os.getpid()))
+    time.sleep(120)
+    return {"key": str(k)}
+
+if __name__ == "__main__":
+    list(run_tasks([0, 1], task, RowStore(folder / "rows.jsonl"), str, workers=2))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="POSIX processes")
+def test_pool_workers_end_with_a_killed_sweep(tmp_path: Path) -> None:
+    """A SIGKILL of the sweep's process ends its pool workers too (they would run their
+    tasks on to the end, past a resumed sweep's start)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "sweep_child.py"
+    script.write_text(KILLED_PARENT)
+    proc = subprocess.Popen([sys.executable, str(script), str(tmp_path)], cwd=tmp_path)
+    deadline = time.monotonic() + 120
+    while len(list(tmp_path.glob("worker-*"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    pids = [int(p.read_text()) for p in tmp_path.glob("worker-*")]
+    assert len(pids) == 2
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+
+    def alive(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+    end = time.monotonic() + 30
+    while any(alive(p) for p in pids) and time.monotonic() < end:
+        time.sleep(0.2)
+    assert not any(alive(p) for p in pids)
