@@ -106,7 +106,9 @@ def write_instance_set(
     ValueError
         If two instances share a stem, or a stem is not a plain file name.
     """
-    out = Path(directory)
+    # Normalised first: with a name such as "set/.." the folder's lexical parent would
+    # be inside it, and the new set's temporary sibling with it.
+    out = Path(os.path.normpath(os.path.abspath(directory)))
     items = list(instances)
     seen: set[str] = set()
     for stem, _ in items:  # every name checked before anything is written
@@ -150,7 +152,7 @@ def write_instance_set(
     except BaseException:
         shutil.rmtree(new, ignore_errors=True)
         raise
-    return out / MANIFEST
+    return Path(directory) / MANIFEST
 
 
 def _swap_in(new: Path, out: Path) -> None:

@@ -227,3 +227,19 @@ def test_a_params_files_write_model_cannot_overwrite_an_input(
         params.write_text(f'write_model = "{target}"\n')
         one_line_exit_2(["solve", str(inst), "--solver", "milp", "--params", str(params)], capsys)
         assert inst.read_bytes() == before
+
+
+def test_a_set_folder_named_through_dot_dot(tmp_path: Path) -> None:
+    """``figop random-set X/a/..`` writes the set into X (the folder the name means),
+    keeps the files already there, and does not copy the folder into itself."""
+    folder = tmp_path / "sb"
+    (folder / "a").mkdir(parents=True)
+    (folder / "note.txt").write_text("keep")
+    assert main(["random-set", str(folder / "a" / ".."), "--nodes", "4", "--seeds", "0"]) == 0
+    assert (folder / "manifest.json").is_file() and (folder / "note.txt").read_text() == "keep"
+    assert sorted(p.name for p in folder.iterdir()) == [
+        "a",
+        "manifest.json",
+        "note.txt",
+        "rand-n004-b150-s0.json",
+    ]
