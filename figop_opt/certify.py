@@ -240,6 +240,11 @@ def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[st
     return rows
 
 
+#: The fields every row of a certify store has (:func:`run_task`).
+_ROW_FIELDS = ("key", "instance", "sha256", "n", "solver", "exact", "time_limit", "seed",
+               "objective", "bound", "status", "solution", "path", "runtime")  # fmt: skip
+
+
 def check_rows(rows: Sequence[Mapping[str, Any]], members: Sequence[Member], store: Path) -> None:
     """Check the stored rows of the set's instances before they count: each path is
     evaluated again on its instance (feasible, the stated objective), no bound is below
@@ -254,6 +259,9 @@ def check_rows(rows: Sequence[Mapping[str, Any]], members: Sequence[Member], sto
     by_sha = {m.sha256: m for m in members}
     instances: dict[str, Any] = {}
     for r in rows:
+        missing = [f for f in _ROW_FIELDS if f not in r]
+        if missing:
+            raise ValueError(f"{store}: row {r.get('key')!r} lacks the field {missing[0]!r}")
         m = by_sha.get(r.get("sha256"))  # type: ignore[arg-type]
         if m is None:
             continue  # another set's row: not summarized

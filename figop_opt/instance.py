@@ -73,6 +73,11 @@ def shortest_path_matrix(costs: NDArray[np.float64]) -> NDArray[np.float64]:
     return dist
 
 
+#: How deep ``meta`` may nest (objects and lists): far more than provenance needs, and
+#: well within what a JSON reader takes back.
+META_DEPTH = 64
+
+
 def _check_no_overflow(rewards: NDArray[np.float64], frontload: object) -> None:
     """Refuse rewards whose total, at ``F``'s largest value, overflows a float: every
     objective and bound of the instance is at most that, so it must be finite."""
@@ -262,6 +267,18 @@ class Instance:
         for key in value:
             if not isinstance(key, str):
                 raise TypeError(f"meta keys must be str, got {key!r}")
+        # Iteratively, before the round trip below would recurse: a file written with a
+        # deeper meta could not be read back.
+        stack: list[tuple[object, int]] = [(value, 1)]
+        while stack:
+            item, depth = stack.pop()
+            if isinstance(item, (Mapping, list, tuple)):
+                if depth > META_DEPTH:
+                    raise ValueError(
+                        f"meta is nested deeper than {META_DEPTH} levels (or refers to itself)"
+                    )
+                children = item.values() if isinstance(item, Mapping) else item
+                stack.extend((c, depth + 1) for c in children)
         try:
             # A JSON round trip both checks serialisability and detaches a private copy.
             copy = json.loads(json.dumps(dict(value), allow_nan=False))

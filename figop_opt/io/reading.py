@@ -122,6 +122,11 @@ def confined(folder: Path, name: object, *, field: str, source: str) -> Path:
     """
     if not isinstance(name, str) or not name.strip():
         raise FormatError(f"field {field!r} must be a file name, got {name!r}", source=source)
+    if "\x00" in name or any(ord(c) < 32 for c in name):
+        raise FormatError(
+            f"field {field!r} must be a file name without control characters, got {name!r}",
+            source=source,
+        )
     rel = PurePath(name)
     if rel.is_absolute() or ".." in rel.parts or PureWindowsPath(name).drive:
         raise FormatError(

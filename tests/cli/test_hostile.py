@@ -243,3 +243,39 @@ def test_a_set_folder_named_through_dot_dot(tmp_path: Path) -> None:
         "note.txt",
         "rand-n004-b150-s0.json",
     ]
+
+
+def test_control_characters_deep_meta_and_rows_without_fields(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A manifest entry with a NUL byte is one line and exit 2 (not a traceback); a meta
+    nested deeper than a reader takes back, or referring to itself, makes no instance;
+    a store row without its ``sha256`` stops certify with a line naming the field."""
+    import figop_opt as fo
+    from figop_opt.certify import certify
+    from figop_opt.instance_set import write_instance_set
+
+    folder = tmp_path / "nul"
+    folder.mkdir()
+    entry = {"file": "a\u0000b.json", "n": 1, "budget": 1, "sha256": "0" * 64}
+    manifest = {"format": "figop-instance-set", "version": 1, "name": "x", "instances": [entry]}
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    one_line_exit_2(["validate", str(folder)], capsys)
+    deep: dict[str, object] = {}
+    cur = deep
+    for _ in range(100):
+        cur["x"] = {}
+        cur = cur["x"]  # type: ignore[assignment]
+    cyclic: dict[str, object] = {}
+    cyclic["self"] = cyclic
+    for meta in (deep, cyclic):
+        with pytest.raises(ValueError, match="nested deeper than 64"):
+            fo.Instance(costs=[[0]], rewards=[0], budget=1.0, meta=meta)
+    set_dir = write_instance_set(
+        [("i", random_euclidean(5, seed=0))], tmp_path / "s", name="s"
+    ).parent
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "rows.jsonl").write_text(json.dumps({"key": "k", "instance": "i.json"}) + "\n")
+    with pytest.raises(ValueError, match="lacks the field 'sha256'"):
+        certify(set_dir, ["greedy"], exact=None, out=out, workers=1, progress=False)
