@@ -259,7 +259,12 @@ def solve(
     warm, _ = best_of(instance, initial)
     best, value = best_of(instance, warm, trivial_path(instance))
     total = crit.seconds_left()
-    total = DEFAULT_TIME_LIMIT if math.isinf(total) else total
+    if math.isinf(total):
+        # The library runs on a clock: without one of the criterion's (an empty AnyOf,
+        # an iteration count alone) the solve takes the default limit, not forever.
+        logger.info("routing: no time limit given; it runs at most %g s", DEFAULT_TIME_LIMIT)
+        total = DEFAULT_TIME_LIMIT
+    end = time.perf_counter() + total
     fresh, cycle = _rounds(params)
     # The fresh starts share half of the time (each at least 0.1 s, a search often
     # ends sooner); the rounds from the best path take the rest, in turn.  A search is
@@ -273,7 +278,7 @@ def solve(
     warm_used = False
     stale = 0
     while stale < len(cycle):
-        left = crit.seconds_left()
+        left = min(crit.seconds_left(), end - time.perf_counter())
         if crit(value) or left < 0.01:
             break
         i = len(done)

@@ -108,3 +108,17 @@ def test_rounded_costs_never_give_a_route_over_the_true_budget(mode: str) -> Non
     assert res.path is not None and res.status is not Termination.OPTIMAL
     ev = evaluate(inst, res.path)
     assert ev.feasible and ev.objective == res.objective
+
+
+def test_a_criterion_without_a_clock_takes_the_default_limit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """An empty AnyOf (or an iteration count alone) gives the library no seconds: the
+    solve runs under the default limit (here made 1 s) instead of an OverflowError or
+    forever, and returns a feasible path."""
+    from figop_opt.stop import AnyOf
+
+    monkeypatch.setattr(routing, "DEFAULT_TIME_LIMIT", 1.0)
+    inst = random_euclidean(8, seed=0)
+    res = routing.solve(inst, stop=AnyOf())
+    assert res.path is not None and evaluate(inst, res.path).feasible
