@@ -447,7 +447,7 @@ def _label(row: Mapping[str, Any], seeded: bool = False) -> str:
     parts = [f"{limit:g} s"] if limit is not None else []
     if seeded:
         parts.append(f"seed {row.get('seed')}")
-    return row["solver"] + (f" ({', '.join(parts)})" if parts else "")
+    return str(row["solver"]) + (f" ({', '.join(parts)})" if parts else "")
 
 
 def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -> Summary:

@@ -28,7 +28,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -339,7 +339,7 @@ def map_of(instance: Instance) -> GridMap | None:
     digest, seed = meta.get("map_digest"), meta.get("seed")
     if not isinstance(digest, str) or isinstance(seed, bool) or not isinstance(seed, int):
         return None
-    candidates = []
+    candidates: list[Callable[[], GridMap]] = []
     recipe = RECIPES.get(str(meta.get("set")))
     if isinstance(recipe, Recipe):
         source = meta.get("map") if recipe.maps else None
