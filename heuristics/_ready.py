@@ -19,6 +19,7 @@ on its clock, as numba would.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import hashlib
 import logging
@@ -176,6 +177,15 @@ def wait(deadline: float) -> bool:
         if left <= 0:
             return False
         time.sleep(min(POLL, left) if math.isfinite(left) else POLL)
+
+
+@atexit.register
+def _leave_child() -> None:
+    """At exit, a child still at work runs on by itself (it fills the cache for the
+    next run); this process no longer waits for it, nor warns that it still runs."""
+    child = _CHILD
+    if child is not None and child.poll() is None:
+        child.returncode = 0
 
 
 def _child() -> None:
