@@ -69,7 +69,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, maximum_flow
 
 from figop_opt.evaluate import budget_limit
-from figop_opt.frontload import Frontload
+from figop_opt.frontload import Exponential, Frontload, Logistic
 from figop_opt.instance import Instance
 from figop_opt.models._common import (
     Graph,
@@ -166,6 +166,10 @@ class MILPStats(ExactStats):
         True when the deadline stopped the building of a round's model.
     tolerance
         The certified gap asked for.
+    cost_scale, reward_scale
+        The units the model was solved in, when the instance's budget or largest reward
+        was outside ``1e-3 .. 1e6`` (the rounds' figures are in those units); None
+        otherwise.
     """
 
     formulation: str | None = None
@@ -175,6 +179,8 @@ class MILPStats(ExactStats):
     root_lp: float | None = None
     root_cut_time: float | None = None
     subtour_rounds: int | None = None
+    cost_scale: float | None = None
+    reward_scale: float | None = None
     warm_start_misread: bool | None = None
     build_stopped: bool | None = None
     tolerance: float | None = None
@@ -877,6 +883,68 @@ def solve(
         OPTIMAL when the certified gap is at most ``params.tolerance``; else the best
         path and the best certified bound, with TIME_LIMIT (or what HiGHS reported).
     """
+    work, cost_scale, reward_scale = _scale_free(instance)
+    res = _solve(work, stop=stop, time_limit=time_limit, seed=seed, initial=initial, params=params)
+    if work is instance:
+        return res
+    # The same paths and the same problem in other units: the result on the instance as
+    # given (its objective re-evaluated, the bound in its reward unit).
+    bound = None if res.bound is None else res.bound * reward_scale
+    stats = {**dict(res.stats), "cost_scale": cost_scale, "reward_scale": reward_scale}
+    return Result.build(
+        instance, res.path, bound=bound, status=res.status, runtime=res.runtime,
+        solver=res.solver, solver_version=res.solver_version, stats=MILPStats.from_dict(stats),
+    )  # fmt: skip
+
+
+#: The range of budgets and largest rewards the model is built in as given; outside it
+#: the instance is solved in other units (:func:`_scale_free`), so that HiGHS's absolute
+#: tolerances (1e-6 and 1e-9) mean what they mean at scale 1.
+_PLAIN = (1e-3, 1e6)
+
+
+def _scale_free(instance: Instance) -> tuple[Instance, float, float]:
+    """``instance`` in units where its budget and largest reward are 1, when either is
+    outside :data:`_PLAIN` (else itself), with the cost and reward scales.  ``F`` is
+    re-expressed in the new cost unit (``Logistic(k1, k2 / s, k3 / s)``,
+    ``Exponential(gamma, k / s)``), so every path has the same objective up to the
+    reward scale and the same feasibility."""
+    budget = float(instance.budget)
+    top = float(np.max(instance.rewards)) if instance.n else 0.0
+    lo, hi = _PLAIN
+    cost_scale = budget if not lo <= budget <= hi else 1.0
+    f = instance.frontload
+    lengths = (
+        [f.k2, f.k3] if isinstance(f, Logistic) else [f.k] if isinstance(f, Exponential) else []
+    )
+    if any(x and not 1e-100 <= x / cost_scale <= 1e100 for x in lengths):
+        cost_scale = 1.0  # F's own lengths would leave the range its estimator computes in
+    reward_scale = top if top > 0 and not lo <= top <= hi else 1.0
+    if cost_scale == 1.0 and reward_scale == 1.0:
+        return instance, 1.0, 1.0
+    if isinstance(f, Logistic):
+        f = Logistic(f.k1, f.k2 / cost_scale, f.k3 / cost_scale)
+    elif isinstance(f, Exponential):
+        f = Exponential(f.gamma, f.k / cost_scale)
+    work = instance.replace(
+        costs=np.asarray(instance.costs) / cost_scale,
+        budget=budget / cost_scale,
+        rewards=np.asarray(instance.rewards) / reward_scale,
+        frontload=f,
+    )
+    return work, cost_scale, reward_scale
+
+
+def _solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None,
+    time_limit: float | None,
+    seed: int,
+    initial: Sequence[int] | None,
+    params: MILPParams | Mapping[str, Any] | None,
+) -> Result:
+    """:func:`solve` on an instance of plain scale."""
     prm = MILPParams.coerce(params)
     if (least := over_reach(instance, MAX_NODES)) is not None:
         raise TooLargeError(

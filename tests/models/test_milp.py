@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from figop_opt import Constant, Logistic, Termination, evaluate
@@ -334,3 +335,19 @@ def test_building_stops_at_its_deadline_and_too_large_is_refused() -> None:
     big = random_euclidean(milp.MAX_NODES + 30, seed=1, budget=150.0)
     with pytest.raises(milp.TooLargeError, match=r"instance\.n: milp models at most"):
         milp.solve(big, time_limit=30.0)
+
+
+@pytest.mark.parametrize(("cost", "reward"), [(1e22, 1.0), (1e-9, 1.0), (1.0, 1e-20), (1.0, 1e12)])
+def test_the_milp_proves_at_every_scale(cost: float, reward: float) -> None:
+    """Costs or rewards far from 1 (HiGHS's tolerances are absolute) are solved in units
+    where the budget and the largest reward are 1: the MILP proves the DP's optimum
+    (it returned status 'error' on costs x 1e22)."""
+    base = random_euclidean(10, seed=1)
+    inst = base.replace(
+        costs=np.asarray(base.costs) * cost, budget=base.budget * cost,
+        rewards=np.asarray(base.rewards) * reward,
+    )  # fmt: skip
+    res = milp.solve(inst, time_limit=120)
+    assert res.status is Termination.OPTIMAL
+    assert res.objective == pytest.approx(dp.solve(inst).objective, rel=1e-6)
+    assert res.bound >= res.objective * (1 - 1e-9)
