@@ -16,6 +16,18 @@ from figop_opt.instance import Instance
 __all__ = ["random_clustered", "random_euclidean"]
 
 
+def _check_size(n: object, end_mode: str) -> None:
+    """The node count and end mode every generator takes, checked."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"n must be an int, got {n!r}")
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    if end_mode == "fixed" and n < 2:
+        raise ValueError(f"n must be >= 2 for end_mode='fixed', got {n}")
+    if end_mode not in ("free", "fixed", "closed"):
+        raise ValueError(f"end_mode must be 'free', 'fixed' or 'closed', got {end_mode!r}")
+
+
 def random_euclidean(
     n: int,
     *,
@@ -51,14 +63,7 @@ def random_euclidean(
     Instance
         Node 0 is the root; ``meta`` records the generator and its arguments.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise TypeError(f"n must be an int, got {n!r}")
-    if n < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
-    if end_mode == "fixed" and n < 2:
-        raise ValueError(f"n must be >= 2 for end_mode='fixed', got {n}")
-    if end_mode not in ("free", "fixed", "closed"):
-        raise ValueError(f"end_mode must be 'free', 'fixed' or 'closed', got {end_mode!r}")
+    _check_size(n, end_mode)
     if not (isinstance(side, (int, float)) and math.isfinite(side) and side > 0):
         raise ValueError(f"side must be positive and finite, got {side!r}")
     lo, hi = (float(x) for x in reward_range)
@@ -142,14 +147,7 @@ def random_clustered(
     TypeError, ValueError
         For a bad argument, naming it.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise TypeError(f"n must be an int, got {n!r}")
-    if n < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
-    if end_mode == "fixed" and n < 2:
-        raise ValueError(f"n must be >= 2 for end_mode='fixed', got {n}")
-    if end_mode not in ("free", "fixed", "closed"):
-        raise ValueError(f"end_mode must be 'free', 'fixed' or 'closed', got {end_mode!r}")
+    _check_size(n, end_mode)
     for name, value, low in (("side", side, 0.0), ("spread", spread, 0.0), ("tail", tail, 0.0)):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise TypeError(f"{name} must be a number, got {value!r}")

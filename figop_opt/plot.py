@@ -149,14 +149,7 @@ def plot_instance(
     fig = figure(3.0 + 6.0 * ratio, 1.5 + 6.0)
     ax = fig.add_subplot(1, 1, 1)
     if backdrop is not None:
-        w, h = backdrop.size_m
-        ox, oy = backdrop.origin
-        ax.imshow(
-            np.where(backdrop.occupied, 0.55, 0.97), cmap="gray", vmin=0, vmax=1,
-            origin="lower", extent=(ox, ox + w, oy, oy + h), alpha=0.6,
-            interpolation="nearest",
-        )  # fmt: skip
-        ax.plot([], [], color="0.55", lw=4, label="walls (true map)")
+        _draw_backdrop(ax, backdrop)
     free = ~visited
     free[instance.root] = False
     ax.scatter(
@@ -168,14 +161,8 @@ def plot_instance(
             xy[visited, 0], xy[visited, 1], s=sizes[visited], c=STYLE["visited"],
             alpha=0.7, label="visited",
         )  # fmt: skip
-    on_path = set() if ev is None else set(ev.path)
     if instance.n <= NUMBERED:
-        for v in range(instance.n):
-            if v not in on_path:
-                ax.annotate(
-                    str(v), tuple(xy[v]), fontsize=STYLE["label_size"] + 1, color="0.35",
-                    xytext=(3, -8), textcoords="offset points",
-                )  # fmt: skip
+        _number_nodes(ax, xy, set() if ev is None else set(ev.path))
     if ev is not None and len(ev.path) > 1:
         pts = xy[list(ev.path)]
         for (x0, y0), (x1, y1) in itertools.pairwise(pts):
@@ -219,6 +206,27 @@ def plot_instance(
 
 #: Up to this many nodes, every node is numbered; beyond, only the path's.
 NUMBERED = 150
+
+
+def _draw_backdrop(ax: Any, grid: Any) -> None:
+    """The true map's walls, faded, behind the nodes."""
+    w, h = grid.size_m
+    ox, oy = grid.origin
+    ax.imshow(
+        np.where(grid.occupied, 0.55, 0.97), cmap="gray", vmin=0, vmax=1, origin="lower",
+        extent=(ox, ox + w, oy, oy + h), alpha=0.6, interpolation="nearest",
+    )  # fmt: skip
+    ax.plot([], [], color="0.55", lw=4, label="walls (true map)")
+
+
+def _number_nodes(ax: Any, xy: NDArray[np.float64], skip: set[int]) -> None:
+    """Each node's index beside it, but those in ``skip`` (the path's, labelled apart)."""
+    for v in range(len(xy)):
+        if v not in skip:
+            ax.annotate(
+                str(v), tuple(xy[v]), fontsize=STYLE["label_size"] + 1, color="0.35",
+                xytext=(3, -8), textcoords="offset points",
+            )  # fmt: skip
 
 
 def _away(xy: NDArray[np.float64], node: int) -> tuple[float, float]:

@@ -101,6 +101,36 @@ def _finite(value: Any) -> Any:
     return value
 
 
+def _check_agreement(
+    status: Termination,
+    solution: SolutionStatus,
+    path: tuple[int, ...] | None,
+    objective: float | None,
+    bound: float | None,
+) -> None:
+    """Refuse a result file whose fields contradict each other (:meth:`Result.from_dict`):
+    a proof without a bound, a status and solution that disagree about a proof, an
+    infeasible result with a path, a bound below the objective."""
+    if solution is SolutionStatus.OPTIMAL and bound is None:
+        raise ValueError("field 'bound' is missing although 'solution' is 'optimal'")
+    if (status is Termination.OPTIMAL) != (solution is SolutionStatus.OPTIMAL):
+        raise ValueError(
+            f"fields 'status' ({status.value}) and 'solution' ({solution.value}) "
+            "disagree: a proved optimum is both"
+        )
+    if status is Termination.INFEASIBLE and path is not None:
+        raise ValueError("field 'path' is given although 'status' is 'infeasible'")
+    if (
+        bound is not None
+        and objective is not None
+        and objective - bound > BOUND_SLACK * abs(objective)
+    ):
+        raise ValueError(
+            f"field 'bound' ({bound!r}) is below field 'objective' ({objective!r}): "
+            "no valid bound is"
+        )
+
+
 #: How the human-readable output (a summary, the command line's text and tables) writes
 #: objectives, bounds, costs and arrival times: 6 significant digits.  JSON and CSV
 #: carry every digit.
@@ -348,24 +378,7 @@ class Result:
                 "fields 'path', 'objective' and 'solution' disagree: a path, an objective "
                 "and a solution status other than 'none' go together"
             )
-        if solution is SolutionStatus.OPTIMAL and bound is None:
-            raise ValueError("field 'bound' is missing although 'solution' is 'optimal'")
-        if (status is Termination.OPTIMAL) != (solution is SolutionStatus.OPTIMAL):
-            raise ValueError(
-                f"fields 'status' ({status.value}) and 'solution' ({solution.value}) "
-                "disagree: a proved optimum is both"
-            )
-        if status is Termination.INFEASIBLE and path is not None:
-            raise ValueError("field 'path' is given although 'status' is 'infeasible'")
-        if (
-            bound is not None
-            and objective is not None
-            and objective - bound > BOUND_SLACK * abs(objective)
-        ):
-            raise ValueError(
-                f"field 'bound' ({bound!r}) is below field 'objective' ({objective!r}): "
-                "no valid bound is"
-            )
+        _check_agreement(status, solution, path, objective, bound)
         if not isinstance(data["solver"], str):
             raise ValueError(f"field 'solver' must be a string, got {data['solver']!r}")
         stats = data.get("stats", {})
