@@ -26,7 +26,7 @@ from figop_opt._cli_args import (
 )
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.io import atomic_write_text, read_text
-from figop_opt.sweep import cpus
+from figop_opt.threads import cpus
 from figop_opt.world import sets
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.names import ALIASES, DEFAULT_PLANNER, DEFAULT_PLANNERS, PLANNERS, planner_name

@@ -45,7 +45,8 @@ from figop_opt.io import atomic_write, atomic_write_text, read_instance
 from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.result import GAP_TINY, TOLERANCE, certified_gap
 from figop_opt.solvers import SOLVERS, get_solver
-from figop_opt.sweep import RowStore, cpus, run_tasks, thread_budget
+from figop_opt.sweep import RowStore, run_tasks
+from figop_opt.threads import cpus, thread_budget
 
 __all__ = [
     "FOLDER_SUFFIXES",
@@ -631,7 +632,7 @@ def certify(
     workers
         Processes on this machine (default: its cores).
     threads
-        The threads each run may use (:func:`figop_opt.sweep.thread_budget`; FIG-GLS's
+        The threads each run may use (:func:`figop_opt.threads.thread_budget`; FIG-GLS's
         chains, CP-SAT's workers on a frontloaded model, HiGHS), or None:
         ``cores // workers`` on this machine, 1 on Dask.
     dask

@@ -48,6 +48,7 @@ from figop_opt.instance_set import (
     read_manifest,
     write_instance_set,
 )
+from figop_opt.interrupts import run_interruptibly
 from figop_opt.io import (
     TSPLIB_SUFFIXES,
     FormatError,
@@ -64,7 +65,7 @@ from figop_opt.io.tsplib import REWARDS
 from figop_opt.provenance import instance_digest
 from figop_opt.result import NUMBER, Result
 from figop_opt.solvers import SOLVERS, get_solver
-from figop_opt.stop import DEFAULT_TIME_LIMIT, run_interruptibly
+from figop_opt.stop import DEFAULT_TIME_LIMIT
 
 __all__ = ["main"]
 

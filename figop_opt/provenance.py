@@ -7,7 +7,7 @@ Every solve through the registry (:class:`figop_opt.solvers.SolverInfo`) records
   and fields, the same whatever file format it was read from), ``n``, its end mode and
   ``F``; the command line adds the file's name and SHA-256;
 - ``solver``, ``seed``, ``time_limit``, ``max_iterations``, ``params`` (as given) and
-  ``threads`` (:func:`figop_opt.sweep.threads`);
+  ``threads`` (:func:`figop_opt.threads.threads`);
 - ``machine``: platform, processor, cores, Python;
 - ``versions``: figop-opt and the solver stack (numpy, scipy, numba, Pyomo, HiGHS,
   OR-Tools), each as installed, or None when it is not.
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from figop_opt.instance import Instance
-from figop_opt.sweep import threads
+from figop_opt.threads import threads
 
 __all__ = ["instance_digest", "machine", "provenance", "versions"]
 

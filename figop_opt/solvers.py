@@ -16,10 +16,10 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from figop_opt.instance import Instance
+from figop_opt.interrupts import interrupted
 from figop_opt.progress import line as progress_line
 from figop_opt.provenance import provenance
 from figop_opt.result import Result, Termination
-from figop_opt.stop import interrupted
 
 logger = logging.getLogger(__name__)
 

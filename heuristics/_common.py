@@ -18,7 +18,7 @@ from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
 from figop_opt.heuristics import _kernels as kern
 from figop_opt.instance import Instance, Key, _is_int
-from figop_opt.stop import on_interrupt
+from figop_opt.interrupts import on_interrupt
 
 __all__ = [
     "Problem",

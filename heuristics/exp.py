@@ -1,44 +1,16 @@
-"""EXP-GLS: the exponential-discount baseline, GLS with ``F(a) = 0.7 ** (a / 50)``
-(the paper's setting, its Fig. 4a)."""
+"""EXP-GLS: the exponential-discount baseline, GLS with ``F(a) = 0.7 ** (a / 50)``.
+
+The baseline is :data:`figop_opt.heuristics.baselines.EXP`; this module gives its
+``solve`` and ``FRONTLOAD`` the solver registry's path.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
-
-import numpy as np
-
-from figop_opt.frontload import PAPER_EXP
-from figop_opt.heuristics._common import WarmStart
-from figop_opt.heuristics.baselines import solve_with
-from figop_opt.heuristics.gls import GLSParams
-from figop_opt.instance import Instance
-from figop_opt.result import Result
-from figop_opt.stop import StoppingCriterion, stoppable
+from figop_opt.heuristics.baselines import EXP
 
 __all__ = ["FRONTLOAD", "solve"]
 
 #: The baseline's frontloading function.
-FRONTLOAD = PAPER_EXP
+FRONTLOAD = EXP.frontload
 
-
-@stoppable
-def solve(
-    instance: Instance,
-    *,
-    stop: StoppingCriterion | None = None,
-    time_limit: float | None = None,
-    max_iterations: int | None = None,
-    seed: int | np.random.Generator = 0,
-    initial: Sequence[int] | WarmStart | None = None,
-    params: GLSParams | Mapping[str, Any] | None = None,
-) -> Result:
-    """The exponentially discounted solution by GLS, scored under the instance's ``F``.
-
-    Arguments and result as :func:`figop_opt.heuristics.gls.solve`; the EXP objective is
-    ``stats["own_objective"]``.
-    """
-    return solve_with(
-        FRONTLOAD, "exp", instance, stop=stop, time_limit=time_limit, max_iterations=max_iterations,
-        seed=seed, initial=initial, params=params,
-    )  # fmt: skip
+solve = EXP.solve

@@ -167,12 +167,13 @@ from figop_opt.heuristics._common import (
     to_path,
 )
 from figop_opt.instance import Instance
+from figop_opt.interrupts import stoppable
 from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import AnyOf, MaxIterations, StoppingCriterion, criterion, stoppable
-from figop_opt.sweep import threads as thread_count
+from figop_opt.stop import AnyOf, MaxIterations, StoppingCriterion, criterion
+from figop_opt.threads import threads as thread_count
 
 __all__ = ["GLSParams", "GLSStats", "prepare", "ready", "solve", "warm_up"]
 
@@ -321,7 +322,7 @@ class GLSParams(Params):
         kept.  Part of the algorithm: the result depends on it, not on ``threads``.
     threads
         Threads the chains run on (the kernels release the GIL).  Auto: up to 2, as
-        many as :func:`figop_opt.sweep.threads` allows (a sweep's thread budget,
+        many as :func:`figop_opt.threads.threads` allows (a sweep's thread budget,
         ``FIGOP_THREADS`` or the process's cores).  With ``max_iterations`` the chains run one after
         another, so that an iteration limit gives the same result everywhere.
     move_cap

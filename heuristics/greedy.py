@@ -20,9 +20,10 @@ import numpy as np
 from figop_opt.heuristics import _kernels as kern
 from figop_opt.heuristics._common import WarmStart, check_args, problem_of, reach_end, to_path
 from figop_opt.instance import Instance
+from figop_opt.interrupts import stoppable
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion, criterion, stoppable
+from figop_opt.stop import StoppingCriterion, criterion
 
 __all__ = ["GreedyStats", "solve"]
 

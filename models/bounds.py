@@ -26,8 +26,8 @@ from numpy.typing import NDArray
 
 from figop_opt.evaluate import budget_limit
 from figop_opt.instance import Instance
+from figop_opt.interrupts import passed
 from figop_opt.models._common import Graph
-from figop_opt.stop import passed
 
 __all__ = [
     "Net",

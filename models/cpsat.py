@@ -36,6 +36,7 @@ from ortools.sat.python import cp_model
 
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
+from figop_opt.interrupts import on_interrupt, stoppable
 from figop_opt.models._common import (
     Graph,
     build_graph,
@@ -54,8 +55,8 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import AnyOf, StoppingCriterion, on_interrupt, stoppable
-from figop_opt.sweep import threads
+from figop_opt.stop import AnyOf, StoppingCriterion
+from figop_opt.threads import threads
 
 __all__ = ["MAX_NODES", "CPSATParams", "CPSATStats", "TooLargeError", "map_status", "solve"]
 
@@ -149,7 +150,7 @@ class CPSATParams(Params):
     workers
         CP-SAT search workers, or None: 8 for a constant ``F`` (the plain circuit model,
         whose bound CP-SAT's portfolio of extra workers closes on the tight classic
-        budgets), otherwise 2 or :func:`figop_opt.sweep.threads` if fewer (more workers do
+        budgets), otherwise 2 or :func:`figop_opt.threads.threads` if fewer (more workers do
         not prove a frontloaded model faster).  The classic model keeps its 8 under a
         thread budget: they are a portfolio of searches, not a speed-up.
     linearization_level

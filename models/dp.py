@@ -50,11 +50,12 @@ from numpy.typing import NDArray
 from figop_opt._checks import check_instance_and_time_limit
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
+from figop_opt.interrupts import passed, stoppable
 from figop_opt.models._common import over_reach
 from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion, criterion, passed, stoppable
+from figop_opt.stop import StoppingCriterion, criterion
 
 __all__ = ["MAX_NODES", "DPParams", "DPStats", "TooManyNodesError", "beam_search", "solve"]
 

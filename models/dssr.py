@@ -70,6 +70,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from figop_opt.instance import Instance
+from figop_opt.interrupts import passed, stoppable
 from figop_opt.models._common import (
     Graph,
     best_of,
@@ -95,7 +96,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import StoppingCriterion, passed, stoppable
+from figop_opt.stop import StoppingCriterion
 
 __all__ = [
     "MAX_NODES",

@@ -71,6 +71,7 @@ from scipy.sparse.csgraph import breadth_first_order, maximum_flow
 from figop_opt.evaluate import budget_limit
 from figop_opt.frontload import Exponential, Frontload, Logistic
 from figop_opt.instance import Instance
+from figop_opt.interrupts import interrupted, on_interrupt, passed, stoppable
 from figop_opt.models._common import (
     Graph,
     build_graph,
@@ -88,8 +89,8 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import StoppingCriterion, interrupted, on_interrupt, passed, stoppable
-from figop_opt.sweep import threads_capped
+from figop_opt.stop import StoppingCriterion
+from figop_opt.threads import threads_capped
 
 __all__ = [
     "MAX_NODES",
@@ -209,7 +210,7 @@ class MILPParams(Params):
         Most refinement rounds (``>= 1``).
     threads
         HiGHS threads, or None: the thread budget of a sweep's task or ``FIGOP_THREADS``
-        (:func:`figop_opt.sweep.threads`) if one is set, else HiGHS's default.
+        (:func:`figop_opt.threads.threads`) if one is set, else HiGHS's default.
     log
         Show HiGHS's log.
     write_model

@@ -44,13 +44,14 @@ from typing import Any, ClassVar
 
 from figop_opt.heuristics import gls
 from figop_opt.instance import Instance
+from figop_opt.interrupts import stoppable
 from figop_opt.models import cpsat, dp, dssr, milp
 from figop_opt.models._common import build_graph, certified_gap, over_reach, reach_bound
 from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion, stoppable
+from figop_opt.stop import StoppingCriterion
 
 logger = logging.getLogger(__name__)
 

@@ -46,6 +46,7 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from figop_opt.instance import Instance
+from figop_opt.interrupts import on_interrupt, stoppable
 from figop_opt.models._common import (
     best_of,
     build_graph,
@@ -59,7 +60,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion, on_interrupt, stoppable
+from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion
 
 __all__ = ["MAX_NODES", "RoutingParams", "RoutingStats", "TooLargeError", "map_status", "solve"]
 

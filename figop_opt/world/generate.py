@@ -100,10 +100,8 @@ def terrain_risk(
     ValueError
         Naming a bad ``rough`` or ``patches``.
     """
-    if not 0 <= rough <= 1:
-        raise ValueError(f"rough must be in [0, 1], got {rough!r}")
-    if not 0 <= patches < 1:
-        raise ValueError(f"patches must be in [0, 1), got {patches!r}")
+    _fraction("rough", rough)
+    _fraction("patches", patches, top=False)
     clearance = ndimage.distance_transform_edt(free) * resolution - resolution / 2
     wall = WALL_RISK * np.exp(-np.maximum(clearance, 0.0) / WALL_DECAY)
     field = ndimage.gaussian_filter(
@@ -127,6 +125,20 @@ def _positive(name: str, value: float) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be > 0 and finite, got {value!r}")
+    return v
+
+
+def _fraction(name: str, value: float, *, top: bool = True, bottom: bool = True) -> float:
+    """``value`` checked to lie in [0, 1] (``top=False``: [0, 1); ``bottom=False``:
+    (0, 1)), else a ValueError naming ``name`` (a TypeError for no number)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    low_ok = v >= 0 if bottom else v > 0
+    high_ok = v <= 1 if top else v < 1
+    if not (low_ok and high_ok):
+        span = ("[" if bottom else "(") + "0, 1" + ("]" if top else ")")
+        raise ValueError(f"{name} must be in {span}, got {value!r}")
     return v
 
 
@@ -187,10 +199,8 @@ def maze(
         _positive("resolution", resolution),
     )
     check_cells(height / res, width / res, f"resolution {resolution!r}")
-    if not 0 <= loops <= 1:
-        raise ValueError(f"loops must be in [0, 1], got {loops!r}")
-    if not 0 <= risk <= 1:
-        raise ValueError(f"risk must be in [0, 1], got {risk!r}")
+    _fraction("loops", loops)
+    _fraction("risk", risk)
     c = max(1, math.ceil(cw / res))  # corridor cells
     w = max(1, math.ceil(ww / res))  # wall cells
     pitch = c + w
@@ -284,8 +294,7 @@ def cave(
     width, height = (_positive("size", v) for v in size)
     res, cm = _positive("resolution", resolution), _positive("cell", cell)
     check_cells(height / res, width / res, f"resolution {resolution!r}")
-    if not 0 < fill < 1:
-        raise ValueError(f"fill must be in (0, 1), got {fill!r}")
+    _fraction("fill", fill, top=False, bottom=False)
     if steps < 0:
         raise ValueError(f"steps must be >= 0, got {steps!r}")
     nx, ny = max(3, round(width / cm)), max(3, round(height / cm))
@@ -349,8 +358,7 @@ def mine(
     check_cells(height / res, width / res, f"resolution {resolution!r}")
     if not 0 <= roughness <= dw:
         raise ValueError(f"roughness must be in [0, drift], got {roughness!r}")
-    if not 0 <= collapsed < 1:
-        raise ValueError(f"collapsed must be in [0, 1), got {collapsed!r}")
+    _fraction("collapsed", collapsed, top=False)
     pitch = pw + dw
     margin = 2.0 * res  # solid rock around the workings
     nx, ny = int((width - 2 * margin - dw) // pitch), int((height - 2 * margin - dw) // pitch)
@@ -544,8 +552,7 @@ def _station(
         raise ValueError(
             f"platform must be >= 2 * corridor + pillar = {2 * cw + pl}, got {platform!r}"
         )
-    if not 0 <= stairs_risk <= 1:
-        raise ValueError(f"stairs_risk must be in [0, 1], got {stairs_risk!r}")
+    _fraction("stairs_risk", stairs_risk)
 
     def cells(metres: float) -> int:
         return max(1, math.ceil(metres / res))

@@ -162,7 +162,7 @@ def test_ctrl_c_stops_a_solve_in_the_main_thread(solver: str, tmp_path: Path) ->
     assert child.returncode != 0, err.decode()
     assert b"returned" not in out
     assert out.decode().split()[:2] == ["Interrupted", "True"], (out, err)
-    assert err.decode().rstrip().splitlines()[-1].startswith("figop_opt.stop.Interrupted")
+    assert err.decode().rstrip().splitlines()[-1].startswith("figop_opt.interrupts.Interrupted")
 
 
 #: The solvers of ``figop solve`` and an instance each runs on for far longer than the

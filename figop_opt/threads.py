@@ -1,0 +1,83 @@
+"""The threads one solve may run on: the machine's CPUs, a cap from the environment,
+or the budget a sweep gives each of its tasks.
+
+Solvers that run threads (FIG-GLS's chains, CP-SAT's workers, HiGHS) take their count
+from :func:`threads`; a sweep of ``w`` processes on ``c`` cores wraps each task in
+``thread_budget(c // w)`` so that two solves never share one core.  The names are also
+importable from :mod:`figop_opt.sweep`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+__all__ = ["THREADS_ENV", "cpus", "thread_budget", "threads", "threads_capped"]
+
+
+def cpus() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+#: The environment variable that caps the threads of one solve (see :func:`threads`).
+THREADS_ENV = "FIGOP_THREADS"
+
+_budget: list[int] = []
+
+
+def threads() -> int:
+    """The threads one solve may run on: the innermost :func:`thread_budget`, else the
+    ``FIGOP_THREADS`` environment variable, else :func:`cpus`.
+
+    Solvers that run threads by default take their count from here: FIG-GLS's chains
+    (at most 2), CP-SAT's workers on a frontloaded model (at most 2) and, when a budget
+    or the variable is set, HiGHS's threads.  A sweep of ``w`` processes on ``c`` cores
+    gives each task ``c // w``, so that two solves never share one core.
+
+    Raises
+    ------
+    ValueError
+        For a ``FIGOP_THREADS`` that is not an integer >= 1.
+    """
+    if _budget:
+        return _budget[-1]
+    given = os.environ.get(THREADS_ENV)
+    if given is None or not given.strip():
+        return cpus()
+    try:
+        n = int(given)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"{THREADS_ENV} must be an integer >= 1, got {given!r}")
+    return n
+
+
+def threads_capped() -> int | None:
+    """The thread cap set by :func:`thread_budget` or ``FIGOP_THREADS``, else None."""
+    if _budget or (os.environ.get(THREADS_ENV) or "").strip():
+        return threads()
+    return None
+
+
+@contextmanager
+def thread_budget(n: int) -> Iterator[int]:
+    """Within the block, :func:`threads` is ``n`` (the solves of a sweep's task).
+
+    Raises
+    ------
+    ValueError
+        For an ``n`` that is not an int >= 1.
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"threads must be an int >= 1, got {n!r}")
+    _budget.append(n)
+    try:
+        yield n
+    finally:
+        _budget.pop()
