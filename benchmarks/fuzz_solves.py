@@ -9,8 +9,8 @@ rewards and a spread of 1e6; free, fixed and closed ends; the paper's logistic `
 random logistic and exponential ``F`` and the classic ``F = 1``; budgets from below the
 cheapest edge to above every tour. The heuristics end on an iteration limit and the exact
 solvers prove within a generous limit, so that no outcome depends on the machine's
-speed. The brute force is ``tests/brute.py``, which scores paths with its own
-arithmetic.
+speed. The brute force is ``tests/brute.py`` (imported through ``tests/helpers.py``),
+which scores paths with its own arithmetic.
 
 Usage::
 
@@ -34,6 +34,7 @@ import numpy as np
 from _common import machine
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from helpers import brute_force  # the tests' independent reference
 
 from figop_opt import Constant, Exponential, Instance, Logistic, evaluate
 from figop_opt.solvers import SOLVERS, get_solver
@@ -89,8 +90,6 @@ def _kwargs(name: str) -> dict[str, Any]:
 
 def check(seed: int) -> list[tuple[str, str]]:
     """Every solver on instance ``seed``: a list of (solver, outcome) pairs."""
-    from brute import brute_force
-
     inst = draw(seed)
     optimum, _ = brute_force(inst)
     out = []

@@ -143,10 +143,16 @@ def overestimator(
                 x = (icpt[j + 1] - icpt[j]) / ds if ds > 0 else 0.5 * (touch[j] + touch[j + 1])
                 bounds.append(float(np.clip(x, touch[j], touch[j + 1])))
             bounds.append(p1)
+            # A tangent rules only where it is the lowest; one that rules over less than
+            # ``tol`` is dropped and the next kept one starts where it started (on a
+            # concave piece every tangent lies above F on all of it).
+            start: float | None = None
             for j in range(touch.size):
                 if bounds[j + 1] - bounds[j] <= tol and touch.size > 1:
+                    start = bounds[j] if start is None else start
                     continue
-                q_all.append(bounds[j])
+                q_all.append(bounds[j] if start is None else start)
+                start = None
                 alpha.append(float(icpt[j]) + SAFETY)
                 beta.append(float(slopes[j]))
                 shape.append(kind)

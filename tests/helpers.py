@@ -1,7 +1,9 @@
 """What the tests share: where the data lives, instance builders and hypothesis strategies.
 
 Test modules import from here (and the independent reference from ``brute``), never from
-one another.
+one another.  The benchmark scripts that need the tests' instance builders or the
+brute-force reference import them from here too: this module is the one place the tests
+and the benchmarks share code.
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from brute import brute_force  # noqa: F401 (re-exported: the benchmarks' way to it)
 from hypothesis import strategies as st
 
 from figop_opt import Constant, Exponential, Instance, Logistic

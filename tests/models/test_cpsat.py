@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from helpers import random_instance
 from ortools.sat.python import cp_model
 
 from figop_opt import Constant, Termination
@@ -67,7 +68,6 @@ def test_bad_params(kwargs, fragment) -> None:  # type: ignore[no-untyped-def]
 def test_optimal_path_is_feasible_in_the_model(mode: str) -> None:
     """The integer model is a relaxation: forced onto the DP's optimal path it stays
     feasible and values that path at least at its true objective."""
-    from test_dp import random_instance
 
     from figop_opt.models import dp
     from figop_opt.models._common import build_graph
@@ -129,7 +129,6 @@ def test_pruned_model_matches_dp(mode: str, family: str, prune: bool) -> None:
     """With and without the arc elimination (on by default for a constant F), CP-SAT
     proves the DP's optimum, its bound at least the optimum, on every cost kind (zero-cost
     edges included).  With it, the stats give the arcs kept and the threshold's floor."""
-    from test_dp import random_instance
 
     from figop_opt import evaluate
     from figop_opt.models import dp

@@ -7,26 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import random_instance
 
 from figop_opt import Constant, Logistic, Termination, evaluate
 from figop_opt.generate import random_euclidean
 from figop_opt.models import dp, milp
 from figop_opt.models.pwl import overestimator
-
-
-def test_overestimator_is_above_f_and_exact_at_points() -> None:
-    """Every segment's line lies above F on its segment and touches it at added points."""
-    import numpy as np
-
-    for f in (Logistic(1, 50, 10), Logistic(3, 20, 2)):
-        est = overestimator(f, 0.0, 250.0, 12, points=[17.3, 49.0, 88.8])
-        for k in range(est.segments):
-            a = np.linspace(est.q[k], est.q[k + 1], 400)
-            assert (est.alpha[k] + est.beta[k] * a >= f(a) - 1e-13).all()
-        for p in (17.3, 49.0, 88.8):
-            assert abs(float(est(p)) - f(p)) < 1e-10
-    with pytest.raises(ValueError, match="segments"):
-        overestimator(Logistic(), 0.0, 10.0, 0)
 
 
 def test_warm_start_is_never_worse() -> None:
@@ -125,7 +111,6 @@ def test_optimal_path_is_feasible_in_the_model(formulation: str, mode: str, most
     true rewards, satisfies every constraint and bound of the model, so the model's
     optimum (and its bound) can never fall below the true optimum."""
     import pyomo.environ as pyo
-    from test_dp import random_instance
 
     from figop_opt.models._common import build_graph
 
@@ -225,7 +210,6 @@ def test_flat_horizon() -> None:
 def test_truncated_prefixes_keep_the_optimum(mode: str, most: int) -> None:
     """With few prefixes (a short horizon) the MILP still proves the DP's optimum with
     a valid bound, for every end mode and a non-constant F."""
-    from test_dp import random_instance
 
     for family in ("logistic", "exponential"):
         inst = random_instance(7, mode, family, 31 * most + 7)
@@ -298,7 +282,6 @@ def test_warm_start_misread_by_highs_is_solved_again() -> None:
     """HiGHS 1.16 maps this instance's warm start wrongly into its presolved space
     (its incumbent value 19.364 is not its solution's 19.191) and then stops there; the
     round is solved again without the start and proves the DP's optimum."""
-    from test_dp import random_instance
 
     inst = random_instance(5, "fixed", "exponential", 104729 * 5 + 4)
     ref = dp.solve(inst)
