@@ -14,8 +14,8 @@ cost (:class:`Rounds` leaves that to it).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 from figop_opt.instance import Instance
 from figop_opt.models._common import BUDGET_SLACK, Graph, arrivals, best_of, certified_gap
@@ -24,10 +24,24 @@ from figop_opt.progress import Progress
 from figop_opt.result import Termination
 from figop_opt.stop import AnyOf
 
-__all__ = ["Rounds"]
+__all__ = ["RoundSolver", "Rounds"]
 
 #: Two arrival costs closer than this are one breakpoint.
 _SAME_POINT = 1e-9
+
+
+class RoundSolver(Protocol):
+    """What a certified model brings to the rounds: how one round is built and solved.
+
+    :meth:`solve_round` builds the model on ``rounds.overestimator(...)``, solves it,
+    and hands the path and bound it found to :meth:`Rounds.settle`; it returns the
+    final status when the rounds end (OPTIMAL, a limit, an engine's error) and None to
+    go on, typically after :meth:`Rounds.fresh` found new breakpoints.
+    """
+
+    def solve_round(self, rounds: Rounds, round_no: int) -> Termination | None:
+        """Run round ``round_no``; a status to end the rounds, None to go on."""
+        ...
 
 
 class Rounds:
@@ -126,19 +140,19 @@ class Rounds:
         self.points.extend(new)
         return new
 
-    def run(self, rounds: int, one: Callable[[int], Termination | None]) -> Termination:
-        """Run ``one(round_no)`` for at most ``rounds`` rounds, or until it returns a
-        status or the criterion stops them (its termination)."""
-        status = self._run(rounds, one)
+    def run(self, rounds: int, solver: RoundSolver) -> Termination:
+        """Run ``solver.solve_round(self, round_no)`` for at most ``rounds`` rounds, or
+        until it returns a status or the criterion stops them (its termination)."""
+        status = self._run(rounds, solver)
         if self.progress is not None:
             self.progress.update(self.value if self.path is not None else None, self.bound)
         return status
 
-    def _run(self, rounds: int, one: Callable[[int], Termination | None]) -> Termination:
+    def _run(self, rounds: int, solver: RoundSolver) -> Termination:
         for round_no in range(rounds):
             if self.stop(self.value):
                 return self.stop.reason() or Termination.TIME_LIMIT
-            status = one(round_no)
+            status = solver.solve_round(self, round_no)
             if status is not None:
                 return status
         return Termination.ITERATION_LIMIT

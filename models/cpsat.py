@@ -28,29 +28,28 @@ import logging
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib.metadata import version
 from typing import Any, ClassVar
 
 from ortools.sat.python import cp_model
 
-from figop_opt.evaluate import budget_limit, evaluate
+from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
 from figop_opt.interrupts import on_interrupt, stoppable
 from figop_opt.models._common import (
     Graph,
     build_graph,
-    conflicting_pairs,
     earliest_bound,
     finish,
     infeasible,
     over_reach,
     reward_scale_for,
 )
+from figop_opt.models._cpsat_model import CPModel, build
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
 from figop_opt.models._rounds import Rounds
 from figop_opt.models.bounds import eliminate_arcs, grain_floor, value_grain
-from figop_opt.models.pwl import PiecewiseOverEstimator
 from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
@@ -62,8 +61,6 @@ __all__ = ["MAX_NODES", "CPSATParams", "CPSATStats", "TooLargeError", "map_statu
 
 logger = logging.getLogger(__name__)
 
-#: Divisor of the reward lines' integer coefficients (see ``_build``).
-_SLOPE_DIV = 1000
 #: Most reachable optional nodes the model is built for: beyond, its arcs (up to
 #: ``MAX_NODES**2``) take longer to build than any time limit of seconds, and
 #: :func:`solve` refuses the instance, counting them in O(n^2) before any other work.
@@ -215,110 +212,6 @@ def _scales(instance: Instance, params: CPSATParams) -> tuple[float, float]:
     return float(scale), float(reward_scale)
 
 
-@dataclass
-class _Model:
-    model: cp_model.CpModel
-    arcs: dict[tuple[int, int], cp_model.IntVar]
-    visit: dict[int, cp_model.IntVar]
-
-
-def _build(
-    graph: Graph,
-    pwl: PiecewiseOverEstimator | None,
-    scale: float,
-    reward_scale: float,
-    nogoods: list[list[tuple[int, int]]],
-    pair_cuts: bool = True,
-) -> _Model:
-    inst = graph.instance
-    root, sink = inst.root, graph.sink
-    nodes = list(graph.nodes)
-    ids = {v: k for k, v in enumerate([root, *nodes, sink])}
-    m = cp_model.CpModel()
-    arcs = {a: m.new_bool_var(f"x_{a[0]}_{a[1]}") for a in graph.arcs}
-    visit = {v: m.new_bool_var(f"y_{v}") for v in nodes}
-    circuit: list[tuple[int, int, Any]] = [(ids[i], ids[j], lit) for (i, j), lit in arcs.items()]
-    circuit += [(ids[v], ids[v], ~visit[v]) for v in nodes]
-    back = m.new_bool_var("back")
-    m.add(back == 1)
-    circuit.append((ids[sink], ids[root], back))
-    m.add_circuit(circuit)
-    icost = {a: math.floor(c * scale) for a, c in graph.cost.items()}
-    m.add(
-        sum(icost[a] * lit for a, lit in arcs.items())
-        <= math.floor(budget_limit(inst.budget) * scale)
-    )
-    timed = graph.timed
-    tau: dict[int, cp_model.IntVar] = {}
-    # With a constant F arrival costs play no part: the circuit already excludes
-    # subtours and the budget is on the arcs, so the plain circuit model is exact.
-    for v in timed if pwl is not None else []:
-        hi = math.floor(graph.ub[v] * scale)
-        tau[v] = m.new_int_var(0, max(hi, 0), f"t_{v}")
-        lo = math.floor(graph.lb[v] * scale)
-        if v in visit:
-            m.add(tau[v] >= lo).only_enforce_if(visit[v])
-            m.add(tau[v] == 0).only_enforce_if(~visit[v])
-        else:
-            m.add(tau[v] >= lo)
-    for (i, j), lit in arcs.items():
-        if j not in tau:
-            continue
-        if i == root:
-            m.add(tau[j] >= icost[i, j]).only_enforce_if(lit)
-        else:
-            m.add(tau[j] >= tau[i] + icost[i, j]).only_enforce_if(lit)
-    f = inst.frontload
-    objective = []
-    for v in timed:
-        r = float(inst.rewards[v])
-        if r <= 0:
-            continue
-        on = visit.get(v)
-        cap = math.ceil(r * float(f(graph.lb[v])) * reward_scale) + 1
-        z = m.new_int_var(0, cap, f"z_{v}")
-        if on is not None:
-            m.add(z == 0).only_enforce_if(~on)
-        if pwl is None:
-            # F constant: the reward itself, rounded up.
-            value = math.ceil(r * float(f(0.0)) * reward_scale)
-            m.add(z <= value)
-        else:
-            segs = [
-                k
-                for k in range(pwl.segments)
-                if pwl.q[k] <= graph.ub[v] and pwl.q[k + 1] >= graph.lb[v]
-            ]
-            picks = []
-            for k in segs:
-                w = m.new_bool_var(f"w_{v}_{k}")
-                picks.append(w)
-                lo_t = math.ceil(pwl.q[k] * scale - 1e-9)
-                hi_t = math.floor(pwl.q[k + 1] * scale + 1e-9)
-                m.add(tau[v] >= lo_t).only_enforce_if(w)
-                m.add(tau[v] <= hi_t).only_enforce_if(w)
-                # D * z <= A + B * tau with A, B rounded up: the slope's rounding error,
-                # multiplied by tau, is divided by D; the extra D keeps the integer z
-                # from being rounded below the line.
-                a_int = math.ceil(r * pwl.alpha[k] * reward_scale * _SLOPE_DIV) + _SLOPE_DIV
-                b_int = math.ceil(r * pwl.beta[k] * reward_scale * _SLOPE_DIV / scale)
-                m.add(_SLOPE_DIV * z <= a_int + b_int * tau[v]).only_enforce_if(w)
-            if on is not None:
-                m.add(sum(picks) == on)
-            else:
-                m.add(sum(picks) == 1)
-        objective.append(z)
-    if pair_cuts:
-        for i, j in conflicting_pairs(graph):
-            m.add_bool_or([~visit[i], ~visit[j]])
-    for hops in nogoods:
-        lits = [arcs[a] for a in hops if a in arcs]
-        if len(lits) == len(hops):
-            m.add_bool_or([~lit for lit in lits])
-    m.maximize(sum(objective))
-    return _Model(m, arcs, visit)
-
-
 @stoppable
 def solve(
     instance: Instance,
@@ -367,87 +260,151 @@ def solve(
         )
     crit, t0, compile_time = begin(instance, stop, time_limit, initial)
     graph = build_graph(instance)
-    scale, reward_scale = _scales(instance, prm)
-    constant = instance.frontload.is_constant
-    workers = prm.workers if prm.workers is not None else (8 if constant else min(2, threads()))
-    lin = prm.linearization_level
-    if lin is None and constant:
-        lin = 2
-    stats: dict[str, Any] = {
-        "scale": scale,
-        "reward_scale": reward_scale,
-        "workers": workers,
-        "linearization_level": lin,
-        "rounds": [],
-        "build_time": 0.0,
-        "compile_time": compile_time,
-    }
+    rounds = _CPSATRounds.configure(instance, prm, int(seed), compile_time)
     version = _version()
     path, value = first_incumbent(instance, initial, prm.beam, crit, graph)
     if not graph.arcs:
-        return infeasible(instance, "cpsat", version, t0, stats, CPSATStats)
+        return infeasible(instance, "cpsat", version, t0, rounds.stats, CPSATStats)
     # Every node at its earliest arrival: a bound that holds whatever CP-SAT reaches
     # (on every arc: computed before the pruning).
     first_bound = earliest_bound(graph, 1e-9)
-    nogoods: list[list[tuple[int, int]]] = []
-    prune = prm.prune if prm.prune is not None else constant
-    # Every path the pruned model leaves out is worth at most ``floor``.
-    floor = -math.inf
     proved = False
-    if prune and path is not None:
-        tb = time.perf_counter()
-        stats["arcs"] = len(graph.arcs)
-        graph, floor, proved = _pruned(graph, value, prm.tolerance, crit)
-        stats["build_time"] += time.perf_counter() - tb
-        stats["arcs_kept"] = len(graph.arcs)
-        stats["prune_floor"] = floor
+    if (prm.prune if prm.prune is not None else instance.frontload.is_constant) and path:
+        graph, proved = rounds.prune(graph, value, crit)
+    rounds.graph = graph
     state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound,
                    Progress(logger, "cpsat", start=t0))  # fmt: skip
     if proved:
         # No path beats the pruning's threshold: the incumbent is within it.
-        state.tighten(max(floor, value))
+        state.tighten(max(rounds.floor, value))
+    status = Termination.OPTIMAL if proved else state.run(prm.max_rounds, rounds)
+    return finish(
+        instance, state.path, state.value, state.bound, status,
+        solver="cpsat", version=version, t0=t0, stats=rounds.stats, kind=CPSATStats,
+    )  # fmt: skip
 
-    last_build = 0.0
 
-    def one_round(round_no: int) -> Termination | None:
-        nonlocal scale, last_build
-        if crit.seconds_left() < last_build:
+@dataclass
+class _CPSATRounds:
+    """CP-SAT's refinement rounds (a :class:`~figop_opt.models._rounds.RoundSolver`):
+    each builds the model on the over-estimator so far, hinted with the incumbent,
+    solves it, and hands the path and bound to
+    :class:`~figop_opt.models._rounds.Rounds`.  A round that finds no new arrival cost
+    refines the cost scale instead.
+
+    Attributes
+    ----------
+    scale, reward_scale
+        The integer units of costs and rewards (``scale`` grows by 10 when a round
+        finds nothing new to refine).
+    floor
+        The most a path through an arc the pruning dropped is worth (-inf: none
+        dropped).
+    nogoods
+        The paths the rounding of costs made look feasible, excluded from later rounds.
+    last_build
+        The seconds the last model took to build: a round that has less left stops.
+    """
+
+    prm: CPSATParams
+    seed: int
+    workers: int
+    linearization: int | None
+    scale: float
+    reward_scale: float
+    stats: dict[str, Any]
+    graph: Graph | None = None
+    floor: float = -math.inf
+    nogoods: list[list[tuple[int, int]]] = field(default_factory=list)
+    last_build: float = 0.0
+
+    @classmethod
+    def configure(
+        cls, instance: Instance, prm: CPSATParams, seed: int, compile_time: float
+    ) -> _CPSATRounds:
+        """The scales, workers and linearization for ``instance``, and their stats."""
+        scale, reward_scale = _scales(instance, prm)
+        constant = instance.frontload.is_constant
+        workers = prm.workers if prm.workers is not None else (8 if constant else min(2, threads()))
+        lin = prm.linearization_level
+        if lin is None and constant:
+            lin = 2
+        stats: dict[str, Any] = {
+            "scale": scale,
+            "reward_scale": reward_scale,
+            "workers": workers,
+            "linearization_level": lin,
+            "rounds": [],
+            "build_time": 0.0,
+            "compile_time": compile_time,
+        }
+        return cls(prm, seed, workers, lin, scale, reward_scale, stats)
+
+    def prune(self, graph: Graph, value: float, crit: AnyOf) -> tuple[Graph, bool]:
+        """The graph without the arcs no path worth more than ``value`` uses
+        (:func:`_pruned`), and whether that proves the incumbent."""
+        tb = time.perf_counter()
+        self.stats["arcs"] = len(graph.arcs)
+        graph, self.floor, proved = _pruned(graph, value, self.prm.tolerance, crit)
+        self.stats["build_time"] += time.perf_counter() - tb
+        self.stats["arcs_kept"] = len(graph.arcs)
+        self.stats["prune_floor"] = self.floor
+        return graph, proved
+
+    def _solver(self, remaining: float) -> cp_model.CpSolver:
+        solver = cp_model.CpSolver()
+        if math.isfinite(remaining):
+            solver.parameters.max_time_in_seconds = max(remaining, 0.01)
+        solver.parameters.num_workers = self.workers
+        if self.linearization is not None:
+            solver.parameters.linearization_level = self.linearization
+        solver.parameters.random_seed = self.seed % 2**31  # an int32 there
+        solver.parameters.log_search_progress = self.prm.log
+        # Ctrl-C is the caller's (figop_opt.stop.interrupt stops the search), not taken
+        # by CP-SAT's own handler and lost to the caller.
+        solver.parameters.catch_sigint_signal = False
+        return solver
+
+    def solve_round(self, state: Rounds, round_no: int) -> Termination | None:
+        """One round: build, solve, settle (see :class:`_CPSATRounds`)."""
+        graph = state.graph
+        if state.stop.seconds_left() < self.last_build:
             return Termination.TIME_LIMIT  # the round's model would not be built in time
         tb = time.perf_counter()
-        pwl = state.overestimator(prm.segments)
-        built = _build(graph, pwl, scale, reward_scale, nogoods, prm.pair_cuts)
+        pwl = state.overestimator(self.prm.segments)
+        built = build(graph, pwl, self.scale, self.reward_scale, self.nogoods, self.prm.pair_cuts)
         if state.path is not None:
             for a in graph.hops(state.path):
                 if a in built.arcs:
                     built.model.add_hint(built.arcs[a], 1)
-        build = last_build = time.perf_counter() - tb
-        stats["build_time"] += build
-        solver = cp_model.CpSolver()
-        remaining = crit.seconds_left()
-        if math.isfinite(remaining):
-            solver.parameters.max_time_in_seconds = max(remaining, 0.01)
-        solver.parameters.num_workers = workers
-        if lin is not None:
-            solver.parameters.linearization_level = lin
-        solver.parameters.random_seed = int(seed) % 2**31  # an int32 there
-        solver.parameters.log_search_progress = prm.log
-        # Ctrl-C is the caller's (figop_opt.stop.interrupt stops the search), not taken
-        # by CP-SAT's own handler and lost to the caller.
-        solver.parameters.catch_sigint_signal = False
+        build_time = self.last_build = time.perf_counter() - tb
+        self.stats["build_time"] += build_time
+        solver = self._solver(state.stop.seconds_left())
         with on_interrupt(solver.stop_search):
             code = solver.solve(built.model)
-        term, has = map_status(code)
         info: dict[str, Any] = {
             "status": solver.status_name(code),
-            "build_time": build,
+            "build_time": build_time,
             "segments": None if pwl is None else pwl.segments,
         }
-        stats["rounds"].append(info)
+        self.stats["rounds"].append(info)
+        return self._settle(state, built, solver, code, info)
+
+    def _settle(
+        self,
+        state: Rounds,
+        built: CPModel,
+        solver: cp_model.CpSolver,
+        code: Any,
+        info: dict[str, Any],
+    ) -> Termination | None:
+        """The round's path and bound handed to the rounds; a status when they end."""
+        term, has = map_status(code)
         if term is Termination.ERROR:
             return term
-        if term is Termination.INFEASIBLE and math.isfinite(floor):
+        if term is Termination.INFEASIBLE and math.isfinite(self.floor):
             # The pruned model has no path: none beats the pruning's threshold.
-            state.tighten(max(floor, state.value))
+            state.tighten(max(self.floor, state.value))
             return Termination.OPTIMAL
         if term is Termination.INFEASIBLE:
             # The relaxation has no feasible path, so the instance has none; with a
@@ -456,31 +413,25 @@ def solve(
         cp_path = None
         if has:
             succ = {i: j for (i, j), lit in built.arcs.items() if solver.boolean_value(lit)}
-            cp_path = graph.to_path(succ)
-            if cp_path is not None and not evaluate(instance, cp_path).feasible:
-                nogoods.append(graph.hops(cp_path))
+            cp_path = state.graph.to_path(succ)
+            if cp_path is not None and not evaluate(state.instance, cp_path).feasible:
+                self.nogoods.append(state.graph.hops(cp_path))
                 info["rounding_infeasible"] = True
         # CP-SAT's bound is trusted only with a solution in hand: stopped before it had
         # one (UNKNOWN) it was seen to report 0, below the optimum.
-        bound = solver.best_objective_bound / reward_scale if has else math.inf
+        bound = solver.best_objective_bound / self.reward_scale if has else math.inf
         status = state.settle(
-            term, cp_path, max(bound, 0.0, floor) if math.isfinite(bound) else None, info
+            term, cp_path, max(bound, 0.0, self.floor) if math.isfinite(bound) else None, info
         )
         if status is not None:
             return status
         if not state.fresh(cp_path) and not info.get("rounding_infeasible"):
             # Nothing new to refine: the rounding of costs is the gap.
-            if scale * instance.budget * 10 > _MAX_UNITS:
+            if self.scale * state.instance.budget * 10 > _MAX_UNITS:
                 return Termination.ITERATION_LIMIT
-            scale *= 10.0
-            stats["scale"] = scale
+            self.scale *= 10.0
+            self.stats["scale"] = self.scale
         return None
-
-    status = Termination.OPTIMAL if proved else state.run(prm.max_rounds, one_round)
-    return finish(
-        instance, state.path, state.value, state.bound, status,
-        solver="cpsat", version=version, t0=t0, stats=stats, kind=CPSATStats,
-    )  # fmt: skip
 
 
 def _pruned(graph: Graph, value: float, tolerance: float, stop: AnyOf) -> tuple[Graph, float, bool]:

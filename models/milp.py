@@ -48,46 +48,56 @@ by ``bound_safety`` (relative) against HiGHS's feasibility tolerances.
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import logging
 import math
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from importlib.metadata import version
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar
 
-import highspy
 import numpy as np
 import pyomo.environ as pyo
 from pyomo.contrib.solver.common.factory import SolverFactory
-from pyomo.contrib.solver.common.results import SolutionStatus as PyoSolutionStatus
-from pyomo.contrib.solver.common.results import TerminationCondition as TC  # noqa: N817
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, maximum_flow
 
-from figop_opt.evaluate import budget_limit
-from figop_opt.frontload import Exponential, Frontload, Logistic
+from figop_opt.frontload import Exponential, Logistic
 from figop_opt.instance import Instance
-from figop_opt.interrupts import interrupted, on_interrupt, passed, stoppable
+from figop_opt.interrupts import interrupted, stoppable
 from figop_opt.models._common import (
     Graph,
     build_graph,
-    conflicting_pairs,
-    decode_successors,
     earliest_bound,
     finish,
     infeasible,
     over_reach,
 )
+from figop_opt.models._highs import (
+    HANDOVER,
+    HAS_SOLUTION,
+    cancellable,
+    highs_version,
+    map_termination,
+    root_cuts,
+    set_warm_start,
+    start_misread,
+    successors,
+)
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
+from figop_opt.models._milp_model import (
+    BuildTimeout,
+    Cut,
+    Formulation,
+    Prefixes,
+    add_cuts,
+    build_model,
+    enumerate_prefixes,
+    flat_horizon,
+    subtours,
+)
 from figop_opt.models._rounds import Rounds
 from figop_opt.models.pwl import PiecewiseOverEstimator
 from figop_opt.params import Params
 from figop_opt.progress import Progress
-from figop_opt.result import TOLERANCE, Result, Termination, solver_version
+from figop_opt.result import TOLERANCE, Result, Termination
 from figop_opt.stats import ExactStats
 from figop_opt.stop import StoppingCriterion
 from figop_opt.threads import threads_capped
@@ -107,41 +117,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-Formulation = Literal["auto", "mtz", "flow", "dfj"]
-
-#: Every Pyomo termination condition and what it means here.  ``None`` marks the
-#: conditions after which the round's solution and bound are used as they are.
-_TERMINATION: dict[TC, Termination] = {
-    TC.convergenceCriteriaSatisfied: Termination.OPTIMAL,
-    TC.maxTimeLimit: Termination.TIME_LIMIT,
-    TC.iterationLimit: Termination.ITERATION_LIMIT,
-    TC.objectiveLimit: Termination.ITERATION_LIMIT,
-    TC.minStepLength: Termination.ERROR,
-    TC.unbounded: Termination.ERROR,
-    TC.provenInfeasible: Termination.INFEASIBLE,
-    TC.locallyInfeasible: Termination.INFEASIBLE,
-    TC.infeasibleOrUnbounded: Termination.INFEASIBLE,
-    TC.error: Termination.ERROR,
-    TC.interrupted: Termination.INTERRUPTED,
-    TC.licensingProblems: Termination.ERROR,
-    TC.emptyModel: Termination.ERROR,
-    TC.unknown: Termination.ERROR,
-}
-
-
-def map_termination(condition: Any) -> Termination:
-    """The Result vocabulary's name for a Pyomo termination condition.
-
-    Raises
-    ------
-    RuntimeError
-        For a condition this module does not know, naming it.
-    """
-    try:
-        return _TERMINATION[condition]
-    except (KeyError, TypeError):
-        raise RuntimeError(f"unknown Pyomo/HiGHS termination condition {condition!r}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -274,101 +249,6 @@ class MILPParams(Params):
             self._fail("solver_options", "a mapping of HiGHS options", TypeError)
 
 
-def _zero_cycles(graph: Graph) -> bool:
-    nodes = set(graph.nodes)
-    return any(graph.cost[a] <= 0.0 for a in graph.arcs if a[0] in nodes and a[1] in nodes)
-
-
-@dataclass(frozen=True)
-class Prefixes:
-    """The enumerated path prefixes: every elementary path from the root whose nodes
-    all arrive by ``horizon``.
-
-    Attributes
-    ----------
-    horizon
-        ``H``: every path's nodes arriving by ``H`` form one of the prefixes.
-    nodes, arrivals
-        Per prefix, its optional nodes in order and their arrival costs (the first
-        prefix is the empty one, the root alone).
-    """
-
-    horizon: float
-    nodes: tuple[tuple[int, ...], ...]
-    arrivals: tuple[tuple[float, ...], ...]
-
-    def last(self, p: int, root: int) -> tuple[int, float]:
-        """Prefix ``p``'s last node (the root for the empty prefix) and its arrival."""
-        return (self.nodes[p][-1], self.arrivals[p][-1]) if self.nodes[p] else (root, 0.0)
-
-    def maximal(self, graph: Graph, path: Sequence[int]) -> int | None:
-        """The index of ``path``'s maximal prefix, or None if it is not enumerated."""
-        nodes: list[int] = []
-        acc = 0.0
-        optional = set(graph.nodes)
-        for i, j in graph.hops(path):
-            acc += graph.cost[i, j]
-            if j not in optional or acc > self.horizon:
-                break
-            nodes.append(j)
-        key = tuple(nodes)
-        return next((p for p, ns in enumerate(self.nodes) if ns == key), None)
-
-
-def flat_horizon(f: Frontload, budget: float, share: float = 0.99) -> float:
-    """The cost by which ``F`` has made ``share`` of its drop on ``[0, budget]``."""
-    lo_f, hi_f = f.value_range(0.0, budget)
-    target = hi_f - share * (hi_f - lo_f)
-    lo, hi = 0.0, float(budget)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if f(mid) <= target:
-            hi = mid
-        else:
-            lo = mid
-    return hi
-
-
-def enumerate_prefixes(graph: Graph, most: int, horizon: float) -> Prefixes:
-    """Path prefixes in order of their last arrival, up to ``most`` of them and up to
-    ``horizon``; the returned horizon is the largest at which the set is complete.
-
-    A prefix is extended only by arcs of the (budget-pruned) graph to optional nodes it
-    does not hold, arriving no later than the node's latest possible arrival.
-    """
-    inst = graph.instance
-    root = inst.root
-    optional = set(graph.nodes)
-    succ: dict[int, list[int]] = {}
-    for i, j in graph.arcs:
-        if j in optional:
-            succ.setdefault(i, []).append(j)
-    heap: list[tuple[float, int, tuple[int, ...], tuple[float, ...]]] = [(0.0, 0, (), ())]
-    count = 1
-    nodes: list[tuple[int, ...]] = []
-    times: list[tuple[float, ...]] = []
-    limit = float(horizon)
-    while heap:
-        t, _, ns, ts = heapq.heappop(heap)
-        if len(nodes) >= most:
-            # Complete up to (not including) t: drop the ties of t already taken.
-            while len(nodes) > 1 and times[-1][-1] >= t:
-                nodes.pop()
-                times.pop()
-            limit = math.nextafter(t, -math.inf)
-            break
-        nodes.append(ns)
-        times.append(ts)
-        v = ns[-1] if ns else root
-        held = set(ns)
-        for j in succ.get(v, []):
-            tj = t + graph.cost[v, j]
-            if j not in held and tj <= horizon and tj <= graph.ub[j]:
-                heapq.heappush(heap, (tj, count, (*ns, j), (*ts, tj)))
-                count += 1
-    return Prefixes(limit, tuple(nodes), tuple(times))
-
-
 #: Most reachable optional nodes the model is built for (as CP-SAT's): beyond, the
 #: instance is refused, counted in O(n^2) before any other work.
 MAX_NODES = 400
@@ -376,473 +256,6 @@ MAX_NODES = 400
 
 class TooLargeError(ValueError):
     """The instance has more reachable optional nodes than the model is built for."""
-
-
-#: The time Pyomo takes to hand a model to HiGHS, as a multiple of the time it took to
-#: build it, with a margin (measured: 15 s after 6 s at n = 320).
-_HANDOVER = 3.0
-
-
-class BuildTimeout(BaseException):
-    """The model's building passed its deadline.
-
-    A BaseException, so that Pyomo's ``except Exception`` around a rule lets it through.
-    """
-
-
-class _QuietTimeout(logging.Filter):
-    """Drops Pyomo's "Constructing component ... failed" record of a BuildTimeout: the
-    stop is planned, not an error."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return "BuildTimeout" not in record.getMessage()
-
-
-logging.getLogger("pyomo.core").addFilter(_QuietTimeout())
-
-
-class _QuietCancel(logging.Filter):
-    """Drops Pyomo's "unhandled status kInterrupt" warning after an interrupt cancelled
-    HiGHS (:func:`_canceller`): the stop is asked for, and the result says so."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return not (interrupted() and "kInterrupt" in record.getMessage())
-
-
-logging.getLogger("pyomo.contrib.solver.solvers.highs").addFilter(_QuietCancel())
-
-
-def _constraints(deadline: float) -> Callable[..., pyo.Constraint]:
-    """``pyo.Constraint`` whose rule checks ``deadline`` at every index it generates
-    (and whose expression form checks it once)."""
-
-    def check() -> None:
-        if passed(deadline):
-            raise BuildTimeout
-
-    def con(*index: Any, rule: Callable[..., Any] | None = None, expr: Any = None) -> Any:
-        check()
-        if rule is None:
-            return pyo.Constraint(*index, expr=expr)
-
-        def timed(*args: Any) -> Any:
-            check()
-            return rule(*args)
-
-        return pyo.Constraint(*index, rule=timed)
-
-    return con
-
-
-def build_model(
-    graph: Graph,
-    pwl: PiecewiseOverEstimator | None,
-    formulation: Formulation = "mtz",
-    pair_cuts: bool = False,
-    prefixes: Prefixes | None = None,
-    deadline: float = math.inf,
-) -> pyo.ConcreteModel:
-    """The Pyomo model of an instance's graph with a given over-estimator of ``F``.
-
-    ``pwl`` None means a constant ``F`` (reward ``r_i y_i``); ``prefixes`` adds the
-    path-prefix weights (see the module docstring).  Building stops with
-    :class:`BuildTimeout` once ``perf_counter()`` passes ``deadline`` (checked at every
-    constraint Pyomo generates).
-    """
-    con = _constraints(deadline)
-    inst = graph.instance
-    root, sink = inst.root, graph.sink
-    nodes = list(graph.nodes)
-    timed = graph.timed
-    rewarded = [v for v in timed if inst.rewards[v] > 0]
-    arcs = list(graph.arcs)
-    m = pyo.ConcreteModel(name="figop")
-    m.A = pyo.Set(initialize=arcs, dimen=2, ordered=True)
-    m.N = pyo.Set(initialize=nodes, ordered=True)
-    m.T = pyo.Set(initialize=timed, ordered=True)
-    m.x = pyo.Var(m.A, domain=pyo.Binary)
-    m.y = pyo.Var(m.N, domain=pyo.Binary)
-    lb, ub, c = graph.lb, graph.ub, graph.cost
-    m.t = pyo.Var(m.T, bounds=lambda _, v: (0.0, ub[v]))
-    out_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in [root, sink, *nodes]}
-    in_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in [root, sink, *nodes]}
-    for a in arcs:
-        out_arcs[a[0]].append(a)
-        in_arcs[a[1]].append(a)
-
-    m.leave_root = con(expr=sum(m.x[a] for a in out_arcs[root]) == 1)
-    m.enter_sink = con(expr=sum(m.x[a] for a in in_arcs[sink]) == 1)
-    m.flow_in = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in in_arcs[v]) == mm.y[v])
-    m.flow_out = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in out_arcs[v]) == mm.y[v])
-    m.budget = con(expr=sum(c[a] * m.x[a] for a in arcs) <= inst.budget)
-    m.t_low = con(m.N, rule=lambda mm, v: mm.t[v] >= lb[v] * mm.y[v])
-    m.t_high = con(m.N, rule=lambda mm, v: mm.t[v] <= ub[v] * mm.y[v])
-    two = [(i, j) for (i, j) in arcs if i in m.N and j in m.N and (j, i) in m.A and i < j]
-    m.two_cycle = con(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
-    if pair_cuts:
-        pairs = conflicting_pairs(graph)
-        m.pairs = con(
-            range(len(pairs)), rule=lambda mm, k: mm.y[pairs[k][0]] + mm.y[pairs[k][1]] <= 1
-        )
-
-    inner = [a for a in arcs if a[1] in m.T]
-    if formulation == "dfj":
-        if pwl is not None:
-            raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
-        # Subtours are cut in a loop (see solve); arrival costs are not needed.
-        m.gsec = pyo.ConstraintList()
-    elif formulation == "mtz":
-
-        def mtz(mm: Any, i: int, j: int) -> Any:
-            if i == root:
-                return mm.t[j] >= c[i, j] * mm.x[i, j]
-            return mm.t[j] >= mm.t[i] + c[i, j] - (ub[i] + c[i, j]) * (1 - mm.x[i, j])
-
-        m.arrival = con(inner, rule=mtz)
-    else:
-        # f_ij: the arrival cost at j when arc (i, j) is used, else 0.
-        # The sink is reached at the path's total cost: at most the budget.
-        limit = budget_limit(inst.budget)
-        head_ub = {a: ub[a[1]] if a[1] in m.N or a[1] in m.T else limit for a in arcs}
-        m.f = pyo.Var(m.A, bounds=lambda _, i, j: (0.0, head_ub[i, j]))
-        m.f_root = con(out_arcs[root], rule=lambda mm, i, j: mm.f[i, j] == c[i, j] * mm.x[i, j])
-        later = [a for a in arcs if a[0] != root]
-        m.f_lo = con(later, rule=lambda mm, i, j: mm.f[i, j] >= (lb[i] + c[i, j]) * mm.x[i, j])
-        m.f_hi = con(m.A, rule=lambda mm, i, j: mm.f[i, j] <= head_ub[i, j] * mm.x[i, j])
-        m.conserve = con(
-            m.N,
-            rule=lambda mm, v: (
-                sum(mm.f[a] for a in out_arcs[v])
-                == sum(mm.f[a] for a in in_arcs[v]) + sum(c[a] * mm.x[a] for a in out_arcs[v])
-            ),
-        )
-        m.t_def = con(m.T, rule=lambda mm, v: mm.t[v] == sum(mm.f[a] for a in in_arcs[v]))
-
-    if formulation != "dfj" and _zero_cycles(graph):
-        size = len(nodes)
-        m.u = pyo.Var(m.N, bounds=(0.0, float(size)))
-        m.u_low = con(m.N, rule=lambda mm, v: mm.u[v] >= mm.y[v])
-        zero = [a for a in arcs if a[0] in m.N and a[1] in m.N]
-        m.order = con(zero, rule=lambda mm, i, j: mm.u[j] >= mm.u[i] + 1 - size * (1 - mm.x[i, j]))
-
-    f = inst.frontload
-    rewards = inst.rewards
-    m.R = pyo.Set(initialize=rewarded, ordered=True)
-    m.z = pyo.Var(m.R, bounds=(0.0, None))
-
-    def visited(mm: Any, v: int) -> Any:
-        return 1 if v == sink else mm.y[v]
-
-    m.cap = con(m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v] * f(lb[v])) * visited(mm, v))
-    if pwl is not None:
-        seg = {
-            v: [k for k in range(pwl.segments) if pwl.q[k] <= ub[v] and pwl.q[k + 1] >= lb[v]]
-            for v in rewarded
-        }
-        index = [(v, k) for v in rewarded for k in seg[v]]
-        m.S = pyo.Set(initialize=index, dimen=2, ordered=True)
-        m.w = pyo.Var(m.S, domain=pyo.Binary)
-        m.tau = pyo.Var(m.S, bounds=(0.0, None))
-        m.pick = con(m.R, rule=lambda mm, v: sum(mm.w[v, k] for k in seg[v]) == visited(mm, v))
-        m.split = con(m.R, rule=lambda mm, v: mm.t[v] == sum(mm.tau[v, k] for k in seg[v]))
-        m.tau_lo = con(m.S, rule=lambda mm, v, k: mm.tau[v, k] >= float(pwl.q[k]) * mm.w[v, k])
-        m.tau_hi = con(m.S, rule=lambda mm, v, k: mm.tau[v, k] <= float(pwl.q[k + 1]) * mm.w[v, k])
-        m.gain = con(
-            m.R,
-            rule=lambda mm, v: (
-                mm.z[v]
-                <= float(rewards[v])
-                * sum(
-                    float(pwl.alpha[k]) * mm.w[v, k] + float(pwl.beta[k]) * mm.tau[v, k]
-                    for k in seg[v]
-                )
-            ),
-        )
-    else:
-        value = float(f(0.0))
-        m.gain = con(m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v]) * value * visited(mm, v))
-    if prefixes is not None and formulation != "dfj":
-        _add_prefixes(m, graph, prefixes, deadline)
-        m._prefixes = prefixes
-    m.obj = pyo.Objective(expr=sum(m.z[v] for v in m.R), sense=pyo.maximize)
-    return m
-
-
-def _add_prefixes(
-    m: pyo.ConcreteModel, graph: Graph, pre: Prefixes, deadline: float = math.inf
-) -> None:
-    """The prefix weights and their links to arcs, rewards and arrival costs."""
-    con = _constraints(deadline)
-    inst = graph.instance
-    f = inst.frontload
-    root = inst.root
-    horizon = pre.horizon
-    optional = set(graph.nodes)
-    by_arc: dict[tuple[int, int], list[int]] = {}
-    by_node: dict[int, list[tuple[int, float]]] = {}
-    by_last: dict[int, list[int]] = {}
-    for p, (ns, ts) in enumerate(zip(pre.nodes, pre.arrivals, strict=True)):
-        seq = (root, *ns)
-        for a in itertools.pairwise(seq):
-            by_arc.setdefault(a, []).append(p)
-        for v, tv in zip(ns, ts, strict=True):
-            by_node.setdefault(v, []).append((p, tv))
-        by_last.setdefault(pre.last(p, root)[0], []).append(p)
-    m.P = pyo.RangeSet(0, len(pre.nodes) - 1)
-    m.lam = pyo.Var(m.P, bounds=(0.0, 1.0))
-    m.lam_one = con(expr=sum(m.lam[p] for p in m.P) == 1)
-    m.lam_arc = con(
-        list(by_arc), rule=lambda mm, i, j: sum(mm.lam[p] for p in by_arc[i, j]) <= mm.x[i, j]
-    )
-    fh = float(f(horizon))
-
-    def early(mm: Any, v: int) -> Any:
-        return sum(mm.lam[p] for p, _ in by_node.get(v, []))
-
-    m.lam_node = con(
-        [v for v in graph.nodes if v in by_node], rule=lambda mm, v: early(mm, v) <= mm.y[v]
-    )
-    m.lam_gain = con(
-        [v for v in m.R if v in optional],
-        rule=lambda mm, v: (
-            mm.z[v]
-            <= float(inst.rewards[v])
-            * (
-                sum(float(f(tv)) * mm.lam[p] for p, tv in by_node.get(v, []))
-                + fh * (mm.y[v] - early(mm, v))
-            )
-        ),
-    )
-    m.lam_time = con(
-        list(graph.nodes),
-        rule=lambda mm, v: (
-            mm.t[v]
-            >= sum(tv * mm.lam[p] for p, tv in by_node.get(v, []))
-            + horizon * (mm.y[v] - early(mm, v))
-        ),
-    )
-    # A prefix is maximal: the path leaves its last node by an arc arriving after H.
-    leave = []
-    for i, j in graph.arcs:
-        if j not in optional:
-            continue
-        bad = [p for p in by_last.get(i, []) if pre.last(p, root)[1] + graph.cost[i, j] <= horizon]
-        if bad:
-            leave.append(((i, j), bad))
-    m.lam_leave = con(
-        range(len(leave)),
-        rule=lambda mm, k: sum(mm.lam[p] for p in leave[k][1]) <= 1 - mm.x[leave[k][0]],
-    )
-
-
-Cut = tuple[tuple[tuple[int, int], ...], int]
-
-
-def _add_cuts(model: pyo.ConcreteModel, cuts: Sequence[Cut]) -> None:
-    if not hasattr(model, "conn"):
-        model.conn = pyo.ConstraintList()
-    for entering, u in cuts:
-        model.conn.add(sum(model.x[a] for a in entering) >= model.y[u])
-
-
-def connectivity_cuts(
-    graph: Graph, x: dict[tuple[int, int], float], y: dict[int, float], tol: float = 1e-4
-) -> list[Cut]:
-    """Connectivity cuts ``x(in(S)) >= y_u`` that a fractional point violates.
-
-    For each node ``u`` with ``y_u > tol`` a max-flow from the root to ``u`` on the
-    capacities ``x`` gives a minimum cut; its far side ``S`` (the nodes the residual
-    graph does not reach) yields a cut for each of its nodes that it violates by more
-    than ``tol``.
-    """
-    root = graph.instance.root
-    order = [root, *graph.nodes, graph.sink]
-    ids = {v: k for k, v in enumerate(order)}
-    arcs = list(graph.arcs)
-    scale = 1e6
-    cap = np.array([max(x[a], 0.0) for a in arcs])
-    icap = np.floor(cap * scale).astype(np.int32)
-    keep = icap > 0
-    tail = np.array([ids[a[0]] for a in arcs], dtype=np.int32)
-    head = np.array([ids[a[1]] for a in arcs], dtype=np.int32)
-    size = len(order)
-    net = csr_matrix((icap[keep], (tail[keep], head[keep])), shape=(size, size))
-    found: list[Cut] = []
-    seen: set[bytes] = set()
-    for u in graph.nodes:
-        if y[u] <= tol:
-            continue
-        flow = maximum_flow(net, ids[root], ids[u])
-        if flow.flow_value >= (y[u] - tol) * scale:
-            continue
-        residual = (net - flow.flow).tocsr()
-        residual.data = (residual.data > 0).astype(np.int8)
-        residual.eliminate_zeros()
-        reach = breadth_first_order(residual, ids[root], directed=True, return_predecessors=False)
-        far = np.ones(size, dtype=bool)
-        far[reach] = False
-        key = far.tobytes()
-        if not far[ids[u]] or key in seen:
-            continue
-        seen.add(key)
-        entering = tuple(a for k, a in enumerate(arcs) if far[head[k]] and not far[tail[k]])
-        inflow = sum(x[a] for a in entering)
-        for v in graph.nodes:
-            if far[ids[v]] and inflow < y[v] - tol:
-                found.append((entering, v))
-    return found
-
-
-def _root_cuts(
-    model: pyo.ConcreteModel, graph: Graph, rounds: int, deadline: float
-) -> tuple[list[Cut], float | None]:
-    """Separate connectivity cuts on the LP relaxation in rounds; the cuts found and
-    the last LP value (None if no LP was solved)."""
-    binaries = [v for v in model.component_data_objects(pyo.Var) if v.is_binary()]
-    for var in binaries:
-        var.domain = pyo.UnitInterval
-    found: list[Cut] = []
-    value = None
-    opt = SolverFactory("highs")  # persistent: later rounds only add the new rows
-    try:
-        for _ in range(rounds):
-            remaining = deadline - time.perf_counter()
-            if remaining <= 0 or passed(deadline):
-                break
-            with _stoppable(opt):
-                res = opt.solve(
-                    model,
-                    load_solutions=False,
-                    raise_exception_on_nonoptimal_result=False,
-                    time_limit=None if math.isinf(remaining) else remaining,
-                )
-            if res.termination_condition is not TC.convergenceCriteriaSatisfied:
-                break
-            value = res.incumbent_objective
-            res.solution_loader.load_vars([*model.x.values(), *model.y.values()])
-            x = {a: float(pyo.value(model.x[a])) for a in model.A}
-            y = {v: float(pyo.value(model.y[v])) for v in model.N}
-            cuts = connectivity_cuts(graph, x, y)
-            if not cuts:
-                break
-            _add_cuts(model, cuts)
-            found.extend(cuts)
-    finally:
-        for var in binaries:
-            var.domain = pyo.Binary
-    return found, value
-
-
-def _set_path_values(
-    model: pyo.ConcreteModel, graph: Graph, pwl: PiecewiseOverEstimator | None, path: Sequence[int]
-) -> bool:
-    """Give every model variable its value on ``path``; False if the path uses an arc
-    the model does not have."""
-    inst = graph.instance
-    hops = graph.hops(path)
-    nodes = [hop[0] for hop in hops]
-    if any(a not in model.A for a in hops):
-        return False
-    used = set(hops)
-    arrival: dict[int, float] = {}
-    acc = 0.0
-    for i, j in hops:
-        acc += graph.cost[i, j]
-        arrival[j] = acc
-    for a in model.A:
-        model.x[a].set_value(1.0 if a in used else 0.0)
-        if hasattr(model, "f"):
-            model.f[a].set_value(arrival[a[1]] if a in used else 0.0)
-    for v in model.N:
-        model.y[v].set_value(1.0 if v in arrival else 0.0)
-    for v in model.T:
-        model.t[v].set_value(arrival.get(v, 0.0))  # unused by dfj, harmless
-    if hasattr(model, "u"):
-        for pos, v in enumerate(nodes[1:], start=1):
-            model.u[v].set_value(float(pos))
-        for v in model.N:
-            if v not in arrival:
-                model.u[v].set_value(0.0)
-    if hasattr(model, "lam"):
-        pick = model._prefixes.maximal(graph, path)
-        if pick is None:
-            return False
-        for p in model.P:
-            model.lam[p].set_value(1.0 if p == pick else 0.0)
-    f = inst.frontload
-    for v in model.R:
-        a = arrival.get(v)
-        if hasattr(model, "w"):
-            ks = [k for (vv, k) in model.S if vv == v]
-            pick = None
-            if a is not None and pwl is not None:
-                pick = next((k for k in ks if pwl.q[k] - 1e-9 <= a <= pwl.q[k + 1] + 1e-9), None)
-                if pick is None:
-                    return False
-            for k in ks:
-                model.w[v, k].set_value(1.0 if k == pick else 0.0)
-                model.tau[v, k].set_value(a if k == pick else 0.0)
-        if a is None:
-            model.z[v].set_value(0.0)
-        else:
-            model.z[v].set_value(float(inst.rewards[v] * f(a)))
-    return True
-
-
-def _set_warm_start(
-    opt: Any,
-    model: pyo.ConcreteModel,
-    graph: Graph,
-    pwl: PiecewiseOverEstimator | None,
-    path: Sequence[int],
-) -> bool:
-    """Hand HiGHS a full starting solution (the path's values of every variable)."""
-    try:
-        if not _set_path_values(model, graph, pwl, path):
-            return False
-        opt.set_instance(model)
-        highs = opt._solver_model  # the persistent highspy.Highs object (private API)
-        var_map = opt._pyomo_var_to_solver_var_map
-        full = np.zeros(highs.getNumCol())
-        for var in model.component_data_objects(pyo.Var, active=True):
-            col = var_map.get(id(var))
-            if col is not None and var.value is not None:
-                full[col] = float(var.value)
-        sol = highspy.HighsSolution()
-        sol.col_value = full.tolist()
-        sol.value_valid = True
-        return bool(highs.setSolution(sol) == highspy.HighsStatus.kOk)
-    except Exception as exc:  # a private interface: never let it break a solve
-        logger.debug("milp: warm start not set (%s)", exc)
-        return False
-
-
-def _canceller(opt: Any) -> Callable[[], None]:
-    """What stops the HiGHS run behind ``opt`` at an interrupt: ``cancelSolve`` of its
-    persistent ``highspy.Highs`` object (private API), which Pyomo makes interruptible
-    before every run (``HandleKeyboardInterrupt``, HiGHS 1.8 on).  Without that
-    interface an interrupt waits for HiGHS's own time limit."""
-
-    def cancel() -> None:
-        highs = getattr(opt, "_solver_model", None)
-        if highs is not None and hasattr(highs, "cancelSolve"):
-            highs.cancelSolve()
-
-    return cancel
-
-
-@contextmanager
-def _stoppable(opt: Any) -> Iterator[None]:
-    """Within the block (a HiGHS run of ``opt``), an interrupt
-    (:func:`figop_opt.stop.interrupt`) cancels HiGHS.
-
-    highspy runs HiGHS in a thread of its own and, called in the main thread, catches
-    a Ctrl-C itself: it cancels the run, prints to stdout and returns, so the caller
-    (``figop demo``, a script) would never see the Ctrl-C and would go on to its next
-    solve.  :func:`solve` is :func:`figop_opt.stop.stoppable`: in the main thread it
-    runs in a worker, where the Ctrl-C reaches the caller instead."""
-    with on_interrupt(_canceller(opt)):
-        yield
 
 
 @stoppable
@@ -954,11 +367,8 @@ def _solve(
         )
     crit, t0, compile_time = begin(instance, stop, time_limit, initial)
     graph = build_graph(instance)
-    f = instance.frontload
-    formulation: Formulation = prm.formulation
-    if formulation == "auto":
-        formulation = "flow"
-    if formulation == "dfj" and not f.is_constant:
+    formulation: Formulation = "flow" if prm.formulation == "auto" else prm.formulation
+    if formulation == "dfj" and not instance.frontload.is_constant:
         raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
     stats: dict[str, Any] = {
         "formulation": formulation,
@@ -966,7 +376,7 @@ def _solve(
         "build_time": 0.0,
         "compile_time": compile_time,
     }
-    version = _version()
+    version = highs_version()
     path, value = first_incumbent(instance, initial, prm.beam, crit, graph)
     if not graph.arcs:
         return infeasible(instance, "milp", version, t0, stats, MILPStats)
@@ -974,147 +384,9 @@ def _solve(
     first_bound = earliest_bound(graph, prm.bound_safety)
     state = Rounds(instance, graph, crit, prm.tolerance, path, value, first_bound,
                    Progress(logger, "milp", start=t0))  # fmt: skip
-
-    prefixes = None
-    if prm.prefixes > 0 and not f.is_constant and formulation != "dfj":
-        tp = time.perf_counter()
-        prefixes = enumerate_prefixes(graph, prm.prefixes, flat_horizon(f, float(instance.budget)))
-        stats["build_time"] += time.perf_counter() - tp
-        stats["prefixes"] = len(prefixes.nodes)
-        stats["prefix_horizon"] = prefixes.horizon
-    cuts: list[Cut] = []
-    last_build = 0.0
-
-    def one_round(round_no: int) -> Termination | None:
-        nonlocal cuts, last_build
-        if crit.seconds_left() < last_build:
-            return Termination.TIME_LIMIT  # the round's model would not be built in time
-        tb = time.perf_counter()
-        pwl = state.overestimator(prm.segments)
-        try:
-            model = build_model(
-                graph, pwl, formulation, prm.pair_cuts, prefixes, deadline=crit.deadline()
-            )
-        except BuildTimeout:
-            stats["build_time"] += time.perf_counter() - tb
-            stats["build_stopped"] = True
-            return Termination.TIME_LIMIT
-        # Pyomo hands the model to HiGHS in up to 3 times the time it took to build
-        # (n = 320: 15 s after 6 s), off HiGHS's clock and not to be interrupted: a
-        # round that cannot afford it stops here with the incumbent and the bound.
-        handover = _HANDOVER * (time.perf_counter() - tb)
-        if crit.seconds_left() < handover:
-            stats["build_time"] += time.perf_counter() - tb
-            stats["build_stopped"] = True
-            return Termination.TIME_LIMIT
-        if formulation != "dfj" and prm.cut_rounds > 0:
-            cut_stop = clock(crit).share(SHARES.root_cuts)
-            # The LPs hand the model to HiGHS too: no root cuts when that would not leave
-            # the LP itself most of their share.
-            if round_no == 0 and cut_stop.seconds_left() > 2 * handover:
-                tc = time.perf_counter()
-                cuts, root_lp = _root_cuts(model, graph, prm.cut_rounds, cut_stop.deadline)
-                stats["root_cuts"] = len(cuts)
-                stats["root_lp"] = root_lp
-                stats["root_cut_time"] = time.perf_counter() - tc
-            elif round_no > 0:
-                _add_cuts(model, cuts)
-        if round_no == 0 and prm.write_model:
-            model.write(prm.write_model, io_options={"symbolic_solver_labels": True})
-        opt = SolverFactory("highs")
-        warm = (
-            prm.warm_start
-            and state.path is not None
-            and _set_warm_start(opt, model, graph, pwl, state.path)
-        )
-        build = time.perf_counter() - tb - stats.get("root_cut_time", 0.0) * (round_no == 0)
-        stats["build_time"] += build
-        last_build = build
-        if crit.seconds_left() <= 0:
-            return Termination.TIME_LIMIT
-        options = {"random_seed": int(seed), "mip_feasibility_tolerance": 1e-9,
-                   **prm.solver_options}  # fmt: skip
-        cut_rounds = 0
-        while True:
-            # Pyomo reads HiGHS's answer back off HiGHS's clock (and hands it the model
-            # if no warm start did): HiGHS gets the time left less the handover.
-            remaining = crit.seconds_left() - (0.0 if warm else handover)
-            if remaining <= 0.01:
-                if cut_rounds == 0:
-                    return Termination.TIME_LIMIT
-                break
-            with _stoppable(opt):
-                res = opt.solve(
-                    model,
-                    tee=prm.log,
-                    load_solutions=False,
-                    raise_exception_on_nonoptimal_result=False,
-                    time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
-                    rel_gap=prm.tolerance / 2 if prm.mip_gap is None else prm.mip_gap,
-                    threads=prm.threads if prm.threads is not None else threads_capped(),
-                    solver_options=options,
-                )
-            if warm and _start_misread(model, res):
-                # HiGHS mis-mapped the start into its presolved space (its reported
-                # incumbent value is not its solution's): solve again without it.
-                logger.warning("milp: HiGHS misread the warm start; solving without it")
-                stats["warm_start_misread"] = True
-                opt = SolverFactory("highs")
-                warm = False
-                if crit.seconds_left() > 0:
-                    continue
-            cond = map_termination(res.termination_condition)
-            if cond is Termination.ERROR and interrupted():
-                cond = Termination.TIME_LIMIT  # HiGHS cancelled: its status is "unknown"
-            if formulation != "dfj" or res.solution_status not in _HAS_SOLUTION:
-                break
-            cycles = _subtours(_successors(model, res), instance.root)
-            if not cycles or cond is not Termination.OPTIMAL or crit.seconds_left() <= 0:
-                break
-            # Each optimum of the relaxed model bounds the true optimum.
-            if res.objective_bound is not None and math.isfinite(res.objective_bound):
-                state.tighten(max(float(res.objective_bound), 0.0) * (1.0 + prm.bound_safety))
-            for cycle in cycles:
-                inside = set(cycle)
-                entering = [a for a in model.A if a[1] in inside and a[0] not in inside]
-                for v in cycle:
-                    model.gsec.add(sum(model.x[a] for a in entering) >= model.y[v])
-            cut_rounds += 1
-        stats["subtour_rounds"] = stats.get("subtour_rounds", 0) + cut_rounds
-        info: dict[str, Any] = {
-            "segments": None if pwl is None else pwl.segments,
-            "pwl_error": None if pwl is None else pwl.error,
-            "termination": res.termination_condition.name,
-            "milp_objective": res.incumbent_objective,
-            "milp_bound": res.objective_bound,
-            "warm_start": bool(warm),
-            "build_time": build,
-        }
-        stats["rounds"].append(info)
-        if cond is Termination.INFEASIBLE and state.path is None:
-            return Termination.INFEASIBLE
-        if cond in (Termination.ERROR, Termination.INTERRUPTED):
-            return cond
-        milp_path = None
-        if res.solution_status in _HAS_SOLUTION:
-            milp_path = graph.to_path(_successors(model, res))
-        raw = res.objective_bound
-        if raw is None and cond is Termination.OPTIMAL:
-            raw = res.incumbent_objective
-        # Rewards are non-negative, so the optimum is >= 0; the lift is relative.
-        bound = None if raw is None else max(float(raw), 0.0) * (1.0 + prm.bound_safety)
-        status = state.settle(cond, milp_path, bound, info)
-        logger.debug("milp round %d: %s", round_no, info)
-        if status is not None:
-            return status
-        if f.is_constant:
-            # With F = 1 the model is exact: another round would repeat this one.
-            return Termination.ITERATION_LIMIT
-        if not state.fresh(milp_path):
-            return Termination.ITERATION_LIMIT
-        return None
-
-    status = state.run(prm.max_rounds, one_round)
+    rounds = _MILPRounds(graph, prm, formulation, int(seed), stats)
+    rounds.enumerate_prefixes()
+    status = state.run(prm.max_rounds, rounds)
     stats["tolerance"] = prm.tolerance
     return finish(
         instance, state.path, state.value, state.bound, status,
@@ -1122,49 +394,225 @@ def _solve(
     )  # fmt: skip
 
 
-_HAS_SOLUTION = (PyoSolutionStatus.feasible, PyoSolutionStatus.optimal)
+@dataclass
+class _Built:
+    """A round's model, ready for HiGHS."""
+
+    model: pyo.ConcreteModel
+    pwl: PiecewiseOverEstimator | None
+    opt: Any
+    warm: bool
+    handover: float
+    build: float
 
 
-def _successors(model: pyo.ConcreteModel, res: Any) -> dict[int, int]:
-    """The successor map of HiGHS's solution."""
-    res.solution_loader.load_vars([model.x[a] for a in model.A])
-    return decode_successors(list(model.A), [pyo.value(model.x[a]) for a in model.A])
+@dataclass
+class _MILPRounds:
+    """The MILP's refinement rounds (a :class:`~figop_opt.models._rounds.RoundSolver`):
+    each builds the model on the over-estimator so far, adds the root's connectivity
+    cuts, solves it by HiGHS (with DFJ's subtour rows added until none is left) and
+    hands the path and bound to :class:`~figop_opt.models._rounds.Rounds`.
 
+    Attributes
+    ----------
+    cuts
+        The connectivity cuts found at the first round's root LP, added to every later
+        round's model.
+    last_build
+        The seconds the last model took to build: a round that has less left stops.
+    """
 
-def _start_misread(model: pyo.ConcreteModel, res: Any) -> bool:
-    """Whether HiGHS's incumbent value disagrees with the objective of its solution."""
-    if res.solution_status not in (PyoSolutionStatus.feasible, PyoSolutionStatus.optimal):
-        return False
-    if res.incumbent_objective is None or not math.isfinite(res.incumbent_objective):
-        return False
-    claimed = float(res.incumbent_objective)
-    res.solution_loader.load_vars(list(model.z.values()))
-    actual = sum(float(pyo.value(v)) for v in model.z.values())
-    return abs(actual - claimed) > 1e-6 * max(abs(claimed), abs(actual))
+    graph: Graph
+    prm: MILPParams
+    formulation: Formulation
+    seed: int
+    stats: dict[str, Any]
+    prefixes: Prefixes | None = None
+    cuts: list[Cut] = field(default_factory=list)
+    last_build: float = 0.0
 
+    def enumerate_prefixes(self) -> None:
+        """The path prefixes every round's model uses (for a frontloaded ``F``)."""
+        inst, prm = self.graph.instance, self.prm
+        f = inst.frontload
+        if prm.prefixes <= 0 or f.is_constant or self.formulation == "dfj":
+            return
+        tp = time.perf_counter()
+        self.prefixes = enumerate_prefixes(self.graph, prm.prefixes, flat_horizon(f, inst.budget))
+        self.stats["build_time"] += time.perf_counter() - tp
+        self.stats["prefixes"] = len(self.prefixes.nodes)
+        self.stats["prefix_horizon"] = self.prefixes.horizon
 
-def _subtours(succ: dict[int, int], root: int) -> list[list[int]]:
-    """The cycles of a successor map that the path from the root does not reach."""
-    on_path = {root}
-    node = root
-    while node in succ and succ[node] not in on_path:
-        node = succ[node]
-        on_path.add(node)
-    cycles: list[list[int]] = []
-    seen = set(on_path)
-    for start in succ:
-        if start in seen:
-            continue
-        cycle = [start]
-        seen.add(start)
-        node = succ[start]
-        while node != start and node not in seen:
-            cycle.append(node)
-            seen.add(node)
-            node = succ.get(node, start)
-        cycles.append(cycle)
-    return cycles
+    def solve_round(self, state: Rounds, round_no: int) -> Termination | None:
+        """One round: build, solve, settle (see :class:`_MILPRounds`)."""
+        built = self._build(state, round_no)
+        if isinstance(built, Termination):
+            return built
+        solved = self._run_highs(state, built)
+        if solved is None:
+            return Termination.TIME_LIMIT
+        return self._settle(state, round_no, built, *solved)
 
+    def _build(self, state: Rounds, round_no: int) -> _Built | Termination:
+        """The round's model with its cuts and warm start, or TIME_LIMIT when it would
+        not be built and handed to HiGHS in time."""
+        crit, prm, stats = state.stop, self.prm, self.stats
+        if crit.seconds_left() < self.last_build:
+            return Termination.TIME_LIMIT  # the round's model would not be built in time
+        tb = time.perf_counter()
+        pwl = state.overestimator(prm.segments)
+        try:
+            model = build_model(self.graph, pwl, self.formulation, prm.pair_cuts, self.prefixes,
+                                deadline=crit.deadline())  # fmt: skip
+        except BuildTimeout:
+            stats["build_time"] += time.perf_counter() - tb
+            stats["build_stopped"] = True
+            return Termination.TIME_LIMIT
+        # Pyomo hands the model to HiGHS in up to 3 times the time it took to build
+        # (n = 320: 15 s after 6 s), off HiGHS's clock and not to be interrupted: a
+        # round that cannot afford it stops here with the incumbent and the bound.
+        handover = HANDOVER * (time.perf_counter() - tb)
+        if crit.seconds_left() < handover:
+            stats["build_time"] += time.perf_counter() - tb
+            stats["build_stopped"] = True
+            return Termination.TIME_LIMIT
+        self._add_connectivity_cuts(state, model, round_no, handover)
+        if round_no == 0 and prm.write_model:
+            model.write(prm.write_model, io_options={"symbolic_solver_labels": True})
+        opt = SolverFactory("highs")
+        warm = bool(
+            prm.warm_start
+            and state.path is not None
+            and set_warm_start(opt, model, self.graph, pwl, state.path)
+        )
+        build = time.perf_counter() - tb - stats.get("root_cut_time", 0.0) * (round_no == 0)
+        stats["build_time"] += build
+        self.last_build = build
+        if crit.seconds_left() <= 0:
+            return Termination.TIME_LIMIT
+        return _Built(model, pwl, opt, warm, handover, build)
 
-def _version() -> str:
-    return solver_version(f"HiGHS {version('highspy')}", f"Pyomo {version('pyomo')}")
+    def _add_connectivity_cuts(
+        self, state: Rounds, model: pyo.ConcreteModel, round_no: int, handover: float
+    ) -> None:
+        """The first round separates cuts at the root LP; later rounds add them."""
+        if self.formulation == "dfj" or self.prm.cut_rounds <= 0:
+            return
+        cut_stop = clock(state.stop).share(SHARES.root_cuts)
+        # The LPs hand the model to HiGHS too: no root cuts when that would not leave
+        # the LP itself most of their share.
+        if round_no == 0 and cut_stop.seconds_left() > 2 * handover:
+            tc = time.perf_counter()
+            self.cuts, root_lp = root_cuts(model, self.graph, self.prm.cut_rounds,
+                                           cut_stop.deadline)  # fmt: skip
+            self.stats["root_cuts"] = len(self.cuts)
+            self.stats["root_lp"] = root_lp
+            self.stats["root_cut_time"] = time.perf_counter() - tc
+        elif round_no > 0:
+            add_cuts(model, self.cuts)
+
+    def _highs_once(self, state: Rounds, built: _Built, remaining: float) -> Any:
+        """One HiGHS run on the round's model, for at most ``remaining`` seconds."""
+        prm = self.prm
+        options = {"random_seed": self.seed, "mip_feasibility_tolerance": 1e-9,
+                   **prm.solver_options}  # fmt: skip
+        with cancellable(built.opt):
+            return built.opt.solve(
+                built.model,
+                tee=prm.log,
+                load_solutions=False,
+                raise_exception_on_nonoptimal_result=False,
+                time_limit=None if math.isinf(remaining) else max(remaining, 0.01),
+                rel_gap=prm.tolerance / 2 if prm.mip_gap is None else prm.mip_gap,
+                threads=prm.threads if prm.threads is not None else threads_capped(),
+                solver_options=options,
+            )
+
+    def _run_highs(self, state: Rounds, built: _Built) -> tuple[Any, Termination] | None:
+        """HiGHS on the round's model until it needs no more subtour rows (DFJ) or time
+        is up: its result and termination, or None when HiGHS was never run."""
+        crit = state.stop
+        cut_rounds = 0
+        while True:
+            # Pyomo reads HiGHS's answer back off HiGHS's clock (and hands it the model
+            # if no warm start did): HiGHS gets the time left less the handover.
+            remaining = crit.seconds_left() - (0.0 if built.warm else built.handover)
+            if remaining <= 0.01:
+                if cut_rounds == 0:
+                    return None
+                break
+            res = self._highs_once(state, built, remaining)
+            if built.warm and start_misread(built.model, res):
+                # HiGHS mis-mapped the start into its presolved space (its reported
+                # incumbent value is not its solution's): solve again without it.
+                logger.warning("milp: HiGHS misread the warm start; solving without it")
+                self.stats["warm_start_misread"] = True
+                built.opt, built.warm = SolverFactory("highs"), False
+                if crit.seconds_left() > 0:
+                    continue
+            cond = map_termination(res.termination_condition)
+            if cond is Termination.ERROR and interrupted():
+                cond = Termination.TIME_LIMIT  # HiGHS cancelled: its status is "unknown"
+            if not self._subtour_rows(state, built.model, res, cond):
+                break
+            cut_rounds += 1
+        self.stats["subtour_rounds"] = self.stats.get("subtour_rounds", 0) + cut_rounds
+        return res, cond
+
+    def _subtour_rows(
+        self, state: Rounds, model: pyo.ConcreteModel, res: Any, cond: Termination
+    ) -> bool:
+        """DFJ: the subtour elimination rows of the solution's cycles, added; whether
+        there were any (and HiGHS is to run again)."""
+        if self.formulation != "dfj" or res.solution_status not in HAS_SOLUTION:
+            return False
+        cycles = subtours(successors(model, res), self.graph.instance.root)
+        if not cycles or cond is not Termination.OPTIMAL or state.stop.seconds_left() <= 0:
+            return False
+        # Each optimum of the relaxed model bounds the true optimum.
+        if res.objective_bound is not None and math.isfinite(res.objective_bound):
+            state.tighten(max(float(res.objective_bound), 0.0) * (1.0 + self.prm.bound_safety))
+        for cycle in cycles:
+            inside = set(cycle)
+            entering = [a for a in model.A if a[1] in inside and a[0] not in inside]
+            for v in cycle:
+                model.gsec.add(sum(model.x[a] for a in entering) >= model.y[v])
+        return True
+
+    def _settle(
+        self, state: Rounds, round_no: int, built: _Built, res: Any, cond: Termination
+    ) -> Termination | None:
+        """The round's path and bound handed to the rounds; a status when they end."""
+        pwl = built.pwl
+        info: dict[str, Any] = {
+            "segments": None if pwl is None else pwl.segments,
+            "pwl_error": None if pwl is None else pwl.error,
+            "termination": res.termination_condition.name,
+            "milp_objective": res.incumbent_objective,
+            "milp_bound": res.objective_bound,
+            "warm_start": built.warm,
+            "build_time": built.build,
+        }
+        self.stats["rounds"].append(info)
+        if cond is Termination.INFEASIBLE and state.path is None:
+            return Termination.INFEASIBLE
+        if cond in (Termination.ERROR, Termination.INTERRUPTED):
+            return cond
+        milp_path = None
+        if res.solution_status in HAS_SOLUTION:
+            milp_path = self.graph.to_path(successors(built.model, res))
+        raw = res.objective_bound
+        if raw is None and cond is Termination.OPTIMAL:
+            raw = res.incumbent_objective
+        # Rewards are non-negative, so the optimum is >= 0; the lift is relative.
+        bound = None if raw is None else max(float(raw), 0.0) * (1.0 + self.prm.bound_safety)
+        status = state.settle(cond, milp_path, bound, info)
+        logger.debug("milp round %d: %s", round_no, info)
+        if status is not None:
+            return status
+        if self.graph.instance.frontload.is_constant:
+            # With F = 1 the model is exact: another round would repeat this one.
+            return Termination.ITERATION_LIMIT
+        if not state.fresh(milp_path):
+            return Termination.ITERATION_LIMIT
+        return None

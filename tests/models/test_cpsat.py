@@ -8,7 +8,7 @@ from ortools.sat.python import cp_model
 
 from figop_opt import Constant, Termination
 from figop_opt.generate import random_euclidean
-from figop_opt.models import cpsat
+from figop_opt.models import _cpsat_model, cpsat
 
 
 def test_reports_scales() -> None:
@@ -83,7 +83,7 @@ def test_optimal_path_is_feasible_in_the_model(mode: str) -> None:
             f = inst.frontload
             pwl = None if f.is_constant else overestimator(f, 0.0, inst.budget * 1.000001, 16)
             scale, reward_scale = cpsat._scales(inst, cpsat.CPSATParams())
-            built = cpsat._build(graph, pwl, scale, reward_scale, [])
+            built = _cpsat_model.build(graph, pwl, scale, reward_scale, [])
             for arc in graph.hops(ref.path):
                 built.model.add(built.arcs[arc] == 1)
             solver = cp_model.CpSolver()

@@ -11,7 +11,7 @@ from helpers import random_instance
 
 from figop_opt import Constant, Logistic, Termination, evaluate
 from figop_opt.generate import random_euclidean
-from figop_opt.models import dp, milp
+from figop_opt.models import _highs, _milp_model, dp, milp
 from figop_opt.models.pwl import overestimator
 
 
@@ -128,8 +128,8 @@ def test_optimal_path_is_feasible_in_the_model(formulation: str, mode: str, most
                 pre = milp.enumerate_prefixes(graph, most, milp.flat_horizon(f, inst.budget))
             model = milp.build_model(graph, pwl, formulation, prefixes=pre)  # type: ignore[arg-type]
             if most == 1000:  # with the root LP's connectivity cuts too
-                milp._root_cuts(model, graph, 10, float("inf"))
-            assert milp._set_path_values(model, graph, pwl, ref.path)
+                _highs.root_cuts(model, graph, 10, float("inf"))
+            assert _milp_model.set_path_values(model, graph, pwl, ref.path)
             for con in model.component_data_objects(pyo.Constraint, active=True):
                 body = pyo.value(con.body)
                 if con.lower is not None:
@@ -253,7 +253,7 @@ def test_connectivity_cuts_cut_a_fractional_cycle() -> None:
     for a in [(0, 1), (1, sink), (2, 3), (3, 2)]:
         x[a] = 1.0
     y.update({1: 1.0, 2: 1.0, 3: 1.0})
-    cuts = milp.connectivity_cuts(graph, x, y)
+    cuts = _milp_model.connectivity_cuts(graph, x, y)
     assert {u for _, u in cuts} == {2, 3}
     for entering, _ in cuts:
         # S: every node the root does not reach (2, 3 and the unused 4, 5).
@@ -262,7 +262,7 @@ def test_connectivity_cuts_cut_a_fractional_cycle() -> None:
         assert sum(x[a] for a in entering) == 0.0
     y.update({2: 0.0, 3: 0.0})
     x.update({(2, 3): 0.0, (3, 2): 0.0})
-    assert milp.connectivity_cuts(graph, x, y) == []
+    assert _milp_model.connectivity_cuts(graph, x, y) == []
 
 
 def test_root_cuts_keep_the_optimum_and_report() -> None:
