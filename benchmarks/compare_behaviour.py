@@ -14,7 +14,11 @@ same proven objective is reported as a tie, not a change.
 
 Instances: ``instances/random-v1`` (66 FIG-OP instances) and the Tsiligirides and Chao
 classic OP sets (89 budgets, constant ``F``), from ``--classic`` (by default the
-project's copy in ``instances/sources/op``).
+project's copy in ``instances/sources/op``).  Missions (``--part missions``, or part of
+``all``): the mission study's first seeds, 0 and 1, of every default planner on the
+maze, subway and mine worlds, for 300 s of mission time; every measure of the study's
+row is compared but the wall-clock ones (its planners end by iteration counts, so the
+rest does not depend on the machine's speed).
 
     python benchmarks/compare_behaviour.py --out before.jsonl
     python benchmarks/compare_behaviour.py --out after.jsonl --against before.jsonl
@@ -102,8 +106,10 @@ def record(classic: Path | None, only: set[str] | None, out: Path, part: str) ->
     """Run what is not yet in ``out`` (one JSON line a run, so that a stopped run goes
     on where it stopped) and return the whole record."""
     rows = load(out)
-    items = instances(classic)
+    items = [] if part == "missions" else instances(classic)
     with out.open("a") as fh:
+        if part in ("all", "missions") and (only is None or "mission" in only):
+            record_missions(rows, fh)
         for label, inst in items:
             is_classic = not label.startswith("random-v1/")
             if part != "all" and is_classic != (part == "classic"):
@@ -121,6 +127,32 @@ def record(classic: Path | None, only: set[str] | None, out: Path, part: str) ->
                 fh.flush()
             print(f"{label}: done", file=sys.stderr, flush=True)
     return rows
+
+
+#: The mission runs: worlds, seeds and mission seconds.
+MISSION_WORLDS = ("maze", "subway", "mine")
+MISSION_SEEDS = (0, 1)
+MISSION_SECONDS = 300.0
+#: The study row's fields that the clock decides.
+CLOCK_FIELDS = {"planning_mean", "planning_sd", "wall_time"}
+
+
+def record_missions(rows: dict[str, Any], fh: Any) -> None:
+    """Run the missions not yet in ``rows``; each its study row without clock fields."""
+    from figop_opt.world.names import DEFAULT_PLANNERS
+    from figop_opt.world.study import Job, run_job
+
+    for world in MISSION_WORLDS:
+        for planner in DEFAULT_PLANNERS:
+            for seed in MISSION_SEEDS:
+                key = f"missions/{world}/{planner}/{seed} mission"
+                if key in rows:
+                    continue
+                row = run_job(Job("table", world, planner, seed, MISSION_SECONDS))
+                rows[key] = {k: v for k, v in row.items() if k not in CLOCK_FIELDS}
+                fh.write(json.dumps([key, rows[key]]) + "\n")
+                fh.flush()
+        print(f"missions/{world}: done", file=sys.stderr, flush=True)
 
 
 def load(path: Path) -> dict[str, Any]:
@@ -146,6 +178,8 @@ def _same(a: float | None, b: float | None, tol: float = 1e-9) -> bool:
 def wanted(key: str, n: int | None = None) -> bool:
     """Whether the current rules (``RUNS``, ``MAX_N``, ``CLASSIC_RUNS``) run ``key``."""
     label, name = key.rsplit(" ", 1)
+    if name == "mission":
+        return True
     if not label.startswith("random-v1/"):
         return name in CLASSIC_RUNS
     if n is None:
@@ -165,6 +199,11 @@ def compare(before: dict[str, Any], after: dict[str, Any]) -> list[str]:
             continue
         a, b = old[key], new[key]
         name = key.rsplit(" ", 1)[1]
+        if name == "mission":
+            changed = sorted(f for f in set(a) | set(b) if a.get(f) != b.get(f))
+            if changed:
+                out.append(f"{key}: " + "; ".join(f"{f} {a.get(f)} -> {b.get(f)}" for f in changed))
+            continue
         diffs = []
         if not _same(a["objective"], b["objective"]):
             diffs.append(f"objective {a['objective']} -> {b['objective']}")
@@ -188,7 +227,10 @@ def main(argv: list[str] | None = None) -> int:
         "--out", type=Path, required=True, help="the record: JSON lines, resumed if present"
     )
     parser.add_argument(
-        "--part", choices=("all", "random", "classic"), default="all", help="which instances"
+        "--part",
+        choices=("all", "random", "classic", "missions"),
+        default="all",
+        help="which instances (default: all)",
     )
     parser.add_argument("--against", type=Path, help="an earlier record to compare with")
     parser.add_argument("--classic", type=Path, help="folder of the classic OP sets")

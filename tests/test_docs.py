@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 PAGES = sorted(p for p in DOCS.rglob("*.md") if "_build" not in p.parts)
 #: The ``figop`` command, as the installed entry point runs it.
-FIGOP = [sys.executable, "-c", "import sys; from figop_opt._entry import main; sys.exit(main())"]
+FIGOP = [sys.executable, "-c", "import sys; from figop_opt.cli.entry import main; sys.exit(main())"]
 
 
 def _blocks(page: Path, lang: str) -> list[str]:

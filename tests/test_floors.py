@@ -56,7 +56,7 @@ FLOORS: list[tuple[str, list[str]]] = [
         "orchestration",
         ["figop_opt.certify", "figop_opt.planning", "figop_opt.solvers", "figop_opt.world"],
     ),
-    ("cli", ["figop_opt._cli_args", "figop_opt._cli_world", "figop_opt.cli"]),
+    ("cli", ["figop_opt.cli"]),
 ]
 
 PROBE = r"""
@@ -78,6 +78,8 @@ for name in here:
     mod = importlib.import_module(name)
     done.append(name)
     for info in pkgutil.walk_packages(getattr(mod, "__path__", []), name + "."):
+        if info.name.endswith(".__main__"):  # runs the command line
+            continue
         if not any(info.name == m or info.name.startswith(m + ".") for m in above):
             importlib.import_module(info.name)
             done.append(info.name)

@@ -68,6 +68,8 @@ __all__ = [
     "MIN_PERIOD",
     "Commitment",
     "Episode",
+    "Mission",
+    "MissionSettings",
     "MissionTrace",
     "Planner",
     "exact_planner",
@@ -392,43 +394,185 @@ def run_mission(
     ValueError
         Naming a bad parameter (or a start outside the map or inside a wall).
     """
-    duration = _positive("duration", duration)
-    speed = _positive("speed", speed)
-    replan_period = _positive("replan_period", replan_period, MIN_PERIOD)
-    step = _positive("step", step, MIN_PERIOD)
-    horizon = _positive("horizon", horizon)
+    settings = MissionSettings(
+        duration=_positive("duration", duration),
+        speed=_positive("speed", speed),
+        replan_period=_positive("replan_period", replan_period, MIN_PERIOD),
+        step=_positive("step", step, MIN_PERIOD),
+        horizon=_positive("horizon", horizon),
+        fidelity=fidelity,
+        frontload=frontload,
+    )
     if fidelity not in ("multi", "low"):
         raise ValueError(f"fidelity must be 'multi' or 'low', got {fidelity!r}")
     if start is not None:
         true_map = true_map.replace(start=start)
     wall0 = time.perf_counter()
-    world = World(true_map, params, speed=speed, duration=duration, seed=seed)
-    trace = MissionTrace(
-        true_map.name, true_map.digest(), true_map.reachable_area(), duration, speed, planner=name
-    )
-    previous: list[Key] | None = None
-    last_target: str | None = None
-    last_members: set[int] = set()
-    reached = False
-    route = np.zeros((0, 2), dtype=np.intp)
-    route_key: str | None = None
-    route_node = -1
-    sensing = driven = idle = 0.0
-    episode = 0
-    reason = "time"
-    while world.time < duration - 1e-9:
+    world = World(true_map, params, speed=settings.speed, duration=settings.duration, seed=seed)
+    mission = Mission(world, planner, settings, on_episode=on_episode, on_plan=on_plan, name=name)
+    return mission.run(wall0)
+
+
+@dataclass(frozen=True)
+class MissionSettings:
+    """The settings of a mission (see :func:`run_mission`, which checks them)."""
+
+    duration: float
+    speed: float
+    replan_period: float
+    step: float
+    horizon: float
+    fidelity: Fidelity
+    frontload: Frontload | None
+
+
+@dataclass
+class _Target:
+    """The target being driven to: the cluster's key and members, and whether the robot
+    reached it (why the next plan left it, :data:`CHANGES`)."""
+
+    key: str | None = None
+    members: set[int] = field(default_factory=set)
+    reached: bool = False
+
+
+@dataclass
+class _Route:
+    """The grid route being driven, and the cluster and cell it leads to."""
+
+    cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.intp))
+    key: str | None = None
+    node: int = -1
+
+
+@dataclass
+class _Tally:
+    """What happened since the last episode: seconds of sensing, metres driven and
+    metres that added no coverage."""
+
+    sensing: float = 0.0
+    driven: float = 0.0
+    idle: float = 0.0
+
+
+class Mission:
+    """One receding-horizon mission, step by step: :meth:`sense` (the world's frontier
+    nodes and the episode's instance), :meth:`plan`, :meth:`record` (the trace's
+    episode), :meth:`route` (the grid path to the target) and :meth:`drive` (motion,
+    with a scan after every step).  :meth:`run` loops over them until the end.
+
+    Parameters
+    ----------
+    world
+        The robot's world model, at the mission's start.
+    planner, settings, on_episode, on_plan, name
+        As :func:`run_mission` takes them.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        planner: Planner,
+        settings: MissionSettings,
+        *,
+        on_episode: Callable[[World, Instance, int], bool | None] | None = None,
+        on_plan: Callable[[World, Instance, list[int], int], None] | None = None,
+        name: str = "",
+    ) -> None:
+        self.world = world
+        self.planner = planner
+        self.settings = settings
+        self.on_episode = on_episode
+        self.on_plan = on_plan
+        true_map = world.map
+        self.trace = MissionTrace(true_map.name, true_map.digest(), true_map.reachable_area(),
+                                  settings.duration, settings.speed, planner=name)  # fmt: skip
+        #: The previous plan's node keys: the planner's warm start.
+        self.previous: list[Key] | None = None
+        self.target = _Target()
+        self.route_state = _Route()
+        self.tally = _Tally()
+        self.episode = 0
+        self.reason = "time"
+
+    def _time_left(self) -> bool:
+        return self.world.time < self.settings.duration - 1e-9
+
+    def run(self, wall0: float | None = None) -> MissionTrace:
+        """Run the mission to its end; its trace (``wall0``: the perf_counter instant
+        its wall time counts from, by default now)."""
+        wall0 = time.perf_counter() if wall0 is None else wall0
+        while self._time_left():
+            if not self.step():
+                break
+        return self._finish(wall0)
+
+    def step(self) -> bool:
+        """One episode: sense, plan, record, route and drive; False when the mission
+        ends (:attr:`reason` says why)."""
         t0 = time.perf_counter()
-        world.refresh()
-        inst = world.to_instance(fidelity, horizon, frontload)
+        inst = self.sense()
         t1 = time.perf_counter()
-        if on_episode is not None and on_episode(world, inst, episode):
-            reason = "stopped"
-            break
-        answer: Sequence[int] | Any = [0] if inst.n == 1 else planner(inst, previous)
+        if self.on_episode is not None and self.on_episode(self.world, inst, self.episode):
+            self.reason = "stopped"
+            return False
+        answer, path = self.plan(inst)
         t2 = time.perf_counter()
+        target = self.record(inst, answer, path, (t1 - t0, t2 - t1))
+        if target is None:
+            self.reason = self._why_no_target(inst)
+            return False
+        assert inst.keys is not None
+        self.previous = [inst.keys[v] for v in path]
+        cluster = self.world.cluster_of(target)
+        self.target = _Target(target, set(cluster.members))
+        if not self.route(cluster):
+            logger.info("no route to cluster %s; marking it exhausted", cluster.key)
+            self.world.exhausted.update(cluster.members)
+            return True
+        if self.drive():
+            self._reached(cluster.representative)
+        return True
+
+    def sense(self) -> Instance:
+        """The frontier nodes followed and clustered, and the episode's instance."""
+        self.world.refresh()
+        s = self.settings
+        return self.world.to_instance(s.fidelity, s.horizon, s.frontload)
+
+    def plan(self, inst: Instance) -> tuple[Sequence[int] | Any, list[int]]:
+        """The planner's answer on ``inst`` (warm-started with the previous plan) and
+        its path; the hook :attr:`on_plan` sees it before the robot moves."""
+        answer: Sequence[int] | Any = [0] if inst.n == 1 else self.planner(inst, self.previous)
         path = path_of(answer, inst)
-        if on_plan is not None:
-            on_plan(world, inst, path, episode)
+        if self.on_plan is not None:
+            self.on_plan(self.world, inst, path, self.episode)
+        return answer, path
+
+    def _change(self, inst: Instance, key: str | None) -> str | None:
+        """Why the previous target was left (:data:`CHANGES`), or None if it was not."""
+        last = self.target
+        if last.key is None or key == last.key:
+            return None
+        assert inst.keys is not None
+        if last.reached:
+            return "reached"
+        if last.key in inst.keys:
+            return "replanned"
+        if any(last.members & set(c.members) for c in self.world.clusters):
+            return "merged"
+        return "vanished"
+
+    def record(
+        self,
+        inst: Instance,
+        answer: Sequence[int] | Any,
+        path: list[int],
+        times: tuple[float, float],
+    ) -> str | None:
+        """The episode added to the trace (``times``: seconds building the instance and
+        planning); the key of the plan's first node, None without one."""
+        world = self.world
         target = path[1] if len(path) > 1 else None
         heading = objective = target_cost = None
         assert inst.keys is not None
@@ -438,86 +582,74 @@ def run_mission(
             target_cost = float(inst.costs[inst.root, target])
             cx, cy = inst.coords[target]  # type: ignore[index]
             heading = math.atan2(cy - world.pose[1], cx - world.pose[0])
-        change = None
-        if last_target is not None and key != last_target:
-            if reached:
-                change = "reached"
-            elif last_target in inst.keys:
-                change = "replanned"
-            elif any(last_members & set(c.members) for c in world.clusters):
-                change = "merged"
-            else:
-                change = "vanished"
-        trace.episodes.append(
-            Episode(
-                world.time,
-                world.pose,
-                world.coverage.area,
-                world.coverage.free_area,
-                inst.n - 1,
-                sensing,
-                t1 - t0,
-                t2 - t1,
-                key,
-                heading,
-                objective,
-                target_cost,
-                change,
-                driven,
-                idle,
-                None if inst.n == 1 else proved_optimal(answer),
-            )
-        )
-        episode += 1
-        sensing = driven = idle = 0.0
-        reached = False
-        if target is None:
-            if inst.n == 1:
-                reason = "no frontier"
-            elif inst.budget < horizon:
-                reason = "time"  # what is left of the mission reaches no frontier
-            else:
-                reason = "no reachable frontier"
-            break
-        previous = [inst.keys[v] for v in path]
-        cluster = world.cluster_of(str(key))
-        last_target, last_members = key, set(cluster.members)
-        if cluster.key != route_key or cluster.representative != route_node or len(route) <= 1:
-            route = world.route(cluster)
-            route_key, route_node = cluster.key, cluster.representative
-        # else: same target, keep following the route already being driven (replanning
-        # the motion every period makes the robot dither between equal-cost ways).
-        if len(route) == 0:
-            logger.info("no route to cluster %s; marking it exhausted", cluster.key)
-            world.exhausted.update(cluster.members)
-            continue
+        tally = self.tally
+        episode = Episode(world.time, world.pose, world.coverage.area, world.coverage.free_area,
+                          inst.n - 1, tally.sensing, times[0], times[1], key, heading,
+                          objective, target_cost, self._change(inst, key), tally.driven,
+                          tally.idle, None if inst.n == 1 else proved_optimal(answer))  # fmt: skip
+        self.trace.episodes.append(episode)
+        self.episode += 1
+        self.tally = _Tally()
+        self.target.reached = False
+        return key
+
+    def _why_no_target(self, inst: Instance) -> str:
+        if inst.n == 1:
+            return "no frontier"
+        if inst.budget < self.settings.horizon:
+            return "time"  # what is left of the mission reaches no frontier
+        return "no reachable frontier"
+
+    def route(self, cluster: Any) -> bool:
+        """The grid route to ``cluster``'s representative; False when there is none.
+
+        The route already being driven is kept while the target stays the same
+        (replanning the motion every period makes the robot dither between equal-cost
+        ways)."""
+        r = self.route_state
+        if cluster.key != r.key or cluster.representative != r.node or len(r.cells) <= 1:
+            self.route_state = _Route(self.world.route(cluster), cluster.key,
+                                      cluster.representative)  # fmt: skip
+        return len(self.route_state.cells) > 0
+
+    def drive(self) -> bool:
+        """Drive along the route for a replanning period, scanning after every step;
+        whether the route's end was reached."""
+        world, s, tally = self.world, self.settings, self.tally
         since = 0.0
-        while since < replan_period - 1e-9 and world.time < duration - 1e-9:
-            dt = min(step, replan_period - since, duration - world.time)
+        route = self.route_state.cells
+        while since < s.replan_period - 1e-9 and self._time_left():
+            dt = min(s.step, s.replan_period - since, s.duration - world.time)
             route, moved, _ = world.advance(route, dt)
             world.time += dt
             since += dt
             ts = time.perf_counter()
             before = world.coverage.area
             world.observe()
-            sensing += time.perf_counter() - ts
-            driven += moved
+            tally.sensing += time.perf_counter() - ts
+            tally.driven += moved
             if world.coverage.area - before < IDLE_AREA:
-                idle += moved
+                tally.idle += moved
             if len(route) <= 1:
                 break
-        if len(route) <= 1:
-            reached = True
-            # Reached: a frontier still there after looking from its own cell cannot be
-            # observed from here (the rays cannot see its unknown side).
-            world.refresh()
-            if cluster.representative in world.topo.graph:
-                world.topo.block(cluster.representative)
-    trace.end_time = world.time
-    trace.end_reason = reason
-    trace.final_free_coverage = world.coverage.free_area
-    trace.final_coverage = world.coverage.area
-    trace.travelled = world.travelled
-    trace.turning = world.turning
-    trace.wall_time = time.perf_counter() - wall0
-    return trace
+        self.route_state.cells = route
+        return len(route) <= 1
+
+    def _reached(self, representative: int) -> None:
+        """Reached: a frontier still there after looking from its own cell cannot be
+        observed from here (the rays cannot see its unknown side)."""
+        self.target.reached = True
+        self.world.refresh()
+        if representative in self.world.topo.graph:
+            self.world.topo.block(representative)
+
+    def _finish(self, wall0: float) -> MissionTrace:
+        trace, world = self.trace, self.world
+        trace.end_time = world.time
+        trace.end_reason = self.reason
+        trace.final_free_coverage = world.coverage.free_area
+        trace.final_coverage = world.coverage.area
+        trace.travelled = world.travelled
+        trace.turning = world.turning
+        trace.wall_time = time.perf_counter() - wall0
+        return trace

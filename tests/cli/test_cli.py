@@ -368,7 +368,7 @@ def test_demo_prints_json_and_csv(
     import csv
     import io
 
-    from figop_opt import cli
+    from figop_opt.cli import commands as cli
     from figop_opt.solvers import SOLVERS
 
     monkeypatch.setattr(cli, "DEMO_CASES", cli.DEMO_CASES[:1])
@@ -385,9 +385,9 @@ def test_every_argument_has_help_text() -> None:
     """Each command's every argument says what it is in ``--help``."""
     import argparse
 
-    from figop_opt.cli import _build_parser
+    from figop_opt.cli import build_parser
 
-    parser = _build_parser()
+    parser = build_parser()
     (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     missing = {
         name: [a.dest for a in command._actions if not a.help]
@@ -400,9 +400,9 @@ def test_every_option_with_a_default_names_it_in_help() -> None:
     """An option that has a default (not None, not a flag) says it in ``--help``."""
     import argparse
 
-    from figop_opt.cli import _build_parser
+    from figop_opt.cli import build_parser
 
-    parser = _build_parser()
+    parser = build_parser()
     (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     silent = [
         (name, a.option_strings[0])
@@ -461,13 +461,13 @@ def test_every_flag_the_readme_names_exists() -> None:
     import argparse
     import re
 
-    from figop_opt.cli import _build_parser
+    from figop_opt.cli import build_parser
 
     def commands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
         found = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
         return dict(found[0].choices) if found else {}
 
-    top = _build_parser()
+    top = build_parser()
     unknown, checked = [], 0
     for line in _readme_commands():
         words = line.split()[1:]

@@ -37,7 +37,7 @@ import signal, sys
 # A shell without job control starts background jobs with SIGINT ignored, which Python
 # keeps (no KeyboardInterrupt); a terminal's Ctrl-C is what is tested here.
 signal.signal(signal.SIGINT, signal.default_int_handler)
-from figop_opt._entry import main
+from figop_opt.cli.entry import main
 open(sys.argv[1], "w").close()
 sys.argv = ["figop", "demo"]
 sys.exit(main())
@@ -98,7 +98,7 @@ class Trap:
 
 
 sys.meta_path.insert(0, Trap())
-from figop_opt._entry import main
+from figop_opt.cli.entry import main
 sys.argv = ["figop", "--version"]
 sys.exit(main())
 """

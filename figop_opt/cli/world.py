@@ -1,7 +1,7 @@
 """The world-model commands of ``figop``: ``generate``, ``mission`` and ``show``.
 
 Kept apart from :mod:`figop_opt.cli` (which imports it) so that neither file grows
-past a readable size; both take their argument helpers from :mod:`figop_opt._cli_args`.
+past a readable size; both take their argument helpers from :mod:`figop_opt.cli.args`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from figop_opt._cli_args import (
+from figop_opt.cli.args import (
     UsageError,
     check_output,
     frontload_arg,
@@ -116,6 +116,12 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         metavar="X,Y",
         help="the robot's start in metres (default: the map's)",
     )
+    _add_mission_args(p)
+    _add_world_model_args(p)
+
+
+def _add_mission_args(p: argparse.ArgumentParser) -> None:
+    """The mission's timing, planning horizon and F (``generate``, ``mission``, ``show``)."""
     p.add_argument(
         "--duration", type=_positive("--duration"), default=1800.0, metavar="S",
         help="mission time budget, s (default 1800)",
@@ -139,7 +145,6 @@ def _add_world_args(p: argparse.ArgumentParser) -> None:
         default=PAPER_FIG,
         help="the instances' F (default logistic:1,50,10)",
     )
-    _add_world_model_args(p)
 
 
 def _add_world_model_args(p: argparse.ArgumentParser) -> None:
@@ -163,7 +168,17 @@ def _add_world_model_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_parsers(sub: Any) -> None:
-    """Add ``generate``, ``mission`` and ``show`` to the ``figop`` subparsers."""
+    """Add the world commands (``generate``, ``mission``, ``show``, ``publish`` and
+    ``study``) to the ``figop`` subparsers."""
+    _add_generate(sub)
+    _add_mission(sub)
+    _add_show(sub)
+    _add_publish(sub)
+    _add_study(sub)
+
+
+def _add_generate(sub: Any) -> None:
+    """``figop generate``."""
     p = sub.add_parser(
         "generate", help="run an exploration mission and write instance snapshots + manifest"
     )
@@ -182,6 +197,9 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("--out", required=True, help="output folder (created if missing)")
 
+
+def _add_mission(sub: Any) -> None:
+    """``figop mission``."""
     p = sub.add_parser(
         "mission", help="run an exploration mission; write its trace JSON and its pictures"
     )
@@ -202,6 +220,9 @@ def add_parsers(sub: Any) -> None:
         help="also draw this mission's coverage curve",
     )  # fmt: skip
 
+
+def _add_show(sub: Any) -> None:
+    """``figop show``."""
     p = sub.add_parser(
         "show",
         help="coverage curves of recorded missions (--trace), or a new mission's world "
@@ -227,6 +248,9 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--out", required=True, help="world PNG file (coverage PNG with --trace)")
     p.add_argument("--coverage", default=None, help="also write the coverage curve PNG here")
 
+
+def _add_publish(sub: Any) -> None:
+    """``figop publish``."""
     p = sub.add_parser(
         "publish", help="make a published map-derived instance set again, byte for byte"
     )
@@ -246,6 +270,9 @@ def add_parsers(sub: Any) -> None:
         help="processes for --certify (default: the cores)",
     )
 
+
+def _add_study(sub: Any) -> None:
+    """``figop study``."""
     p = sub.add_parser("study", help="run a study (missions: the paper's Table I, Figs. 4-6)")
     p.add_argument("study", choices=("missions",), help="which study")
     p.add_argument("--out", default="study-missions", help="folder (default study-missions)")

@@ -1,5 +1,5 @@
 """Argument helpers shared by the ``figop`` command files (:mod:`figop_opt.cli` and
-:mod:`figop_opt._cli_world`): the one-line error contract, number and list parsers."""
+:mod:`figop_opt.cli.world`): the one-line error contract, number and list parsers."""
 
 from __future__ import annotations
 
