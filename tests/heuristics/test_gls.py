@@ -23,6 +23,8 @@ from figop_opt.heuristics import (
     path_keys,
 )
 from figop_opt.heuristics._common import problem_of
+from figop_opt.heuristics._gls_search import perturbations
+from figop_opt.heuristics._gls_state import SearchState
 from figop_opt.models import dp
 from figop_opt.planning import plan
 
@@ -501,7 +503,7 @@ def test_scatter_removes_nodes_along_the_path_and_keeps_the_rest_in_order() -> N
     inst = random_euclidean(40, seed=2, budget=250.0)
     path = gls.solve(inst).path
     assert path is not None
-    state = gls._State(problem_of(inst), path[1:])
+    state = SearchState(problem_of(inst), path[1:])
     k = state.k
     state.scatter(0.25, np.random.default_rng(3))
     removed = set(state.tabu.tolist())
@@ -510,11 +512,11 @@ def test_scatter_removes_nodes_along_the_path_and_keeps_the_rest_in_order() -> N
     assert not state.used[list(removed)].any() and state.used[state.seq[: state.k]].all()
     prm = gls.GLSParams().resolve(40, warm=False)
     assert prm.scatter_fraction == 0.0
-    assert len(gls._perturbations(state, prm, scatter=True)) == 2
+    assert len(perturbations(state, prm, scatter=True)) == 2
     on = replace(prm, scatter_fraction=0.1)
-    assert len(gls._perturbations(state, on, scatter=False)) == 2
-    assert len(gls._perturbations(state, on, scatter=True)) == 3
-    assert len(gls._perturbations(state, replace(prm, reorder=False), scatter=True)) == 1
+    assert len(perturbations(state, on, scatter=False)) == 2
+    assert len(perturbations(state, on, scatter=True)) == 3
+    assert len(perturbations(state, replace(prm, reorder=False), scatter=True)) == 1
 
 
 def test_refill_tails_at_least_the_path_tries_every_tail() -> None:

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from figop_opt.generate import random_euclidean
+from figop_opt.heuristics._gls_state import SearchState
 
 
 def _ip() -> np.ndarray:
@@ -76,7 +77,7 @@ def test_a_set_flag_stops_the_local_search_before_any_move() -> None:
 
     inst = random_euclidean(30, seed=1, budget=250.0)
     problem = problem_of(inst)
-    state = gls._State(problem, [5, 3, 9])
+    state = SearchState(problem, [5, 3, 9])
     before = state.seq[: state.k].copy()
     problem.ip[kern.I_HALT] = 1
     passes = state.local_search(gls.GLSParams().resolve(29, warm=False))
@@ -446,7 +447,7 @@ def test_a_narrowed_local_search_is_the_full_one(
 ) -> None:
     """From the solution the last local search converged at, with the penalties of a
     few visited nodes changed (up or down, as Algorithm 1's penalties and their reset
-    do), the narrowed search (:meth:`_State._focus`) makes the same moves as a full one;
+    do), the narrowed search (:meth:`SearchState._focus`) makes the same moves as a full one;
     a changed penalty of an unvisited node turns the narrowing off."""
     from figop_opt.heuristics import gls
 
@@ -458,7 +459,7 @@ def test_a_narrowed_local_search_is_the_full_one(
         flip_length=int(rng.choice([0, 6])),
         refill_tails=None,
     ).resolve(pb.n, warm=False)
-    state = gls._State(pb, seq[:k].tolist())
+    state = SearchState(pb, seq[:k].tolist())
     state.pen[:] = pen
     for _ in range(50):  # to a solution where a search converges
         state.local_search(prm)
@@ -470,7 +471,7 @@ def test_a_narrowed_local_search_is_the_full_one(
         return
     for v in rng.choice(visited, size=min(changed, visited.size), replace=False):
         state.pen[v] = max(0.0, state.pen[v] + float(rng.choice([-1.0, 1.0, 2.5])))
-    full = gls._State(pb, visited.tolist())
+    full = SearchState(pb, visited.tolist())
     full.pen[:] = state.pen
     full.best[:], full.info[:] = state.best, state.info
     assert state._focus() and not full._focus()

@@ -1,0 +1,237 @@
+"""The search state of FIG-GLS: the current and best sequences, the penalties and the
+scratch buffers of one chain, and the moves applied to them by the compiled kernels
+(:mod:`figop_opt.heuristics._kernels`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from figop_opt.heuristics import _kernels as kern
+from figop_opt.heuristics._common import (
+    Problem,
+)
+from figop_opt.heuristics._gls_params import GLSParams
+from figop_opt.progress import Progress
+
+
+class SearchState:
+    """The current solution and the scratch buffers of the kernels."""
+
+    def __init__(self, problem: Problem, seq: Sequence[int]) -> None:
+        n = problem.n
+        self.p = problem
+        self.seq = np.zeros(n + 1, dtype=np.int64)
+        self.cand = np.zeros(n + 1, dtype=np.int64)
+        self.rem = np.zeros(n + 1, dtype=np.int64)
+        self.work = np.zeros(n + 1, dtype=np.int64)
+        self.arr = np.zeros(n + 1, dtype=np.float64)
+        self.objp = np.zeros(n + 1, dtype=np.float64)
+        self.used = problem.used.copy()
+        self.pen = np.zeros(n, dtype=np.float64)
+        self.k = len(seq)
+        self.seq[: self.k] = seq
+        self.used[self.seq[: self.k]] = True
+        self.best = np.zeros(n + 1, dtype=np.int64)
+        self.tabu = np.zeros(0, dtype=np.int64)
+        self.progress: Progress | None = None
+        self.last = np.zeros(0, dtype=np.int64)
+        # What the last local search ended at, when it converged: the penalties, used
+        # marks and parameters it ran under (see _focus).
+        self.last_pen = np.zeros(n, dtype=np.float64)
+        self.last_used = self.used.copy()
+        self.last_par = problem.par.copy()
+        self.converged = False
+        self.focus = np.zeros(n, dtype=np.bool_)
+        self.delta = np.zeros(n, dtype=np.float64)
+        self.memo = np.zeros((n + 1, 1), dtype=np.float64)  # the refill's, see _kernels
+        self.info = np.zeros(3, dtype=np.float64)
+        self.remember()
+
+    @property
+    def best_objective(self) -> float:
+        """The true objective of the best solution seen (``info``, see
+        :data:`~figop_opt.heuristics._kernels.INFO`)."""
+        return float(self.info[kern.B_OBJECTIVE])
+
+    @property
+    def best_length(self) -> int:
+        return int(self.info[kern.B_LENGTH])
+
+    @property
+    def best_cost(self) -> float:
+        return float(self.info[kern.B_COST])
+
+    def evaluate(self) -> tuple[float, float, bool]:
+        p = self.p
+        obj, cost, ok = kern.prefix(self.seq, self.k, p.C, p.R, p.par, p.ip, self.arr, self.objp)
+        return float(obj), float(cost), bool(ok)
+
+    def remember(self) -> None:
+        """Make the current solution the best one."""
+        obj, cost, _ = self.evaluate()
+        self.best[: self.k] = self.seq[: self.k]
+        self.info[:] = (obj, self.k, cost)
+
+    @property
+    def best_seq(self) -> NDArray[np.int64]:
+        return self.best[: self.best_length].copy()
+
+    def is_best(self) -> bool:
+        kb = self.best_length
+        return kb == self.k and bool(np.array_equal(self.seq[: self.k], self.best[:kb]))
+
+    def load(self, seq: NDArray[np.int64]) -> None:
+        self.used[self.seq[: self.k]] = False
+        self.k = len(seq)
+        self.seq[: self.k] = seq
+        self.used[seq] = True
+
+    def insert(self) -> None:
+        p = self.p
+        self.k = int(
+            kern.insert(
+                self.seq, self.k, self.used, self.cand, self.arr, self.objp,
+                p.C, p.R, self.pen, p.par, p.ip,
+            )
+        )  # fmt: skip
+
+    def local_search(self, params: GLSParams) -> int:
+        passes = self._local_search(params)
+        if self.progress is not None:
+            self.progress.update(self.best_objective)
+        return passes
+
+    def _local_search(self, params: GLSParams) -> int:
+        p = self.p
+        # The nodes Disturb just removed may not come back in this local search.
+        saved = self.pen[self.tabu].copy()
+        self.pen[self.tabu] = np.inf
+        # The compound moves found nothing from this very solution last time: under
+        # penalties that moved by one unit since, skip them until something changes.
+        same = (
+            params.skip_repeats
+            and self.k == len(self.last)
+            and bool(np.array_equal(self.seq[: self.k], self.last))
+        )
+        runs = (params.refill_length or 0) + 1
+        if self.memo.shape[1] != runs:
+            self.memo = np.zeros((self.p.n + 1, runs), dtype=np.float64)
+            self.converged = False  # no memo of the refill for these parameters
+        narrow = self._focus()
+        k, passes, converged = kern.local_search(
+            self.seq, self.k, self.used, self.cand, self.rem, self.work, self.arr, self.objp,
+            p.C, p.R, self.pen, p.par, p.ip,
+            params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
+            params.repair_candidates, params.move_cap, self.best, self.info, not same,
+            params.flip_length, narrow, self.focus, self.delta, self.memo,
+        )  # fmt: skip
+        self.k = int(k)
+        self.last = self.seq[: self.k].copy()
+        self.converged = bool(converged)
+        if self.converged:
+            np.copyto(self.last_pen, self.pen)
+            np.copyto(self.last_used, self.used)
+            np.copyto(self.last_par, p.par)
+        self.pen[self.tabu] = saved
+        self.tabu = self.tabu[:0]
+        return int(passes)
+
+    def _focus(self) -> bool:
+        """Whether the local search about to start may begin narrowed (the current
+        solution is the one the last search converged at, and only the penalties of
+        visited nodes differ from what they were then); marks those nodes in
+        ``focus`` and their changes in ``delta``.  The penalties are those the search
+        runs under, tabu included."""
+        return self.converged and bool(
+            kern.narrowable(
+                self.seq, self.k, self.last, self.used, self.last_used, self.pen,
+                self.last_pen, self.p.par, self.last_par, self.focus, self.delta,
+            )
+        )  # fmt: skip
+
+    def swaps(self, params: GLSParams) -> None:
+        p = self.p
+        for backward in (False, True):
+            kern.swap(
+                self.seq, self.k, self.cand, self.arr, self.objp,
+                p.C, p.R, p.par, p.ip, backward, params.move_cap,
+            )  # fmt: skip
+        self.keep_if_better()
+
+    def keep_if_better(self) -> None:
+        """Make the current solution the best one if it is feasible and better."""
+        obj, cost, ok = self.evaluate()
+        if ok and kern.better(obj, cost, self.best_objective, self.best_cost):
+            self.remember()
+
+    def disturb(self, fraction: float, rng: np.random.Generator) -> None:
+        """Remove a random contiguous run of ``ceil(fraction * k)`` nodes; they may not
+        come back in the next local search."""
+        if self.k == 0:
+            return
+        size = self._share(fraction)
+        start = int(rng.integers(0, self.k - size + 1))
+        out = np.zeros(self.k, dtype=np.bool_)
+        out[start : start + size] = True
+        self._remove(out)
+
+    def scatter(self, fraction: float, rng: np.random.Generator) -> None:
+        """Remove ``ceil(fraction * k)`` visited nodes picked at random along the path;
+        they may not come back in the next local search."""
+        if self.k == 0:
+            return
+        out = np.zeros(self.k, dtype=np.bool_)
+        out[rng.choice(self.k, size=self._share(fraction), replace=False)] = True
+        self._remove(out)
+
+    def _share(self, fraction: float) -> int:
+        """``ceil(fraction * k)`` visited nodes, at least one and at most all."""
+        return min(self.k, max(1, math.ceil(fraction * self.k)))
+
+    def _remove(self, out: NDArray[np.bool_]) -> None:
+        """Remove the visited nodes at the positions ``out`` marks, keeping the others
+        in order; the removed ones are freed and kept out of the next local search."""
+        removed = self.seq[: self.k][out]
+        kept = self.seq[: self.k][~out]
+        self.k = len(kept)
+        self.seq[: self.k] = kept
+        self.used[removed] = False
+        self.tabu = removed
+
+    def reorder(self, rng: np.random.Generator) -> None:
+        """Reverse a random run of the path, then cut the tail until it is in budget."""
+        if self.k < 3:
+            return
+        i, j = sorted(int(x) for x in rng.choice(self.k, size=2, replace=False))
+        self.seq[i : j + 1] = self.seq[i : j + 1][::-1].copy()
+        while self.k and not self.evaluate()[2]:
+            self.k -= 1
+            self.used[self.seq[self.k]] = False
+
+    def fork(self) -> SearchState:
+        """A new state at this one's best, with its own problem parameters (the
+        multi-start changes Insert's exponent) and buffers, for another chain."""
+        other = SearchState(replace(self.p, par=self.p.par.copy()), self.best_seq.tolist())
+        other.progress = self.progress
+        return other
+
+    def adopt_best(self, other: SearchState) -> None:
+        """Take ``other``'s best solution as this one's best."""
+        kb = other.best_length
+        self.best[:kb] = other.best[:kb]
+        self.info[:] = other.info
+
+    def penalize(self, counts: NDArray[np.float64], unit: float) -> None:
+        """Add a GLS penalty to the visited node of largest utility."""
+        if self.k == 0 or unit <= 0:
+            return
+        p = self.p
+        self.evaluate()
+        node = int(kern.penalty_node(self.seq, self.k, p.C, p.root, p.tail, self.objp, counts))
+        counts[node] += 1.0
+        self.pen[node] = unit * counts[node]
