@@ -317,139 +317,70 @@ class _Search:
     def run(self, theta: set[int], threshold: float, most: float = math.inf) -> _Round | None:
         """One search with ``theta`` remembered everywhere; keeps the routes worth more
         than ``threshold``.  Past ``most`` labels it gives up and returns None."""
-        inst, graph = self.inst, self.graph
-        sink = graph.sink
+        sink = self.graph.sink
         keep_all = np.uint64(0)
         for v in theta:
             keep_all |= self.selfbit[v]
         near = self.near | keep_all
         near[sink] = 0
-        buckets: dict[int, list[tuple[NDArray[Any], ...]]] = {}
-
-        def push(
-            node: NDArray[np.intp],
-            mem: NDArray[np.uint64],
-            cost: NDArray[np.float64],
-            val: NDArray[np.float64],
-            parent: NDArray[np.intp],
-        ) -> None:
-            key = np.floor(cost / self.width).astype(np.int64)
-            if key.size and key.min() == key.max():
-                buckets.setdefault(int(key[0]), []).append((node, mem, cost, val, parent))
-                return
-            order = np.argsort(key, kind="stable")
-            key = key[order]
-            cuts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-            bounds = [*cuts[1:], key.size]
-            for lo, hi in zip(cuts, bounds, strict=True):
-                sel = order[lo:hi]
-                buckets.setdefault(int(key[lo]), []).append(
-                    (node[sel], mem[sel], cost[sel], val[sel], parent[sel])
-                )
-
-        push(
-            np.array([inst.root], dtype=np.intp),
+        search = _Pass(self.width)
+        search.push(
+            np.array([self.inst.root], dtype=np.intp),
             np.zeros(1, dtype=np.uint64),
             np.zeros(1),
             np.zeros(1),
             np.array([-1], dtype=np.intp),
         )
-        table = _Table()
-        stored_node: list[NDArray[np.intp]] = []
-        stored_parent: list[NDArray[np.intp]] = []
-        stored = 0
-        done_val: list[float] = []
-        done_id: list[int] = []
-        labels = 0
         try:
-            while buckets:
+            while search.buckets:
                 if passed(self.deadline):
                     raise _TimeoutError
-                key = min(buckets)
-                parts = buckets.pop(key)
-                node, mem, cost, val, parent = (
-                    np.concatenate(col) for col in zip(*parts, strict=True)
-                )
-                # Pareto filter within the bucket, per (node, memory): sorted by cost, a
-                # label is kept only if it is worth more than every cheaper one.
-                order = np.lexsort((-val, cost, mem, node))
-                node, mem, cost, val, parent = (
-                    node[order],
-                    mem[order],
-                    cost[order],
-                    val[order],
-                    parent[order],
-                )
-                first = np.r_[True, (node[1:] != node[:-1]) | (mem[1:] != mem[:-1])]
-                keep = val > _previous_max(val, first)
-                # Against cheaper labels of earlier buckets (and earlier passes).
-                group = np.cumsum(first) - 1
-                cand = np.flatnonzero(keep)
-                slots = table.find(node[cand], mem[cand])
-                known = slots >= 0
-                ks = slots[known]
-                beaten = (table.val[ks] >= val[cand[known]]) & (table.cost[ks] <= cost[cand[known]])
-                keep[cand[known][beaten]] = False
-                # Remember each key's most valuable label (the last kept of its group).
-                kept = np.flatnonzero(keep)
-                if kept.size:
-                    g = group[kept]
-                    last = kept[np.r_[g[1:] != g[:-1], True]]
-                    table.offer(node[last], mem[last], val[last], cost[last])
-                node, mem, cost, val, parent = (
-                    node[keep],
-                    mem[keep],
-                    cost[keep],
-                    val[keep],
-                    parent[keep],
-                )
-                ids = np.arange(stored, stored + node.size, dtype=np.intp)
-                stored += node.size
-                stored_node.append(node)
-                stored_parent.append(parent)
-                labels += node.size
-                if labels > most:
+                key, columns = search.pop()
+                node, mem, cost, val, parent = search.settle(*columns)
+                ids = search.store(node, parent)
+                if search.labels > most:
                     raise _GiveUpError
-                end = node == sink
-                done_val.extend(val[end].tolist())
-                done_id.extend(ids[end].tolist())
-                go = ~end
-                node, mem, cost, val, ids = node[go], mem[go], cost[go], val[go], ids[go]
-                if not node.size:
-                    continue
-                for lo in range(0, node.size, _CHUNK):
-                    if lo and passed(self.deadline):
-                        # The rest of the bucket is settled but not extended: it stays
-                        # open, and the bound covers it.
-                        rest = slice(lo, None)
-                        buckets[key] = [(node[rest], mem[rest], cost[rest], val[rest], ids[rest])]
-                        raise _TimeoutError
-                    part = slice(lo, lo + _CHUNK)
-                    self._extend(
-                        node[part],
-                        mem[part],
-                        cost[part],
-                        val[part],
-                        ids[part],
-                        near,
-                        threshold,
-                        push,
-                    )
+                go = search.finish(node, val, ids, sink)
+                if go.any():
+                    cols = (node[go], mem[go], cost[go], val[go], ids[go])
+                    self._extend_bucket(search, key, cols, near, threshold)
         except _GiveUpError:
-            self.labels_total += labels
+            self.labels_total += search.labels
             return None
         except _TimeoutError:
-            open_bound = -np.inf
-            for parts in buckets.values():
-                for node, _mem, cost, val, _parent in parts:
-                    if node.size:
-                        open_bound = max(open_bound, float(np.max(val + self.ub(node, cost))))
-            self.labels_total += labels
-            routes = self._routes(done_val, done_id, stored_node, stored_parent)
-            return _Round(routes, labels, open_bound)
-        self.labels_total += labels
-        routes = self._routes(done_val, done_id, stored_node, stored_parent)
-        return _Round(routes, labels, -np.inf)
+            self.labels_total += search.labels
+            return _Round(search.routes(), search.labels, self._open_bound(search))
+        self.labels_total += search.labels
+        return _Round(search.routes(), search.labels, -np.inf)
+
+    def _extend_bucket(
+        self,
+        search: _Pass,
+        key: int,
+        cols: tuple[NDArray[Any], ...],
+        near: NDArray[np.uint64],
+        threshold: float,
+    ) -> None:
+        """Extend a settled bucket's labels, in chunks; at the deadline the rest of the
+        bucket stays open (settled, not extended) and the bound covers it."""
+        node, mem, cost, val, ids = cols
+        for lo in range(0, node.size, _CHUNK):
+            if lo and passed(self.deadline):
+                rest = slice(lo, None)
+                search.buckets[key] = [(node[rest], mem[rest], cost[rest], val[rest], ids[rest])]
+                raise _TimeoutError
+            part = slice(lo, lo + _CHUNK)
+            self._extend(node[part], mem[part], cost[part], val[part], ids[part], near,
+                         threshold, search.push)  # fmt: skip
+
+    def _open_bound(self, search: _Pass) -> float:
+        """The most any label still open (in a bucket) can be worth."""
+        open_bound = -np.inf
+        for parts in search.buckets.values():
+            for node, _mem, cost, val, _parent in parts:
+                if node.size:
+                    open_bound = max(open_bound, float(np.max(val + self.ub(node, cost))))
+        return open_bound
 
     def _extend(
         self,
@@ -482,27 +413,128 @@ class _Search:
         if head.size:
             push(head, new_mem, new_cost, new_val, ids[rep])
 
-    def _routes(
+
+Columns = tuple[NDArray[np.intp], NDArray[np.uint64], NDArray[np.float64],
+                NDArray[np.float64], NDArray[np.intp]]  # fmt: skip
+
+
+class _Pass:
+    """The state of one label search: the buckets of labels by cost, the best label per
+    ``(node, memory)`` key, the labels stored for tracing routes back, and the labels
+    that reached the end."""
+
+    def __init__(self, width: float) -> None:
+        self.width = width
+        self.buckets: dict[int, list[tuple[NDArray[Any], ...]]] = {}
+        self.table = _Table()
+        self.stored_node: list[NDArray[np.intp]] = []
+        self.stored_parent: list[NDArray[np.intp]] = []
+        self.stored = 0
+        self.done_val: list[float] = []
+        self.done_id: list[int] = []
+        self.labels = 0
+
+    def push(
         self,
-        done_val: list[float],
-        done_id: list[int],
-        stored_node: list[NDArray[np.intp]],
-        stored_parent: list[NDArray[np.intp]],
-        most: int = 32,
-    ) -> list[tuple[float, list[int]]]:
-        if not done_val:
+        node: NDArray[np.intp],
+        mem: NDArray[np.uint64],
+        cost: NDArray[np.float64],
+        val: NDArray[np.float64],
+        parent: NDArray[np.intp],
+    ) -> None:
+        """Labels into the buckets of their costs."""
+        key = np.floor(cost / self.width).astype(np.int64)
+        if key.size and key.min() == key.max():
+            self.buckets.setdefault(int(key[0]), []).append((node, mem, cost, val, parent))
+            return
+        order = np.argsort(key, kind="stable")
+        key = key[order]
+        cuts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        bounds = [*cuts[1:], key.size]
+        for lo, hi in zip(cuts, bounds, strict=True):
+            sel = order[lo:hi]
+            self.buckets.setdefault(int(key[lo]), []).append(
+                (node[sel], mem[sel], cost[sel], val[sel], parent[sel])
+            )
+
+    def pop(self) -> tuple[int, Columns]:
+        """The cheapest bucket's key and its labels, taken out."""
+        key = min(self.buckets)
+        parts = self.buckets.pop(key)
+        node, mem, cost, val, parent = (np.concatenate(col) for col in zip(*parts, strict=True))
+        return key, (node, mem, cost, val, parent)
+
+    def settle(
+        self,
+        node: NDArray[np.intp],
+        mem: NDArray[np.uint64],
+        cost: NDArray[np.float64],
+        val: NDArray[np.float64],
+        parent: NDArray[np.intp],
+    ) -> Columns:
+        """The bucket's labels that no other label dominates: within the bucket, per
+        (node, memory), sorted by cost, a label is kept only if it is worth more than
+        every cheaper one; then against cheaper labels of earlier buckets and passes."""
+        order = np.lexsort((-val, cost, mem, node))
+        node, mem, cost, val, parent = (
+            node[order], mem[order], cost[order], val[order], parent[order],
+        )  # fmt: skip
+        first = np.r_[True, (node[1:] != node[:-1]) | (mem[1:] != mem[:-1])]
+        keep = val > _previous_max(val, first)
+        group = np.cumsum(first) - 1
+        cand = np.flatnonzero(keep)
+        slots = self.table.find(node[cand], mem[cand])
+        known = slots >= 0
+        ks = slots[known]
+        beaten = (self.table.val[ks] >= val[cand[known]]) & (
+            self.table.cost[ks] <= cost[cand[known]]
+        )
+        keep[cand[known][beaten]] = False
+        # Remember each key's most valuable label (the last kept of its group).
+        kept = np.flatnonzero(keep)
+        if kept.size:
+            g = group[kept]
+            last = kept[np.r_[g[1:] != g[:-1], True]]
+            self.table.offer(node[last], mem[last], val[last], cost[last])
+        return node[keep], mem[keep], cost[keep], val[keep], parent[keep]
+
+    def store(self, node: NDArray[np.intp], parent: NDArray[np.intp]) -> NDArray[np.intp]:
+        """Store settled labels for tracing; their ids."""
+        ids = np.arange(self.stored, self.stored + node.size, dtype=np.intp)
+        self.stored += node.size
+        self.stored_node.append(node)
+        self.stored_parent.append(parent)
+        self.labels += node.size
+        return ids
+
+    def finish(
+        self,
+        node: NDArray[np.intp],
+        val: NDArray[np.float64],
+        ids: NDArray[np.intp],
+        sink: int,
+    ) -> NDArray[np.bool_]:
+        """Record the labels at the end; the mask of those that go on."""
+        end = node == sink
+        self.done_val.extend(val[end].tolist())
+        self.done_id.extend(ids[end].tolist())
+        return ~end
+
+    def routes(self, most: int = 32) -> list[tuple[float, list[int]]]:
+        """The ``most`` most valuable routes that reached the end, traced back."""
+        if not self.done_val:
             return []
-        nodes = np.concatenate(stored_node)
-        parents = np.concatenate(stored_parent)
-        top = np.argsort(-np.asarray(done_val), kind="stable")[:most]
+        nodes = np.concatenate(self.stored_node)
+        parents = np.concatenate(self.stored_parent)
+        top = np.argsort(-np.asarray(self.done_val), kind="stable")[:most]
         out = []
         for q in top:
-            i = done_id[q]
+            i = self.done_id[q]
             seq = []
             while i >= 0:
                 seq.append(int(nodes[i]))
                 i = int(parents[i])
-            out.append((float(done_val[q]), seq[::-1]))
+            out.append((float(self.done_val[q]), seq[::-1]))
         return out
 
 
@@ -696,102 +728,149 @@ def solve(
     best_path, best_value = first_incumbent(instance, initial, beam, crit, graph)
     if params.heuristic:
         best_path, best_value = improve(instance, best_path, crit)
-    grain = value_grain(instance) if params.grain else None
-    stats["grain"] = grain
-
-    def threshold_of(value: float) -> float:
-        if best_path is None:
-            return -math.inf
-        out = value + params.tolerance * abs(value)  # relative at every reward scale
-        if grain is not None:
-            out = max(out, value + grain * (1 - 1e-6))
-        return out
-
     tb = time.perf_counter()
     search = _Search(graph, params, deadline)
     stats["build_time"] = time.perf_counter() - tb
     stats["walk_bound"] = search.root_bound()
-    probed = False
-    if not params.probe:
-        tb = time.perf_counter()
-        search.tighten(threshold_of(best_value))
-        stats["build_time"] += time.perf_counter() - tb
-        probed = True
-    stats["lagrangian_bound"] = search.lagrangian
-    stats["arcs"] = len(graph.arcs)
-    stats["arcs_kept"] = search.arcs_kept
-    best_bound = search.root_bound()
-    theta: set[int] = set()
-    status = Termination.ITERATION_LIMIT
-
-    def rounded(bound: float) -> float:
-        if grain is None or not math.isfinite(bound):
-            return bound
-        return grain_floor(bound, grain)
-
-    limit = math.inf if params.label_limit is None else params.label_limit
+    state = _Proof(instance, graph, params, search, stats, best_path, best_value)
     progress = Progress(logger, "dssr", start=t0)
-    progress.update(best_value if best_path is not None else None, best_bound)
+    progress.update(best_value if best_path is not None else None, state.bound)
+    status = Termination.ITERATION_LIMIT
     for _ in range(params.max_rounds):
-        if crit(best_value):
+        if crit(state.value):
             status = crit.reason() or Termination.TIME_LIMIT
             break
-        threshold = threshold_of(best_value)
-        probing = not probed and params.probe < limit
-        attempt = search.run(theta, threshold, params.probe if probing else limit)
+        round_status = state.round()
+        progress.update(state.value if state.path is not None else None, state.bound)
+        if round_status is not None:
+            status = round_status
+            break
+    stats["labels"] = search.labels_total
+    stats["theta"] = sorted(state.theta)
+    return finish(
+        instance, state.path, state.value, state.bound, status,
+        solver="dssr", version=version, t0=t0, stats=stats, kind=DSSRStats,
+    )  # fmt: skip
+
+
+class _Proof:
+    """The rounds of decremental state-space relaxation: each runs the label search with
+    the memory set ``theta``, takes the routes it finds, lowers the bound, and grows
+    ``theta`` by the nodes the best non-elementary routes repeat.
+
+    Attributes
+    ----------
+    path, value
+        The best path and its objective.
+    bound
+        The best bound (the walk bound, the priced bound, then each round's).
+    theta
+        The nodes every label remembers.
+    """
+
+    def __init__(
+        self,
+        instance: Instance,
+        graph: Graph,
+        params: DSSRParams,
+        search: _Search,
+        stats: dict[str, Any],
+        path: list[int] | None,
+        value: float,
+    ) -> None:
+        self.instance, self.graph, self.params, self.search = instance, graph, params, search
+        self.stats = stats
+        self.path, self.value = path, value
+        self.grain = value_grain(instance) if params.grain else None
+        stats["grain"] = self.grain
+        self.probed = False
+        if not params.probe:
+            self._tighten(self.threshold())
+        stats["lagrangian_bound"] = search.lagrangian
+        stats["arcs"] = len(graph.arcs)
+        stats["arcs_kept"] = search.arcs_kept
+        self.bound = search.root_bound()
+        self.theta: set[int] = set()
+        self.limit = math.inf if params.label_limit is None else params.label_limit
+
+    def threshold(self) -> float:
+        """What a route must be worth to matter: the incumbent and the tolerance (or
+        the grain), -inf without an incumbent."""
+        if self.path is None:
+            return -math.inf
+        value = self.value
+        out = value + self.params.tolerance * abs(value)  # relative at every reward scale
+        if self.grain is not None:
+            out = max(out, value + self.grain * (1 - 1e-6))
+        return out
+
+    def _rounded(self, bound: float) -> float:
+        if self.grain is None or not math.isfinite(bound):
+            return bound
+        return grain_floor(bound, self.grain)
+
+    def _tighten(self, threshold: float) -> None:
+        """Drop the arcs no route worth more than ``threshold`` uses (once)."""
+        tb = time.perf_counter()
+        self.search.tighten(threshold)
+        self.stats["build_time"] += time.perf_counter() - tb
+        self.probed = True
+
+    def _attempt(self, threshold: float) -> _Round | None:
+        """A search; first a probe capped at ``params.probe`` labels, and when it gives
+        up, the arc elimination and the full search."""
+        params = self.params
+        probing = not self.probed and params.probe < self.limit
+        attempt = self.search.run(self.theta, threshold, params.probe if probing else self.limit)
         if attempt is None and probing:
-            probed = True
-            tb = time.perf_counter()
-            search.tighten(threshold)
-            stats["build_time"] += time.perf_counter() - tb
-            stats["lagrangian_bound"] = search.lagrangian
-            stats["arcs_kept"] = search.arcs_kept
-            best_bound = min(best_bound, search.root_bound())
-            attempt = search.run(theta, threshold, limit)
-        if attempt is None:
-            stats["rounds"].append({"theta": len(theta), "label_limit": params.label_limit})
-            status = Termination.ITERATION_LIMIT
-            break
-        found = attempt
+            self._tighten(threshold)
+            self.stats["lagrangian_bound"] = self.search.lagrangian
+            self.stats["arcs_kept"] = self.search.arcs_kept
+            self.bound = min(self.bound, self.search.root_bound())
+            attempt = self.search.run(self.theta, threshold, self.limit)
+        return attempt
+
+    def round(self) -> Termination | None:
+        """One round; the status when the rounds end, None to go on."""
+        threshold = self.threshold()
+        found = self._attempt(threshold)
+        if found is None:
+            self.stats["rounds"].append(
+                {"theta": len(self.theta), "label_limit": self.params.label_limit}
+            )
+            return Termination.ITERATION_LIMIT
         top = found.routes[0][0] if found.routes else -math.inf
-        best_bound = min(best_bound, rounded(max(threshold, top, found.open_bound)))
+        self.bound = min(self.bound, self._rounded(max(threshold, top, found.open_bound)))
+        sink = self.graph.sink
         for value, seq in found.routes:
-            if value > best_value and not _repeats(seq, graph.sink):
-                best_path, best_value = best_of(instance, best_path, _to_path(graph, seq))
+            if value > self.value and not _repeats(seq, sink):
+                self.path, self.value = best_of(self.instance, self.path, _to_path(self.graph, seq))
         timed_out = math.isfinite(found.open_bound)
-        stats["rounds"].append(
-            {
-                "theta": len(theta),
-                "labels": found.labels,
-                "best_route": None if not found.routes else top,
-                "timed_out": timed_out,
-            }
-        )
-        logger.debug("dssr round %s", stats["rounds"][-1])
-        progress.update(best_value if best_path is not None else None, best_bound)
-        if best_path is None and not found.routes and not timed_out:
-            status = Termination.INFEASIBLE
-            break
-        gap = certified_gap(best_value, best_bound)
-        if gap is not None and gap <= params.tolerance:
-            status = Termination.OPTIMAL
-            break
-        if timed_out or passed(deadline):
-            status = Termination.TIME_LIMIT
-            break
+        self.stats["rounds"].append(
+            {"theta": len(self.theta), "labels": found.labels,
+             "best_route": None if not found.routes else top, "timed_out": timed_out}
+        )  # fmt: skip
+        logger.debug("dssr round %s", self.stats["rounds"][-1])
+        if self.path is None and not found.routes and not timed_out:
+            return Termination.INFEASIBLE
+        gap = certified_gap(self.value, self.bound)
+        if gap is not None and gap <= self.params.tolerance:
+            return Termination.OPTIMAL
+        if timed_out or passed(self.search.deadline):
+            return Termination.TIME_LIMIT
+        return self._grow(found)
+
+    def _grow(self, found: _Round) -> Termination | None:
+        """Add the nodes the best routes repeat to ``theta``; ITERATION_LIMIT when none
+        does."""
         grow: set[int] = set()
         for value, seq in found.routes:
-            if value > best_value and len(grow) < params.grow:
-                grow.update(_repeats(seq, graph.sink))
+            if value > self.value and len(grow) < self.params.grow:
+                grow.update(_repeats(seq, self.graph.sink))
         if not grow:
             # An elementary best route the evaluator did not accept (rounding at the
             # budget's edge): no proof this way.
             logger.warning("dssr: best route not accepted by the evaluator; stopping")
-            break
-        theta |= grow
-    stats["labels"] = search.labels_total
-    stats["theta"] = sorted(theta)
-    return finish(
-        instance, best_path, best_value, best_bound, status,
-        solver="dssr", version=version, t0=t0, stats=stats, kind=DSSRStats,
-    )  # fmt: skip
+            return Termination.ITERATION_LIMIT
+        self.theta |= grow
+        return None
