@@ -96,6 +96,56 @@ def random_euclidean(
     )
 
 
+def _check_clustered(
+    n: int,
+    end_mode: str,
+    side: float,
+    spread: float,
+    tail: float,
+    asymmetry: float,
+    clusters: int | None,
+) -> None:
+    """:func:`random_clustered`'s arguments checked, each error naming its argument."""
+    _check_size(n, end_mode)
+    for name, value, low in (("side", side, 0.0), ("spread", spread, 0.0), ("tail", tail, 0.0)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise TypeError(f"{name} must be a number, got {value!r}")
+        if not (math.isfinite(value) and value > low):
+            raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    if isinstance(asymmetry, bool) or not isinstance(asymmetry, (int, float)):
+        raise TypeError(f"asymmetry must be a number, got {asymmetry!r}")
+    if not (math.isfinite(asymmetry) and asymmetry >= 0):
+        raise ValueError(f"asymmetry must be >= 0 and finite, got {asymmetry!r}")
+    if clusters is not None and (
+        isinstance(clusters, bool) or not isinstance(clusters, (int, np.integer)) or clusters < 1
+    ):
+        raise ValueError(f"clusters must be an int >= 1 or None, got {clusters!r}")
+
+
+def _clustered_draw(
+    rng: np.random.Generator,
+    n: int,
+    k: int,
+    side: float,
+    spread: float,
+    tail: float,
+    asymmetry: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The coordinates, rewards and costs of :func:`random_clustered`."""
+    centres = rng.uniform(0.0, side, size=(k, 2))
+    member = rng.integers(0, k, size=n)
+    coords = np.clip(centres[member] + rng.normal(0.0, spread, size=(n, 2)), 0.0, side)
+    coords[0] = rng.uniform(0.0, side, size=2)
+    rewards = 1.0 + rng.pareto(tail, size=n)
+    rewards[0] = 0.0
+    diff = coords[:, None, :] - coords[None, :, :]
+    costs = np.sqrt((diff**2).sum(axis=-1))
+    if asymmetry > 0:
+        costs = costs * rng.uniform(1.0, 1.0 + asymmetry, size=costs.shape)
+        np.fill_diagonal(costs, 0.0)
+    return coords, rewards, costs
+
+
 def random_clustered(
     n: int,
     *,
@@ -147,34 +197,11 @@ def random_clustered(
     TypeError, ValueError
         For a bad argument, naming it.
     """
-    _check_size(n, end_mode)
-    for name, value, low in (("side", side, 0.0), ("spread", spread, 0.0), ("tail", tail, 0.0)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise TypeError(f"{name} must be a number, got {value!r}")
-        if not (math.isfinite(value) and value > low):
-            raise ValueError(f"{name} must be positive and finite, got {value!r}")
-    if isinstance(asymmetry, bool) or not isinstance(asymmetry, (int, float)):
-        raise TypeError(f"asymmetry must be a number, got {asymmetry!r}")
-    if not (math.isfinite(asymmetry) and asymmetry >= 0):
-        raise ValueError(f"asymmetry must be >= 0 and finite, got {asymmetry!r}")
-    if clusters is not None and (
-        isinstance(clusters, bool) or not isinstance(clusters, (int, np.integer)) or clusters < 1
-    ):
-        raise ValueError(f"clusters must be an int >= 1 or None, got {clusters!r}")
+    _check_clustered(n, end_mode, side, spread, tail, asymmetry, clusters)
     seed_meta = int(seed) if not isinstance(seed, np.random.Generator) else None
     rng = as_generator(seed)
     k = int(rng.integers(2, 5)) if clusters is None else int(clusters)
-    centres = rng.uniform(0.0, side, size=(k, 2))
-    member = rng.integers(0, k, size=int(n))
-    coords = np.clip(centres[member] + rng.normal(0.0, spread, size=(int(n), 2)), 0.0, side)
-    coords[0] = rng.uniform(0.0, side, size=2)
-    rewards = 1.0 + rng.pareto(tail, size=int(n))
-    rewards[0] = 0.0
-    diff = coords[:, None, :] - coords[None, :, :]
-    costs = np.sqrt((diff**2).sum(axis=-1))
-    if asymmetry > 0:
-        costs = costs * rng.uniform(1.0, 1.0 + asymmetry, size=costs.shape)
-        np.fill_diagonal(costs, 0.0)
+    coords, rewards, costs = _clustered_draw(rng, int(n), k, side, spread, tail, asymmetry)
     end = {"free": None, "fixed": 1, "closed": 0}[end_mode]
     return Instance(
         costs=costs,

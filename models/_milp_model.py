@@ -193,60 +193,93 @@ def build_model(
     :class:`BuildTimeout` once ``perf_counter()`` passes ``deadline`` (checked at every
     constraint Pyomo generates).
     """
-    con = _constraints(deadline)
-    inst = graph.instance
-    root, sink = inst.root, graph.sink
-    nodes = list(graph.nodes)
-    timed = graph.timed
-    rewarded = [v for v in timed if inst.rewards[v] > 0]
-    arcs = list(graph.arcs)
-    m = pyo.ConcreteModel(name="figop")
-    m.A = pyo.Set(initialize=arcs, dimen=2, ordered=True)
-    m.N = pyo.Set(initialize=nodes, ordered=True)
-    m.T = pyo.Set(initialize=timed, ordered=True)
-    m.x = pyo.Var(m.A, domain=pyo.Binary)
-    m.y = pyo.Var(m.N, domain=pyo.Binary)
-    lb, ub, c = graph.lb, graph.ub, graph.cost
-    m.t = pyo.Var(m.T, bounds=lambda _, v: (0.0, ub[v]))
-    out_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in [root, sink, *nodes]}
-    in_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in [root, sink, *nodes]}
-    for a in arcs:
-        out_arcs[a[0]].append(a)
-        in_arcs[a[1]].append(a)
+    b = _Builder(graph, _constraints(deadline))
+    b.routing(pair_cuts)
+    b.arrivals(formulation, pwl)
+    m = b.m
+    if formulation != "dfj" and _zero_cycles(graph):
+        b.order()
+    b.rewards(pwl)
+    if prefixes is not None and formulation != "dfj":
+        _add_prefixes(m, graph, prefixes, deadline)
+        m._prefixes = prefixes
+    m.obj = pyo.Objective(expr=sum(m.z[v] for v in m.R), sense=pyo.maximize)
+    return m
 
-    m.leave_root = con(expr=sum(m.x[a] for a in out_arcs[root]) == 1)
-    m.enter_sink = con(expr=sum(m.x[a] for a in in_arcs[sink]) == 1)
-    m.flow_in = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in in_arcs[v]) == mm.y[v])
-    m.flow_out = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in out_arcs[v]) == mm.y[v])
-    m.budget = con(expr=sum(c[a] * m.x[a] for a in arcs) <= inst.budget)
-    m.t_low = con(m.N, rule=lambda mm, v: mm.t[v] >= lb[v] * mm.y[v])
-    m.t_high = con(m.N, rule=lambda mm, v: mm.t[v] <= ub[v] * mm.y[v])
-    two = [(i, j) for (i, j) in arcs if i in m.N and j in m.N and (j, i) in m.A and i < j]
-    m.two_cycle = con(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
-    if pair_cuts:
-        pairs = conflicting_pairs(graph)
-        m.pairs = con(
-            range(len(pairs)), rule=lambda mm, k: mm.y[pairs[k][0]] + mm.y[pairs[k][1]] <= 1
-        )
 
-    inner = [a for a in arcs if a[1] in m.T]
-    if formulation == "dfj":
-        if pwl is not None:
-            raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
-        # Subtours are cut in a loop (see solve); arrival costs are not needed.
-        m.gsec = pyo.ConstraintList()
-    elif formulation == "mtz":
+class _Builder:
+    """The model of :func:`build_model` as it is built, one group of constraints a
+    method, in the order the model lists them."""
 
-        def mtz(mm: Any, i: int, j: int) -> Any:
-            if i == root:
-                return mm.t[j] >= c[i, j] * mm.x[i, j]
-            return mm.t[j] >= mm.t[i] + c[i, j] - (ub[i] + c[i, j]) * (1 - mm.x[i, j])
+    def __init__(self, graph: Graph, con: Callable[..., pyo.Constraint]) -> None:
+        self.graph, self.con = graph, con
+        inst = graph.instance
+        self.root, self.sink = inst.root, graph.sink
+        self.nodes = list(graph.nodes)
+        self.arcs = list(graph.arcs)
+        m = self.m = pyo.ConcreteModel(name="figop")
+        m.A = pyo.Set(initialize=self.arcs, dimen=2, ordered=True)
+        m.N = pyo.Set(initialize=self.nodes, ordered=True)
+        m.T = pyo.Set(initialize=graph.timed, ordered=True)
+        m.x = pyo.Var(m.A, domain=pyo.Binary)
+        m.y = pyo.Var(m.N, domain=pyo.Binary)
+        ub = graph.ub
+        m.t = pyo.Var(m.T, bounds=lambda _, v: (0.0, ub[v]))
+        ends = [self.root, self.sink, *self.nodes]
+        self.out_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in ends}
+        self.in_arcs: dict[int, list[tuple[int, int]]] = {v: [] for v in ends}
+        for a in self.arcs:
+            self.out_arcs[a[0]].append(a)
+            self.in_arcs[a[1]].append(a)
 
-        m.arrival = con(inner, rule=mtz)
-    else:
-        # f_ij: the arrival cost at j when arc (i, j) is used, else 0.
-        # The sink is reached at the path's total cost: at most the budget.
-        limit = budget_limit(inst.budget)
+    def routing(self, pair_cuts: bool) -> None:
+        """One arc out of the root and into the sink, a visited node's arc in and out,
+        the budget, the arrival windows, the 2-cycle cuts and the pair cuts."""
+        m, con, graph = self.m, self.con, self.graph
+        out_arcs, in_arcs, arcs = self.out_arcs, self.in_arcs, self.arcs
+        lb, ub, c = graph.lb, graph.ub, graph.cost
+        m.leave_root = con(expr=sum(m.x[a] for a in out_arcs[self.root]) == 1)
+        m.enter_sink = con(expr=sum(m.x[a] for a in in_arcs[self.sink]) == 1)
+        m.flow_in = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in in_arcs[v]) == mm.y[v])
+        m.flow_out = con(m.N, rule=lambda mm, v: sum(mm.x[a] for a in out_arcs[v]) == mm.y[v])
+        m.budget = con(expr=sum(c[a] * m.x[a] for a in arcs) <= graph.instance.budget)
+        m.t_low = con(m.N, rule=lambda mm, v: mm.t[v] >= lb[v] * mm.y[v])
+        m.t_high = con(m.N, rule=lambda mm, v: mm.t[v] <= ub[v] * mm.y[v])
+        two = [(i, j) for (i, j) in arcs if i in m.N and j in m.N and (j, i) in m.A and i < j]
+        m.two_cycle = con(two, rule=lambda mm, i, j: mm.x[i, j] + mm.x[j, i] <= mm.y[i])
+        if pair_cuts:
+            pairs = conflicting_pairs(graph)
+            m.pairs = con(
+                range(len(pairs)), rule=lambda mm, k: mm.y[pairs[k][0]] + mm.y[pairs[k][1]] <= 1
+            )
+
+    def arrivals(self, formulation: Formulation, pwl: PiecewiseOverEstimator | None) -> None:
+        """Arrival costs along the arcs: none for DFJ (its subtours are cut in a loop),
+        big-M rows for MTZ, a time-flow otherwise."""
+        m, con, graph, root = self.m, self.con, self.graph, self.root
+        ub, c = graph.ub, graph.cost
+        if formulation == "dfj":
+            if pwl is not None:
+                raise ValueError("MILPParams.formulation 'dfj' needs a constant F")
+            m.gsec = pyo.ConstraintList()
+        elif formulation == "mtz":
+
+            def mtz(mm: Any, i: int, j: int) -> Any:
+                if i == root:
+                    return mm.t[j] >= c[i, j] * mm.x[i, j]
+                return mm.t[j] >= mm.t[i] + c[i, j] - (ub[i] + c[i, j]) * (1 - mm.x[i, j])
+
+            m.arrival = con([a for a in self.arcs if a[1] in m.T], rule=mtz)
+        else:
+            self._time_flow()
+
+    def _time_flow(self) -> None:
+        """``f_ij``: the arrival cost at ``j`` when arc ``(i, j)`` is used, else 0; the
+        sink is reached at the path's total cost, at most the budget."""
+        m, con, graph, root = self.m, self.con, self.graph, self.root
+        lb, ub, c = graph.lb, graph.ub, graph.cost
+        out_arcs, in_arcs, arcs = self.out_arcs, self.in_arcs, self.arcs
+        limit = budget_limit(graph.instance.budget)
         head_ub = {a: ub[a[1]] if a[1] in m.N or a[1] in m.T else limit for a in arcs}
         m.f = pyo.Var(m.A, bounds=lambda _, i, j: (0.0, head_ub[i, j]))
         m.f_root = con(out_arcs[root], rule=lambda mm, i, j: mm.f[i, j] == c[i, j] * mm.x[i, j])
@@ -262,29 +295,43 @@ def build_model(
         )
         m.t_def = con(m.T, rule=lambda mm, v: mm.t[v] == sum(mm.f[a] for a in in_arcs[v]))
 
-    if formulation != "dfj" and _zero_cycles(graph):
-        size = len(nodes)
+    def order(self) -> None:
+        """Order variables, which cut the zero-cost cycles arrival costs cannot."""
+        m, con = self.m, self.con
+        size = len(self.nodes)
         m.u = pyo.Var(m.N, bounds=(0.0, float(size)))
         m.u_low = con(m.N, rule=lambda mm, v: mm.u[v] >= mm.y[v])
-        zero = [a for a in arcs if a[0] in m.N and a[1] in m.N]
+        zero = [a for a in self.arcs if a[0] in m.N and a[1] in m.N]
         m.order = con(zero, rule=lambda mm, i, j: mm.u[j] >= mm.u[i] + 1 - size * (1 - mm.x[i, j]))
 
-    f = inst.frontload
-    rewards = inst.rewards
-    m.R = pyo.Set(initialize=rewarded, ordered=True)
-    m.z = pyo.Var(m.R, bounds=(0.0, None))
+    def rewards(self, pwl: PiecewiseOverEstimator | None) -> None:
+        """The reward ``z_i``: capped at its value at the earliest arrival, and at most
+        ``r_i * PWL(t_i)`` by one binary a segment (the reward itself for a constant
+        ``F``)."""
+        m, con, graph, sink = self.m, self.con, self.graph, self.sink
+        inst, lb, ub = graph.instance, graph.lb, graph.ub
+        f, rewards = inst.frontload, inst.rewards
+        rewarded = [v for v in graph.timed if rewards[v] > 0]
+        m.R = pyo.Set(initialize=rewarded, ordered=True)
+        m.z = pyo.Var(m.R, bounds=(0.0, None))
 
-    def visited(mm: Any, v: int) -> Any:
-        return 1 if v == sink else mm.y[v]
+        def visited(mm: Any, v: int) -> Any:
+            return 1 if v == sink else mm.y[v]
 
-    m.cap = con(m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v] * f(lb[v])) * visited(mm, v))
-    if pwl is not None:
+        m.cap = con(
+            m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v] * f(lb[v])) * visited(mm, v)
+        )
+        if pwl is None:
+            value = float(f(0.0))
+            m.gain = con(
+                m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v]) * value * visited(mm, v)
+            )
+            return
         seg = {
             v: [k for k in range(pwl.segments) if pwl.q[k] <= ub[v] and pwl.q[k + 1] >= lb[v]]
             for v in rewarded
         }
-        index = [(v, k) for v in rewarded for k in seg[v]]
-        m.S = pyo.Set(initialize=index, dimen=2, ordered=True)
+        m.S = pyo.Set(initialize=[(v, k) for v in rewarded for k in seg[v]], dimen=2, ordered=True)
         m.w = pyo.Var(m.S, domain=pyo.Binary)
         m.tau = pyo.Var(m.S, bounds=(0.0, None))
         m.pick = con(m.R, rule=lambda mm, v: sum(mm.w[v, k] for k in seg[v]) == visited(mm, v))
@@ -302,14 +349,6 @@ def build_model(
                 )
             ),
         )
-    else:
-        value = float(f(0.0))
-        m.gain = con(m.R, rule=lambda mm, v: mm.z[v] <= float(rewards[v]) * value * visited(mm, v))
-    if prefixes is not None and formulation != "dfj":
-        _add_prefixes(m, graph, prefixes, deadline)
-        m._prefixes = prefixes
-    m.obj = pyo.Objective(expr=sum(m.z[v] for v in m.R), sense=pyo.maximize)
-    return m
 
 
 def _add_prefixes(

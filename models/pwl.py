@@ -84,6 +84,82 @@ def _curvature_points(f: Frontload, lo: float, hi: float, count: int) -> NDArray
     return np.asarray(np.interp(levels, cum, grid), dtype=np.float64)
 
 
+class _Lines:
+    """The segments of an over-estimator as they are built: each segment's start, line
+    and shape."""
+
+    def __init__(self) -> None:
+        self.q: list[float] = []
+        self.alpha: list[float] = []
+        self.beta: list[float] = []
+        self.shape: list[str] = []
+
+    def add(self, start: float, alpha: float, beta: float, shape: str) -> None:
+        self.q.append(start)
+        self.alpha.append(alpha)
+        self.beta.append(beta)
+        self.shape.append(shape)
+
+    def tangents(
+        self,
+        f: Frontload,
+        base: NDArray[np.float64],
+        extra: NDArray[np.float64],
+        p0: float,
+        p1: float,
+        tol: float,
+    ) -> None:
+        """A concave piece: tangents at the midpoints of the curvature partition and at
+        the refinement points; each tangent rules between its neighbours'
+        intersections."""
+        part = np.unique(np.concatenate([base[(base > p0) & (base < p1)], [p0, p1]]))
+        mids = 0.5 * (part[1:] + part[:-1])
+        touch = np.unique(np.concatenate([mids, extra[(extra >= p0) & (extra <= p1)]]))
+        slopes = np.asarray(f.derivative(touch), dtype=np.float64)
+        values = np.asarray(f(touch), dtype=np.float64)
+        icpt = values - slopes * touch
+        bounds = [p0]
+        for j in range(touch.size - 1):
+            ds = slopes[j] - slopes[j + 1]
+            x = (icpt[j + 1] - icpt[j]) / ds if ds > 0 else 0.5 * (touch[j] + touch[j + 1])
+            bounds.append(float(np.clip(x, touch[j], touch[j + 1])))
+        bounds.append(p1)
+        # A tangent rules only where it is the lowest; one that rules over less than
+        # ``tol`` is dropped and the next kept one starts where it started (on a
+        # concave piece every tangent lies above F on all of it).
+        start: float | None = None
+        for j in range(touch.size):
+            if bounds[j + 1] - bounds[j] <= tol and touch.size > 1:
+                start = bounds[j] if start is None else start
+                continue
+            self.add(bounds[j] if start is None else start, float(icpt[j]) + SAFETY,
+                     float(slopes[j]), "concave")  # fmt: skip
+            start = None
+
+    def chords(
+        self,
+        f: Frontload,
+        base: NDArray[np.float64],
+        extra: NDArray[np.float64],
+        p0: float,
+        p1: float,
+        tol: float,
+        kind: str,
+    ) -> None:
+        """A convex or linear piece: chords between breakpoints (exact at each)."""
+        inside = np.concatenate([base, extra])
+        inside = inside[(inside >= p0) & (inside <= p1)]
+        knots = np.unique(np.concatenate([inside, [p0, p1]]))
+        knots = knots[np.concatenate(([True], np.diff(knots) > tol))]
+        knots[-1] = p1
+        if knots.size < 2:
+            knots = np.array([p0, p1])
+        for a, b in itertools.pairwise(knots):
+            fa, fb = float(f(a)), float(f(b))
+            slope = (fb - fa) / (b - a) if b > a else 0.0
+            self.add(float(a), fa - slope * a + SAFETY, slope, kind)
+
+
 def overestimator(
     f: Frontload,
     lo: float,
@@ -120,56 +196,14 @@ def overestimator(
     pieces = f.curvature_intervals(lo, hi)
     base = _curvature_points(f, lo, hi, segments)
     extra = np.array([p for p in points if lo <= p <= hi], dtype=np.float64)
-    q_all: list[float] = []
-    alpha: list[float] = []
-    beta: list[float] = []
-    shape: list[str] = []
+    lines = _Lines()
     tol = 1e-9 * (hi - lo)
     for p0, p1, kind in pieces:
-        inside = np.concatenate([base, extra])
-        inside = inside[(inside >= p0) & (inside <= p1)]
         if kind == "concave":
-            # Tangents at the midpoints of the curvature partition and at the refinement
-            # points; each tangent rules between its neighbours' intersections.
-            part = np.unique(np.concatenate([base[(base > p0) & (base < p1)], [p0, p1]]))
-            mids = 0.5 * (part[1:] + part[:-1])
-            touch = np.unique(np.concatenate([mids, extra[(extra >= p0) & (extra <= p1)]]))
-            slopes = np.asarray(f.derivative(touch), dtype=np.float64)
-            values = np.asarray(f(touch), dtype=np.float64)
-            icpt = values - slopes * touch
-            bounds = [p0]
-            for j in range(touch.size - 1):
-                ds = slopes[j] - slopes[j + 1]
-                x = (icpt[j + 1] - icpt[j]) / ds if ds > 0 else 0.5 * (touch[j] + touch[j + 1])
-                bounds.append(float(np.clip(x, touch[j], touch[j + 1])))
-            bounds.append(p1)
-            # A tangent rules only where it is the lowest; one that rules over less than
-            # ``tol`` is dropped and the next kept one starts where it started (on a
-            # concave piece every tangent lies above F on all of it).
-            start: float | None = None
-            for j in range(touch.size):
-                if bounds[j + 1] - bounds[j] <= tol and touch.size > 1:
-                    start = bounds[j] if start is None else start
-                    continue
-                q_all.append(bounds[j] if start is None else start)
-                start = None
-                alpha.append(float(icpt[j]) + SAFETY)
-                beta.append(float(slopes[j]))
-                shape.append(kind)
+            lines.tangents(f, base, extra, p0, p1, tol)
         else:
-            # Chords between breakpoints (exact at each of them).
-            knots = np.unique(np.concatenate([inside, [p0, p1]]))
-            knots = knots[np.concatenate(([True], np.diff(knots) > tol))]
-            knots[-1] = p1
-            if knots.size < 2:
-                knots = np.array([p0, p1])
-            for a, b in itertools.pairwise(knots):
-                fa, fb = float(f(a)), float(f(b))
-                slope = (fb - fa) / (b - a) if b > a else 0.0
-                q_all.append(float(a))
-                alpha.append(fa - slope * a + SAFETY)
-                beta.append(slope)
-                shape.append(kind)
+            lines.chords(f, base, extra, p0, p1, tol, kind)
+    q_all, alpha, beta, shape = lines.q, lines.alpha, lines.beta, lines.shape
     q = np.array([*q_all, hi], dtype=np.float64)
     est = PiecewiseOverEstimator(q, np.array(alpha), np.array(beta), tuple(shape), 0.0)
     grid = np.linspace(lo, hi, 20001)

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -152,6 +153,59 @@ def _keep_largest(free: np.ndarray) -> np.ndarray:
     return out
 
 
+class _MazeGrid:
+    """A maze's cells: ``ny x nx`` corridor squares of ``c`` cells, walls of ``w``."""
+
+    def __init__(self, c: int, w: int, ny: int, nx: int, risk: float) -> None:
+        self.c, self.w, self.ny, self.nx, self.top_risk = c, w, ny, nx, risk
+        self.pitch = c + w
+        rows, cols = ny * self.pitch + w, nx * self.pitch + w
+        self.free = np.zeros((rows, cols), dtype=bool)
+        self.risk = np.zeros((rows, cols))
+
+    def open_cell(self, rng: np.random.Generator, i: int, j: int) -> None:
+        c, r, q = self.c, self.w + i * self.pitch, self.w + j * self.pitch
+        self.free[r : r + c, q : q + c] = True
+        self.risk[r : r + c, q : q + c] = rng.uniform(0, self.top_risk) if self.top_risk else 0.0
+
+    def open_between(self, i: int, j: int, i2: int, j2: int) -> None:
+        c, pitch = self.c, self.pitch
+        r, q = self.w + min(i, i2) * pitch, self.w + min(j, j2) * pitch
+        if i != i2:
+            self.free[r + c : r + pitch, q : q + c] = True
+        else:
+            self.free[r : r + c, q + c : q + pitch] = True
+
+    def carve(self, rng: np.random.Generator, loops: float) -> None:
+        """A depth-first spanning tree of the squares, then each wall between two
+        neighbours opened with probability ``loops``."""
+        ny, nx = self.ny, self.nx
+        seen = np.zeros((ny, nx), dtype=bool)
+        stack = [(int(rng.integers(ny)), int(rng.integers(nx)))]
+        seen[stack[0]] = True
+        self.open_cell(rng, *stack[0])
+        while stack:
+            i, j = stack[-1]
+            nbrs = [
+                (i + di, j + dj)
+                for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+                if 0 <= i + di < ny and 0 <= j + dj < nx and not seen[i + di, j + dj]
+            ]
+            if not nbrs:
+                stack.pop()
+                continue
+            i2, j2 = nbrs[int(rng.integers(len(nbrs)))]
+            seen[i2, j2] = True
+            self.open_cell(rng, i2, j2)
+            self.open_between(i, j, i2, j2)
+            stack.append((i2, j2))
+        for i in range(ny):
+            for j in range(nx):
+                for i2, j2 in ((i + 1, j), (i, j + 1)):
+                    if i2 < ny and j2 < nx and rng.random() < loops:
+                        self.open_between(i, j, i2, j2)
+
+
 def maze(
     seed: int | np.random.Generator = 0,
     *,
@@ -207,50 +261,9 @@ def maze(
     nx, ny = int((width / res - w) // pitch), int((height / res - w) // pitch)
     if nx < 2 or ny < 2:
         raise ValueError(f"size {size!r} is too small for corridor {cw} m and wall {ww} m")
-    rows, cols = ny * pitch + w, nx * pitch + w
-    free = np.zeros((rows, cols), dtype=bool)
-    riskmap = np.zeros((rows, cols))
-
-    def open_cell(i: int, j: int) -> None:
-        r, q = w + i * pitch, w + j * pitch
-        free[r : r + c, q : q + c] = True
-        riskmap[r : r + c, q : q + c] = rng.uniform(0, risk) if risk else 0.0
-
-    def open_between(i: int, j: int, i2: int, j2: int) -> None:
-        r, q = w + min(i, i2) * pitch, w + min(j, j2) * pitch
-        if i != i2:
-            free[r + c : r + pitch, q : q + c] = True
-        else:
-            free[r : r + c, q + c : q + pitch] = True
-
-    seen = np.zeros((ny, nx), dtype=bool)
-    stack = [(int(rng.integers(ny)), int(rng.integers(nx)))]
-    seen[stack[0]] = True
-    open_cell(*stack[0])
-    closed: list[tuple[int, int, int, int]] = []
-    while stack:
-        i, j = stack[-1]
-        nbrs = [
-            (i + di, j + dj)
-            for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-            if 0 <= i + di < ny and 0 <= j + dj < nx and not seen[i + di, j + dj]
-        ]
-        if not nbrs:
-            stack.pop()
-            continue
-        i2, j2 = nbrs[int(rng.integers(len(nbrs)))]
-        seen[i2, j2] = True
-        open_cell(i2, j2)
-        open_between(i, j, i2, j2)
-        stack.append((i2, j2))
-    for i in range(ny):
-        for j in range(nx):
-            for i2, j2 in ((i + 1, j), (i, j + 1)):
-                if i2 < ny and j2 < nx:
-                    closed.append((i, j, i2, j2))
-    for i, j, i2, j2 in closed:
-        if rng.random() < loops:
-            open_between(i, j, i2, j2)
+    grid = _MazeGrid(c, w, ny, nx, risk)
+    grid.carve(rng, loops)
+    free, riskmap = grid.free, grid.risk
     free = _keep_largest(free)
     riskmap = np.where(free, riskmap, 0.0)
     if terrain:
@@ -527,6 +540,154 @@ def station(
     )
 
 
+@dataclass(frozen=True)
+class _StationLayout:
+    """A station's rows and columns, in cells, from the bottom: margin, platform A,
+    tracks, platform B, stairs, the mezzanine corridor, rooms above it, margin."""
+
+    res: float
+    c: int
+    m: int
+    wall: int
+    p: int
+    pil: int
+    rows: int
+    cols: int
+    a0: int
+    a1: int
+    b0: int
+    b1: int
+    mezz0: int
+    stair_min: int
+
+    def cells(self, metres: float) -> int:
+        """Cells that ``metres`` take (at least one)."""
+        return max(1, math.ceil(metres / self.res))
+
+    @classmethod
+    def of(
+        cls,
+        res: float,
+        cw: float,
+        pw: float,
+        pl: float,
+        height: float,
+        width: float,
+        size: tuple[float, float],
+    ) -> _StationLayout:
+        """The layout, or a ValueError when ``size`` is too small for a station."""
+
+        def cells(metres: float) -> int:
+            return max(1, math.ceil(metres / res))
+
+        c, m, track = cells(cw), cells(2.0), cells(12.0)
+        p, pil, upper_rooms = cells(pw), cells(pl), cells(10.0)
+        rows, cols = math.ceil(height / res), math.ceil(width / res)
+        a0, a1 = m, m + p
+        b0, b1 = a1 + track, a1 + track + p
+        mezz0 = rows - m - upper_rooms - c
+        stair_min = cells(6.0)
+        if cols < 2 * m + cells(40.0) or mezz0 - b1 < stair_min + cells(10.0):
+            least = (
+                (2 * m + cells(40.0)) * res,
+                (2 * m + 2 * p + track + stair_min + cells(10.0) + c + upper_rooms) * res,
+            )
+            raise ValueError(
+                f"size {size!r} is too small for a station: at least {least[0]:g} x {least[1]:g} m"
+            )
+        return cls(res, c, m, cells(0.6), p, pil, rows, cols, a0, a1, b0, b1, mezz0, stair_min)
+
+
+def _platforms(free: np.ndarray, lay: _StationLayout) -> None:
+    """Both platforms, joined around both ends of the track bed, with their pillars, and
+    the mezzanine corridor along the whole station."""
+    m, c, p, pil, cols = lay.m, lay.c, lay.p, lay.pil, lay.cols
+    free[lay.a0 : lay.a1, m : cols - m] = True
+    free[lay.b0 : lay.b1, m : cols - m] = True
+    free[lay.a0 : lay.b1, m : m + c + 1] = True
+    free[lay.a0 : lay.b1, cols - m - c - 1 : cols - m] = True
+    spacing = lay.cells(8.0)
+    for r0 in (lay.a0, lay.b0):
+        pr = r0 + (p - pil) // 2
+        for q in range(m + c + 1 + spacing // 2, cols - m - c - 1 - pil, spacing):
+            free[pr : pr + pil, q : q + pil] = False
+    free[lay.mezz0 : lay.mezz0 + c, m : cols - m] = True
+
+
+def _concourses(
+    free: np.ndarray,
+    risk: np.ndarray,
+    rng: np.random.Generator,
+    lay: _StationLayout,
+    width: float,
+    stairs_risk: float,
+) -> list[tuple[int, int]]:
+    """Concourses with pillars and stairwells down to platform B (the stairs' risk);
+    the column spans of the halls."""
+    cells, c, m, pil, b1, mezz0 = lay.cells, lay.c, lay.m, lay.pil, lay.b1, lay.mezz0
+    count = max(1, round(width / 75.0))
+    slot = (lay.cols - 2 * m) / count
+    halls: list[tuple[int, int]] = []
+    for k in range(count):
+        hw = cells(float(rng.uniform(30.0, 42.0)))
+        hw = min(hw, int(slot) - 2 * cells(4.0))
+        centre = m + int((k + 0.5) * slot)
+        q0, q1 = centre - hw // 2, centre + hw // 2
+        h0 = b1 + lay.stair_min + int(rng.integers(0, cells(4.0) + 1))
+        hcut = cells(float(rng.uniform(2.0, 5.0)))
+        _chamfered(free, h0, mezz0 + c, q0, q1, hcut)
+        halls.append((q0, q1))
+        for pq in range(q0 + c + pil, q1 - c - 2 * pil, cells(10.0)):  # hall pillars
+            for pr in range(h0 + c + pil, mezz0 - c - pil, cells(10.0)):
+                if free[pr - c - 1 : pr + pil + c + 1, pq - c - 1 : pq + pil + c + 1].all():
+                    free[pr : pr + pil, pq : pq + pil] = False
+        for side in (0, 1):
+            inset = hcut + cells(float(rng.uniform(1.0, 4.0)))
+            q = q0 + inset if side == 0 else q1 - inset - c
+            mid = (b1 + h0) // 2
+            jog = cells(float(rng.uniform(3.0, 6.0))) * (1 if side == 0 else -1)
+            seg = [
+                (mid, h0 + 1, q, q + c),
+                (b1 - 1, mid + c, q + jog, q + jog + c),
+                (mid, mid + c, min(q, q + jog), max(q, q + jog) + c),
+            ]
+            for r0, r1, s0, s1 in seg:
+                free[r0:r1, s0:s1] = True
+                risk[r0:r1, s0:s1] = stairs_risk
+    return halls
+
+
+def _rooms(
+    free: np.ndarray,
+    rng: np.random.Generator,
+    lay: _StationLayout,
+    halls: list[tuple[int, int]],
+    below: bool,
+) -> None:
+    """Rooms below (or above) the mezzanine, outside the halls, each behind one door."""
+    cells, c, m, wall, cols, mezz0 = lay.cells, lay.c, lay.m, lay.wall, lay.cols, lay.mezz0
+    q = m + int(rng.integers(0, cells(3.0) + 1))
+    while q < cols - m - cells(8.0):
+        rw = cells(float(rng.uniform(8.0, 16.0)))
+        q1 = min(q + rw, cols - m)
+        if any(q < h1 + wall and q1 > h0 - wall for h0, h1 in halls):
+            q = max(h1 for h0, h1 in halls if q < h1 + wall and q1 > h0 - wall) + wall
+            continue
+        if below:
+            depth = cells(float(rng.uniform(6.0, 14.0)))
+            r1 = mezz0 - wall
+            r0 = max(lay.b1 + wall + c, r1 - depth)
+        else:
+            r0 = mezz0 + c + wall
+            r1 = lay.rows - m
+        cut = cells(float(rng.uniform(0.0, 2.5)))
+        if q1 - q >= 2 * (c + cut) and r1 - r0 >= 2 * (c + cut):
+            _chamfered(free, r0, r1, q, q1, cut)
+            door = q + cut + int(rng.integers(0, q1 - q - 2 * cut - c + 1))
+            free[(r1 if below else mezz0 + c) : (mezz0 if below else r0), door : door + c] = True
+        q = q1 + wall + int(rng.integers(0, cells(3.0) + 1))
+
+
 def _station(
     seed: int | np.random.Generator,
     *,
@@ -554,95 +715,14 @@ def _station(
         )
     _fraction("stairs_risk", stairs_risk)
 
-    def cells(metres: float) -> int:
-        return max(1, math.ceil(metres / res))
-
-    c, m, track, wall = cells(cw), cells(2.0), cells(12.0), cells(0.6)
-    p, pil = cells(pw), cells(pl)
-    upper_rooms = cells(10.0)
-    rows, cols = math.ceil(height / res), math.ceil(width / res)
-    # Rows from the bottom: margin, platform A, tracks, platform B, stairs, concourse /
-    # mezzanine corridor, rooms above it, margin.
-    a0, a1 = m, m + p
-    b0, b1 = a1 + track, a1 + track + p
-    mezz0 = rows - m - upper_rooms - c
-    stair_min = cells(6.0)
-    if cols < 2 * m + cells(40.0) or mezz0 - b1 < stair_min + cells(10.0):
-        least = (
-            (2 * m + cells(40.0)) * res,
-            (2 * m + 2 * p + track + stair_min + cells(10.0) + c + upper_rooms) * res,
-        )
-        raise ValueError(
-            f"size {size!r} is too small for a station: at least {least[0]:g} x {least[1]:g} m"
-        )
-    free = np.zeros((rows, cols), dtype=bool)
-    risk = np.zeros((rows, cols))
-    # Platforms, joined around both ends of the track bed.
-    free[a0:a1, m : cols - m] = True
-    free[b0:b1, m : cols - m] = True
-    free[a0:b1, m : m + c + 1] = True
-    free[a0:b1, cols - m - c - 1 : cols - m] = True
-    spacing = cells(8.0)
-    for r0 in (a0, b0):
-        pr = r0 + (p - pil) // 2
-        for q in range(m + c + 1 + spacing // 2, cols - m - c - 1 - pil, spacing):
-            free[pr : pr + pil, q : q + pil] = False
-    # The mezzanine corridor along the whole station.
-    free[mezz0 : mezz0 + c, m : cols - m] = True
-    # Concourses with stairwells down to platform B.
-    count = max(1, round(width / 75.0))
-    slot = (cols - 2 * m) / count
-    halls: list[tuple[int, int]] = []
-    for k in range(count):
-        hw = cells(float(rng.uniform(30.0, 42.0)))
-        hw = min(hw, int(slot) - 2 * cells(4.0))
-        centre = m + int((k + 0.5) * slot)
-        q0, q1 = centre - hw // 2, centre + hw // 2
-        h0 = b1 + stair_min + int(rng.integers(0, cells(4.0) + 1))
-        hcut = cells(float(rng.uniform(2.0, 5.0)))
-        _chamfered(free, h0, mezz0 + c, q0, q1, hcut)
-        halls.append((q0, q1))
-        for pq in range(q0 + c + pil, q1 - c - 2 * pil, cells(10.0)):  # hall pillars
-            for pr in range(h0 + c + pil, mezz0 - c - pil, cells(10.0)):
-                if free[pr - c - 1 : pr + pil + c + 1, pq - c - 1 : pq + pil + c + 1].all():
-                    free[pr : pr + pil, pq : pq + pil] = False
-        for side in (0, 1):
-            inset = hcut + cells(float(rng.uniform(1.0, 4.0)))
-            q = q0 + inset if side == 0 else q1 - inset - c
-            mid = (b1 + h0) // 2
-            jog = cells(float(rng.uniform(3.0, 6.0))) * (1 if side == 0 else -1)
-            seg = [
-                (mid, h0 + 1, q, q + c),
-                (b1 - 1, mid + c, q + jog, q + jog + c),
-                (mid, mid + c, min(q, q + jog), max(q, q + jog) + c),
-            ]
-            for r0, r1, s0, s1 in seg:
-                free[r0:r1, s0:s1] = True
-                risk[r0:r1, s0:s1] = stairs_risk
-    # Rooms below and above the mezzanine, outside the halls, each behind one door.
+    lay = _StationLayout.of(res, cw, pw, pl, height, width, size)
+    free = np.zeros((lay.rows, lay.cols), dtype=bool)
+    risk = np.zeros((lay.rows, lay.cols))
+    _platforms(free, lay)
+    halls = _concourses(free, risk, rng, lay, width, stairs_risk)
     for below in (True, False):
-        q = m + int(rng.integers(0, cells(3.0) + 1))
-        while q < cols - m - cells(8.0):
-            rw = cells(float(rng.uniform(8.0, 16.0)))
-            q1 = min(q + rw, cols - m)
-            if any(q < h1 + wall and q1 > h0 - wall for h0, h1 in halls):
-                q = max(h1 for h0, h1 in halls if q < h1 + wall and q1 > h0 - wall) + wall
-                continue
-            if below:
-                depth = cells(float(rng.uniform(6.0, 14.0)))
-                r1 = mezz0 - wall
-                r0 = max(b1 + wall + c, r1 - depth)
-            else:
-                r0 = mezz0 + c + wall
-                r1 = rows - m
-            cut = cells(float(rng.uniform(0.0, 2.5)))
-            if q1 - q >= 2 * (c + cut) and r1 - r0 >= 2 * (c + cut):
-                _chamfered(free, r0, r1, q, q1, cut)
-                door = q + cut + int(rng.integers(0, q1 - q - 2 * cut - c + 1))
-                free[(r1 if below else mezz0 + c) : (mezz0 if below else r0), door : door + c] = (
-                    True
-                )
-            q = q1 + wall + int(rng.integers(0, cells(3.0) + 1))
+        _rooms(free, rng, lay, halls, below)
+    c, p, pil, a0 = lay.c, lay.p, lay.pil, lay.a0
     free = _keep_largest(free)
     start_cols = np.flatnonzero(free[a0 + (p - pil) // 2 - c // 2 - 1, :])
     sr = a0 + (p - pil) // 2 - c // 2 - 1
