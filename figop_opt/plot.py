@@ -136,13 +136,6 @@ def plot_instance(
             if not 0 <= node < instance.n:
                 raise IndexError(f"path: node {node} is out of range 0..{instance.n - 1}")
     xy = layout(instance)
-    rewards = np.asarray(instance.rewards, dtype=np.float64)
-    top = float(rewards.max()) if rewards.size and rewards.max() > 0 else 1.0
-    sizes = 10.0 + 190.0 * rewards / top
-    visited = np.zeros(instance.n, dtype=bool)
-    if ev is not None:
-        visited[list(ev.path)] = True
-    visited[instance.root] = False
     span = np.ptp(xy, axis=0)
     ratio = float(span[0] / span[1]) if span[1] > 0 else 1.0
     ratio = min(max(ratio, 0.5), 2.0)
@@ -150,34 +143,9 @@ def plot_instance(
     ax = fig.add_subplot(1, 1, 1)
     if backdrop is not None:
         _draw_backdrop(ax, backdrop)
-    free = ~visited
-    free[instance.root] = False
-    ax.scatter(
-        xy[free, 0], xy[free, 1], s=sizes[free], facecolors="none",
-        edgecolors=STYLE["unvisited"], lw=0.8, label="node (area: reward)",
-    )  # fmt: skip
-    if visited.any():
-        ax.scatter(
-            xy[visited, 0], xy[visited, 1], s=sizes[visited], c=STYLE["visited"],
-            alpha=0.7, label="visited",
-        )  # fmt: skip
-    if instance.n <= NUMBERED:
-        _number_nodes(ax, xy, set() if ev is None else set(ev.path))
+    _draw_nodes(ax, instance, xy, ev)
     if ev is not None and len(ev.path) > 1:
-        pts = xy[list(ev.path)]
-        for (x0, y0), (x1, y1) in itertools.pairwise(pts):
-            ax.annotate(
-                "", xy=(x1, y1), xytext=(x0, y0),
-                arrowprops={"arrowstyle": "->", "color": STYLE["path"], "lw": 1.2},
-            )  # fmt: skip
-        ax.plot([], [], color=STYLE["path"], lw=1.2, label="path (labels: node @ arrival cost)")
-        for node, a in zip(ev.path[1:], ev.arrival[1:], strict=True):
-            ax.annotate(
-                f"{node} @ {a:.4g}", tuple(xy[node]), fontsize=STYLE["label_size"] + 1,
-                xytext=_away(xy, node), textcoords="offset points", color="darkred",
-                ha="left" if _away(xy, node)[0] >= 0 else "right",
-                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.6},
-            )  # fmt: skip
+        _draw_path(ax, xy, ev)
     end = instance.end
     if end is not None and end != instance.root:
         ax.plot(*xy[end], marker="s", ms=9, color=STYLE["end"], ls="none", label="end")
@@ -202,6 +170,50 @@ def plot_instance(
         )
     ax.legend(loc="best", fontsize=STYLE["legend_size"], markerscale=0.7)
     return save(fig, out)
+
+
+def _draw_nodes(ax: Any, instance: Instance, xy: np.ndarray, ev: Any) -> None:
+    """The nodes as circles of area proportional to their reward, the visited ones
+    filled, numbered up to :data:`NUMBERED` nodes."""
+    rewards = np.asarray(instance.rewards, dtype=np.float64)
+    top = float(rewards.max()) if rewards.size and rewards.max() > 0 else 1.0
+    sizes = 10.0 + 190.0 * rewards / top
+    visited = np.zeros(instance.n, dtype=bool)
+    if ev is not None:
+        visited[list(ev.path)] = True
+    visited[instance.root] = False
+    free = ~visited
+    free[instance.root] = False
+    ax.scatter(
+        xy[free, 0], xy[free, 1], s=sizes[free], facecolors="none",
+        edgecolors=STYLE["unvisited"], lw=0.8, label="node (area: reward)",
+    )  # fmt: skip
+    if visited.any():
+        ax.scatter(
+            xy[visited, 0], xy[visited, 1], s=sizes[visited], c=STYLE["visited"],
+            alpha=0.7, label="visited",
+        )  # fmt: skip
+    if instance.n <= NUMBERED:
+        _number_nodes(ax, xy, set() if ev is None else set(ev.path))
+
+
+def _draw_path(ax: Any, xy: np.ndarray, ev: Any) -> None:
+    """The path node to node with arrows, each visited node labelled with its arrival
+    cost."""
+    pts = xy[list(ev.path)]
+    for (x0, y0), (x1, y1) in itertools.pairwise(pts):
+        ax.annotate(
+            "", xy=(x1, y1), xytext=(x0, y0),
+            arrowprops={"arrowstyle": "->", "color": STYLE["path"], "lw": 1.2},
+        )  # fmt: skip
+    ax.plot([], [], color=STYLE["path"], lw=1.2, label="path (labels: node @ arrival cost)")
+    for node, a in zip(ev.path[1:], ev.arrival[1:], strict=True):
+        ax.annotate(
+            f"{node} @ {a:.4g}", tuple(xy[node]), fontsize=STYLE["label_size"] + 1,
+            xytext=_away(xy, node), textcoords="offset points", color="darkred",
+            ha="left" if _away(xy, node)[0] >= 0 else "right",
+            bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.6},
+        )  # fmt: skip
 
 
 #: Up to this many nodes, every node is numbered; beyond, only the path's.

@@ -60,7 +60,7 @@ from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import DEFAULT_TIME_LIMIT, StoppingCriterion
+from figop_opt.stop import DEFAULT_TIME_LIMIT, AnyOf, StoppingCriterion
 
 __all__ = ["MAX_NODES", "RoutingParams", "RoutingStats", "TooLargeError", "map_status", "solve"]
 
@@ -265,69 +265,94 @@ def solve(
         # an iteration count alone) the solve takes the default limit, not forever.
         logger.info("routing: no time limit given; it runs at most %g s", DEFAULT_TIME_LIMIT)
         total = DEFAULT_TIME_LIMIT
-    end = time.perf_counter() + total
-    fresh, cycle = _rounds(params)
-    # The fresh starts share half of the time (each at least 0.1 s, a search often
-    # ends sooner); the rounds from the best path take the rest, in turn.  A search is
-    # deterministic but for its time limit, so once every kind of round from the best
-    # path has ended early without improving it, the next ones would too: the solve
-    # has converged.
-    slice_ = max(0.1, 0.5 * total / max(len(fresh), 1))
-    done: list[str] = []
-    progress = Progress(logger, "routing", start=t0)
-    term = Termination.TIME_LIMIT
-    warm_used = False
-    stale = 0
-    while stale < len(cycle):
-        left = min(crit.seconds_left(), end - time.perf_counter())
-        if crit(value) or left < 0.01:
-            break
-        i = len(done)
-        from_scratch = i < len(fresh)
-        first, meta = fresh[i] if from_scratch else cycle[(i - len(fresh)) % len(cycle)]
-        start = None if from_scratch else best
-        if i == 0 and warm is not None:
-            start, warm_used = warm, True
-        seconds = min(left, slice_) if from_scratch else left
-        t_round = time.perf_counter()
-        path, code = model.run(first, meta, seconds, start)
-        early = time.perf_counter() - t_round < 0.9 * seconds
-        done.append(f"{first}/{meta}:{_STATUS_NAMES.get(code, str(code))}")
-        found, found_value = best_of(instance, path)
-        improved = found is not None and found_value > value
-        if improved:
-            best, value = found, found_value
-        if not from_scratch:
-            stale = 0 if improved or not early else stale + 1
-        progress.update(value if best is not None else None, note=f"round {len(done)}: {first}")
-        term, _ = map_status(code)
-        if term is Termination.INFEASIBLE:
-            break
-    converged = stale >= len(cycle)
+    search = _Search(instance, model, params, crit, total, best, value)
+    search.run(warm, Progress(logger, "routing", start=t0))
     stats.update(
         {
-            "status": done[-1].split(":")[-1] if done else None,
+            "status": search.done[-1].split(":")[-1] if search.done else None,
             "copies": len(model.ends) - 1,
             "scale": model.scale,
-            "warm_start": warm_used,
-            "rounds": len(done),
+            "warm_start": search.warm_used,
+            "rounds": len(search.done),
         }
     )
     # The searches run until the time is up (an interrupt included: the registry reads
     # it) or converge; the library proves nothing, so no bound and never OPTIMAL.
-    status = Termination.CONVERGED if converged else Termination.TIME_LIMIT
-    if best is None and term is Termination.INFEASIBLE:
+    status = Termination.CONVERGED if search.converged else Termination.TIME_LIMIT
+    if search.best is None and search.term is Termination.INFEASIBLE:
         status = Termination.INFEASIBLE
     return Result.build(
-        instance,
-        best,
-        bound=None,
-        status=status,
-        runtime=time.perf_counter() - t0,
-        solver="routing",
-        solver_version=version,
-        stats=RoutingStats.from_dict(stats),
-    )
+        instance, search.best, bound=None, status=status, runtime=time.perf_counter() - t0,
+        solver="routing", solver_version=version, stats=RoutingStats.from_dict(stats),
+    )  # fmt: skip
+
+
+class _Search:
+    """The rounds of the routing search: fresh starts, each with a first-solution
+    strategy and a metaheuristic, sharing half of the time (each at least 0.1 s, a
+    search often ends sooner), then rounds from the best path, in turn, for the rest.
+    A search is deterministic but for its time limit, so once every kind of round from
+    the best path has ended early without improving it, the next ones would too: the
+    solve has converged."""
+
+    def __init__(
+        self,
+        instance: Instance,
+        model: _Model,
+        params: RoutingParams,
+        crit: AnyOf,
+        total: float,
+        best: list[int] | None,
+        value: float,
+    ) -> None:
+        self.instance, self.model, self.crit = instance, model, crit
+        self.best, self.value = best, value
+        self.end = time.perf_counter() + total
+        self.fresh, self.cycle = _rounds(params)
+        self.slice = max(0.1, 0.5 * total / max(len(self.fresh), 1))
+        self.done: list[str] = []
+        self.term = Termination.TIME_LIMIT
+        self.warm_used = False
+        self.stale = 0
+
+    @property
+    def converged(self) -> bool:
+        return self.stale >= len(self.cycle)
+
+    def run(self, warm: list[int] | None, progress: Progress) -> None:
+        """Rounds until the criterion, the time or convergence ends them."""
+        while not self.converged:
+            left = min(self.crit.seconds_left(), self.end - time.perf_counter())
+            if self.crit(self.value) or left < 0.01:
+                break
+            if not self._round(warm, left, progress):
+                break
+
+    def _round(self, warm: list[int] | None, left: float, progress: Progress) -> bool:
+        """One round; False when the model says there is no route."""
+        i = len(self.done)
+        from_scratch = i < len(self.fresh)
+        first, meta = (
+            self.fresh[i] if from_scratch else self.cycle[(i - len(self.fresh)) % len(self.cycle)]
+        )
+        start = None if from_scratch else self.best
+        if i == 0 and warm is not None:
+            start, self.warm_used = warm, True
+        seconds = min(left, self.slice) if from_scratch else left
+        t_round = time.perf_counter()
+        path, code = self.model.run(first, meta, seconds, start)
+        early = time.perf_counter() - t_round < 0.9 * seconds
+        self.done.append(f"{first}/{meta}:{_STATUS_NAMES.get(code, str(code))}")
+        found, found_value = best_of(self.instance, path)
+        improved = found is not None and found_value > self.value
+        if improved:
+            self.best, self.value = found, found_value
+        if not from_scratch:
+            self.stale = 0 if improved or not early else self.stale + 1
+        progress.update(self.value if self.best is not None else None,
+                        note=f"round {len(self.done)}: {first}")  # fmt: skip
+        self.term, _ = map_status(code)
+        return self.term is not Termination.INFEASIBLE
 
 
 #: The fresh starts of the default plan: OR-Tools' first-solution strategies that give

@@ -61,87 +61,8 @@ def render_world(
     ox, oy = g.origin
     fig = figure(min(16.0, 3 + 10 * w / max(w, h)), min(12.0, 1 + 10 * h / max(w, h)))
     ax = fig.add_subplot(1, 1, 1)
-    extent = (ox, ox + w, oy, oy + h)
-    ax.imshow(
-        np.where(g.occupied, 0.55, 0.95),
-        cmap="gray",
-        vmin=0,
-        vmax=1,
-        origin="lower",
-        extent=extent,
-        alpha=0.5,
-        interpolation="nearest",
-    )
-    seen = world.coverage.seen & g.free
-    ax.imshow(
-        np.ma.masked_where(~seen, seen),
-        cmap="Greens",
-        vmin=0,
-        vmax=3,
-        origin="lower",
-        extent=extent,
-        alpha=0.35,
-        interpolation="nearest",
-    )
-    local = world.local
-    res = g.resolution
-    r0, c0 = local.corner
-    lext = (
-        ox + c0 * res,
-        ox + (c0 + local.cells) * res,
-        oy + r0 * res,
-        oy + (r0 + local.cells) * res,
-    )
-    belief = np.full(local.state.shape, np.nan)
-    belief[local.state == FREE] = 1.0
-    belief[local.state == OCCUPIED] = 0.0
-    ax.imshow(
-        np.ma.masked_invalid(belief),
-        cmap="bone",
-        vmin=-0.2,
-        vmax=1.2,
-        origin="lower",
-        extent=lext,
-        alpha=0.8,
-        interpolation="nearest",
-    )
-    ax.add_patch(_rect(lext))
-    if world.detector.mask is not None:
-        rr, cc = np.nonzero(world.detector.mask)
-        ax.scatter(
-            ox + (cc + c0 + 0.5) * res,
-            oy + (rr + r0 + 0.5) * res,
-            s=1,
-            c="orange",
-            label="frontier cells",
-        )
-    graph = world.topo.graph
-    for u, v in graph.edges():
-        (x1, y1), (x2, y2) = graph.nodes[u]["pos"], graph.nodes[v]["pos"]
-        ax.plot([x1, x2], [y1, y2], color="tab:blue", lw=0.4, alpha=0.5)
-    crumbs = np.asarray([graph.nodes[v]["pos"] for v in world.topo.nodes_of("breadcrumb")])
-    if crumbs.size:
-        ax.scatter(crumbs[:, 0], crumbs[:, 1], s=3, c="tab:blue", label="breadcrumbs")
-    if world.clusters:
-        cen = np.asarray([c.centroid for c in world.clusters])
-        ig = np.asarray([c.ig for c in world.clusters])
-        ax.scatter(
-            cen[:, 0],
-            cen[:, 1],
-            s=20 + 200 * ig / ig.max(),
-            facecolors="none",
-            edgecolors="red",
-            label="clusters (size: IG)",
-        )
-        for c in world.clusters:
-            ax.annotate(
-                f"{c.key}: {c.ig:.0f}",
-                c.centroid,
-                fontsize=6,
-                color="darkred",
-                xytext=(3, 3),
-                textcoords="offset points",
-            )
+    _draw_maps(ax, world)
+    _draw_graph(ax, world)
     if plan:
         _draw_plan(ax, world, plan)
     ax.plot(*world.pose, marker="*", color=STYLE["start"], ms=12, ls="none", label="robot")
@@ -161,6 +82,60 @@ def render_world(
         fontsize=STYLE["legend_size"] - 1, markerscale=1.5,
     )  # fmt: skip
     return save(fig, path)
+
+
+def _draw_maps(ax: Any, world: World) -> None:
+    """The true map, the free area seen, the local map's belief with its box, and the
+    frontier cells."""
+    g = world.map
+    w, h = g.size_m
+    ox, oy = g.origin
+    extent = (ox, ox + w, oy, oy + h)
+    layer = {"origin": "lower", "interpolation": "nearest"}
+    ax.imshow(np.where(g.occupied, 0.55, 0.95), cmap="gray", vmin=0, vmax=1, extent=extent,
+              alpha=0.5, **layer)  # fmt: skip
+    seen = world.coverage.seen & g.free
+    ax.imshow(np.ma.masked_where(~seen, seen), cmap="Greens", vmin=0, vmax=3, extent=extent,
+              alpha=0.35, **layer)  # fmt: skip
+    local = world.local
+    res = g.resolution
+    r0, c0 = local.corner
+    lext = (
+        ox + c0 * res,
+        ox + (c0 + local.cells) * res,
+        oy + r0 * res,
+        oy + (r0 + local.cells) * res,
+    )
+    belief = np.full(local.state.shape, np.nan)
+    belief[local.state == FREE] = 1.0
+    belief[local.state == OCCUPIED] = 0.0
+    ax.imshow(np.ma.masked_invalid(belief), cmap="bone", vmin=-0.2, vmax=1.2, extent=lext,
+              alpha=0.8, **layer)  # fmt: skip
+    ax.add_patch(_rect(lext))
+    if world.detector.mask is not None:
+        rr, cc = np.nonzero(world.detector.mask)
+        ax.scatter(ox + (cc + c0 + 0.5) * res, oy + (rr + r0 + 0.5) * res, s=1, c="orange",
+                   label="frontier cells")  # fmt: skip
+
+
+def _draw_graph(ax: Any, world: World) -> None:
+    """The topological graph, its breadcrumbs, and the clusters sized by their IG."""
+    graph = world.topo.graph
+    for u, v in graph.edges():
+        (x1, y1), (x2, y2) = graph.nodes[u]["pos"], graph.nodes[v]["pos"]
+        ax.plot([x1, x2], [y1, y2], color="tab:blue", lw=0.4, alpha=0.5)
+    crumbs = np.asarray([graph.nodes[v]["pos"] for v in world.topo.nodes_of("breadcrumb")])
+    if crumbs.size:
+        ax.scatter(crumbs[:, 0], crumbs[:, 1], s=3, c="tab:blue", label="breadcrumbs")
+    if not world.clusters:
+        return
+    cen = np.asarray([c.centroid for c in world.clusters])
+    ig = np.asarray([c.ig for c in world.clusters])
+    ax.scatter(cen[:, 0], cen[:, 1], s=20 + 200 * ig / ig.max(), facecolors="none",
+               edgecolors="red", label="clusters (size: IG)")  # fmt: skip
+    for c in world.clusters:
+        ax.annotate(f"{c.key}: {c.ig:.0f}", c.centroid, fontsize=6, color="darkred",
+                    xytext=(3, 3), textcoords="offset points")  # fmt: skip
 
 
 def _shading_handles() -> list[Any]:

@@ -455,107 +455,143 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
                 "missions) is not beside them.\n\n"
             )
         )
-    paper_head = " paper |" if with_paper else ""
     for world in worlds:
         out.write(f"### {world}\n\n")
-        heads = [
-            f"coverage rate m²/min |{paper_head}",
-            f" coverage at {at_label} m² |{paper_head}",
-            f" 95 % time min (reached) |{paper_head}",
-            f" planning s |{paper_head}",
-        ]
-        cols = 2 + (8 if with_paper else 4)
-        out.write("| planner | seeds | " + "".join(heads) + "\n" + "|---" * cols + "|\n")
-        for p, rs in _by_planner(table, world, planners):
-            t95 = [r["t95"] / 60 for r in rs if r["t95"] is not None]
-            cells = [
-                (_ms([r["rate"] for r in rs]), _paper(world, p, 0, 1)),
-                (_ms([r["coverage_30"] for r in rs], 0), _paper(world, p, 2, 0)),
-                (f"{_ms(t95, 2)} ({len(t95)}/{len(rs)})", _paper(world, p, 4, 2)),
-                (_ms([r["planning_mean"] for r in rs], 3), _paper(world, p, 6, 2)),
-            ]
-            line = "".join(f" {a} | {b} |" if with_paper else f" {a} |" for a, b in cells)
-            out.write(f"| {p} | {len(rs)} |{line}\n")
-        out.write(
-            f"\n| planner | free coverage at {at_label} m² | A→B→A share % | target changes: "
-            "reached / vanished / merged / replanned | free m² per m driven | idle driving % "
-            "| turning % of the time | mean cost to target m |\n"
-            "|---|---|---|---|---|---|---|---|\n"
-        )
-        for p, rs in _by_planner(table, world, planners):
-            ch = "/".join(
-                f"{statistics.fmean([r[c] for r in rs]):.0f}"
-                for c in ("reached", "vanished", "merged", "replanned")
-            )
-            tc = [r["target_cost"] for r in rs if r["target_cost"] is not None]
-            turning = [
-                100 * r["turning"] / r["end_time"]
-                for r in rs
-                if "turning" in r and r["end_time"] > 0
-            ]
-            out.write(
-                f"| {p} | {_ms([r['free_coverage_30'] for r in rs], 0)} "
-                f"| {_ms([100 * r['reversal_share'] for r in rs], 2)} | {ch} "
-                f"| {_ms([r['area_per_metre'] for r in rs], 2)} "
-                f"| {_ms([100 * r['idle_share'] for r in rs])} "
-                f"| {_ms(turning)} "
-                f"| {_ms(tc)} |\n"
-            )
+        _table_one(out, table, world, planners, at_label, with_paper)
+        _breakdown(out, table, world, planners, at_label)
         out.write("\n")
         out.write(_paired_markdown([r for r in table if r["world"] == world], planners))
-    reg = [r for r in rows if r["kind"] == "regularization"]
-    if reg:
-        out.write(
-            "### regularization (mine)\n\n| planner | seeds | heading change "
-            f"median deg | mean deg | 75th percentile deg | coverage at {at_label} m² |\n"
-            "|---|---|---|---|---|---|\n"
-        )
-        for p, rs in _by_planner(reg):
-            h = np.degrees(np.concatenate([r["headings"] for r in rs]))
-            out.write(
-                f"| {p} | {len(rs)} | {np.median(h):.1f} | {h.mean():.1f} "
-                f"| {np.percentile(h, 75):.1f} | {_ms([r['coverage_30'] for r in rs], 0)} |\n"
-            )
-        out.write("\n")
-    ex = [r for r in rows if r["kind"] == "exact"]
-    if ex:
-        out.write(
-            "### exact planning in missions (subway)\n\n| planner | seeds | coverage m² "
-            "| proved optimal % | planning s |\n|---|---|---|---|---|\n"
-        )
-        for p, rs in _by_planner(ex):
-            pr = [100 * r["proved_share"] for r in rs if r["proved_share"] is not None]
-            out.write(
-                f"| {p} | {len(rs)} | {_ms([r['final_coverage'] for r in rs], 0)} "
-                f"| {_ms(pr)} | {_ms([r['planning_mean'] for r in rs], 3)} |\n"
-            )
-        out.write("\n")
-    gap_rows = [r for r in rows if r["kind"] == "gap"]
-    if gap_rows:
-        out.write(
-            "### FIG-GLS's plans against the exact bound (offline)\n\n"
-            f"Every episode of the FIG-OP missions, the exact portfolio {GAP_LIMIT:g} s on "
-            "each; optimal: proved, and FIG-GLS's plan within the certification tolerance "
-            "(1e-4) of the bound.\n\n| world | seeds | instances | clusters | proved | "
-            "FIG-GLS optimal | certified gap mean % | worst % |\n"
-            "|---|---|---|---|---|---|---|---|\n"
-        )
-        for world in dict.fromkeys(r["world"] for r in gap_rows):
-            rs = [r for r in gap_rows if r["world"] == world]
-            gaps = [g for r in rs for g in r["gaps"]]
-            if not gaps:
-                continue
-            proved = [g for g in gaps if g["proved"]]
-            hit = [g for g in proved if g["gap"] is not None and g["gap"] <= 1e-4]
-            certified = [g["gap"] for g in gaps if g["gap"] is not None] or [0.0]
-            out.write(
-                f"| {world} | {len(rs)} | {len(gaps)} | {min(g['n'] for g in gaps)}-"
-                f"{max(g['n'] for g in gaps)} | {len(proved)} | {len(hit)} "
-                f"({100 * len(hit) / len(gaps):.1f} %) | {100 * statistics.fmean(certified):.4f} "
-                f"| {100 * max(certified):.3f} |\n"
-            )
-        out.write("\n")
+    _regularization(out, [r for r in rows if r["kind"] == "regularization"], at_label)
+    _exact_group(out, [r for r in rows if r["kind"] == "exact"])
+    _gap_group(out, [r for r in rows if r["kind"] == "gap"])
     return out.getvalue()
+
+
+def _table_one(
+    out: io.StringIO,
+    table: Sequence[dict[str, Any]],
+    world: str,
+    planners: Sequence[str],
+    at_label: str,
+    with_paper: bool,
+) -> None:
+    """One world's rows of Table I, beside the paper's when the missions are its."""
+    paper_head = " paper |" if with_paper else ""
+    heads = [
+        f"coverage rate m²/min |{paper_head}",
+        f" coverage at {at_label} m² |{paper_head}",
+        f" 95 % time min (reached) |{paper_head}",
+        f" planning s |{paper_head}",
+    ]
+    cols = 2 + (8 if with_paper else 4)
+    out.write("| planner | seeds | " + "".join(heads) + "\n" + "|---" * cols + "|\n")
+    for p, rs in _by_planner(table, world, planners):
+        t95 = [r["t95"] / 60 for r in rs if r["t95"] is not None]
+        cells = [
+            (_ms([r["rate"] for r in rs]), _paper(world, p, 0, 1)),
+            (_ms([r["coverage_30"] for r in rs], 0), _paper(world, p, 2, 0)),
+            (f"{_ms(t95, 2)} ({len(t95)}/{len(rs)})", _paper(world, p, 4, 2)),
+            (_ms([r["planning_mean"] for r in rs], 3), _paper(world, p, 6, 2)),
+        ]
+        line = "".join(f" {a} | {b} |" if with_paper else f" {a} |" for a, b in cells)
+        out.write(f"| {p} | {len(rs)} |{line}\n")
+
+
+def _breakdown(
+    out: io.StringIO,
+    table: Sequence[dict[str, Any]],
+    world: str,
+    planners: Sequence[str],
+    at_label: str,
+) -> None:
+    """One world's mission breakdown: free coverage, reversals, target changes, driving."""
+    out.write(
+        f"\n| planner | free coverage at {at_label} m² | A→B→A share % | target changes: "
+        "reached / vanished / merged / replanned | free m² per m driven | idle driving % "
+        "| turning % of the time | mean cost to target m |\n"
+        "|---|---|---|---|---|---|---|---|\n"
+    )
+    for p, rs in _by_planner(table, world, planners):
+        ch = "/".join(
+            f"{statistics.fmean([r[c] for r in rs]):.0f}"
+            for c in ("reached", "vanished", "merged", "replanned")
+        )
+        tc = [r["target_cost"] for r in rs if r["target_cost"] is not None]
+        turning = [
+            100 * r["turning"] / r["end_time"] for r in rs if "turning" in r and r["end_time"] > 0
+        ]
+        out.write(
+            f"| {p} | {_ms([r['free_coverage_30'] for r in rs], 0)} "
+            f"| {_ms([100 * r['reversal_share'] for r in rs], 2)} | {ch} "
+            f"| {_ms([r['area_per_metre'] for r in rs], 2)} "
+            f"| {_ms([100 * r['idle_share'] for r in rs])} "
+            f"| {_ms(turning)} "
+            f"| {_ms(tc)} |\n"
+        )
+
+
+def _regularization(out: io.StringIO, reg: Sequence[dict[str, Any]], at_label: str) -> None:
+    """The heading changes of the regularization group (Fig. 6b)."""
+    if not reg:
+        return
+    out.write(
+        "### regularization (mine)\n\n| planner | seeds | heading change "
+        f"median deg | mean deg | 75th percentile deg | coverage at {at_label} m² |\n"
+        "|---|---|---|---|---|---|\n"
+    )
+    for p, rs in _by_planner(reg):
+        h = np.degrees(np.concatenate([r["headings"] for r in rs]))
+        out.write(
+            f"| {p} | {len(rs)} | {np.median(h):.1f} | {h.mean():.1f} "
+            f"| {np.percentile(h, 75):.1f} | {_ms([r['coverage_30'] for r in rs], 0)} |\n"
+        )
+    out.write("\n")
+
+
+def _exact_group(out: io.StringIO, ex: Sequence[dict[str, Any]]) -> None:
+    """The exact planner against FIG-OP in missions."""
+    if not ex:
+        return
+    out.write(
+        "### exact planning in missions (subway)\n\n| planner | seeds | coverage m² "
+        "| proved optimal % | planning s |\n|---|---|---|---|---|\n"
+    )
+    for p, rs in _by_planner(ex):
+        pr = [100 * r["proved_share"] for r in rs if r["proved_share"] is not None]
+        out.write(
+            f"| {p} | {len(rs)} | {_ms([r['final_coverage'] for r in rs], 0)} "
+            f"| {_ms(pr)} | {_ms([r['planning_mean'] for r in rs], 3)} |\n"
+        )
+    out.write("\n")
+
+
+def _gap_group(out: io.StringIO, gap_rows: Sequence[dict[str, Any]]) -> None:
+    """FIG-GLS's plans along FIG-OP missions against the exact bound."""
+    if not gap_rows:
+        return
+    out.write(
+        "### FIG-GLS's plans against the exact bound (offline)\n\n"
+        f"Every episode of the FIG-OP missions, the exact portfolio {GAP_LIMIT:g} s on "
+        "each; optimal: proved, and FIG-GLS's plan within the certification tolerance "
+        "(1e-4) of the bound.\n\n| world | seeds | instances | clusters | proved | "
+        "FIG-GLS optimal | certified gap mean % | worst % |\n"
+        "|---|---|---|---|---|---|---|---|\n"
+    )
+    for world in dict.fromkeys(r["world"] for r in gap_rows):
+        rs = [r for r in gap_rows if r["world"] == world]
+        gaps = [g for r in rs for g in r["gaps"]]
+        if not gaps:
+            continue
+        proved = [g for g in gaps if g["proved"]]
+        hit = [g for g in proved if g["gap"] is not None and g["gap"] <= 1e-4]
+        certified = [g["gap"] for g in gaps if g["gap"] is not None] or [0.0]
+        out.write(
+            f"| {world} | {len(rs)} | {len(gaps)} | {min(g['n'] for g in gaps)}-"
+            f"{max(g['n'] for g in gaps)} | {len(proved)} | {len(hit)} "
+            f"({100 * len(hit) / len(gaps):.1f} %) | {100 * statistics.fmean(certified):.4f} "
+            f"| {100 * max(certified):.3f} |\n"
+        )
+    out.write("\n")
 
 
 def write_csv(rows: Sequence[dict[str, Any]], path: Path) -> None:
