@@ -476,54 +476,61 @@ def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -
         if not r.get("exact"):
             per_solver.setdefault(_label(r, seeded), []).append(r)
     for label, rs in per_solver.items():
-        gaps: list[float] = []
-        split: dict[bool, list[float]] = {True: [], False: []}
-        hits = proved = 0
-        ratios: list[float] = []
-        for r in rs:
-            inst = out.instances[r["sha256"]]
-            b, o = inst["best_bound"], r["objective"]
-            if b is not None and o is not None and o > b + 1e-6 * max(1.0, abs(b)):
-                logger.warning("%s: %s found %r above the best bound %r", r["instance"],
-                               label, o, b)  # fmt: skip
-            g = certified_gap(o, b)
-            if g is not None:
-                gaps.append(g)
-                split[bool(inst["proved"])].append(g)
-                out.gaps.setdefault(label, []).append((int(r["n"]), g, bool(inst["proved"])))
-            if inst["proved"]:
-                proved += 1
-                hits += g is not None and g <= tolerance
-            best, obj = inst["best_objective"], r["objective"]
-            if obj is None:
-                ratios.append(math.inf)
-            elif best is None or best <= GAP_TINY:
-                ratios.append(1.0)
-            else:
-                ratios.append(best / obj if obj > 0 else math.inf)
-        out.ratios[label] = ratios
-        out.table.append(
-            {
-                "solver": label,
-                "instances": len(rs),
-                "proved": proved,
-                "hits": hits,
-                "mean_gap": statistics.fmean(gaps) if gaps else None,
-                "median_gap": statistics.median(gaps) if gaps else None,
-                "worst_gap": max(gaps) if gaps else None,
-                "proved_mean_gap": statistics.fmean(split[True]) if split[True] else None,
-                "proved_worst_gap": max(split[True], default=None),
-                "unproved": len(split[False]),
-                "unproved_mean_gap": statistics.fmean(split[False]) if split[False] else None,
-                "unproved_worst_gap": max(split[False], default=None),
-                "within_0.1": sum(g <= 1e-3 for g in gaps) / len(gaps) if gaps else None,
-                "within_1": sum(g <= 1e-2 for g in gaps) / len(gaps) if gaps else None,
-                "median_s": statistics.median(r["runtime"] for r in rs),
-            }
-        )
+        out.table.append(_solver_row(out, label, rs, tolerance))
     # A leaderboard: the smallest mean certified gap first.
     out.table.sort(key=lambda r: (r["mean_gap"] is None, r["mean_gap"] or 0.0, r["solver"]))
     return out
+
+
+def _ratio(best: float | None, obj: float | None) -> float:
+    """The performance ratio of an objective: the best one over it (inf without one)."""
+    if obj is None:
+        return math.inf
+    if best is None or best <= GAP_TINY:
+        return 1.0
+    return best / obj if obj > 0 else math.inf
+
+
+def _solver_row(
+    out: Summary, label: str, rs: Sequence[Mapping[str, Any]], tolerance: float
+) -> dict[str, Any]:
+    """One solver's row of the summary (and its gaps and ratios, kept in ``out``)."""
+    gaps: list[float] = []
+    split: dict[bool, list[float]] = {True: [], False: []}
+    hits = proved = 0
+    ratios: list[float] = []
+    for r in rs:
+        inst = out.instances[r["sha256"]]
+        b, o = inst["best_bound"], r["objective"]
+        if b is not None and o is not None and o > b + 1e-6 * max(1.0, abs(b)):
+            logger.warning("%s: %s found %r above the best bound %r", r["instance"], label, o, b)
+        g = certified_gap(o, b)
+        if g is not None:
+            gaps.append(g)
+            split[bool(inst["proved"])].append(g)
+            out.gaps.setdefault(label, []).append((int(r["n"]), g, bool(inst["proved"])))
+        if inst["proved"]:
+            proved += 1
+            hits += g is not None and g <= tolerance
+        ratios.append(_ratio(inst["best_objective"], r["objective"]))
+    out.ratios[label] = ratios
+    return {
+        "solver": label,
+        "instances": len(rs),
+        "proved": proved,
+        "hits": hits,
+        "mean_gap": statistics.fmean(gaps) if gaps else None,
+        "median_gap": statistics.median(gaps) if gaps else None,
+        "worst_gap": max(gaps) if gaps else None,
+        "proved_mean_gap": statistics.fmean(split[True]) if split[True] else None,
+        "proved_worst_gap": max(split[True], default=None),
+        "unproved": len(split[False]),
+        "unproved_mean_gap": statistics.fmean(split[False]) if split[False] else None,
+        "unproved_worst_gap": max(split[False], default=None),
+        "within_0.1": sum(g <= 1e-3 for g in gaps) / len(gaps) if gaps else None,
+        "within_1": sum(g <= 1e-2 for g in gaps) / len(gaps) if gaps else None,
+        "median_s": statistics.median(r["runtime"] for r in rs),
+    }
 
 
 def write_report(summary: Summary, out: Path) -> list[Path]:

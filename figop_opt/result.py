@@ -101,6 +101,43 @@ def _finite(value: Any) -> Any:
     return value
 
 
+def _read_number(data: Mapping[str, Any], key: str, *, optional: bool = True) -> float | None:
+    """Field ``key`` of a result's dictionary: a finite number (or None if optional)."""
+    v = data[key]
+    if v is None and optional:
+        return None
+    if type(v) not in (int, float) or not math.isfinite(v):
+        raise ValueError(f"field {key!r} must be a finite number, got {v!r}")
+    return float(v)
+
+
+def _read_path(raw: Any) -> tuple[int, ...] | None:
+    """A result's ``path`` field: None or a list of node indices."""
+    if raw is None:
+        return None
+    if not isinstance(raw, (list, tuple)):
+        raise ValueError(f"field 'path' must be a list of node indices, got {raw!r}")
+    for i, v in enumerate(raw):
+        if type(v) is not int or v < 0:
+            raise ValueError(f"field 'path[{i}]' must be a node index, got {v!r}")
+    return tuple(raw)
+
+
+def _read_statuses(data: Mapping[str, Any]) -> tuple[Termination, SolutionStatus]:
+    """A result's ``status`` and ``solution`` fields, known values."""
+    try:
+        status = Termination(data["status"])
+    except ValueError:
+        raise ValueError(f"field 'status' is not a known status: {data['status']!r}") from None
+    try:
+        solution = SolutionStatus(data["solution"])
+    except ValueError:
+        raise ValueError(
+            f"field 'solution' is not a known solution status: {data['solution']!r}"
+        ) from None
+    return status, solution
+
+
 def _check_agreement(
     status: Termination,
     solution: SolutionStatus,
@@ -339,38 +376,13 @@ class Result:
             if key not in data:
                 raise ValueError(f"figop result lacks field {key!r}")
 
-        def number(key: str, *, optional: bool = True) -> float | None:
-            v = data[key]
-            if v is None and optional:
-                return None
-            if type(v) not in (int, float) or not math.isfinite(v):
-                raise ValueError(f"field {key!r} must be a finite number, got {v!r}")
-            return float(v)
-
-        raw = data["path"]
-        path: tuple[int, ...] | None = None
-        if raw is not None:
-            if not isinstance(raw, (list, tuple)):
-                raise ValueError(f"field 'path' must be a list of node indices, got {raw!r}")
-            for i, v in enumerate(raw):
-                if type(v) is not int or v < 0:
-                    raise ValueError(f"field 'path[{i}]' must be a node index, got {v!r}")
-            path = tuple(raw)
-        objective, bound = number("objective"), number("bound")
-        runtime = number("runtime", optional=False)
+        path = _read_path(data["path"])
+        objective, bound = _read_number(data, "objective"), _read_number(data, "bound")
+        runtime = _read_number(data, "runtime", optional=False)
         assert runtime is not None
         if runtime < 0:
             raise ValueError(f"field 'runtime' must be >= 0, got {runtime!r}")
-        try:
-            status = Termination(data["status"])
-        except ValueError:
-            raise ValueError(f"field 'status' is not a known status: {data['status']!r}") from None
-        try:
-            solution = SolutionStatus(data["solution"])
-        except ValueError:
-            raise ValueError(
-                f"field 'solution' is not a known solution status: {data['solution']!r}"
-            ) from None
+        status, solution = _read_statuses(data)
         if (path is None) != (solution is SolutionStatus.NONE) or (path is None) != (
             objective is None
         ):

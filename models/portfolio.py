@@ -309,6 +309,31 @@ def solve_exact(
     )  # fmt: skip
 
 
+def _keep(best: Result | None, bound: float | None, res: Result) -> tuple[Result, float | None]:
+    """The better of ``best`` and a stage's result ``res``, and the smaller bound."""
+    if res.objective is not None and (
+        best is None or best.objective is None or res.objective > best.objective
+    ):
+        best = res
+    if res.bound is not None:
+        bound = res.bound if bound is None else min(bound, res.bound)
+    return best or res, bound
+
+
+def _status(
+    best: Result, bound: float | None, runs: list[dict[str, Any]], tolerance: float
+) -> tuple[Termination, float | None]:
+    """The portfolio's status (and its bound): infeasible when a stage said so and no
+    stage found a path, optimal within the tolerance, else the last stage's limit."""
+    infeasible = any(r["status"] == Termination.INFEASIBLE.value for r in runs)
+    if infeasible and best.path is None:
+        return Termination.INFEASIBLE, None
+    if _gap(best.objective, bound) <= tolerance:
+        return Termination.OPTIMAL, bound
+    last = Termination(runs[-1]["status"])
+    return (Termination.TIME_LIMIT if last is Termination.OPTIMAL else last), bound
+
+
 @stoppable
 def solve(
     instance: Instance,
@@ -335,27 +360,13 @@ def solve(
     skipped: list[int] = []
     while stages:
         k = stages.pop(0)
-        name = order[k]
-        res = METHODS[name](
+        res = METHODS[order[k]](
             instance, stop=crit.share(portions[k]), seed=seed, initial=path,
             params=_stage_params(order, k),
         )  # fmt: skip
-        runs.append(
-            {
-                "method": name,
-                "status": res.status.value,
-                "objective": res.objective,
-                "bound": res.bound,
-                "runtime": res.runtime,
-            }
-        )
-        if res.objective is not None and (
-            best is None or best.objective is None or res.objective > best.objective
-        ):
-            best = res
-        if res.bound is not None:
-            bound = res.bound if bound is None else min(bound, res.bound)
-        best = best or res
+        runs.append({"method": order[k], "status": res.status.value, "objective": res.objective,
+                     "bound": res.bound, "runtime": res.runtime})  # fmt: skip
+        best, bound = _keep(best, bound, res)
         path = None if best.path is None else list(best.path)
         if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
             break
@@ -364,14 +375,7 @@ def solve(
         if k == 0 and tuple(order) == CLASSIC and _gap(best.objective, res.bound) > LABEL_GAP:
             skipped, stages = stages[:-1], stages[-1:]
     assert best is not None
-    infeasible = any(r["status"] == Termination.INFEASIBLE.value for r in runs)
-    if infeasible and best.path is None:
-        status, bound = Termination.INFEASIBLE, None
-    elif _gap(best.objective, bound) <= prm.tolerance:
-        status = Termination.OPTIMAL
-    else:
-        last = Termination(runs[-1]["status"])
-        status = Termination.TIME_LIMIT if last is Termination.OPTIMAL else last
+    status, bound = _status(best, bound, runs, prm.tolerance)
     return Result.build(
         instance,
         best.path,

@@ -62,20 +62,42 @@ def check(text: str, source: str, *, numeric_keys: tuple[str, ...] = ()) -> Layo
     FormatError
         On the first problem, with its line (none for a count that does not match).
     """
-    header: dict[str, tuple[str, int]] = {}
-    starts: dict[str, int] = {}  # each section's header line
-    rows: dict[str, int] = {}
-    current: str | None = None
-    closed = False  # the DEPOT_SECTION's -1 was seen
-    n: int | None = None
-    eof = False
+    walk = _Walk(source, numeric_keys)
     for lineno, raw in enumerate(text.splitlines(), 1):
         line = raw.strip()
         if not line or line.startswith("#"):  # vrplib skips comment lines too
             continue
         if line == "EOF":
-            eof = True
+            walk.eof = True
             break
+        walk.line(line, lineno)
+    n = walk.n
+    for name, count in walk.rows.items():
+        if name in TABLES and n is not None and count != n:
+            why = "the file is truncated" if count < n else "rows past DIMENSION"
+            raise FormatError(
+                f"{name} has {count} node(s), DIMENSION says {n}: {why}", source=source
+            )
+    sections = {name: (walk.starts[name], walk.rows[name]) for name in walk.starts}
+    return Layout(header=walk.header, sections=sections, eof=walk.eof)
+
+
+class _Walk:
+    """The state of :func:`check`'s walk through the lines."""
+
+    def __init__(self, source: str, numeric_keys: tuple[str, ...]) -> None:
+        self.source, self.numeric_keys = source, numeric_keys
+        self.header: dict[str, tuple[str, int]] = {}
+        self.starts: dict[str, int] = {}  # each section's header line
+        self.rows: dict[str, int] = {}
+        self.current: str | None = None
+        self.closed = False  # the DEPOT_SECTION's -1 was seen
+        self.n: int | None = None
+        self.eof = False
+
+    def line(self, line: str, lineno: int) -> None:
+        """One line that is not blank, a comment or the end."""
+        source = self.source
         if "EOF" in line:
             raise FormatError(
                 f"only the last line may say EOF (vrplib ends the file there), got {line[:40]!r}",
@@ -83,18 +105,8 @@ def check(text: str, source: str, *, numeric_keys: tuple[str, ...] = ()) -> Layo
             )  # fmt: skip
         sec = _SECTION.match(line)
         if sec:
-            name = sec.group(1)
-            if sec.group(2):
-                raise FormatError(
-                    f"{name} must stand on its own line, got {sec.group(2)[:40]!r} after it",
-                    source=source, line=lineno,
-                )  # fmt: skip
-            if name in starts:
-                raise FormatError(f"section {name} appears twice", source=source, line=lineno)
-            starts[name] = lineno
-            rows[name] = 0
-            current = name
-            continue
+            self._section(sec, lineno)
+            return
         if "_SECTION" in line:
             raise FormatError(
                 f"only a section header may say _SECTION (vrplib reads one there), got "
@@ -102,40 +114,49 @@ def check(text: str, source: str, *, numeric_keys: tuple[str, ...] = ()) -> Layo
                 source=source, line=lineno,
             )  # fmt: skip
         key = _KEY.match(line)
-        if key and current is not None:
+        if key and self.current is not None:
             raise FormatError(
                 f"keyword {key.group(1)} after a section (keywords come first)",
                 source=source, line=lineno,
             )  # fmt: skip
         if key:
-            word, value = key.group(1), key.group(2)
-            if word in header:
-                raise FormatError(f"keyword {word} appears twice", source=source, line=lineno)
-            header[word] = (value, lineno)
-            if word in numeric_keys:
-                parse_number(value, word, source, lineno)
-            if word == "DIMENSION":
-                n = parse_integer(value, "DIMENSION", source, lineno)
-                if n < 1:
-                    raise FormatError(
-                        f"DIMENSION must be >= 1, got {n}", source=source, line=lineno
-                    )
-            continue
-        if current is None:
+            self._keyword(key.group(1), key.group(2), lineno)
+            return
+        if self.current is None:
             raise FormatError(
                 f"expected 'KEYWORD : value' or a section, got {line[:40]!r}",
                 source=source, line=lineno,
             )  # fmt: skip
-        closed = _row(current, line.split(), rows[current], n, closed, source, lineno)
-        rows[current] += 1
-    for name, count in rows.items():
-        if name in TABLES and n is not None and count != n:
-            why = "the file is truncated" if count < n else "rows past DIMENSION"
+        current = self.current
+        self.closed = _row(current, line.split(), self.rows[current], self.n, self.closed,
+                           source, lineno)  # fmt: skip
+        self.rows[current] += 1
+
+    def _section(self, sec: re.Match[str], lineno: int) -> None:
+        name = sec.group(1)
+        if sec.group(2):
             raise FormatError(
-                f"{name} has {count} node(s), DIMENSION says {n}: {why}", source=source
-            )
-    sections = {name: (starts[name], rows[name]) for name in starts}
-    return Layout(header=header, sections=sections, eof=eof)
+                f"{name} must stand on its own line, got {sec.group(2)[:40]!r} after it",
+                source=self.source, line=lineno,
+            )  # fmt: skip
+        if name in self.starts:
+            raise FormatError(f"section {name} appears twice", source=self.source, line=lineno)
+        self.starts[name] = lineno
+        self.rows[name] = 0
+        self.current = name
+
+    def _keyword(self, word: str, value: str, lineno: int) -> None:
+        source = self.source
+        if word in self.header:
+            raise FormatError(f"keyword {word} appears twice", source=source, line=lineno)
+        self.header[word] = (value, lineno)
+        if word in self.numeric_keys:
+            parse_number(value, word, source, lineno)
+        if word == "DIMENSION":
+            self.n = parse_integer(value, "DIMENSION", source, lineno)
+            if self.n < 1:
+                raise FormatError(f"DIMENSION must be >= 1, got {self.n}", source=source,
+                                  line=lineno)  # fmt: skip
 
 
 def _row(
