@@ -201,10 +201,17 @@ def problem_of(
     if tail >= 0:
         used[tail] = True
         rewards[tail] = 0.0
-    limit = instance.budget * (1.0 + _KERNEL_RTOL)
-    par = np.array([*fpar, limit, tail_reward, 1.0, np.inf, 1.0], dtype=np.float64)
+    par = np.zeros(len(kern.PAR), dtype=np.float64)
+    par[kern.P_F0], par[kern.P_F1], par[kern.P_F2] = fpar
+    par[kern.P_LIMIT] = instance.budget * (1.0 + _KERNEL_RTOL)
+    par[kern.P_TAIL_REWARD] = tail_reward
+    par[kern.P_ALPHA] = 1.0
+    par[kern.P_REFILL_TAIL] = np.inf  # every whole-tail removal (GLSParams.refill_tails)
+    par[kern.P_REFILL_REACH] = 1.0  # up to the whole path (GLSParams.refill_reach)
     costs = np.ascontiguousarray(instance.costs, dtype=np.float64).copy()
-    ip = np.array([kind, root, tail, 0, 0], dtype=np.int64)
+    ip = np.zeros(len(kern.IP), dtype=np.int64)
+    ip[kern.I_KIND], ip[kern.I_ROOT], ip[kern.I_TAIL] = kind, root, tail
+    # ip[kern.I_METRIC] is set below; ip[kern.I_HALT] is the timer's (halt_at).
     if metric:
         with halt_at(ip, time.perf_counter() + metric_seconds):
             ip[kern.I_METRIC] = int(_is_metric(costs, ip))

@@ -688,6 +688,38 @@ def replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr, objp, C, R, pa
     return o
 
 
+@njit(cache=True, nogil=True, inline="always")
+def without(seq, k, q, rem):  # type: ignore[no-untyped-def]
+    """``rem[0:k-1]``: ``seq[0:k]`` without position ``q``."""
+    r = 0
+    for t in range(k):
+        if t != q:
+            rem[r] = seq[t]
+            r += 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def put_in(rem, k, p, u, out, lo):  # type: ignore[no-untyped-def]
+    """``out[lo:k]``: the ``k - 1`` nodes of ``rem`` with ``u`` at position ``p``, from
+    position ``lo`` on (``out[0:lo]`` is the caller's, equal to ``rem``'s)."""
+    for t in range(lo, p):
+        out[t] = rem[t]
+    out[p] = u
+    for t in range(p, k - 1):
+        out[t + 1] = rem[t]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, C, R, par, ip):  # type: ignore[no-untyped-def]
+    """The objective of ``seq`` with position ``q`` replaced by ``u`` at position ``p``
+    of what is left (``rem``), summed from the first position it changes; NaN when it
+    does not fit the budget."""
+    s = min(p, q)
+    put_in(rem, k, p, u, cand, s)
+    ok, o, _ = eval_from(cand, s, k, seq, arr, objp, C, R, par, ip)
+    return o if ok else np.nan
+
+
 @njit(cache=True, nogil=True)
 def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
@@ -749,11 +781,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
             a = root if q == 0 else seq[q - 1]
             b = seq[q + 1] if q + 1 < k else tail
             d_rem = -arc_in(C, a, v, b)
-            r = 0
-            for t in range(k):
-                if t != q:
-                    rem[r] = seq[t]
-                    r += 1
+            without(seq, k, q, rem)
             if bounded:
                 # What is left without seq[q]: its objective, and F at each arrival.
                 o_rem = prefix(rem, k - 1, C, R, par, ip, ra, ro)[0]
@@ -787,14 +815,9 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
                             o = replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr,
                                          objp, C, R, par, kind, tail)  # fmt: skip
                         if math.isnan(o):  # no shifted evaluation
-                            s = min(p, q)
-                            for t in range(s, p):
-                                cand[t] = rem[t]
-                            cand[p] = u
-                            for t in range(p, k - 1):
-                                cand[t + 1] = rem[t]
-                            ok, o, c = eval_from(cand, s, k, seq, arr, objp, C, R, par, ip)
-                            if not ok:
+                            o = replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, C, R,
+                                                 par, ip)  # fmt: skip
+                            if math.isnan(o):
                                 continue
                     gain = o - pen[u] + pen[v] - obj
                     if gain > best_gain:
@@ -807,16 +830,8 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
         if best_q < 0:
             return moves
         v = seq[best_q]
-        r = 0
-        for t in range(k):
-            if t != best_q:
-                rem[r] = seq[t]
-                r += 1
-        for t in range(best_p):
-            seq[t] = rem[t]
-        seq[best_p] = best_u
-        for t in range(best_p, k - 1):
-            seq[t + 1] = rem[t]
+        without(seq, k, best_q, rem)
+        put_in(rem, k, best_p, best_u, seq, 0)
         used[v] = False
         used[best_u] = True
         moves += 1
