@@ -33,6 +33,8 @@ class SearchState:
         self.objp = np.zeros(n + 1, dtype=np.float64)
         self.used = problem.used.copy()
         self.pen = np.zeros(n, dtype=np.float64)
+        #: The problem and the penalties as the kernels take them (the same arrays).
+        self.data = kern.Data(problem.C, problem.R, self.pen, problem.par, problem.ip)
         self.k = len(seq)
         self.seq[: self.k] = seq
         self.used[self.seq[: self.k]] = True
@@ -67,8 +69,7 @@ class SearchState:
         return float(self.info[kern.B_COST])
 
     def evaluate(self) -> tuple[float, float, bool]:
-        p = self.p
-        obj, cost, ok = kern.prefix(self.seq, self.k, p.C, p.R, p.par, p.ip, self.arr, self.objp)
+        obj, cost, ok = kern.prefix(self.seq, self.k, self.data, self.arr, self.objp)
         return float(obj), float(cost), bool(ok)
 
     def remember(self) -> None:
@@ -92,11 +93,10 @@ class SearchState:
         self.used[seq] = True
 
     def insert(self) -> None:
-        p = self.p
         self.k = int(
             kern.insert(
                 self.seq, self.k, self.used, self.cand, self.arr, self.objp,
-                p.C, p.R, self.pen, p.par, p.ip,
+                self.data,
             )
         )  # fmt: skip
 
@@ -125,7 +125,7 @@ class SearchState:
         narrow = self._focus()
         k, passes, converged = kern.local_search(
             self.seq, self.k, self.used, self.cand, self.rem, self.work, self.arr, self.objp,
-            p.C, p.R, self.pen, p.par, p.ip,
+            self.data,
             params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
             params.repair_candidates, params.move_cap, self.best, self.info, not same,
             params.flip_length, narrow, self.focus, self.delta, self.memo,
@@ -155,11 +155,10 @@ class SearchState:
         )  # fmt: skip
 
     def swaps(self, params: GLSParams) -> None:
-        p = self.p
         for backward in (False, True):
             kern.swap(
                 self.seq, self.k, self.cand, self.arr, self.objp,
-                p.C, p.R, p.par, p.ip, backward, params.move_cap,
+                self.data, backward, params.move_cap,
             )  # fmt: skip
         self.keep_if_better()
 

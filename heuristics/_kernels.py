@@ -7,9 +7,10 @@ position it changes, starting from the prefix arrays of the current solution
 (``arr[i]``: arrival cost at ``seq[i]``; ``objp[i]``: objective collected up to and
 including ``seq[i]``), so a move costs the length of the changed suffix, not the path.
 
-Problem data are passed as ``C`` (costs), ``R`` (rewards), ``pen`` (the guided local
-search penalty of each node, in objective units), ``par`` (float parameters, see
-:data:`PAR`) and ``ip`` (integer parameters, see :data:`IP`).  Arrival costs are summed
+Problem data are passed as one :data:`Data` value ``D``: ``C`` (costs), ``R``
+(rewards), ``pen`` (the guided local search penalty of each node, in objective units),
+``par`` (float parameters, see :data:`PAR`) and ``ip`` (integer parameters, see
+:data:`IP`).  Arrival costs are summed
 in path order, as the evaluator sums them, so a candidate accepted here has the
 evaluator's total cost; the driver still re-evaluates the final path.  Insert and
 Replace score most candidates from the delay the move gives the later nodes
@@ -23,12 +24,13 @@ is transitive, so a move procedure cannot cycle; a tie that allowed a loss withi
 ``EPS`` let two moves trade a hair of objective for cost and back until their move cap.
 """
 
-# ruff: noqa: N803  (C and R are the cost matrix and reward vector, as in the paper)
+# ruff: noqa: N803, N806  (C and R are the cost matrix and reward vector, as in the paper)
 from __future__ import annotations
 
 import math
 import os
 import tempfile
+from collections import namedtuple
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +40,7 @@ from numba.core import config as numba_config
 from numba.core import types
 from numba.extending import intrinsic
 
-__all__ = ["INFO", "IP", "MOVES", "PAR"]
+__all__ = ["INFO", "IP", "MOVES", "PAR", "Data"]
 
 # The kernels take their state as flat arrays (numba compiles them to plain loops); these
 # names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
@@ -68,6 +70,11 @@ MOVES = ("two_opt", "or_opt", "swap", "backward_swap", "insert", "replace", "ref
 TWO_OPT, OR_OPT, SWAP, BACKWARD_SWAP, INSERT, REPLACE, REFILL, SQUEEZE, REPAIR, FLIP = range(
     len(MOVES)
 )
+
+#: The problem as the kernels see it, one value passed whole: the costs ``C``, rewards
+#: ``R``, the guided local search penalty of each node ``pen`` (in objective units), and
+#: the float and integer parameters ``par`` and ``ip`` (:data:`PAR`, :data:`IP`).
+Data = namedtuple("Data", ["C", "R", "pen", "par", "ip"])
 
 EPS = 1e-10
 
@@ -150,8 +157,9 @@ def halted(ip):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def prefix(seq, k, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
+def prefix(seq, k, D, arr, objp):  # type: ignore[no-untyped-def]
     """Fill the prefix arrays of ``seq[0:k]``; return (objective, total cost, feasible)."""
+    C, R, _, par, ip = D
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     a = 0.0
     obj = 0.0
@@ -170,12 +178,13 @@ def prefix(seq, k, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def eval_from(cand, p, m, seq, arr, objp, C, R, par, ip):  # type: ignore[no-untyped-def]
+def eval_from(cand, p, m, seq, arr, objp, D):  # type: ignore[no-untyped-def]
     """Evaluate ``cand[0:m]``, equal to ``seq`` before position ``p``.
 
     Returns (feasible, objective, total cost); stops early once over the budget (costs
     are non-negative, so arrival costs only grow).
     """
+    C, R, _, par, ip = D
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
     if p == 0:
@@ -231,7 +240,7 @@ def link(C, u, v):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[no-untyped-def]
+def two_opt(seq, k, cand, arr, objp, D, cap, lo=0):  # type: ignore[no-untyped-def]
     """Reverse segments ``seq[i..j]`` while that improves (first improvement).
 
     The new total cost comes from four arcs and the segment's reversed cost in O(1);
@@ -239,11 +248,12 @@ def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[
     so only the others are evaluated from ``i`` on.  Only positions from ``lo`` on
     change.  Returns the number of moves made (at most ``cap``).
     """
+    C, _, _, par, ip = D
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
     fw = np.empty(k + 1)
     bw = np.empty(k + 1)
-    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    obj, cost, _ = prefix(seq, k, D, arr, objp)
     arc_sums(seq, k, C, root, fw, bw)
     moves = 0
     improved = True
@@ -269,14 +279,14 @@ def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[
                         cand[t] = seq[j - (t - i)]
                     for t in range(j + 1, k):
                         cand[t] = seq[t]
-                    ok, o, c = eval_from(cand, i, k, seq, arr, objp, C, R, par, ip)
+                    ok, o, c = eval_from(cand, i, k, seq, arr, objp, D)
                     if not (ok and better(o, c, obj, cost)):
                         continue
                 for t in range(i, j + 1):
                     cand[t] = seq[j - (t - i)]
                 for t in range(i, j + 1):
                     seq[t] = cand[t]
-                obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+                obj, cost, _ = prefix(seq, k, D, arr, objp)
                 arc_sums(seq, k, C, root, fw, bw)
                 moves += 1
                 improved = True
@@ -284,18 +294,19 @@ def two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap, lo=0):  # type: ignore[
 
 
 @njit(cache=True, nogil=True)
-def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
+def or_opt(seq, k, cand, rem, arr, objp, D, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
     """Move a segment of 1 to ``max_len`` nodes elsewhere, forward or reversed.
 
     Total costs in O(1) as in :func:`two_opt`.  After a move the scan goes on with
     the next segment start.  Only positions from ``lo`` on change.  Returns the number
     of moves made (at most ``cap``).
     """
+    C, _, _, par, ip = D
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
     fw = np.empty(k + 1)
     bw = np.empty(k + 1)
-    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    obj, cost, _ = prefix(seq, k, D, arr, objp)
     arc_sums(seq, k, C, root, fw, bw)
     ctol = EPS * (1.0 + cost)
     moves = 0
@@ -341,12 +352,12 @@ def or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, max_len, cap, lo=0):  # 
                         for t in range(j, k - seg):
                             cand[t + seg] = rem[t]
                         if kind != 0:
-                            ok, o, c = eval_from(cand, p, k, seq, arr, objp, C, R, par, ip)
+                            ok, o, c = eval_from(cand, p, k, seq, arr, objp, D)
                             if not (ok and better(o, c, obj, cost)):
                                 continue
                         for t in range(p, k):
                             seq[t] = cand[t]
-                        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+                        obj, cost, _ = prefix(seq, k, D, arr, objp)
                         arc_sums(seq, k, C, root, fw, bw)
                         ctol = EPS * (1.0 + cost)
                         moves += 1
@@ -379,7 +390,7 @@ def swap_delta(seq, k, C, root, tail, i, j):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore[no-untyped-def]
+def swap(seq, k, cand, arr, objp, D, backward, cap):  # type: ignore[no-untyped-def]
     """Exchange the positions of two visited nodes while that improves.
 
     Forward: ``i`` from the front, ``j`` after it.  Backward: ``i`` from the back, ``j``
@@ -387,11 +398,12 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
     first (frontloading); an exchange that keeps the objective is made only if it cuts
     the total cost.  Returns the number of moves made (at most ``cap``).
     """
+    C, _, _, par, ip = D
     root, tail = ip[I_ROOT], ip[I_TAIL]
     # The exchange's cost from the arcs it changes decides only what is over the budget
     # by far more than rounding; the rest is evaluated in full.
     over = par[P_LIMIT] + 1e-9 * (1.0 + abs(par[P_LIMIT]))
-    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    obj, cost, _ = prefix(seq, k, D, arr, objp)
     moves = 0
     improved = True
     while improved and moves < cap and not halted(ip):
@@ -407,10 +419,10 @@ def swap(seq, k, cand, arr, objp, C, R, par, ip, backward, cap):  # type: ignore
                     cand[t] = seq[t]
                 cand[i] = seq[j]
                 cand[j] = seq[i]
-                ok, o, c = eval_from(cand, p, k, seq, arr, objp, C, R, par, ip)
+                ok, o, c = eval_from(cand, p, k, seq, arr, objp, D)
                 if ok and better(o, c, obj, cost):
                     seq[i], seq[j] = seq[j], seq[i]
-                    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+                    obj, cost, _ = prefix(seq, k, D, arr, objp)
                     moves += 1
                     improved = True
     return moves
@@ -538,15 +550,16 @@ def least_added(seq, k, used, C, R, root, tail, out):  # type: ignore[no-untyped
 
 
 @njit(cache=True, nogil=True)
-def insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip):  # type: ignore[no-untyped-def]
+def insert(seq, k, used, cand, arr, objp, D):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains (:func:`insert_from` knowing no bound on
     their added costs).  Returns the new length."""
+    C, _, _, _, _ = D
     lowest = np.full(C.shape[0], -np.inf)
-    return insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest)
+    return insert_from(seq, k, used, cand, arr, objp, D, lowest)
 
 
 @njit(cache=True, nogil=True)
-def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # type: ignore[no-untyped-def]
+def insert_from(seq, k, used, cand, arr, objp, D, lowest):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains: each time the (node, position) of the
     largest augmented-objective gain per unit of added cost (on a tie, the first in
     node-then-position order).  Returns the new length.
@@ -564,6 +577,7 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
     that bound is gone no later position can bring a gain), then by its reward at its
     own arrival (the nodes after it, arriving later, only lose).
     """
+    C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
@@ -577,7 +591,7 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
     rs = np.empty(seq.shape[0], dtype=np.float64)
     safe = limit - FULL_SUM_MARGIN * (1.0 + abs(limit))
     while not halted(ip):
-        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        obj, cost, _ = prefix(seq, k, D, arr, objp)
         tol = EPS * (1.0 + abs(obj))
         ctol = EPS * (1.0 + cost)
         for p in range(k + 1):
@@ -633,7 +647,7 @@ def insert_from(seq, k, used, cand, arr, objp, C, R, pen, par, ip, lowest):  # t
                         cand[p] = u
                         for t in range(p, k):
                             cand[t + 1] = seq[t]
-                        ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, C, R, par, ip)
+                        ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
                         if not ok:
                             continue
                 gain = o - pen[u] - obj
@@ -710,29 +724,29 @@ def put_in(rem, k, p, u, out, lo):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, C, R, par, ip):  # type: ignore[no-untyped-def]
+def replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, D):  # type: ignore[no-untyped-def]
     """The objective of ``seq`` with position ``q`` replaced by ``u`` at position ``p``
     of what is left (``rem``), summed from the first position it changes; NaN when it
     does not fit the budget."""
     s = min(p, q)
     put_in(rem, k, p, u, cand, s)
-    ok, o, _ = eval_from(cand, s, k, seq, arr, objp, C, R, par, ip)
+    ok, o, _ = eval_from(cand, s, k, seq, arr, objp, D)
     return o if ok else np.nan
 
 
 @njit(cache=True, nogil=True)
-def replace(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap):  # type: ignore[no-untyped-def]
+def replace(seq, k, used, cand, rem, arr, objp, D, cap):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange (see
     :func:`replace_in`).  Returns the number of exchanges made (at most ``cap``)."""
     return replace_in(
-        seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, False,
+        seq, k, used, cand, rem, arr, objp, D, cap, False,
         np.zeros(0, dtype=np.bool_),
     )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
-def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narrow, focus):  # type: ignore[no-untyped-def]
+def replace_in(seq, k, used, cand, rem, arr, objp, D, cap, narrow, focus):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange.
 
@@ -749,6 +763,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
     when the same scan found nothing).  Returns the number of exchanges made (at most
     ``cap``).
     """
+    C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
@@ -763,7 +778,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
     o_rem = 0.0
     moves = 0
     while moves < cap:
-        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        obj, cost, _ = prefix(seq, k, D, arr, objp)
         least_added(seq, k, used, C, R, root, tail, lowest)
         fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
         tol = EPS * (1.0 + abs(obj))
@@ -784,7 +799,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
             without(seq, k, q, rem)
             if bounded:
                 # What is left without seq[q]: its objective, and F at each arrival.
-                o_rem = prefix(rem, k - 1, C, R, par, ip, ra, ro)[0]
+                o_rem = prefix(rem, k - 1, D, ra, ro)[0]
                 for p in range(k):
                     fb[p] = fval(0.0 if p == 0 else ra[p - 1], par, kind)
             left = cost + d_rem
@@ -815,8 +830,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, narr
                             o = replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr,
                                          objp, C, R, par, kind, tail)  # fmt: skip
                         if math.isnan(o):  # no shifted evaluation
-                            o = replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, C, R,
-                                                 par, ip)  # fmt: skip
+                            o = replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, D)
                             if math.isnan(o):
                                 continue
                     gain = o - pen[u] + pen[v] - obj
@@ -878,12 +892,12 @@ def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def order_moves(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap):  # type: ignore[no-untyped-def]
+def order_moves(seq, k, cand, rem, arr, objp, D, or_len, cap):  # type: ignore[no-untyped-def]
     """2-opt, or-opt, Swap and BackwardSwap once each under the true F."""
-    two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
-    or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
-    swap(seq, k, cand, arr, objp, C, R, par, ip, False, cap)
-    swap(seq, k, cand, arr, objp, C, R, par, ip, True, cap)
+    two_opt(seq, k, cand, arr, objp, D, cap)
+    or_opt(seq, k, cand, rem, arr, objp, D, or_len, cap)
+    swap(seq, k, cand, arr, objp, D, False, cap)
+    swap(seq, k, cand, arr, objp, D, True, cap)
 
 
 @njit(cache=True, nogil=True)
@@ -927,11 +941,7 @@ def local_search(  # type: ignore[no-untyped-def]
     work,
     arr,
     objp,
-    C,
-    R,
-    pen,
-    par,
-    ip,
+    D,
     max_ls,
     or_len,
     refill_len,
@@ -970,6 +980,7 @@ def local_search(  # type: ignore[no-untyped-def]
     Returns (new length, passes made, whether the search converged: its last pass ran
     every move and none found anything).
     """
+    _, _, _, _, ip = D
     ls = 0
     changed = False
     converged = False
@@ -989,47 +1000,41 @@ def local_search(  # type: ignore[no-untyped-def]
             if near and step != REPLACE and step != REFILL and step != FLIP:
                 continue  # found nothing from here before, and still finds nothing
             if step == TWO_OPT:
-                moves += two_opt(seq, k, cand, arr, objp, C, R, par, ip, cap)
+                moves += two_opt(seq, k, cand, arr, objp, D, cap)
             elif step == OR_OPT:
-                moves += or_opt(seq, k, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
+                moves += or_opt(seq, k, cand, rem, arr, objp, D, or_len, cap)
             elif step == SWAP:
-                moves += swap(seq, k, cand, arr, objp, C, R, par, ip, False, cap)
+                moves += swap(seq, k, cand, arr, objp, D, False, cap)
             elif step == BACKWARD_SWAP:
-                moves += swap(seq, k, cand, arr, objp, C, R, par, ip, True, cap)
+                moves += swap(seq, k, cand, arr, objp, D, True, cap)
             elif step == INSERT:
-                k2 = insert(seq, k, used, cand, arr, objp, C, R, pen, par, ip)
+                k2 = insert(seq, k, used, cand, arr, objp, D)
                 moves += k2 - k
                 k = k2
             elif step == REPLACE:
-                moves += replace_in(
-                    seq, k, used, cand, rem, arr, objp, C, R, pen, par, ip, cap, near, focus
-                )
+                moves += replace_in(seq, k, used, cand, rem, arr, objp, D, cap, near, focus)
             elif step == REFILL:
                 if refill_len > 0:
                     k, m = refill_in(
-                        seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, refill_len, cap,
+                        seq, k, used, rem, cand, arr, objp, D, refill_len, cap,
                         near, focus, delta, memo,
                     )  # fmt: skip
                     moves += m
             elif step == SQUEEZE:
                 if squeeze_on:
-                    k, m = squeeze(
-                        seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, cap
-                    )
+                    k, m = squeeze(seq, k, used, cand, rem, work, arr, objp, D, or_len, cap)
                     moves += m
             elif step == REPAIR:
                 if repair_n > 0:
                     k, m = insert_repair(
-                        seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip,
+                        seq, k, used, cand, rem, work, arr, objp, D,
                         or_len, repair_n, cap,
                     )  # fmt: skip
                     moves += m
             elif step == FLIP and flip_len > 0:
-                k, m = flip_refill(
-                    seq, k, used, rem, cand, arr, objp, C, R, pen, par, ip, flip_len, cap
-                )
+                k, m = flip_refill(seq, k, used, rem, cand, arr, objp, D, flip_len, cap)
                 moves += m
-            obj, cost, ok = prefix(seq, k, C, R, par, ip, arr, objp)
+            obj, cost, ok = prefix(seq, k, D, arr, objp)
             if ok and better(obj, cost, info[B_OBJECTIVE], info[B_COST]):
                 for t in range(k):
                     best[t] = seq[t]
@@ -1044,7 +1049,7 @@ def local_search(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, reach, stop_at=np.inf):  # type: ignore[no-untyped-def]
+def refill_bound(wseq, m, used, arr, objp, D, lowest, reach, stop_at=np.inf):  # type: ignore[no-untyped-def]
     """An upper bound on the augmented objective of any path that Insert can make from
     ``wseq[0:m]`` (valid when the costs obey the triangle inequality).
 
@@ -1064,10 +1069,11 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, reach, st
     and is returned without the search for the earliest positions when it is already
     below ``stop_at``.
     """
+    C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT] * (1.0 + 1e-12) + 1e-12
-    obj, cost, _ = prefix(wseq, m, C, R, par, ip, arr, objp)
+    obj, cost, _ = prefix(wseq, m, D, arr, objp)
     bound = obj - penalty_of(pen, wseq, m)
     if bound >= stop_at:
         return bound
@@ -1102,29 +1108,31 @@ def refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, reach, st
 
 
 @njit(cache=True, nogil=True)
-def cannot_win(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, lowest, reach):  # type: ignore[no-untyped-def]
+def cannot_win(wseq, m, used, arr, objp, D, best_aug, lowest, reach):  # type: ignore[no-untyped-def]
     """Whether no Insert refill of ``wseq[0:m]`` can beat the augmented objective
     ``best_aug`` (by :func:`refill_bound`, so only with the triangle inequality; with
     a margin far above rounding; ``lowest`` and ``reach`` as there)."""
-    return not math.isnan(losing_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug,
+    return not math.isnan(losing_bound(wseq, m, used, arr, objp, D, best_aug,
                                        lowest, reach))  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
-def losing_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, lowest, reach):  # type: ignore[no-untyped-def]
+def losing_bound(wseq, m, used, arr, objp, D, best_aug, lowest, reach):  # type: ignore[no-untyped-def]
     """The bound of :func:`refill_bound` when it shows that no Insert refill of
     ``wseq[0:m]`` can beat ``best_aug`` (see :func:`cannot_win`), else NaN."""
+    _, _, _, _, ip = D
     if ip[I_METRIC] != 1:
         return np.nan
     threshold = best_aug - EPS * 100.0 * (1.0 + abs(best_aug))
-    bound = refill_bound(wseq, m, used, arr, objp, C, R, pen, par, ip, lowest, reach, threshold)
+    bound = refill_bound(wseq, m, used, arr, objp, D, lowest, reach, threshold)
     return bound if bound < threshold else np.nan
 
 
 @njit(cache=True, nogil=True)
-def direct_reward(C, R, par, ip):  # type: ignore[no-untyped-def]
+def direct_reward(D):  # type: ignore[no-untyped-def]
     """Each node's reward at the arc from the root, the earliest any path can reach it
     when the costs obey the triangle inequality (F never rises)."""
+    C, R, _, par, ip = D
     kind, root = ip[I_KIND], ip[I_ROOT]
     out = np.empty(C.shape[0], dtype=np.float64)
     for u in range(C.shape[0]):
@@ -1134,20 +1142,20 @@ def direct_reward(C, R, par, ip):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True)
 def refill(  # type: ignore[no-untyped-def]
-    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap
+    seq, k, used, wseq, cand, arr, objp, D, max_len, cap
 ):
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
     with Insert; keep the best such result when it raises the augmented objective (see
     :func:`refill_in`).  Returns (new length, moves)."""
     return refill_in(
-        seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap, False,
+        seq, k, used, wseq, cand, arr, objp, D, max_len, cap, False,
         np.zeros(0, dtype=np.bool_), np.zeros(0), np.empty((k + 1, max_len + 1)),
     )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
 def refill_in(  # type: ignore[no-untyped-def]
-    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap, narrow, focus,
+    seq, k, used, wseq, cand, arr, objp, D, max_len, cap, narrow, focus,
     delta, memo,
 ):  # fmt: skip
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
@@ -1169,12 +1177,13 @@ def refill_in(  # type: ignore[no-untyped-def]
     so the memo less their change says whether it can now win, and it is refilled only
     then.  Returns (new length, moves).
     """
+    C, R, pen, par, ip = D
     n = C.shape[0]
     root, tail = ip[I_ROOT], ip[I_TAIL]
     lowest = np.empty(n, dtype=np.float64)
     here = np.empty(n, dtype=np.float64)
     kept = np.empty(seq.shape[0], dtype=np.int64)  # the best refill so far
-    reach = direct_reward(C, R, par, ip)
+    reach = direct_reward(D)
     moves = 0
     tails = par[P_REFILL_TAIL]
     share = par[P_REFILL_REACH]
@@ -1186,7 +1195,7 @@ def refill_in(  # type: ignore[no-untyped-def]
         if tails < span:
             t = max(1, int(tails))
             stride = (span + t - 1) // t
-        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        obj, cost, _ = prefix(seq, k, D, arr, objp)
         pens = penalty_of(pen, seq, k)
         best_aug = obj - pens
         best_cost = cost
@@ -1229,15 +1238,13 @@ def refill_in(  # type: ignore[no-untyped-def]
                 b = seq[q + seg] if q + seg < k else tail
                 for u in range(n):
                     here[u] = lesser(lowest[u], arc_in(C, a, u, b))
-                bound = losing_bound(
-                    wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, here, reach
-                )
+                bound = losing_bound(wseq, m, used, arr, objp, D, best_aug, here, reach)
                 if not math.isnan(bound):
                     memo[q, si] = bound - here_aug
                     continue  # no refill of this run can beat the best
                 # The removed run stays marked used, so Insert cannot put it back.
-                filled = insert_from(wseq, m, used, cand, arr, objp, C, R, pen, par, ip, here)
-                o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
+                filled = insert_from(wseq, m, used, cand, arr, objp, D, here)
+                o, c, ok = prefix(wseq, filled, D, arr, objp)
                 wp = penalty_of(pen, wseq, filled)
                 mark_used(used, wseq, filled, seq, k)
                 memo[q, si] = o - wp - here_aug if ok else -np.inf
@@ -1264,7 +1271,7 @@ def refill_in(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp):  # type: ignore[no-untyped-def]
+def flip_build(seq, k, i, j, keep, used, wseq, D, arr, objp):  # type: ignore[no-untyped-def]
     """Build ``seq`` with ``seq[i..j]`` reversed in ``wseq``, the nodes after ``j`` kept
     (``keep``; the tail cut from the end until the path is within budget) or dropped;
     the nodes left out are marked unused.  Returns the length, -1 if the reversed part
@@ -1283,7 +1290,7 @@ def flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp):  # typ
     else:
         for t in range(j + 1, k):
             used[seq[t]] = False
-    while not prefix(wseq, m, C, R, par, ip, arr, objp)[2]:
+    while not prefix(wseq, m, D, arr, objp)[2]:
         if m <= j + 1:
             return -1
         m -= 1
@@ -1293,7 +1300,7 @@ def flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp):  # typ
 
 @njit(cache=True, nogil=True)
 def flip_refill(  # type: ignore[no-untyped-def]
-    seq, k, used, wseq, cand, arr, objp, C, R, pen, par, ip, max_len, cap
+    seq, k, used, wseq, cand, arr, objp, D, max_len, cap
 ):
     """Reverse a run of 2 to ``max_len + 1`` visited nodes, keep what follows (cut to
     the budget) or drop it, and refill the path with Insert; keep the best such result
@@ -1304,11 +1311,12 @@ def flip_refill(  # type: ignore[no-untyped-def]
     continues elsewhere, and every path between the two is over budget or worse.
     Returns (new length, moves).
     """
+    C, _, pen, _, ip = D
     unknown = np.full(C.shape[0], -np.inf)  # reversed runs add positions of their own
-    reach = direct_reward(C, R, par, ip)
+    reach = direct_reward(D)
     moves = 0
     while moves < cap:
-        obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+        obj, cost, _ = prefix(seq, k, D, arr, objp)
         best_aug = obj - penalty_of(pen, seq, k)
         best_cost = cost
         best = (-1, -1, False)
@@ -1319,13 +1327,13 @@ def flip_refill(  # type: ignore[no-untyped-def]
                 for keep in (True, False):
                     if not keep and j == k - 1:
                         continue  # nothing after j to drop
-                    m = flip_build(seq, k, i, j, keep, used, wseq, C, R, par, ip, arr, objp)
+                    m = flip_build(seq, k, i, j, keep, used, wseq, D, arr, objp)
                     filled = max(m, 0)
                     if m > 0 and not cannot_win(
-                        wseq, m, used, arr, objp, C, R, pen, par, ip, best_aug, unknown, reach
+                        wseq, m, used, arr, objp, D, best_aug, unknown, reach
                     ):
-                        filled = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
-                        o, c, ok = prefix(wseq, filled, C, R, par, ip, arr, objp)
+                        filled = insert(wseq, m, used, cand, arr, objp, D)
+                        o, c, ok = prefix(wseq, filled, D, arr, objp)
                         wp = penalty_of(pen, wseq, filled)
                         if ok and better(o - wp, c, best_aug, best_cost):
                             best_aug = o - wp
@@ -1334,8 +1342,8 @@ def flip_refill(  # type: ignore[no-untyped-def]
                     mark_used(used, wseq, filled, seq, k)
         if best[0] < 0:
             return k, moves
-        m = flip_build(seq, k, best[0], best[1], best[2], used, wseq, C, R, par, ip, arr, objp)
-        k = insert(wseq, m, used, cand, arr, objp, C, R, pen, par, ip)
+        m = flip_build(seq, k, best[0], best[1], best[2], used, wseq, D, arr, objp)
+        k = insert(wseq, m, used, cand, arr, objp, D)
         for t in range(k):
             seq[t] = wseq[t]
         moves += 1
@@ -1346,7 +1354,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True)
 def squeeze(  # type: ignore[no-untyped-def]
-    seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, cap
+    seq, k, used, cand, rem, work, arr, objp, D, or_len, cap
 ):
     """TSP for cost alone, then Insert into the budget it frees, then the frontloading
     order moves; kept only if the result beats the current augmented objective.
@@ -1355,22 +1363,23 @@ def squeeze(  # type: ignore[no-untyped-def]
     F the shortest order may lose reward, so it is tried as one compound move instead
     of being accepted on its own.  Returns (new length, 1 if the move was made else 0).
     """
-    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    C, R, pen, par, ip = D
+    obj, cost, _ = prefix(seq, k, D, arr, objp)
     pens = penalty_of(pen, seq, k)
     ip0 = ip.copy()
     ip0[0] = 0
     for t in range(k):
         work[t] = seq[t]
-    two_opt(work, k, cand, arr, objp, C, R, par, ip0, cap)
-    or_opt(work, k, cand, rem, arr, objp, C, R, par, ip0, or_len, cap)
-    _, c0, _ = prefix(work, k, C, R, par, ip0, arr, objp)
+    two_opt(work, k, cand, arr, objp, Data(C, R, pen, par, ip0), cap)
+    or_opt(work, k, cand, rem, arr, objp, Data(C, R, pen, par, ip0), or_len, cap)
+    _, c0, _ = prefix(work, k, Data(C, R, pen, par, ip0), arr, objp)
     if c0 >= cost - EPS * (1.0 + cost):
         return k, 0
-    wk = insert(work, k, used, cand, arr, objp, C, R, pen, par, ip)
+    wk = insert(work, k, used, cand, arr, objp, D)
     if wk == k:
         return k, 0
-    order_moves(work, wk, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
-    o, c, ok = prefix(work, wk, C, R, par, ip, arr, objp)
+    order_moves(work, wk, cand, rem, arr, objp, D, or_len, cap)
+    o, c, ok = prefix(work, wk, D, arr, objp)
     wp = penalty_of(pen, work, wk)
     if ok and better(o - wp, c, obj - pens, cost):
         for t in range(wk):
@@ -1382,7 +1391,7 @@ def squeeze(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True)
 def insert_repair(  # type: ignore[no-untyped-def]
-    seq, k, used, cand, rem, work, arr, objp, C, R, pen, par, ip, or_len, ncand, cap
+    seq, k, used, cand, rem, work, arr, objp, D, or_len, ncand, cap
 ):
     """Insert a node that does not fit, then shorten the path (TSP for cost alone)
     until it does, then restore the frontloading order and fill what budget is left.
@@ -1391,10 +1400,11 @@ def insert_repair(  # type: ignore[no-untyped-def]
     cheapest insertion is over budget; the best result is kept if it beats the current
     augmented objective.  Returns (new length, 1 if a move was made else 0).
     """
+    C, R, pen, par, ip = D
     n = C.shape[0]
     root, tail = ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
-    obj, cost, _ = prefix(seq, k, C, R, par, ip, arr, objp)
+    obj, cost, _ = prefix(seq, k, D, arr, objp)
     pens = penalty_of(pen, seq, k)
     # Candidates: cheapest position of each unvisited node, ranked by reward per cost.
     score = np.full(n, -1.0)
@@ -1434,15 +1444,15 @@ def insert_repair(  # type: ignore[no-untyped-def]
         m = k + 1
         # Shorten only what comes after the new node: the frontloaded part before it
         # keeps its order.
-        two_opt(work, m, cand, arr, objp, C, R, par_free, ip0, cap, p + 1)
-        or_opt(work, m, cand, rem, arr, objp, C, R, par_free, ip0, or_len, cap, p + 1)
-        ok = prefix(work, m, C, R, par, ip0, arr, objp)[2]
+        two_opt(work, m, cand, arr, objp, Data(C, R, pen, par_free, ip0), cap, p + 1)
+        or_opt(work, m, cand, rem, arr, objp, Data(C, R, pen, par_free, ip0), or_len, cap, p + 1)
+        ok = prefix(work, m, Data(C, R, pen, par, ip0), arr, objp)[2]
         if not ok:
             continue
         used[u] = True
-        m2 = insert(work, m, used, cand, arr, objp, C, R, pen, par, ip)
-        order_moves(work, m2, cand, rem, arr, objp, C, R, par, ip, or_len, cap)
-        o, c, ok = prefix(work, m2, C, R, par, ip, arr, objp)
+        m2 = insert(work, m, used, cand, arr, objp, D)
+        order_moves(work, m2, cand, rem, arr, objp, D, or_len, cap)
+        o, c, ok = prefix(work, m2, D, arr, objp)
         wp = penalty_of(pen, work, m2)
         if ok and better(o - wp, c, best_aug, best_cost):
             best_aug = o - wp

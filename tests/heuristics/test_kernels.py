@@ -159,7 +159,7 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
     u = int(free[k])
     arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
     ex, rs = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
-    _, cost, _ = kern.prefix(seq, k, C, R, par, ip, arr, objp)
+    _, cost, _ = kern.prefix(seq, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
     if not kern.shift_prepare(seq, k, arr, R, par, kind, ex, rs):
         # Only an exponent out of range turns it off (Insert then sums in full).
         assert kind == kern.LOGISTIC
@@ -171,7 +171,9 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
         nxt = int(seq[p]) if p < k else tail
         d = kern.arc_in(C, prev, u, nxt)
         cand[: k + 1] = np.insert(seq[:k], p, u)
-        _, full, c = kern.eval_from(cand, 0, k + 1, seq, arr, objp, C, R, par, ip)
+        _, full, c = kern.eval_from(
+            cand, 0, k + 1, seq, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip)
+        )
         a_u = (arr[p - 1] if p else 0.0) + C[prev, u]
         fast = (objp[p - 1] if p else 0.0) + R[u] * kern.fval(a_u, par, kind)
         if p < k:
@@ -191,7 +193,9 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
             d_ins = kern.arc_in(C, prev, u, nxt)
             c = cost + d_rem + d_ins
             cand[:k] = np.insert(rem, p, u)
-            _, full, c_full = kern.eval_from(cand, 0, k, seq, arr, objp, C, R, par, ip)
+            _, full, c_full = kern.eval_from(
+                cand, 0, k, seq, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip)
+            )
             fast = kern.replaced(
                 seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr, objp, C, R, par, kind, tail
             )
@@ -241,14 +245,16 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
         for v in order:  # a feasible start of random nodes
             seq[k] = v
             arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
-            if not kern.prefix(seq, k + 1, pb.C, pb.R, pb.par, pb.ip, arr, objp)[2]:
+            if not kern.prefix(
+                seq, k + 1, kern.Data(pb.C, pb.R, np.zeros(len(pb.R)), pb.par, pb.ip), arr, objp
+            )[2]:
                 break
             used[v] = True
             k += 1
         buf = [np.zeros(inst.n + 1, dtype=np.int64) for _ in range(2)]
         arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
         moves = kern.replace(
-            seq, k, used, buf[0], buf[1], arr, objp, pb.C, pb.R, pen, pb.par, pb.ip, 50
+            seq, k, used, buf[0], buf[1], arr, objp, kern.Data(pb.C, pb.R, pen, pb.par, pb.ip), 50
         )
         runs.append((moves, seq[:k].tolist(), used.tolist()))
     assert runs[0] == runs[1]
@@ -277,7 +283,9 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
                     break  # every position has the same gain: the first that fits
         arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
         buf = [np.zeros(inst.n + 1, dtype=np.int64) for _ in range(2)]
-        moves = kern.replace(seq, k, used, buf[0], buf[1], arr, objp, C, R, pen, pb.par, pb.ip, 1)
+        moves = kern.replace(
+            seq, k, used, buf[0], buf[1], arr, objp, kern.Data(C, R, pen, pb.par, pb.ip), 1
+        )
         assert (moves, seq[:k].tolist()) == (
             (0, start.tolist()) if best[1] is None else (1, best[1])
         )
@@ -306,7 +314,12 @@ def _random_state(
     k = 0
     for v in rng.permutation([v for v in range(inst.n) if not used[v]]):
         seq[k] = v
-        if not kern.prefix(seq, k + 1, pb.C, pb.R, pb.par, pb.ip, arr, objp)[2] or k >= 8:
+        if (
+            not kern.prefix(
+                seq, k + 1, kern.Data(pb.C, pb.R, np.zeros(len(pb.R)), pb.par, pb.ip), arr, objp
+            )[2]
+            or k >= 8
+        ):
             break
         used[v] = True
         k += 1
@@ -341,7 +354,9 @@ def test_insert_skips_change_nothing(
     want, free = seq[:k].tolist(), used.copy()
     while metric:  # the plain scan: every node at every position, scored in full
         cur = np.array([*want, 0], dtype=np.int64)
-        obj, cost, _ = kern.prefix(cur, len(want), C, R, par, ip, arr, objp)
+        obj, cost, _ = kern.prefix(
+            cur, len(want), kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp
+        )
         tol, ctol = kern.EPS * (1 + abs(obj)), kern.EPS * (1 + cost)
         best = (-1.0, None)
         for u in range(n):
@@ -349,7 +364,15 @@ def test_insert_skips_change_nothing(
                 continue
             for p in range(len(want) + 1):
                 trial = np.array([*want[:p], u, *want[p:], 0], dtype=np.int64)
-                ok, o, c = kern.eval_from(trial, 0, len(want) + 1, cur, arr, objp, C, R, par, ip)
+                ok, o, c = kern.eval_from(
+                    trial,
+                    0,
+                    len(want) + 1,
+                    cur,
+                    arr,
+                    objp,
+                    kern.Data(C, R, np.zeros(len(R)), par, ip),
+                )
                 if shape == "constant":
                     # As Insert has it: the same gain at every position, and the cost
                     # from the added arcs (so that a tie, a position and its mirror on
@@ -383,9 +406,11 @@ def test_insert_skips_change_nothing(
         s, mask = seq.copy(), used.copy()
         cand = np.zeros(n + 1, dtype=np.int64)
         if bound is None:
-            got = kern.insert(s, k, mask, cand, arr, objp, C, R, pen, par, ip)
+            got = kern.insert(s, k, mask, cand, arr, objp, kern.Data(C, R, pen, par, ip))
         else:
-            got = kern.insert_from(s, k, mask, cand, arr, objp, C, R, pen, par, ip, bound)
+            got = kern.insert_from(
+                s, k, mask, cand, arr, objp, kern.Data(C, R, pen, par, ip), bound
+            )
         paths.append(s[:got].tolist())
     assert paths[0] == paths[1]
     if metric:
@@ -413,7 +438,7 @@ def test_swap_cost_check_changes_nothing(
     n = C.shape[0]
     arr, objp = np.zeros(n + 1), np.zeros(n + 1)
     want = seq.copy()
-    obj, cost, _ = kern.prefix(want, k, C, R, par, ip, arr, objp)
+    obj, cost, _ = kern.prefix(want, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
     improved = True
     while improved:  # the plain scan, in the kernel's order
         improved = False
@@ -423,14 +448,18 @@ def test_swap_cost_check_changes_nothing(
                 j = i - 1 - jj if backward else i + 1 + jj
                 trial = want.copy()
                 trial[i], trial[j] = want[j], want[i]
-                ok, o, c = kern.eval_from(trial, 0, k, want, arr, objp, C, R, par, ip)
+                ok, o, c = kern.eval_from(
+                    trial, 0, k, want, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip)
+                )
                 if ok and kern.better(o, c, obj, cost):
                     want = trial
-                    obj, cost, _ = kern.prefix(want, k, C, R, par, ip, arr, objp)
+                    obj, cost, _ = kern.prefix(
+                        want, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp
+                    )
                     improved = True
     got = seq.copy()
     cand = np.zeros(n + 1, dtype=np.int64)
-    kern.swap(got, k, cand, arr, objp, C, R, par, ip, backward, 10_000)
+    kern.swap(got, k, cand, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip), backward, 10_000)
     assert got[:k].tolist() == want[:k].tolist()
 
 
@@ -516,19 +545,21 @@ def test_the_refill_tries_the_whole_tails_within_reach(
     span = max(1, math.ceil(reach * k))
     stride = math.ceil(span / max(1, int(tails))) if tails < span else 1
 
-    obj, cost, _ = kern.prefix(seq, k, C, R, par, ip, arr, objp)
+    obj, cost, _ = kern.prefix(seq, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
     best_aug, best_cost, want = obj - kern.penalty_of(pen, seq, k), cost, seq[:k].tolist()
     for q in range(k):
         if k - q > span or (k - q) % stride:
             continue
         wseq, free = seq.copy(), used.copy()  # the removed tail stays marked used
-        filled = kern.insert(wseq, q, free, cand, arr, objp, C, R, pen, par, ip)
-        o, c, ok = kern.prefix(wseq, filled, C, R, par, ip, arr, objp)
+        filled = kern.insert(wseq, q, free, cand, arr, objp, kern.Data(C, R, pen, par, ip))
+        o, c, ok = kern.prefix(wseq, filled, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
         aug = o - kern.penalty_of(pen, wseq, filled)
         if ok and kern.better(aug, c, best_aug, best_cost):
             best_aug, best_cost, want = aug, c, wseq[:filled].tolist()
 
     got, mask, wseq = seq.copy(), used.copy(), np.zeros(n + 1, dtype=np.int64)
-    k2, moves = kern.refill(got, k, mask, wseq, cand, arr, objp, C, R, pen, par, ip, 0, 1)
+    k2, moves = kern.refill(
+        got, k, mask, wseq, cand, arr, objp, kern.Data(C, R, pen, par, ip), 0, 1
+    )
     assert got[:k2].tolist() == want
     assert moves == (want != seq[:k].tolist())
