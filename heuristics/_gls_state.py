@@ -31,6 +31,7 @@ class SearchState:
         self.work = np.zeros(n + 1, dtype=np.int64)
         self.arr = np.zeros(n + 1, dtype=np.float64)
         self.objp = np.zeros(n + 1, dtype=np.float64)
+        self.buf = kern.Buf(self.cand, self.rem, self.work, self.arr, self.objp)
         self.used = problem.used.copy()
         self.pen = np.zeros(n, dtype=np.float64)
         #: The problem and the penalties as the kernels take them (the same arrays).
@@ -95,7 +96,7 @@ class SearchState:
     def insert(self) -> None:
         self.k = int(
             kern.insert(
-                self.seq, self.k, self.used, self.cand, self.arr, self.objp,
+                self.seq, self.k, self.used, self.buf,
                 self.data,
             )
         )  # fmt: skip
@@ -124,7 +125,7 @@ class SearchState:
             self.converged = False  # no memo of the refill for these parameters
         narrow = self._focus()
         k, passes, converged = kern.local_search(
-            self.seq, self.k, self.used, self.cand, self.rem, self.work, self.arr, self.objp,
+            self.seq, self.k, self.used, self.buf,
             self.data,
             params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
             params.repair_candidates, params.move_cap, self.best, self.info, not same,
@@ -157,7 +158,7 @@ class SearchState:
     def swaps(self, params: GLSParams) -> None:
         for backward in (False, True):
             kern.swap(
-                self.seq, self.k, self.cand, self.arr, self.objp,
+                self.seq, self.k, self.buf,
                 self.data, backward, params.move_cap,
             )  # fmt: skip
         self.keep_if_better()

@@ -40,7 +40,7 @@ from numba.core import config as numba_config
 from numba.core import types
 from numba.extending import intrinsic
 
-__all__ = ["INFO", "IP", "MOVES", "PAR", "Data"]
+__all__ = ["INFO", "IP", "MOVES", "PAR", "Buf", "Data"]
 
 # The kernels take their state as flat arrays (numba compiles them to plain loops); these
 # names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
@@ -75,6 +75,10 @@ TWO_OPT, OR_OPT, SWAP, BACKWARD_SWAP, INSERT, REPLACE, REFILL, SQUEEZE, REPAIR, 
 #: ``R``, the guided local search penalty of each node ``pen`` (in objective units), and
 #: the float and integer parameters ``par`` and ``ip`` (:data:`PAR`, :data:`IP`).
 Data = namedtuple("Data", ["C", "R", "pen", "par", "ip"])
+#: A search's buffers, one value passed whole: the candidate a move builds (``cand``),
+#: the work sequences of removals and compound moves (``rem``, ``work``), and the
+#: current solution's prefix arrays (``arr``: arrival costs, ``objp``: objective so far).
+Buf = namedtuple("Buf", ["cand", "rem", "work", "arr", "objp"])
 
 EPS = 1e-10
 
@@ -240,7 +244,7 @@ def link(C, u, v):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def two_opt(seq, k, cand, arr, objp, D, cap, lo=0):  # type: ignore[no-untyped-def]
+def two_opt(seq, k, B, D, cap, lo=0):  # type: ignore[no-untyped-def]
     """Reverse segments ``seq[i..j]`` while that improves (first improvement).
 
     The new total cost comes from four arcs and the segment's reversed cost in O(1);
@@ -248,6 +252,7 @@ def two_opt(seq, k, cand, arr, objp, D, cap, lo=0):  # type: ignore[no-untyped-d
     so only the others are evaluated from ``i`` on.  Only positions from ``lo`` on
     change.  Returns the number of moves made (at most ``cap``).
     """
+    cand, _, _, arr, objp = B
     C, _, _, par, ip = D
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
@@ -294,13 +299,14 @@ def two_opt(seq, k, cand, arr, objp, D, cap, lo=0):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True, nogil=True)
-def or_opt(seq, k, cand, rem, arr, objp, D, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
+def or_opt(seq, k, B, D, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
     """Move a segment of 1 to ``max_len`` nodes elsewhere, forward or reversed.
 
     Total costs in O(1) as in :func:`two_opt`.  After a move the scan goes on with
     the next segment start.  Only positions from ``lo`` on change.  Returns the number
     of moves made (at most ``cap``).
     """
+    cand, rem, _, arr, objp = B
     C, _, _, par, ip = D
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
@@ -390,7 +396,7 @@ def swap_delta(seq, k, C, root, tail, i, j):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def swap(seq, k, cand, arr, objp, D, backward, cap):  # type: ignore[no-untyped-def]
+def swap(seq, k, B, D, backward, cap):  # type: ignore[no-untyped-def]
     """Exchange the positions of two visited nodes while that improves.
 
     Forward: ``i`` from the front, ``j`` after it.  Backward: ``i`` from the back, ``j``
@@ -398,6 +404,7 @@ def swap(seq, k, cand, arr, objp, D, backward, cap):  # type: ignore[no-untyped-
     first (frontloading); an exchange that keeps the objective is made only if it cuts
     the total cost.  Returns the number of moves made (at most ``cap``).
     """
+    cand, _, _, arr, objp = B
     C, _, _, par, ip = D
     root, tail = ip[I_ROOT], ip[I_TAIL]
     # The exchange's cost from the arcs it changes decides only what is over the budget
@@ -550,16 +557,16 @@ def least_added(seq, k, used, C, R, root, tail, out):  # type: ignore[no-untyped
 
 
 @njit(cache=True, nogil=True)
-def insert(seq, k, used, cand, arr, objp, D):  # type: ignore[no-untyped-def]
+def insert(seq, k, used, B, D):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains (:func:`insert_from` knowing no bound on
     their added costs).  Returns the new length."""
     C, _, _, _, _ = D
     lowest = np.full(C.shape[0], -np.inf)
-    return insert_from(seq, k, used, cand, arr, objp, D, lowest)
+    return insert_from(seq, k, used, B, D, lowest)
 
 
 @njit(cache=True, nogil=True)
-def insert_from(seq, k, used, cand, arr, objp, D, lowest):  # type: ignore[no-untyped-def]
+def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains: each time the (node, position) of the
     largest augmented-objective gain per unit of added cost (on a tie, the first in
     node-then-position order).  Returns the new length.
@@ -577,6 +584,7 @@ def insert_from(seq, k, used, cand, arr, objp, D, lowest):  # type: ignore[no-un
     that bound is gone no later position can bring a gain), then by its reward at its
     own arrival (the nodes after it, arriving later, only lose).
     """
+    cand, _, _, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -724,10 +732,11 @@ def put_in(rem, k, p, u, out, lo):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, D):  # type: ignore[no-untyped-def]
+def replaced_in_full(seq, k, q, u, p, B, D):  # type: ignore[no-untyped-def]
     """The objective of ``seq`` with position ``q`` replaced by ``u`` at position ``p``
     of what is left (``rem``), summed from the first position it changes; NaN when it
     does not fit the budget."""
+    cand, rem, _, arr, objp = B
     s = min(p, q)
     put_in(rem, k, p, u, cand, s)
     ok, o, _ = eval_from(cand, s, k, seq, arr, objp, D)
@@ -735,18 +744,18 @@ def replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, D):  # type: ignore[
 
 
 @njit(cache=True, nogil=True)
-def replace(seq, k, used, cand, rem, arr, objp, D, cap):  # type: ignore[no-untyped-def]
+def replace(seq, k, used, B, D, cap):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange (see
     :func:`replace_in`).  Returns the number of exchanges made (at most ``cap``)."""
     return replace_in(
-        seq, k, used, cand, rem, arr, objp, D, cap, False,
+        seq, k, used, B, D, cap, False,
         np.zeros(0, dtype=np.bool_),
     )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
-def replace_in(seq, k, used, cand, rem, arr, objp, D, cap, narrow, focus):  # type: ignore[no-untyped-def]
+def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange.
 
@@ -763,6 +772,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, D, cap, narrow, focus):  # ty
     when the same scan found nothing).  Returns the number of exchanges made (at most
     ``cap``).
     """
+    _, rem, _, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -830,7 +840,7 @@ def replace_in(seq, k, used, cand, rem, arr, objp, D, cap, narrow, focus):  # ty
                             o = replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr,
                                          objp, C, R, par, kind, tail)  # fmt: skip
                         if math.isnan(o):  # no shifted evaluation
-                            o = replaced_in_full(seq, k, q, u, p, rem, cand, arr, objp, D)
+                            o = replaced_in_full(seq, k, q, u, p, B, D)
                             if math.isnan(o):
                                 continue
                     gain = o - pen[u] + pen[v] - obj
@@ -892,12 +902,12 @@ def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def order_moves(seq, k, cand, rem, arr, objp, D, or_len, cap):  # type: ignore[no-untyped-def]
+def order_moves(seq, k, B, D, or_len, cap):  # type: ignore[no-untyped-def]
     """2-opt, or-opt, Swap and BackwardSwap once each under the true F."""
-    two_opt(seq, k, cand, arr, objp, D, cap)
-    or_opt(seq, k, cand, rem, arr, objp, D, or_len, cap)
-    swap(seq, k, cand, arr, objp, D, False, cap)
-    swap(seq, k, cand, arr, objp, D, True, cap)
+    two_opt(seq, k, B, D, cap)
+    or_opt(seq, k, B, D, or_len, cap)
+    swap(seq, k, B, D, False, cap)
+    swap(seq, k, B, D, True, cap)
 
 
 @njit(cache=True, nogil=True)
@@ -936,11 +946,7 @@ def local_search(  # type: ignore[no-untyped-def]
     seq,
     k,
     used,
-    cand,
-    rem,
-    work,
-    arr,
-    objp,
+    B,
     D,
     max_ls,
     or_len,
@@ -980,6 +986,7 @@ def local_search(  # type: ignore[no-untyped-def]
     Returns (new length, passes made, whether the search converged: its last pass ran
     every move and none found anything).
     """
+    _, _, _, arr, objp = B
     _, _, _, _, ip = D
     ls = 0
     changed = False
@@ -1000,39 +1007,39 @@ def local_search(  # type: ignore[no-untyped-def]
             if near and step != REPLACE and step != REFILL and step != FLIP:
                 continue  # found nothing from here before, and still finds nothing
             if step == TWO_OPT:
-                moves += two_opt(seq, k, cand, arr, objp, D, cap)
+                moves += two_opt(seq, k, B, D, cap)
             elif step == OR_OPT:
-                moves += or_opt(seq, k, cand, rem, arr, objp, D, or_len, cap)
+                moves += or_opt(seq, k, B, D, or_len, cap)
             elif step == SWAP:
-                moves += swap(seq, k, cand, arr, objp, D, False, cap)
+                moves += swap(seq, k, B, D, False, cap)
             elif step == BACKWARD_SWAP:
-                moves += swap(seq, k, cand, arr, objp, D, True, cap)
+                moves += swap(seq, k, B, D, True, cap)
             elif step == INSERT:
-                k2 = insert(seq, k, used, cand, arr, objp, D)
+                k2 = insert(seq, k, used, B, D)
                 moves += k2 - k
                 k = k2
             elif step == REPLACE:
-                moves += replace_in(seq, k, used, cand, rem, arr, objp, D, cap, near, focus)
+                moves += replace_in(seq, k, used, B, D, cap, near, focus)
             elif step == REFILL:
                 if refill_len > 0:
                     k, m = refill_in(
-                        seq, k, used, rem, cand, arr, objp, D, refill_len, cap,
+                        seq, k, used, B, D, refill_len, cap,
                         near, focus, delta, memo,
                     )  # fmt: skip
                     moves += m
             elif step == SQUEEZE:
                 if squeeze_on:
-                    k, m = squeeze(seq, k, used, cand, rem, work, arr, objp, D, or_len, cap)
+                    k, m = squeeze(seq, k, used, B, D, or_len, cap)
                     moves += m
             elif step == REPAIR:
                 if repair_n > 0:
                     k, m = insert_repair(
-                        seq, k, used, cand, rem, work, arr, objp, D,
+                        seq, k, used, B, D,
                         or_len, repair_n, cap,
                     )  # fmt: skip
                     moves += m
             elif step == FLIP and flip_len > 0:
-                k, m = flip_refill(seq, k, used, rem, cand, arr, objp, D, flip_len, cap)
+                k, m = flip_refill(seq, k, used, B, D, flip_len, cap)
                 moves += m
             obj, cost, ok = prefix(seq, k, D, arr, objp)
             if ok and better(obj, cost, info[B_OBJECTIVE], info[B_COST]):
@@ -1142,20 +1149,20 @@ def direct_reward(D):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True)
 def refill(  # type: ignore[no-untyped-def]
-    seq, k, used, wseq, cand, arr, objp, D, max_len, cap
+    seq, k, used, B, D, max_len, cap
 ):
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
     with Insert; keep the best such result when it raises the augmented objective (see
     :func:`refill_in`).  Returns (new length, moves)."""
     return refill_in(
-        seq, k, used, wseq, cand, arr, objp, D, max_len, cap, False,
+        seq, k, used, B, D, max_len, cap, False,
         np.zeros(0, dtype=np.bool_), np.zeros(0), np.empty((k + 1, max_len + 1)),
     )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
 def refill_in(  # type: ignore[no-untyped-def]
-    seq, k, used, wseq, cand, arr, objp, D, max_len, cap, narrow, focus,
+    seq, k, used, B, D, max_len, cap, narrow, focus,
     delta, memo,
 ):  # fmt: skip
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
@@ -1177,6 +1184,7 @@ def refill_in(  # type: ignore[no-untyped-def]
     so the memo less their change says whether it can now win, and it is refilled only
     then.  Returns (new length, moves).
     """
+    _, wseq, _, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
     root, tail = ip[I_ROOT], ip[I_TAIL]
@@ -1243,7 +1251,7 @@ def refill_in(  # type: ignore[no-untyped-def]
                     memo[q, si] = bound - here_aug
                     continue  # no refill of this run can beat the best
                 # The removed run stays marked used, so Insert cannot put it back.
-                filled = insert_from(wseq, m, used, cand, arr, objp, D, here)
+                filled = insert_from(wseq, m, used, B, D, here)
                 o, c, ok = prefix(wseq, filled, D, arr, objp)
                 wp = penalty_of(pen, wseq, filled)
                 mark_used(used, wseq, filled, seq, k)
@@ -1300,7 +1308,7 @@ def flip_build(seq, k, i, j, keep, used, wseq, D, arr, objp):  # type: ignore[no
 
 @njit(cache=True, nogil=True)
 def flip_refill(  # type: ignore[no-untyped-def]
-    seq, k, used, wseq, cand, arr, objp, D, max_len, cap
+    seq, k, used, B, D, max_len, cap
 ):
     """Reverse a run of 2 to ``max_len + 1`` visited nodes, keep what follows (cut to
     the budget) or drop it, and refill the path with Insert; keep the best such result
@@ -1311,6 +1319,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
     continues elsewhere, and every path between the two is over budget or worse.
     Returns (new length, moves).
     """
+    _, wseq, _, arr, objp = B
     C, _, pen, _, ip = D
     unknown = np.full(C.shape[0], -np.inf)  # reversed runs add positions of their own
     reach = direct_reward(D)
@@ -1332,7 +1341,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
                     if m > 0 and not cannot_win(
                         wseq, m, used, arr, objp, D, best_aug, unknown, reach
                     ):
-                        filled = insert(wseq, m, used, cand, arr, objp, D)
+                        filled = insert(wseq, m, used, B, D)
                         o, c, ok = prefix(wseq, filled, D, arr, objp)
                         wp = penalty_of(pen, wseq, filled)
                         if ok and better(o - wp, c, best_aug, best_cost):
@@ -1343,7 +1352,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
         if best[0] < 0:
             return k, moves
         m = flip_build(seq, k, best[0], best[1], best[2], used, wseq, D, arr, objp)
-        k = insert(wseq, m, used, cand, arr, objp, D)
+        k = insert(wseq, m, used, B, D)
         for t in range(k):
             seq[t] = wseq[t]
         moves += 1
@@ -1354,7 +1363,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True)
 def squeeze(  # type: ignore[no-untyped-def]
-    seq, k, used, cand, rem, work, arr, objp, D, or_len, cap
+    seq, k, used, B, D, or_len, cap
 ):
     """TSP for cost alone, then Insert into the budget it frees, then the frontloading
     order moves; kept only if the result beats the current augmented objective.
@@ -1363,6 +1372,7 @@ def squeeze(  # type: ignore[no-untyped-def]
     F the shortest order may lose reward, so it is tried as one compound move instead
     of being accepted on its own.  Returns (new length, 1 if the move was made else 0).
     """
+    _, _, work, arr, objp = B
     C, R, pen, par, ip = D
     obj, cost, _ = prefix(seq, k, D, arr, objp)
     pens = penalty_of(pen, seq, k)
@@ -1370,15 +1380,15 @@ def squeeze(  # type: ignore[no-untyped-def]
     ip0[0] = 0
     for t in range(k):
         work[t] = seq[t]
-    two_opt(work, k, cand, arr, objp, Data(C, R, pen, par, ip0), cap)
-    or_opt(work, k, cand, rem, arr, objp, Data(C, R, pen, par, ip0), or_len, cap)
+    two_opt(work, k, B, Data(C, R, pen, par, ip0), cap)
+    or_opt(work, k, B, Data(C, R, pen, par, ip0), or_len, cap)
     _, c0, _ = prefix(work, k, Data(C, R, pen, par, ip0), arr, objp)
     if c0 >= cost - EPS * (1.0 + cost):
         return k, 0
-    wk = insert(work, k, used, cand, arr, objp, D)
+    wk = insert(work, k, used, B, D)
     if wk == k:
         return k, 0
-    order_moves(work, wk, cand, rem, arr, objp, D, or_len, cap)
+    order_moves(work, wk, B, D, or_len, cap)
     o, c, ok = prefix(work, wk, D, arr, objp)
     wp = penalty_of(pen, work, wk)
     if ok and better(o - wp, c, obj - pens, cost):
@@ -1391,7 +1401,7 @@ def squeeze(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True)
 def insert_repair(  # type: ignore[no-untyped-def]
-    seq, k, used, cand, rem, work, arr, objp, D, or_len, ncand, cap
+    seq, k, used, B, D, or_len, ncand, cap
 ):
     """Insert a node that does not fit, then shorten the path (TSP for cost alone)
     until it does, then restore the frontloading order and fill what budget is left.
@@ -1400,6 +1410,7 @@ def insert_repair(  # type: ignore[no-untyped-def]
     cheapest insertion is over budget; the best result is kept if it beats the current
     augmented objective.  Returns (new length, 1 if a move was made else 0).
     """
+    _, _, work, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
     root, tail = ip[I_ROOT], ip[I_TAIL]
@@ -1444,14 +1455,14 @@ def insert_repair(  # type: ignore[no-untyped-def]
         m = k + 1
         # Shorten only what comes after the new node: the frontloaded part before it
         # keeps its order.
-        two_opt(work, m, cand, arr, objp, Data(C, R, pen, par_free, ip0), cap, p + 1)
-        or_opt(work, m, cand, rem, arr, objp, Data(C, R, pen, par_free, ip0), or_len, cap, p + 1)
+        two_opt(work, m, B, Data(C, R, pen, par_free, ip0), cap, p + 1)
+        or_opt(work, m, B, Data(C, R, pen, par_free, ip0), or_len, cap, p + 1)
         ok = prefix(work, m, Data(C, R, pen, par, ip0), arr, objp)[2]
         if not ok:
             continue
         used[u] = True
-        m2 = insert(work, m, used, cand, arr, objp, D)
-        order_moves(work, m2, cand, rem, arr, objp, D, or_len, cap)
+        m2 = insert(work, m, used, B, D)
+        order_moves(work, m2, B, D, or_len, cap)
         o, c, ok = prefix(work, m2, D, arr, objp)
         wp = penalty_of(pen, work, m2)
         if ok and better(o - wp, c, best_aug, best_cost):

@@ -254,7 +254,12 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
         buf = [np.zeros(inst.n + 1, dtype=np.int64) for _ in range(2)]
         arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
         moves = kern.replace(
-            seq, k, used, buf[0], buf[1], arr, objp, kern.Data(pb.C, pb.R, pen, pb.par, pb.ip), 50
+            seq,
+            k,
+            used,
+            kern.Buf(buf[0], buf[1], np.zeros_like(buf[0]), arr, objp),
+            kern.Data(pb.C, pb.R, pen, pb.par, pb.ip),
+            50,
         )
         runs.append((moves, seq[:k].tolist(), used.tolist()))
     assert runs[0] == runs[1]
@@ -284,7 +289,12 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
         arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
         buf = [np.zeros(inst.n + 1, dtype=np.int64) for _ in range(2)]
         moves = kern.replace(
-            seq, k, used, buf[0], buf[1], arr, objp, kern.Data(C, R, pen, pb.par, pb.ip), 1
+            seq,
+            k,
+            used,
+            kern.Buf(buf[0], buf[1], np.zeros_like(buf[0]), arr, objp),
+            kern.Data(C, R, pen, pb.par, pb.ip),
+            1,
         )
         assert (moves, seq[:k].tolist()) == (
             (0, start.tolist()) if best[1] is None else (1, best[1])
@@ -406,10 +416,21 @@ def test_insert_skips_change_nothing(
         s, mask = seq.copy(), used.copy()
         cand = np.zeros(n + 1, dtype=np.int64)
         if bound is None:
-            got = kern.insert(s, k, mask, cand, arr, objp, kern.Data(C, R, pen, par, ip))
+            got = kern.insert(
+                s,
+                k,
+                mask,
+                kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+                kern.Data(C, R, pen, par, ip),
+            )
         else:
             got = kern.insert_from(
-                s, k, mask, cand, arr, objp, kern.Data(C, R, pen, par, ip), bound
+                s,
+                k,
+                mask,
+                kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+                kern.Data(C, R, pen, par, ip),
+                bound,
             )
         paths.append(s[:got].tolist())
     assert paths[0] == paths[1]
@@ -459,7 +480,14 @@ def test_swap_cost_check_changes_nothing(
                     improved = True
     got = seq.copy()
     cand = np.zeros(n + 1, dtype=np.int64)
-    kern.swap(got, k, cand, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip), backward, 10_000)
+    kern.swap(
+        got,
+        k,
+        kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+        kern.Data(C, R, np.zeros(len(R)), par, ip),
+        backward,
+        10_000,
+    )
     assert got[:k].tolist() == want[:k].tolist()
 
 
@@ -551,7 +579,13 @@ def test_the_refill_tries_the_whole_tails_within_reach(
         if k - q > span or (k - q) % stride:
             continue
         wseq, free = seq.copy(), used.copy()  # the removed tail stays marked used
-        filled = kern.insert(wseq, q, free, cand, arr, objp, kern.Data(C, R, pen, par, ip))
+        filled = kern.insert(
+            wseq,
+            q,
+            free,
+            kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+            kern.Data(C, R, pen, par, ip),
+        )
         o, c, ok = kern.prefix(wseq, filled, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
         aug = o - kern.penalty_of(pen, wseq, filled)
         if ok and kern.better(aug, c, best_aug, best_cost):
@@ -559,7 +593,13 @@ def test_the_refill_tries_the_whole_tails_within_reach(
 
     got, mask, wseq = seq.copy(), used.copy(), np.zeros(n + 1, dtype=np.int64)
     k2, moves = kern.refill(
-        got, k, mask, wseq, cand, arr, objp, kern.Data(C, R, pen, par, ip), 0, 1
+        got,
+        k,
+        mask,
+        kern.Buf(cand, wseq, np.zeros_like(cand), arr, objp),
+        kern.Data(C, R, pen, par, ip),
+        0,
+        1,
     )
     assert got[:k2].tolist() == want
     assert moves == (want != seq[:k].tolist())
