@@ -124,12 +124,14 @@ class SearchState:
             self.memo = np.zeros((self.p.n + 1, runs), dtype=np.float64)
             self.converged = False  # no memo of the refill for these parameters
         narrow = self._focus()
-        k, passes, converged = kern.local_search(
-            self.seq, self.k, self.used, self.buf,
-            self.data,
+        settings = kern.Settings(
             params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
-            params.repair_candidates, params.move_cap, self.best, self.info, not same,
-            params.flip_length, narrow, self.focus, self.delta, self.memo,
+            params.repair_candidates, params.move_cap, params.flip_length,
+        )  # fmt: skip
+        k, passes, converged = kern.local_search(
+            self.seq, self.k, self.used, self.buf, self.data, settings,
+            kern.Best(self.best, self.info), not same,
+            kern.Narrow(narrow, self.focus, self.delta, self.memo),
         )  # fmt: skip
         self.k = int(k)
         self.last = self.seq[: self.k].copy()

@@ -40,7 +40,7 @@ from numba.core import config as numba_config
 from numba.core import types
 from numba.extending import intrinsic
 
-__all__ = ["INFO", "IP", "MOVES", "PAR", "Buf", "Data"]
+__all__ = ["INFO", "IP", "MOVES", "PAR", "Best", "Buf", "Data", "Narrow", "Settings"]
 
 # The kernels take their state as flat arrays (numba compiles them to plain loops); these
 # names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
@@ -79,6 +79,18 @@ Data = namedtuple("Data", ["C", "R", "pen", "par", "ip"])
 #: the work sequences of removals and compound moves (``rem``, ``work``), and the
 #: current solution's prefix arrays (``arr``: arrival costs, ``objp``: objective so far).
 Buf = namedtuple("Buf", ["cand", "rem", "work", "arr", "objp"])
+#: The local search's move settings (:func:`local_search`): most passes, or-opt's
+#: segment length, the refill's run length, whether Squeeze runs, Insert-repair's
+#: candidates, the move cap, the flip's run length.
+Settings = namedtuple(
+    "Settings", ["max_ls", "or_len", "refill_len", "squeeze", "repair_n", "cap", "flip_len"]
+)
+#: The best solution seen under the true objective: its sequence and its record
+#: (:data:`INFO`).
+Best = namedtuple("Best", ["best", "info"])
+#: What narrows a local search's first pass (:func:`local_search`): whether it may,
+#: the visited nodes whose penalty changed, by how much, and the refill's memo.
+Narrow = namedtuple("Narrow", ["narrow", "focus", "delta", "memo"])
 
 EPS = 1e-10
 
@@ -942,29 +954,12 @@ def narrowable(seq, k, last, used, last_used, pen, last_pen, par, last_par, focu
 
 
 @njit(cache=True, nogil=True)
-def local_search(  # type: ignore[no-untyped-def]
-    seq,
-    k,
-    used,
-    B,
-    D,
-    max_ls,
-    or_len,
-    refill_len,
-    squeeze_on,
-    repair_n,
-    cap,
-    best,
-    info,
-    compound,
-    flip_len,
-    narrow,
-    focus,
-    delta,
-    memo,
-):
+def local_search(seq, k, used, B, D, S, keep, compound, N):  # type: ignore[no-untyped-def]
     """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
     Replace, repeated while the solution changes, at most ``max_ls`` times.
+
+    ``S`` holds the move settings (:data:`Settings`), ``keep`` the best solution's
+    record (:data:`Best`) and ``N`` what narrows the search (:data:`Narrow`).
 
     With ``compound`` False the compound moves are skipped until a cheap move changes
     the solution (the caller knows they found nothing from this solution last time).
@@ -988,6 +983,9 @@ def local_search(  # type: ignore[no-untyped-def]
     """
     _, _, _, arr, objp = B
     _, _, _, _, ip = D
+    max_ls, or_len, refill_len, squeeze_on, repair_n, cap, flip_len = S
+    best, info = keep
+    narrow, focus, _, _ = N
     ls = 0
     changed = False
     converged = False
@@ -1023,9 +1021,8 @@ def local_search(  # type: ignore[no-untyped-def]
             elif step == REFILL:
                 if refill_len > 0:
                     k, m = refill_in(
-                        seq, k, used, B, D, refill_len, cap,
-                        near, focus, delta, memo,
-                    )  # fmt: skip
+                        seq, k, used, B, D, refill_len, cap, Narrow(near, N.focus, N.delta, N.memo)
+                    )
                     moves += m
             elif step == SQUEEZE:
                 if squeeze_on:
@@ -1154,17 +1151,12 @@ def refill(  # type: ignore[no-untyped-def]
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
     with Insert; keep the best such result when it raises the augmented objective (see
     :func:`refill_in`).  Returns (new length, moves)."""
-    return refill_in(
-        seq, k, used, B, D, max_len, cap, False,
-        np.zeros(0, dtype=np.bool_), np.zeros(0), np.empty((k + 1, max_len + 1)),
-    )  # fmt: skip
+    none = Narrow(False, np.zeros(0, dtype=np.bool_), np.zeros(0), np.empty((k + 1, max_len + 1)))
+    return refill_in(seq, k, used, B, D, max_len, cap, none)
 
 
 @njit(cache=True, nogil=True)
-def refill_in(  # type: ignore[no-untyped-def]
-    seq, k, used, B, D, max_len, cap, narrow, focus,
-    delta, memo,
-):  # fmt: skip
+def refill_in(seq, k, used, B, D, max_len, cap, N):  # type: ignore[no-untyped-def]
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
     with Insert; keep the best such result when it raises the augmented objective.
 
@@ -1177,8 +1169,8 @@ def refill_in(  # type: ignore[no-untyped-def]
     ``memo[q, i]`` keeps, for the run of ``i + 1`` nodes from ``q`` (the whole tail
     for ``i = max_len``), its refill's augmented objective less the path's, or the
     refill bound's when that pruned it: what a scan that found nothing saw.  With
-    ``narrow``, the first scan tries only the runs with a node that ``focus`` marks
-    (see :func:`local_search`): Insert refills any other run as it did in that scan,
+    ``N.narrow`` (:data:`Narrow`), the first scan tries only the runs with a node that
+    ``focus`` marks (see :func:`local_search`): Insert refills any other run as it did in that scan,
     and its penalties change as the path's do.  A marked run's refill is the same too
     (its nodes are kept out of it); only the path's penalties changed, by ``delta``,
     so the memo less their change says whether it can now win, and it is refilled only
@@ -1186,6 +1178,7 @@ def refill_in(  # type: ignore[no-untyped-def]
     """
     _, wseq, _, arr, objp = B
     C, R, pen, par, ip = D
+    narrow, focus, delta, memo = N
     n = C.shape[0]
     root, tail = ip[I_ROOT], ip[I_TAIL]
     lowest = np.empty(n, dtype=np.float64)
