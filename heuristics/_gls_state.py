@@ -152,8 +152,9 @@ class SearchState:
         runs under, tabu included."""
         return self.converged and bool(
             kern.narrowable(
-                self.seq, self.k, self.last, self.used, self.last_used, self.pen,
-                self.last_pen, self.p.par, self.last_par, self.focus, self.delta,
+                self.seq, self.k, self.used, self.pen, self.p.par,
+                kern.Converged(self.last, self.last_used, self.last_pen, self.last_par),
+                self.focus, self.delta,
             )
         )  # fmt: skip
 

@@ -40,7 +40,7 @@ from numba.core import config as numba_config
 from numba.core import types
 from numba.extending import intrinsic
 
-__all__ = ["INFO", "IP", "MOVES", "PAR", "Best", "Buf", "Data", "Narrow", "Settings"]
+__all__ = ["INFO", "IP", "MOVES", "PAR", "Best", "Buf", "Converged", "Data", "Narrow", "Settings"]
 
 # The kernels take their state as flat arrays (numba compiles them to plain loops); these
 # names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
@@ -91,6 +91,9 @@ Best = namedtuple("Best", ["best", "info"])
 #: What narrows a local search's first pass (:func:`local_search`): whether it may,
 #: the visited nodes whose penalty changed, by how much, and the refill's memo.
 Narrow = namedtuple("Narrow", ["narrow", "focus", "delta", "memo"])
+#: What the last local search converged at (:func:`narrowable`): its path, used marks,
+#: penalties and parameters.
+Converged = namedtuple("Converged", ["last", "used", "pen", "par"])
 
 EPS = 1e-10
 
@@ -505,9 +508,12 @@ def shift_prepare(seq, k, arr, R, par, kind, ex, rs):  # type: ignore[no-untyped
 
 
 @njit(cache=True, nogil=True, inline="always")
-def shifted_sum(seq, lo, hi, ex, rs, objp, R, par, kind, d):  # type: ignore[no-untyped-def]
+def shifted_sum(seq, lo, hi, shift, objp, D, kind, d):  # type: ignore[no-untyped-def]
     """The objective of ``seq[lo:hi]`` when each of those nodes arrives ``d`` later than
-    in the prepared arrays (:func:`shift_prepare`); NaN when ``d`` is out of range."""
+    in the prepared arrays (``shift``: the ``ex`` and ``rs`` of :func:`shift_prepare`);
+    NaN when ``d`` is out of range."""
+    ex, rs = shift
+    R, par = D.R, D.par
     if kind == EXPONENTIAL:
         x = par[P_F0] * d
         if abs(x) > SHIFT_EXP:
@@ -660,7 +666,7 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
                         c = cost + d
                         o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
                         if p < k:
-                            o += shifted_sum(seq, p, k, ex, rs, objp, R, par, kind, d)
+                            o += shifted_sum(seq, p, k, (ex, rs), objp, D, kind, d)
                         if tail >= 0:
                             o += par[P_TAIL_REWARD] * fval(c, par, kind)
                     if math.isnan(o):  # no shifted evaluation
@@ -698,25 +704,30 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr, objp, C, R, par, kind, tail):  # type: ignore[no-untyped-def]
+def replaced(seq, k, move, costs, shift, arr, objp, D):  # type: ignore[no-untyped-def]
     """The objective of ``seq[0:k]`` with ``seq[q]`` removed (which changes the cost by
     ``d_rem``) and ``u`` put at position ``p`` of what is left, after ``prev`` (adding
-    ``d_ins``), for a total cost ``c``, by the shifted evaluation (see
-    :func:`shift_prepare`); NaN when a delay is out of its range.  The nodes between
-    the two changes arrive later by one of them, those after both by their sum."""
+    ``d_ins``), for a total cost ``c`` (``move``: ``(q, u, p, prev)``; ``costs``: ``(c,
+    d_rem, d_ins)``), by the shifted evaluation (``shift``, see :func:`shift_prepare`);
+    NaN when a delay is out of its range.  The nodes between the two changes arrive
+    later by one of them, those after both by their sum."""
+    q, u, p, prev = move
+    c, d_rem, d_ins = costs
+    C, R, par, ip = D.C, D.R, D.par, D.ip
+    kind, tail = ip[I_KIND], ip[I_TAIL]
     if p <= q:
         a_u = (arr[p - 1] if p > 0 else 0.0) + C[prev, u]
         o = (objp[p - 1] if p > 0 else 0.0) + R[u] * fval(a_u, par, kind)
         if p < q:
-            o += shifted_sum(seq, p, q, ex, rs, objp, R, par, kind, d_ins)
+            o += shifted_sum(seq, p, q, shift, objp, D, kind, d_ins)
         lo = q + 1
     else:
-        o = (objp[q - 1] if q > 0 else 0.0) + shifted_sum(seq, q + 1, p + 1, ex, rs, objp, R,
-                                                        par, kind, d_rem)  # fmt: skip
+        before = objp[q - 1] if q > 0 else 0.0
+        o = before + shifted_sum(seq, q + 1, p + 1, shift, objp, D, kind, d_rem)
         o += R[u] * fval(arr[p] + d_rem + C[prev, u], par, kind)
         lo = p + 1
     if lo < k:
-        o += shifted_sum(seq, lo, k, ex, rs, objp, R, par, kind, d_rem + d_ins)
+        o += shifted_sum(seq, lo, k, shift, objp, D, kind, d_rem + d_ins)
     if tail >= 0:
         o += par[P_TAIL_REWARD] * fval(c, par, kind)
     return o
@@ -849,8 +860,8 @@ def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyp
                     else:
                         o = np.nan
                         if fast and c <= safe:
-                            o = replaced(seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr,
-                                         objp, C, R, par, kind, tail)  # fmt: skip
+                            o = replaced(seq, k, (q, u, p, prev), (c, d_rem, d_ins), (ex, rs),
+                                         arr, objp, D)  # fmt: skip
                         if math.isnan(o):  # no shifted evaluation
                             o = replaced_in_full(seq, k, q, u, p, B, D)
                             if math.isnan(o):
@@ -923,11 +934,13 @@ def order_moves(seq, k, B, D, or_len, cap):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def narrowable(seq, k, last, used, last_used, pen, last_pen, par, last_par, focus, delta):  # type: ignore[no-untyped-def]
+def narrowable(seq, k, used, pen, par, then, focus, delta):  # type: ignore[no-untyped-def]
     """Whether a local search from ``seq[0:k]`` may begin narrowed (see
-    :func:`local_search`), given what the last one converged at: its path ``last``, its
-    ``used`` marks, penalties and parameters.  Marks in ``focus`` the visited nodes
-    whose penalty changed, by ``delta``; no if another node's penalty changed."""
+    :func:`local_search`), given what the last one converged at (``then``, a
+    :data:`Converged`): its path, its ``used`` marks, penalties and parameters.  Marks
+    in ``focus`` the visited nodes whose penalty changed, by ``delta``; no if another
+    node's penalty changed."""
+    last, last_used, last_pen, last_par = then
     if k != last.shape[0] or par.shape[0] != last_par.shape[0]:
         return False
     for t in range(k):
@@ -1272,11 +1285,12 @@ def refill_in(seq, k, used, B, D, max_len, cap, N):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True, nogil=True)
-def flip_build(seq, k, i, j, keep, used, wseq, D, arr, objp):  # type: ignore[no-untyped-def]
+def flip_build(seq, k, cut, used, wseq, D, arr, objp):  # type: ignore[no-untyped-def]
     """Build ``seq`` with ``seq[i..j]`` reversed in ``wseq``, the nodes after ``j`` kept
-    (``keep``; the tail cut from the end until the path is within budget) or dropped;
-    the nodes left out are marked unused.  Returns the length, -1 if the reversed part
-    alone is over budget."""
+    (``keep``; the tail cut from the end until the path is within budget) or dropped,
+    ``cut`` being ``(i, j, keep)``; the nodes left out are marked unused.  Returns the
+    length, -1 if the reversed part alone is over budget."""
+    i, j, keep = cut
     m = 0
     for t in range(i):
         wseq[m] = seq[t]
@@ -1329,7 +1343,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
                 for keep in (True, False):
                     if not keep and j == k - 1:
                         continue  # nothing after j to drop
-                    m = flip_build(seq, k, i, j, keep, used, wseq, D, arr, objp)
+                    m = flip_build(seq, k, (i, j, keep), used, wseq, D, arr, objp)
                     filled = max(m, 0)
                     if m > 0 and not cannot_win(
                         wseq, m, used, arr, objp, D, best_aug, unknown, reach
@@ -1344,7 +1358,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
                     mark_used(used, wseq, filled, seq, k)
         if best[0] < 0:
             return k, moves
-        m = flip_build(seq, k, best[0], best[1], best[2], used, wseq, D, arr, objp)
+        m = flip_build(seq, k, best, used, wseq, D, arr, objp)
         k = insert(wseq, m, used, B, D)
         for t in range(k):
             seq[t] = wseq[t]

@@ -177,7 +177,9 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
         a_u = (arr[p - 1] if p else 0.0) + C[prev, u]
         fast = (objp[p - 1] if p else 0.0) + R[u] * kern.fval(a_u, par, kind)
         if p < k:
-            fast += kern.shifted_sum(seq, p, k, ex, rs, objp, R, par, kind, d)
+            fast += kern.shifted_sum(
+                seq, p, k, (ex, rs), objp, kern.Data(C, R, np.zeros(len(R)), par, ip), kind, d
+            )
         if tail >= 0:
             fast += par[kern.P_TAIL_REWARD] * kern.fval(cost + d, par, kind)
         assert np.isclose(c, cost + d, rtol=1e-12)
@@ -197,7 +199,14 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
                 cand, 0, k, seq, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip)
             )
             fast = kern.replaced(
-                seq, k, q, u, p, prev, c, d_rem, d_ins, ex, rs, arr, objp, C, R, par, kind, tail
+                seq,
+                k,
+                (q, u, p, prev),
+                (c, d_rem, d_ins),
+                (ex, rs),
+                arr,
+                objp,
+                kern.Data(C, R, np.zeros(len(R)), par, ip),
             )
             assert np.isclose(c, c_full, rtol=1e-12)
             assert np.isclose(fast, full, rtol=1e-9, atol=1e-9) or _out_of_range(
