@@ -31,11 +31,13 @@ class SearchState:
         self.work = np.zeros(n + 1, dtype=np.int64)
         self.arr = np.zeros(n + 1, dtype=np.float64)
         self.objp = np.zeros(n + 1, dtype=np.float64)
-        self.buf = kern.Buf(self.cand, self.rem, self.work, self.arr, self.objp)
+        #: The buffers as the kernels take them (the layout of ``_kernels.BUF``).
+        self.buf = (self.cand, self.rem, self.work, self.arr, self.objp)
         self.used = problem.used.copy()
         self.pen = np.zeros(n, dtype=np.float64)
-        #: The problem and the penalties as the kernels take them (the same arrays).
-        self.data = kern.Data(problem.C, problem.R, self.pen, problem.par, problem.ip)
+        #: The problem and the penalties as the kernels take them (the same arrays; the
+        #: layout of ``_kernels.DATA``).
+        self.data = (problem.C, problem.R, self.pen, problem.par, problem.ip)
         self.k = len(seq)
         self.seq[: self.k] = seq
         self.used[self.seq[: self.k]] = True
@@ -124,14 +126,14 @@ class SearchState:
             self.memo = np.zeros((self.p.n + 1, runs), dtype=np.float64)
             self.converged = False  # no memo of the refill for these parameters
         narrow = self._focus()
-        settings = kern.Settings(
+        settings = (
             params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
             params.repair_candidates, params.move_cap, params.flip_length,
         )  # fmt: skip
         k, passes, converged = kern.local_search(
             self.seq, self.k, self.used, self.buf, self.data, settings,
-            kern.Best(self.best, self.info), not same,
-            kern.Narrow(narrow, self.focus, self.delta, self.memo),
+            (self.best, self.info), not same,
+            (narrow, self.focus, self.delta, self.memo),
         )  # fmt: skip
         self.k = int(k)
         self.last = self.seq[: self.k].copy()
@@ -153,7 +155,7 @@ class SearchState:
         return self.converged and bool(
             kern.narrowable(
                 self.seq, self.k, self.used, self.pen, self.p.par,
-                kern.Converged(self.last, self.last_used, self.last_pen, self.last_par),
+                (self.last, self.last_used, self.last_pen, self.last_par),
                 self.focus, self.delta,
             )
         )  # fmt: skip

@@ -7,7 +7,7 @@ position it changes, starting from the prefix arrays of the current solution
 (``arr[i]``: arrival cost at ``seq[i]``; ``objp[i]``: objective collected up to and
 including ``seq[i]``), so a move costs the length of the changed suffix, not the path.
 
-Problem data are passed as one :data:`Data` value ``D``: ``C`` (costs), ``R``
+Problem data are passed as one tuple ``D`` (:data:`DATA`): ``C`` (costs), ``R``
 (rewards), ``pen`` (the guided local search penalty of each node, in objective units),
 ``par`` (float parameters, see :data:`PAR`) and ``ip`` (integer parameters, see
 :data:`IP`).  Arrival costs are summed
@@ -17,6 +17,13 @@ Replace score most candidates from the delay the move gives the later nodes
 (:func:`shift_prepare`), to rounding the same objective; a candidate within
 :data:`FULL_SUM_MARGIN` of the budget is summed in full, so feasibility is always
 decided by the sum in path order.
+
+The kernels are grouped by family in sections of this one module: evaluation, the
+order moves, Insert and Replace, the compound moves, and the local search that runs
+them.  They stay in one file because numba's cache is invalidated per source file: a
+kernel cached in one module would not be recompiled when a kernel it calls, in another
+module, changed (numba's documented caching limitation), and a stale cache gives wrong
+moves silently.
 
 Acceptance is lexicographic: a candidate is better when its (augmented) objective is
 higher by more than ``EPS`` relative, or no lower and its total cost lower.  The order
@@ -30,7 +37,6 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from collections import namedtuple
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +46,7 @@ from numba.core import config as numba_config
 from numba.core import types
 from numba.extending import intrinsic
 
-__all__ = ["INFO", "IP", "MOVES", "PAR", "Best", "Buf", "Converged", "Data", "Narrow", "Settings"]
+__all__ = ["BEST", "BUF", "CONVERGED", "DATA", "INFO", "IP", "MOVES", "NARROW", "PAR", "SETTINGS"]
 
 # The kernels take their state as flat arrays (numba compiles them to plain loops); these
 # names are the arrays' layouts.  numba reads module-level ints as compile-time constants.
@@ -71,29 +77,32 @@ TWO_OPT, OR_OPT, SWAP, BACKWARD_SWAP, INSERT, REPLACE, REFILL, SQUEEZE, REPAIR, 
     len(MOVES)
 )
 
-#: The problem as the kernels see it, one value passed whole: the costs ``C``, rewards
-#: ``R``, the guided local search penalty of each node ``pen`` (in objective units), and
-#: the float and integer parameters ``par`` and ``ip`` (:data:`PAR`, :data:`IP`).
-Data = namedtuple("Data", ["C", "R", "pen", "par", "ip"])
-#: A search's buffers, one value passed whole: the candidate a move builds (``cand``),
-#: the work sequences of removals and compound moves (``rem``, ``work``), and the
-#: current solution's prefix arrays (``arr``: arrival costs, ``objp``: objective so far).
-Buf = namedtuple("Buf", ["cand", "rem", "work", "arr", "objp"])
-#: The local search's move settings (:func:`local_search`): most passes, or-opt's
-#: segment length, the refill's run length, whether Squeeze runs, Insert-repair's
-#: candidates, the move cap, the flip's run length.
-Settings = namedtuple(
-    "Settings", ["max_ls", "or_len", "refill_len", "squeeze", "repair_n", "cap", "flip_len"]
-)
-#: The best solution seen under the true objective: its sequence and its record
-#: (:data:`INFO`).
-Best = namedtuple("Best", ["best", "info"])
-#: What narrows a local search's first pass (:func:`local_search`): whether it may,
-#: the visited nodes whose penalty changed, by how much, and the refill's memo.
-Narrow = namedtuple("Narrow", ["narrow", "focus", "delta", "memo"])
-#: What the last local search converged at (:func:`narrowable`): its path, used marks,
-#: penalties and parameters.
-Converged = namedtuple("Converged", ["last", "used", "pen", "par"])
+# The kernels take their inputs as a few plain tuples (numba passes a tuple of arrays
+# as cheaply as its arrays, and a named tuple at twice the cost of a call); these
+# names are their layouts, and each kernel unpacks what it reads at its top.
+
+#: Layout of ``D``, the problem as the kernels see it: the costs ``C``, rewards ``R``,
+#: the guided local search penalty of each node ``pen`` (in objective units), and the
+#: float and integer parameters ``par`` and ``ip`` (:data:`PAR`, :data:`IP`).
+DATA = ("C", "R", "pen", "par", "ip")
+#: Layout of ``B``, a search's buffers: the candidate a move builds (``cand``), the work
+#: sequences of removals and compound moves (``rem``, ``work``), and the current
+#: solution's prefix arrays (``arr``: arrival costs, ``objp``: objective so far).
+BUF = ("cand", "rem", "work", "arr", "objp")
+#: Layout of ``S``, the local search's move settings (:func:`local_search`): most
+#: passes, or-opt's segment length, the refill's run length, whether Squeeze runs,
+#: Insert-repair's candidates, the move cap, the flip's run length.
+SETTINGS = ("max_ls", "or_len", "refill_len", "squeeze", "repair_n", "cap", "flip_len")
+#: Layout of ``keep``, the best solution seen under the true objective: its sequence
+#: and its record (:data:`INFO`).
+BEST = ("best", "info")
+#: Layout of ``N``, what narrows a local search's first pass (:func:`local_search`):
+#: whether it may, the visited nodes whose penalty changed, by how much, and the
+#: refill's memo.
+NARROW = ("narrow", "focus", "delta", "memo")
+#: Layout of ``then``, what the last local search converged at (:func:`narrowable`):
+#: its path, used marks, penalties and parameters.
+CONVERGED = ("last", "used", "pen", "par")
 
 EPS = 1e-10
 
@@ -124,6 +133,18 @@ def cache_dir() -> str:
 # for the decorators of this module only, and restored at its end.
 _NUMBA_CACHE_DIR = _CONFIG.CACHE_DIR
 _CONFIG.CACHE_DIR = cache_dir()
+
+
+#: Relative margin below the budget within which Insert and Replace sum a candidate in
+#: full rather than by the shifted evaluation, so that its feasibility is decided by the
+#: costs summed in path order, as the evaluator sums them.
+FULL_SUM_MARGIN = 1e-9
+#: Largest |exponent| of the shifted evaluation (:func:`shift_prepare`): products of two
+#: such exponentials stay far from overflow and underflow.
+SHIFT_EXP = 300.0
+
+
+# -- Evaluation: F, the halt flag, a path's prefix sums and a candidate's objective ----
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -256,6 +277,123 @@ def arc_sums(seq, k, C, root, fw, bw):  # type: ignore[no-untyped-def]
 def link(C, u, v):  # type: ignore[no-untyped-def]
     """Cost of the arc u -> v, 0 when there is nothing after u (v = -1)."""
     return C[u, v] if v >= 0 else 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
+    """Added cost of putting ``u`` between ``prev`` and ``nxt`` (-1: nothing after)."""
+    if nxt < 0:
+        return C[prev, u]
+    return C[prev, u] + C[u, nxt] - C[prev, nxt]
+
+
+@njit(cache=True, nogil=True)
+def is_metric(C, ip):  # type: ignore[no-untyped-def]
+    """Whether ``C`` obeys the triangle inequality ``C[i, k] <= C[i, j] + C[j, k]`` (to
+    a relative 1e-12); stops at the first violation.  False, too, once the halt flag of
+    ``ip`` is set (checked once a row): the check is O(n^3) and only serves a pruning
+    bound, so a caller may cut it short and lose nothing but that bound."""
+    n = C.shape[0]
+    for i in range(n):
+        if halted(ip):
+            return False
+        ci = C[i]
+        for j in range(n):
+            cij = C[i, j]
+            cj = C[j]
+            # Counted without a branch, so that the loop over k is vectorised.
+            bad = 0
+            for k in range(n):
+                bad += ci[k] > (cij + cj[k]) * (1.0 + 1e-12) + 1e-12
+            if bad:
+                return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def shift_prepare(seq, k, arr, R, par, kind, ex, rs):  # type: ignore[no-untyped-def]
+    """Prepare the *shifted* evaluation of ``seq[0:k]`` (see :func:`shifted_sum`).
+
+    A move that inserts a node before position ``p`` delays every later node by the
+    same added cost ``d``.  With the logistic F, ``R F(a + d) = R + R k1 / (1 + e E)``
+    with ``e = exp((a - k2) / k3)`` fixed per node and ``E = exp(d / k3)`` per move, so
+    the later nodes cost a division each instead of an exponential.  Fills ``ex`` (the
+    ``e`` of each node) and ``rs`` (``R k1``); returns False when an exponent is out of
+    :data:`SHIFT_EXP` (the caller then evaluates in full).  The exponential F needs no
+    arrays: a delay scales the whole suffix by ``exp(rate d)``.
+    """
+    if kind != LOGISTIC:
+        return kind == EXPONENTIAL
+    k1, k2, k3 = par[P_F0], par[P_F1], par[P_F2]
+    for t in range(k):
+        x = (arr[t] - k2) / k3
+        if abs(x) > SHIFT_EXP:
+            return False
+        ex[t] = math.exp(x)
+        rs[t] = R[seq[t]] * k1
+    return True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def shifted_sum(seq, lo, hi, shift, objp, D, kind, d):  # type: ignore[no-untyped-def]
+    """The objective of ``seq[lo:hi]`` when each of those nodes arrives ``d`` later than
+    in the prepared arrays (``shift``: the ``ex`` and ``rs`` of :func:`shift_prepare`);
+    NaN when ``d`` is out of range."""
+    ex, rs = shift
+    _, R, _, par, _ = D
+    if kind == EXPONENTIAL:
+        x = par[P_F0] * d
+        if abs(x) > SHIFT_EXP:
+            return np.nan
+        return (objp[hi - 1] - (objp[lo - 1] if lo > 0 else 0.0)) * math.exp(x)
+    x = d / par[P_F2]
+    if abs(x) > SHIFT_EXP:
+        return np.nan
+    e = math.exp(x)
+    s = 0.0
+    for t in range(lo, hi):
+        s += R[seq[t]] + rs[t] / (1.0 + ex[t] * e)
+    return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def powa(x, alpha):  # type: ignore[no-untyped-def]
+    """``x ** alpha`` for ``x > 0``, without a call to ``pow`` for the exponents that
+    the constructions use (0, 1/2, 1, 3/2, 2): Insert asks this of every candidate."""
+    if alpha == 1.0:
+        return x
+    if alpha == 0.0:
+        return 1.0
+    if alpha == 2.0:
+        return x * x
+    if alpha == 0.5:
+        return math.sqrt(x)
+    if alpha == 1.5:
+        return x * math.sqrt(x)
+    return x**alpha
+
+
+@njit(cache=True, nogil=True)
+def least_added(seq, k, used, C, R, root, tail, out):  # type: ignore[no-untyped-def]
+    """``out[u]``: the least added cost (:func:`arc_in`) of each unvisited node ``u``
+    over the positions of ``seq[0:k]`` (inf for the others).  A path that keeps some of
+    these positions and adds others bounds its own from below by the minimum of this
+    and the added ones, each computed the same way, so a node that fits at none of
+    them is skipped without a scan."""
+    n = C.shape[0]
+    for u in range(n):
+        out[u] = np.inf
+        if used[u] or R[u] <= 0.0:
+            continue
+        least = np.inf
+        for p in range(k + 1):
+            prev = root if p == 0 else seq[p - 1]
+            nxt = seq[p] if p < k else tail
+            least = lesser(least, arc_in(C, prev, u, nxt))
+        out[u] = least
+
+
+# -- Order moves: 2-opt, or-opt and the two Swaps (the visited set kept) ---------------
 
 
 @njit(cache=True, nogil=True)
@@ -451,127 +589,15 @@ def swap(seq, k, B, D, backward, cap):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
-def is_metric(C, ip):  # type: ignore[no-untyped-def]
-    """Whether ``C`` obeys the triangle inequality ``C[i, k] <= C[i, j] + C[j, k]`` (to
-    a relative 1e-12); stops at the first violation.  False, too, once the halt flag of
-    ``ip`` is set (checked once a row): the check is O(n^3) and only serves a pruning
-    bound, so a caller may cut it short and lose nothing but that bound."""
-    n = C.shape[0]
-    for i in range(n):
-        if halted(ip):
-            return False
-        ci = C[i]
-        for j in range(n):
-            cij = C[i, j]
-            cj = C[j]
-            # Counted without a branch, so that the loop over k is vectorised.
-            bad = 0
-            for k in range(n):
-                bad += ci[k] > (cij + cj[k]) * (1.0 + 1e-12) + 1e-12
-            if bad:
-                return False
-    return True
+def order_moves(seq, k, B, D, or_len, cap):  # type: ignore[no-untyped-def]
+    """2-opt, or-opt, Swap and BackwardSwap once each under the true F."""
+    two_opt(seq, k, B, D, cap)
+    or_opt(seq, k, B, D, or_len, cap)
+    swap(seq, k, B, D, False, cap)
+    swap(seq, k, B, D, True, cap)
 
 
-#: Relative margin below the budget within which Insert and Replace sum a candidate in
-#: full rather than by the shifted evaluation, so that its feasibility is decided by the
-#: costs summed in path order, as the evaluator sums them.
-FULL_SUM_MARGIN = 1e-9
-
-#: Largest |exponent| of the shifted evaluation (:func:`shift_prepare`): products of two
-#: such exponentials stay far from overflow and underflow.
-SHIFT_EXP = 300.0
-
-
-@njit(cache=True, nogil=True)
-def shift_prepare(seq, k, arr, R, par, kind, ex, rs):  # type: ignore[no-untyped-def]
-    """Prepare the *shifted* evaluation of ``seq[0:k]`` (see :func:`shifted_sum`).
-
-    A move that inserts a node before position ``p`` delays every later node by the
-    same added cost ``d``.  With the logistic F, ``R F(a + d) = R + R k1 / (1 + e E)``
-    with ``e = exp((a - k2) / k3)`` fixed per node and ``E = exp(d / k3)`` per move, so
-    the later nodes cost a division each instead of an exponential.  Fills ``ex`` (the
-    ``e`` of each node) and ``rs`` (``R k1``); returns False when an exponent is out of
-    :data:`SHIFT_EXP` (the caller then evaluates in full).  The exponential F needs no
-    arrays: a delay scales the whole suffix by ``exp(rate d)``.
-    """
-    if kind != LOGISTIC:
-        return kind == EXPONENTIAL
-    k1, k2, k3 = par[P_F0], par[P_F1], par[P_F2]
-    for t in range(k):
-        x = (arr[t] - k2) / k3
-        if abs(x) > SHIFT_EXP:
-            return False
-        ex[t] = math.exp(x)
-        rs[t] = R[seq[t]] * k1
-    return True
-
-
-@njit(cache=True, nogil=True, inline="always")
-def shifted_sum(seq, lo, hi, shift, objp, D, kind, d):  # type: ignore[no-untyped-def]
-    """The objective of ``seq[lo:hi]`` when each of those nodes arrives ``d`` later than
-    in the prepared arrays (``shift``: the ``ex`` and ``rs`` of :func:`shift_prepare`);
-    NaN when ``d`` is out of range."""
-    ex, rs = shift
-    R, par = D.R, D.par
-    if kind == EXPONENTIAL:
-        x = par[P_F0] * d
-        if abs(x) > SHIFT_EXP:
-            return np.nan
-        return (objp[hi - 1] - (objp[lo - 1] if lo > 0 else 0.0)) * math.exp(x)
-    x = d / par[P_F2]
-    if abs(x) > SHIFT_EXP:
-        return np.nan
-    e = math.exp(x)
-    s = 0.0
-    for t in range(lo, hi):
-        s += R[seq[t]] + rs[t] / (1.0 + ex[t] * e)
-    return s
-
-
-@njit(cache=True, nogil=True, inline="always")
-def powa(x, alpha):  # type: ignore[no-untyped-def]
-    """``x ** alpha`` for ``x > 0``, without a call to ``pow`` for the exponents that
-    the constructions use (0, 1/2, 1, 3/2, 2): Insert asks this of every candidate."""
-    if alpha == 1.0:
-        return x
-    if alpha == 0.0:
-        return 1.0
-    if alpha == 2.0:
-        return x * x
-    if alpha == 0.5:
-        return math.sqrt(x)
-    if alpha == 1.5:
-        return x * math.sqrt(x)
-    return x**alpha
-
-
-@njit(cache=True, nogil=True, inline="always")
-def arc_in(C, prev, u, nxt):  # type: ignore[no-untyped-def]
-    """Added cost of putting ``u`` between ``prev`` and ``nxt`` (-1: nothing after)."""
-    if nxt < 0:
-        return C[prev, u]
-    return C[prev, u] + C[u, nxt] - C[prev, nxt]
-
-
-@njit(cache=True, nogil=True)
-def least_added(seq, k, used, C, R, root, tail, out):  # type: ignore[no-untyped-def]
-    """``out[u]``: the least added cost (:func:`arc_in`) of each unvisited node ``u``
-    over the positions of ``seq[0:k]`` (inf for the others).  A path that keeps some of
-    these positions and adds others bounds its own from below by the minimum of this
-    and the added ones, each computed the same way, so a node that fits at none of
-    them is skipped without a scan."""
-    n = C.shape[0]
-    for u in range(n):
-        out[u] = np.inf
-        if used[u] or R[u] <= 0.0:
-            continue
-        least = np.inf
-        for p in range(k + 1):
-            prev = root if p == 0 else seq[p - 1]
-            nxt = seq[p] if p < k else tail
-            least = lesser(least, arc_in(C, prev, u, nxt))
-        out[u] = least
+# -- Insert and Replace ----------------------------------------------------------------
 
 
 @njit(cache=True, nogil=True)
@@ -713,7 +739,7 @@ def replaced(seq, k, move, costs, shift, arr, objp, D):  # type: ignore[no-untyp
     later by one of them, those after both by their sum."""
     q, u, p, prev = move
     c, d_rem, d_ins = costs
-    C, R, par, ip = D.C, D.R, D.par, D.ip
+    C, R, _, par, ip = D
     kind, tail = ip[I_KIND], ip[I_TAIL]
     if p <= q:
         a_u = (arr[p - 1] if p > 0 else 0.0) + C[prev, u]
@@ -888,181 +914,7 @@ def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyp
     return moves
 
 
-@njit(cache=True, nogil=True, inline="always")
-def penalty_of(pen, seq, k):  # type: ignore[no-untyped-def]
-    """The summed GLS penalty of the nodes ``seq[0:k]``."""
-    total = 0.0
-    for t in range(k):
-        total += pen[seq[t]]
-    return total
-
-
-@njit(cache=True, nogil=True)
-def penalty_node(seq, k, C, root, tail, objp, counts):  # type: ignore[no-untyped-def]
-    """The visited node of largest GLS utility: its detour (cost saved by skipping it)
-    over its objective gain times one plus its penalty count; first of the largest."""
-    best, node = -1.0, -1
-    for t in range(k):
-        s = seq[t]
-        prev = root if t == 0 else seq[t - 1]
-        nxt = seq[t + 1] if t + 1 < k else tail
-        detour = C[prev, s] - (C[prev, nxt] if nxt >= 0 else 0.0)
-        detour = detour + (C[s, nxt] if nxt >= 0 else 0.0)
-        gained = objp[t] - (objp[t - 1] if t > 0 else 0.0)
-        utility = max(detour, 0.0) / ((gained + 1e-12) * (1.0 + counts[s]))
-        if utility > best or node < 0:
-            best, node = utility, s
-    return node
-
-
-@njit(cache=True, nogil=True, inline="always")
-def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
-    """Undo a trial's marks: ``old[0:m]`` unused, then ``seq[0:k]`` used again."""
-    for t in range(m):
-        used[old[t]] = False
-    for t in range(k):
-        used[seq[t]] = True
-
-
-@njit(cache=True, nogil=True)
-def order_moves(seq, k, B, D, or_len, cap):  # type: ignore[no-untyped-def]
-    """2-opt, or-opt, Swap and BackwardSwap once each under the true F."""
-    two_opt(seq, k, B, D, cap)
-    or_opt(seq, k, B, D, or_len, cap)
-    swap(seq, k, B, D, False, cap)
-    swap(seq, k, B, D, True, cap)
-
-
-@njit(cache=True, nogil=True)
-def narrowable(seq, k, used, pen, par, then, focus, delta):  # type: ignore[no-untyped-def]
-    """Whether a local search from ``seq[0:k]`` may begin narrowed (see
-    :func:`local_search`), given what the last one converged at (``then``, a
-    :data:`Converged`): its path, its ``used`` marks, penalties and parameters.  Marks
-    in ``focus`` the visited nodes whose penalty changed, by ``delta``; no if another
-    node's penalty changed."""
-    last, last_used, last_pen, last_par = then
-    if k != last.shape[0] or par.shape[0] != last_par.shape[0]:
-        return False
-    for t in range(k):
-        if seq[t] != last[t]:
-            return False
-    for u in range(used.shape[0]):
-        if used[u] != last_used[u]:
-            return False
-    for i in range(par.shape[0]):
-        if par[i] != last_par[i]:
-            return False  # a NaN parameter too: then never narrowed
-    for u in range(focus.shape[0]):
-        focus[u] = False
-        delta[u] = 0.0
-    for t in range(k):
-        v = seq[t]
-        if pen[v] != last_pen[v]:
-            focus[v] = True
-            delta[v] = pen[v] - last_pen[v]
-    clean = True
-    for u in range(pen.shape[0]):
-        clean = clean and (pen[u] == last_pen[u] or focus[u])
-    return clean
-
-
-@njit(cache=True, nogil=True)
-def local_search(seq, k, used, B, D, S, keep, compound, N):  # type: ignore[no-untyped-def]
-    """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
-    Replace, repeated while the solution changes, at most ``max_ls`` times.
-
-    ``S`` holds the move settings (:data:`Settings`), ``keep`` the best solution's
-    record (:data:`Best`) and ``N`` what narrows the search (:data:`Narrow`).
-
-    With ``compound`` False the compound moves are skipped until a cheap move changes
-    the solution (the caller knows they found nothing from this solution last time).
-
-    With ``narrow`` the caller knows that a search that ended by converging (see below)
-    found no move from this very solution, under the same parameters and the same
-    penalties but for those of the visited nodes that ``focus`` marks (changed by
-    ``delta``; ``memo``: the refill's, see :func:`refill_in`).  The first pass
-    then looks only where a move may now be found, which gives the same search as a
-    full pass (up to rounding in the sums of penalties): TSP, Swap and Insert score
-    no visited node's penalty and are skipped; Squeeze and Insert-repair keep every
-    visited node, so their results change by the path's own penalties and are
-    skipped; Replace and the refill try only the removals of a marked node.  After the
-    first move, every move looks everywhere again.
-
-    The best solution under the *true* objective seen after any move is kept in
-    ``best`` (``info``: its objective, length and total cost, see :data:`INFO`), so a
-    good solution passed through while the penalties steer elsewhere is not lost.
-    Returns (new length, passes made, whether the search converged: its last pass ran
-    every move and none found anything).
-    """
-    _, _, _, arr, objp = B
-    _, _, _, _, ip = D
-    max_ls, or_len, refill_len, squeeze_on, repair_n, cap, flip_len = S
-    best, info = keep
-    narrow, focus, _, _ = N
-    ls = 0
-    changed = False
-    converged = False
-    while ls < max_ls:
-        ls += 1
-        moves = 0
-        compounds = False
-        # Cheap neighbourhoods first; the compound moves only once these are exhausted.
-        for step in range(len(MOVES)):
-            if halted(ip):
-                break
-            if step == REFILL and (moves > 0 or not (compound or changed)):
-                break
-            compounds = compounds or step == REFILL
-            # Only in the first pass, and only until a move is made.
-            near = narrow and ls == 1 and moves == 0
-            if near and step != REPLACE and step != REFILL and step != FLIP:
-                continue  # found nothing from here before, and still finds nothing
-            if step == TWO_OPT:
-                moves += two_opt(seq, k, B, D, cap)
-            elif step == OR_OPT:
-                moves += or_opt(seq, k, B, D, or_len, cap)
-            elif step == SWAP:
-                moves += swap(seq, k, B, D, False, cap)
-            elif step == BACKWARD_SWAP:
-                moves += swap(seq, k, B, D, True, cap)
-            elif step == INSERT:
-                k2 = insert(seq, k, used, B, D)
-                moves += k2 - k
-                k = k2
-            elif step == REPLACE:
-                moves += replace_in(seq, k, used, B, D, cap, near, focus)
-            elif step == REFILL:
-                if refill_len > 0:
-                    k, m = refill_in(
-                        seq, k, used, B, D, refill_len, cap, Narrow(near, N.focus, N.delta, N.memo)
-                    )
-                    moves += m
-            elif step == SQUEEZE:
-                if squeeze_on:
-                    k, m = squeeze(seq, k, used, B, D, or_len, cap)
-                    moves += m
-            elif step == REPAIR:
-                if repair_n > 0:
-                    k, m = insert_repair(
-                        seq, k, used, B, D,
-                        or_len, repair_n, cap,
-                    )  # fmt: skip
-                    moves += m
-            elif step == FLIP and flip_len > 0:
-                k, m = flip_refill(seq, k, used, B, D, flip_len, cap)
-                moves += m
-            obj, cost, ok = prefix(seq, k, D, arr, objp)
-            if ok and better(obj, cost, info[B_OBJECTIVE], info[B_COST]):
-                for t in range(k):
-                    best[t] = seq[t]
-                info[B_OBJECTIVE] = obj
-                info[B_LENGTH] = k
-                info[B_COST] = cost
-        if moves == 0 or halted(ip):
-            converged = moves == 0 and compounds and not halted(ip)
-            break
-        changed = True
-    return k, ls, converged
+# -- Compound moves: the refill, the flip, Squeeze and Insert-repair -------------------
 
 
 @njit(cache=True, nogil=True)
@@ -1164,7 +1016,7 @@ def refill(  # type: ignore[no-untyped-def]
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
     with Insert; keep the best such result when it raises the augmented objective (see
     :func:`refill_in`).  Returns (new length, moves)."""
-    none = Narrow(False, np.zeros(0, dtype=np.bool_), np.zeros(0), np.empty((k + 1, max_len + 1)))
+    none = (False, np.zeros(0, dtype=np.bool_), np.zeros(0), np.empty((k + 1, max_len + 1)))
     return refill_in(seq, k, used, B, D, max_len, cap, none)
 
 
@@ -1182,7 +1034,7 @@ def refill_in(seq, k, used, B, D, max_len, cap, N):  # type: ignore[no-untyped-d
     ``memo[q, i]`` keeps, for the run of ``i + 1`` nodes from ``q`` (the whole tail
     for ``i = max_len``), its refill's augmented objective less the path's, or the
     refill bound's when that pruned it: what a scan that found nothing saw.  With
-    ``N.narrow`` (:data:`Narrow`), the first scan tries only the runs with a node that
+    ``N.narrow`` (:data:`NARROW`), the first scan tries only the runs with a node that
     ``focus`` marks (see :func:`local_search`): Insert refills any other run as it did in that scan,
     and its penalties change as the path's do.  A marked run's refill is the same too
     (its nodes are kept out of it); only the path's penalties changed, by ``delta``,
@@ -1387,9 +1239,9 @@ def squeeze(  # type: ignore[no-untyped-def]
     ip0[0] = 0
     for t in range(k):
         work[t] = seq[t]
-    two_opt(work, k, B, Data(C, R, pen, par, ip0), cap)
-    or_opt(work, k, B, Data(C, R, pen, par, ip0), or_len, cap)
-    _, c0, _ = prefix(work, k, Data(C, R, pen, par, ip0), arr, objp)
+    two_opt(work, k, B, (C, R, pen, par, ip0), cap)
+    or_opt(work, k, B, (C, R, pen, par, ip0), or_len, cap)
+    _, c0, _ = prefix(work, k, (C, R, pen, par, ip0), arr, objp)
     if c0 >= cost - EPS * (1.0 + cost):
         return k, 0
     wk = insert(work, k, used, B, D)
@@ -1462,9 +1314,9 @@ def insert_repair(  # type: ignore[no-untyped-def]
         m = k + 1
         # Shorten only what comes after the new node: the frontloaded part before it
         # keeps its order.
-        two_opt(work, m, B, Data(C, R, pen, par_free, ip0), cap, p + 1)
-        or_opt(work, m, B, Data(C, R, pen, par_free, ip0), or_len, cap, p + 1)
-        ok = prefix(work, m, Data(C, R, pen, par, ip0), arr, objp)[2]
+        two_opt(work, m, B, (C, R, pen, par_free, ip0), cap, p + 1)
+        or_opt(work, m, B, (C, R, pen, par_free, ip0), or_len, cap, p + 1)
+        ok = prefix(work, m, (C, R, pen, par, ip0), arr, objp)[2]
         if not ok:
             continue
         used[u] = True
@@ -1487,6 +1339,177 @@ def insert_repair(  # type: ignore[no-untyped-def]
         seq[t] = out[t]
         used[out[t]] = True
     return best_k, 1
+
+
+# -- Penalties and the local search ----------------------------------------------------
+
+
+@njit(cache=True, nogil=True, inline="always")
+def penalty_of(pen, seq, k):  # type: ignore[no-untyped-def]
+    """The summed GLS penalty of the nodes ``seq[0:k]``."""
+    total = 0.0
+    for t in range(k):
+        total += pen[seq[t]]
+    return total
+
+
+@njit(cache=True, nogil=True)
+def penalty_node(seq, k, C, root, tail, objp, counts):  # type: ignore[no-untyped-def]
+    """The visited node of largest GLS utility: its detour (cost saved by skipping it)
+    over its objective gain times one plus its penalty count; first of the largest."""
+    best, node = -1.0, -1
+    for t in range(k):
+        s = seq[t]
+        prev = root if t == 0 else seq[t - 1]
+        nxt = seq[t + 1] if t + 1 < k else tail
+        detour = C[prev, s] - (C[prev, nxt] if nxt >= 0 else 0.0)
+        detour = detour + (C[s, nxt] if nxt >= 0 else 0.0)
+        gained = objp[t] - (objp[t - 1] if t > 0 else 0.0)
+        utility = max(detour, 0.0) / ((gained + 1e-12) * (1.0 + counts[s]))
+        if utility > best or node < 0:
+            best, node = utility, s
+    return node
+
+
+@njit(cache=True, nogil=True, inline="always")
+def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
+    """Undo a trial's marks: ``old[0:m]`` unused, then ``seq[0:k]`` used again."""
+    for t in range(m):
+        used[old[t]] = False
+    for t in range(k):
+        used[seq[t]] = True
+
+
+@njit(cache=True, nogil=True)
+def narrowable(seq, k, used, pen, par, then, focus, delta):  # type: ignore[no-untyped-def]
+    """Whether a local search from ``seq[0:k]`` may begin narrowed (see
+    :func:`local_search`), given what the last one converged at (``then``, a
+    :data:`CONVERGED`): its path, its ``used`` marks, penalties and parameters.  Marks
+    in ``focus`` the visited nodes whose penalty changed, by ``delta``; no if another
+    node's penalty changed."""
+    last, last_used, last_pen, last_par = then
+    if k != last.shape[0] or par.shape[0] != last_par.shape[0]:
+        return False
+    for t in range(k):
+        if seq[t] != last[t]:
+            return False
+    for u in range(used.shape[0]):
+        if used[u] != last_used[u]:
+            return False
+    for i in range(par.shape[0]):
+        if par[i] != last_par[i]:
+            return False  # a NaN parameter too: then never narrowed
+    for u in range(focus.shape[0]):
+        focus[u] = False
+        delta[u] = 0.0
+    for t in range(k):
+        v = seq[t]
+        if pen[v] != last_pen[v]:
+            focus[v] = True
+            delta[v] = pen[v] - last_pen[v]
+    clean = True
+    for u in range(pen.shape[0]):
+        clean = clean and (pen[u] == last_pen[u] or focus[u])
+    return clean
+
+
+@njit(cache=True, nogil=True)
+def local_search(seq, k, used, B, D, S, keep, compound, N):  # type: ignore[no-untyped-def]
+    """The inner loop of Algorithm 1: TSP (2-opt, or-opt), Swap, BackwardSwap, Insert,
+    Replace, repeated while the solution changes, at most ``max_ls`` times.
+
+    ``S`` holds the move settings (:data:`SETTINGS`), ``keep`` the best solution's
+    record (:data:`BEST`) and ``N`` what narrows the search (:data:`NARROW`).
+
+    With ``compound`` False the compound moves are skipped until a cheap move changes
+    the solution (the caller knows they found nothing from this solution last time).
+
+    With ``narrow`` the caller knows that a search that ended by converging (see below)
+    found no move from this very solution, under the same parameters and the same
+    penalties but for those of the visited nodes that ``focus`` marks (changed by
+    ``delta``; ``memo``: the refill's, see :func:`refill_in`).  The first pass
+    then looks only where a move may now be found, which gives the same search as a
+    full pass (up to rounding in the sums of penalties): TSP, Swap and Insert score
+    no visited node's penalty and are skipped; Squeeze and Insert-repair keep every
+    visited node, so their results change by the path's own penalties and are
+    skipped; Replace and the refill try only the removals of a marked node.  After the
+    first move, every move looks everywhere again.
+
+    The best solution under the *true* objective seen after any move is kept in
+    ``best`` (``info``: its objective, length and total cost, see :data:`INFO`), so a
+    good solution passed through while the penalties steer elsewhere is not lost.
+    Returns (new length, passes made, whether the search converged: its last pass ran
+    every move and none found anything).
+    """
+    _, _, _, arr, objp = B
+    _, _, _, _, ip = D
+    max_ls, or_len, refill_len, squeeze_on, repair_n, cap, flip_len = S
+    best, info = keep
+    narrow, focus, delta, memo = N
+    ls = 0
+    changed = False
+    converged = False
+    while ls < max_ls:
+        ls += 1
+        moves = 0
+        compounds = False
+        # Cheap neighbourhoods first; the compound moves only once these are exhausted.
+        for step in range(len(MOVES)):
+            if halted(ip):
+                break
+            if step == REFILL and (moves > 0 or not (compound or changed)):
+                break
+            compounds = compounds or step == REFILL
+            # Only in the first pass, and only until a move is made.
+            near = narrow and ls == 1 and moves == 0
+            if near and step != REPLACE and step != REFILL and step != FLIP:
+                continue  # found nothing from here before, and still finds nothing
+            if step == TWO_OPT:
+                moves += two_opt(seq, k, B, D, cap)
+            elif step == OR_OPT:
+                moves += or_opt(seq, k, B, D, or_len, cap)
+            elif step == SWAP:
+                moves += swap(seq, k, B, D, False, cap)
+            elif step == BACKWARD_SWAP:
+                moves += swap(seq, k, B, D, True, cap)
+            elif step == INSERT:
+                k2 = insert(seq, k, used, B, D)
+                moves += k2 - k
+                k = k2
+            elif step == REPLACE:
+                moves += replace_in(seq, k, used, B, D, cap, near, focus)
+            elif step == REFILL:
+                if refill_len > 0:
+                    k, m = refill_in(
+                        seq, k, used, B, D, refill_len, cap, (near, focus, delta, memo)
+                    )
+                    moves += m
+            elif step == SQUEEZE:
+                if squeeze_on:
+                    k, m = squeeze(seq, k, used, B, D, or_len, cap)
+                    moves += m
+            elif step == REPAIR:
+                if repair_n > 0:
+                    k, m = insert_repair(
+                        seq, k, used, B, D,
+                        or_len, repair_n, cap,
+                    )  # fmt: skip
+                    moves += m
+            elif step == FLIP and flip_len > 0:
+                k, m = flip_refill(seq, k, used, B, D, flip_len, cap)
+                moves += m
+            obj, cost, ok = prefix(seq, k, D, arr, objp)
+            if ok and better(obj, cost, info[B_OBJECTIVE], info[B_COST]):
+                for t in range(k):
+                    best[t] = seq[t]
+                info[B_OBJECTIVE] = obj
+                info[B_LENGTH] = k
+                info[B_COST] = cost
+        if moves == 0 or halted(ip):
+            converged = moves == 0 and compounds and not halted(ip)
+            break
+        changed = True
+    return k, ls, converged
 
 
 _CONFIG.CACHE_DIR = _NUMBA_CACHE_DIR

@@ -159,7 +159,7 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
     u = int(free[k])
     arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
     ex, rs = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
-    _, cost, _ = kern.prefix(seq, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
+    _, cost, _ = kern.prefix(seq, k, (C, R, np.zeros(len(R)), par, ip), arr, objp)
     if not kern.shift_prepare(seq, k, arr, R, par, kind, ex, rs):
         # Only an exponent out of range turns it off (Insert then sums in full).
         assert kind == kern.LOGISTIC
@@ -172,13 +172,13 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
         d = kern.arc_in(C, prev, u, nxt)
         cand[: k + 1] = np.insert(seq[:k], p, u)
         _, full, c = kern.eval_from(
-            cand, 0, k + 1, seq, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip)
+            cand, 0, k + 1, seq, arr, objp, (C, R, np.zeros(len(R)), par, ip)
         )
         a_u = (arr[p - 1] if p else 0.0) + C[prev, u]
         fast = (objp[p - 1] if p else 0.0) + R[u] * kern.fval(a_u, par, kind)
         if p < k:
             fast += kern.shifted_sum(
-                seq, p, k, (ex, rs), objp, kern.Data(C, R, np.zeros(len(R)), par, ip), kind, d
+                seq, p, k, (ex, rs), objp, (C, R, np.zeros(len(R)), par, ip), kind, d
             )
         if tail >= 0:
             fast += par[kern.P_TAIL_REWARD] * kern.fval(cost + d, par, kind)
@@ -196,7 +196,7 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
             c = cost + d_rem + d_ins
             cand[:k] = np.insert(rem, p, u)
             _, full, c_full = kern.eval_from(
-                cand, 0, k, seq, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip)
+                cand, 0, k, seq, arr, objp, (C, R, np.zeros(len(R)), par, ip)
             )
             fast = kern.replaced(
                 seq,
@@ -206,7 +206,7 @@ def test_shifted_evaluation_matches_the_full_one(seed: int, shape: str, end: str
                 (ex, rs),
                 arr,
                 objp,
-                kern.Data(C, R, np.zeros(len(R)), par, ip),
+                (C, R, np.zeros(len(R)), par, ip),
             )
             assert np.isclose(c, c_full, rtol=1e-12)
             assert np.isclose(fast, full, rtol=1e-9, atol=1e-9) or _out_of_range(
@@ -255,7 +255,7 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
             seq[k] = v
             arr, objp = np.zeros(inst.n + 1), np.zeros(inst.n + 1)
             if not kern.prefix(
-                seq, k + 1, kern.Data(pb.C, pb.R, np.zeros(len(pb.R)), pb.par, pb.ip), arr, objp
+                seq, k + 1, (pb.C, pb.R, np.zeros(len(pb.R)), pb.par, pb.ip), arr, objp
             )[2]:
                 break
             used[v] = True
@@ -266,8 +266,8 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
             seq,
             k,
             used,
-            kern.Buf(buf[0], buf[1], np.zeros_like(buf[0]), arr, objp),
-            kern.Data(pb.C, pb.R, pen, pb.par, pb.ip),
+            (buf[0], buf[1], np.zeros_like(buf[0]), arr, objp),
+            (pb.C, pb.R, pen, pb.par, pb.ip),
             50,
         )
         runs.append((moves, seq[:k].tolist(), used.tolist()))
@@ -301,8 +301,8 @@ def test_replace_bound_changes_nothing(seed: int, shape: str, end: str) -> None:
             seq,
             k,
             used,
-            kern.Buf(buf[0], buf[1], np.zeros_like(buf[0]), arr, objp),
-            kern.Data(C, R, pen, pb.par, pb.ip),
+            (buf[0], buf[1], np.zeros_like(buf[0]), arr, objp),
+            (C, R, pen, pb.par, pb.ip),
             1,
         )
         assert (moves, seq[:k].tolist()) == (
@@ -335,7 +335,7 @@ def _random_state(
         seq[k] = v
         if (
             not kern.prefix(
-                seq, k + 1, kern.Data(pb.C, pb.R, np.zeros(len(pb.R)), pb.par, pb.ip), arr, objp
+                seq, k + 1, (pb.C, pb.R, np.zeros(len(pb.R)), pb.par, pb.ip), arr, objp
             )[2]
             or k >= 8
         ):
@@ -373,9 +373,7 @@ def test_insert_skips_change_nothing(
     want, free = seq[:k].tolist(), used.copy()
     while metric:  # the plain scan: every node at every position, scored in full
         cur = np.array([*want, 0], dtype=np.int64)
-        obj, cost, _ = kern.prefix(
-            cur, len(want), kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp
-        )
+        obj, cost, _ = kern.prefix(cur, len(want), (C, R, np.zeros(len(R)), par, ip), arr, objp)
         tol, ctol = kern.EPS * (1 + abs(obj)), kern.EPS * (1 + cost)
         best = (-1.0, None)
         for u in range(n):
@@ -390,7 +388,7 @@ def test_insert_skips_change_nothing(
                     cur,
                     arr,
                     objp,
-                    kern.Data(C, R, np.zeros(len(R)), par, ip),
+                    (C, R, np.zeros(len(R)), par, ip),
                 )
                 if shape == "constant":
                     # As Insert has it: the same gain at every position, and the cost
@@ -429,16 +427,16 @@ def test_insert_skips_change_nothing(
                 s,
                 k,
                 mask,
-                kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
-                kern.Data(C, R, pen, par, ip),
+                (cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+                (C, R, pen, par, ip),
             )
         else:
             got = kern.insert_from(
                 s,
                 k,
                 mask,
-                kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
-                kern.Data(C, R, pen, par, ip),
+                (cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+                (C, R, pen, par, ip),
                 bound,
             )
         paths.append(s[:got].tolist())
@@ -468,7 +466,7 @@ def test_swap_cost_check_changes_nothing(
     n = C.shape[0]
     arr, objp = np.zeros(n + 1), np.zeros(n + 1)
     want = seq.copy()
-    obj, cost, _ = kern.prefix(want, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
+    obj, cost, _ = kern.prefix(want, k, (C, R, np.zeros(len(R)), par, ip), arr, objp)
     improved = True
     while improved:  # the plain scan, in the kernel's order
         improved = False
@@ -479,12 +477,12 @@ def test_swap_cost_check_changes_nothing(
                 trial = want.copy()
                 trial[i], trial[j] = want[j], want[i]
                 ok, o, c = kern.eval_from(
-                    trial, 0, k, want, arr, objp, kern.Data(C, R, np.zeros(len(R)), par, ip)
+                    trial, 0, k, want, arr, objp, (C, R, np.zeros(len(R)), par, ip)
                 )
                 if ok and kern.better(o, c, obj, cost):
                     want = trial
                     obj, cost, _ = kern.prefix(
-                        want, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp
+                        want, k, (C, R, np.zeros(len(R)), par, ip), arr, objp
                     )
                     improved = True
     got = seq.copy()
@@ -492,8 +490,8 @@ def test_swap_cost_check_changes_nothing(
     kern.swap(
         got,
         k,
-        kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
-        kern.Data(C, R, np.zeros(len(R)), par, ip),
+        (cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+        (C, R, np.zeros(len(R)), par, ip),
         backward,
         10_000,
     )
@@ -582,7 +580,7 @@ def test_the_refill_tries_the_whole_tails_within_reach(
     span = max(1, math.ceil(reach * k))
     stride = math.ceil(span / max(1, int(tails))) if tails < span else 1
 
-    obj, cost, _ = kern.prefix(seq, k, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
+    obj, cost, _ = kern.prefix(seq, k, (C, R, np.zeros(len(R)), par, ip), arr, objp)
     best_aug, best_cost, want = obj - kern.penalty_of(pen, seq, k), cost, seq[:k].tolist()
     for q in range(k):
         if k - q > span or (k - q) % stride:
@@ -592,10 +590,10 @@ def test_the_refill_tries_the_whole_tails_within_reach(
             wseq,
             q,
             free,
-            kern.Buf(cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
-            kern.Data(C, R, pen, par, ip),
+            (cand, np.zeros_like(cand), np.zeros_like(cand), arr, objp),
+            (C, R, pen, par, ip),
         )
-        o, c, ok = kern.prefix(wseq, filled, kern.Data(C, R, np.zeros(len(R)), par, ip), arr, objp)
+        o, c, ok = kern.prefix(wseq, filled, (C, R, np.zeros(len(R)), par, ip), arr, objp)
         aug = o - kern.penalty_of(pen, wseq, filled)
         if ok and kern.better(aug, c, best_aug, best_cost):
             best_aug, best_cost, want = aug, c, wseq[:filled].tolist()
@@ -605,8 +603,8 @@ def test_the_refill_tries_the_whole_tails_within_reach(
         got,
         k,
         mask,
-        kern.Buf(cand, wseq, np.zeros_like(cand), arr, objp),
-        kern.Data(C, R, pen, par, ip),
+        (cand, wseq, np.zeros_like(cand), arr, objp),
+        (C, R, pen, par, ip),
         0,
         1,
     )
