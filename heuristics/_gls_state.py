@@ -55,6 +55,9 @@ class SearchState:
         self.delta = np.zeros(n, dtype=np.float64)
         self.memo = np.zeros((n + 1, 1), dtype=np.float64)  # the refill's, see _kernels
         self.info = np.zeros(3, dtype=np.float64)
+        #: The best solution's sequence and record as the kernels take them (``BEST``).
+        self.keep = (self.best, self.info)
+        self._settings: tuple[object, tuple[int, ...]] = (None, ())
         self.remember()
 
     @property
@@ -126,14 +129,14 @@ class SearchState:
             self.memo = np.zeros((self.p.n + 1, runs), dtype=np.float64)
             self.converged = False  # no memo of the refill for these parameters
         narrow = self._focus()
-        settings = (
-            params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
-            params.repair_candidates, params.move_cap, params.flip_length,
-        )  # fmt: skip
+        if self._settings[0] is not params:  # the kernels' layout SETTINGS, once a run
+            self._settings = (params, (
+                params.max_ls, params.or_opt_length, params.refill_length, params.squeeze,
+                params.repair_candidates, params.move_cap, params.flip_length,
+            ))  # fmt: skip
         k, passes, converged = kern.local_search(
-            self.seq, self.k, self.used, self.buf, self.data, settings,
-            (self.best, self.info), not same,
-            (narrow, self.focus, self.delta, self.memo),
+            self.seq, self.k, self.used, self.buf, self.data, self._settings[1], self.keep,
+            not same, (narrow, self.focus, self.delta, self.memo),
         )  # fmt: skip
         self.k = int(k)
         self.last = self.seq[: self.k].copy()
