@@ -172,6 +172,50 @@ def _certificates(
     return rows
 
 
+def _certificate_row(m: Member, cert: dict[str, Any], solutions: Path) -> dict[str, Any]:
+    """The row of one member's certificate, once its path is evaluated on the instance
+    (its objective the stated one, its bound at least that)."""
+    try:
+        path, objective, bound = list(cert["path"]), float(cert["objective"]), cert["bound"]
+        proved = cert["proved"]
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(f"{solutions}: certificate of {m.name!r} lacks a field") from None
+    if not isinstance(proved, bool):
+        raise ValueError(
+            f"{solutions}: certificate of {m.name!r}: proved must be true or false, got {proved!r}"
+        )
+    inst = read_instance(m.path)
+    ev = evaluate(inst, path)
+    scale = max(abs(objective), abs(ev.objective))  # relative at every reward scale
+    if not ev.feasible or abs(ev.objective - objective) > 1e-9 * scale:
+        raise ValueError(
+            f"{solutions}: the path of {m.name!r} scores {ev.objective!r} "
+            f"({'feasible' if ev.feasible else 'infeasible'}), not {objective!r}"
+        )
+    if bound is not None and float(bound) < objective - TOLERANCE * scale:
+        raise ValueError(f"{solutions}: bound of {m.name!r} is below its objective")
+    return {
+        "key": f"{m.sha256}|certificate",
+        "instance": m.name,
+        "sha256": m.sha256,
+        "n": inst.n,
+        "solver": "certificate",
+        "exact": True,
+        "time_limit": cert.get("time_limit"),
+        "seed": 0,
+        "params": {},
+        "objective": objective,
+        "bound": None if bound is None else float(bound),
+        "status": "certificate",
+        "solution": "optimal" if proved else "feasible",
+        "path": path,
+        "runtime": float(cert.get("runtime") or 0.0),
+        "wall": 0.0,
+        "solver_name": cert.get("solver"),
+        "solver_version": cert.get("solver_version"),
+    }
+
+
 def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[str, Any]]:
     """The rows a set's certificate file gives its members (solver ``certificate``).
 
@@ -196,48 +240,7 @@ def certificate_rows(members: Sequence[Member], solutions: Path) -> list[dict[st
             logger.warning("%s: the certificate of %r is for another file; not used",
                            solutions, m.name)  # fmt: skip
             continue
-        try:
-            path, objective, bound = list(cert["path"]), float(cert["objective"]), cert["bound"]
-            proved = cert["proved"]
-        except (KeyError, TypeError, ValueError):
-            raise ValueError(f"{solutions}: certificate of {m.name!r} lacks a field") from None
-        if not isinstance(proved, bool):
-            raise ValueError(
-                f"{solutions}: certificate of {m.name!r}: proved must be true or false, "
-                f"got {proved!r}"
-            )
-        inst = read_instance(m.path)
-        ev = evaluate(inst, path)
-        scale = max(abs(objective), abs(ev.objective))  # relative at every reward scale
-        if not ev.feasible or abs(ev.objective - objective) > 1e-9 * scale:
-            raise ValueError(
-                f"{solutions}: the path of {m.name!r} scores {ev.objective!r} "
-                f"({'feasible' if ev.feasible else 'infeasible'}), not {objective!r}"
-            )
-        if bound is not None and float(bound) < objective - TOLERANCE * scale:
-            raise ValueError(f"{solutions}: bound of {m.name!r} is below its objective")
-        rows.append(
-            {
-                "key": f"{m.sha256}|certificate",
-                "instance": m.name,
-                "sha256": m.sha256,
-                "n": inst.n,
-                "solver": "certificate",
-                "exact": True,
-                "time_limit": cert.get("time_limit"),
-                "seed": 0,
-                "params": {},
-                "objective": objective,
-                "bound": None if bound is None else float(bound),
-                "status": "certificate",
-                "solution": "optimal" if proved else "feasible",
-                "path": path,
-                "runtime": float(cert.get("runtime") or 0.0),
-                "wall": 0.0,
-                "solver_name": cert.get("solver"),
-                "solver_version": cert.get("solver_version"),
-            }
-        )
+        rows.append(_certificate_row(m, cert, solutions))
     return rows
 
 
@@ -603,6 +606,44 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
+def _check_certify_args(
+    solvers: Sequence[str], exact: str | None, workers: object, threads: object
+) -> None:
+    """:func:`certify`'s solver names and counts checked, each error naming its value."""
+    for name in [*solvers, *([exact] if exact else [])]:
+        get_solver(name)
+    if exact is not None and not SOLVERS[exact].exact:
+        raise ValueError(f"exact must name an exact solver, got {exact!r}")
+    for what, value in (("workers", workers), ("threads", threads)):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < 1
+        ):
+            raise ValueError(f"{what} must be an int >= 1, got {value!r}")
+
+
+def _tasks(
+    members: Sequence[Member],
+    solvers: Sequence[str],
+    exact: str | None,
+    proved: set[str],
+    recertify: bool,
+    limits: tuple[float | None, float | None],
+    seed: int,
+    threads: int,
+) -> list[Task]:
+    """The runs of a certification: the largest instances first (the file's size grows
+    with n squared), so the long runs start early and the workers do not wait on one
+    straggler at the end; the exact run only where no optimum is proved yet (or with
+    ``recertify``)."""
+    time_limit, exact_time_limit = limits
+    tasks: list[Task] = []
+    for m in sorted(members, key=lambda m: -os.path.getsize(m.path)):
+        if exact is not None and (recertify or m.sha256 not in proved):
+            tasks.append(Task(m, exact, exact_time_limit, seed, threads))
+        tasks += [Task(m, s, time_limit, seed, threads) for s in solvers]
+    return tasks
+
+
 def certify(
     spec: str | os.PathLike[str] | Sequence[str],
     solvers: Sequence[str],
@@ -660,16 +701,7 @@ def certify(
     FileNotFoundError
         For a missing set.
     """
-    for name in [*solvers, *([exact] if exact else [])]:
-        get_solver(name)
-    if exact is not None and not SOLVERS[exact].exact:
-        raise ValueError(f"exact must name an exact solver, got {exact!r}")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):  # fmt: skip
-        raise ValueError(f"workers must be an int >= 1, got {workers!r}")
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
-                                or threads < 1):  # fmt: skip
-        raise ValueError(f"threads must be an int >= 1, got {threads!r}")
+    _check_certify_args(solvers, exact, workers, threads)
     members = open_set(spec)
     folder = Path(out)
     store = RowStore(folder / ROWS)
@@ -683,13 +715,8 @@ def certify(
         for r in [*stored, *certified]
         if r.get("exact") and r.get("solution") == "optimal"
     }
-    tasks: list[Task] = []
-    # The largest instances first (the file's size grows with n squared): the long runs
-    # start early, so the workers do not wait on one straggler at the end.
-    for m in sorted(members, key=lambda m: -os.path.getsize(m.path)):
-        if exact is not None and (recertify or m.sha256 not in proved):
-            tasks.append(Task(m, exact, exact_time_limit, seed, threads))
-        tasks += [Task(m, s, time_limit, seed, threads) for s in solvers]
+    tasks = _tasks(members, solvers, exact, proved, recertify, (time_limit, exact_time_limit),
+                   seed, threads)  # fmt: skip
     folder.mkdir(parents=True, exist_ok=True)
     rows = run_tasks(
         tasks, run_task, store, _task_key, workers=workers, dask=dask, progress=progress,

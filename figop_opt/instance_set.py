@@ -13,7 +13,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -78,6 +78,33 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def _check_stems(stems: Sequence[str]) -> None:
+    """Refuse a stem that is not a plain file name, or one that appears twice."""
+    seen: set[str] = set()
+    for stem in stems:
+        if not stem or Path(stem).name != stem or stem.startswith("."):
+            raise ValueError(f"instance name must be a plain file name, got {stem!r}")
+        if stem in seen:
+            raise ValueError(f"instance name {stem!r} appears twice")
+        seen.add(stem)
+
+
+def _write_entry(folder: Path, stem: str, inst: Instance) -> dict[str, Any]:
+    """Write one instance into ``folder``; its manifest entry."""
+    text = dumps_instance(inst)
+    file = f"{stem}.json"
+    atomic_write_text(folder / file, text)
+    return {
+        "file": file,
+        "n": inst.n,
+        "budget": inst.budget,
+        "end_mode": inst.end_mode,
+        "frontload": inst.frontload.to_dict(),
+        "meta": dict(inst.meta),
+        "sha256": _sha256(text.encode("utf-8")),
+    }
+
+
 def write_instance_set(
     instances: Iterable[tuple[str, Instance]],
     directory: str | os.PathLike[str],
@@ -110,35 +137,14 @@ def write_instance_set(
     # be inside it, and the new set's temporary sibling with it.
     out = Path(os.path.normpath(os.path.abspath(directory)))
     items = list(instances)
-    seen: set[str] = set()
-    for stem, _ in items:  # every name checked before anything is written
-        if not stem or Path(stem).name != stem or stem.startswith("."):
-            raise ValueError(f"instance name must be a plain file name, got {stem!r}")
-        if stem in seen:
-            raise ValueError(f"instance name {stem!r} appears twice")
-        seen.add(stem)
+    _check_stems([stem for stem, _ in items])  # every name before anything is written
     if out.exists() and not out.is_dir():
         raise ValueError(f"{out}: exists and is not a directory")
     out.parent.mkdir(parents=True, exist_ok=True)
     new = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".new", dir=out.parent))
     try:
         os.chmod(new, kept_mode(out, folder=True))
-        entries: list[dict[str, Any]] = []
-        for stem, inst in items:
-            text = dumps_instance(inst)
-            file = f"{stem}.json"
-            atomic_write_text(new / file, text)
-            entries.append(
-                {
-                    "file": file,
-                    "n": inst.n,
-                    "budget": inst.budget,
-                    "end_mode": inst.end_mode,
-                    "frontload": inst.frontload.to_dict(),
-                    "meta": dict(inst.meta),
-                    "sha256": _sha256(text.encode("utf-8")),
-                }
-            )
+        entries = [_write_entry(new, stem, inst) for stem, inst in items]
         manifest = {
             "format": _FORMAT,
             "version": 1,

@@ -260,55 +260,21 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
     and of the coverage at 30 min; for the ``regularization`` group, box plots of the
     heading change between consecutive episodes (Fig. 6b).  Returns the files."""
     out = Path(folder)
-    written: list[Path] = []
     table = [r for r in rows if r["kind"] == "table"]
     worlds = list(dict.fromkeys(r["world"] for r in table))
-    for world in worlds:
-        fig = figure(7.0, 4.0)
-        ax = fig.add_subplot(1, 1, 1)
-        for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
-            rs = [r for r in table if r["world"] == world and r["planner"] == p]
-            # A mission that ended early keeps its coverage to the end of the longest.
-            grid = np.arange(0.0, max(r["duration"] for r in rs) + 1e-9, 10.0)
-            cov = np.stack([_hold(np.asarray(r["curve"]), grid) for r in rs])
-            t = grid / 60
-            (line,) = ax.plot(t, cov.mean(axis=0), label=f"{p} ({len(rs)})")
-            ax.fill_between(t, cov.min(axis=0), cov.max(axis=0), color=line.get_color(), alpha=0.15)
-        ax.set_xlabel("mission time (min)")
-        ax.set_ylabel("coverage (m², sensor footprint)")
-        ax.set_title(f"{world}: mean and min-max over seeds")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        written.append(save(fig, out / f"coverage_{_slug(world)}.png"))
+    written = [_coverage_curves(table, world, out) for world in worlds]
     at = min(1800.0, max((r.get("duration", 1800.0) for r in table), default=1800.0))
     for field, label, name in (
         ("t95", "time to 95 % of the free area (min)", "box_t95.png"),
-        (
-            "coverage_30",
-            f"coverage at {at / 60:g} min (m², sensor footprint)",
-            "box_coverage30.png",
-        ),
-    ):
+        ("coverage_30", f"coverage at {at / 60:g} min (m², sensor footprint)",
+         "box_coverage30.png"),
+    ):  # fmt: skip
         if not table:
             break
         if field == "t95" and all(r["t95"] is None for r in table):
             logger.info("no mission reached 95 %% of the free area: no %s", name)
             continue
-        fig = figure(3.5 * max(1, len(worlds)), 4.0)
-        for k, world in enumerate(worlds):
-            ax = fig.add_subplot(1, len(worlds), k + 1)
-            names, data = [], []
-            for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
-                vals = [r[field] for r in table if r["world"] == world and r["planner"] == p]
-                got = [v / 60 if field == "t95" else v for v in vals if v is not None]
-                names.append(f"{p} ({len(got)}/{len(vals)})" if field == "t95" else p)
-                data.append(got or [np.nan])
-            _boxes(ax, data, names)
-            if all(np.isnan(d).all() for d in map(np.asarray, data)):
-                ax.text(0.5, 0.5, "95 % not reached", ha="center", transform=ax.transAxes)
-            ax.set_title(world)
-            ax.set_ylabel(label)
-        written.append(save(fig, out / name))
+        written.append(_box_plots(table, worlds, field, label, out / name))
     reg = [r for r in rows if r["kind"] == "regularization"]
     if reg:
         fig = figure(5.0, 4.0)
@@ -323,6 +289,47 @@ def study_plots(rows: Sequence[dict[str, Any]], folder: str | os.PathLike[str]) 
         ax.set_title("mine: heading change between episodes")
         written.append(save(fig, out / "box_heading.png"))
     return written
+
+
+def _coverage_curves(table: Sequence[dict[str, Any]], world: str, out: Path) -> Path:
+    """One world's coverage curves: mean and min-max band per planner."""
+    fig = figure(7.0, 4.0)
+    ax = fig.add_subplot(1, 1, 1)
+    for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
+        rs = [r for r in table if r["world"] == world and r["planner"] == p]
+        # A mission that ended early keeps its coverage to the end of the longest.
+        grid = np.arange(0.0, max(r["duration"] for r in rs) + 1e-9, 10.0)
+        cov = np.stack([_hold(np.asarray(r["curve"]), grid) for r in rs])
+        t = grid / 60
+        (line,) = ax.plot(t, cov.mean(axis=0), label=f"{p} ({len(rs)})")
+        ax.fill_between(t, cov.min(axis=0), cov.max(axis=0), color=line.get_color(), alpha=0.15)
+    ax.set_xlabel("mission time (min)")
+    ax.set_ylabel("coverage (m², sensor footprint)")
+    ax.set_title(f"{world}: mean and min-max over seeds")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return save(fig, out / f"coverage_{_slug(world)}.png")
+
+
+def _box_plots(
+    table: Sequence[dict[str, Any]], worlds: Sequence[str], field: str, label: str, path: Path
+) -> Path:
+    """Box plots of one measure per planner, one panel a world."""
+    fig = figure(3.5 * max(1, len(worlds)), 4.0)
+    for k, world in enumerate(worlds):
+        ax = fig.add_subplot(1, len(worlds), k + 1)
+        names, data = [], []
+        for p in dict.fromkeys(r["planner"] for r in table if r["world"] == world):
+            vals = [r[field] for r in table if r["world"] == world and r["planner"] == p]
+            got = [v / 60 if field == "t95" else v for v in vals if v is not None]
+            names.append(f"{p} ({len(got)}/{len(vals)})" if field == "t95" else p)
+            data.append(got or [np.nan])
+        _boxes(ax, data, names)
+        if all(np.isnan(d).all() for d in map(np.asarray, data)):
+            ax.text(0.5, 0.5, "95 % not reached", ha="center", transform=ax.transAxes)
+        ax.set_title(world)
+        ax.set_ylabel(label)
+    return save(fig, path)
 
 
 def _minutes(seconds: float) -> str:
