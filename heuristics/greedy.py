@@ -82,6 +82,28 @@ def solve(
     TypeError, ValueError
         For bad arguments, naming them.
     """
+    return _solve(
+        instance,
+        stop=stop,
+        time_limit=time_limit,
+        max_iterations=max_iterations,
+        seed=seed,
+        initial=initial,
+        params=params,
+    )
+
+
+def _solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    max_iterations: int | None = None,
+    seed: int | np.random.Generator = 0,
+    initial: Sequence[int] | WarmStart | None = None,
+    params: Mapping[str, Any] | None = None,
+) -> Result:
+    """The work of :func:`solve`, whose docstring gives the arguments and the result."""
     t0 = time.perf_counter()
     check_args(instance, time_limit, max_iterations, initial)
     crit = criterion(stop, time_limit, max_iterations, start=t0)

@@ -252,6 +252,21 @@ def solve(
         ``arcs_kept`` and ``prune_floor`` (the most a path through a dropped arc is
         worth).
     """
+    return _solve(
+        instance, stop=stop, time_limit=time_limit, seed=seed, initial=initial, params=params
+    )
+
+
+def _solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: CPSATParams | Mapping[str, Any] | None = None,
+) -> Result:
+    """The work of :func:`solve`, whose docstring gives the arguments and the result."""
     prm = CPSATParams.coerce(params)
     if (least := over_reach(instance, MAX_NODES)) is not None:
         raise TooLargeError(

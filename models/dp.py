@@ -530,6 +530,21 @@ def solve(
         ``INFEASIBLE`` when no feasible path exists (fixed end out of reach), or
         ``TIME_LIMIT``.
     """
+    return _solve(
+        instance, stop=stop, time_limit=time_limit, seed=seed, initial=initial, params=params
+    )
+
+
+def _solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: DPParams | Mapping[str, Any] | None = None,
+) -> Result:
+    """The work of :func:`solve`, whose docstring gives the arguments and the result."""
     t0 = time.perf_counter()
     check_instance_and_time_limit(instance, time_limit)
     params = DPParams.coerce(params)

@@ -705,6 +705,21 @@ def solve(
     TooManyNodesError
         With more than 64 reachable optional nodes.
     """
+    return _solve(
+        instance, stop=stop, time_limit=time_limit, seed=seed, initial=initial, params=params
+    )
+
+
+def _solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: DSSRParams | Mapping[str, Any] | None = None,
+) -> Result:
+    """The work of :func:`solve`, whose docstring gives the arguments and the result."""
     params = DSSRParams.coerce(params)
     del seed
     check_common(instance, time_limit, initial)

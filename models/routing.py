@@ -241,6 +241,21 @@ def solve(
     Result
         ``bound`` None; status TIME_LIMIT (or CONVERGED when the library reports it).
     """
+    return _solve(
+        instance, stop=stop, time_limit=time_limit, seed=seed, initial=initial, params=params
+    )
+
+
+def _solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: RoutingParams | Mapping[str, Any] | None = None,
+) -> Result:
+    """The work of :func:`solve`, whose docstring gives the arguments and the result."""
     params = RoutingParams.coerce(params)
     if (least := over_reach(instance, MAX_NODES)) is not None:
         raise TooLargeError(
