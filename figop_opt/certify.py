@@ -701,6 +701,40 @@ def certify(
     FileNotFoundError
         For a missing set.
     """
+    return _certify(
+        spec,
+        solvers,
+        out=out,
+        exact=exact,
+        time_limit=time_limit,
+        exact_time_limit=exact_time_limit,
+        seed=seed,
+        workers=workers,
+        threads=threads,
+        dask=dask,
+        recertify=recertify,
+        progress=progress,
+        report=report,
+    )
+
+
+def _certify(
+    spec: str | os.PathLike[str] | Sequence[str],
+    solvers: Sequence[str],
+    *,
+    out: str | Path,
+    exact: str | None = "exact",
+    time_limit: float | None = None,
+    exact_time_limit: float | None = None,
+    seed: int = 0,
+    workers: int | None = None,
+    threads: int | None = None,
+    dask: Any = None,
+    recertify: bool = False,
+    progress: bool | None = None,
+    report: bool = True,
+) -> Summary:
+    """The work of :func:`certify`, whose docstring gives the arguments and the result."""
     _check_certify_args(solvers, exact, workers, threads)
     members = open_set(spec)
     folder = Path(out)

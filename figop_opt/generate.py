@@ -63,6 +63,28 @@ def random_euclidean(
     Instance
         Node 0 is the root; ``meta`` records the generator and its arguments.
     """
+    return _random_euclidean(
+        n,
+        seed=seed,
+        budget=budget,
+        frontload=frontload,
+        end_mode=end_mode,
+        side=side,
+        reward_range=reward_range,
+    )
+
+
+def _random_euclidean(
+    n: int,
+    *,
+    seed: SeedLike = 0,
+    budget: float = 150.0,
+    frontload: Frontload | None = None,
+    end_mode: Literal["free", "fixed", "closed"] = "free",
+    side: float = 100.0,
+    reward_range: tuple[float, float] = (1.0, 10.0),
+) -> Instance:
+    """The work of :func:`random_euclidean`, whose docstring gives the arguments and the result."""
     _check_size(n, end_mode)
     if not (isinstance(side, (int, float)) and math.isfinite(side) and side > 0):
         raise ValueError(f"side must be positive and finite, got {side!r}")
@@ -197,6 +219,34 @@ def random_clustered(
     TypeError, ValueError
         For a bad argument, naming it.
     """
+    return _random_clustered(
+        n,
+        seed=seed,
+        budget=budget,
+        frontload=frontload,
+        end_mode=end_mode,
+        side=side,
+        clusters=clusters,
+        spread=spread,
+        tail=tail,
+        asymmetry=asymmetry,
+    )
+
+
+def _random_clustered(
+    n: int,
+    *,
+    seed: SeedLike = 0,
+    budget: float = 200.0,
+    frontload: Frontload | None = None,
+    end_mode: Literal["free", "fixed", "closed"] = "free",
+    side: float = 100.0,
+    clusters: int | None = None,
+    spread: float = 10.0,
+    tail: float = 1.5,
+    asymmetry: float = 0.0,
+) -> Instance:
+    """The work of :func:`random_clustered`, whose docstring gives the arguments and the result."""
     _check_clustered(n, end_mode, side, spread, tail, asymmetry, clusters)
     seed_meta = int(seed) if not isinstance(seed, np.random.Generator) else None
     rng = as_generator(seed)

@@ -97,6 +97,30 @@ def plan(
     ValueError
         For an unknown method, naming the known ones.
     """
+    return _plan(
+        instance,
+        method,
+        previous,
+        new_nodes=new_nodes,
+        stop=stop,
+        time_limit=time_limit,
+        seed=seed,
+        params=params,
+    )
+
+
+def _plan(
+    instance: Instance,
+    method: Method = "gls",
+    previous: Sequence[Key] | WarmStart | None = None,
+    *,
+    new_nodes: Sequence[Key] | None = None,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int | np.random.Generator = 0,
+    params: Mapping[str, Any] | Any | None = None,
+) -> Result:
+    """The work of :func:`plan`, whose docstring gives the arguments and the result."""
     method = canonical_method(method)
     initial: Sequence[int] | WarmStart | None
     if previous is None or isinstance(previous, WarmStart):

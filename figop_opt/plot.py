@@ -128,6 +128,19 @@ def plot_instance(
         If ``path`` is not a path of ``instance`` (as :func:`~figop_opt.evaluate.evaluate`
         raises), or ``out`` does not end in ``.png``.
     """
+    return _plot_instance(instance, out, path=path, title=title, backdrop=backdrop, name=name)
+
+
+def _plot_instance(
+    instance: Instance,
+    out: str | os.PathLike[str],
+    *,
+    path: Sequence[int] | None = None,
+    title: str | None = None,
+    backdrop: Any = None,
+    name: str | None = None,
+) -> Path:
+    """The work of :func:`plot_instance`, whose docstring gives the arguments and the result."""
     if Path(out).suffix.lower() != ".png":
         raise ValueError(f"out must be a .png file, got {os.fspath(out)!r}")
     ev = None if path is None else evaluate(instance, path)

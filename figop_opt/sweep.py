@@ -269,6 +269,23 @@ def run_tasks(
     ValueError
         For a bad ``workers``, or a row whose key is not its task's.
     """
+    return _run_tasks(
+        tasks, fn, store, key, workers=workers, dask=dask, progress=progress, unit=unit
+    )
+
+
+def _run_tasks(
+    tasks: Sequence[T],
+    fn: Callable[[T], Row],
+    store: RowStore,
+    key: Callable[[T], str],
+    *,
+    workers: int | None = None,
+    dask: Any = None,
+    progress: bool | None = None,
+    unit: str = "run",
+) -> list[Row]:
+    """The work of :func:`run_tasks`, whose docstring gives the arguments and the result."""
     if workers is None:
         workers = cpus()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:

@@ -587,12 +587,7 @@ def _solve(
     )
     logger.debug("dp: %s", stats)
     return Result.build(
-        instance,
-        search.best_path,
-        bound=bound,
-        status=status,
-        runtime=time.perf_counter() - t0,
-        solver="dp",
-        solver_version=solver_version(),
+        instance, search.best_path, bound=bound, status=status,
+        runtime=time.perf_counter() - t0, solver="dp", solver_version=solver_version(),
         stats=stats,
-    )
+    )  # fmt: skip

@@ -189,6 +189,18 @@ def overestimator(
         lines' round-off exceeds 1e-6 (the costs need rescaling). Round-off below that
         is made up by lifting every line by twice the deficit measured on a fine grid.
     """
+    return _overestimator(f, lo, hi, segments, points=points)
+
+
+def _overestimator(
+    f: Frontload,
+    lo: float,
+    hi: float,
+    segments: int = 16,
+    *,
+    points: Iterable[float] = (),
+) -> PiecewiseOverEstimator:
+    """The work of :func:`overestimator`, whose docstring gives the arguments and the result."""
     if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
         raise ValueError(f"segments (breakpoints) must be an int >= 1, got {segments!r}")
     if not hi > lo:

@@ -105,6 +105,11 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
         that does not match ``DIMENSION``, an unsupported ``EDGE_WEIGHT_TYPE`` or a
         missing ``EOF``.
     """
+    return _parse_oplib(text, source)
+
+
+def _parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
+    """The work of :func:`parse_oplib`, whose docstring gives the arguments and the result."""
     from vrplib.parse import (  # type: ignore[import-untyped]  # no stubs; only for these files
         parse_vrplib,
     )

@@ -722,11 +722,10 @@ def _station(
     halls = _concourses(free, risk, rng, lay, width, stairs_risk)
     for below in (True, False):
         _rooms(free, rng, lay, halls, below)
-    c, p, pil, a0 = lay.c, lay.p, lay.pil, lay.a0
     free = _keep_largest(free)
-    start_cols = np.flatnonzero(free[a0 + (p - pil) // 2 - c // 2 - 1, :])
-    sr = a0 + (p - pil) // 2 - c // 2 - 1
-    sc = int(start_cols[int(rng.integers(len(start_cols)))])
+    # The start: a random free cell of platform A, beside its pillars.
+    sr = lay.a0 + (lay.p - lay.pil) // 2 - lay.c // 2 - 1
+    sc = int(rng.choice(np.flatnonzero(free[sr, :])))
     start = ((sc + 0.5) * res, (sr + 0.5) * res)
     risk = np.where(free, risk, 0.0)
     if terrain:
