@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,7 +58,7 @@ class SearchState:
         self.info = np.zeros(3, dtype=np.float64)
         #: The best solution's sequence and record as the kernels take them (``BEST``).
         self.keep = (self.best, self.info)
-        self._settings: tuple[object, tuple[int, ...]] = (None, ())
+        self._settings: tuple[object, tuple[Any, ...]] = (None, ())
         self.remember()
 
     @property

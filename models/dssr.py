@@ -518,7 +518,8 @@ class _Pass:
         end = node == sink
         self.done_val.extend(val[end].tolist())
         self.done_id.extend(ids[end].tolist())
-        return ~end
+        go: NDArray[np.bool_] = ~end
+        return go
 
     def routes(self, most: int = 32) -> list[tuple[float, list[int]]]:
         """The ``most`` most valuable routes that reached the end, traced back."""

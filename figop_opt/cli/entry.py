@@ -20,7 +20,7 @@ def main() -> int:
     that is ignored (a background job's) stays ignored.
     """
     if threading.current_thread() is not threading.main_thread():
-        from figop_opt.cli import main as run  # no signal handler outside the main thread
+        from figop_opt.cli.commands import main as run  # no signal handler outside the main thread
 
         return run()
     seen: list[int] = []
@@ -29,7 +29,7 @@ def main() -> int:
         previous = signal.getsignal(signal.SIGINT)
         if previous is not signal.SIG_IGN:
             signal.signal(signal.SIGINT, lambda signum, frame: seen.append(signum))
-        from figop_opt.cli import main as run  # late: inside the Ctrl-C guard
+        from figop_opt.cli.commands import main as run  # late: inside the Ctrl-C guard
     except KeyboardInterrupt:  # before the handler was in place
         seen.append(signal.SIGINT)
     except Exception:
