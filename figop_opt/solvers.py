@@ -56,7 +56,7 @@ class SolverInfo:
         A solve that an interrupt stopped (:func:`figop_opt.stop.interrupt`: Ctrl-C
         under :func:`figop_opt.stop.run_interruptibly`) has status ``interrupted``,
         with the path and bound the solver had; a proof it completed stays a proof."""
-        fn: SolveFn = importlib.import_module(self.module).solve
+        fn: SolveFn = _import(self.module).solve
         result = fn(instance, **kwargs)
         status = result.status
         if interrupted() and status in _STOPPED:
@@ -68,6 +68,20 @@ class SolverInfo:
                               status.value),
             )  # fmt: skip
         return replace(result, status=status, provenance=provenance(instance, self.name, **kwargs))
+
+
+def _import(module: str) -> Any:
+    """The solver's module, imported on its first run.  A Ctrl-C that lands inside an
+    extension module's import (OR-Tools', HiGHS') comes out of it as an ``ImportError``
+    caused by the ``KeyboardInterrupt``: it is raised as the interrupt it was."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        if isinstance(exc.__cause__, KeyboardInterrupt) or isinstance(
+            exc.__context__, KeyboardInterrupt
+        ):
+            raise KeyboardInterrupt from exc
+        raise
 
 
 #: The statuses of a solve that stopped before its end: an interrupt turns them into

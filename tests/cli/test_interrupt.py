@@ -278,3 +278,29 @@ def test_run_interruptibly_turns_the_first_ctrl_c_into_an_interrupt() -> None:
     assert (value, stopped) == ("stopped", True)
     assert not stop.interrupted()
     assert stop.run_interruptibly(lambda: 7) == (7, False)
+
+
+def test_a_ctrl_c_inside_a_solvers_import_is_an_interrupt(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A Ctrl-C that lands inside an extension module's import (OR-Tools' when the demo
+    first runs CP-SAT) comes out of it as an ImportError caused by the interrupt: the
+    registry raises it as the KeyboardInterrupt it was, and the command line exits 130
+    with one line."""
+    import types
+
+    from figop_opt import solvers
+    from figop_opt.cli.commands import main as cli_main
+    from figop_opt.generate import random_euclidean
+
+    def broken(name: str) -> object:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(solvers, "importlib", types.SimpleNamespace(import_module=broken))
+    with pytest.raises(KeyboardInterrupt):
+        solvers.get_solver("greedy").solve(random_euclidean(5, seed=0))
+    assert cli_main(["demo", "--time-limit", "0.1"]) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "figop: interrupted"
