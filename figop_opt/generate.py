@@ -9,6 +9,7 @@ from typing import Literal
 import numpy as np
 
 from figop_opt import __version__
+from figop_opt._checks import check_node_count
 from figop_opt._random import SeedLike, as_generator
 from figop_opt.frontload import PAPER_FIG, Frontload
 from figop_opt.instance import Instance
@@ -26,6 +27,7 @@ def _check_size(n: object, end_mode: str) -> None:
         raise ValueError(f"n must be >= 2 for end_mode='fixed', got {n}")
     if end_mode not in ("free", "fixed", "closed"):
         raise ValueError(f"end_mode must be 'free', 'fixed' or 'closed', got {end_mode!r}")
+    check_node_count(int(n), "n")
 
 
 def random_euclidean(

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt._checks import check_instance_and_time_limit
+from figop_opt._checks import check_instance_and_time_limit, check_seed
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
 from figop_opt.result import Result, Termination, certified_gap
@@ -58,7 +58,7 @@ def reward_scale_for(top: float, target: float = 1e9) -> float:
     return float(10.0 ** math.floor(math.log10(target / max(top, 1e-9))))
 
 
-def check_common(instance: object, time_limit: object, initial: object) -> None:
+def check_common(instance: object, time_limit: object, initial: object, seed: object = 0) -> None:
     """Validate the arguments every ``solve`` shares.
 
     Raises
@@ -67,6 +67,7 @@ def check_common(instance: object, time_limit: object, initial: object) -> None:
         Naming the argument.
     """
     check_instance_and_time_limit(instance, time_limit)
+    check_seed(seed)
     assert isinstance(instance, Instance)
     if instance.budget < MIN_BUDGET:
         raise ValueError(

@@ -158,6 +158,7 @@ def begin(
     time_limit: float | None,
     initial: object,
     *,
+    seed: object = 0,
     warm: bool = True,
 ) -> tuple[AnyOf, float, float]:
     """Check the arguments every exact ``solve`` shares, start the clock and make FIG-GLS
@@ -174,7 +175,7 @@ def begin(
     TypeError, ValueError
         Naming the argument.
     """
-    check_common(instance, time_limit, initial)
+    check_common(instance, time_limit, initial, seed)
     t0 = time.perf_counter()
     crit = criterion(stop, time_limit, start=t0)
     compile_time = warm_heuristics() if warm else 0.0

@@ -273,7 +273,7 @@ def _solve(
             f"instance.n: cpsat models at most {MAX_NODES} reachable optional nodes, got "
             f"at least {least} (the exact portfolio gives FIG-GLS's path and a bound)"
         )
-    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed)
     graph = build_graph(instance)
     rounds = _CPSATRounds.configure(instance, prm, int(seed), compile_time)
     version = _version()

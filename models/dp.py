@@ -47,7 +47,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt._checks import check_instance_and_time_limit
+from figop_opt._checks import check_instance_and_time_limit, check_seed
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
 from figop_opt.interrupts import passed, stoppable
@@ -547,6 +547,7 @@ def _solve(
     """The work of :func:`solve`, whose docstring gives the arguments and the result."""
     t0 = time.perf_counter()
     check_instance_and_time_limit(instance, time_limit)
+    check_seed(seed)
     params = DPParams.coerce(params)
     at = criterion(stop, time_limit, start=t0).deadline()
     deadline = None if math.isinf(at) else at

@@ -722,8 +722,7 @@ def _solve(
 ) -> Result:
     """The work of :func:`solve`, whose docstring gives the arguments and the result."""
     params = DSSRParams.coerce(params)
-    del seed
-    check_common(instance, time_limit, initial)
+    check_common(instance, time_limit, initial, seed)  # the seed is unused: checked only
     if (least := over_reach(instance, MAX_NODES)) is not None:
         # Before build_graph's all-pairs closure: O(n^3), seconds at n = 1,000.
         raise TooManyNodesError(
@@ -732,7 +731,7 @@ def _solve(
         )
     graph = build_graph(instance)
     _check_size(graph)  # before any work: the beam search and FIG-GLS take seconds here
-    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed)
     deadline = crit.deadline()
     stats: dict[str, Any] = {"rounds": [], "ng_size": params.ng_size, "compile_time": compile_time}
     version = solver_version()

@@ -365,7 +365,7 @@ def _solve(
             f"instance.n: milp models at most {MAX_NODES} reachable optional nodes, got "
             f"at least {least} (the exact portfolio gives FIG-GLS's path and a bound)"
         )
-    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed)
     graph = build_graph(instance)
     formulation: Formulation = "flow" if prm.formulation == "auto" else prm.formulation
     if formulation == "dfj" and not instance.frontload.is_constant:

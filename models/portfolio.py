@@ -347,7 +347,7 @@ def solve(
     """The exact portfolio under the common ``solve`` signature (see :func:`solve_exact`);
     ``params`` is a :class:`PortfolioParams` or a mapping of its fields."""
     prm = PortfolioParams.coerce(params)
-    crit, t0, compile_time = begin(instance, stop, time_limit, initial)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed)
     order = choose(instance) if prm.method == "auto" else [prm.method]
     if order == ["gls"]:
         return _unmodelled(instance, crit, t0, seed, initial, compile_time, prm.tolerance)

@@ -262,7 +262,7 @@ def _solve(
             f"instance.n: routing models at most {MAX_NODES} reachable optional nodes, got "
             f"at least {least}"
         )
-    crit, t0, _ = begin(instance, stop, time_limit, initial, warm=False)
+    crit, t0, _ = begin(instance, stop, time_limit, initial, seed=seed, warm=False)
     graph = build_graph(instance)
     version = _version()
     stats: dict[str, Any] = {

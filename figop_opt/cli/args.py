@@ -54,12 +54,14 @@ def number(text: str, *, name: str, minimum: float | None = None, strict: bool =
     return value
 
 
-def int_arg(text: str, *, name: str, minimum: int) -> int:
+def int_arg(text: str, *, name: str, minimum: int, maximum: int | None = None) -> int:
     if not INTEGER.fullmatch(text.strip()) or len(text.strip()) > 19:
         raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text[:60]!r}")
     value = int(text)
     if value < minimum:
         raise argparse.ArgumentTypeError(f"{name} must be >= {minimum}, got {text!r}")
+    if maximum is not None and value > maximum:
+        raise argparse.ArgumentTypeError(f"{name} must be at most {maximum}, got {text!r}")
     return value
 
 
@@ -115,9 +117,12 @@ def frontload_arg(text: str) -> Frontload:
     )
 
 
-def int_list(name: str, minimum: int) -> Callable[[str], list[int]]:
+def int_list(name: str, minimum: int, maximum: int | None = None) -> Callable[[str], list[int]]:
     def parse(text: str) -> list[int]:
-        values = [int_arg(tok.strip(), name=name, minimum=minimum) for tok in text.split(",")]
+        values = [
+            int_arg(tok.strip(), name=name, minimum=minimum, maximum=maximum)
+            for tok in text.split(",")
+        ]
         if not values:
             raise argparse.ArgumentTypeError(f"{name} needs at least one value")
         return values

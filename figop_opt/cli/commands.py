@@ -52,7 +52,7 @@ from figop_opt.io import (
 )
 from figop_opt.io.kuleuven import dumps_kuleuven
 from figop_opt.io.oplib import dumps_oplib
-from figop_opt.io.reading import read_bytes
+from figop_opt.io.reading import max_bytes, read_bytes
 from figop_opt.provenance import instance_digest
 from figop_opt.result import NUMBER, Result
 from figop_opt.solvers import SOLVERS, get_solver
@@ -540,6 +540,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         logging.getLogger("figop_opt").setLevel(
             logging.WARNING - 10 * min(args.verbose + args.verbose_after, 2)
         )
+        try:
+            max_bytes()  # FIGOP_MAX_FILE_BYTES, read by every file reader
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
         return {**_COMMANDS, **cli_world.COMMANDS}[args.command](args)
     except UsageError as exc:
         print(f"figop: error: {exc}", file=sys.stderr)

@@ -9,6 +9,7 @@ import argparse
 from typing import Any
 
 from figop_opt import __version__
+from figop_opt._checks import MAX_NODES
 from figop_opt.cli.args import (
     Parser,
     float_list,
@@ -244,8 +245,8 @@ def _add_random(sub: Any) -> None:
     p.add_argument("output", help="output JSON file")
     _shape_options(p)
     p.add_argument(
-        "--nodes", "-n", type=lambda t: int_arg(t, name="--nodes", minimum=1), required=True,
-        help="nodes, the root included",
+        "--nodes", "-n", type=lambda t: int_arg(t, name="--nodes", minimum=1, maximum=MAX_NODES),
+        required=True, help=f"nodes, the root included (at most {MAX_NODES})",
     )  # fmt: skip
     p.add_argument("--seed", type=seed_arg, default=0, help="random seed (default 0)")
     p.add_argument(
@@ -271,7 +272,11 @@ def _add_random_set(sub: Any) -> None:
     p = sub.add_parser("random-set", help="write a set of random instances with a manifest")
     p.add_argument("directory", help="output folder (created if missing)")
     p.add_argument(
-        "--nodes", "-n", type=int_list("--nodes", 1), required=True, help="e.g. 10,20,30"
+        "--nodes",
+        "-n",
+        type=int_list("--nodes", 1, MAX_NODES),
+        required=True,
+        help=f"e.g. 10,20,30 (each at most {MAX_NODES})",
     )
     p.add_argument(
         "--budgets", type=float_list("--budgets"), default=[150.0],

@@ -75,7 +75,7 @@ def parse_json(text: str, source: str = "<string>") -> dict[str, Any]:
         raise FormatError(
             f"field 'format' must be {FORMAT!r}, got {data.get('format')!r}", source=source
         )
-    if data.get("version") != VERSION:
+    if data.get("version") != VERSION or isinstance(data.get("version"), bool):
         raise FormatError(
             f"field 'version' must be {VERSION}, got {data.get('version')!r}", source=source
         )

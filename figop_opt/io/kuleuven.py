@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from figop_opt._checks import check_node_count
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
 from figop_opt.io.errors import FormatError, parse_number
@@ -68,6 +69,7 @@ def parse_kuleuven(text: str, source: str = "<string>") -> dict[str, Any]:
 def instance_from_kuleuven(data: dict[str, Any], name: str = "") -> Instance:
     """The classic-OP instance of parsed KU Leuven data: root 0, fixed end 1, ``F = 1``."""
     coords = np.asarray(data["coords"], dtype=np.float64)
+    check_node_count(len(coords), f"{name or 'KU Leuven file'}: points")
     diff = coords[:, None, :] - coords[None, :, :]
     costs = np.sqrt((diff**2).sum(axis=-1))
     return Instance(

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from figop_opt._checks import check_node_count
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
 from figop_opt.io._tsplib_text import check
@@ -159,6 +160,7 @@ def _nint(x: NDArray[np.float64]) -> NDArray[np.float64]:
 def tsplib_distances(coords: NDArray[np.float64], edge_weight_type: str) -> NDArray[np.float64]:
     """The TSPLIB distance matrix of the given coordinates (Reinelt 1991, section 2)."""
     xy = np.asarray(coords, dtype=np.float64)
+    check_node_count(len(xy), "DIMENSION")
     dx = xy[:, None, 0] - xy[None, :, 0]
     dy = xy[:, None, 1] - xy[None, :, 1]
     if edge_weight_type == "EUC_2D":

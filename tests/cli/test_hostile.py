@@ -279,3 +279,62 @@ def test_control_characters_deep_meta_and_rows_without_fields(
     (out / "rows.jsonl").write_text(json.dumps({"key": "k", "instance": "i.json"}) + "\n")
     with pytest.raises(ValueError, match="lacks the field 'sha256'"):
         certify(set_dir, ["greedy"], exact=None, out=out, workers=1, progress=False)
+
+
+# -- round three: sizes, versions, seeds and the environment ---------------------------
+
+
+def test_node_counts_past_the_cap_are_refused_before_allocating(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A generator, a KU Leuven file and the command line refuse more nodes than
+    ``MAX_NODES`` with the count and the cap, before the cost matrix exists."""
+    from figop_opt._checks import MAX_NODES
+    from figop_opt.generate import random_clustered
+
+    for gen in (random_euclidean, random_clustered):
+        with pytest.raises(ValueError, match=f"at most {MAX_NODES} nodes"):
+            gen(MAX_NODES + 1)
+    points = "\n".join(f"{i % 100} {i // 100} 1" for i in range(MAX_NODES + 1))
+    big = tmp_path / "big.txt"
+    big.write_text(f"100 1\n{points}\n")
+    with pytest.raises(FormatError, match=f"{MAX_NODES + 1} nodes"):
+        read_instance(big)
+    with pytest.raises(SystemExit) as exit_:  # an option's value: argparse's own exit
+        main(["random", str(tmp_path / "r.json"), "-n", "100000"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exit_.value.code == 2 and len(err) == 1 and f"at most {MAX_NODES}" in err[0]
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_a_boolean_version_is_not_version_1(tmp_path: Path) -> None:
+    """``"version": true`` equals 1 in Python; the reader refuses it all the same."""
+    path = tmp_path / "i.json"
+    write_instance(random_euclidean(5, seed=1), path)
+    data = json.loads(path.read_text())
+    data["version"] = True
+    path.write_text(json.dumps(data))
+    with pytest.raises(FormatError, match="field 'version' must be 1, got True"):
+        read_instance(path)
+
+
+@pytest.mark.parametrize("value", ["lots", "0", "-1"])
+def test_a_bad_file_size_cap_is_one_line(
+    value: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "i.json"
+    write_instance(random_euclidean(5, seed=1), path)
+    monkeypatch.setenv("FIGOP_MAX_FILE_BYTES", value)
+    assert "FIGOP_MAX_FILE_BYTES" in one_line_exit_2(["solve", str(path), "--solver", "greedy"],
+                                                     capsys)  # fmt: skip
+
+
+@pytest.mark.parametrize("solver", ["dp", "dssr", "cpsat", "milp", "routing", "exact"])
+@pytest.mark.parametrize(("seed", "error"), [(-1, ValueError), (1.5, TypeError), (True, TypeError)])
+def test_every_exact_solver_names_a_bad_seed(solver: str, seed: object, error: type) -> None:
+    """Before, the DP accepted any seed silently (it uses none) and CP-SAT took
+    ``int(1.5)``."""
+    from figop_opt.solvers import get_solver
+
+    with pytest.raises(error, match="seed"):
+        get_solver(solver).solve(random_euclidean(6, seed=1), seed=seed, time_limit=5.0)
