@@ -17,6 +17,8 @@ from typing import Any, ClassVar, NoReturn, Self
 
 import numpy as np
 
+from figop_opt.io.reading import read_bytes
+
 __all__ = ["Params"]
 
 
@@ -62,9 +64,20 @@ class Params:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Self:
-        """Parameters from a TOML file: its ``[TOML_TABLE]`` table, or its top level."""
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+        """Parameters from a TOML file: its ``[TOML_TABLE]`` table, or its top level.
+
+        The file is read as the instance readers read theirs
+        (:func:`figop_opt.io.reading.read_bytes`): a FIFO, a device or a file over the
+        size cap is refused before it is read.
+
+        Raises
+        ------
+        FileNotFoundError, FormatError
+            For a missing file, or one that is not a regular file or is too large.
+        tomllib.TOMLDecodeError, UnicodeDecodeError
+            For a file that is not TOML text.
+        """
+        data = tomllib.loads(read_bytes(path).decode("utf-8"))
         table = data.get(cls.TOML_TABLE, data) if cls.TOML_TABLE else data
         return cls.from_dict(table)
 

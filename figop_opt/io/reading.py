@@ -166,10 +166,18 @@ def loads_json(text: str, source: str = "<string>") -> Any:
     ------
     FormatError
         On invalid JSON (with its line), NaN or Infinity, a number too large for a float,
-        or nesting too deep.
+        nesting too deep, or a string with a lone surrogate.
     """
     try:
-        return json.loads(text, parse_constant=_constant, parse_int=_integer, parse_float=_float)
+        data = json.loads(text, parse_constant=_constant, parse_int=_integer, parse_float=_float)
+        if "\\u" in text:  # an escape can name a lone surrogate, which no UTF-8 text holds
+            json.dumps(data, ensure_ascii=False).encode("utf-8")
+        return data
+    except UnicodeEncodeError:
+        raise FormatError(
+            "a string holds a lone surrogate escape (\\ud800-\\udfff): not Unicode text",
+            source=source,
+        ) from None
     except json.JSONDecodeError as exc:
         raise FormatError(f"invalid JSON: {exc.msg}", source=source, line=exc.lineno) from None
     except RecursionError:

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from figop_opt._checks import short_repr
 from figop_opt.io.errors import INTEGER, FormatError
 from figop_opt.io.reading import confined, read_bytes
 from figop_opt.world.grid import GridMap
@@ -96,6 +97,15 @@ def _ros_yaml(data: bytes, source: str) -> dict[str, Any]:
     import yaml  # PyYAML: only for a ROS map's YAML
 
     try:
+        # A map_server file has no use for anchors and aliases; refused, an alias bomb
+        # (a few lines that expand to billions of nodes) never gets built.
+        for event in yaml.parse(data, Loader=yaml.SafeLoader):
+            if isinstance(event, yaml.AliasEvent):
+                mark = event.start_mark
+                raise FormatError(
+                    "YAML aliases (*name) are not supported in a map file", source=source,
+                    line=None if mark is None else mark.line + 1,
+                )  # fmt: skip
         cfg = yaml.safe_load(data)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
@@ -119,7 +129,7 @@ def _num(cfg: dict[str, Any], key: str, source: str, default: float | None = Non
         return default
     value = cfg[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise FormatError(f"{key} must be a finite number, got {value!r}", source=source)
+        raise FormatError(f"{key} must be a finite number, got {short_repr(value)}", source=source)
     return float(value)
 
 
@@ -182,7 +192,9 @@ def load_ros_map(path: PathLike) -> GridMap:
     if "image" not in cfg:
         raise FormatError("missing image", source=source)
     if not isinstance(cfg["image"], str):
-        raise FormatError(f"image must be a file name, got {cfg['image']!r}", source=source)
+        raise FormatError(
+            f"image must be a file name, got {short_repr(cfg['image'])}", source=source
+        )
     origin = cfg.get("origin", [0.0, 0.0])
     if (
         not isinstance(origin, list)
@@ -190,7 +202,7 @@ def load_ros_map(path: PathLike) -> GridMap:
         or not all(_finite_number(v) for v in origin)
     ):
         raise FormatError(
-            f"origin must be a list [x, y, yaw] of numbers, got {origin!r}", source=source
+            f"origin must be a list [x, y, yaw] of numbers, got {short_repr(origin)}", source=source
         )
     resolution = _num(cfg, "resolution", source)
     if resolution <= 0:

@@ -338,3 +338,38 @@ def test_every_exact_solver_names_a_bad_seed(solver: str, seed: object, error: t
 
     with pytest.raises(error, match="seed"):
         get_solver(solver).solve(random_euclidean(6, seed=1), seed=seed, time_limit=5.0)
+
+
+def test_a_yaml_alias_bomb_is_refused_before_it_is_built(tmp_path: Path) -> None:
+    """Seven lines that expand to 9**7 strings: refused at the first alias, at once, and
+    no message repeats the expansion."""
+    lines = ['a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for prev, name in zip("abcdef", "bcdefg", strict=True):
+        lines.append(f"{name}: &{name} [{', '.join([f'*{prev}'] * 9)}]")
+    lines += ["image: map.pgm", "resolution: *g", "origin: [0, 0, 0]"]
+    yaml_file = tmp_path / "map.yaml"
+    yaml_file.write_text("\n".join(lines) + "\n")
+    with pytest.raises(FormatError, match="aliases") as exc:
+        load_map(yaml_file)
+    assert len(str(exc.value)) < 300
+
+
+def test_a_lone_surrogate_in_json_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "i.json"
+    write_instance(random_euclidean(4, seed=1), path)
+    text = path.read_text().replace('"meta": {', '"meta": {"x": "\\ud800", ', 1)
+    path.write_text(text)
+    with pytest.raises(FormatError, match="lone surrogate"):
+        read_instance(path)
+    path.write_text(text.replace("\\ud800", "\\ud83d\\ude00"))  # a pair is a character
+    assert read_instance(path).meta["x"] == "\U0001f600"
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="FIFOs are POSIX")
+def test_a_params_file_that_is_a_fifo_is_refused_without_reading(tmp_path: Path) -> None:
+    from figop_opt.models.milp import MILPParams
+
+    fifo = tmp_path / "p.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(FormatError, match="not a regular file"):
+        MILPParams.from_toml(fifo)
