@@ -35,6 +35,7 @@ from figop_opt.result import Termination
 __all__ = [
     "Interrupted",
     "clear_interrupt",
+    "deferred_sigint",
     "interrupt",
     "interrupted",
     "on_interrupt",
@@ -219,3 +220,31 @@ def stoppable(fn: Callable[_P, _T]) -> Callable[_P, _T]:
         return value
 
     return solve
+
+
+@contextmanager
+def deferred_sigint() -> Iterator[None]:
+    """Within the block, a Ctrl-C is only noted, and acted on when the block ends.
+
+    For imports in the main thread: a ``KeyboardInterrupt`` raised inside an import is
+    turned into an ``ImportError`` by an extension module (OR-Tools') or swallowed by
+    importlib's own clean-up ("Exception ignored in ... _get_module_lock"), so a Ctrl-C
+    there would be lost.  After the block the noted Ctrl-C goes to the handler that was
+    in place (``KeyboardInterrupt`` for Python's default).  Outside the main thread, or
+    where SIGINT is ignored or not handled from Python, the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    if not callable(previous):  # SIG_IGN, SIG_DFL or a handler not set from Python
+        yield
+        return
+    seen: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: seen.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if seen:
+        previous(signal.SIGINT, None)

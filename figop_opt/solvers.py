@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from figop_opt.instance import Instance
-from figop_opt.interrupts import interrupted
+from figop_opt.interrupts import deferred_sigint, interrupted
 from figop_opt.progress import line as progress_line
 from figop_opt.provenance import provenance
 from figop_opt.result import Result, Termination
@@ -71,11 +71,14 @@ class SolverInfo:
 
 
 def _import(module: str) -> Any:
-    """The solver's module, imported on its first run.  A Ctrl-C that lands inside an
-    extension module's import (OR-Tools', HiGHS') comes out of it as an ``ImportError``
-    caused by the ``KeyboardInterrupt``: it is raised as the interrupt it was."""
+    """The solver's module, imported on its first run.  A Ctrl-C during the import is
+    acted on once it is over (:func:`figop_opt.interrupts.deferred_sigint`): inside an
+    extension module's import (OR-Tools') it would come out as an ``ImportError``, or be
+    swallowed by importlib's clean-up.  An ``ImportError`` that a ``KeyboardInterrupt``
+    caused all the same is raised as the interrupt it was."""
     try:
-        return importlib.import_module(module)
+        with deferred_sigint():
+            return importlib.import_module(module)
     except ImportError as exc:
         if isinstance(exc.__cause__, KeyboardInterrupt) or isinstance(
             exc.__context__, KeyboardInterrupt

@@ -304,3 +304,22 @@ def test_a_ctrl_c_inside_a_solvers_import_is_an_interrupt(
         solvers.get_solver("greedy").solve(random_euclidean(5, seed=0))
     assert cli_main(["demo", "--time-limit", "0.1"]) == 130
     assert capsys.readouterr().err.strip().splitlines()[-1] == "figop: interrupted"
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to this process is POSIX")
+def test_a_ctrl_c_during_a_deferred_block_is_raised_after_it() -> None:
+    """A solver's first import runs under deferred_sigint: a Ctrl-C there is noted, the
+    import finishes, and the KeyboardInterrupt comes after it (inside the import it was
+    lost to importlib's clean-up, and the demo ran on to its end)."""
+    import signal
+    import time
+
+    from figop_opt.interrupts import deferred_sigint
+
+    finished = []
+    with pytest.raises(KeyboardInterrupt), deferred_sigint():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)
+        finished.append(True)
+    assert finished == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
