@@ -77,6 +77,20 @@ def _shape_options(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
+def _end_and_frontload(p: argparse.ArgumentParser) -> None:
+    """``--end`` and ``--frontload`` of the generating commands."""
+    p.add_argument(
+        "--end", choices=("free", "fixed", "closed"), default="free",
+        help="end mode: free (default), fixed (at node 1) or closed (back at the root)",
+    )  # fmt: skip
+    p.add_argument(
+        "--frontload",
+        type=frontload_arg,
+        default=PAPER_FIG,
+        help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
+    )
+
+
 def build_parser() -> Parser:
     """The ``figop`` command line's parser: every command and its options."""
     parser = Parser(
@@ -255,16 +269,7 @@ def _add_random(sub: Any) -> None:
         default=150.0,
         help="the budget a_max (default 150)",
     )
-    p.add_argument(
-        "--end", choices=("free", "fixed", "closed"), default="free",
-        help="end mode: free (default), fixed (at node 1) or closed (back at the root)",
-    )  # fmt: skip
-    p.add_argument(
-        "--frontload",
-        type=frontload_arg,
-        default=PAPER_FIG,
-        help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
-    )
+    _end_and_frontload(p)
 
 
 def _add_random_set(sub: Any) -> None:
@@ -286,14 +291,7 @@ def _add_random_set(sub: Any) -> None:
         "--seeds", type=int_list("--seeds", 0), default=[0, 1, 2],
         help="comma-separated seeds (default 0,1,2)",
     )  # fmt: skip
-    p.add_argument(
-        "--end", choices=("free", "fixed", "closed"), default="free",
-        help="end mode: free (default), fixed (at node 1) or closed (back at the root)",
-    )  # fmt: skip
-    p.add_argument(
-        "--frontload", type=frontload_arg, default=PAPER_FIG,
-        help="logistic[:k1,k2,k3] (default logistic:1,50,10), exponential[:gamma,k] or constant",
-    )  # fmt: skip
+    _end_and_frontload(p)
     p.add_argument("--name", default=None, help="the set's name (default: the folder's)")
     _shape_options(p)
 
