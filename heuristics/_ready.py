@@ -10,9 +10,9 @@ kernels (FIG-GLS with its numpy-only construction).  The child runs on even afte
 process that started it has ended, so the next run finds the cache.
 
 A marker file beside numba's cache (:func:`marker`) says that the child finished for
-this exact kernel source (its path, size and modification time, which numba's own
-cache index checks too), this numba, this Python and this host CPU; a lock file says that a child is
-at work, so that concurrent processes (a pool's workers) start one child between them.
+this exact kernel source (a hash of its modules), this numba, this Python and this host
+CPU; a lock file says that a child is at work, so that concurrent processes (a pool's
+workers) start one child between them.
 Where no child can be started, or one failed, the kernels are compiled in the process,
 on its clock, as numba would.
 """
@@ -52,17 +52,16 @@ _FAILED = False
 
 
 def _key() -> str:
-    source = Path(kern.__file__).resolve()
-    st = source.stat()
-    # numba's cache index is valid for one source stamp, numba, Python and host CPU.
+    # numba's cache index is valid for one numba, Python and host CPU; the kernels'
+    # source has a cache folder of its own (kern.kernel_cache).
     cpu = llvm.get_host_cpu_name()
-    text = f"{source}|{st.st_size}|{st.st_mtime_ns}|{numba.__version__}|{sys.version}|{cpu}"
+    text = f"{kern.source_key()}|{numba.__version__}|{sys.version}|{cpu}"
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def marker() -> Path:
     """The file that says the kernels of this source are in numba's cache."""
-    return Path(kern.cache_dir()) / f"figop-kernels-{_key()}.ready"
+    return kern.kernel_cache() / f"figop-kernels-{_key()}.ready"
 
 
 def _lock_file() -> Path:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 from hypothesis import given, settings
@@ -610,3 +611,14 @@ def test_the_refill_tries_the_whole_tails_within_reach(
     )
     assert got[:k2].tolist() == want
     assert moves == (want != seq[:k].tolist())
+
+
+def test_the_cache_key_covers_every_kernel_module() -> None:
+    """The kernels' cache folder is named by a hash of every module of the package, so
+    that a change to any of them recompiles them all (numba checks a cached kernel
+    against its own file only)."""
+    from figop_opt.heuristics import _kernels
+
+    here = Path(_kernels.__file__).parent
+    assert {p.stem for p in here.glob("*.py")} == {"__init__", *_kernels.MODULES}
+    assert _kernels.kernel_cache().name == f"kernels-{_kernels.source_key()}"

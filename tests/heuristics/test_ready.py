@@ -97,5 +97,5 @@ def test_the_compile_child_fills_the_cache_once(tmp_path: Path) -> None:
         and first["reason"] != ("kernels not ready: greedy path or the start")
     )
     assert later == {"ready": True}
-    assert list((tmp_path / "numba").glob("figop-kernels-*.ready"))
-    assert not list((tmp_path / "numba").glob("figop-kernels-*.lock"))
+    assert list((tmp_path / "numba").glob("kernels-*/figop-kernels-*.ready"))
+    assert not list((tmp_path / "numba").rglob("figop-kernels-*.lock"))
