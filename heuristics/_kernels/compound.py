@@ -11,6 +11,8 @@ from numba import njit
 from figop_opt.heuristics._kernels.evaluate import (
     arc_in,
     better,
+    copy_part,
+    cut_out,
     fval,
     halted,
     least_added,
@@ -136,6 +138,26 @@ def refill(  # type: ignore[no-untyped-def]
     return refill_in(seq, k, used, B, D, max_len, cap, none)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def still_loses(seq, run, focus, delta, memo, margin):  # type: ignore[no-untyped-def]
+    """In a narrowed scan (see :func:`refill_in`), whether the run ``seq[q:q+seg]``
+    (``run``: ``(q, si, seg)``) need not be refilled: it has no marked node, or its
+    memo less the change of its penalties still loses (the memo is then updated)."""
+    q, si, seg = run
+    hit = False
+    lift = 0.0
+    for t in range(q, q + seg):
+        if focus[seq[t]]:
+            hit = True
+            lift += delta[seq[t]]
+    if not hit:
+        return True
+    if memo[q, si] + lift < margin:
+        memo[q, si] += lift
+        return True  # it still loses
+    return False
+
+
 @njit(cache=True, nogil=True)
 def refill_in(seq, k, used, B, D, max_len, cap, N):  # type: ignore[no-untyped-def]
     """Remove a run of 1 to ``max_len`` visited nodes, forbid them, and refill the path
@@ -197,23 +219,9 @@ def refill_in(seq, k, used, B, D, max_len, cap, N):  # type: ignore[no-untyped-d
                     si == max_len and (seg <= max_len or seg > span or (k - q) % stride)
                 ):
                     continue
-                if narrow:
-                    hit = False
-                    lift = 0.0
-                    for t in range(q, q + seg):
-                        if focus[seq[t]]:
-                            hit = True
-                            lift += delta[seq[t]]
-                    if not hit:
-                        continue
-                    if memo[q, si] + lift < margin:
-                        memo[q, si] += lift
-                        continue  # it still loses
-                m = 0
-                for t in range(k):
-                    if t < q or t >= q + seg:
-                        wseq[m] = seq[t]
-                        m += 1
+                if narrow and still_loses(seq, (q, si, seg), focus, delta, memo, margin):
+                    continue
+                m = cut_out(seq, k, q, seg, wseq)
                 # The positions left are the path's but those in and around the run,
                 # which become the one that closes the gap.
                 a = root if q == 0 else seq[q - 1]
@@ -235,8 +243,7 @@ def refill_in(seq, k, used, B, D, max_len, cap, N):  # type: ignore[no-untyped-d
                     best_cost = c
                     best_q = q
                     best_len = filled
-                    for t in range(filled):
-                        kept[t] = wseq[t]
+                    copy_part(kept, wseq, 0, filled)
         if best_q < 0:
             return k, moves
         for t in range(k):
@@ -281,6 +288,34 @@ def flip_build(seq, k, cut, used, wseq, D, arr, objp):  # type: ignore[no-untype
     return m
 
 
+@njit(cache=True, nogil=True, inline="always")
+def flips_tried(seq, k, used, B, D, ij, top, known):  # type: ignore[no-untyped-def]
+    """The flips of ``seq[i..j]`` (``ij``), what follows kept and dropped, each
+    refilled with Insert unless it cannot win; the best so far, ``top``: ``(augmented
+    objective, cost, (i, j, keep))``, updated.  ``known``: the added-cost bounds and
+    the reward reach of :func:`cannot_win`."""
+    _, wseq, _, arr, objp = B
+    pen = D[2]
+    i, j = ij
+    best_aug, best_cost, best = top
+    unknown, reach = known
+    for keep in (True, False):
+        if not keep and j == k - 1:
+            continue  # nothing after j to drop
+        m = flip_build(seq, k, (i, j, keep), used, wseq, D, arr, objp)
+        filled = max(m, 0)
+        if m > 0 and not cannot_win(wseq, m, used, arr, objp, D, best_aug, unknown, reach):
+            filled = insert(wseq, m, used, B, D)
+            o, c, ok = prefix(wseq, filled, D, arr, objp)
+            wp = penalty_of(pen, wseq, filled)
+            if ok and better(o - wp, c, best_aug, best_cost):
+                best_aug = o - wp
+                best_cost = c
+                best = (i, j, keep)
+        mark_used(used, wseq, filled, seq, k)
+    return best_aug, best_cost, best
+
+
 @njit(cache=True, nogil=True)
 def flip_refill(  # type: ignore[no-untyped-def]
     seq, k, used, B, D, max_len, cap
@@ -297,7 +332,7 @@ def flip_refill(  # type: ignore[no-untyped-def]
     _, wseq, _, arr, objp = B
     C, _, pen, _, ip = D
     unknown = np.full(C.shape[0], -np.inf)  # reversed runs add positions of their own
-    reach = direct_reward(D)
+    known = (unknown, direct_reward(D))
     moves = 0
     while moves < cap:
         obj, cost, _ = prefix(seq, k, D, arr, objp)
@@ -308,22 +343,8 @@ def flip_refill(  # type: ignore[no-untyped-def]
             if halted(ip):
                 break  # the best flip found so far is still made
             for j in range(i + 1, min(k, i + max_len + 1)):
-                for keep in (True, False):
-                    if not keep and j == k - 1:
-                        continue  # nothing after j to drop
-                    m = flip_build(seq, k, (i, j, keep), used, wseq, D, arr, objp)
-                    filled = max(m, 0)
-                    if m > 0 and not cannot_win(
-                        wseq, m, used, arr, objp, D, best_aug, unknown, reach
-                    ):
-                        filled = insert(wseq, m, used, B, D)
-                        o, c, ok = prefix(wseq, filled, D, arr, objp)
-                        wp = penalty_of(pen, wseq, filled)
-                        if ok and better(o - wp, c, best_aug, best_cost):
-                            best_aug = o - wp
-                            best_cost = c
-                            best = (i, j, keep)
-                    mark_used(used, wseq, filled, seq, k)
+                top = (best_aug, best_cost, best)
+                best_aug, best_cost, best = flips_tried(seq, k, used, B, D, (i, j), top, known)
         if best[0] < 0:
             return k, moves
         m = flip_build(seq, k, best, used, wseq, D, arr, objp)

@@ -291,3 +291,28 @@ def mark_used(used, old, m, seq, k):  # type: ignore[no-untyped-def]
         used[old[t]] = False
     for t in range(k):
         used[seq[t]] = True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def copy_part(dst, src, lo, hi):  # type: ignore[no-untyped-def]
+    """``dst[lo:hi] = src[lo:hi]``, as a loop the compiler keeps in place."""
+    for t in range(lo, hi):
+        dst[t] = src[t]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def reverse_into(dst, src, i, j):  # type: ignore[no-untyped-def]
+    """``dst[i..j]``: ``src[i..j]`` reversed (both ends included)."""
+    for t in range(i, j + 1):
+        dst[t] = src[j - (t - i)]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def cut_out(seq, k, q, seg, out):  # type: ignore[no-untyped-def]
+    """``out``: ``seq[0:k]`` without the run ``seq[q:q+seg]``; returns its length."""
+    m = 0
+    for t in range(k):
+        if t < q or t >= q + seg:
+            out[m] = seq[t]
+            m += 1
+    return m

@@ -44,6 +44,41 @@ def insert(seq, k, used, B, D):  # type: ignore[no-untyped-def]
     return insert_from(seq, k, used, B, D, lowest)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def inserted(seq, k, at, bar, shift, B, D):  # type: ignore[no-untyped-def]
+    """The objective and cost of ``seq[0:k]`` with ``u`` put at position ``p``, after
+    ``prev``, adding ``d`` to the cost (``at``: ``(u, p, prev, d)``); a NaN objective
+    when its gain per added cost cannot beat the best ratio so far.  ``bar``: the
+    path's objective and cost, the two tolerances, the best ratio, and whether the
+    shifted evaluation (``shift``) may score it."""
+    cand, _, _, arr, objp = B
+    C, R, pen, par, ip = D
+    kind, tail = ip[I_KIND], ip[I_TAIL]
+    u, p, prev, d = at
+    obj, cost, tol, ctol, best_ratio, quick = bar
+    if kind == CONSTANT:
+        return obj + R[u], cost + d
+    a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
+    ub = R[u] * fval(a_u, par, kind) - pen[u]
+    if ub <= tol or (d >= 0.0 and ub / powa(greater(d, ctol), par[P_ALPHA]) <= best_ratio):
+        return np.nan, 0.0
+    if quick:
+        c = cost + d
+        o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
+        if p < k:
+            o += shifted_sum(seq, p, k, shift, objp, D, kind, d)
+        if tail >= 0:
+            o += par[P_TAIL_REWARD] * fval(c, par, kind)
+        if not math.isnan(o):
+            return o, c
+    # No shifted evaluation: the candidate summed in full.
+    cand[p] = u
+    for t in range(p, k):
+        cand[t + 1] = seq[t]
+    ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
+    return (o, c) if ok else (np.nan, 0.0)
+
+
 @njit(cache=True, nogil=True)
 def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains: each time the (node, position) of the
@@ -63,7 +98,7 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     that bound is gone no later position can bring a gain), then by its reward at its
     own arrival (the nodes after it, arriving later, only lose).
     """
-    cand, _, _, arr, objp = B
+    _, _, _, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -112,31 +147,10 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
                     continue
                 if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
                     continue
-                if kind == CONSTANT:
-                    o = obj + R[u]
-                    c = cost + d
-                else:
-                    a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
-                    ub = R[u] * fval(a_u, par, kind) - pen[u]
-                    if ub <= tol:
-                        continue
-                    if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
-                        continue
-                    o = np.nan
-                    if fast and cost + d <= safe:
-                        c = cost + d
-                        o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
-                        if p < k:
-                            o += shifted_sum(seq, p, k, (ex, rs), objp, D, kind, d)
-                        if tail >= 0:
-                            o += par[P_TAIL_REWARD] * fval(c, par, kind)
-                    if math.isnan(o):  # no shifted evaluation
-                        cand[p] = u
-                        for t in range(p, k):
-                            cand[t + 1] = seq[t]
-                        ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
-                        if not ok:
-                            continue
+                bar = (obj, cost, tol, ctol, best_ratio, fast and cost + d <= safe)
+                o, c = inserted(seq, k, (u, p, prev, d), bar, (ex, rs), B, D)
+                if math.isnan(o):
+                    continue
                 gain = o - pen[u] - obj
                 if gain <= tol:
                     continue
@@ -227,6 +241,52 @@ def replaced_in_full(seq, k, q, u, p, B, D):  # type: ignore[no-untyped-def]
     return o if ok else np.nan
 
 
+@njit(cache=True, nogil=True, inline="always")
+def best_place(seq, k, qu, bar, aux, B, D):  # type: ignore[no-untyped-def]
+    """The best position of ``u`` in ``rem`` (the path without its node at ``q``;
+    ``qu``: ``(q, u)``) and the gain there, if it beats the best so far; else
+    ``(best_gain, -1)``.  ``bar``: the path's objective and cost, the removal's cost
+    change, the bound on the gain less ``u``'s reward (see :func:`replace_in`), the best
+    gain so far, whether the shifted evaluation may score it, and whether the bound
+    holds; ``aux``: F at each arrival of ``rem``, the shifted evaluation's arrays, the
+    cost below which it may score."""
+    _, rem, _, arr, objp = B
+    C, R, pen, par, ip = D
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
+    q, u = qu
+    obj, cost, d_rem, top, best_gain, fast, bounded = bar
+    fb, ex, rs, safe = aux
+    v = seq[q]
+    best_p = -1
+    for p in range(k):
+        if bounded and top + R[u] * fb[p] <= best_gain:
+            break  # see replace_in's docstring: no later position gains more either
+        prev = root if p == 0 else rem[p - 1]
+        nxt = rem[p] if p < k - 1 else tail
+        d_ins = arc_in(C, prev, u, nxt)
+        c = cost + d_rem + d_ins
+        if c > limit:
+            continue
+        if kind == CONSTANT:
+            o = obj - R[v] + R[u]
+        else:
+            o = np.nan
+            if fast and c <= safe:
+                o = replaced(seq, k, (q, u, p, prev), (c, d_rem, d_ins), (ex, rs), arr, objp, D)
+            if math.isnan(o):  # no shifted evaluation
+                o = replaced_in_full(seq, k, q, u, p, B, D)
+                if math.isnan(o):
+                    continue
+        gain = o - pen[u] + pen[v] - obj
+        if gain > best_gain:
+            best_gain = gain
+            best_p = p
+        if kind == CONSTANT:
+            break  # a later position has the same gain, so it is not taken
+    return best_gain, best_p
+
+
 @njit(cache=True, nogil=True)
 def replace(seq, k, used, B, D, cap):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
@@ -307,34 +367,13 @@ def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyp
                 if left + lesser(lowest[u], arc_in(C, a, u, b)) > limit:
                     continue
                 top = o_rem - pen[u] + pen[v] - obj + slack
-                for p in range(k):
-                    if bounded and top + R[u] * fb[p] <= best_gain:
-                        break  # see the docstring: no later position gains more either
-                    prev = root if p == 0 else rem[p - 1]
-                    nxt = rem[p] if p < k - 1 else tail
-                    d_ins = arc_in(C, prev, u, nxt)
-                    c = cost + d_rem + d_ins
-                    if c > limit:
-                        continue
-                    if kind == CONSTANT:
-                        o = obj - R[v] + R[u]
-                    else:
-                        o = np.nan
-                        if fast and c <= safe:
-                            o = replaced(seq, k, (q, u, p, prev), (c, d_rem, d_ins), (ex, rs),
-                                         arr, objp, D)  # fmt: skip
-                        if math.isnan(o):  # no shifted evaluation
-                            o = replaced_in_full(seq, k, q, u, p, B, D)
-                            if math.isnan(o):
-                                continue
-                    gain = o - pen[u] + pen[v] - obj
-                    if gain > best_gain:
-                        best_gain = gain
-                        best_q = q
-                        best_u = u
-                        best_p = p
-                    if kind == CONSTANT:
-                        break  # a later position has the same gain, so it is not taken
+                bar = (obj, cost, d_rem, top, best_gain, fast, bounded)
+                gain, p = best_place(seq, k, (q, u), bar, (fb, ex, rs, safe), B, D)
+                if p >= 0:
+                    best_gain = gain
+                    best_q = q
+                    best_u = u
+                    best_p = p
         if best_q < 0:
             return moves
         v = seq[best_q]
