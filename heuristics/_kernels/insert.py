@@ -44,41 +44,6 @@ def insert(seq, k, used, B, D):  # type: ignore[no-untyped-def]
     return insert_from(seq, k, used, B, D, lowest)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def inserted(seq, k, at, bar, shift, B, D):  # type: ignore[no-untyped-def]
-    """The objective and cost of ``seq[0:k]`` with ``u`` put at position ``p``, after
-    ``prev``, adding ``d`` to the cost (``at``: ``(u, p, prev, d)``); a NaN objective
-    when its gain per added cost cannot beat the best ratio so far.  ``bar``: the
-    path's objective and cost, the two tolerances, the best ratio, and whether the
-    shifted evaluation (``shift``) may score it."""
-    cand, _, _, arr, objp = B
-    C, R, pen, par, ip = D
-    kind, tail = ip[I_KIND], ip[I_TAIL]
-    u, p, prev, d = at
-    obj, cost, tol, ctol, best_ratio, quick = bar
-    if kind == CONSTANT:
-        return obj + R[u], cost + d
-    a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
-    ub = R[u] * fval(a_u, par, kind) - pen[u]
-    if ub <= tol or (d >= 0.0 and ub / powa(greater(d, ctol), par[P_ALPHA]) <= best_ratio):
-        return np.nan, 0.0
-    if quick:
-        c = cost + d
-        o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
-        if p < k:
-            o += shifted_sum(seq, p, k, shift, objp, D, kind, d)
-        if tail >= 0:
-            o += par[P_TAIL_REWARD] * fval(c, par, kind)
-        if not math.isnan(o):
-            return o, c
-    # No shifted evaluation: the candidate summed in full.
-    cand[p] = u
-    for t in range(p, k):
-        cand[t + 1] = seq[t]
-    ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
-    return (o, c) if ok else (np.nan, 0.0)
-
-
 @njit(cache=True, nogil=True)
 def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains: each time the (node, position) of the
@@ -98,7 +63,7 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     that bound is gone no later position can bring a gain), then by its reward at its
     own arrival (the nodes after it, arriving later, only lose).
     """
-    _, _, _, arr, objp = B
+    cand, _, _, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -147,10 +112,31 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
                     continue
                 if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
                     continue
-                bar = (obj, cost, tol, ctol, best_ratio, fast and cost + d <= safe)
-                o, c = inserted(seq, k, (u, p, prev, d), bar, (ex, rs), B, D)
-                if math.isnan(o):
-                    continue
+                if kind == CONSTANT:
+                    o = obj + R[u]
+                    c = cost + d
+                else:
+                    a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
+                    ub = R[u] * fval(a_u, par, kind) - pen[u]
+                    if ub <= tol:
+                        continue
+                    if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
+                        continue
+                    o = np.nan
+                    if fast and cost + d <= safe:
+                        c = cost + d
+                        o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
+                        if p < k:
+                            o += shifted_sum(seq, p, k, (ex, rs), objp, D, kind, d)
+                        if tail >= 0:
+                            o += par[P_TAIL_REWARD] * fval(c, par, kind)
+                    if math.isnan(o):  # no shifted evaluation
+                        cand[p] = u
+                        for t in range(p, k):
+                            cand[t + 1] = seq[t]
+                        ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
+                        if not ok:
+                            continue
                 gain = o - pen[u] - obj
                 if gain <= tol:
                     continue

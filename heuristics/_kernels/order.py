@@ -10,7 +10,6 @@ from figop_opt.heuristics._kernels.evaluate import (
     arc_sums,
     better,
     copy_part,
-    cut_out,
     eval_from,
     greater,
     halted,
@@ -79,51 +78,6 @@ def two_opt(seq, k, B, D, cap, lo=0):  # type: ignore[no-untyped-def]
     return moves
 
 
-@njit(cache=True, nogil=True, inline="always")
-def or_placed(seq, k, at, state, B, D):  # type: ignore[no-untyped-def]
-    """Put the segment ``seq[i:i+seg]`` (``at``: ``(i, seg, lo)``) at the first place in
-    ``rem`` (the path without it), from ``lo`` on, forward or reversed, that makes the
-    path better; whether one did (then ``seq`` is the new path).  ``state``: the
-    path's objective and cost, its cost without the segment, the segment's inner cost
-    forward and backward, and the cost tolerance."""
-    cand, rem, _, arr, objp = B
-    C, _, _, par, ip = D
-    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
-    limit = par[P_LIMIT]
-    i, seg, lo = at
-    obj, cost, rem_cost, inner_f, inner_b, ctol = state
-    xa = seq[i]
-    xb = seq[i + seg - 1]
-    for j in range(lo, k - seg + 1):
-        y = root if j == 0 else rem[j - 1]
-        z = rem[j] if j < k - seg else tail
-        for rev in range(2 if seg > 1 else 1):
-            if j == i and rev == 0:
-                continue
-            if rev:
-                add = C[y, xb] + inner_b + link(C, xa, z)
-            else:
-                add = C[y, xa] + inner_f + link(C, xb, z)
-            c = rem_cost + add - link(C, y, z)
-            if c > limit:
-                continue
-            if kind == CONSTANT and not c < cost - ctol:
-                continue
-            p = lesser(i, j)
-            copy_part(cand, rem, p, j)
-            for s in range(seg):
-                cand[j + s] = seq[i + seg - 1 - s] if rev else seq[i + s]
-            for t in range(j, k - seg):
-                cand[t + seg] = rem[t]
-            if kind != 0:
-                ok, o, c = eval_from(cand, p, k, seq, arr, objp, D)
-                if not (ok and better(o, c, obj, cost)):
-                    continue
-            copy_part(seq, cand, p, k)
-            return True
-    return False
-
-
 @njit(cache=True, nogil=True)
 def or_opt(seq, k, B, D, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
     """Move a segment of 1 to ``max_len`` nodes elsewhere, forward or reversed.
@@ -132,9 +86,10 @@ def or_opt(seq, k, B, D, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
     the next segment start.  Only positions from ``lo`` on change.  Returns the number
     of moves made (at most ``cap``).
     """
-    _, rem, _, arr, objp = B
-    C, _, _, _, ip = D
-    root, tail = ip[I_ROOT], ip[I_TAIL]
+    cand, rem, _, arr, objp = B
+    C, _, _, par, ip = D
+    kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
+    limit = par[P_LIMIT]
     fw = np.empty(k + 1)
     bw = np.empty(k + 1)
     obj, cost, _ = prefix(seq, k, D, arr, objp)
@@ -154,14 +109,49 @@ def or_opt(seq, k, B, D, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
                 inner_f = fw[i + seg] - fw[i + 1]
                 inner_b = bw[i + seg] - bw[i + 1]
                 rem_cost = cost - C[y0, xa] - inner_f - link(C, xb, z0) + link(C, y0, z0)
-                cut_out(seq, k, i, seg, rem)
-                at = (i, seg, lo)
-                if or_placed(seq, k, at, (obj, cost, rem_cost, inner_f, inner_b, ctol), B, D):
-                    obj, cost, _ = prefix(seq, k, D, arr, objp)
-                    arc_sums(seq, k, C, root, fw, bw)
-                    ctol = EPS * (1.0 + cost)
-                    moves += 1
-                    improved = True
+                r = 0
+                for t in range(k):
+                    if t < i or t >= i + seg:
+                        rem[r] = seq[t]
+                        r += 1
+                done = False
+                for j in range(lo, k - seg + 1):
+                    y = root if j == 0 else rem[j - 1]
+                    z = rem[j] if j < k - seg else tail
+                    for rev in range(2 if seg > 1 else 1):
+                        if j == i and rev == 0:
+                            continue
+                        if rev:
+                            add = C[y, xb] + inner_b + link(C, xa, z)
+                        else:
+                            add = C[y, xa] + inner_f + link(C, xb, z)
+                        c = rem_cost + add - link(C, y, z)
+                        if c > limit:
+                            continue
+                        if kind == CONSTANT and not c < cost - ctol:
+                            continue
+                        p = lesser(i, j)
+                        for t in range(p, j):
+                            cand[t] = rem[t]
+                        for s in range(seg):
+                            cand[j + s] = seq[i + seg - 1 - s] if rev else seq[i + s]
+                        for t in range(j, k - seg):
+                            cand[t + seg] = rem[t]
+                        if kind != 0:
+                            ok, o, c = eval_from(cand, p, k, seq, arr, objp, D)
+                            if not (ok and better(o, c, obj, cost)):
+                                continue
+                        for t in range(p, k):
+                            seq[t] = cand[t]
+                        obj, cost, _ = prefix(seq, k, D, arr, objp)
+                        arc_sums(seq, k, C, root, fw, bw)
+                        ctol = EPS * (1.0 + cost)
+                        moves += 1
+                        improved = True
+                        done = True
+                        break
+                    if done:
+                        break
                 i += 1
     return moves
 
