@@ -43,12 +43,13 @@ def depot_score(inst: Any) -> float:
 
 def ea4op_score(path: Path, inst: Any) -> float | None:
     """EA4OP's score on the OPLib file ``path`` (its solution's objective plus the depot's
-    score), or None when its solution file is absent."""
+    score), or None when its solution file is absent.  The solutions are in ``ea4op/``
+    beside the generations' folders (``OPLib/ea4op/gen1`` for ``OPLib/gen1``)."""
     from figop_opt import evaluate
     from figop_opt.io import read_oplib_solution
     from figop_opt.io.oplib import solution_path
 
-    sol = OP_DATA / "OPLib" / "ea4op" / path.parent.name / (path.stem + ".sol")
+    sol = path.parent.parent / "ea4op" / path.parent.name / (path.stem + ".sol")
     if not sol.exists():
         return None
     ref_path = solution_path(read_oplib_solution(sol), inst)

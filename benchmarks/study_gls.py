@@ -45,10 +45,10 @@ from pathlib import Path
 import numpy as np
 from _common import OP_DATA, depot_score, ea4op_score, machine
 
-from figop_opt import Constant, Exponential, evaluate
+from figop_opt import Constant, Exponential, Instance, evaluate
 from figop_opt.certify import certify
 from figop_opt.frontload import PAPER_FIG
-from figop_opt.generate import random_euclidean
+from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.heuristics import gls, op
 from figop_opt.io import read_instance
 from figop_opt.models import dp, routing
@@ -148,26 +148,29 @@ def classic(work: Path, workers: int | None) -> None:
     print(f"| all | {tot[0]} | {tot[1]} | {tot[2]} of {tot[1]} | | |")
 
 
-def oplib(limit: float, params: dict[str, object]) -> None:
-    print(f"machine: {machine()}, params {params}\n")
-    print("| instance | EA4OP score | GLS score | gap | GLS s |")
-    print("|---|---:|---:|---:|---:|")
+def oplib(limit: float, params: dict[str, object], folder: str = "OPLib", seeds: int = 1) -> None:
+    print(f"machine: {machine()}, {folder}, params {params}, seeds 0-{seeds - 1}\n")
+    print("| instance | n | EA4OP score | GLS score (per seed) | gap | GLS s |")
+    print("|---|---:|---:|---:|---:|---:|")
     gaps, times = [], []
     for gen in ("gen1", "gen2", "gen3"):
-        for f in sorted((OP_DATA / "OPLib" / gen).glob("*.oplib")):
+        for f in sorted((OP_DATA / folder / gen).glob("*.oplib")):
             inst = read_instance(f)
             ref = ea4op_score(f, inst)
             if ref is None:
                 raise FileNotFoundError(f"no EA4OP solution for {f.name}")
             depot = depot_score(inst)
-            t0 = time.perf_counter()
-            res = gls.solve(inst, time_limit=limit, params=params)
-            wall = time.perf_counter() - t0
-            score = res.objective + depot
-            g = (ref - score) / ref
-            gaps.append(g)
-            times.append(wall)
-            print(f"| {f.stem} | {ref:g} | {score:g} | {100 * g:.2f} % | {wall:.2f} |")
+            scores = []
+            for seed in range(seeds):
+                t0 = time.perf_counter()
+                res = gls.solve(inst, time_limit=limit, params=params, seed=seed)
+                times.append(time.perf_counter() - t0)
+                scores.append(res.objective + depot)
+                gaps.append((ref - scores[-1]) / ref)
+            g = statistics.mean(gaps[-seeds:])
+            shown = ", ".join(f"{v:g}" for v in scores)
+            print(f"| {f.stem} | {inst.n} | {ref:g} | {shown} | {100 * g:.2f} % | "
+                  f"{statistics.median(times[-seeds:]):.2f} |")  # fmt: skip
     wins = sum(g < -1e-9 for g in gaps)
     losses = sum(g > 1e-9 for g in gaps)
     print(
@@ -204,15 +207,31 @@ def versus_routing(seeds: int, limit: float) -> None:
         )
 
 
-def anytime(seeds: int, sizes: list[int], limits: list[float], reference: float) -> None:
-    print(f"machine: {machine()}\n")
+#: The budgets of the anytime study, by instance shape.
+BUDGETS = {"uniform": (150.0, 250.0), "clustered": (200.0,)}
+
+
+def shaped(shape: str, n: int, budget: float, seed: int) -> Instance:
+    """A study instance: ``random_euclidean``, or ``random_clustered`` (Gaussian clusters,
+    Pareto(1.5) rewards) with the costs asymmetric (factor in [1, 1.3]) on odd seeds."""
+    if shape == "uniform":
+        return random_euclidean(n, seed=seed, budget=budget)
+    return random_clustered(n, seed=seed, budget=budget, asymmetry=0.3 if seed % 2 else 0.0)
+
+
+def anytime(
+    seeds: int, sizes: list[int], limits: list[float], reference: float, shape: str = "uniform"
+) -> None:
+    print(f"machine: {machine()}, shape {shape}\n")
     gls.warm_up()
     until = {"until_limit": True}
     rows: list[dict[str, object]] = []
+    budgets = BUDGETS[shape]
+    count = seeds * (2 // len(budgets))  # as many instances per size for either shape
     for n in sizes:
-        for budget in (150.0, 250.0):
-            for seed in range(seeds):
-                inst = random_euclidean(n, seed=seed, budget=budget)
+        for budget in budgets:
+            for seed in range(count):
+                inst = shaped(shape, n, budget, seed)
                 default = gls.solve(inst)
                 row: dict[str, object] = {
                     "n": n, "budget": budget, "seed": seed,
@@ -257,8 +276,8 @@ def anytime(seeds: int, sizes: list[int], limits: list[float], reference: float)
         if limit >= float(r["default_s"]) and float(r[f"t{limit:g}"]) < float(r["default"]) - 1e-9  # type: ignore[arg-type]
     ]
     print(f"\nuntil_limit below the default run at a limit past its time: {worse or 'never'}")
-    for budget in (150.0, 250.0):
-        secs = [gls.solve(random_euclidean(400, seed=s, budget=budget)).runtime for s in range(3)]
+    for budget in budgets:
+        secs = [gls.solve(shaped(shape, 400, budget, s)).runtime for s in range(3)]
         print(f"n = 400, budget {budget:g}: default run {statistics.median(secs):.2f} s median "
               f"(seeds 0-2: {', '.join(f'{t:.2f}' for t in secs)})")  # fmt: skip
 
@@ -310,11 +329,15 @@ def main() -> int:
     o = sub.add_parser("oplib")
     o.add_argument("--time-limit", type=float, default=2.0)
     o.add_argument("--params", default="{}", help="GLS params as JSON")
+    o.add_argument("--folder", default="OPLib", choices=("OPLib", "OPLib-large"),
+                   help="OPLib: n = 48-101 (27); OPLib-large: n = 200-400 (39)")  # fmt: skip
+    o.add_argument("--seeds", type=int, default=1)
     a = sub.add_parser("anytime")
     a.add_argument("--seeds", type=int, default=5)
     a.add_argument("--sizes", default="50,100,200")
     a.add_argument("--limits", default="0.1,0.2,1,2")
     a.add_argument("--reference", type=float, default=10.0, help="seconds of each reference run")
+    a.add_argument("--shape", default="uniform", choices=tuple(BUDGETS))
     sc = sub.add_parser("scatter")
     sc.add_argument("--seeds", type=int, default=6)
     sc.add_argument("--extra", default="300,1500", help="iterations past the default run")
@@ -338,11 +361,12 @@ def main() -> int:
             [int(x) for x in args.sizes.split(",")],
             [float(x) for x in args.limits.split(",")],
             args.reference,
+            args.shape,
         )
     elif args.mode == "scatter":
         scatter(args.seeds, [int(x) for x in args.extra.split(",")])
     elif args.mode == "oplib":
-        oplib(args.time_limit, json.loads(args.params))
+        oplib(args.time_limit, json.loads(args.params), args.folder, args.seeds)
     else:
         versus_routing(args.seeds, args.time_limit)
     return 0
