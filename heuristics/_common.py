@@ -121,6 +121,10 @@ class Problem:
         True for the nodes that can never be inserted: the root and the tail.
     tail
         The fixed end, the root for a closed tour, -1 for a free end.
+    near
+        Each node's :data:`NEAREST` nearest nodes by the cheaper direction's cost, for
+        Replace's granular neighbourhood on long paths; no rows when the instance has
+        too few nodes for a path that long (:data:`~figop_opt.heuristics._kernels.GRANULAR_LENGTH`).
     """
 
     C: NDArray[np.float64]
@@ -130,6 +134,7 @@ class Problem:
     used: NDArray[np.bool_]
     root: int
     tail: int
+    near: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int64))
 
     @property
     def n(self) -> int:
@@ -215,7 +220,27 @@ def problem_of(
     if metric:
         with halt_at(ip, time.perf_counter() + metric_seconds):
             ip[kern.I_METRIC] = int(_is_metric(costs, ip))
-    return Problem(costs, rewards, par, ip, used, root, tail)
+    return Problem(costs, rewards, par, ip, used, root, tail, nearest_of(costs))
+
+
+#: How many nearest nodes Replace tries a node next to on long paths.
+NEAREST = 20
+
+
+def nearest_of(costs: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Each node's :data:`NEAREST` nearest other nodes by ``min(C[u, v], C[v, u])``
+    (row by row: no second n x n array); no rows when fewer than
+    :data:`~figop_opt.heuristics._kernels.GRANULAR_LENGTH` nodes could be visited."""
+    n = costs.shape[0]
+    if n - 1 < kern.GRANULAR_LENGTH or n - 1 <= NEAREST:
+        return np.zeros((0, 0), dtype=np.int64)
+    out = np.empty((n, NEAREST), dtype=np.int64)
+    for u in range(n):
+        row = np.minimum(costs[u], costs[:, u])
+        row[u] = np.inf
+        part = np.argpartition(row, NEAREST - 1)[:NEAREST]
+        out[u] = part[np.lexsort((part, row[part]))]  # by cost, then index: deterministic
+    return out
 
 
 def to_path(problem: Problem, seq: Sequence[int] | NDArray[np.int64]) -> list[int]:

@@ -67,6 +67,8 @@ class GLSStats(Stats):
 #: Sizes (insertable nodes) up to which the automatic effort is "small", "medium" and
 #: "large".
 SMALL, MEDIUM, LARGE = 30, 100, 200
+#: Most nodes Disturb removes by default (:attr:`GLSParams.disturb_max`).
+DISTURB_MAX = 30
 
 
 @dataclass(frozen=True)
@@ -87,6 +89,10 @@ class GLSParams(Params):
         MaxLs: passes of the local-search loop per iteration while the solution changes.
     disturb_fraction
         Share of the visited nodes that Disturb removes (a contiguous run), in (0, 1].
+    disturb_max
+        Most nodes Disturb removes, whatever the path's length.  A path of 300 nodes
+        (dense frontier clusters) otherwise loses 90 at each Disturb, and the local
+        search that rebuilds them takes most of the run.  Auto: 30.
     penalty_weight
         Guided-local-search penalty per unit of ``p``, as a share of the mean positive
         reward; 0 turns the penalties off.  Auto: 0.3 for a cold start under a constant
@@ -173,6 +179,7 @@ class GLSParams(Params):
     max_alg: int | None = None
     max_ls: int = 10
     disturb_fraction: float = 0.3
+    disturb_max: int | None = None
     penalty_weight: float | None = None
     or_opt_length: int | None = None
     refill_length: int | None = None
@@ -199,7 +206,14 @@ class GLSParams(Params):
     def __post_init__(self) -> None:
         for name in ("max_ls", "move_cap", "chains"):
             self._int(name, 1)
-        for name in ("max_alg", "or_opt_length", "patience", "threads", "refill_tails"):
+        for name in (
+            "max_alg",
+            "or_opt_length",
+            "patience",
+            "threads",
+            "refill_tails",
+            "disturb_max",
+        ):
             self._int(name, 1, optional=True)
         for name in ("restarts", "refill_length", "repair_candidates", "flip_length"):
             self._int(name, 0, optional=True)
@@ -234,6 +248,7 @@ class GLSParams(Params):
         full = 8 if large and not small else 4  # restarts without the OP baseline's run
         auto: dict[str, Any] = {
             "max_alg": 8 if warm else 20,
+            "disturb_max": DISTURB_MAX,
             "or_opt_length": max(3, size) if small else 3,
             "refill_length": 2 if medium else 1,
             "refill_tails": None if small or warm else 6,

@@ -50,7 +50,7 @@ def algorithm1(
             disturbed = False
         elif state.is_best():
             if not disturbed:
-                state.disturb(prm.disturb_fraction, rng)
+                state.disturb(prm.disturb_fraction, rng, prm.disturb_max)
                 st["disturbances"] += 1
                 disturbed = True
             else:
@@ -58,7 +58,7 @@ def algorithm1(
                 st["early_returns"] += 1
                 break
         if alg == prm.max_alg // 2:
-            state.disturb(prm.disturb_fraction, rng)
+            state.disturb(prm.disturb_fraction, rng, prm.disturb_max)
             st["disturbances"] += 1
         state.penalize(counts, unit)
         st["penalties"] += 1
@@ -145,7 +145,7 @@ def perturbations(
     """The perturbations a chain's restarts take in turn: Disturb, the reversed run
     (``reorder``), and with ``scatter`` the scattered removal (``scatter_fraction``)."""
     found: list[Callable[[np.random.Generator], None]] = [
-        lambda rng: state.disturb(prm.disturb_fraction, rng)
+        lambda rng: state.disturb(prm.disturb_fraction, rng, prm.disturb_max)
     ]
     if prm.reorder:
         found.append(state.reorder)

@@ -137,7 +137,7 @@ class SearchState:
             ))  # fmt: skip
         k, passes, converged = kern.local_search(
             self.seq, self.k, self.used, self.buf, self.data, self._settings[1], self.keep,
-            not same, (narrow, self.focus, self.delta, self.memo),
+            not same, (narrow, self.focus, self.delta, self.memo, p.near),
         )  # fmt: skip
         self.k = int(k)
         self.last = self.seq[: self.k].copy()
@@ -178,12 +178,12 @@ class SearchState:
         if ok and kern.better(obj, cost, self.best_objective, self.best_cost):
             self.remember()
 
-    def disturb(self, fraction: float, rng: np.random.Generator) -> None:
-        """Remove a random contiguous run of ``ceil(fraction * k)`` nodes; they may not
-        come back in the next local search."""
+    def disturb(self, fraction: float, rng: np.random.Generator, most: int | None = None) -> None:
+        """Remove a random contiguous run of ``ceil(fraction * k)`` nodes, at most
+        ``most``; they may not come back in the next local search."""
         if self.k == 0:
             return
-        size = self._share(fraction)
+        size = self._share(fraction) if most is None else min(self._share(fraction), most)
         start = int(rng.integers(0, self.k - size + 1))
         out = np.zeros(self.k, dtype=np.bool_)
         out[start : start + size] = True

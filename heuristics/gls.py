@@ -52,9 +52,11 @@ figures of each are in ``benchmarks/README.md``):
   0.1, or 0.3 for a cold start on the classic OP, where many paths tie and a heavier
   push is needed to leave a local optimum.  Order moves do not change the visited set,
   so penalties leave them alone; the best solution is judged by the true objective.
-- *Disturb*: removes a contiguous run of ``ceil(disturb_fraction * k)`` nodes at a
-  seeded random position and keeps them out of the next local search (else the greedy
-  Insert puts the same nodes straight back).
+- *Disturb*: removes a contiguous run of ``ceil(disturb_fraction * k)`` nodes, at most
+  ``disturb_max``, at a seeded random position and keeps them out of the next local
+  search (else the greedy Insert puts the same nodes straight back).  The cap is for
+  long paths (dense frontier clusters, 300 nodes visited): the local search that
+  rebuilds a removal of 90 nodes took most of such a run, for no better result.
 - *Multi-start and restarts*: constructions with other exponents of the added cost in
   Insert's ratio (one local search each), Algorithm 1 from the best, then ``restarts``
   runs of it from the best perturbed, penalties cleared; their number grows with the

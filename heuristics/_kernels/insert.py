@@ -25,6 +25,7 @@ from figop_opt.heuristics._kernels.layout import (
     CONSTANT,
     EPS,
     FULL_SUM_MARGIN,
+    GRANULAR_LENGTH,
     I_KIND,
     I_METRIC,
     I_ROOT,
@@ -228,6 +229,14 @@ def replaced_in_full(seq, k, q, u, p, B, D):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True, inline="always")
+def marked(mark, near, u, granular, on):  # type: ignore[no-untyped-def]
+    """Set (``on``) or clear the marks of ``u``'s nearest nodes, when ``granular``."""
+    if granular:
+        for t in range(near.shape[1]):
+            mark[near[u, t]] = on
+
+
+@njit(cache=True, nogil=True, inline="always")
 def best_place(seq, k, qu, bar, aux, B, D):  # type: ignore[no-untyped-def]
     """The best position of ``u`` in ``rem`` (the path without its node at ``q``;
     ``qu``: ``(q, u)``) and the gain there, if it beats the best so far; else
@@ -235,14 +244,15 @@ def best_place(seq, k, qu, bar, aux, B, D):  # type: ignore[no-untyped-def]
     change, the bound on the gain less ``u``'s reward (see :func:`replace_in`), the best
     gain so far, whether the shifted evaluation may score it, and whether the bound
     holds; ``aux``: F at each arrival of ``rem``, the shifted evaluation's arrays, the
-    cost below which it may score."""
+    cost below which it may score, and with ``granular`` the nodes ``u`` may go next
+    to (``mark``)."""
     _, rem, _, arr, objp = B
     C, R, pen, par, ip = D
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
     q, u = qu
     obj, cost, d_rem, top, best_gain, fast, bounded = bar
-    fb, ex, rs, safe = aux
+    fb, ex, rs, safe, mark, granular = aux
     v = seq[q]
     best_p = -1
     for p in range(k):
@@ -250,6 +260,8 @@ def best_place(seq, k, qu, bar, aux, B, D):  # type: ignore[no-untyped-def]
             break  # see replace_in's docstring: no later position gains more either
         prev = root if p == 0 else rem[p - 1]
         nxt = rem[p] if p < k - 1 else tail
+        if granular and not (mark[prev] or mark[nxt]):
+            continue
         d_ins = arc_in(C, prev, u, nxt)
         c = cost + d_rem + d_ins
         if c > limit:
@@ -279,13 +291,13 @@ def replace(seq, k, used, B, D, cap):  # type: ignore[no-untyped-def]
     raises the augmented objective; each time the best such exchange (see
     :func:`replace_in`).  Returns the number of exchanges made (at most ``cap``)."""
     return replace_in(
-        seq, k, used, B, D, cap, False,
-        np.zeros(0, dtype=np.bool_),
+        seq, k, used, B, D, cap, (False, np.zeros(0, dtype=np.bool_)),
+        np.zeros((0, 0), dtype=np.int64),
     )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
-def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyped-def]
+def replace_in(seq, k, used, B, D, cap, narrowing, near):  # type: ignore[no-untyped-def]
     """Replace a visited node by an unvisited one (at its best position) while that
     raises the augmented objective; each time the best such exchange.
 
@@ -297,11 +309,14 @@ def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyp
     arrival, which never rises along the path.  With a constant ``F`` the gain is the
     same at every position, so only the first that fits is looked for.
 
-    With ``narrow``, the first scan removes only the visited nodes that ``focus``
-    marks (see :func:`local_search`: the gain of removing any other is what it was
-    when the same scan found nothing).  Returns the number of exchanges made (at most
-    ``cap``).
+    With ``narrow`` (``narrowing``: ``(narrow, focus)``), the first scan removes only
+    the visited nodes that ``focus`` marks (see :func:`local_search`: the gain of
+    removing any other is what it was when the same scan found nothing).  On a path of
+    at least :data:`GRANULAR_LENGTH` nodes, ``u`` goes only next to one of its nearest
+    nodes ``near[u]`` (when ``near`` has rows).  Returns the number of exchanges made
+    (at most ``cap``).
     """
+    narrow, focus = narrowing
     _, rem, _, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
@@ -315,9 +330,11 @@ def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyp
     ro = np.empty(seq.shape[0], dtype=np.float64)
     fb = np.empty(seq.shape[0], dtype=np.float64)
     lowest = np.empty(n, dtype=np.float64)
+    mark = np.zeros(n + 1, dtype=np.bool_)  # u's nearest nodes, and -1 (a free end)
     o_rem = 0.0
     moves = 0
     while moves < cap:
+        granular = near.shape[0] > 0 and k >= GRANULAR_LENGTH
         obj, cost, _ = prefix(seq, k, D, arr, objp)
         least_added(seq, k, used, C, R, root, tail, lowest)
         fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
@@ -354,7 +371,9 @@ def replace_in(seq, k, used, B, D, cap, narrow, focus):  # type: ignore[no-untyp
                     continue
                 top = o_rem - pen[u] + pen[v] - obj + slack
                 bar = (obj, cost, d_rem, top, best_gain, fast, bounded)
-                gain, p = best_place(seq, k, (q, u), bar, (fb, ex, rs, safe), B, D)
+                marked(mark, near, u, granular, True)
+                gain, p = best_place(seq, k, (q, u), bar, (fb, ex, rs, safe, mark, granular), B, D)
+                marked(mark, near, u, granular, False)
                 if p >= 0:
                     best_gain = gain
                     best_q = q

@@ -53,15 +53,20 @@ SETTINGS = ("max_ls", "or_len", "refill_len", "squeeze", "repair_n", "cap", "fli
 #: Layout of ``keep``, the best solution seen under the true objective: its sequence
 #: and its record (:data:`INFO`).
 BEST = ("best", "info")
-#: Layout of ``N``, what narrows a local search's first pass (:func:`local_search`):
-#: whether it may, the visited nodes whose penalty changed, by how much, and the
-#: refill's memo.
-NARROW = ("narrow", "focus", "delta", "memo")
+#: Layout of ``N``, what narrows a local search (:func:`local_search`): whether its
+#: first pass may be narrowed, the visited nodes whose penalty changed, by how much, the
+#: refill's memo, and each node's nearest nodes (``near[u]``, an empty array: none),
+#: which Replace tries ``u`` next to on long paths (:data:`GRANULAR_LENGTH`).
+NARROW = ("narrow", "focus", "delta", "memo", "near")
 #: Layout of ``then``, what the last local search converged at (:func:`narrowable`):
 #: its path, used marks, penalties and parameters.
 CONVERGED = ("last", "used", "pen", "par")
 
 EPS = 1e-10
+#: Path length (visited nodes) from which Replace puts a node ``u`` only next to one of
+#: its nearest nodes (``N.near``), a granular neighbourhood: a scan of every position of
+#: every removal is O(k^2 n), and on a path of 300 nodes it took most of the run.
+GRANULAR_LENGTH = 100
 #: Relative margin below the budget within which Insert and Replace sum a candidate in
 #: full rather than by the shifted evaluation, so that its feasibility is decided by the
 #: costs summed in path order, as the evaluator sums them.

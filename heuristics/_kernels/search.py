@@ -110,7 +110,7 @@ def local_search(seq, k, used, B, D, S, keep, compound, N):  # type: ignore[no-u
     _, _, _, _, ip = D
     max_ls, or_len, refill_len, squeeze_on, repair_n, cap, flip_len = S
     best, info = keep
-    narrow, focus, delta, memo = N
+    narrow, focus, delta, memo, near = N
     ls = 0
     changed = False
     converged = False
@@ -126,8 +126,8 @@ def local_search(seq, k, used, B, D, S, keep, compound, N):  # type: ignore[no-u
                 break
             compounds = compounds or step == REFILL
             # Only in the first pass, and only until a move is made.
-            near = narrow and ls == 1 and moves == 0
-            if near and step != REPLACE and step != REFILL and step != FLIP:
+            narrowed = narrow and ls == 1 and moves == 0
+            if narrowed and step != REPLACE and step != REFILL and step != FLIP:
                 continue  # found nothing from here before, and still finds nothing
             if step == TWO_OPT:
                 moves += two_opt(seq, k, B, D, cap)
@@ -142,11 +142,11 @@ def local_search(seq, k, used, B, D, S, keep, compound, N):  # type: ignore[no-u
                 moves += k2 - k
                 k = k2
             elif step == REPLACE:
-                moves += replace_in(seq, k, used, B, D, cap, near, focus)
+                moves += replace_in(seq, k, used, B, D, cap, (narrowed, focus), near)
             elif step == REFILL:
                 if refill_len > 0:
                     k, m = refill_in(
-                        seq, k, used, B, D, refill_len, cap, (near, focus, delta, memo)
+                        seq, k, used, B, D, refill_len, cap, (narrowed, focus, delta, memo)
                     )
                     moves += m
             elif step == SQUEEZE:

@@ -279,6 +279,8 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"patience": 0}, ValueError, "GLSParams.patience"),
         ({"disturb_fraction": 0.0}, ValueError, "GLSParams.disturb_fraction"),
         ({"disturb_fraction": 2}, ValueError, "GLSParams.disturb_fraction"),
+        ({"disturb_max": 0}, ValueError, "GLSParams.disturb_max"),
+        ({"disturb_max": 2.5}, TypeError, "GLSParams.disturb_max"),
         ({"penalty_weight": -1}, ValueError, "GLSParams.penalty_weight"),
         ({"penalty_weight": float("nan")}, ValueError, "GLSParams.penalty_weight"),
         ({"squeeze": 1}, TypeError, "GLSParams.squeeze"),
@@ -627,3 +629,56 @@ def test_a_limit_beyond_threadings_longest_wait_starts_no_failing_timer(
     inst = random_euclidean(12, seed=4)
     res = gls.solve(inst, time_limit=1e12, seed=0)
     assert res.status is Termination.CONVERGED and errors == []
+
+
+def test_disturb_removes_its_share_up_to_disturb_max() -> None:
+    """Disturb removes ``ceil(disturb_fraction * k)`` nodes of a path, a contiguous run,
+    but never more than ``disturb_max``; the removed ones are the next search's tabu."""
+    inst = random_euclidean(120, seed=4, budget=1e6)
+    problem = problem_of(inst)
+    seq = list(range(1, 101))
+    rng = np.random.default_rng(0)
+    for most, removed in ((None, 30), (30, 30), (12, 12), (1000, 30)):
+        state = SearchState(problem, seq)
+        state.disturb(0.3, rng, most)
+        assert state.k == 100 - removed and len(state.tabu) == removed
+        kept = state.seq[: state.k].tolist()
+        gone = sorted(state.tabu.tolist())
+        assert gone == list(range(gone[0], gone[0] + removed))  # one contiguous run
+        assert kept == [v for v in seq if v not in set(gone)]
+        assert not state.used[gone].any() and state.used[kept].all()
+    assert GLSParams().resolve(300, warm=False).disturb_max == 30
+
+
+def test_nearest_lists_are_each_nodes_nearest_by_the_cheaper_direction() -> None:
+    """Replace's granular neighbourhood: row u holds u's NEAREST nearest other nodes by
+    min(C[u, v], C[v, u]), cheapest first; small instances get none."""
+    from figop_opt.generate import random_clustered
+    from figop_opt.heuristics._common import NEAREST, nearest_of
+
+    inst = random_clustered(150, seed=3, asymmetry=0.3)
+    costs = np.asarray(inst.costs, dtype=np.float64)
+    near = nearest_of(costs)
+    assert near.shape == (150, NEAREST)
+    sym = np.minimum(costs, costs.T)
+    for u in (0, 7, 149):
+        row = sym[u].copy()
+        row[u] = np.inf
+        assert u not in near[u]
+        assert np.allclose(np.sort(row)[:NEAREST], row[near[u]])
+    assert nearest_of(costs[:50, :50]).shape == (0, 0)
+
+
+def test_long_paths_stay_feasible_and_evaluated() -> None:
+    """On dense clusters the path visits over GRANULAR_LENGTH nodes, where Replace is
+    granular and Disturb capped: the result is feasible, its objective the evaluator's,
+    and never below the OP baseline with the same seed."""
+    from figop_opt.generate import random_clustered
+
+    inst = random_clustered(260, seed=11, budget=200.0, clusters=2, spread=5.0)
+    res = gls.solve(inst, seed=0, params={"max_alg": 4, "restarts": 1})
+    assert len(res.path) - 1 >= 100
+    ev = evaluate(inst, res.path)
+    assert ev.feasible and ev.objective == pytest.approx(res.objective, rel=1e-12)
+    base = op.solve(inst, seed=0, params={"max_alg": 4, "restarts": 1})
+    assert res.objective >= base.objective * (1 - 1e-9)
