@@ -20,6 +20,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -29,11 +30,16 @@ from numpy.typing import NDArray
 from figop_opt._checks import short_repr
 from figop_opt.io.errors import INTEGER, FormatError
 from figop_opt.io.reading import confined, read_bytes
-from figop_opt.world.grid import GridMap
+from figop_opt.world.grid import MAX_CELLS, GridMap
 
 __all__ = ["load_map", "load_mine24", "load_movingai", "load_pgm", "load_png", "load_ros_map"]
 
 PathLike = str | os.PathLike[str]
+
+#: The eight bytes every PNG file starts with.
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: The fewest pixels a side of a map image may have.
+MIN_SIDE = 2
 
 
 def _read_bytes(path: PathLike) -> bytes:
@@ -219,21 +225,81 @@ def load_ros_map(path: PathLike) -> GridMap:
     )
 
 
+def _png_size(data: bytes, source: str) -> tuple[int, int]:
+    """(width, height) of a PNG from its header, after every chunk's CRC is checked
+    and the chunks are found whole up to IEND: nothing of the image's size is decoded
+    before the caller has checked that size."""
+    if not data.startswith(PNG_SIGNATURE):
+        raise FormatError("not a PNG file (bad signature)", source=source)
+    pos, size, seen_end = len(PNG_SIGNATURE), None, False
+    while pos < len(data) and not seen_end:
+        if pos + 12 > len(data):
+            raise FormatError("truncated PNG chunk", source=source)
+        length = int.from_bytes(data[pos : pos + 4], "big")
+        kind = data[pos + 4 : pos + 8]
+        end = pos + 12 + length
+        if end > len(data):
+            raise FormatError(f"truncated PNG chunk {kind!r}", source=source)
+        body = data[pos + 8 : end - 4]
+        if zlib.crc32(kind + body) != int.from_bytes(data[end - 4 : end], "big"):
+            raise FormatError(f"PNG chunk {kind!r} fails its CRC check", source=source)
+        if kind == b"IHDR" and length >= 8:
+            size = (int.from_bytes(body[0:4], "big"), int.from_bytes(body[4:8], "big"))
+        seen_end = kind == b"IEND"
+        pos = end
+    if size is None or not seen_end:
+        raise FormatError("not a complete PNG file (no IHDR or IEND chunk)", source=source)
+    return size
+
+
+def _image_size(data: bytes, source: str) -> tuple[int, int]:
+    """(width, height) of a bitmap, read from its header only."""
+    if data.startswith(PNG_SIGNATURE):
+        return _png_size(data, source)
+    from PIL import Image  # Pillow: the header of a BMP or GIF (no pixels decoded)
+
+    try:
+        with Image.open(io.BytesIO(data)) as image:
+            return image.size
+    except Exception as exc:  # Pillow raises many kinds for a bad file
+        raise FormatError(f"not a readable image ({type(exc).__name__})", source=source) from None
+
+
 def load_png(path: PathLike, resolution: float, *, threshold: float = 0.5) -> GridMap:
     """A bitmap: pixels darker than ``threshold`` (of full luminance) are obstacles;
     transparent pixels are obstacles too.
 
+    The file is read under the readers' size cap; its width and height come from its
+    header (a PNG's chunks checked against their CRCs) and are checked against
+    :data:`~figop_opt.world.grid.MAX_CELLS` and :data:`MIN_SIDE` before any pixel is
+    decoded.
+
     Raises
     ------
     FormatError
-        When the file is not an image imageio can read.
+        When the file is not an image imageio can read, is damaged, or has a size out
+        of those bounds.
     """
     import imageio.v3 as iio  # optional (scikit-image's dependency): only this reader
 
     source = os.fspath(path)
-    _read_bytes(path)  # a clear error for a missing file
+    data = _read_bytes(path)
+    width, height = _image_size(data, source)
+    if width < MIN_SIDE or height < MIN_SIDE:
+        raise FormatError(
+            f"an image of {width} x {height} pixels is too small for a map "
+            f"(at least {MIN_SIDE} x {MIN_SIDE})", source=source,
+        )  # fmt: skip
+    if width * height > MAX_CELLS:
+        raise FormatError(
+            f"an image of {width} x {height} pixels is over the {MAX_CELLS:,} cells a map "
+            "may have", source=source,
+        )  # fmt: skip
     try:
-        img = np.asarray(iio.imread(source, plugin="pillow"), dtype=float)
+        img = np.asarray(
+            iio.imread(data, plugin="pillow", extension=Path(source).suffix or ".png", index=0),
+            dtype=float,
+        )
     except Exception as exc:  # imageio raises many kinds for a bad file
         raise FormatError(f"not a readable image ({type(exc).__name__})", source=source) from None
     alpha = None

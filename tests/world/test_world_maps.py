@@ -301,3 +301,46 @@ def test_coarsened_map_never_frees_a_wall(factor: int) -> None:
     assert np.asarray(c.risk).max() <= 0.5
     with pytest.raises(ValueError, match="factor must be an integer"):
         g.coarsened(0)
+
+
+def _png_chunk(kind: bytes, body: bytes) -> bytes:
+    import zlib
+
+    crc = zlib.crc32(kind + body).to_bytes(4, "big")
+    return len(body).to_bytes(4, "big") + kind + body + crc
+
+
+def test_images_are_checked_before_decoding(tmp_path: Path) -> None:
+    """A PNG's size comes from its header and is refused over the cell cap before a pixel
+    is decoded (12,000 x 12,000 in a few kB); a chunk that fails its CRC, a truncated
+    file and a 1 x 1 image are refused, each naming the file; a GIF and a BMP load."""
+    import time
+    import zlib
+
+    from PIL import Image
+
+    header = (12_000).to_bytes(4, "big") * 2 + bytes([8, 0, 0, 0, 0])
+    big = (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
+           + _png_chunk(b"IDAT", zlib.compress(b"\0" * 600_000)) + _png_chunk(b"IEND", b""))  # fmt: skip
+    (tmp_path / "big.png").write_bytes(big)
+    t0 = time.perf_counter()
+    with pytest.raises(FormatError, match=r"big\.png: an image of 12000 x 12000 pixels is over"):
+        load_map(tmp_path / "big.png", resolution=0.05)
+    assert time.perf_counter() - t0 < 30  # refused from the header, not decoded
+    free = np.full((20, 30), 255, dtype=np.uint8)
+    Image.fromarray(free).save(tmp_path / "ok.png")
+    good = (tmp_path / "ok.png").read_bytes()
+    damaged = bytearray(good)
+    damaged[-20] ^= 0xFF  # inside the last IDAT chunk
+    (tmp_path / "crc.png").write_bytes(bytes(damaged))
+    (tmp_path / "cut.png").write_bytes(good[: len(good) // 2])
+    Image.fromarray(np.full((1, 1), 255, dtype=np.uint8)).save(tmp_path / "dot.png")
+    for name, fragment in (("crc.png", "fails its CRC check"), ("cut.png", "truncated PNG"),
+                           ("dot.png", "1 x 1 pixels is too small")):  # fmt: skip
+        with pytest.raises(FormatError, match=fragment) as info:
+            load_map(tmp_path / name, resolution=0.05)
+        assert name in str(info.value)
+    assert load_map(tmp_path / "ok.png", resolution=0.05).occupied.shape == (20, 30)
+    for ext in ("gif", "bmp"):
+        Image.fromarray(free).save(tmp_path / f"ok.{ext}")
+        assert load_map(tmp_path / f"ok.{ext}", resolution=0.05).occupied.shape == (20, 30)
