@@ -210,16 +210,21 @@ def read_manifest(manifest: str | os.PathLike[str]) -> list[tuple[dict[str, Any]
     if not isinstance(entries, list):
         raise FormatError("field 'instances' must be a list", source=source)
     out: list[tuple[dict[str, Any], Path]] = []
-    seen: set[str] = set()
+    seen: dict[object, int] = {}
     for i, entry in enumerate(entries):
         where = f"instances[{i}]"
         if not isinstance(entry, dict):
             raise FormatError(f"field {where!r} must be an object", source=source)
         file = confined(path.parent, entry.get("file"), field=f"{where}.file", source=source)
-        if entry["file"] in seen:
-            raise FormatError(f"field '{where}.file': {entry['file']!r} is listed twice",
-                              source=source)  # fmt: skip
-        seen.add(entry["file"])
+        # The same file under two names (``a.json``, ``./a.json``, a link) is listed twice.
+        for key in _identities(file):
+            if key in seen:
+                raise FormatError(
+                    f"field '{where}.file': {entry['file']!r} is listed twice "
+                    f"(the file of instances[{seen[key]}])", source=source,
+                )  # fmt: skip
+        for key in _identities(file):
+            seen[key] = i
         digest = entry.get("sha256")
         if not (isinstance(digest, str) and len(digest) == 64
                 and all(c in "0123456789abcdef" for c in digest)):  # fmt: skip
@@ -230,6 +235,17 @@ def read_manifest(manifest: str | os.PathLike[str]) -> list[tuple[dict[str, Any]
                               source=source)  # fmt: skip
         out.append((entry, file))
     return out
+
+
+def _identities(file: Path) -> list[object]:
+    """What makes two manifest entries the same file: its resolved path and, when it
+    exists, its device and inode (a hard link)."""
+    keys: list[object] = [os.path.normcase(os.path.realpath(file))]
+    try:
+        st = file.stat()
+    except OSError:
+        return keys
+    return [*keys, (st.st_dev, st.st_ino)]
 
 
 def read_instance_set(manifest: str | os.PathLike[str]) -> list[tuple[dict[str, Any], Instance]]:

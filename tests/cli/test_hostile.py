@@ -373,3 +373,23 @@ def test_a_params_file_that_is_a_fifo_is_refused_without_reading(tmp_path: Path)
     os.mkfifo(fifo)
     with pytest.raises(FormatError, match="not a regular file"):
         MILPParams.from_toml(fifo)
+
+
+def test_a_file_under_two_names_is_listed_twice(tmp_path: Path) -> None:
+    """A manifest naming one file twice through a symlink or a hard link is refused as
+    a duplicate, naming the entry it repeats."""
+    import os
+    import shutil
+
+    folder = tmp_path / "set"
+    shutil.copytree(HOSTILE / "manifest_alias", folder)
+    data = json.loads((folder / "manifest.json").read_text())
+    for make in ((folder / "b.json").symlink_to, lambda target: os.link(target, folder / "b.json")):
+        (folder / "b.json").unlink(missing_ok=True)
+        make(folder / "a.json")
+        data["instances"][1]["file"] = "b.json"
+        (folder / "manifest.json").write_text(json.dumps(data))
+        with pytest.raises(
+            FormatError, match=r"'b\.json' is listed twice \(the file of instances\[0\]\)"
+        ):
+            read_instance_set(folder / "manifest.json")
