@@ -257,7 +257,9 @@ def _add_publish(sub: Any) -> None:
     p.add_argument("name", choices=sorted(sets.RECIPES), help="the set")
     p.add_argument("--out", default=None, help="its folder (default ./instances/NAME)")
     p.add_argument(
-        "--certify", action="store_true", help="also write solutions.json (exact portfolio)"
+        "--certify",
+        action="store_true",
+        help="also write solutions.json (exact portfolio; its resumable store in OUT/.certify)",
     )
     p.add_argument(
         "--exact-time-limit", type=time_limit_arg, default=None, metavar="S",
@@ -571,6 +573,11 @@ def _cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The folder, inside a published set's, that ``figop publish --certify`` keeps its
+#: resumable certify store in.
+CERTIFY_STORE = ".certify"
+
+
 def _cmd_publish(args: argparse.Namespace) -> int:
     out = Path(args.out if args.out is not None else Path("instances") / args.name)
     check_output(str(out), folder=True)
@@ -579,8 +586,9 @@ def _cmd_publish(args: argparse.Namespace) -> int:
     manifest = sets.build_set(args.name, out)
     print(f"wrote {manifest}")
     if args.certify:
+        # The certify store (resumable) inside the folder asked for, never beside it.
         path = sets.write_certificates(
-            out, work=out.parent / f".{args.name}-certify",
+            out, work=out / CERTIFY_STORE,
             exact_time_limit=args.exact_time_limit, workers=args.workers,
         )  # fmt: skip
         print(f"wrote {path}")

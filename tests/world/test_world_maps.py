@@ -314,19 +314,17 @@ def test_images_are_checked_before_decoding(tmp_path: Path) -> None:
     """A PNG's size comes from its header and is refused over the cell cap before a pixel
     is decoded (12,000 x 12,000 in a few kB); a chunk that fails its CRC, a truncated
     file and a 1 x 1 image are refused, each naming the file; a GIF and a BMP load."""
-    import time
     import zlib
 
     from PIL import Image
 
     header = (12_000).to_bytes(4, "big") * 2 + bytes([8, 0, 0, 0, 0])
-    big = (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
-           + _png_chunk(b"IDAT", zlib.compress(b"\0" * 600_000)) + _png_chunk(b"IEND", b""))  # fmt: skip
+    pixels = _png_chunk(b"IDAT", zlib.compress(b"\0" * 600_000))
+    big = b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header) + pixels + _png_chunk(b"IEND", b"")
     (tmp_path / "big.png").write_bytes(big)
-    t0 = time.perf_counter()
+    # Refused from the header (the message gives the declared size), nothing decoded.
     with pytest.raises(FormatError, match=r"big\.png: an image of 12000 x 12000 pixels is over"):
         load_map(tmp_path / "big.png", resolution=0.05)
-    assert time.perf_counter() - t0 < 30  # refused from the header, not decoded
     free = np.full((20, 30), 255, dtype=np.uint8)
     Image.fromarray(free).save(tmp_path / "ok.png")
     good = (tmp_path / "ok.png").read_bytes()

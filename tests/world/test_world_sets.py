@@ -156,3 +156,20 @@ def test_an_instances_map_is_made_again_from_its_provenance(name: str, tmp_path:
     write_instance(inst, path)
     assert main(["plot", str(path), "--path", "0", "--out", str(tmp_path / "p.png")]) == 0
     assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
+def test_publish_writes_only_inside_its_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``figop publish --certify`` keeps its certify store inside the folder asked for
+    (``OUT/.certify``); nothing is written beside it."""
+    from figop_opt.world import sets
+
+    monkeypatch.setitem(sets.RECIPES, TINY.name, TINY)
+    out = tmp_path / "pub"
+    args = ["publish", TINY.name, "--out", str(out), "--certify", "--exact-time-limit", "30"]
+    assert main([*args, "--workers", "1"]) == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["pub"]
+    assert (out / ".certify" / "rows.jsonl").is_file() and (out / SOLUTIONS).is_file()
+    assert len(open_set(str(out))) == 3
