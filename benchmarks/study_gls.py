@@ -220,7 +220,12 @@ def shaped(shape: str, n: int, budget: float, seed: int) -> Instance:
 
 
 def anytime(
-    seeds: int, sizes: list[int], limits: list[float], reference: float, shape: str = "uniform"
+    seeds: int,
+    sizes: list[int],
+    limits: list[float],
+    reference: float,
+    shape: str = "uniform",
+    first_seed: int = 0,
 ) -> None:
     print(f"machine: {machine()}, shape {shape}\n")
     gls.warm_up()
@@ -230,7 +235,7 @@ def anytime(
     count = seeds * (2 // len(budgets))  # as many instances per size for either shape
     for n in sizes:
         for budget in budgets:
-            for seed in range(count):
+            for seed in range(first_seed, first_seed + count):
                 inst = shaped(shape, n, budget, seed)
                 default = gls.solve(inst)
                 row: dict[str, object] = {
@@ -338,6 +343,7 @@ def main() -> int:
     a.add_argument("--limits", default="0.1,0.2,1,2")
     a.add_argument("--reference", type=float, default=10.0, help="seconds of each reference run")
     a.add_argument("--shape", default="uniform", choices=tuple(BUDGETS))
+    a.add_argument("--first-seed", type=int, default=0, help="instance seeds from this one")
     sc = sub.add_parser("scatter")
     sc.add_argument("--seeds", type=int, default=6)
     sc.add_argument("--extra", default="300,1500", help="iterations past the default run")
@@ -362,6 +368,7 @@ def main() -> int:
             [float(x) for x in args.limits.split(",")],
             args.reference,
             args.shape,
+            args.first_seed,
         )
     elif args.mode == "scatter":
         scatter(args.seeds, [int(x) for x in args.extra.split(",")])
