@@ -15,6 +15,7 @@ which scores paths with its own arithmetic.
 Usage::
 
     python benchmarks/fuzz_solves.py --instances 1000 --workers 2   # 10,000 solves
+    python benchmarks/fuzz_solves.py --instances 1000 --scaled     # at every scale
 """
 
 from __future__ import annotations
@@ -42,8 +43,23 @@ from figop_opt.solvers import SOLVERS, get_solver
 TOL = 1e-6
 
 
-def draw(seed: int) -> Instance:
-    """One awkward random instance."""
+#: Ranges of the scale fuzz (``--scaled``): rewards times 10**U(-300, 300), costs and
+#: budget times 10**U(-9, 9).
+REWARD_DECADES, COST_DECADES = 300.0, 9.0
+
+
+def scales(seed: int) -> tuple[float, float]:
+    """The reward and cost factors of the scaled instance ``seed`` (a stream of their
+    own, so that the scaled instance is the unscaled one, scaled)."""
+    rng = np.random.default_rng([seed, 1])
+    return 10.0 ** rng.uniform(-REWARD_DECADES, REWARD_DECADES), 10.0 ** rng.uniform(
+        -COST_DECADES, COST_DECADES
+    )
+
+
+def draw(seed: int, scaled: bool = False) -> Instance:
+    """One awkward random instance; with ``scaled``, its rewards, costs and budget
+    multiplied by :func:`scales`."""
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 10))
     kind = rng.choice(["euclid", "asym", "nonmetric", "zeros", "dupes"])
@@ -74,10 +90,11 @@ def draw(seed: int) -> Instance:
     ]
     frontload = frontloads[int(rng.integers(len(frontloads)))]
     end = [None, 1, 0][int(rng.integers(3))]  # free, fixed at node 1, closed tour
-    budget = float(rng.choice([rng.uniform(0, 30), rng.uniform(30, 200), 1e4]))
-    return Instance(
-        costs=costs, rewards=rewards, budget=max(budget, 1e-6), end=end, frontload=frontload
-    )
+    budget = max(float(rng.choice([rng.uniform(0, 30), rng.uniform(30, 200), 1e4])), 1e-6)
+    if scaled:
+        by_reward, by_cost = scales(seed)
+        rewards, costs, budget = rewards * by_reward, costs * by_cost, budget * by_cost
+    return Instance(costs=costs, rewards=rewards, budget=budget, end=end, frontload=frontload)
 
 
 def _kwargs(name: str) -> dict[str, Any]:
@@ -88,9 +105,11 @@ def _kwargs(name: str) -> dict[str, Any]:
     return {"max_iterations": 30}
 
 
-def check(seed: int) -> list[tuple[str, str]]:
-    """Every solver on instance ``seed``: a list of (solver, outcome) pairs."""
-    inst = draw(seed)
+def check(seed: int, scaled: bool = False) -> list[tuple[str, str]]:
+    """Every solver on instance ``seed``: a list of (solver, outcome) pairs.  The
+    tolerance is relative to the optimum, with a floor of a unit reward's size (1, or
+    the reward factor of a scaled instance)."""
+    inst = draw(seed, scaled)
     optimum, _ = brute_force(inst)
     out = []
     for name in SOLVERS:
@@ -102,13 +121,18 @@ def check(seed: int) -> list[tuple[str, str]]:
         except Exception:
             out.append((name, "EXCEPTION " + traceback.format_exc(limit=2).splitlines()[-1]))
             continue
-        scale = max(1.0, abs(optimum)) if math.isfinite(optimum) else 1.0
+        unit = scales(seed)[0] if scaled else 1.0
+        scale = max(unit, abs(optimum)) if math.isfinite(optimum) else unit
         if res.path is None:
             verdict = "no path" if not math.isfinite(optimum) else "NO PATH (one exists)"
             out.append((name, verdict))
             continue
         ev = evaluate(inst, res.path)
-        if not ev.feasible:
+        if not (math.isfinite(res.objective) and math.isfinite(ev.objective)):
+            out.append((name, "NON-FINITE OBJECTIVE"))
+        elif res.bound is not None and not math.isfinite(res.bound):
+            out.append((name, "NON-FINITE BOUND"))
+        elif not ev.feasible:
             out.append((name, "INFEASIBLE"))
         elif abs(ev.objective - res.objective) > TOL * scale:
             out.append((name, "MISEVALUATED"))
@@ -128,13 +152,18 @@ def main() -> None:
     parser.add_argument("--instances", type=int, default=1000)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument(
+        "--scaled", action="store_true",
+        help="rewards times 10**U(-300, 300), costs and budget times 10**U(-9, 9)",
+    )  # fmt: skip
     args = parser.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.instances)
     t0 = time.perf_counter()
     tally: Counter[tuple[str, str]] = Counter()
     bad: list[tuple[int, str, str]] = []
     with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
-        for seed, rows in zip(seeds, pool.map(check, seeds, chunksize=4), strict=True):
+        jobs = pool.map(check, seeds, [args.scaled] * len(seeds), chunksize=4)
+        for seed, rows in zip(seeds, jobs, strict=True):
             for name, verdict in rows:
                 kind = verdict.split(":")[0] if verdict.startswith("refused") else verdict
                 tally[(name, kind.split(" ")[0] if kind.startswith("EXCEPTION") else kind)] += 1
@@ -143,7 +172,8 @@ def main() -> None:
     wall = time.perf_counter() - t0
     solves = sum(tally.values())
     print(
-        f"machine: {machine()}; {args.instances} instances (seeds {seeds.start}-"
+        f"machine: {machine()}; {args.instances} {'scaled ' if args.scaled else ''}instances "
+        f"(seeds {seeds.start}-"
         f"{seeds.stop - 1}), {len(SOLVERS)} solvers, {solves} solves in {wall / 60:.1f} min\n"
     )
     kinds = sorted({k for _, k in tally})

@@ -226,9 +226,11 @@ def _overestimator(
         # lift every piece by what it lacks, twice over, so it stays an over-estimator.
         if deficit > 1e-6:
             raise ValueError(
-                f"arrival costs up to {hi:.3g} are beyond what a piecewise-linear F can "
-                f"represent in floating point here (off by {deficit:.3g}); rescale the "
-                "costs and the budget"
+                f"frontload F cannot be over-estimated piecewise-linearly in floating "
+                f"point on arrival costs 0 to {hi:.3g} (in the model's units; off by "
+                f"{deficit:.3g}): F changes over far less, or far more, than the budget; "
+                "rescale the costs, the budget and F's parameters together, or use the "
+                "dp, dssr or exact solver"
             )
         est = PiecewiseOverEstimator(q, est.alpha + 2.0 * deficit, est.beta, est.shape, 0.0)
         excess = est(grid) - f(grid)
