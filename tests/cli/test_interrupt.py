@@ -44,6 +44,16 @@ sys.exit(main())
 """
 
 
+def _cpu_seconds(pid: int) -> float:
+    """CPU seconds process ``pid`` has used, all its threads (Linux's /proc; elsewhere
+    the wall clock stands in)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return time.monotonic()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _interrupted(
     code: str, tmp_path: Path, delay: float, *args: str
 ) -> tuple[subprocess.Popen[bytes], bytes, bytes]:
@@ -60,7 +70,15 @@ def _interrupted(
     deadline = time.monotonic() + 120
     while not marker.exists() and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.005)
-    time.sleep(delay)
+    # ``delay`` seconds of the child's own CPU time (and at least as much wall time): on
+    # a loaded machine the child gets there later, but it gets there, past the same work.
+    start, t0 = _cpu_seconds(child.pid), time.monotonic()
+    while (
+        child.poll() is None
+        and time.monotonic() < deadline
+        and not (time.monotonic() - t0 >= delay and _cpu_seconds(child.pid) - start >= delay)
+    ):
+        time.sleep(0.005)
     child.send_signal(signal.SIGINT)
     out, err = child.communicate(timeout=120)
     return child, out, err
@@ -318,7 +336,9 @@ def test_a_ctrl_c_during_a_deferred_block_is_raised_after_it() -> None:
 
     finished = []
     with pytest.raises(KeyboardInterrupt), deferred_sigint():
-        os.kill(os.getpid(), signal.SIGINT)
+        # raise_signal delivers it to this thread at once (os.kill may go to another
+        # thread of the process, and on a loaded machine only after the block).
+        signal.raise_signal(signal.SIGINT)
         time.sleep(0.05)
         finished.append(True)
     assert finished == [True]
