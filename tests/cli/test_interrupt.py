@@ -335,11 +335,17 @@ def test_a_ctrl_c_during_a_deferred_block_is_raised_after_it() -> None:
     from figop_opt.interrupts import deferred_sigint
 
     finished = []
-    with pytest.raises(KeyboardInterrupt), deferred_sigint():
-        # raise_signal delivers it to this thread at once (os.kill may go to another
-        # thread of the process, and on a loaded machine only after the block).
-        signal.raise_signal(signal.SIGINT)
-        time.sleep(0.05)
-        finished.append(True)
-    assert finished == [True]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # A background job starts with SIGINT ignored, and deferred_sigint then leaves it
+    # so: Python's own handler for the test's duration.
+    saved = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt), deferred_sigint():
+            # raise_signal delivers it to this thread at once (os.kill may go to another
+            # thread of the process, and on a loaded machine only after the block).
+            signal.raise_signal(signal.SIGINT)
+            time.sleep(0.05)
+            finished.append(True)
+        assert finished == [True]
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, saved)
