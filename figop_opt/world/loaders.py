@@ -404,6 +404,7 @@ def load_mine24(path: PathLike, *, tunnel_width: float = 4.0, resolution: float 
         raise ValueError(f"tunnel_width must be > 0, got {tunnel_width!r}")
     if not float(resolution) > 0:
         raise ValueError(f"resolution must be > 0, got {resolution!r}")
+    k = max(1, round(tw / resolution))  # grid cells a topology cell's side becomes
     rows = []
     for lineno, line in enumerate(
         _read_bytes(path).decode("ascii", errors="replace").splitlines(), 1
@@ -416,11 +417,19 @@ def load_mine24(path: PathLike, *, tunnel_width: float = 4.0, resolution: float 
             raise FormatError("cells must be 0 or 1", source=source, line=lineno) from None
         if any(v not in (0.0, 1.0) for v in vals):
             raise FormatError("cells must be 0 or 1", source=source, line=lineno)
+        # Refused as soon as the grid it makes is over the cap, before it is built.
+        side = (len(rows) + 3) * k, (len(vals) + 2) * k
+        if side[0] * side[1] > MAX_CELLS:
+            raise FormatError(
+                f"a topology of {len(rows) + 1}+ rows of {len(vals)} cells makes a grid of "
+                f"over {side[0]} x {side[1]} cells at tunnel width {tw:g} and resolution "
+                f"{float(resolution):g}, over the {MAX_CELLS:,} a map may have",
+                source=source, line=lineno,
+            )  # fmt: skip
         rows.append(vals)
     if not rows or len({len(r) for r in rows}) != 1:
         raise FormatError("rows of unequal length or no rows", source=source)
     topo = np.array(rows) > 0.5
-    k = max(1, round(tw / resolution))
     tunnels = np.kron(topo, np.ones((k, k), dtype=bool))
     occupied = np.pad(~tunnels, k, constant_values=True)  # rock around the grid
     return GridMap(

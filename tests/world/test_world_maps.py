@@ -342,3 +342,12 @@ def test_images_are_checked_before_decoding(tmp_path: Path) -> None:
     for ext in ("gif", "bmp"):
         Image.fromarray(free).save(tmp_path / f"ok.{ext}")
         assert load_map(tmp_path / f"ok.{ext}", resolution=0.05).occupied.shape == (20, 30)
+
+
+def test_a_mine_topology_too_large_once_upscaled_is_refused(tmp_path: Path) -> None:
+    """A 400 x 400 topology (320 kB) upscaled to 4 m tunnels at 0.2 m is 8,000 x 8,000
+    cells, over the cap: refused while it is read, naming the file and the line, not a
+    MemoryError from building it."""
+    (tmp_path / "big.txt").write_text(("1 " * 400 + "\n") * 400)
+    with pytest.raises(FormatError, match=r"big\.txt, line \d+: a topology of .* over the"):
+        load_map(tmp_path / "big.txt")
