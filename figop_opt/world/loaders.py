@@ -405,7 +405,7 @@ def load_mine24(path: PathLike, *, tunnel_width: float = 4.0, resolution: float 
     if not float(resolution) > 0:
         raise ValueError(f"resolution must be > 0, got {resolution!r}")
     k = max(1, round(tw / resolution))  # grid cells a topology cell's side becomes
-    rows = []
+    rows: list[list[float]] = []
     for lineno, line in enumerate(
         _read_bytes(path).decode("ascii", errors="replace").splitlines(), 1
     ):
