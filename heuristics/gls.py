@@ -57,6 +57,10 @@ figures of each are in ``benchmarks/README.md``):
   search (else the greedy Insert puts the same nodes straight back).  The cap is for
   long paths (dense frontier clusters, 300 nodes visited): the local search that
   rebuilds a removal of 90 nodes took most of such a run, for no better result.
+- *Granular Replace on long paths*: from ``GRANULAR_LENGTH`` (100) visited nodes on,
+  Replace puts a node only next to one of its 20 nearest (by the cheaper direction's
+  cost): a scan of every position of every removal is O(k^2 n), and on a path of 300
+  nodes it took most of each local search.  Shorter paths are searched in full.
 - *Multi-start and restarts*: constructions with other exponents of the added cost in
   Insert's ratio (one local search each), Algorithm 1 from the best, then ``restarts``
   runs of it from the best perturbed, penalties cleared; their number grows with the
