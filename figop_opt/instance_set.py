@@ -217,14 +217,14 @@ def read_manifest(manifest: str | os.PathLike[str]) -> list[tuple[dict[str, Any]
             raise FormatError(f"field {where!r} must be an object", source=source)
         file = confined(path.parent, entry.get("file"), field=f"{where}.file", source=source)
         # The same file under two names (``a.json``, ``./a.json``, a link) is listed twice.
-        for key in _identities(file):
+        keys = _identities(file)
+        for key in keys:
             if key in seen:
                 raise FormatError(
                     f"field '{where}.file': {entry['file']!r} is listed twice "
                     f"(the file of instances[{seen[key]}])", source=source,
                 )  # fmt: skip
-        for key in _identities(file):
-            seen[key] = i
+        seen.update(dict.fromkeys(keys, i))
         digest = entry.get("sha256")
         if not (isinstance(digest, str) and len(digest) == 64
                 and all(c in "0123456789abcdef" for c in digest)):  # fmt: skip

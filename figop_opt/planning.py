@@ -137,7 +137,7 @@ def _plan(
     if method == "exact":
         start: Sequence[int] | None
         if isinstance(initial, WarmStart):
-            problem = problem_of(instance, metric=False)
+            problem = problem_of(instance, metric=False, near=False)
             start = to_path(problem, initial_sequence(instance, problem, initial))
         else:
             start = initial

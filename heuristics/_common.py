@@ -185,14 +185,19 @@ def halt_at(ip: NDArray[np.int64], at: float) -> Iterator[None]:
 
 
 def problem_of(
-    instance: Instance, *, metric: bool = True, metric_seconds: float = math.inf
+    instance: Instance,
+    *,
+    metric: bool = True,
+    metric_seconds: float = math.inf,
+    near: bool = True,
 ) -> Problem:
     """Build the kernels' arrays of an instance.
 
     ``metric``: check the triangle inequality for the local search's refill bound
     (O(n^3), 6 s at n = 2,000; the greedy baseline, which has no such bound, does not
     ask); a check still running after ``metric_seconds`` stops and counts as a no,
-    which costs only that bound's pruning, never a result.
+    which costs only that bound's pruning, never a result.  ``near``: find each node's
+    nearest (:func:`nearest_of`), which only the local search's Replace uses.
     """
     kind, fpar = frontload_code(instance.frontload)
     mode = instance.end_mode
@@ -220,7 +225,8 @@ def problem_of(
     if metric:
         with halt_at(ip, time.perf_counter() + metric_seconds):
             ip[kern.I_METRIC] = int(_is_metric(costs, ip))
-    return Problem(costs, rewards, par, ip, used, root, tail, nearest_of(costs))
+    nearest = nearest_of(costs) if near else np.zeros((0, 0), dtype=np.int64)
+    return Problem(costs, rewards, par, ip, used, root, tail, nearest)
 
 
 #: How many nearest nodes Replace tries a node next to on long paths.
@@ -235,11 +241,14 @@ def nearest_of(costs: NDArray[np.float64]) -> NDArray[np.int64]:
     if n - 1 < kern.GRANULAR_LENGTH or n - 1 <= NEAREST:
         return np.zeros((0, 0), dtype=np.int64)
     out = np.empty((n, NEAREST), dtype=np.int64)
-    for u in range(n):
-        row = np.minimum(costs[u], costs[:, u])
-        row[u] = np.inf
-        part = np.argpartition(row, NEAREST - 1)[:NEAREST]
-        out[u] = part[np.lexsort((part, row[part]))]  # by cost, then index: deterministic
+    step = max(1, 2**20 // n)  # rows at a time: about 8 MB of costs
+    for lo in range(0, n, step):
+        hi = min(n, lo + step)
+        rows = np.minimum(costs[lo:hi], costs[:, lo:hi].T)
+        rows[np.arange(hi - lo), np.arange(lo, hi)] = np.inf
+        part = np.argpartition(rows, NEAREST - 1, axis=1)[:, :NEAREST]
+        for r in range(hi - lo):  # by cost, then index: deterministic
+            out[lo + r] = part[r][np.lexsort((part[r], rows[r, part[r]]))]
     return out
 
 

@@ -292,7 +292,7 @@ def _without_kernels(
     alone; never worse than the start, as a search's answer."""
     from figop_opt.heuristics import greedy  # late: greedy is FIG-GLS's fallback only
 
-    problem = problem_of(instance, metric=False)
+    problem = problem_of(instance, metric=False, near=False)
     start = to_path(problem, initial_sequence(instance, problem, initial))
     quick = greedy.solve(instance)
     stats = GLSStats(
@@ -495,8 +495,9 @@ def _op_baseline(
     and its best (``prm``: this run's resolved parameters).  Runs under ``stop``;
     returns its status."""
     flat_instance = instance.replace(frontload=Constant())
-    flat = problem_of(flat_instance, metric=False)
-    flat.ip[kern.I_METRIC] = problem.ip[kern.I_METRIC]  # the same costs
+    # The same costs: their triangle check and nearest nodes are the instance's.
+    flat = replace(problem_of(flat_instance, metric=False, near=False), near=problem.near)
+    flat.ip[kern.I_METRIC] = problem.ip[kern.I_METRIC]
     own = replace(GLSParams.coerce(params), until_limit=False)
     inner = _OnBest(stop, lambda: state.best_objective)
     with halt_at(flat.ip, stop.deadline()):

@@ -109,7 +109,7 @@ def _solve(
     crit = criterion(stop, time_limit, max_iterations, start=t0)
     if params:
         raise ValueError(f"greedy has no parameters, got {dict(params)!r}")
-    problem = problem_of(instance, metric=False)  # no refill bound: no O(n^3) check
+    problem = problem_of(instance, metric=False, near=False)  # no local search
     costs, limit, tail = problem.C, problem.par[kern.P_LIMIT], problem.tail
     free = ~problem.used & (problem.R > 0)
     back = costs[:, tail] if tail >= 0 else np.zeros(problem.n)
