@@ -79,7 +79,7 @@ def instances(classic: Path | None) -> list[tuple[str, Any]]:
 
 
 def run_one(name: str, solver: str, kwargs: dict[str, Any], inst: Any) -> dict[str, Any]:
-    from figop_opt.solvers import get_solver
+    from figop_opt.orchestration.solvers import get_solver
 
     kwargs = dict(kwargs)
     if kwargs.get("params") == "descent":

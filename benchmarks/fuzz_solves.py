@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from helpers import brute_force  # the tests' independent reference
 
 from figop_opt import Constant, Exponential, Instance, Logistic, evaluate
-from figop_opt.solvers import SOLVERS, get_solver
+from figop_opt.orchestration.solvers import SOLVERS, get_solver
 
 TOL = 1e-6
 

@@ -32,10 +32,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from figop_opt.certify import ROWS, certificate_rows, certify, open_set, summarize
 from figop_opt.instance_set import MANIFEST, SOLUTIONS
 from figop_opt.io import atomic_write_text
-from figop_opt.sweep import RowStore
+from figop_opt.orchestration.certify import ROWS, certificate_rows, certify, open_set, summarize
+from figop_opt.orchestration.sweep import RowStore
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTANCES = ROOT / "instances"

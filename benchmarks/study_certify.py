@@ -46,9 +46,9 @@ from typing import Any
 
 from _common import machine
 
-from figop_opt.certify import ROWS, certify, summarize
 from figop_opt.instance_set import MANIFEST
-from figop_opt.sweep import RowStore
+from figop_opt.orchestration.certify import ROWS, certify, summarize
+from figop_opt.orchestration.sweep import RowStore
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTANCES = ROOT / "instances"

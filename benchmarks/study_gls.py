@@ -9,7 +9,7 @@ Protocol, per mode (default params, seed 0, one run per instance unless stated):
   means a gap under 1e-6.
 - ``classic``: the published sets ``tsiligirides-v1`` and ``chao-v1`` (every Tsiligirides
   and Chao file; F = 1, open path from point 1 to point 2), FIG-GLS certified against
-  their stored proven optima with :func:`figop_opt.certify.certify`.
+  their stored proven optima with :func:`figop_opt.orchestration.certify.certify`.
 - ``oplib``: OPLib gen1..gen3 (closed tour, TSPLIB rounding): GLS's score (objective
   plus the depot's score, as OPLib counts it) against the EA4OP score, with a 2 s limit.
 - ``routing``: ``figop random`` n = 20, 50, 100 (budget 150 and 250, seeds 0..S-1):
@@ -46,12 +46,12 @@ import numpy as np
 from _common import OP_DATA, depot_score, ea4op_score, machine
 
 from figop_opt import Constant, Exponential, Instance, evaluate
-from figop_opt.certify import certify
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.heuristics import gls, op
 from figop_opt.io import read_instance
 from figop_opt.models import dp, routing
+from figop_opt.orchestration.certify import certify
 
 TINY = 1e-6
 INSTANCES = Path(__file__).resolve().parents[1] / "instances"

@@ -40,7 +40,7 @@ from _common import machine
 from figop_opt import Constant
 from figop_opt.generate import random_euclidean
 from figop_opt.io import write_instance
-from figop_opt.solvers import SOLVERS
+from figop_opt.orchestration.solvers import SOLVERS
 
 #: (n, time limit in s): the issue's sizes.
 SIZES = ((40, 10.0), (320, 10.0), (600, 5.0), (2000, 5.0))
@@ -49,7 +49,7 @@ CHILD = r"""
 import importlib, json, sys, time
 from figop_opt.evaluate import evaluate
 from figop_opt.io import read_instance
-from figop_opt.solvers import get_solver
+from figop_opt.orchestration.solvers import get_solver
 inst = read_instance(sys.argv[1])
 solver = get_solver(sys.argv[2])
 importlib.import_module(solver.module)  # the one-time import (Pyomo, OR-Tools) apart

@@ -6,7 +6,7 @@ seconds left, a raw deadline counts as passed (:func:`passed`), and the hooks th
 solvers registered with :func:`on_interrupt` stop the engines that run on a clock of
 their own (FIG-GLS's kernels, CP-SAT, HiGHS, the routing search).  Each solver then
 returns its best path and valid bound as at a time limit; the solver registry
-(:mod:`figop_opt.solvers`) reports such a result with status ``interrupted``.
+(:mod:`figop_opt.orchestration.solvers`) reports such a result with status ``interrupted``.
 
 Python runs its SIGINT handler only in the main thread, between bytecodes, so a solve
 that runs compiled or third-party code in the main thread would not see a Ctrl-C until

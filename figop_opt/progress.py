@@ -4,13 +4,13 @@ Every solver reports through one :class:`Progress` per solve, so that ``figop so
 (or ``logging.getLogger("figop_opt").setLevel(logging.INFO)``) shows the same line
 from each::
 
-    INFO figop_opt.models.milp: milp  3.2 s  objective 118.03  bound 149.87  gap 21.24 %
-    INFO figop_opt.solvers: milp  10.0 s  objective 118.03  bound 149.87  gap 21.24 %  (time_limit)
+    INFO figop_opt.models.milp: milp  3.2 s  objective 118.0  bound 149.9  gap 21.27 %
+    INFO figop_opt.orchestration.solvers: milp  10.0 s  objective 118.0  bound 149.9  gap 21.27 %
 
 A line is written when the incumbent or the bound changes, at most once every
 ``every`` seconds (1 by default; the first at once), so a long search writes a line a
 second at most.  Nothing is formatted when INFO is off.  The solver registry
-(:mod:`figop_opt.solvers`) writes each solve's last line, with its status.
+(:mod:`figop_opt.orchestration.solvers`) writes each solve's last line, with its status.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """Where a result comes from: the instance, the solver and its arguments, the machine.
 
-Every solve through the registry (:class:`figop_opt.solvers.SolverInfo`) records this in
+Every solve through the registry
+(:class:`figop_opt.orchestration.solvers.SolverInfo`) records this in
 :attr:`figop_opt.result.Result.provenance`, so that a result file says what produced it:
 
 - ``instance``: the instance's digest (:func:`instance_digest`: SHA-256 over its arrays

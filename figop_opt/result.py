@@ -203,7 +203,7 @@ class Result:
         Where the result comes from (:func:`figop_opt.provenance.provenance`): the
         instance's digest, the solver and its arguments, the machine and the package
         versions.  Filled by every solve through the registry
-        (:func:`figop_opt.solvers.get_solver`), the command line and certification;
+        (:func:`figop_opt.orchestration.solvers.get_solver`), the command line and certification;
         empty from a solver module called directly.
     """
 

@@ -4,7 +4,7 @@ or the budget a sweep gives each of its tasks.
 Solvers that run threads (FIG-GLS's chains, CP-SAT's workers, HiGHS) take their count
 from :func:`threads`; a sweep of ``w`` processes on ``c`` cores wraps each task in
 ``thread_budget(c // w)`` so that two solves never share one core.  The names are also
-importable from :mod:`figop_opt.sweep`.
+importable from :mod:`figop_opt.orchestration.sweep`.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ evaluator, no bound):
 - :mod:`figop_opt.heuristics.greedy`: nearest node first.
 
 The heuristics import nothing from the exact models.  The planner-facing helper
-:func:`figop_opt.planning.plan`, which runs either, lives above both.
+:func:`figop_opt.orchestration.planning.plan`, which runs either, lives above both.
 """
 
 import warnings
@@ -34,7 +34,7 @@ def __getattr__(name: str) -> Any:
         )
         # Deprecated access only: planning sits above the heuristics (it runs the exact
         # models too), so it is imported here, on demand, never by the heuristics.
-        from figop_opt import planning  # deprecated name: see the comment above
+        from figop_opt.orchestration import planning  # deprecated name: see the comment above
 
         return getattr(planning, name)
     raise AttributeError(f"module 'figop_opt.heuristics' has no attribute {name!r}")

@@ -2,11 +2,12 @@
 
 From the bottom: the core (instance, frontloading, evaluator, result, statistics,
 stopping criteria, parameters, generators, file formats), the heuristics, the exact
-models, the orchestration (the planning helper, the solver registry, the world model and
-its missions and studies), and the command line.  Each floor is imported in a fresh
-interpreter in which every module of the floors above raises ImportError; and no module
-imports inside a function except where a comment says why (an optional or heavy
-dependency, a deprecated name).
+models, the orchestration (``figop_opt/orchestration/``: the solver registry, the
+planning helper, the sweeps and certification; and the world model with its missions and
+studies), and the command line (``figop_opt/cli/``). The folders show the floors. Each
+floor is imported in a fresh interpreter in which every module of the floors above
+raises ImportError; and no module imports inside a function except where a comment says
+why (an optional or heavy dependency, a deprecated name).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from figop_opt.solvers import SOLVERS
+from figop_opt.orchestration.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -46,7 +47,6 @@ FLOORS: list[tuple[str, list[str]]] = [
             "figop_opt.result",
             "figop_opt.stats",
             "figop_opt.stop",
-            "figop_opt.sweep",
             "figop_opt.threads",
         ],
     ),
@@ -54,7 +54,15 @@ FLOORS: list[tuple[str, list[str]]] = [
     ("models", ["figop_opt.models"]),
     (
         "orchestration",
-        ["figop_opt.certify", "figop_opt.planning", "figop_opt.solvers", "figop_opt.world"],
+        [
+            "figop_opt.orchestration",
+            "figop_opt.world",
+            # The shorter public paths of the orchestration modules (re-exports).
+            "figop_opt.certify",
+            "figop_opt.planning",
+            "figop_opt.solvers",
+            "figop_opt.sweep",
+        ],
     ),
     ("cli", ["figop_opt.cli"]),
 ]
@@ -161,3 +169,48 @@ def test_every_registered_solver_follows_the_one_contract() -> None:
         assert keyword["stop"].default is None and keyword["time_limit"].default is None, name
         assert keyword["seed"].default == 0 and keyword["params"].default is None, name
         assert set(keyword) <= {"stop", "time_limit", "seed", "initial", "params", "max_iterations"}
+
+
+#: The folder of each floor's modules; the core is the top of ``figop_opt/`` and its io.
+FOLDERS = {
+    "core": ("figop_opt", "figop_opt/io", "figop_opt/schemas"),
+    "heuristics": ("heuristics", "heuristics/_kernels"),
+    "models": ("models",),
+    "orchestration": ("figop_opt/orchestration", "figop_opt/world"),
+    "cli": ("figop_opt/cli",),
+}
+
+#: The shorter public paths of the orchestration modules, kept in the core's folder.
+SHORT_PATHS = ("certify", "planning", "solvers", "sweep")
+
+
+def test_the_folders_show_the_floors() -> None:
+    """Every module sits in its floor's folder, but for the short public paths."""
+    floor_of = {m: name for name, mods in FLOORS for m in mods if m != "figop_opt"}
+    for path in _modules():
+        rel = path.relative_to(ROOT)
+        folder = rel.parent.as_posix()
+        if folder == "figop_opt" and path.stem in SHORT_PATHS:
+            continue
+        parts = list(rel.with_suffix("").parts)
+        if parts[0] in ("models", "heuristics"):
+            parts.insert(0, "figop_opt")
+        dotted = ".".join(p for p in parts if p != "__init__")
+        owners = [f for m, f in floor_of.items() if dotted == m or dotted.startswith(m + ".")]
+        floor = owners[0] if owners else "core"
+        assert folder in FOLDERS[floor], f"{rel} is on the {floor} floor, outside its folder"
+
+
+@pytest.mark.parametrize("name", SHORT_PATHS)
+def test_a_short_path_is_the_orchestration_module(name: str) -> None:
+    """``figop_opt.<name>`` re-exports every public name of its orchestration module."""
+    import importlib  # late: each parameter imports its own pair
+
+    short = importlib.import_module(f"figop_opt.{name}")
+    home = importlib.import_module(f"figop_opt.orchestration.{name}")
+    assert short.__all__ == home.__all__
+    for attr in home.__all__:
+        assert getattr(short, attr) is getattr(home, attr), attr
+    text = (ROOT / "figop_opt" / f"{name}.py").read_text(encoding="utf-8")
+    body = [n for n in ast.parse(text).body if not isinstance(n, ast.Expr)]
+    assert all(isinstance(n, ast.ImportFrom) for n in body), "a short path only re-exports"

@@ -22,7 +22,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
-from figop_opt import __version__, certify
+from figop_opt import __version__
 from figop_opt.cli import world as cli_world
 from figop_opt.cli.args import (
     EXIT_BAD_INPUT,
@@ -53,9 +53,10 @@ from figop_opt.io import (
 from figop_opt.io.kuleuven import dumps_kuleuven
 from figop_opt.io.oplib import dumps_oplib
 from figop_opt.io.reading import max_bytes, read_bytes
+from figop_opt.orchestration import certify
+from figop_opt.orchestration.solvers import SOLVERS, get_solver
 from figop_opt.provenance import instance_digest
 from figop_opt.result import NUMBER, Result
-from figop_opt.solvers import SOLVERS, get_solver
 from figop_opt.stop import DEFAULT_TIME_LIMIT
 
 __all__ = ["main"]
@@ -499,7 +500,7 @@ def _cmd_certify(args: argparse.Namespace) -> int:
     solvers = [t.strip() for t in args.solver.split(",") if t.strip()]
     exact = None if args.exact == "none" else args.exact
     if not sys.stderr.isatty():
-        logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
+        logging.getLogger("figop_opt.orchestration.sweep").setLevel(logging.INFO)  # progress lines
     try:
         summary = certify.certify(
             args.set, solvers, out=args.out, exact=exact, time_limit=args.time_limit,

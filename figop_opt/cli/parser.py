@@ -27,7 +27,7 @@ from figop_opt.cli.world import add_parsers as add_world_parsers
 from figop_opt.frontload import PAPER_FIG
 from figop_opt.io.errors import INTEGER
 from figop_opt.io.tsplib import REWARDS
-from figop_opt.solvers import SOLVERS
+from figop_opt.orchestration.solvers import SOLVERS
 
 __all__ = ["build_parser"]
 

@@ -541,7 +541,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     from figop_opt.world import study  # late: keeps --help light
 
     if not sys.stderr.isatty():
-        logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
+        logging.getLogger("figop_opt.orchestration.sweep").setLevel(logging.INFO)  # progress lines
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
     workers = args.workers if args.workers is not None else cpus()
@@ -582,7 +582,7 @@ def _cmd_publish(args: argparse.Namespace) -> int:
     out = Path(args.out if args.out is not None else Path("instances") / args.name)
     check_output(str(out), folder=True)
     if not sys.stderr.isatty():
-        logging.getLogger("figop_opt.sweep").setLevel(logging.INFO)  # progress lines
+        logging.getLogger("figop_opt.orchestration.sweep").setLevel(logging.INFO)  # progress lines
     manifest = sets.build_set(args.name, out)
     print(f"wrote {manifest}")
     if args.certify:

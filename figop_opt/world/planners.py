@@ -31,7 +31,7 @@ from figop_opt.evaluate import evaluate
 from figop_opt.heuristics import WarmStart, gls
 from figop_opt.instance import Instance, Key
 from figop_opt.models import portfolio
-from figop_opt.planning import Method, canonical_method, plan
+from figop_opt.orchestration.planning import Method, canonical_method, plan
 from figop_opt.result import Result, SolutionStatus
 from figop_opt.stop import StoppingCriterion
 from figop_opt.world.names import PLANNERS, Fidelity, planner_name
@@ -119,7 +119,7 @@ def method_planner(
     params: Any = None,
     stop: StoppingCriterion | None = None,
 ) -> Planner:
-    """A planner that calls :func:`figop_opt.planning.plan` with the paper's warm
+    """A planner that calls :func:`figop_opt.orchestration.planning.plan` with the paper's warm
     start (its Algorithm 1, line 1): the previous plan by node keys, with the clusters
     that were not in the previous episode's instance put at its front.
 

@@ -18,7 +18,7 @@ A classic set (:class:`ClassicRecipe`) is a classic OP benchmark of
 ``instances/sources/op`` converted to the package's JSON format, each instance recording
 the source file and its SHA-256.
 
-Certificates (:func:`write_certificates`) are what :func:`figop_opt.certify.certify`
+Certificates (:func:`write_certificates`) are what :func:`figop_opt.orchestration.certify.certify`
 finds with the exact portfolio: for each instance the best path, its objective, the
 best bound, the certified gap, the solver and its version, in ``solutions.json``.
 """
@@ -34,14 +34,14 @@ from pathlib import Path
 from typing import Any
 
 from figop_opt import __version__
-from figop_opt.certify import ROWS, certify, summarize
 from figop_opt.instance import Instance
 from figop_opt.instance_set import MANIFEST, SHIPPED, SOLUTIONS, write_instance_set
 from figop_opt.io import atomic_write_text, read_instance
 from figop_opt.io.reading import load_json_file, read_bytes
+from figop_opt.orchestration.certify import ROWS, certify, summarize
+from figop_opt.orchestration.sweep import RowStore
 from figop_opt.result import certified_gap
 from figop_opt.stop import Deadline
-from figop_opt.sweep import RowStore
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import load_map
@@ -284,7 +284,7 @@ def write_certificates(
     solvers: Sequence[str] = (),
     exact: str | None = "exact",
 ) -> Path:
-    """Certify a set with the exact portfolio (:func:`figop_opt.certify.certify`, its
+    """Certify a set with the exact portfolio (:func:`figop_opt.orchestration.certify.certify`, its
     store in ``work``) and write ``solutions.json`` beside its manifest; with ``exact``
     None nothing is run and the certificates come from the rows already in ``work``."""
     folder = Path(folder)

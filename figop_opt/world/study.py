@@ -59,7 +59,7 @@ import numpy as np
 from figop_opt.evaluate import evaluate
 from figop_opt.io import atomic_write_text
 from figop_opt.models import portfolio
-from figop_opt.sweep import RowStore, run_tasks
+from figop_opt.orchestration.sweep import RowStore, run_tasks
 from figop_opt.world.explorer import WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
@@ -307,7 +307,7 @@ def run_study(
     dask: Any = None,
 ) -> list[dict[str, Any]]:
     """Run the missions not yet in ``out/missions.jsonl`` and return every row
-    (:func:`figop_opt.sweep.run_tasks`).
+    (:func:`figop_opt.orchestration.sweep.run_tasks`).
 
     Parameters
     ----------

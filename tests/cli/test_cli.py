@@ -111,7 +111,7 @@ def test_solve_with_a_heuristic(
 def test_demo_runs_every_solver(capsys: pytest.CaptureFixture[str]) -> None:
     """demo prints a row per instance and solver; the DP proves each instance."""
     from figop_opt.cli import DEMO_CASES
-    from figop_opt.solvers import SOLVERS
+    from figop_opt.orchestration.solvers import SOLVERS
 
     code, out, _ = run(["demo", "--time-limit", "1"], capsys)
     assert code == 0
@@ -321,7 +321,7 @@ def test_solve_takes_params_from_toml_and_writes_the_milp_model(
 
 
 def test_solve_help_describes_every_solver(capsys: pytest.CaptureFixture[str]) -> None:
-    from figop_opt.solvers import SOLVERS
+    from figop_opt.orchestration.solvers import SOLVERS
 
     with pytest.raises(SystemExit):
         main(["solve", "--help"])
@@ -369,7 +369,7 @@ def test_demo_prints_json_and_csv(
     import io
 
     from figop_opt.cli import commands as cli
-    from figop_opt.solvers import SOLVERS
+    from figop_opt.orchestration.solvers import SOLVERS
 
     monkeypatch.setattr(cli, "DEMO_CASES", cli.DEMO_CASES[:1])
     code, out, _ = run(["demo", "--time-limit", "1", "--json"], capsys)

@@ -252,8 +252,8 @@ def test_control_characters_deep_meta_and_rows_without_fields(
     nested deeper than a reader takes back, or referring to itself, makes no instance;
     a store row without its ``sha256`` stops certify with a line naming the field."""
     import figop_opt as fo
-    from figop_opt.certify import certify
     from figop_opt.instance_set import write_instance_set
+    from figop_opt.orchestration.certify import certify
 
     folder = tmp_path / "nul"
     folder.mkdir()
@@ -334,7 +334,7 @@ def test_a_bad_file_size_cap_is_one_line(
 def test_every_exact_solver_names_a_bad_seed(solver: str, seed: object, error: type) -> None:
     """Before, the DP accepted any seed silently (it uses none) and CP-SAT took
     ``int(1.5)``."""
-    from figop_opt.solvers import get_solver
+    from figop_opt.orchestration.solvers import get_solver
 
     with pytest.raises(error, match="seed"):
         get_solver(solver).solve(random_euclidean(6, seed=1), seed=seed, time_limit=5.0)

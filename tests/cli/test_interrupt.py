@@ -29,8 +29,8 @@ from figop_opt import stop
 from figop_opt.evaluate import evaluate
 from figop_opt.generate import random_euclidean
 from figop_opt.io import read_instance, write_instance
+from figop_opt.orchestration.solvers import SOLVERS, get_solver
 from figop_opt.result import Result, Termination
-from figop_opt.solvers import SOLVERS, get_solver
 
 CHILD = """
 import signal, sys
@@ -143,7 +143,7 @@ SOLVE_CHILD = """
 import signal, sys
 signal.signal(signal.SIGINT, signal.default_int_handler)
 from figop_opt.generate import random_euclidean
-from figop_opt.solvers import get_solver
+from figop_opt.orchestration.solvers import get_solver
 inst = random_euclidean(int(sys.argv[3]), seed=1, budget=300.0)
 solver = get_solver(sys.argv[2])
 # FIG-GLS and its baselines restart until the limit: how soon their default run ends
@@ -307,9 +307,9 @@ def test_a_ctrl_c_inside_a_solvers_import_is_an_interrupt(
     with one line."""
     import types
 
-    from figop_opt import solvers
     from figop_opt.cli.commands import main as cli_main
     from figop_opt.generate import random_euclidean
+    from figop_opt.orchestration import solvers
 
     def broken(name: str) -> object:
         try:

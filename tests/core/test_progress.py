@@ -59,5 +59,5 @@ def test_solve_minus_v_shows_progress_and_the_last_line(
         logging.getLogger("figop_opt").setLevel(logging.NOTSET)
     err = capsys.readouterr().err
     assert "figop_opt.models.cpsat: cpsat" in err and "(start)" in err
-    assert "figop_opt.solvers: cpsat" in err and "(optimal)" in err
+    assert "figop_opt.orchestration.solvers: cpsat" in err and "(optimal)" in err
     assert not [line for line in err.splitlines() if line.startswith("DEBUG pyomo")]

@@ -9,7 +9,7 @@ import pytest
 
 from figop_opt import Result
 from figop_opt.generate import random_euclidean
-from figop_opt.solvers import SOLVERS
+from figop_opt.orchestration.solvers import SOLVERS
 from figop_opt.stats import Stats
 
 

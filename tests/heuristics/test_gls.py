@@ -26,7 +26,7 @@ from figop_opt.heuristics._common import problem_of
 from figop_opt.heuristics._gls_search import perturbations
 from figop_opt.heuristics._gls_state import SearchState
 from figop_opt.models import dp
-from figop_opt.planning import plan
+from figop_opt.orchestration.planning import plan
 
 CASES = [
     (n, mode, family, seed)

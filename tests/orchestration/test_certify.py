@@ -12,10 +12,10 @@ from pathlib import Path
 import pytest
 from helpers import ROOT
 
-from figop_opt.certify import ROWS, certified_gap, certify, open_set, summarize
 from figop_opt.cli import main
 from figop_opt.generate import random_euclidean
 from figop_opt.instance_set import write_instance_set
+from figop_opt.orchestration.certify import ROWS, certified_gap, certify, open_set, summarize
 
 SOLVERS = ["gls", "greedy"]
 

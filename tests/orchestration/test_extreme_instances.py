@@ -9,7 +9,7 @@ import pytest
 
 from figop_opt import evaluate
 from figop_opt.generate import random_euclidean
-from figop_opt.solvers import SOLVERS, get_solver
+from figop_opt.orchestration.solvers import SOLVERS, get_solver
 
 BASE = random_euclidean(7, seed=3)
 CASES = {

@@ -11,7 +11,7 @@ from figop_opt.heuristics import (
     gls,
     path_keys,
 )
-from figop_opt.planning import plan
+from figop_opt.orchestration.planning import plan
 
 
 @pytest.mark.parametrize("method", ["gls", "op", "exp", "greedy", "exact"])
@@ -37,7 +37,7 @@ def test_plan_refuses_an_unknown_method() -> None:
 
 def test_the_old_names_still_work_with_a_warning() -> None:
     """``"fig"`` is ``"gls"``, and ``figop_opt.heuristics.plan`` is
-    ``figop_opt.planning.plan``, each with a DeprecationWarning."""
+    ``figop_opt.orchestration.planning.plan``, each with a DeprecationWarning."""
     from figop_opt import heuristics
 
     inst = random_euclidean(8, seed=1)

@@ -11,8 +11,8 @@ from figop_opt import Result
 from figop_opt.cli import main
 from figop_opt.generate import random_euclidean
 from figop_opt.io import write_instance
+from figop_opt.orchestration.solvers import SOLVERS, get_solver
 from figop_opt.provenance import STACK, instance_digest
-from figop_opt.solvers import SOLVERS, get_solver
 
 
 @pytest.mark.parametrize("name", ["gls", "dp", "greedy"])

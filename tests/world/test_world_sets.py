@@ -11,9 +11,9 @@ import pytest
 from helpers import ROOT, TSILIGIRIDES_2
 
 from figop_opt import evaluate
-from figop_opt.certify import open_set
 from figop_opt.cli import main
 from figop_opt.instance_set import read_instance_set
+from figop_opt.orchestration.certify import open_set
 from figop_opt.result import TOLERANCE
 from figop_opt.world.sets import (
     RECIPES,

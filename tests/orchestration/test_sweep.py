@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from figop_opt.sweep import (
+from figop_opt.orchestration.sweep import (
     THREADS_ENV,
     RowStore,
     cpus,
@@ -143,7 +143,7 @@ def test_a_store_through_a_symlink_or_with_a_bad_byte(tmp_path: Path) -> None:
 KILLED_PARENT = r"""
 import os, sys, time
 from pathlib import Path
-from figop_opt.sweep import RowStore, run_tasks
+from figop_opt.orchestration.sweep import RowStore, run_tasks
 folder = Path(sys.argv[1])
 
 def task(k):
