@@ -97,62 +97,67 @@ def or_opt(seq, k, B, D, max_len, cap, lo=0):  # type: ignore[no-untyped-def]
     ctol = EPS * (1.0 + cost)
     moves = 0
     improved = True
+    last = min(max_len, k - 1)
     while improved and moves < cap and not halted(ip):
         improved = False
-        for seg in range(1, min(max_len, k - 1) + 1):
-            i = lo
-            while i < k - seg + 1 and moves < cap:
-                xa = seq[i]
-                xb = seq[i + seg - 1]
-                y0 = root if i == 0 else seq[i - 1]
-                z0 = seq[i + seg] if i + seg < k else tail
-                inner_f = fw[i + seg] - fw[i + 1]
-                inner_b = bw[i + seg] - bw[i + 1]
-                rem_cost = cost - C[y0, xa] - inner_f - link(C, xb, z0) + link(C, y0, z0)
-                r = 0
-                for t in range(k):
-                    if t < i or t >= i + seg:
-                        rem[r] = seq[t]
-                        r += 1
-                done = False
-                for j in range(lo, k - seg + 1):
-                    y = root if j == 0 else rem[j - 1]
-                    z = rem[j] if j < k - seg else tail
-                    for rev in range(2 if seg > 1 else 1):
-                        if j == i and rev == 0:
-                            continue
-                        if rev:
-                            add = C[y, xb] + inner_b + link(C, xa, z)
-                        else:
-                            add = C[y, xa] + inner_f + link(C, xb, z)
-                        c = rem_cost + add - link(C, y, z)
-                        if c > limit:
-                            continue
-                        if kind == CONSTANT and not c < cost - ctol:
-                            continue
-                        p = lesser(i, j)
-                        for t in range(p, j):
-                            cand[t] = rem[t]
-                        for s in range(seg):
-                            cand[j + s] = seq[i + seg - 1 - s] if rev else seq[i + s]
-                        for t in range(j, k - seg):
-                            cand[t + seg] = rem[t]
-                        if kind != 0:
-                            ok, o, c = eval_from(cand, p, k, seq, arr, objp, D)
-                            if not (ok and better(o, c, obj, cost)):
-                                continue
-                        for t in range(p, k):
-                            seq[t] = cand[t]
-                        obj, cost, _ = prefix(seq, k, D, arr, objp)
-                        arc_sums(seq, k, C, root, fw, bw)
-                        ctol = EPS * (1.0 + cost)
-                        moves += 1
-                        improved = True
-                        done = True
-                        break
-                    if done:
-                        break
-                i += 1
+        # One cursor over (segment length, start): each length scans the starts from lo.
+        seg = 1
+        i = lo
+        while seg <= last:
+            if i >= k - seg + 1 or moves >= cap:
+                seg += 1
+                i = lo
+                continue
+            xa = seq[i]
+            xb = seq[i + seg - 1]
+            y0 = root if i == 0 else seq[i - 1]
+            z0 = seq[i + seg] if i + seg < k else tail
+            inner_f = fw[i + seg] - fw[i + 1]
+            inner_b = bw[i + seg] - bw[i + 1]
+            rem_cost = cost - C[y0, xa] - inner_f - link(C, xb, z0) + link(C, y0, z0)
+            r = 0
+            for t in range(k):
+                if t < i or t >= i + seg:
+                    rem[r] = seq[t]
+                    r += 1
+            # Each place j of what is left, forward then (for 2 nodes or more) reversed.
+            ways = 2 if seg > 1 else 1
+            for jr in range((k - seg + 1 - lo) * ways):
+                j = lo + jr // ways
+                rev = jr % ways
+                if j == i and rev == 0:
+                    continue
+                y = root if j == 0 else rem[j - 1]
+                z = rem[j] if j < k - seg else tail
+                if rev:
+                    add = C[y, xb] + inner_b + link(C, xa, z)
+                else:
+                    add = C[y, xa] + inner_f + link(C, xb, z)
+                c = rem_cost + add - link(C, y, z)
+                if c > limit or (kind == CONSTANT and not c < cost - ctol):
+                    continue
+                p = lesser(i, j)
+                for t in range(p, j):
+                    cand[t] = rem[t]
+                for s in range(seg):
+                    cand[j + s] = seq[i + seg - 1 - s] if rev else seq[i + s]
+                for t in range(j, k - seg):
+                    cand[t + seg] = rem[t]
+                ok = True
+                if kind != 0:
+                    ok, o, c = eval_from(cand, p, k, seq, arr, objp, D)
+                    ok = ok and better(o, c, obj, cost)
+                if not ok:
+                    continue
+                for t in range(p, k):
+                    seq[t] = cand[t]
+                obj, cost, _ = prefix(seq, k, D, arr, objp)
+                arc_sums(seq, k, C, root, fw, bw)
+                ctol = EPS * (1.0 + cost)
+                moves += 1
+                improved = True
+                break
+            i += 1
     return moves
 
 
