@@ -36,88 +36,6 @@ from figop_opt.heuristics._kernels.layout import (
 )
 
 
-@njit(cache=True, nogil=True, inline="always")
-def best_insertion(seq, k, used, B, D, lowest, W, S):  # type: ignore[no-untyped-def]
-    """The (node, position) of :func:`insert_from`'s next insertion, ``(-1, -1)`` if none
-    gains.  ``W``: the per-position tables (``F`` at the node before, the nodes before
-    and after, the arc between) and the shifted evaluation's; ``S``: the path's
-    objective and cost, the budget below which the shifted evaluation is exact, and
-    whether it applies.  ``lowest`` is updated as :func:`insert_from` says."""
-    cand, _, _, arr, objp = B
-    C, R, pen, par, ip = D
-    f_at, before, after, base, ex, rs = W
-    obj, cost, safe, fast = S
-    n = C.shape[0]
-    kind, tail = ip[I_KIND], ip[I_TAIL]
-    limit = par[P_LIMIT]
-    alpha = par[P_ALPHA]
-    tol = EPS * (1.0 + abs(obj))
-    ctol = EPS * (1.0 + cost)
-    best_ratio = -1.0
-    best_u = -1
-    best_p = -1
-    for u in range(n):
-        if used[u] or R[u] <= 0.0 or cost + lowest[u] > limit:
-            continue
-        if (
-            lowest[u] >= 0.0
-            and (R[u] * f_at[0] - pen[u]) / powa(greater(lowest[u], ctol), alpha) <= best_ratio
-        ):
-            continue  # its gain per added cost at any position is bounded by this
-        least = np.inf
-        for p in range(k + 1):
-            ub = R[u] * f_at[p] - pen[u]
-            if ub <= tol:
-                least = lowest[u]  # not every position seen
-                break  # F never rises along the path: no later position gains more
-            prev = before[p]
-            nxt = after[p]
-            d = C[prev, u] + C[u, nxt] - base[p] if nxt >= 0 else C[prev, u]  # arc_in
-            least = lesser(least, d)
-            if cost + d > limit:
-                continue
-            if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
-                continue
-            if kind == CONSTANT:
-                o = obj + R[u]
-                c = cost + d
-            else:
-                a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
-                ub = R[u] * fval(a_u, par, kind) - pen[u]
-                if ub <= tol:
-                    continue
-                if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
-                    continue
-                o = np.nan
-                if fast and cost + d <= safe:
-                    c = cost + d
-                    o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
-                    o += shifted_sum(seq, p, k, (ex, rs), objp, D, kind, d) if p < k else 0.0
-                    o += par[P_TAIL_REWARD] * fval(c, par, kind) if tail >= 0 else 0.0
-                if math.isnan(o):  # no shifted evaluation
-                    put_at(cand, seq, k, p, u)
-                    ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
-                    o = o if ok else -np.inf  # infeasible: no gain
-            gain = o - pen[u] - obj
-            if gain <= tol:
-                continue
-            ratio = gain / powa(greater(c - cost, ctol), alpha)
-            if ratio > best_ratio:
-                best_ratio = ratio
-                best_u = u
-                best_p = p
-        lowest[u] = least
-    return best_u, best_p
-
-
-@njit(cache=True, nogil=True, inline="always")
-def put_at(dst, seq, k, p, u):  # type: ignore[no-untyped-def]
-    """``dst[p:k+1]``: ``u``, then ``seq[p:k]`` (the front of ``dst`` is left as it is)."""
-    dst[p] = u
-    for t in range(p, k):
-        dst[t + 1] = seq[t]
-
-
 @njit(cache=True, nogil=True)
 def insert(seq, k, used, B, D):  # type: ignore[no-untyped-def]
     """Insert unvisited nodes while one gains (:func:`insert_from` knowing no bound on
@@ -146,11 +64,12 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     that bound is gone no later position can bring a gain), then by its reward at its
     own arrival (the nodes after it, arriving later, only lose).
     """
-    C, R, _, par, ip = D
+    cand, _, _, arr, objp = B
+    C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
     limit = par[P_LIMIT]
-    arr, objp = B[3], B[4]
+    alpha = par[P_ALPHA]
     f_at = np.empty(seq.shape[0] + 1, dtype=np.float64)
     # Per position: the node before, the node after (-1: none) and the arc between.
     before = np.empty(seq.shape[0] + 1, dtype=np.int64)
@@ -158,17 +77,76 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     base = np.empty(seq.shape[0] + 1, dtype=np.float64)
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
-    W = (f_at, before, after, base, ex, rs)
     safe = limit - FULL_SUM_MARGIN * (1.0 + abs(limit))
     while not halted(ip):
         obj, cost, _ = prefix(seq, k, D, arr, objp)
+        tol = EPS * (1.0 + abs(obj))
+        ctol = EPS * (1.0 + cost)
         for p in range(k + 1):
             f_at[p] = fval(0.0 if p == 0 else arr[p - 1], par, kind)
             before[p] = root if p == 0 else seq[p - 1]
             after[p] = seq[p] if p < k else tail
             base[p] = C[before[p], after[p]] if after[p] >= 0 else 0.0
         fast = shift_prepare(seq, k, arr, R, par, kind, ex, rs)
-        best_u, best_p = best_insertion(seq, k, used, B, D, lowest, W, (obj, cost, safe, fast))
+        best_ratio = -1.0
+        best_u = -1
+        best_p = -1
+        for u in range(n):
+            if used[u] or R[u] <= 0.0 or cost + lowest[u] > limit:
+                continue
+            if (
+                lowest[u] >= 0.0
+                and (R[u] * f_at[0] - pen[u]) / powa(greater(lowest[u], ctol), alpha) <= best_ratio
+            ):
+                continue  # its gain per added cost at any position is bounded by this
+            least = np.inf
+            for p in range(k + 1):
+                ub = R[u] * f_at[p] - pen[u]
+                if ub <= tol:
+                    least = lowest[u]  # not every position seen
+                    break  # F never rises along the path: no later position gains more
+                prev = before[p]
+                nxt = after[p]
+                d = C[prev, u] + C[u, nxt] - base[p] if nxt >= 0 else C[prev, u]  # arc_in
+                least = lesser(least, d)
+                if cost + d > limit:
+                    continue
+                if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
+                    continue
+                if kind == CONSTANT:
+                    o = obj + R[u]
+                    c = cost + d
+                else:
+                    a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
+                    ub = R[u] * fval(a_u, par, kind) - pen[u]
+                    if ub <= tol:
+                        continue
+                    if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
+                        continue
+                    o = np.nan
+                    if fast and cost + d <= safe:
+                        c = cost + d
+                        o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
+                        if p < k:
+                            o += shifted_sum(seq, p, k, (ex, rs), objp, D, kind, d)
+                        if tail >= 0:
+                            o += par[P_TAIL_REWARD] * fval(c, par, kind)
+                    if math.isnan(o):  # no shifted evaluation
+                        cand[p] = u
+                        for t in range(p, k):
+                            cand[t + 1] = seq[t]
+                        ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
+                        if not ok:
+                            continue
+                gain = o - pen[u] - obj
+                if gain <= tol:
+                    continue
+                ratio = gain / powa(greater(c - cost, ctol), alpha)
+                if ratio > best_ratio:
+                    best_ratio = ratio
+                    best_u = u
+                    best_p = p
+            lowest[u] = least
         if best_u < 0:
             return k
         prev = before[best_p]
