@@ -11,11 +11,13 @@ is a valid upper bound on the true optimum.
 - :mod:`figop_opt.models.cpsat`: OR-Tools CP-SAT, certified under the true ``F``;
 - :mod:`figop_opt.models.routing`: the OR-Tools routing formulation (anytime, no
   bound);
+- :mod:`figop_opt.models.lp_bound`: bounds for every size, the knapsack bound and the
+  orienteering LP's root bound with subtour cuts (HiGHS), certified from its dual;
 - :func:`solve_exact` (:mod:`figop_opt.models.portfolio`): the fastest of them for the
   instance, with a fallback.
 """
 
-from figop_opt.models import cpsat, dp, dssr, milp, portfolio, routing
+from figop_opt.models import cpsat, dp, dssr, lp_bound, milp, portfolio, routing
 from figop_opt.models.portfolio import solve_exact
 
-__all__ = ["cpsat", "dp", "dssr", "milp", "portfolio", "routing", "solve_exact"]
+__all__ = ["cpsat", "dp", "dssr", "lp_bound", "milp", "portfolio", "routing", "solve_exact"]

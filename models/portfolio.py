@@ -20,10 +20,14 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   when the first stage stops with a certified gap above :data:`LABEL_GAP`, stages 2
   and 3 are skipped and CP-SAT gets all the time left: the uncapped label search has
   not been seen to prove a budget whose capped stage stopped that far from its bound;
-- beyond 64 reachable optional nodes (the label search's memory) CP-SAT alone;
+- beyond 64 reachable optional nodes (the label search's memory) the root LP with its
+  subtour cuts (:mod:`figop_opt.models.lp_bound`) for :attr:`PortfolioParams.bound_share`
+  of the time, for a bound from the first seconds, then CP-SAT with the rest;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
-  than CP-SAT's model is built for in seconds) no model at all: FIG-GLS runs for the
-  whole time and its path comes with the reach bound
+  than CP-SAT's model is built for in seconds) no model but the bounds: the knapsack
+  bound, and the root LP for ``bound_share`` of the time up to
+  :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes; FIG-GLS runs for the rest and
+  its path comes with the smallest of those and the reach bound
   (:func:`~figop_opt.models._common.reach_bound`, every reachable node at its earliest
   arrival), status ``TIME_LIMIT``.  The size is counted in O(n^2), before any cubic work.
 
@@ -45,8 +49,14 @@ from typing import Any, ClassVar
 from figop_opt.heuristics import gls
 from figop_opt.instance import Instance
 from figop_opt.interrupts import stoppable
-from figop_opt.models import cpsat, dp, dssr, milp
-from figop_opt.models._common import build_graph, certified_gap, over_reach, reach_bound
+from figop_opt.models import cpsat, dp, dssr, lp_bound, milp
+from figop_opt.models._common import (
+    build_graph,
+    certified_gap,
+    over_reach,
+    reach_bound,
+    reachable_at_least,
+)
 from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
@@ -73,6 +83,7 @@ METHODS: dict[str, Callable[..., Result]] = {
     "dssr": dssr.solve,
     "cpsat": cpsat.solve,
     "milp": milp.solve,
+    "lp": lp_bound.solve,
 }
 
 
@@ -124,7 +135,7 @@ class PortfolioParams(Params):
     ----------
     method
         ``"auto"`` (see the module docstring) or one of ``dp``, ``dssr``, ``cpsat``,
-        ``milp``.
+        ``milp`` and ``lp`` (the bounds alone, with the path given).
     first_share
         Share of the time the first stage of ``auto`` gets, in (0, 1], or None for the
         default of its order.
@@ -134,6 +145,9 @@ class PortfolioParams(Params):
         search, CP-SAT with the rest.
     stage_share
         The share of every stage but the last otherwise.
+    bound_share
+        The share of the root LP bound stage (``lp``) that comes first past the label
+        search's size.
     tolerance
         Certified relative gap at which the portfolio stops and reports OPTIMAL.
     """
@@ -144,12 +158,14 @@ class PortfolioParams(Params):
     first_share: float | None = None
     classic_shares: tuple[float, ...] = (0.2, 0.1, 1 / 3, 1.0)
     stage_share: float = 0.6
+    bound_share: float = 0.25
     tolerance: float = TOLERANCE
 
     def __post_init__(self) -> None:
         self._choice("method", ("auto", *METHODS))
         self._number("first_share", 0.0, 1.0, open_low=True, optional=True)
         self._number("stage_share", 0.0, 1.0, open_low=True)
+        self._number("bound_share", 0.0, 1.0, open_low=True)
         self._number("tolerance", 0.0, 1.0, open_high=True)
         given: object = self.classic_shares
         if isinstance(given, (str, bytes)) or not isinstance(given, Sequence) or len(given) != 4:
@@ -188,10 +204,10 @@ def choose(instance: Instance) -> list[str]:
     counted in O(n^2) before the all-pairs closure of build_graph)."""
     least = over_reach(instance, dssr.MAX_NODES)
     if least is not None:
-        return ["gls"] if least > cpsat.MAX_NODES else ["cpsat"]
+        return ["gls"] if least > cpsat.MAX_NODES else ["lp", "cpsat"]
     reachable = len(build_graph(instance).nodes)
     if reachable > dssr.MAX_NODES:
-        return ["cpsat"]
+        return ["lp", "cpsat"]
     if instance.frontload.is_constant:
         return list(CLASSIC)
     if reachable > dp.MAX_NODES:
@@ -208,11 +224,19 @@ def shares(
     prm = PortfolioParams() if params is None else params
     classic = tuple(order) == CLASSIC
     base = list(prm.classic_shares) if classic else [prm.stage_share] * (len(order) - 1) + [1.0]
+    if order and order[0] == "lp":
+        base[0] = prm.bound_share
     first = prm.first_share if first_share is None else first_share
     if first is not None and len(base) > 1:
         base[0] = float(first)
     base[-1] = 1.0
     return base
+
+
+def _run_record(method: str, res: Result, bound: float | None = None) -> dict[str, Any]:
+    """A stage's record in ``PortfolioStats.runs``."""
+    return {"method": method, "status": res.status.value, "objective": res.objective,
+            "bound": res.bound if bound is None else bound, "runtime": res.runtime}  # fmt: skip
 
 
 def _unmodelled(
@@ -222,36 +246,39 @@ def _unmodelled(
     seed: int,
     initial: Sequence[int] | None,
     compile_time: float,
-    tolerance: float,
+    prm: PortfolioParams,
 ) -> Result:
-    """FIG-GLS's path with the reach bound: the answer on an instance no model holds."""
+    """FIG-GLS's path with the smallest of the reach, knapsack and (up to
+    :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` reachable nodes) root LP bounds:
+    the answer on an instance no model holds."""
     logger.warning(
         "exact: over %d reachable optional nodes, more than any model holds; FIG-GLS's "
-        "path with the reach bound (every reachable node at its earliest arrival)",
+        "path with the reach, knapsack and root LP bounds",
         cpsat.MAX_NODES,
     )
-    bound = reach_bound(instance)  # first: FIG-GLS then has what is left of the limit
+    # The bounds first: FIG-GLS then has what is left of the limit.
+    bound = min(reach_bound(instance), lp_bound.knapsack_bound(instance))
+    runs, order = [], ["gls"]
+    if reachable_at_least(instance) <= lp_bound.LP_MAX_NODES:
+        res = lp_bound.solve(instance, stop=crit.share(prm.bound_share), seed=seed)
+        bound = min(bound, float(res.bound)) if res.bound is not None else bound
+        runs.append(_run_record("lp", res))
+        order = ["lp", "gls"]
     res = gls.solve(instance, stop=crit, seed=seed, initial=initial)
     if res.objective is not None:
         bound = max(bound, res.objective)
     gap = _gap(res.objective, bound)
-    status = Termination.OPTIMAL if gap <= tolerance else Termination.TIME_LIMIT
-    run = {
-        "method": "gls",
-        "status": res.status.value,
-        "objective": res.objective,
-        "bound": bound,
-        "runtime": res.runtime,
-    }
+    status = Termination.OPTIMAL if gap <= prm.tolerance else Termination.TIME_LIMIT
+    runs.append(_run_record("gls", res, bound))
     return Result.build(
         instance,
         res.path,
         bound=bound,
         status=status,
         runtime=time.perf_counter() - t0,
-        solver="exact[gls]",
+        solver=f"exact[{'+'.join(order)}]",
         solver_version=solver_version(),
-        stats=PortfolioStats(runs=[run], order=["gls"], skipped=[], compile_time=compile_time),
+        stats=PortfolioStats(runs=runs, order=order, skipped=[], compile_time=compile_time),
     )
 
 
@@ -350,7 +377,7 @@ def solve(
     crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed)
     order = choose(instance) if prm.method == "auto" else [prm.method]
     if order == ["gls"]:
-        return _unmodelled(instance, crit, t0, seed, initial, compile_time, prm.tolerance)
+        return _unmodelled(instance, crit, t0, seed, initial, compile_time, prm)
     portions = shares(order, params=prm)
     runs: list[dict[str, Any]] = []
     best: Result | None = None
@@ -364,8 +391,7 @@ def solve(
             instance, stop=crit.share(portions[k]), seed=seed, initial=path,
             params=_stage_params(order, k),
         )  # fmt: skip
-        runs.append({"method": order[k], "status": res.status.value, "objective": res.objective,
-                     "bound": res.bound, "runtime": res.runtime})  # fmt: skip
+        runs.append(_run_record(order[k], res))
         best, bound = _keep(best, bound, res)
         path = None if best.path is None else list(best.path)
         if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):

@@ -13,14 +13,16 @@ from figop_opt.models import dp, portfolio, solve_exact
 
 def test_choice_follows_the_measurements() -> None:
     """Frontloaded F: the label search, then the DP; classic OP: the capped label search,
-    CP-SAT briefly, the label search, CP-SAT again; beyond the labels' 64 nodes: CP-SAT."""
+    CP-SAT briefly, the label search, CP-SAT again; beyond the labels' 64 nodes: the root
+    LP's bound, then CP-SAT."""
     assert portfolio.choose(random_euclidean(20, seed=0)) == ["dssr", "dp"]
     big_op = random_euclidean(40, seed=0, budget=300.0, frontload=Constant())
     assert portfolio.choose(big_op) == ["dssr", "cpsat", "dssr", "cpsat"]
     assert portfolio.shares(portfolio.CLASSIC) == pytest.approx([0.2, 0.1, 1 / 3, 1.0])
     assert portfolio.shares(["dssr", "dp"], first_share=0.2) == [0.2, 1.0]
     assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
-        "cpsat"
+        "lp",
+        "cpsat",
     ]
 
 
@@ -128,12 +130,12 @@ def test_large_classic_op_beyond_the_dp() -> None:
         assert res.path is not None and evaluate(inst, res.path).feasible
 
 
-def test_an_instance_no_model_holds_gets_fig_gls_and_the_reach_bound(
+def test_an_instance_no_model_holds_gets_fig_gls_and_the_bounds(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """Over cpsat.MAX_NODES reachable nodes the portfolio models nothing (the all-pairs
-    closure never runs): FIG-GLS's path, the reach bound, status TIME_LIMIT; CP-SAT
-    alone refuses the instance, naming its size."""
+    """Over cpsat.MAX_NODES reachable nodes the portfolio models nothing but the bounds
+    (the all-pairs closure never runs): FIG-GLS's path, the root LP's bound below the
+    reach bound, status TIME_LIMIT; CP-SAT alone refuses the instance, naming its size."""
     import figop_opt.instance
     from figop_opt.models import cpsat
     from figop_opt.models._common import reach_bound
@@ -145,8 +147,9 @@ def test_an_instance_no_model_holds_gets_fig_gls_and_the_reach_bound(
     monkeypatch.setattr(figop_opt.instance, "shortest_path_matrix", forbidden)
     inst = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0)
     res = portfolio.solve(inst, stop=MaxIterations(3))
-    assert res.solver == "exact[gls]" and res.status is Termination.TIME_LIMIT
+    assert res.solver == "exact[lp+gls]" and res.status is Termination.TIME_LIMIT
     assert res.path is not None and evaluate(inst, res.path).feasible
-    assert res.bound == pytest.approx(reach_bound(inst)) and res.bound >= res.objective
+    assert res.objective <= res.bound < reach_bound(inst)
+    assert [r["method"] for r in res.stats["runs"]] == ["lp", "gls"]
     with pytest.raises(cpsat.TooLargeError, match=r"instance\.n: cpsat models at most"):
         cpsat.solve(inst, time_limit=30.0)

@@ -1,0 +1,573 @@
+"""Bounds from the first second: a knapsack bound for every size, and the root linear
+programme of the orienteering problem with its subtour cuts, solved by HiGHS.
+
+Both bound every path's objective by a sum of per-node profits: a node ``v`` first
+reachable at cost ``e_v`` (its shortest path from the root) earns at most ``p_v = r_v
+F(e_v)``, because ``F`` never increases.  For ``F = 1`` that is the reward itself, and
+the bounds are the orienteering problem's.
+
+- :func:`knapsack_bound`, O(n^2) in numpy: every visited node is entered by an arc of
+  its own, so the visited set costs at least the sum of its nodes' cheapest entering
+  arcs; and at least the sum of half the cheapest entering and half the cheapest
+  leaving arc of each, less half the largest cheapest leaving arc (the last node's).
+  The fractional knapsack of the profits under either weight bounds the objective.
+- :func:`lp_bound`: the arc/visit formulation of the orienteering problem (Fischetti,
+  Salazar and Toth 1998; Kobeaga et al.'s RB&C 2024): the root is left once, every
+  visited node entered and left once, the path ends once, the arcs' cost fits the
+  budget.  Its linear relaxation is tightened in rounds by
+
+  - generalized subtour elimination constraints ``x(delta-(S)) >= y_k``: a node ``k``
+    of a set ``S`` without the root is entered from outside ``S`` as often as it is
+    visited.  They are separated exactly, by a maximum flow from the root to each
+    visited node on the fractional support; a weak component without the root gives
+    its cut without a flow;
+  - conflict cuts ``y_i + y_j <= 1`` for the pairs no path within the budget visits
+    both (:func:`~figop_opt.models._common.conflicting_pairs`).
+
+  The rounds stop when no cut is violated, when ten rounds in a row raise the bound by
+  less than a relative 1e-4, or at the time limit.
+
+An LP's bound is read from its dual, not from the solver's objective: for any row
+multipliers ``lambda``, ``sum_r lambda_r b_r + sum_j max over the column's bounds of
+(c - A^T lambda)_j x_j`` bounds the relaxation, and so every path, whatever the
+solver's tolerances did (Neumaier and Shcherbina 2004).  It is certified even when the
+rounds stop early; a relative margin covers the rounding of the sum.
+
+:func:`solve` runs the LP as a stage of the exact portfolio: the path it is given
+(none: the trivial one) with the smaller of the knapsack and LP bounds.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import highspy
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
+
+from figop_opt.evaluate import budget_limit
+from figop_opt.instance import Instance
+from figop_opt.models._common import (
+    Graph,
+    _reach,
+    best_of,
+    build_graph,
+    conflicting_pairs,
+    reachable_at_least,
+    single_source,
+    trivial_path,
+)
+from figop_opt.models._incumbent import begin
+from figop_opt.models.bounds import grain_floor, value_grain
+from figop_opt.result import TOLERANCE, Result, Termination, certified_gap, solver_version
+from figop_opt.stats import ExactStats
+from figop_opt.stop import AnyOf, StoppingCriterion
+
+__all__ = ["LP_MAX_NODES", "LPBound", "LPStats", "knapsack_bound", "lp_bound", "solve"]
+
+logger = logging.getLogger(__name__)
+
+#: The most reachable optional nodes :func:`lp_bound` models (its arcs grow as n^2).
+LP_MAX_NODES = 600
+
+#: Past this many reachable optional nodes the LP's graph is built without the all-pairs
+#: closure (O(n^3)): the arcs are pruned by the distances from the root and to the end
+#: alone, and there are no conflict cuts (they need the closure).
+CLOSURE_MAX_NODES = 400
+
+#: Relative margin on a certified bound, for the rounding of its sums.
+MARGIN = 1e-9
+
+#: A cut is added when violated by more than this; flows are integers in its units.
+CUT_EPS = 1e-6
+
+#: The rounds stop when :data:`TAIL_ROUNDS` rounds raise the bound by less than this.
+TAILING = 1e-4
+TAIL_ROUNDS = 10
+
+#: HiGHS's "infinite" row bound.
+_INF = highspy.kHighsInf
+
+Row = tuple[NDArray[np.int32], NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class LPBound:
+    """What :func:`lp_bound` found.
+
+    Attributes
+    ----------
+    bound
+        A certified upper bound on the objective of every feasible path.
+    lp_value
+        The last relaxation's optimum as HiGHS reports it (not certified; NaN if none).
+    rounds, cuts
+        Relaxations solved, and cuts added between them.
+    closed
+        True when the last relaxation violates no cut: ``bound`` is the formulation's
+        root bound, not one stopped early.
+    runtime
+        Wall seconds.
+    """
+
+    bound: float
+    lp_value: float
+    rounds: int
+    cuts: int
+    closed: bool
+    runtime: float
+
+
+@dataclass(frozen=True, eq=False)
+class LPStats(ExactStats):
+    """What :func:`solve` reports in ``Result.stats`` (besides :class:`ExactStats`'s).
+
+    Attributes
+    ----------
+    knapsack, lp
+        The knapsack bound and the LP's (None when the LP was not run).
+    lp_rounds, cuts, closed
+        As :class:`LPBound`.
+    """
+
+    knapsack: float | None = None
+    lp: float | None = None
+    lp_rounds: int | None = None
+    cuts: int | None = None
+    closed: bool | None = None
+
+
+def node_profits(
+    instance: Instance, nodes: NDArray[np.intp], first: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``r_v F(e_v)`` for the nodes ``nodes`` first reachable at costs ``first``."""
+    rewards = np.asarray(instance.rewards, dtype=float)[nodes]
+    f = np.asarray([float(instance.frontload(float(a))) for a in first], dtype=float)
+    return np.asarray(np.maximum(rewards * f, 0.0), dtype=float)
+
+
+def _fractional_knapsack(
+    profit: NDArray[np.float64], weight: NDArray[np.float64], cap: float
+) -> float:
+    """The linear relaxation of the 0-1 knapsack (items of weight <= 0 taken whole)."""
+    free = weight <= 0.0
+    total = float(profit[free].sum())
+    p, w = profit[~free], weight[~free]
+    if cap <= 0.0 or p.size == 0:
+        return total
+    order = np.argsort(-(p / w), kind="stable")
+    cum = np.cumsum(w[order])
+    whole = int(np.searchsorted(cum, cap, side="right"))
+    total += float(p[order[:whole]].sum())
+    if whole < p.size:
+        left = cap - (float(cum[whole - 1]) if whole > 0 else 0.0)
+        total += float(p[order[whole]]) * max(0.0, left) / float(w[order[whole]])
+    return total
+
+
+def knapsack_bound(instance: Instance) -> float:
+    """An upper bound on the objective in O(n^2) (see the module docstring)."""
+    head, keep = _reach(instance, 1e-9)
+    items = list(np.flatnonzero(keep))
+    if instance.end_mode == "fixed":
+        end = int(instance.end)  # type: ignore[arg-type]
+        if head[end] <= budget_limit(instance.budget) * (1.0 + 1e-9):
+            items.append(np.intp(end))
+    if not items:
+        return 0.0
+    nodes = np.asarray(items, dtype=np.intp)
+    profit = node_profits(instance, nodes, head[nodes])
+    c = np.asarray(instance.costs, dtype=float)
+    # Entering arcs come from the root or another item; leaving arcs go to another item.
+    sub = c[np.ix_(np.concatenate([[instance.root], nodes]), nodes)].copy()
+    sub[1 + np.arange(nodes.size), np.arange(nodes.size)] = np.inf
+    enter = sub.min(axis=0)
+    cap = budget_limit(instance.budget)
+    best = _fractional_knapsack(profit, enter, cap)
+    if nodes.size > 1:
+        out = c[np.ix_(nodes, nodes)].copy()
+        np.fill_diagonal(out, np.inf)
+        leave = out.min(axis=1)
+        half = _fractional_knapsack(profit, 0.5 * (enter + leave), cap + 0.5 * float(leave.max()))
+        best = min(best, half)
+    return best * (1.0 + MARGIN)
+
+
+def light_graph(instance: Instance) -> Graph:
+    """:func:`~figop_opt.models._common.build_graph`'s arcs and arrival windows from the
+    distances from the root and to the end alone, in O(n^2) numpy: the same pruning
+    test (``e_i + c_ij + tail_j <= limit``), with no all-pairs closure."""
+    n, root, mode = instance.n, instance.root, instance.end_mode
+    c = np.asarray(instance.costs, dtype=float)
+    limit = budget_limit(instance.budget)
+    head = single_source(c, root)
+    if mode == "free":
+        sink, tail, to_sink = n, np.zeros(n), np.zeros(n)
+    else:
+        end = root if mode == "closed" else int(instance.end)  # type: ignore[arg-type]
+        sink = n if mode == "closed" else end
+        tail = single_source(c, end, reverse=True)
+        to_sink = c[:, end]
+    mask = head + tail <= limit
+    mask[root] = False
+    if mode == "fixed":
+        mask[sink] = False
+    nodes = np.flatnonzero(mask)
+    arcs: list[tuple[int, int]] = []
+    cost: dict[tuple[int, int], float] = {}
+
+    def keep(i: NDArray[np.intp], j: NDArray[np.intp], w: NDArray[np.float64]) -> None:
+        for a, b, v in zip(i.tolist(), j.tolist(), w.tolist(), strict=True):
+            arcs.append((a, b))
+            cost[(a, b)] = v
+
+    first = nodes[c[root, nodes] + tail[nodes] <= limit]
+    keep(np.full(first.size, root), first, c[root, first])
+    sub = head[nodes, None] + c[np.ix_(nodes, nodes)] + tail[None, nodes] <= limit
+    np.fill_diagonal(sub, False)
+    ii, jj = np.nonzero(sub)
+    keep(nodes[ii], nodes[jj], c[nodes[ii], nodes[jj]])
+    last = nodes[head[nodes] + to_sink[nodes] <= limit]
+    keep(last, np.full(last.size, sink), to_sink[last])
+    if to_sink[root] <= limit:
+        keep(np.asarray([root]), np.asarray([sink]), to_sink[[root]])
+    lb = {int(v): float(head[v]) for v in nodes}
+    ub = {int(v): float(limit - tail[v]) for v in nodes}
+    if mode == "fixed":
+        lb[sink], ub[sink] = float(head[sink]), float(limit)
+    return Graph(instance, tuple(int(v) for v in nodes), sink, tuple(arcs), cost, lb, ub)
+
+
+class _Relaxation:
+    """The orienteering LP in HiGHS: arcs, then a visit column per timed node."""
+
+    def __init__(self, graph: Graph, threads: int) -> None:
+        inst = graph.instance
+        self.graph = graph
+        self.arcs = np.asarray(graph.arcs, dtype=np.intp).reshape(-1, 2)
+        cost = np.asarray([graph.cost[(int(i), int(j))] for i, j in self.arcs], dtype=float)
+        timed = np.asarray(graph.timed, dtype=np.intp)
+        self.m = self.arcs.shape[0]
+        self.y_col = {int(v): self.m + t for t, v in enumerate(timed)}
+        ncol = self.m + timed.size
+        self.c = np.zeros(ncol)
+        self.c[self.m :] = node_profits(inst, timed, np.asarray([graph.lb[int(v)] for v in timed]))
+        self.col_lo = np.zeros(ncol)
+        if inst.end_mode == "fixed":
+            self.col_lo[self.y_col[graph.sink]] = 1.0
+        self.rows: list[Row] = []
+        self.lo: list[float] = []
+        self.hi: list[float] = []
+        self.h = highspy.Highs()  # type: ignore[no-untyped-call]
+        for option, value in (("output_flag", False), ("threads", int(threads))):
+            self.h.setOptionValue(option, value)
+        self.h.addVars(ncol, self.col_lo, np.ones(ncol))
+        self.h.changeColsCost(ncol, np.arange(ncol, dtype=np.int32), self.c)
+        self.h.changeObjectiveSense(highspy.ObjSense.kMaximize)
+        self.add(*self._degree_rows(), [cost], [-math.inf], [budget_limit(inst.budget)])
+        self.x = np.zeros(ncol)
+
+    def _degree_rows(self) -> tuple[list[Row], list[float], list[float]]:
+        """Out of the root once, into the end once, into and out of each node ``y``."""
+        g, tails, heads = self.graph, self.arcs[:, 0], self.arcs[:, 1]
+        rows: list[Row] = [_row(np.flatnonzero(tails == g.instance.root))]
+        fixed = g.instance.end_mode == "fixed"
+        if not fixed:
+            rows.append(_row(np.flatnonzero(heads == g.sink)))
+        for v in g.nodes:
+            rows.append(_row(np.flatnonzero(heads == v), self.y_col[v]))
+            rows.append(_row(np.flatnonzero(tails == v), self.y_col[v]))
+        if fixed:
+            rows.append(_row(np.flatnonzero(heads == g.sink), self.y_col[g.sink]))
+        ones = [1.0, 1.0] if not fixed else [1.0]
+        rhs = ones + [0.0] * (len(rows) - len(ones))
+        return rows, rhs, list(rhs)
+
+    def add(
+        self,
+        rows: list[Row],
+        lo: list[float],
+        hi: list[float],
+        more: list[NDArray[np.float64]] | None = None,
+        more_lo: list[float] | None = None,
+        more_hi: list[float] | None = None,
+    ) -> None:
+        """Add ``rows`` (and a dense row ``more`` over the arcs: the budget)."""
+        if more is not None:
+            rows = [*rows, *((np.arange(self.m, dtype=np.int32), v) for v in more)]
+            lo, hi = [*lo, *(more_lo or [])], [*hi, *(more_hi or [])]
+        if not rows:
+            return
+        starts = np.cumsum([0] + [len(cols) for cols, _ in rows[:-1]]).astype(np.int32)
+        idx = np.concatenate([cols for cols, _ in rows]).astype(np.int32)
+        val = np.concatenate([vals for _, vals in rows]).astype(float)
+        lo_a = np.asarray([v if math.isfinite(v) else -_INF for v in lo], dtype=float)
+        hi_a = np.asarray([v if math.isfinite(v) else _INF for v in hi], dtype=float)
+        self.h.addRows(len(rows), lo_a, hi_a, idx.size, starts, idx, val)
+        self.rows.extend(rows)
+        self.lo.extend(lo)
+        self.hi.extend(hi)
+
+    def run(self, seconds: float) -> float | None:
+        """Solve for at most ``seconds``; the certified bound of its duals (None without)."""
+        self.h.setOptionValue("time_limit", max(0.05, min(seconds, 1e7)))
+        self.h.run()
+        sol = self.h.getSolution()
+        if not sol.dual_valid:
+            return None
+        self.x = np.asarray(sol.col_value, dtype=float)
+        return self.certified(np.asarray(sol.row_dual, dtype=float))
+
+    @property
+    def value(self) -> float:
+        """The LP optimum HiGHS reports."""
+        return float(self.h.getInfo().objective_function_value)
+
+    def certified(self, duals: NDArray[np.float64]) -> float:
+        """The Lagrangian bound of the multipliers ``duals``, or of ``-duals`` (both are
+        valid; the smaller is kept, whichever sign convention the solver has)."""
+        ncol = self.c.size
+        r = np.concatenate([np.full(len(cols), i) for i, (cols, _) in enumerate(self.rows)])
+        cols = np.concatenate([cols for cols, _ in self.rows])
+        vals = np.concatenate([vals for _, vals in self.rows])
+        a = sp.csr_matrix((vals, (r, cols)), shape=(len(self.rows), ncol))
+        lo, hi = np.asarray(self.lo), np.asarray(self.hi)
+        best = math.inf
+        for lam in (duals, -duals):
+            lam = np.where(((lam > 0) & ~np.isfinite(hi)) | ((lam < 0) & ~np.isfinite(lo)), 0, lam)
+            side = lam * np.where(lam > 0, np.where(np.isfinite(hi), hi, 0.0), 0.0)
+            side += lam * np.where(lam < 0, np.where(np.isfinite(lo), lo, 0.0), 0.0)
+            reduced = self.c - a.T @ lam
+            # Every column lies in [col_lo, 1]: each term at the column's better end.
+            terms = np.concatenate([side, np.where(reduced > 0, reduced, reduced * self.col_lo)])
+            best = min(best, float(terms.sum()) + MARGIN * (1.0 + float(np.abs(terms).sum())))
+        return best
+
+
+def _row(cols: NDArray[np.intp], y: int | None = None) -> Row:
+    """``sum of x over cols`` (``- y``, if given)."""
+    if y is None:
+        return cols.astype(np.int32), np.ones(cols.size)
+    return np.append(cols, y).astype(np.int32), np.append(np.ones(cols.size), -1.0)
+
+
+class _Separator:
+    """The cuts a fractional point violates (see the module docstring)."""
+
+    def __init__(self, lp: _Relaxation, conflicts: bool) -> None:
+        self.lp = lp
+        g = lp.graph
+        self.size = g.instance.n + 1
+        found = conflicting_pairs(g) if conflicts else []
+        pairs = np.asarray(found, dtype=np.intp).reshape(-1, 2)
+        self.pairs = np.asarray([[lp.y_col[int(i)], lp.y_col[int(j)]] for i, j in pairs])
+
+    def cuts(self) -> tuple[list[Row], list[float], list[float]]:
+        """The violated subtour and conflict cuts at the LP's point, and their sides."""
+        rows = [_row(entering, self.lp.y_col[k]) for entering, k in self._subtours()]
+        lo = [0.0] * len(rows)
+        hi = [math.inf] * len(rows)
+        conflicts = self._conflicts()
+        rows += conflicts
+        lo += [-math.inf] * len(conflicts)
+        hi += [1.0] * len(conflicts)
+        return rows, lo, hi
+
+    def _conflicts(self) -> list[Row]:
+        if self.pairs.size == 0:
+            return []
+        x = self.lp.x
+        over = x[self.pairs[:, 0]] + x[self.pairs[:, 1]] - 1.0
+        worst = np.argsort(-over)[: 2 * len(self.lp.graph.nodes)]
+        return [(self.pairs[i].astype(np.int32), np.ones(2)) for i in worst if over[i] > CUT_EPS]
+
+    def _subtours(self) -> list[tuple[NDArray[np.intp], int]]:
+        lp, g = self.lp, self.lp.graph
+        xa = lp.x[: lp.m]
+        y = {v: float(lp.x[col]) for v, col in lp.y_col.items() if v != g.sink}
+        live = xa > CUT_EPS
+        cap = np.floor(xa[live] / CUT_EPS).astype(np.int32)
+        support = sp.csr_matrix(
+            (cap, (lp.arcs[live, 0], lp.arcs[live, 1])), shape=(self.size, self.size)
+        )
+        support.sum_duplicates()
+        found = self._components(support, y)
+        covered = {int(v) for members, _ in found for v in members}
+        for k in sorted((v for v in y if y[v] > CUT_EPS), key=lambda v: -y[v]):
+            if k not in covered:
+                members = self._min_cut(support, k, y[k])
+                if members is not None:
+                    found.append((members, k))
+                    covered.update(int(v) for v in members)
+        out = []
+        for members, k in found:
+            inside = np.zeros(self.size, dtype=bool)
+            inside[members] = True
+            entering = np.flatnonzero(~inside[lp.arcs[:, 0]] & inside[lp.arcs[:, 1]])
+            if float(xa[entering].sum()) < y[k] - CUT_EPS:  # violated on the exact values
+                out.append((entering, k))
+        return out
+
+    def _components(
+        self, support: sp.csr_matrix, y: dict[int, float]
+    ) -> list[tuple[NDArray[np.intp], int]]:
+        """The weak components of the support without the root, each with its most
+        visited node."""
+        g = self.lp.graph
+        root, sink = g.instance.root, g.sink
+        _, label = connected_components(support, directed=True, connection="weak")
+        found = []
+        for comp in set(label.tolist()) - {int(label[root])}:
+            members = np.flatnonzero(label == comp)
+            members = members[(members != sink) & (members != root)]
+            k = max((int(v) for v in members if int(v) in y), key=lambda v: y[v], default=-1)
+            if k >= 0 and y[k] > CUT_EPS:
+                found.append((members, k))
+        return found
+
+    def _min_cut(self, support: sp.csr_matrix, k: int, y_k: float) -> NDArray[np.intp] | None:
+        """The side of ``k`` of a minimum root-``k`` cut of flow below ``y_k`` (None if
+        the flow reaches ``y_k``); the root and the end are left out of it."""
+        g = self.lp.graph
+        root = g.instance.root
+        flow = maximum_flow(support, root, k)
+        if flow.flow_value * CUT_EPS >= y_k - CUT_EPS:
+            return None
+        residual = (support - flow.flow).tocsr()
+        residual.data = np.where(residual.data > 0, residual.data, 0)
+        residual.eliminate_zeros()
+        reached = breadth_first_order(residual, root, directed=True, return_predecessors=False)
+        side = np.ones(self.size, dtype=bool)
+        side[reached] = False
+        side[[root, g.sink]] = False
+        return np.flatnonzero(side) if side[k] else None
+
+
+def root_bound(
+    instance: Instance, stop: AnyOf, *, graph: Graph | None = None, threads: int = 1
+) -> LPBound:
+    """:func:`lp_bound` under a stopping criterion (its time, an interrupt)."""
+    start = time.perf_counter()
+    g = _graph(instance) if graph is None else graph
+    if len(g.nodes) > LP_MAX_NODES:
+        raise ValueError(
+            f"lp_bound: {len(g.nodes)} reachable optional nodes, more than {LP_MAX_NODES}"
+        )
+    lp = _Relaxation(g, threads)
+    sep = _Separator(lp, conflicts=len(g.nodes) <= CLOSURE_MAX_NODES)
+    history: list[float] = []
+    cuts, closed = 0, False
+    while not stop(-math.inf):
+        bound = lp.run(stop.seconds_left())
+        if bound is None:
+            break
+        history.append(min(bound, history[-1]) if history else bound)
+        if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - history[-1] <= TAILING * max(
+            1.0, abs(history[-1])
+        ):
+            break
+        rows, lo, hi = sep.cuts()
+        if not rows:
+            closed = lp.h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+            break
+        lp.add(rows, lo, hi)
+        cuts += len(rows)
+    best = history[-1] if history else math.inf
+    value = lp.value if history else math.nan
+    runtime = time.perf_counter() - start
+    logger.info("lp_bound: %d rounds, %d cuts, bound %.6g (%s), %.2f s", len(history), cuts,
+                best, "closed" if closed else "open", runtime)  # fmt: skip
+    return LPBound(best, value, len(history), cuts, closed, runtime)
+
+
+def _graph(instance: Instance) -> Graph:
+    """The LP's graph: with the all-pairs closure up to :data:`CLOSURE_MAX_NODES`
+    reachable optional nodes, without it past them."""
+    if reachable_at_least(instance) <= CLOSURE_MAX_NODES:
+        return build_graph(instance)
+    return light_graph(instance)
+
+
+def lp_bound(instance: Instance, *, time_limit: float = 10.0, threads: int = 1) -> LPBound:
+    """The orienteering LP's root bound with its cuts (see the module docstring).
+
+    Parameters
+    ----------
+    instance
+        The instance; at most :data:`LP_MAX_NODES` reachable optional nodes.
+    time_limit
+        Seconds for the rounds; the bound of the last relaxation solved is returned,
+        certified whether or not the rounds closed (``math.inf`` if none was solved).
+    threads
+        HiGHS's threads.
+
+    Returns
+    -------
+    LPBound
+        The certified bound and what it took.
+
+    Raises
+    ------
+    ValueError
+        If the instance has more reachable optional nodes than :data:`LP_MAX_NODES`,
+        or ``time_limit`` is not a non-negative finite number.
+    TypeError
+        If ``time_limit`` is not a number.
+    """
+    from figop_opt.stop import criterion  # late: only this entry point builds its own
+
+    return root_bound(instance, criterion(None, time_limit), threads=threads)
+
+
+def solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: Mapping[str, Any] | None = None,
+) -> Result:
+    """The bound stage of the exact portfolio: ``initial`` (else the trivial path) with
+    the smaller of :func:`knapsack_bound` and :func:`lp_bound` (the LP on instances of
+    at most :data:`LP_MAX_NODES` reachable optional nodes), under the common ``solve``
+    signature; ``params`` takes no fields.  Status ``OPTIMAL`` when the path meets the
+    bound within :data:`~figop_opt.result.TOLERANCE`, else ``TIME_LIMIT``."""
+    if params:
+        raise ValueError(f"lp_bound.solve takes no params, got {dict(params)!r}")
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed, warm=False)
+    path, value = best_of(instance, initial, trivial_path(instance))
+    knap = knapsack_bound(instance)
+    lp = None
+    if reachable_at_least(instance) <= LP_MAX_NODES:
+        g = _graph(instance)
+        lp = root_bound(instance, crit, graph=g) if len(g.nodes) <= LP_MAX_NODES else None
+    bound = min(knap, lp.bound if lp is not None else math.inf)
+    grain = value_grain(instance)
+    if grain is not None:
+        bound = grain_floor(bound, grain)
+    if path is not None:
+        bound = max(bound, value)
+    gap = certified_gap(value, bound) if path is not None else None
+    status = Termination.OPTIMAL if gap is not None and gap <= TOLERANCE else Termination.TIME_LIMIT
+    stats = LPStats(
+        compile_time=compile_time,
+        certified_gap=gap,
+        knapsack=knap,
+        lp=None if lp is None else lp.bound,
+        lp_rounds=None if lp is None else lp.rounds,
+        cuts=None if lp is None else lp.cuts,
+        closed=None if lp is None else lp.closed,
+    )
+    runtime = time.perf_counter() - t0
+    return Result.build(
+        instance, path, bound=bound, status=status, runtime=runtime, solver="lp_bound",
+        solver_version=solver_version(), stats=stats,
+    )  # fmt: skip

@@ -1,0 +1,109 @@
+"""``figop_opt.models.lp_bound``: the knapsack and root LP bounds are never below the
+optimum (the brute force's on tiny instances of every end mode, cost kind and ``F``;
+the DP's and the published certificates' on larger ones), they are tighter than the
+reach bound, and the portfolio uses them past the label search's size."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from helpers import FAMILIES, MODES, ROOT, brute_force, random_instance
+
+from figop_opt import Constant, Instance, evaluate
+from figop_opt.generate import random_clustered, random_euclidean
+from figop_opt.io import read_instance
+from figop_opt.models import dp, lp_bound, portfolio
+from figop_opt.models._common import reach_bound
+from figop_opt.result import Termination
+from figop_opt.stop import MaxIterations
+
+CASES = [(mode, family, seed) for mode in MODES for family in FAMILIES for seed in range(6)]
+
+
+@pytest.mark.parametrize(("mode", "family", "seed"), CASES)
+def test_both_bounds_are_at_least_the_brute_force_optimum(
+    mode: str, family: str, seed: int
+) -> None:
+    inst = random_instance(7, mode, family, 104729 * seed + 11)
+    optimum, path = brute_force(inst)
+    res = lp_bound.solve(inst, stop=MaxIterations(100))
+    if path is None:
+        assert res.path is None and res.status is Termination.TIME_LIMIT
+        return
+    tol = 1e-9 * max(1.0, abs(optimum))
+    assert lp_bound.knapsack_bound(inst) >= optimum - tol
+    assert lp_bound.lp_bound(inst, time_limit=60).bound >= optimum - tol
+    assert res.bound is not None and res.bound >= optimum - tol
+    assert res.bound <= reach_bound(inst) * (1 + 1e-6) + tol
+
+
+def _shaped(seed: int) -> Instance:
+    """Clustered (asymmetric on odd seeds) or uniform, every end mode and F kind."""
+    rng = np.random.default_rng(seed)
+    mode = MODES[seed % 3]
+    family = list(FAMILIES.values())[(seed // 3) % 4]
+    n = int(rng.integers(6, 14))
+    budget = float(rng.uniform(60, 260))
+    if seed % 2:
+        asym = 0.3 if seed % 4 == 1 else 0.0
+        return random_clustered(
+            n, seed=seed, budget=budget, frontload=family, end_mode=mode, asymmetry=asym
+        )
+    return random_euclidean(n, seed=seed, budget=budget, frontload=family, end_mode=mode)
+
+
+@pytest.mark.parametrize("seed", range(36))
+def test_the_bound_is_at_least_the_dps_optimum_on_every_shape(seed: int) -> None:
+    inst = _shaped(seed)
+    ref = dp.solve(inst, time_limit=600)
+    assert ref.status in (Termination.OPTIMAL, Termination.INFEASIBLE)
+    res = lp_bound.solve(inst, stop=MaxIterations(200))
+    if ref.objective is None:
+        return
+    assert res.bound is not None
+    assert res.bound >= ref.objective - 1e-9 * max(1.0, abs(ref.objective))
+    assert res.path is None or evaluate(inst, res.path).feasible
+
+
+def test_the_lp_closes_far_below_the_reach_bound_on_an_oplib_tour() -> None:
+    """eil76-gen1 (closed tour, unit scores, proved optimum in ``oplib-v1``): the root
+    LP's bound lies between the optimum and well below the reach bound."""
+    name = "eil76-gen1-50.json"
+    inst = read_instance(ROOT / "instances" / "oplib-v1" / name)
+    cert = json.loads((ROOT / "instances" / "oplib-v1" / "solutions.json").read_text())[name]
+    assert cert["proved"]
+    res = lp_bound.solve(inst, stop=MaxIterations(400))
+    assert res.bound is not None
+    assert cert["objective"] - 1e-9 <= res.bound <= 0.9 * reach_bound(inst)
+    assert res.stats["lp_rounds"] > 1 and res.stats["cuts"] > 0
+    assert res.bound == math.floor(res.bound)  # integer scores: the bound is floored
+
+
+def test_the_knapsack_bound_holds_at_two_thousand_nodes() -> None:
+    """No LP past LP_MAX_NODES: the knapsack bound alone, below the reach bound."""
+    inst = random_euclidean(2000, seed=5, budget=150.0)
+    res = lp_bound.solve(inst, stop=MaxIterations(5))
+    assert res.stats.get("lp") is None
+    assert res.bound is not None and res.bound <= reach_bound(inst)
+    assert res.bound >= 0.0
+
+
+def test_the_portfolio_runs_the_lp_first_past_the_label_search() -> None:
+    inst = random_euclidean(90, seed=3, budget=120.0, frontload=Constant())
+    assert portfolio.choose(inst) == ["lp", "cpsat"]
+    assert portfolio.shares(["lp", "cpsat"])[0] == portfolio.PortfolioParams().bound_share
+
+
+def test_bad_input_is_refused_naming_the_argument() -> None:
+    inst = random_euclidean(8, seed=1)
+    with pytest.raises(ValueError, match="time_limit"):
+        lp_bound.lp_bound(inst, time_limit=-1.0)
+    with pytest.raises(TypeError, match="time_limit"):
+        lp_bound.lp_bound(inst, time_limit="5")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="params"):
+        lp_bound.solve(inst, params={"x": 1})
+    with pytest.raises(ValueError, match="bound_share"):
+        portfolio.PortfolioParams(bound_share=0.0)
