@@ -262,11 +262,14 @@ class _Relaxation:
         self.col_lo = np.zeros(ncol)
         if inst.end_mode == "fixed":
             self.col_lo[self.y_col[graph.sink]] = 1.0
+        self.col_hi = np.ones(ncol)
         self.rows: list[Row] = []
         self.lo: list[float] = []
         self.hi: list[float] = []
         self.h = highspy.Highs()  # type: ignore[no-untyped-call]
-        for option, value in (("output_flag", False), ("threads", int(threads))):
+        # Without presolve every solve after the first starts from the last basis.
+        options = (("output_flag", False), ("threads", int(threads)), ("presolve", "off"))
+        for option, value in options:
             self.h.setOptionValue(option, value)
         self.h.addVars(ncol, self.col_lo, np.ones(ncol))
         self.h.changeColsCost(ncol, np.arange(ncol, dtype=np.int32), self.c)
@@ -315,14 +318,33 @@ class _Relaxation:
         self.lo.extend(lo)
         self.hi.extend(hi)
 
+    def set_bounds(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> None:
+        """The columns' bounds (a node of the branch-and-cut)."""
+        changed = np.flatnonzero((lo != self.col_lo) | (hi != self.col_hi)).astype(np.int32)
+        if changed.size:
+            self.h.changeColsBounds(changed.size, changed, lo[changed], hi[changed])
+            self.col_lo, self.col_hi = lo.copy(), hi.copy()
+
+    def status(self) -> str:
+        """HiGHS's model status of the last run: ``optimal``, ``infeasible`` or ``other``."""
+        st = self.h.getModelStatus()
+        if st == highspy.HighsModelStatus.kOptimal:
+            return "optimal"
+        return "infeasible" if st == highspy.HighsModelStatus.kInfeasible else "other"
+
     def run(self, seconds: float) -> float | None:
-        """Solve for at most ``seconds``; the certified bound of its duals (None without)."""
-        self.h.setOptionValue("time_limit", max(0.05, min(seconds, 1e7)))
+        """Solve for at most ``seconds``; the certified bound of its duals (None without
+        them, or when HiGHS finds the LP infeasible).  The point ``x`` is taken only
+        from an optimal solve."""
+        # HiGHS's time limit is on its own clock, which runs on over every solve.
+        left = max(0.05, min(seconds, 1e7))
+        self.h.setOptionValue("time_limit", float(self.h.getRunTime()) + left)
         self.h.run()
         sol = self.h.getSolution()
-        if not sol.dual_valid:
+        if self.status() == "infeasible" or not sol.dual_valid:
             return None
-        self.x = np.asarray(sol.col_value, dtype=float)
+        if self.status() == "optimal":
+            self.x = np.asarray(sol.col_value, dtype=float)
         return self.certified(np.asarray(sol.row_dual, dtype=float))
 
     @property
@@ -345,8 +367,9 @@ class _Relaxation:
             side = lam * np.where(lam > 0, np.where(np.isfinite(hi), hi, 0.0), 0.0)
             side += lam * np.where(lam < 0, np.where(np.isfinite(lo), lo, 0.0), 0.0)
             reduced = self.c - a.T @ lam
-            # Every column lies in [col_lo, 1]: each term at the column's better end.
-            terms = np.concatenate([side, np.where(reduced > 0, reduced, reduced * self.col_lo)])
+            # Every column lies in [col_lo, col_hi]: each term at the column's better end.
+            ends = np.where(reduced > 0, reduced * self.col_hi, reduced * self.col_lo)
+            terms = np.concatenate([side, ends])
             best = min(best, float(terms.sum()) + MARGIN * (1.0 + float(np.abs(terms).sum())))
         return best
 

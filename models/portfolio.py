@@ -20,9 +20,11 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   when the first stage stops with a certified gap above :data:`LABEL_GAP`, stages 2
   and 3 are skipped and CP-SAT gets all the time left: the uncapped label search has
   not been seen to prove a budget whose capped stage stopped that far from its bound;
-- beyond 64 reachable optional nodes (the label search's memory) the root LP with its
+- beyond 64 reachable optional nodes (the label search's memory), with a constant ``F``
+  the branch-and-cut (:mod:`figop_opt.models.bnc`) for ``stage_share`` of the time,
+  then CP-SAT from its path with the rest; with a frontloaded ``F`` the root LP with its
   subtour cuts (:mod:`figop_opt.models.lp_bound`) for :attr:`PortfolioParams.bound_share`
-  of the time, for a bound from the first seconds, then CP-SAT with the rest;
+  of the time, for a bound from the first seconds, then CP-SAT;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: the knapsack
   bound, and the root LP for ``bound_share`` of the time up to
@@ -49,7 +51,7 @@ from typing import Any, ClassVar
 from figop_opt.heuristics import gls
 from figop_opt.instance import Instance
 from figop_opt.interrupts import stoppable
-from figop_opt.models import cpsat, dp, dssr, lp_bound, milp
+from figop_opt.models import bnc, cpsat, dp, dssr, lp_bound, milp
 from figop_opt.models._common import (
     build_graph,
     certified_gap,
@@ -84,6 +86,7 @@ METHODS: dict[str, Callable[..., Result]] = {
     "cpsat": cpsat.solve,
     "milp": milp.solve,
     "lp": lp_bound.solve,
+    "bnc": bnc.solve,
 }
 
 
@@ -135,7 +138,7 @@ class PortfolioParams(Params):
     ----------
     method
         ``"auto"`` (see the module docstring) or one of ``dp``, ``dssr``, ``cpsat``,
-        ``milp`` and ``lp`` (the bounds alone, with the path given).
+        ``milp``, ``bnc`` and ``lp`` (the bounds alone, with the path given).
     first_share
         Share of the time the first stage of ``auto`` gets, in (0, 1], or None for the
         default of its order.
@@ -203,11 +206,12 @@ def choose(instance: Instance) -> list[str]:
     optional nodes than any model holds, :data:`figop_opt.models.cpsat.MAX_NODES`,
     counted in O(n^2) before the all-pairs closure of build_graph)."""
     least = over_reach(instance, dssr.MAX_NODES)
+    past_labels = ["bnc", "cpsat"] if instance.frontload.is_constant else ["lp", "cpsat"]
     if least is not None:
-        return ["gls"] if least > cpsat.MAX_NODES else ["lp", "cpsat"]
+        return ["gls"] if least > cpsat.MAX_NODES else past_labels
     reachable = len(build_graph(instance).nodes)
     if reachable > dssr.MAX_NODES:
-        return ["lp", "cpsat"]
+        return past_labels
     if instance.frontload.is_constant:
         return list(CLASSIC)
     if reachable > dp.MAX_NODES:

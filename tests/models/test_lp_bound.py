@@ -92,8 +92,12 @@ def test_the_knapsack_bound_holds_at_two_thousand_nodes() -> None:
 
 
 def test_the_portfolio_runs_the_lp_first_past_the_label_search() -> None:
-    inst = random_euclidean(90, seed=3, budget=120.0, frontload=Constant())
+    """A frontloaded F past 64 nodes: the root LP's bound, then CP-SAT (a constant F
+    gets the branch-and-cut)."""
+    inst = random_euclidean(90, seed=3, budget=120.0)
     assert portfolio.choose(inst) == ["lp", "cpsat"]
+    classic = random_euclidean(90, seed=3, budget=120.0, frontload=Constant())
+    assert portfolio.choose(classic) == ["bnc", "cpsat"]
     assert portfolio.shares(["lp", "cpsat"])[0] == portfolio.PortfolioParams().bound_share
 
 

@@ -13,15 +13,15 @@ from figop_opt.models import dp, portfolio, solve_exact
 
 def test_choice_follows_the_measurements() -> None:
     """Frontloaded F: the label search, then the DP; classic OP: the capped label search,
-    CP-SAT briefly, the label search, CP-SAT again; beyond the labels' 64 nodes: the root
-    LP's bound, then CP-SAT."""
+    CP-SAT briefly, the label search, CP-SAT again; beyond the labels' 64 nodes: the
+    branch-and-cut, then CP-SAT."""
     assert portfolio.choose(random_euclidean(20, seed=0)) == ["dssr", "dp"]
     big_op = random_euclidean(40, seed=0, budget=300.0, frontload=Constant())
     assert portfolio.choose(big_op) == ["dssr", "cpsat", "dssr", "cpsat"]
     assert portfolio.shares(portfolio.CLASSIC) == pytest.approx([0.2, 0.1, 1 / 3, 1.0])
     assert portfolio.shares(["dssr", "dp"], first_share=0.2) == [0.2, 1.0]
     assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
-        "lp",
+        "bnc",
         "cpsat",
     ]
 

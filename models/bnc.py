@@ -1,0 +1,323 @@
+"""Branch-and-cut for the orienteering problem on HiGHS's LP, with FIG-OP's profits.
+
+The relaxation is :mod:`figop_opt.models.lp_bound`'s: the arc/visit formulation with
+generalized subtour and conflict cuts, separated at every node and kept for all of
+them (each cut is valid for every path).  The search is our own loop over HiGHS's dual
+simplex, warm-started from the last basis, since HiGHS takes no cuts from a callback:
+
+- **nodes** are bound fixings of visit and arc columns; a node's LP is re-solved and cut
+  for at most :attr:`BnCParams.cut_rounds` rounds, and its certified bound (from the
+  duals, as in :mod:`~figop_opt.models.lp_bound`) is at most its parent's;
+- a node is **pruned** when its bound cannot beat the incumbent (rounded down to the
+  objective's grain, for integer rewards and a constant ``F``), or when HiGHS finds its
+  LP infeasible;
+- **branching** on the visit variable nearest one half, then (all visits integral but a
+  route fractional) on the arc nearest one half; the visit branch first;
+- **best bound first**, so that the open nodes' largest bound is the global bound at
+  every moment;
+- an **integral point** that violates no cut is a path: the evaluator scores it, and it
+  becomes the incumbent if better; the first incumbent is the path given (FIG-GLS's, in
+  the portfolio).
+
+The profits ``r_v F(e_v)`` are exact for a constant ``F`` (the classic OP), where the
+search closes the gap; for a frontloaded ``F`` they over-estimate, so the bound is valid
+but the leaves do not meet the paths, and the answer is the incumbent with that bound.
+
+The result's bound is the largest of the incumbent's objective, the leaves' bounds and
+the open nodes' bounds, never above the root's; status ``OPTIMAL`` when that is within
+:data:`~figop_opt.result.TOLERANCE` of the incumbent.
+"""
+
+from __future__ import annotations
+
+import heapq
+import logging
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from figop_opt.evaluate import evaluate
+from figop_opt.instance import Instance
+from figop_opt.models._common import best_of, decode_successors, reachable_at_least, trivial_path
+from figop_opt.models._incumbent import begin
+from figop_opt.models.bounds import grain_floor, value_grain
+from figop_opt.models.lp_bound import (
+    CLOSURE_MAX_NODES,
+    LP_MAX_NODES,
+    TAIL_ROUNDS,
+    TAILING,
+    _graph,
+    _Relaxation,
+    _Separator,
+    knapsack_bound,
+)
+from figop_opt.params import Params
+from figop_opt.result import TOLERANCE, Result, Termination, certified_gap, solver_version
+from figop_opt.stats import ExactStats
+from figop_opt.stop import AnyOf, StoppingCriterion
+
+__all__ = ["BnCParams", "BnCStats", "solve"]
+
+logger = logging.getLogger(__name__)
+
+#: A column within this of 0 or 1 counts as integral.
+INTEGRAL = 1e-6
+
+
+@dataclass(frozen=True)
+class BnCParams(Params):
+    """Parameters of the branch-and-cut.
+
+    Attributes
+    ----------
+    cut_rounds
+        The most LP solves (with cuts between them) at a node other than the root.
+    root_rounds
+        The most at the root.
+    node_limit
+        The most nodes processed (None: no limit); an iteration limit that makes a run
+        independent of the machine's speed.
+    threads
+        HiGHS's threads.
+    """
+
+    TOML_TABLE: ClassVar[str] = "bnc"
+
+    cut_rounds: int = 5
+    root_rounds: int = 400
+    node_limit: int | None = None
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        self._int("cut_rounds", 1)
+        self._int("root_rounds", 1)
+        self._int("node_limit", 0, optional=True)
+        self._int("threads", 1)
+
+
+@dataclass(frozen=True, eq=False)
+class BnCStats(ExactStats):
+    """What the branch-and-cut reports in ``Result.stats`` (besides ExactStats's).
+
+    Attributes
+    ----------
+    nodes, open_nodes
+        Nodes processed, and those left open at the end.
+    cuts
+        Cuts added over the search.
+    root_bound
+        The root's certified bound.
+    """
+
+    nodes: int | None = None
+    open_nodes: int | None = None
+    cuts: int | None = None
+    root_bound: float | None = None
+
+
+@dataclass(order=True)
+class _Node:
+    key: float  # minus the parent's bound: the heap pops the largest bound first
+    order: int
+    bound: float = field(compare=False)
+    fix: tuple[tuple[int, float], ...] = field(compare=False, default=())
+
+
+class _Search:
+    """The tree, the incumbent and the bounds of one run."""
+
+    def __init__(self, instance: Instance, prm: BnCParams, stop: AnyOf) -> None:
+        self.instance = instance
+        self.prm = prm
+        self.stop = stop
+        g = _graph(instance)
+        self.lp = _Relaxation(g, prm.threads)
+        self.sep = _Separator(self.lp, conflicts=len(g.nodes) <= CLOSURE_MAX_NODES)
+        self.grain = value_grain(instance)
+        self.path: list[int] | None = None
+        self.value = -math.inf
+        self.leaf_bound = -math.inf
+        self.lost = -math.inf  # the largest bound of a subtree left unsearched
+        self.nodes = self.cuts = self.order = 0
+        self.open: list[_Node] = []
+        self.root_bound = math.inf
+        self.base_lo, self.base_hi = self.lp.col_lo.copy(), self.lp.col_hi.copy()
+        self.y_cols = np.asarray(
+            [c for v, c in self.lp.y_col.items() if v != g.sink], dtype=np.intp
+        )
+
+    def offer(self, path: Sequence[int] | None) -> None:
+        """Take ``path`` as the incumbent if it is feasible and better."""
+        best, value = best_of(self.instance, self.path, path)
+        if best is not None and value > self.value:
+            self.path, self.value = best, value
+
+    def beats(self, bound: float) -> bool:
+        """Whether a subtree of this bound can hold a path better than the incumbent."""
+        if self.grain is not None:
+            bound = grain_floor(bound, self.grain)
+        if self.path is None:
+            return True
+        return bound > self.value + TOLERANCE * max(abs(self.value), abs(bound), 1e-300)
+
+    def process(self, node: _Node, rounds: int) -> float:
+        """Bound ``node`` (re-solving and cutting for at most ``rounds``, fewer once ten
+        rounds gain less than a relative 1e-4); branch or close it.  Returns its bound
+        (``-inf`` when its LP is infeasible)."""
+        lo, hi = self.base_lo.copy(), self.base_hi.copy()
+        for col, value in node.fix:
+            lo[col] = hi[col] = value
+        self.lp.set_bounds(lo, hi)
+        bound = node.bound
+        history: list[float] = []
+        for _ in range(rounds):
+            got = self.lp.run(self.stop.seconds_left())
+            if got is None:
+                if self.lp.status() == "infeasible":
+                    return -math.inf
+                self.lost = max(self.lost, bound)  # unsolved: its subtree keeps its bound
+                return bound
+            bound = min(bound, got)
+            history.append(bound)
+            if not self.beats(bound):
+                return bound
+            if self.stop(-math.inf) or self.lp.status() != "optimal":
+                self.lost = max(self.lost, bound)  # stopped, or no point to go on from
+                return bound
+            if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - bound <= TAILING * max(
+                1.0, abs(bound)
+            ):
+                break
+            rows, rlo, rhi = self.sep.cuts()
+            if not rows:
+                self._leaf_or_branch(node, bound)
+                return bound
+            self.lp.add(rows, rlo, rhi)
+            self.cuts += len(rows)
+        self._branch(node, bound)
+        return bound
+
+    def _leaf_or_branch(self, node: _Node, bound: float) -> None:
+        x = self.lp.x
+        frac = np.abs(x - np.round(x))
+        if float(frac.max(initial=0.0)) <= INTEGRAL:
+            succ = decode_successors(self.lp.graph.arcs, x[: self.lp.m])
+            self.offer(self.lp.graph.to_path(succ))
+            self.leaf_bound = max(self.leaf_bound, bound)
+            return
+        self._branch(node, bound)
+
+    def _branch(self, node: _Node, bound: float) -> None:
+        """Two children on the visit (else the arc) nearest one half; the 1-branch first."""
+        x = self.lp.x
+        ys = self.y_cols
+        dist = np.abs(x[ys] - 0.5) if ys.size else np.ones(0)
+        if ys.size and float(dist.min()) < 0.5 - INTEGRAL:
+            col = int(ys[int(np.argmin(dist))])
+        else:
+            arcs = np.abs(x[: self.lp.m] - 0.5)
+            col = int(np.argmin(arcs))
+        for value in (1.0, 0.0):
+            self.order += 1
+            heapq.heappush(self.open, _Node(-bound, self.order, bound, (*node.fix, (col, value))))
+
+    def global_bound(self) -> float:
+        """The largest bound of what is left to search, the leaves and the incumbent."""
+        top = -self.open[0].key if self.open else -math.inf
+        return min(self.root_bound, max(top, self.leaf_bound, self.lost, self.value))
+
+    def run(self) -> None:
+        root = _Node(0.0, 0, math.inf)
+        self.root_bound = self.process(root, self.prm.root_rounds)
+        self.nodes = 1
+        if self.root_bound == -math.inf:  # the LP is infeasible: no path at all
+            self.root_bound = self.value if self.path is not None else 0.0
+        while self.open and not self.stop(-math.inf):
+            if self.prm.node_limit is not None and self.nodes >= self.prm.node_limit:
+                break
+            node = heapq.heappop(self.open)
+            if not self.beats(node.bound):
+                continue
+            self.process(node, self.prm.cut_rounds)
+            self.nodes += 1
+        # Whatever stays open keeps its parent's bound: still valid.
+        self.open = [n for n in self.open if self.beats(n.bound)]
+        heapq.heapify(self.open)
+
+
+def solve(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: BnCParams | Mapping[str, Any] | None = None,
+) -> Result:
+    """Branch-and-cut under the common ``solve`` signature (see the module docstring).
+
+    Parameters
+    ----------
+    instance
+        At most :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` reachable optional nodes.
+    stop, time_limit
+        When to stop (:func:`figop_opt.stop.criterion`).
+    seed
+        Unused (the search is deterministic); checked as every solver's.
+    initial
+        A path to start from (its objective is the first incumbent).
+    params
+        :class:`BnCParams` or a mapping of its fields.
+
+    Returns
+    -------
+    Result
+        The incumbent and the global bound.
+
+    Raises
+    ------
+    ValueError
+        For more reachable optional nodes than the LP models, or bad arguments.
+    """
+    prm = BnCParams.coerce(params)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed, warm=False)
+    least = reachable_at_least(instance)
+    if least > LP_MAX_NODES:
+        raise ValueError(
+            f"instance.n: bnc models at most {LP_MAX_NODES} reachable optional nodes, "
+            f"this instance has {least}"
+        )
+    search = _Search(instance, prm, crit)
+    build = time.perf_counter() - t0
+    search.offer(initial)
+    search.offer(trivial_path(instance))
+    search.run()
+    bound = min(search.global_bound(), knapsack_bound(instance))
+    if search.grain is not None:
+        bound = grain_floor(bound, search.grain)
+    path, value = search.path, search.value
+    if path is not None:
+        bound = max(bound, value)
+        assert evaluate(instance, path).feasible
+    gap = certified_gap(value, bound) if path is not None else None
+    if path is None and not search.open:
+        status = Termination.INFEASIBLE
+    elif gap is not None and gap <= TOLERANCE:
+        status = Termination.OPTIMAL
+    else:
+        status = crit.termination
+    stats = BnCStats(
+        compile_time=compile_time, build_time=build, certified_gap=gap, nodes=search.nodes,
+        open_nodes=len(search.open), cuts=search.cuts, root_bound=search.root_bound,
+    )  # fmt: skip
+    logger.info("bnc: %d nodes, %d cuts, objective %s, bound %.6g", search.nodes,
+                search.cuts, value, bound)  # fmt: skip
+    return Result.build(
+        instance, path, bound=None if status is Termination.INFEASIBLE else bound,
+        status=status, runtime=time.perf_counter() - t0, solver="bnc",
+        solver_version=solver_version(), stats=stats,
+    )  # fmt: skip

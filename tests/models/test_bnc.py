@@ -1,0 +1,80 @@
+"""``figop_opt.models.bnc``: the branch-and-cut's bound is never below the optimum and
+its path never above it (the brute force's on every end mode, cost kind and ``F``); on
+the classic OP it proves the DP's optimum; its limits and bad input."""
+
+from __future__ import annotations
+
+import pytest
+from helpers import FAMILIES, MODES, brute_force, random_instance
+
+from figop_opt import Constant, evaluate
+from figop_opt.generate import random_clustered, random_euclidean
+from figop_opt.models import bnc, dp, portfolio
+from figop_opt.result import Termination
+from figop_opt.stop import MaxIterations
+
+CASES = [(mode, family, seed) for mode in MODES for family in FAMILIES for seed in range(5)]
+
+
+@pytest.mark.parametrize(("mode", "family", "seed"), CASES)
+def test_bound_and_path_hold_against_the_brute_force(mode: str, family: str, seed: int) -> None:
+    inst = random_instance(7, mode, family, 7 * seed + 1)
+    optimum, path = brute_force(inst)
+    res = bnc.solve(inst, params={"node_limit": 5000}, time_limit=600)
+    if path is None:
+        assert res.path is None
+        return
+    tol = 1e-9 * max(1.0, abs(optimum))
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.objective <= optimum + tol
+    assert res.bound is not None and res.bound >= optimum - tol
+    if res.status is Termination.OPTIMAL:
+        assert res.objective >= optimum * (1 - 1e-4) - tol
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_it_proves_the_dps_optimum_on_the_classic_op(seed: int) -> None:
+    """F = 1, uniform or clustered (asymmetric on every fourth), every end mode, n =
+    10-15: proved within a generous limit, at the DP's optimum."""
+    mode = MODES[seed % 3]
+    make = random_clustered if seed % 2 else random_euclidean
+    kw = {"asymmetry": 0.3} if seed % 4 == 1 else {}
+    inst = make(10 + seed % 6, seed=seed, budget=90.0 + 12 * seed, frontload=Constant(),
+                end_mode=mode, **kw)  # type: ignore[operator]  # fmt: skip
+    ref = dp.solve(inst, time_limit=600)
+    res = bnc.solve(inst, time_limit=600)
+    if ref.objective is None:
+        assert res.path is None
+        return
+    assert res.status is Termination.OPTIMAL
+    assert res.objective == pytest.approx(ref.objective, rel=1e-6)
+    assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-9)
+
+
+def test_a_node_limit_stops_it_with_a_valid_bound() -> None:
+    inst = random_euclidean(40, seed=4, budget=200.0, frontload=Constant())
+    res = bnc.solve(inst, stop=MaxIterations(10**9), params={"node_limit": 3})
+    assert res.stats["nodes"] <= 3 and res.path is not None
+    assert res.bound is not None and res.bound >= res.objective
+    assert res.stats["root_bound"] >= res.bound
+
+
+def test_the_portfolio_hands_the_classic_op_past_64_nodes_to_it() -> None:
+    inst = random_euclidean(80, seed=2, budget=150.0, frontload=Constant())
+    res = portfolio.solve(inst, stop=MaxIterations(50))
+    assert res.stats["runs"][0]["method"] == "bnc"
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.bound is not None and res.bound >= res.objective
+
+
+def test_bad_input_is_refused_naming_the_field() -> None:
+    inst = random_euclidean(8, seed=1)
+    with pytest.raises(ValueError, match="cut_rounds"):
+        bnc.solve(inst, params={"cut_rounds": 0})
+    with pytest.raises(ValueError, match="unknown"):
+        bnc.solve(inst, params={"rounds": 3})
+    with pytest.raises(TypeError, match="node_limit"):
+        bnc.solve(inst, params={"node_limit": "many"})
+    big = random_euclidean(700, seed=1, budget=1000.0)
+    with pytest.raises(ValueError, match=r"instance\.n: bnc models at most"):
+        bnc.solve(big, time_limit=5)
