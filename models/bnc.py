@@ -16,8 +16,9 @@ simplex, warm-started from the last basis, since HiGHS takes no cuts from a call
 - **best bound first**, so that the open nodes' largest bound is the global bound at
   every moment;
 - an **integral point** that violates no cut is a path: the evaluator scores it, and it
-  becomes the incumbent if better; the first incumbent is the path given (FIG-GLS's, in
-  the portfolio).
+  becomes the incumbent if better; the first incumbent is the best of the path given,
+  FIG-GLS's (:func:`~figop_opt.models._incumbent.first_incumbent`: a tenth of the time,
+  at most 2 s) and the trivial path.
 
 The profits ``r_v F(e_v)`` are exact for a constant ``F`` (the classic OP), where the
 search closes the gap; for a frontloaded ``F`` they over-estimate, so the bound is valid
@@ -42,8 +43,8 @@ import numpy as np
 
 from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
-from figop_opt.models._common import best_of, decode_successors, reachable_at_least, trivial_path
-from figop_opt.models._incumbent import begin
+from figop_opt.models._common import best_of, decode_successors, reachable_at_least
+from figop_opt.models._incumbent import begin, first_incumbent
 from figop_opt.models.bounds import grain_floor, value_grain
 from figop_opt.models.lp_bound import (
     CLOSURE_MAX_NODES,
@@ -284,17 +285,18 @@ def solve(
         For more reachable optional nodes than the LP models, or bad arguments.
     """
     prm = BnCParams.coerce(params)
-    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed, warm=False)
+    crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed)
     least = reachable_at_least(instance)
     if least > LP_MAX_NODES:
         raise ValueError(
             f"instance.n: bnc models at most {LP_MAX_NODES} reachable optional nodes, "
             f"this instance has {least}"
         )
+    start, _ = first_incumbent(instance, initial, 1, crit)  # FIG-GLS's, for a few seconds
+    built = time.perf_counter()
     search = _Search(instance, prm, crit)
-    build = time.perf_counter() - t0
-    search.offer(initial)
-    search.offer(trivial_path(instance))
+    build = time.perf_counter() - built
+    search.offer(start)
     search.run()
     bound = min(search.global_bound(), knapsack_bound(instance))
     if search.grain is not None:
