@@ -35,7 +35,10 @@ __all__ = [
 
 _KEY = re.compile(r"^\s*([A-Z_][A-Z0-9_]*)\s*:\s*(.*?)\s*$")
 _SECTION = re.compile(r"^\s*([A-Z_][A-Z0-9_]*_SECTION)\s*:?\s*$")
-_WEIGHT_TYPES = ("EUC_2D", "CEIL_2D", "ATT", "GEO")
+_WEIGHT_TYPES = ("EUC_2D", "CEIL_2D", "ATT", "GEO", "EXPLICIT")
+
+#: The ``EDGE_WEIGHT_FORMAT`` of an ``EXPLICIT`` file, with the weights each row holds.
+_EXPLICIT_FORMATS = ("FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW", "LOWER_DIAG_ROW")
 
 
 def _split(
@@ -96,8 +99,10 @@ def parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
     -------
     dict
         ``name``, ``dimension``, ``cost_limit``, ``edge_weight_type``, ``coords``
-        (``n x 2`` list), ``scores`` (length ``n``), ``depot`` (0-based) and ``header``
-        (every keyword as text).
+        (``n x 2`` list; for ``EXPLICIT`` weights the display coordinates, None
+        without them), ``scores`` (length ``n``), ``depot`` (0-based) and ``header``
+        (every keyword as text); for ``EXPLICIT`` weights (every TSPLIB matrix format)
+        also ``edge_weights``, the ``n x n`` matrix.
 
     Raises
     ------
@@ -128,6 +133,8 @@ def _parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
             source=source,
             line=wline,
         )
+    if wtype == "EXPLICIT":
+        return _parse_explicit(text, source, n, cost_limit)
     for section in ("NODE_COORD_SECTION", "NODE_SCORE_SECTION"):
         if section not in layout.sections:
             raise FormatError(f"missing {section}", source=source)
@@ -150,6 +157,103 @@ def _parse_oplib(text: str, source: str = "<string>") -> dict[str, Any]:
         "depot": int(depots[0]),
         "header": {k: v for k, (v, _) in header.items()},
     }
+
+
+def _parse_explicit(text: str, source: str, n: int, cost_limit: float) -> dict[str, Any]:
+    """An ``EXPLICIT`` file (after :func:`check`): its weights, scores and depot, read
+    from the sections here (vrplib reads only some of TSPLIB's matrix formats)."""
+    header, sections = _split(text, source)
+    fmt, fline = _need(header, "EDGE_WEIGHT_FORMAT", source)
+    if fmt not in _EXPLICIT_FORMATS:
+        raise FormatError(
+            f"EDGE_WEIGHT_FORMAT {fmt!r} is not supported (supported: "
+            f"{', '.join(_EXPLICIT_FORMATS)})",
+            source=source,
+            line=fline,
+        )
+    for section in ("EDGE_WEIGHT_SECTION", "NODE_SCORE_SECTION"):
+        if section not in sections:
+            raise FormatError(f"missing {section}", source=source)
+    check_node_count(n, "DIMENSION")
+    weights = [
+        parse_number(t, "an edge weight", source, no)
+        for no, row in sections["EDGE_WEIGHT_SECTION"]
+        for t in row
+    ]
+    costs = explicit_matrix(weights, fmt, n, source)
+    scores = np.zeros(n)
+    for no, row in sections["NODE_SCORE_SECTION"]:
+        scores[parse_integer(row[0], "a node id", source, no) - 1] = parse_number(
+            row[1], "a score", source, no
+        )
+    depots = [
+        parse_integer(row[0], "a node id", source, no)
+        for no, row in sections.get("DEPOT_SECTION", [])
+    ]
+    depots = [d for d in depots if d != -1] or [1]
+    if len(depots) != 1:
+        raise FormatError(f"expected exactly one depot, got {len(depots)}", source=source)
+    display = sections.get("DISPLAY_DATA_SECTION", [])
+    coords = np.zeros((n, 2))
+    for no, row in display:
+        i = parse_integer(row[0], "a node id", source, no) - 1
+        coords[i] = [
+            parse_number(row[1], "a display coordinate", source, no),
+            parse_number(row[2], "a display coordinate", source, no),
+        ]
+    return {
+        "name": header.get("NAME", ("", 0))[0],
+        "dimension": n,
+        "cost_limit": cost_limit,
+        "edge_weight_type": "EXPLICIT",
+        "edge_weights": costs.tolist(),
+        "coords": coords.tolist() if display else None,
+        "scores": scores.tolist(),
+        "depot": depots[0] - 1,
+        "header": {k: v for k, (v, _) in header.items()},
+    }
+
+
+def explicit_matrix(
+    weights: list[float], fmt: str, n: int, source: str = "<string>"
+) -> NDArray[np.float64]:
+    """The ``n x n`` cost matrix of an ``EXPLICIT`` section's weights in format ``fmt``
+    (rows in order; the half formats are mirrored; the diagonal is 0).
+
+    Raises
+    ------
+    FormatError
+        If the count does not fit the format and ``n``, or a weight is negative or not
+        finite.
+    """
+    need = {
+        "FULL_MATRIX": n * n,
+        "UPPER_ROW": n * (n - 1) // 2,
+        "LOWER_ROW": n * (n - 1) // 2,
+        "UPPER_DIAG_ROW": n * (n + 1) // 2,
+        "LOWER_DIAG_ROW": n * (n + 1) // 2,
+    }[fmt]
+    if len(weights) != need:
+        raise FormatError(
+            f"EDGE_WEIGHT_SECTION has {len(weights)} weights; {fmt} of DIMENSION {n} needs {need}",
+            source=source,
+        )
+    w = np.asarray(weights, dtype=np.float64)
+    if not np.all(np.isfinite(w)) or np.any(w < 0):
+        raise FormatError("EDGE_WEIGHT_SECTION: weights must be finite and >= 0", source=source)
+    if fmt == "FULL_MATRIX":
+        m = w.reshape(n, n).copy()
+    else:
+        diag = "DIAG" in fmt
+        upper = fmt.startswith("UPPER")
+        rows, cols = (
+            np.triu_indices(n, 0 if diag else 1) if upper else np.tril_indices(n, 0 if diag else -1)
+        )
+        m = np.zeros((n, n))
+        m[rows, cols] = w
+        m[cols, rows] = w
+    np.fill_diagonal(m, 0.0)
+    return m
 
 
 def _nint(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -189,10 +293,15 @@ def tsplib_distances(coords: NDArray[np.float64], edge_weight_type: str) -> NDAr
 
 def instance_from_oplib(data: dict[str, Any], name: str = "") -> Instance:
     """The classic-OP instance of parsed OPLib data: a closed tour through the depot."""
-    coords = np.asarray(data["coords"], dtype=np.float64)
+    coords = None if data["coords"] is None else np.asarray(data["coords"], dtype=np.float64)
     depot = int(data["depot"])
+    if data["edge_weight_type"] == "EXPLICIT":
+        costs = np.asarray(data["edge_weights"], dtype=np.float64)
+    else:
+        assert coords is not None
+        costs = tsplib_distances(coords, data["edge_weight_type"])
     return Instance(
-        costs=tsplib_distances(coords, data["edge_weight_type"]),
+        costs=costs,
         rewards=np.asarray(data["scores"], dtype=np.float64),
         budget=float(data["cost_limit"]),
         root=depot,
@@ -314,12 +423,13 @@ def dumps_oplib(instance: Instance, name: str = "") -> str:
     coords = np.asarray(instance.coords, dtype=np.float64)
     costs = np.asarray(instance.costs, dtype=np.float64)
     stated = instance.meta.get("edge_weight_type")
-    kinds = [stated] if stated in _WEIGHT_TYPES else list(_WEIGHT_TYPES)
+    coord_types = [k for k in _WEIGHT_TYPES if k != "EXPLICIT"]
+    kinds = [stated] if stated in coord_types else coord_types
     kind = next((k for k in kinds if np.array_equal(tsplib_distances(coords, k), costs)), None)
     if kind is None:
         raise ValueError(
-            "the OPLib format holds TSPLIB distances only; no EDGE_WEIGHT_TYPE of "
-            f"{', '.join(_WEIGHT_TYPES)} gives the instance's costs (the KU Leuven text "
+            "the OPLib format is written with TSPLIB distances only; no EDGE_WEIGHT_TYPE of "
+            f"{', '.join(coord_types)} gives the instance's costs (the KU Leuven text "
             "holds Euclidean ones)"
         )
     label = (name or str(instance.meta.get("name") or "figop")).split()[0]

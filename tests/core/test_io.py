@@ -42,7 +42,7 @@ BAD_FILES = [
     ("kul_negative_score.txt", "rewards[1] must be >= 0, got -3.0", None),
     ("kul_negative_budget.txt", "budget must be positive and finite, got -5.0", None),
     ("op_no_eof.oplib", "no EOF line: the file is truncated", None),
-    ("op_bad_weight_type.oplib", "EDGE_WEIGHT_TYPE 'EXPLICIT' is not supported", 5),
+    ("op_bad_weight_type.oplib", "EDGE_WEIGHT_TYPE 'EUC_3D' is not supported", 5),
     ("op_missing_dimension.oplib", "missing keyword DIMENSION", None),
     ("op_coord_count.oplib", "NODE_COORD_SECTION has 2 node(s), DIMENSION says 3", None),
     ("op_bad_coord.oplib", "coord must be a number, got 'x'", 8),
@@ -328,3 +328,75 @@ def test_classic_instances_write_back_to_their_own_formats(tmp_path: Path) -> No
         dumps_oplib(read_instance(cases[2][0]))
     with pytest.raises(ValueError, match="TSPLIB distances only"):
         dumps_oplib(closed)
+
+
+def _explicit(fmt: str, weights: str, n: int = 3) -> str:
+    scores = "\n".join(f"{i + 1} {i}" for i in range(n))
+    return (
+        f"NAME : tiny\nTYPE : OP\nDIMENSION : {n}\nCOST_LIMIT : 10\n"
+        f"EDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : {fmt}\nEDGE_WEIGHT_SECTION\n"
+        f"{weights}\nNODE_SCORE_SECTION\n{scores}\nDEPOT_SECTION\n1\n-1\nEOF\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("fmt", "weights"),
+    [
+        ("FULL_MATRIX", "0 1 2\n1 0 3\n2 3 0"),
+        ("UPPER_ROW", "1 2\n3"),
+        ("LOWER_ROW", "1\n2 3"),
+        ("UPPER_DIAG_ROW", "0 1 2\n0 3\n0"),
+        ("LOWER_DIAG_ROW", "0\n1 0\n2 3 0"),
+    ],
+)
+def test_oplib_explicit_weights_in_every_tsplib_matrix_format(fmt: str, weights: str) -> None:
+    from figop_opt.io.oplib import instance_from_oplib, parse_oplib
+
+    inst = instance_from_oplib(parse_oplib(_explicit(fmt, weights)))
+    assert inst.costs.tolist() == [[0, 1, 2], [1, 0, 3], [2, 3, 0]]
+    assert inst.coords is None and inst.end_mode == "closed" and inst.budget == 10
+
+
+@pytest.mark.parametrize(
+    ("fmt", "weights", "match"),
+    [
+        ("UPPER_ROW", "1 2", "has 2 weights; UPPER_ROW of DIMENSION 3 needs 3"),
+        ("UPPER_ROW", "1 -2 3", "finite and >= 0"),
+        ("UPPER_COL", "1 2 3", "EDGE_WEIGHT_FORMAT 'UPPER_COL' is not supported"),
+        ("FULL_MATRIX", "0 1 x\n1 0 3\n2 3 0", "EDGE_WEIGHT_SECTION data must be numbers"),
+    ],
+)
+def test_oplib_bad_explicit_weights_are_refused(fmt: str, weights: str, match: str) -> None:
+    from figop_opt.io.oplib import parse_oplib
+
+    with pytest.raises(FormatError, match=match):
+        parse_oplib(_explicit(fmt, weights))
+
+
+def test_oplib_explicit_weights_need_their_format() -> None:
+    from figop_opt.io.oplib import parse_oplib
+
+    text = _explicit("UPPER_ROW", "1 2\n3").replace("EDGE_WEIGHT_FORMAT : UPPER_ROW\n", "")
+    with pytest.raises(FormatError, match="missing keyword EDGE_WEIGHT_FORMAT"):
+        parse_oplib(text)
+
+
+def test_the_explicit_oplib_files_load_and_their_ea4op_routes_fit(op_data: Path) -> None:
+    """brazil58, gr48, gr120 and hk48 (generations 1-3): EA4OP's routes are feasible and
+    score as they should; such an instance is not written back as OPLib."""
+    from figop_opt import evaluate
+    from figop_opt.io import read_oplib_solution
+    from figop_opt.io.oplib import dumps_oplib, solution_path
+
+    explicit = ("brazil58", "gr48", "gr120", "hk48")
+    files = [
+        p for p in all_files(op_data, "OPLib-mid/gen*/*.oplib") if p.name.split("-")[0] in explicit
+    ]
+    assert len(files) == 12
+    for path in files:
+        inst = read_instance(path)
+        sol = path.parent.parent / "ea4op" / path.parent.name / (path.stem + ".sol")
+        ev = evaluate(inst, solution_path(read_oplib_solution(sol), inst))
+        assert ev.feasible and ev.objective > 0
+    with pytest.raises(ValueError, match=r"TSPLIB distances only|coordinates"):
+        dumps_oplib(inst)
