@@ -13,11 +13,22 @@ is a valid upper bound on the true optimum.
   bound);
 - :mod:`figop_opt.models.lp_bound`: bounds for every size, the knapsack bound and the
   orienteering LP's root bound with subtour cuts (HiGHS), certified from its dual;
+- :mod:`figop_opt.models.bnc`: a branch-and-cut on that LP, exact for the classic OP;
 - :func:`solve_exact` (:mod:`figop_opt.models.portfolio`): the fastest of them for the
   instance, with a fallback.
 """
 
-from figop_opt.models import cpsat, dp, dssr, lp_bound, milp, portfolio, routing
+from figop_opt.models import bnc, cpsat, dp, dssr, lp_bound, milp, portfolio, routing
 from figop_opt.models.portfolio import solve_exact
 
-__all__ = ["cpsat", "dp", "dssr", "lp_bound", "milp", "portfolio", "routing", "solve_exact"]
+__all__ = [
+    "bnc",
+    "cpsat",
+    "dp",
+    "dssr",
+    "lp_bound",
+    "milp",
+    "portfolio",
+    "routing",
+    "solve_exact",
+]
