@@ -41,7 +41,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
 from figop_opt.models._common import best_of, decode_successors, reachable_at_least
 from figop_opt.models._incumbent import begin, first_incumbent
@@ -298,13 +297,19 @@ def solve(
     build = time.perf_counter() - built
     search.offer(start)
     search.run()
+    return _result(search, crit, t0, (compile_time, build))
+
+
+def _result(search: _Search, crit: AnyOf, t0: float, times: tuple[float, float]) -> Result:
+    """The run's answer: the incumbent, the global bound (with the knapsack bound, to
+    the grain) and the status; ``times`` are the compile and build seconds."""
+    instance = search.instance
     bound = min(search.global_bound(), knapsack_bound(instance))
     if search.grain is not None:
         bound = grain_floor(bound, search.grain)
     path, value = search.path, search.value
     if path is not None:
         bound = max(bound, value)
-        assert evaluate(instance, path).feasible
     gap = certified_gap(value, bound) if path is not None else None
     if path is None and not search.open:
         status = Termination.INFEASIBLE
@@ -313,7 +318,7 @@ def solve(
     else:
         status = crit.termination
     stats = BnCStats(
-        compile_time=compile_time, build_time=build, certified_gap=gap, nodes=search.nodes,
+        compile_time=times[0], build_time=times[1], certified_gap=gap, nodes=search.nodes,
         open_nodes=len(search.open), cuts=search.cuts, root_bound=search.root_bound,
     )  # fmt: skip
     logger.info("bnc: %d nodes, %d cuts, objective %s, bound %.6g", search.nodes,

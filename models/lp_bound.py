@@ -68,7 +68,7 @@ from figop_opt.models._incumbent import begin
 from figop_opt.models.bounds import grain_floor, value_grain
 from figop_opt.result import TOLERANCE, Result, Termination, certified_gap, solver_version
 from figop_opt.stats import ExactStats
-from figop_opt.stop import AnyOf, StoppingCriterion
+from figop_opt.stop import AnyOf, StoppingCriterion, criterion
 
 __all__ = ["LP_MAX_NODES", "LPBound", "LPStats", "knapsack_bound", "lp_bound", "solve"]
 
@@ -264,6 +264,7 @@ class _Relaxation:
             self.col_lo[self.y_col[graph.sink]] = 1.0
         self.col_hi = np.ones(ncol)
         self.rows: list[Row] = []
+        self._a: sp.csr_matrix | None = None  # self.rows as a matrix, built as asked
         self.lo: list[float] = []
         self.hi: list[float] = []
         self.h = highspy.Highs()  # type: ignore[no-untyped-call]
@@ -352,14 +353,23 @@ class _Relaxation:
         """The LP optimum HiGHS reports."""
         return float(self.h.getInfo().objective_function_value)
 
+    def _matrix(self) -> sp.csr_matrix:
+        """The rows as one sparse matrix, extended by the rows added since last asked."""
+        done = 0 if self._a is None else self._a.shape[0]
+        if done < len(self.rows):
+            new = self.rows[done:]
+            r = np.concatenate([np.full(len(cols), i) for i, (cols, _) in enumerate(new)])
+            cols = np.concatenate([cols for cols, _ in new])
+            vals = np.concatenate([vals for _, vals in new])
+            block = sp.csr_matrix((vals, (r, cols)), shape=(len(new), self.c.size))
+            self._a = block if self._a is None else sp.vstack([self._a, block], format="csr")
+        assert self._a is not None
+        return self._a
+
     def certified(self, duals: NDArray[np.float64]) -> float:
         """The Lagrangian bound of the multipliers ``duals``, or of ``-duals`` (both are
         valid; the smaller is kept, whichever sign convention the solver has)."""
-        ncol = self.c.size
-        r = np.concatenate([np.full(len(cols), i) for i, (cols, _) in enumerate(self.rows)])
-        cols = np.concatenate([cols for cols, _ in self.rows])
-        vals = np.concatenate([vals for _, vals in self.rows])
-        a = sp.csr_matrix((vals, (r, cols)), shape=(len(self.rows), ncol))
+        a = self._matrix()
         lo, hi = np.asarray(self.lo), np.asarray(self.hi)
         best = math.inf
         for lam in (duals, -duals):
@@ -544,8 +554,6 @@ def lp_bound(instance: Instance, *, time_limit: float = 10.0, threads: int = 1) 
     TypeError
         If ``time_limit`` is not a number.
     """
-    from figop_opt.stop import criterion  # late: only this entry point builds its own
-
     return root_bound(instance, criterion(None, time_limit), threads=threads)
 
 
