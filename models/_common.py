@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -13,9 +14,11 @@ from numpy.typing import NDArray
 
 from figop_opt._checks import check_instance_and_time_limit, check_seed
 from figop_opt.evaluate import budget_limit, evaluate
-from figop_opt.instance import Instance
+from figop_opt.instance import Instance, _is_int
 from figop_opt.result import Result, Termination, certified_gap
 from figop_opt.stats import Stats
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "Graph",
@@ -24,6 +27,7 @@ __all__ = [
     "build_graph",
     "certified_gap",
     "check_common",
+    "check_initial",
     "conflicting_pairs",
     "earliest_bound",
     "over_reach",
@@ -63,8 +67,8 @@ def check_common(instance: object, time_limit: object, initial: object, seed: ob
 
     Raises
     ------
-    TypeError, ValueError
-        Naming the argument.
+    TypeError, ValueError, IndexError
+        Naming the argument (:func:`check_initial` for ``initial``).
     """
     check_instance_and_time_limit(instance, time_limit)
     check_seed(seed)
@@ -74,11 +78,34 @@ def check_common(instance: object, time_limit: object, initial: object, seed: ob
             f"budget {instance.budget!r} is below {MIN_BUDGET:g}, the smallest the exact "
             "models represent; rescale the costs and the budget"
         )
-    if initial is not None and (
-        isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray))
-    ):
-        raise TypeError(f"initial must be a path (sequence of node indices), got {initial!r}")
+    check_initial(instance, initial)
 
+
+def check_initial(instance: Instance, initial: object) -> None:
+    """Validate a caller's ``initial`` path.
+
+    ``initial`` is a hint: its entries must be node indices of the instance, but a path
+    that is infeasible (a repeat, over budget, not from the root) is only logged and
+    left out of the incumbents (:func:`best_of`).
+
+    Raises
+    ------
+    TypeError
+        If ``initial`` is not a sequence of int node indices.
+    IndexError
+        For an entry that is not a node index of the instance.
+    """
+    if initial is None:
+        return
+    if isinstance(initial, (str, bytes)) or not isinstance(initial, (Sequence, np.ndarray)):
+        raise TypeError(f"initial must be a path (sequence of node indices), got {initial!r}")
+    for pos, v in enumerate(initial):
+        if not _is_int(v):
+            raise TypeError(f"initial[{pos}] must be an int node index, got {v!r}")
+        if not 0 <= int(v) < instance.n:
+            raise IndexError(f"initial[{pos}] = {v} is not a node index in [0, {instance.n - 1}]")
+    if len(initial) and not (ev := evaluate(instance, initial)).feasible:
+        logger.warning("initial path left out, infeasible: %s", "; ".join(ev.reasons))
 
 @dataclass(frozen=True)
 class Graph:

@@ -51,7 +51,7 @@ from figop_opt._checks import check_instance_and_time_limit, check_seed
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance
 from figop_opt.interrupts import passed, stoppable
-from figop_opt.models._common import over_reach
+from figop_opt.models._common import check_initial, over_reach
 from figop_opt.params import Params
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stats import Stats
@@ -548,6 +548,8 @@ def _solve(
     t0 = time.perf_counter()
     check_instance_and_time_limit(instance, time_limit)
     check_seed(seed)
+    assert isinstance(instance, Instance)
+    check_initial(instance, initial)
     params = DPParams.coerce(params)
     at = criterion(stop, time_limit, start=t0).deadline()
     deadline = None if math.isinf(at) else at

@@ -340,6 +340,32 @@ def test_every_exact_solver_names_a_bad_seed(solver: str, seed: object, error: t
         get_solver(solver).solve(random_euclidean(6, seed=1), seed=seed, time_limit=5.0)
 
 
+@pytest.mark.parametrize("solver", ["dp", "dssr", "cpsat", "milp", "routing", "exact", "gls"])
+@pytest.mark.parametrize(
+    ("initial", "error"),
+    [("0 1", TypeError), (5, TypeError), ([0, 1.5], TypeError), ([0, 99], IndexError),
+     ([0, -1], IndexError)],
+)  # fmt: skip
+def test_every_solver_names_a_bad_initial_path(solver: str, initial: object, error: type) -> None:
+    """Before, the DP took any ``initial`` without a word, and the exact models took an
+    index out of range as an infeasible hint."""
+    from figop_opt.orchestration.solvers import get_solver
+
+    with pytest.raises(error, match=r"initial"):
+        get_solver(solver).solve(random_euclidean(6, seed=1), initial=initial, time_limit=5.0)
+
+
+def test_an_infeasible_initial_path_is_a_hint_left_out(caplog: pytest.LogCaptureFixture) -> None:
+    """A repeat is a path of node indices, only not a feasible one: the exact solver
+    warns, leaves it out and still proves the optimum."""
+    from figop_opt.models import dp
+
+    with caplog.at_level("WARNING", logger="figop_opt"):
+        res = dp.solve(random_euclidean(6, seed=1), initial=[0, 3, 3], time_limit=30.0)
+    assert res.status == "optimal"
+    assert "visited twice" in caplog.text
+
+
 def test_a_yaml_alias_bomb_is_refused_before_it_is_built(tmp_path: Path) -> None:
     """Seven lines that expand to 9**7 strings: refused at the first alias, at once, and
     no message repeats the expansion."""
