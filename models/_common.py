@@ -107,6 +107,7 @@ def check_initial(instance: Instance, initial: object) -> None:
     if len(initial) and not (ev := evaluate(instance, initial)).feasible:
         logger.warning("initial path left out, infeasible: %s", "; ".join(ev.reasons))
 
+
 @dataclass(frozen=True)
 class Graph:
     """The arc set of the exact models, pruned by the budget.

@@ -64,7 +64,7 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     that bound is gone no later position can bring a gain), then by its reward at its
     own arrival (the nodes after it, arriving later, only lose).
     """
-    cand, _, _, arr, objp = B
+    _, _, _, arr, objp = B
     C, R, pen, par, ip = D
     n = C.shape[0]
     kind, root, tail = ip[I_KIND], ip[I_ROOT], ip[I_TAIL]
@@ -78,6 +78,7 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
     ex = np.empty(seq.shape[0], dtype=np.float64)
     rs = np.empty(seq.shape[0], dtype=np.float64)
     safe = limit - FULL_SUM_MARGIN * (1.0 + abs(limit))
+    frontloaded = kind != CONSTANT
     while not halted(ip):
         obj, cost, _ = prefix(seq, k, D, arr, objp)
         tol = EPS * (1.0 + abs(obj))
@@ -113,31 +114,25 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
                     continue
                 if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
                     continue
-                if kind == CONSTANT:
-                    o = obj + R[u]
-                    c = cost + d
-                else:
-                    a_u = (0.0 if p == 0 else arr[p - 1]) + C[prev, u]
-                    ub = R[u] * fval(a_u, par, kind) - pen[u]
-                    if ub <= tol:
-                        continue
-                    if d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio:
-                        continue
+                c = cost + d
+                o = obj + R[u]  # F = 1: the gain is the reward
+                if frontloaded:  # the node's own gain at its arrival bounds the move's
+                    ub = R[u] * fval(arr[p - 1] + C[prev, u] if p else C[prev, u], par, kind)
+                    ub -= pen[u]
                     o = np.nan
-                    if fast and cost + d <= safe:
-                        c = cost + d
-                        o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
-                        if p < k:
-                            o += shifted_sum(seq, p, k, (ex, rs), objp, D, kind, d)
-                        if tail >= 0:
-                            o += par[P_TAIL_REWARD] * fval(c, par, kind)
-                    if math.isnan(o):  # no shifted evaluation
-                        cand[p] = u
-                        for t in range(p, k):
-                            cand[t + 1] = seq[t]
-                        ok, o, c = eval_from(cand, p, k + 1, seq, arr, objp, D)
-                        if not ok:
-                            continue
+                if frontloaded and (
+                    ub <= tol or (d >= 0.0 and ub / powa(greater(d, ctol), alpha) <= best_ratio)
+                ):
+                    continue
+                if frontloaded and fast and c <= safe:  # later nodes shifted by d, no exp each
+                    o = (objp[p - 1] if p > 0 else 0.0) + ub + pen[u]
+                    o += shifted_sum(seq, p, k, (ex, rs), objp, D, kind, d) if p < k else 0.0
+                    o += par[P_TAIL_REWARD] * fval(c, par, kind) if tail >= 0 else 0.0
+                ok = True
+                if math.isnan(o):  # no shifted evaluation: in full
+                    ok, o, c = eval_inserted(seq, k, p, u, B, D)
+                if not ok:
+                    continue
                 gain = o - pen[u] - obj
                 if gain <= tol:
                     continue
@@ -163,6 +158,17 @@ def insert_from(seq, k, used, B, D, lowest):  # type: ignore[no-untyped-def]
                 d2 = C[best_u, u] + C[u, nxt] - C[best_u, nxt] if nxt >= 0 else C[best_u, u]
                 lowest[u] = lesser(lesser(lowest[u], d1), d2)
     return k
+
+
+@njit(cache=True, nogil=True)
+def eval_inserted(seq, k, p, u, B, D):  # type: ignore[no-untyped-def]
+    """Evaluate ``seq[0:k]`` with ``u`` inserted before position ``p``, built in ``B``'s
+    candidate buffer: (feasible, objective, total cost) as :func:`eval_from` gives."""
+    cand, _, _, arr, objp = B
+    cand[p] = u
+    for t in range(p, k):
+        cand[t + 1] = seq[t]
+    return eval_from(cand, p, k + 1, seq, arr, objp, D)
 
 
 @njit(cache=True, nogil=True)
