@@ -142,6 +142,7 @@ class _Search:
         self.value = -math.inf
         self.leaf_bound = -math.inf
         self.lost = -math.inf  # the largest bound of a subtree left unsearched
+        self.pruned = -math.inf  # the largest bound of a subtree closed by the tolerance
         self.nodes = self.cuts = self.order = 0
         self.open: list[_Node] = []
         self.root_bound = math.inf
@@ -184,12 +185,13 @@ class _Search:
             bound = min(bound, got)
             history.append(bound)
             if not self.beats(bound):
+                self.pruned = max(self.pruned, bound)
                 return bound
             if self.stop(-math.inf) or self.lp.status() != "optimal":
                 self.lost = max(self.lost, bound)  # stopped, or no point to go on from
                 return bound
             if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - bound <= TAILING * max(
-                1.0, abs(bound)
+                self.lp.scale, abs(bound)
             ):
                 break
             rows, rlo, rhi = self.sep.cuts()
@@ -226,9 +228,13 @@ class _Search:
             heapq.heappush(self.open, _Node(-bound, self.order, bound, (*node.fix, (col, value))))
 
     def global_bound(self) -> float:
-        """The largest bound of what is left to search, the leaves and the incumbent."""
+        """The largest bound of what is left to search, of the leaves, of the subtrees
+        closed within the tolerance (not by the incumbent's value: a pruned bound up to
+        a relative :data:`~figop_opt.result.TOLERANCE` above it still counts) and the
+        incumbent."""
         top = -self.open[0].key if self.open else -math.inf
-        return min(self.root_bound, max(top, self.leaf_bound, self.lost, self.value))
+        rest = max(top, self.leaf_bound, self.lost, self.pruned, self.value)
+        return min(self.root_bound, rest)
 
     def run(self) -> None:
         root = _Node(0.0, 0, math.inf)
@@ -241,10 +247,13 @@ class _Search:
                 break
             node = heapq.heappop(self.open)
             if not self.beats(node.bound):
+                self.pruned = max(self.pruned, node.bound)
                 continue
             self.process(node, self.prm.cut_rounds)
             self.nodes += 1
         # Whatever stays open keeps its parent's bound: still valid.
+        closed = [n.bound for n in self.open if not self.beats(n.bound)]
+        self.pruned = max([self.pruned, *closed])
         self.open = [n for n in self.open if self.beats(n.bound)]
         heapq.heapify(self.open)
 
@@ -305,7 +314,7 @@ def _result(search: _Search, crit: AnyOf, t0: float, times: tuple[float, float])
     the grain) and the status; ``times`` are the compile and build seconds."""
     instance = search.instance
     bound = min(search.global_bound(), knapsack_bound(instance))
-    if search.grain is not None:
+    if search.grain is not None and math.isfinite(bound):  # -inf: no path at all
         bound = grain_floor(bound, search.grain)
     path, value = search.path, search.value
     if path is not None:

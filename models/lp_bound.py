@@ -257,8 +257,16 @@ class _Relaxation:
         self.m = self.arcs.shape[0]
         self.y_col = {int(v): self.m + t for t, v in enumerate(timed)}
         ncol = self.m + timed.size
+        profits = node_profits(inst, timed, np.asarray([graph.lb[int(v)] for v in timed]))
+        # HiGHS holds costs past 1e20 infinite and matrix entries under 1e-9 zero: the LP
+        # is solved in units of the largest profit and of the budget, and its bound
+        # scaled back, so that rewards and costs of any size give the same LP.
+        top = float(np.max(profits, initial=0.0))
+        self.scale = top if math.isfinite(top) and top > 0.0 else 1.0
+        limit = budget_limit(inst.budget)
+        per = limit if math.isfinite(limit) and limit > 0.0 else 1.0
         self.c = np.zeros(ncol)
-        self.c[self.m :] = node_profits(inst, timed, np.asarray([graph.lb[int(v)] for v in timed]))
+        self.c[self.m :] = profits / self.scale
         self.col_lo = np.zeros(ncol)
         if inst.end_mode == "fixed":
             self.col_lo[self.y_col[graph.sink]] = 1.0
@@ -275,7 +283,7 @@ class _Relaxation:
         self.h.addVars(ncol, self.col_lo, np.ones(ncol))
         self.h.changeColsCost(ncol, np.arange(ncol, dtype=np.int32), self.c)
         self.h.changeObjectiveSense(highspy.ObjSense.kMaximize)
-        self.add(*self._degree_rows(), [cost], [-math.inf], [budget_limit(inst.budget)])
+        self.add(*self._degree_rows(), [cost / per], [-math.inf], [limit / per])
         self.x = np.zeros(ncol)
 
     def _degree_rows(self) -> tuple[list[Row], list[float], list[float]]:
@@ -368,7 +376,8 @@ class _Relaxation:
 
     def certified(self, duals: NDArray[np.float64]) -> float:
         """The Lagrangian bound of the multipliers ``duals``, or of ``-duals`` (both are
-        valid; the smaller is kept, whichever sign convention the solver has)."""
+        valid; the smaller is kept, whichever sign convention the solver has), in the
+        instance's units."""
         a = self._matrix()
         lo, hi = np.asarray(self.lo), np.asarray(self.hi)
         best = math.inf
@@ -381,7 +390,7 @@ class _Relaxation:
             ends = np.where(reduced > 0, reduced * self.col_hi, reduced * self.col_lo)
             terms = np.concatenate([side, ends])
             best = min(best, float(terms.sum()) + MARGIN * (1.0 + float(np.abs(terms).sum())))
-        return best
+        return best * self.scale
 
 
 def _row(cols: NDArray[np.intp], y: int | None = None) -> Row:
@@ -503,7 +512,7 @@ def root_bound(
             break
         history.append(min(bound, history[-1]) if history else bound)
         if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - history[-1] <= TAILING * max(
-            1.0, abs(history[-1])
+            lp.scale, abs(history[-1])
         ):
             break
         rows, lo, hi = sep.cuts()
@@ -513,7 +522,7 @@ def root_bound(
         lp.add(rows, lo, hi)
         cuts += len(rows)
     best = history[-1] if history else math.inf
-    value = lp.value if history else math.nan
+    value = lp.value * lp.scale if history else math.nan
     runtime = time.perf_counter() - start
     logger.info("lp_bound: %d rounds, %d cuts, bound %.6g (%s), %.2f s", len(history), cuts,
                 best, "closed" if closed else "open", runtime)  # fmt: skip
