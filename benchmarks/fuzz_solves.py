@@ -1,5 +1,6 @@
-"""A fuzz run of every registered solver on random small instances, checked against a
-brute-force optimum (hostile-input issue): 0 infeasible paths, 0 results the evaluator
+"""A fuzz run of every registered solver and of the exact portfolio's bound stage
+(``lp``) on random small instances, checked against a brute-force optimum
+(hostile-input issue): 0 infeasible paths, 0 results the evaluator
 scores differently, 0 bounds below the optimum, 0 false OPTIMAL, 0 heuristic objectives
 above it, and no exception other than a ValueError refusal.
 
@@ -106,45 +107,56 @@ def _kwargs(name: str) -> dict[str, Any]:
 
 
 def check(seed: int, scaled: bool = False) -> list[tuple[str, str]]:
-    """Every solver on instance ``seed``: a list of (solver, outcome) pairs.  The
-    tolerance is relative to the optimum, with a floor of a unit reward's size (1, or
-    the reward factor of a scaled instance)."""
+    """Every solver on instance ``seed``, and the portfolio's bound stage ``lp``
+    (:mod:`figop_opt.models.lp_bound`, whose path is only the trivial one): a list of
+    (solver, outcome) pairs.  The tolerance is relative to the optimum, with a floor of
+    a unit reward's size (1, or the reward factor of a scaled instance)."""
+    from figop_opt.models import lp_bound
+
     inst = draw(seed, scaled)
     optimum, _ = brute_force(inst)
+    unit = scales(seed)[0] if scaled else 1.0
+    scale = max(unit, abs(optimum)) if math.isfinite(optimum) else unit
     out = []
-    for name in SOLVERS:
+    for name in [*SOLVERS, "lp"]:
         try:
-            res = get_solver(name).solve(inst, seed=seed, **_kwargs(name))
+            if name == "lp":
+                res = lp_bound.solve(inst, seed=seed, time_limit=120.0)
+            else:
+                res = get_solver(name).solve(inst, seed=seed, **_kwargs(name))
         except ValueError as exc:
             out.append((name, f"refused: {str(exc)[:60]}"))
             continue
         except Exception:
             out.append((name, "EXCEPTION " + traceback.format_exc(limit=2).splitlines()[-1]))
             continue
-        unit = scales(seed)[0] if scaled else 1.0
-        scale = max(unit, abs(optimum)) if math.isfinite(optimum) else unit
-        if res.path is None:
-            verdict = "no path" if not math.isfinite(optimum) else "NO PATH (one exists)"
-            out.append((name, verdict))
-            continue
-        ev = evaluate(inst, res.path)
-        if not (math.isfinite(res.objective) and math.isfinite(ev.objective)):
-            out.append((name, "NON-FINITE OBJECTIVE"))
-        elif res.bound is not None and not math.isfinite(res.bound):
-            out.append((name, "NON-FINITE BOUND"))
-        elif not ev.feasible:
-            out.append((name, "INFEASIBLE"))
-        elif abs(ev.objective - res.objective) > TOL * scale:
-            out.append((name, "MISEVALUATED"))
-        elif res.objective > optimum + TOL * scale:
-            out.append((name, "ABOVE THE OPTIMUM"))
-        elif res.bound is not None and res.bound < optimum - TOL * scale:
-            out.append((name, "BOUND BELOW THE OPTIMUM"))
-        elif res.solution.value == "optimal" and res.objective < optimum - 1e-4 * scale:
-            out.append((name, "FALSE OPTIMAL"))
-        else:
-            out.append((name, "ok"))
+        out.append((name, _verdict(inst, res, optimum, scale, bound_only=name == "lp")))
     return out
+
+
+def _verdict(inst: Instance, res: Any, optimum: float, scale: float, bound_only: bool) -> str:
+    """What is wrong with ``res`` against the brute force's ``optimum`` ("ok" if
+    nothing); a bound-only stage may have no path."""
+    if res.bound is not None and not math.isfinite(res.bound):
+        return "NON-FINITE BOUND"
+    if res.bound is not None and res.bound < optimum - TOL * scale:
+        return "BOUND BELOW THE OPTIMUM"
+    if res.path is None:
+        if bound_only or not math.isfinite(optimum):
+            return "no path"
+        return "NO PATH (one exists)"
+    ev = evaluate(inst, res.path)
+    if not (math.isfinite(res.objective) and math.isfinite(ev.objective)):
+        return "NON-FINITE OBJECTIVE"
+    if not ev.feasible:
+        return "INFEASIBLE"
+    if abs(ev.objective - res.objective) > TOL * scale:
+        return "MISEVALUATED"
+    if res.objective > optimum + TOL * scale:
+        return "ABOVE THE OPTIMUM"
+    if res.solution.value == "optimal" and res.objective < optimum - 1e-4 * scale:
+        return "FALSE OPTIMAL"
+    return "ok"
 
 
 def main() -> None:
@@ -173,13 +185,13 @@ def main() -> None:
     solves = sum(tally.values())
     print(
         f"machine: {machine()}; {args.instances} {'scaled ' if args.scaled else ''}instances "
-        f"(seeds {seeds.start}-"
-        f"{seeds.stop - 1}), {len(SOLVERS)} solvers, {solves} solves in {wall / 60:.1f} min\n"
+        f"(seeds {seeds.start}-{seeds.stop - 1}), {len(SOLVERS)} solvers and the lp stage, "
+        f"{solves} solves in {wall / 60:.1f} min\n"
     )
     kinds = sorted({k for _, k in tally})
     print("| solver | " + " | ".join(kinds) + " |")
     print("|---|" + "---:|" * len(kinds))
-    for name in SOLVERS:
+    for name in [*SOLVERS, "lp"]:
         print(f"| {name} | " + " | ".join(str(tally[(name, k)]) for k in kinds) + " |")
     print(f"\n{len(bad)} failures")
     for seed, name, verdict in bad[:50]:

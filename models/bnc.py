@@ -24,9 +24,11 @@ The profits ``r_v F(e_v)`` are exact for a constant ``F`` (the classic OP), wher
 search closes the gap; for a frontloaded ``F`` they over-estimate, so the bound is valid
 but the leaves do not meet the paths, and the answer is the incumbent with that bound.
 
-The result's bound is the largest of the incumbent's objective, the leaves' bounds and
-the open nodes' bounds, never above the root's; status ``OPTIMAL`` when that is within
-:data:`~figop_opt.result.TOLERANCE` of the incumbent.
+The result's bound is the largest of the incumbent's objective, the leaves' bounds, the
+bounds of the nodes closed within the tolerance and the open nodes' bounds, never above
+the root's.  Status ``OPTIMAL`` when that is within :data:`~figop_opt.result.TOLERANCE`
+of the incumbent; ``CONVERGED`` when every node is closed short of that (a frontloaded
+``F``); ``ITERATION_LIMIT`` at :attr:`BnCParams.node_limit`; else the criterion's.
 """
 
 from __future__ import annotations
@@ -143,6 +145,7 @@ class _Search:
         self.leaf_bound = -math.inf
         self.lost = -math.inf  # the largest bound of a subtree left unsearched
         self.pruned = -math.inf  # the largest bound of a subtree closed by the tolerance
+        self.node_limit_hit = False
         self.nodes = self.cuts = self.order = 0
         self.open: list[_Node] = []
         self.root_bound = math.inf
@@ -244,6 +247,7 @@ class _Search:
             self.root_bound = self.value if self.path is not None else 0.0
         while self.open and not self.stop(-math.inf):
             if self.prm.node_limit is not None and self.nodes >= self.prm.node_limit:
+                self.node_limit_hit = True
                 break
             node = heapq.heappop(self.open)
             if not self.beats(node.bound):
@@ -324,6 +328,10 @@ def _result(search: _Search, crit: AnyOf, t0: float, times: tuple[float, float])
         status = Termination.INFEASIBLE
     elif gap is not None and gap <= TOLERANCE:
         status = Termination.OPTIMAL
+    elif search.node_limit_hit:
+        status = Termination.ITERATION_LIMIT
+    elif not search.open and crit.reason() is None:
+        status = Termination.CONVERGED  # every node closed; the profits over-estimate F
     else:
         status = crit.termination
     stats = BnCStats(

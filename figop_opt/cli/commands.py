@@ -113,8 +113,8 @@ def _load(path: str, args: argparse.Namespace | None = None) -> Instance:
 
 #: The TOML table of each solver's parameters (the baselines are FIG-GLS's).
 _PARAMS_TABLE = {"exact": "exact", "dp": "dp", "dssr": "dssr", "milp": "milp",
-                 "cpsat": "cpsat", "routing": "routing", "gls": "gls", "op": "gls",
-                 "exp": "gls"}  # fmt: skip
+                 "cpsat": "cpsat", "bnc": "bnc", "routing": "routing", "gls": "gls",
+                 "op": "gls", "exp": "gls"}  # fmt: skip
 
 
 def _params_of(args: argparse.Namespace) -> dict[str, Any] | None:

@@ -121,6 +121,12 @@ SOLVERS: dict[str, SolverInfo] = {
             "OR-Tools CP-SAT circuit model, integer-scaled relaxation, certified",
         ),
         SolverInfo(
+            "bnc",
+            "figop_opt.models.bnc",
+            True,
+            "branch-and-cut on HiGHS's LP with subtour cuts, certified; closes F = 1",
+        ),
+        SolverInfo(
             "routing",
             "figop_opt.models.routing",
             False,

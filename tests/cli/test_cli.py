@@ -300,6 +300,11 @@ def test_solve_takes_params_from_toml_and_writes_the_milp_model(
     code, out, _ = run(["solve", str(inst), "--solver", "op", "--params", str(top), "--json"],
                        capsys)  # fmt: skip
     assert code == 0 and json.loads(out)["stats"]["params"]["max_alg"] == 4
+    every = tmp_path / "every.toml"  # each solver with parameters reads its own table
+    every.write_text("[bnc]\nnode_limit = 1\n[gls]\nmax_alg = 3\n")
+    code, out, _ = run(["solve", str(inst), "--solver", "bnc", "--params", str(every), "--json"],
+                       capsys)  # fmt: skip
+    assert code == 0 and json.loads(out)["provenance"]["params"] == {"node_limit": 1}
     lp = tmp_path / "m.lp"
     code, _, _ = run(["solve", str(inst), "--solver", "milp", "--write-model", str(lp)], capsys)
     assert code == 0 and lp.read_text().rstrip().endswith("end") and "max" in lp.read_text()

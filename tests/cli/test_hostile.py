@@ -329,7 +329,7 @@ def test_a_bad_file_size_cap_is_one_line(
                                                      capsys)  # fmt: skip
 
 
-@pytest.mark.parametrize("solver", ["dp", "dssr", "cpsat", "milp", "routing", "exact"])
+@pytest.mark.parametrize("solver", ["dp", "dssr", "cpsat", "milp", "bnc", "routing", "exact"])
 @pytest.mark.parametrize(("seed", "error"), [(-1, ValueError), (1.5, TypeError), (True, TypeError)])
 def test_every_exact_solver_names_a_bad_seed(solver: str, seed: object, error: type) -> None:
     """Before, the DP accepted any seed silently (it uses none) and CP-SAT took
@@ -340,7 +340,9 @@ def test_every_exact_solver_names_a_bad_seed(solver: str, seed: object, error: t
         get_solver(solver).solve(random_euclidean(6, seed=1), seed=seed, time_limit=5.0)
 
 
-@pytest.mark.parametrize("solver", ["dp", "dssr", "cpsat", "milp", "routing", "exact", "gls"])
+@pytest.mark.parametrize(
+    "solver", ["dp", "dssr", "cpsat", "milp", "bnc", "routing", "exact", "gls"]
+)
 @pytest.mark.parametrize(
     ("initial", "error"),
     [("0 1", TypeError), (5, TypeError), ([0, 1.5], TypeError), ([0, 99], IndexError),

@@ -4,6 +4,9 @@ the classic OP it proves the DP's optimum; its limits and bad input."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
 import pytest
 from helpers import FAMILIES, MODES, brute_force, random_instance
 
@@ -57,6 +60,64 @@ def test_a_node_limit_stops_it_with_a_valid_bound() -> None:
     assert res.stats["nodes"] <= 3 and res.path is not None
     assert res.bound is not None and res.bound >= res.objective
     assert res.stats["root_bound"] >= res.bound
+    assert res.status is Termination.ITERATION_LIMIT
+
+
+@pytest.mark.parametrize("seed", [*range(10), 54, 153, 252, 297, 351, 353, 366])
+def test_rewards_over_six_decades_keep_the_bound_above_the_optimum(seed: int) -> None:
+    """A node whose bound is within the tolerance of the incumbent is closed, but its
+    bound still counts: before, the result's bound fell to the incumbent's value, below
+    the optimum, on rewards spread over six decades (seeds 54-366 here, 2 of 300 in the
+    fuzz)."""
+    inst = random_instance(8, MODES[seed % 3], "logistic-steep", 11 * seed + 5)
+    rng = np.random.default_rng(seed)
+    inst = replace(inst, rewards=inst.rewards * 10.0 ** rng.uniform(0, 6, inst.n))
+    optimum, path = brute_force(inst)
+    res = bnc.solve(inst, params={"node_limit": 5000}, time_limit=600)
+    if path is None:
+        assert res.path is None and res.status is Termination.INFEASIBLE
+        return
+    assert res.bound is not None and res.bound >= optimum * (1 - 1e-9)
+    assert res.objective <= optimum * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("factor", [1e-250, 1e-30, 1e30, 1e250])
+def test_it_proves_the_same_optimum_at_any_reward_scale(factor: float) -> None:
+    """The LP is solved in units of the largest profit: HiGHS holds costs past 1e20
+    infinite and entries under 1e-9 zero, and before, such rewards were left unproved."""
+    base = random_euclidean(12, seed=3, budget=150.0, frontload=Constant())
+    ref = bnc.solve(base, time_limit=600)
+    inst = replace(base, rewards=base.rewards * factor)
+    res = bnc.solve(inst, time_limit=600)
+    assert ref.status is Termination.OPTIMAL and res.status is Termination.OPTIMAL
+    assert res.path == ref.path
+    assert res.bound is not None and res.bound / factor == pytest.approx(ref.bound, rel=1e-6)
+
+
+@pytest.mark.parametrize("factor", [1e-8, 1e8])
+def test_it_proves_the_same_optimum_at_any_cost_scale(factor: float) -> None:
+    base = random_euclidean(12, seed=5, budget=150.0, frontload=Constant(), end_mode="closed")
+    ref = bnc.solve(base, time_limit=600)
+    inst = replace(base, costs=base.costs * factor, budget=base.budget * factor)
+    res = bnc.solve(inst, time_limit=600)
+    assert ref.status is Termination.OPTIMAL and res.status is Termination.OPTIMAL
+    assert res.objective == pytest.approx(ref.objective, rel=1e-9)
+
+
+@pytest.mark.parametrize("n", [2, 6])
+def test_no_path_at_all_is_infeasible_without_a_bound(n: int) -> None:
+    """A fixed end out of reach: before, the bound of -inf raised OverflowError."""
+    inst = random_euclidean(n, seed=2, budget=1.0, frontload=Constant(), end_mode="fixed")
+    res = bnc.solve(inst, time_limit=60)
+    assert res.status is Termination.INFEASIBLE and res.path is None and res.bound is None
+
+
+def test_every_node_closed_short_of_a_proof_is_converged() -> None:
+    """A frontloaded F: the profits over-estimate, so the tree can close with a gap."""
+    inst = random_euclidean(9, seed=1, budget=150.0)
+    res = bnc.solve(inst, time_limit=600)
+    assert res.status in (Termination.OPTIMAL, Termination.CONVERGED)
+    assert res.bound is not None and res.bound >= brute_force(inst)[0] * (1 - 1e-9)
 
 
 def test_the_portfolio_hands_the_classic_op_past_64_nodes_to_it() -> None:
