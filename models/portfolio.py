@@ -24,7 +24,9 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   the branch-and-cut (:mod:`figop_opt.models.bnc`) for ``stage_share`` of the time,
   then CP-SAT from its path with the rest; with a frontloaded ``F`` the root LP with its
   subtour cuts (:mod:`figop_opt.models.lp_bound`) for :attr:`PortfolioParams.bound_share`
-  of the time, for a bound from the first seconds, then CP-SAT;
+  of the time, for a bound from the first seconds, then CP-SAT; beside them, for the
+  whole of a time limit, FIG-GLS with ``until_limit`` on a thread of its own (when the
+  thread budget has two), whose path the answer takes if it is better;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: the knapsack
   bound, and the root LP for ``bound_share`` of the time up to
@@ -43,6 +45,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -63,7 +66,8 @@ from figop_opt.models._incumbent import begin
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import Stats
-from figop_opt.stop import StoppingCriterion
+from figop_opt.stop import AnyOf, Deadline, StoppingCriterion
+from figop_opt.threads import threads
 
 logger = logging.getLogger(__name__)
 
@@ -181,6 +185,61 @@ class PortfolioParams(Params):
                 self._fail("classic_shares", "shares in (0, 1]", ValueError)
             out.append(float(v))
         object.__setattr__(self, "classic_shares", tuple(out))
+
+
+class _Flag:
+    """A stopping criterion that stops once its event is set (the helper's end)."""
+
+    def __init__(self, event: threading.Event) -> None:
+        self.event = event
+
+    @property
+    def termination(self) -> Termination:
+        return Termination.TIME_LIMIT
+
+    def __call__(self, best: float) -> bool:
+        return self.event.is_set()
+
+
+class _Helper:
+    """FIG-GLS (``until_limit``, one thread) beside the models past the label search's
+    size, for the whole of the time: the models' own first paths come from short
+    heuristic runs, so without it the answer's path could be below a FIG-GLS run of
+    the same time.  Started only under a time limit (an iteration-limited run stays
+    deterministic) and with a thread budget of two or more, so that it runs on a
+    core of its own; stopped as soon as the portfolio ends."""
+
+    def __init__(self, instance: Instance, crit: AnyOf, seed: int, initial: Sequence[int] | None):
+        self.done = threading.Event()
+        self.result: Result | None = None
+        stop = AnyOf(Deadline(crit.deadline()), _Flag(self.done))
+        params = gls.GLSParams(until_limit=True, threads=1)
+        self._thread = threading.Thread(
+            target=self._run, args=(instance, stop, seed, initial, params),
+            name="figop-exact-gls", daemon=True,
+        )  # fmt: skip
+        self._thread.start()
+
+    @staticmethod
+    def wanted(instance: Instance, crit: AnyOf, order: Sequence[str]) -> bool:
+        """Whether a helper runs: past the label search, on a clock, with two threads."""
+        return (
+            bool(order) and order[0] in ("bnc", "lp") and math.isfinite(crit.deadline())
+            and threads() >= 2 and gls.ready()
+        )  # fmt: skip
+
+    def _run(self, *args: Any) -> None:
+        instance, stop, seed, initial, params = args
+        try:
+            self.result = gls.solve(instance, stop=stop, seed=seed, initial=initial, params=params)
+        except Exception:  # the models' answer stands without it
+            logger.exception("exact: the FIG-GLS helper failed")
+
+    def finish(self) -> Result | None:
+        """Stop the helper and return its result (None if it failed)."""
+        self.done.set()
+        self._thread.join()
+        return self.result
 
 
 def _stage_params(order: Sequence[str], k: int) -> Any:
@@ -389,23 +448,33 @@ def solve(
     path = None if initial is None else list(initial)
     stages = list(range(len(order)))
     skipped: list[int] = []
-    while stages:
-        k = stages.pop(0)
-        res = METHODS[order[k]](
-            instance, stop=crit.share(portions[k]), seed=seed, initial=path,
-            params=_stage_params(order, k),
-        )  # fmt: skip
-        runs.append(_run_record(order[k], res))
-        best, bound = _keep(best, bound, res)
-        path = None if best.path is None else list(best.path)
-        if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
-            break
-        if _gap(best.objective, bound) <= prm.tolerance:
-            break
-        if k == 0 and tuple(order) == CLASSIC and _gap(best.objective, res.bound) > LABEL_GAP:
-            skipped, stages = stages[:-1], stages[-1:]
+    helper = _Helper(instance, crit, seed, path) if _Helper.wanted(instance, crit, order) else None
+    try:
+        while stages:
+            k = stages.pop(0)
+            res = METHODS[order[k]](
+                instance, stop=crit.share(portions[k]), seed=seed, initial=path,
+                params=_stage_params(order, k),
+            )  # fmt: skip
+            runs.append(_run_record(order[k], res))
+            best, bound = _keep(best, bound, res)
+            path = None if best.path is None else list(best.path)
+            if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
+                break
+            if _gap(best.objective, bound) <= prm.tolerance:
+                break
+            if k == 0 and tuple(order) == CLASSIC and _gap(best.objective, res.bound) > LABEL_GAP:
+                skipped, stages = stages[:-1], stages[-1:]
+    finally:  # an interrupt or an error stops the helper too
+        if helper is not None:
+            helper.done.set()
     assert best is not None
+    helped = helper.finish() if helper is not None else None
+    if helped is not None:
+        best, bound = _keep(best, bound, helped)
     status, bound = _status(best, bound, runs, prm.tolerance)
+    if helped is not None:
+        runs.append(_run_record("gls", helped))
     return Result.build(
         instance,
         best.path,

@@ -153,3 +153,40 @@ def test_an_instance_no_model_holds_gets_fig_gls_and_the_bounds(
     assert [r["method"] for r in res.stats["runs"]] == ["lp", "gls"]
     with pytest.raises(cpsat.TooLargeError, match=r"instance\.n: cpsat models at most"):
         cpsat.solve(inst, time_limit=30.0)
+
+
+def test_fig_gls_runs_beside_the_models_past_the_label_search() -> None:
+    """Past 64 reachable nodes, under a time limit and a budget of two threads, FIG-GLS
+    runs beside the stages; the answer is the best of all, and the helper's thread is
+    gone when the call returns.  The figures do not depend on the machine: only that the
+    helper ran and that nothing beat the answer."""
+    import threading
+
+    from figop_opt.heuristics import gls
+    from figop_opt.threads import thread_budget
+
+    gls.warm_up()
+    inst = random_euclidean(80, seed=3, budget=150.0, frontload=Constant())
+    with thread_budget(2):
+        res = portfolio.solve(inst, time_limit=3.0)
+    methods = [r["method"] for r in res.stats["runs"]]
+    assert methods[0] == "bnc" and methods[-1] == "gls"
+    assert res.objective >= max(r["objective"] or -math.inf for r in res.stats["runs"])
+    assert evaluate(inst, res.path).objective == pytest.approx(res.objective)
+    assert res.bound is not None and res.bound >= res.objective
+    assert not [t for t in threading.enumerate() if t.name == "figop-exact-gls"]
+
+
+def test_no_helper_without_a_clock_or_a_second_thread() -> None:
+    """An iteration-limited run stays deterministic, and a budget of one thread is kept."""
+    from figop_opt.stop import MaxIterations
+    from figop_opt.threads import thread_budget
+
+    small = random_euclidean(30, seed=3, budget=150.0, frontload=Constant())
+    with thread_budget(2):
+        res = portfolio.solve(small, stop=MaxIterations(10**9), params={"method": "bnc"})
+    assert [r["method"] for r in res.stats["runs"]] == ["bnc"]
+    inst = random_euclidean(80, seed=3, budget=150.0, frontload=Constant())
+    with thread_budget(1):
+        res = portfolio.solve(inst, time_limit=2.0)
+    assert "gls" not in [r["method"] for r in res.stats["runs"]]
