@@ -90,17 +90,23 @@ class Params:
     def _fail(self, name: str, what: str, error: type[Exception]) -> NoReturn:
         raise error(f"{type(self).__name__}.{name} must be {what}, got {getattr(self, name)!r}")
 
-    def _int(self, name: str, least: int | None = None, *, optional: bool = False) -> None:
-        """An int (None allowed when ``optional``), at least ``least``."""
+    def _int(
+        self, name: str, least: int | None = None, *, optional: bool = False,
+        most: int | None = None,
+    ) -> None:  # fmt: skip
+        """An int (None allowed when ``optional``), at least ``least``, at most ``most``."""
         value = getattr(self, name)
         if value is None and optional:
             return
-        what = "an int" + ("" if least is None else f" >= {least}")
+        if least is not None and most is not None:
+            what = f"an int in [{least}, {most}]"
+        else:
+            what = "an int" + ("" if least is None else f" >= {least}")
         if optional:
             what = "None or " + what
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             self._fail(name, what, TypeError)
-        if least is not None and value < least:
+        if (least is not None and value < least) or (most is not None and value > most):
             self._fail(name, what, ValueError)
         object.__setattr__(self, name, int(value))
 

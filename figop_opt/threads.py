@@ -13,7 +13,7 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["THREADS_ENV", "cpus", "thread_budget", "threads", "threads_capped"]
+__all__ = ["MAX_THREADS", "THREADS_ENV", "cpus", "thread_budget", "threads", "threads_capped"]
 
 
 def cpus() -> int:
@@ -26,6 +26,10 @@ def cpus() -> int:
 
 #: The environment variable that caps the threads of one solve (see :func:`threads`).
 THREADS_ENV = "FIGOP_THREADS"
+
+#: The most threads one solve may be given: HiGHS fails (or aborts the process) when
+#: asked for tens of thousands, and no machine this package runs on has more cores.
+MAX_THREADS = 1024
 
 _budget: list[int] = []
 
@@ -42,7 +46,7 @@ def threads() -> int:
     Raises
     ------
     ValueError
-        For a ``FIGOP_THREADS`` that is not an integer >= 1.
+        For a ``FIGOP_THREADS`` that is not an integer in [1, :data:`MAX_THREADS`].
     """
     if _budget:
         return _budget[-1]
@@ -53,8 +57,8 @@ def threads() -> int:
         n = int(given)
     except ValueError:
         n = 0
-    if n < 1:
-        raise ValueError(f"{THREADS_ENV} must be an integer >= 1, got {given!r}")
+    if not 1 <= n <= MAX_THREADS:
+        raise ValueError(f"{THREADS_ENV} must be an integer in [1, {MAX_THREADS}], got {given!r}")
     return n
 
 
@@ -72,10 +76,10 @@ def thread_budget(n: int) -> Iterator[int]:
     Raises
     ------
     ValueError
-        For an ``n`` that is not an int >= 1.
+        For an ``n`` that is not an int in [1, :data:`MAX_THREADS`].
     """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ValueError(f"threads must be an int >= 1, got {n!r}")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_THREADS:
+        raise ValueError(f"threads must be an int in [1, {MAX_THREADS}], got {n!r}")
     _budget.append(n)
     try:
         yield n

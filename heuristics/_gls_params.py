@@ -12,6 +12,7 @@ import numpy as np
 
 from figop_opt.params import Params
 from figop_opt.stats import Stats
+from figop_opt.threads import MAX_THREADS
 from figop_opt.threads import threads as thread_count
 
 __all__ = ["GLSParams", "GLSStats"]
@@ -204,16 +205,11 @@ class GLSParams(Params):
     TOML_TABLE: ClassVar[str] = "gls"
 
     def __post_init__(self) -> None:
-        for name in ("max_ls", "move_cap", "chains"):
+        for name in ("max_ls", "move_cap"):
             self._int(name, 1)
-        for name in (
-            "max_alg",
-            "or_opt_length",
-            "patience",
-            "threads",
-            "refill_tails",
-            "disturb_max",
-        ):
+        self._int("chains", 1, most=MAX_THREADS)
+        self._int("threads", 1, optional=True, most=MAX_THREADS)
+        for name in ("max_alg", "or_opt_length", "patience", "refill_tails", "disturb_max"):
             self._int(name, 1, optional=True)
         for name in ("restarts", "refill_length", "repair_candidates", "flip_length"):
             self._int(name, 0, optional=True)

@@ -61,6 +61,7 @@ from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, certified_gap, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import AnyOf, StoppingCriterion
+from figop_opt.threads import MAX_THREADS
 
 __all__ = ["BnCParams", "BnCStats", "solve"]
 
@@ -98,7 +99,7 @@ class BnCParams(Params):
         self._int("cut_rounds", 1)
         self._int("root_rounds", 1)
         self._int("node_limit", 0, optional=True)
-        self._int("threads", 1)
+        self._int("threads", 1, most=MAX_THREADS)
 
 
 @dataclass(frozen=True, eq=False)

@@ -55,7 +55,7 @@ from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
 from figop_opt.stats import ExactStats
 from figop_opt.stop import AnyOf, StoppingCriterion
-from figop_opt.threads import threads
+from figop_opt.threads import MAX_THREADS, threads
 
 __all__ = ["MAX_NODES", "CPSATParams", "CPSATStats", "TooLargeError", "map_status", "solve"]
 
@@ -192,7 +192,7 @@ class CPSATParams(Params):
             self._number(name, 0.0, open_low=True, optional=True)
         for name, least in (("segments", 1), ("max_rounds", 1), ("beam", 0)):
             self._int(name, least)
-        self._int("workers", 1, optional=True)
+        self._int("workers", 1, optional=True, most=MAX_THREADS)
         self._int("linearization_level", 0, optional=True)
         self._number("tolerance", 0.0, 1.0, open_high=True)
         for flag in ("pair_cuts", "log"):

@@ -100,7 +100,7 @@ from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination
 from figop_opt.stats import ExactStats
 from figop_opt.stop import StoppingCriterion
-from figop_opt.threads import threads_capped
+from figop_opt.threads import MAX_THREADS, threads_capped
 
 __all__ = [
     "MAX_NODES",
@@ -236,7 +236,7 @@ class MILPParams(Params):
         for name, least in (("cut_rounds", 0), ("prefixes", 0), ("max_rounds", 1), ("beam", 0),
                             ("segments", 1)):  # fmt: skip
             self._int(name, least)
-        self._int("threads", 1, optional=True)
+        self._int("threads", 1, optional=True, most=MAX_THREADS)
         for flag in ("pair_cuts", "log", "warm_start"):
             self._bool(flag)
         self._choice("formulation", ("auto", "mtz", "flow", "dfj"))

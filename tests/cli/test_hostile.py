@@ -421,3 +421,30 @@ def test_a_file_under_two_names_is_listed_twice(tmp_path: Path) -> None:
             FormatError, match=r"'b\.json' is listed twice \(the file of instances\[0\]\)"
         ):
             read_instance_set(folder / "manifest.json")
+
+
+@pytest.mark.parametrize(
+    ("solver", "field"), [("bnc", "threads"), ("milp", "threads"), ("cpsat", "workers"),
+                          ("gls", "threads"), ("gls", "chains")],
+)  # fmt: skip
+def test_thread_counts_past_the_cap_are_refused(
+    solver: str, field: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Before, ``threads = 100000`` for the branch-and-cut aborted the process inside
+    HiGHS, and ``FIGOP_THREADS=100000`` made the MILP end with status ``error``."""
+    inst = tmp_path / "i.json"
+    write_instance(random_euclidean(5, seed=1), inst)
+    params = tmp_path / "p.toml"
+    params.write_text(f"[{solver}]\n{field} = 100000\n")
+    line = one_line_exit_2(["solve", str(inst), "--solver", solver, "--params", str(params)],
+                           capsys)  # fmt: skip
+    assert field in line and "1024" in line
+
+
+def test_a_thread_cap_past_the_most_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    inst = tmp_path / "i.json"
+    write_instance(random_euclidean(5, seed=1), inst)
+    monkeypatch.setenv("FIGOP_THREADS", "100000")
+    assert "FIGOP_THREADS" in one_line_exit_2(["solve", str(inst), "--solver", "milp"], capsys)

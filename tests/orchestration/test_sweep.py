@@ -94,12 +94,14 @@ def test_the_thread_budget_nests_and_reads_the_environment(
     assert threads_capped() is None
     monkeypatch.setenv(THREADS_ENV, "2")
     assert threads() == 2 and threads_capped() == 2
-    for bad in ("0", "two", "1.5"):
+    for bad in ("0", "two", "1.5", "100000"):
         monkeypatch.setenv(THREADS_ENV, bad)
-        with pytest.raises(ValueError, match=f"FIGOP_THREADS must be an integer >= 1, got '{bad}'"):
+        message = rf"FIGOP_THREADS must be an integer in \[1, 1024\], got '{bad}'"
+        with pytest.raises(ValueError, match=message):
             threads()
-    for bad_n in (0, True, 1.0):
-        with pytest.raises(ValueError, match="threads must be an int >= 1"), thread_budget(bad_n):  # type: ignore[arg-type]
+    capped = r"threads must be an int in \[1, 1024\]"
+    for bad_n in (0, True, 1.0, 100000):
+        with pytest.raises(ValueError, match=capped), thread_budget(bad_n):  # type: ignore[arg-type]
             pass
 
 
