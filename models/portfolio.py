@@ -424,6 +424,43 @@ def _status(
     return (Termination.TIME_LIMIT if last is Termination.OPTIMAL else last), bound
 
 
+def _stages(
+    instance: Instance,
+    order: Sequence[str],
+    crit: AnyOf,
+    seed: int,
+    initial: Sequence[int] | None,
+    prm: PortfolioParams,
+) -> tuple[Result, float | None, list[dict[str, Any]], list[int]]:
+    """Run the stages of ``order``, each on its share of the time left and from the best
+    path so far, until one proves or every one has run.  Returns the best stage result,
+    the smallest bound, the stages' records and the stages skipped."""
+    portions = shares(order, params=prm)
+    runs: list[dict[str, Any]] = []
+    best: Result | None = None
+    bound: float | None = None
+    path = None if initial is None else list(initial)
+    stages = list(range(len(order)))
+    skipped: list[int] = []
+    while stages:
+        k = stages.pop(0)
+        res = METHODS[order[k]](
+            instance, stop=crit.share(portions[k]), seed=seed, initial=path,
+            params=_stage_params(order, k),
+        )  # fmt: skip
+        runs.append(_run_record(order[k], res))
+        best, bound = _keep(best, bound, res)
+        path = None if best.path is None else list(best.path)
+        if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
+            break
+        if _gap(best.objective, bound) <= prm.tolerance:
+            break
+        if k == 0 and tuple(order) == CLASSIC and _gap(best.objective, res.bound) > LABEL_GAP:
+            skipped, stages = stages[:-1], stages[-1:]
+    assert best is not None
+    return best, bound, runs, skipped
+
+
 @stoppable
 def solve(
     instance: Instance,
@@ -441,34 +478,14 @@ def solve(
     order = choose(instance) if prm.method == "auto" else [prm.method]
     if order == ["gls"]:
         return _unmodelled(instance, crit, t0, seed, initial, compile_time, prm)
-    portions = shares(order, params=prm)
-    runs: list[dict[str, Any]] = []
-    best: Result | None = None
-    bound: float | None = None
-    path = None if initial is None else list(initial)
-    stages = list(range(len(order)))
-    skipped: list[int] = []
-    helper = _Helper(instance, crit, seed, path) if _Helper.wanted(instance, crit, order) else None
+    helper = (
+        _Helper(instance, crit, seed, initial) if _Helper.wanted(instance, crit, order) else None
+    )
     try:
-        while stages:
-            k = stages.pop(0)
-            res = METHODS[order[k]](
-                instance, stop=crit.share(portions[k]), seed=seed, initial=path,
-                params=_stage_params(order, k),
-            )  # fmt: skip
-            runs.append(_run_record(order[k], res))
-            best, bound = _keep(best, bound, res)
-            path = None if best.path is None else list(best.path)
-            if res.status in (Termination.OPTIMAL, Termination.INFEASIBLE):
-                break
-            if _gap(best.objective, bound) <= prm.tolerance:
-                break
-            if k == 0 and tuple(order) == CLASSIC and _gap(best.objective, res.bound) > LABEL_GAP:
-                skipped, stages = stages[:-1], stages[-1:]
+        best, bound, runs, skipped = _stages(instance, order, crit, seed, initial, prm)
     finally:  # an interrupt or an error stops the helper too
         if helper is not None:
             helper.done.set()
-    assert best is not None
     helped = helper.finish() if helper is not None else None
     if helped is not None:
         best, bound = _keep(best, bound, helped)
