@@ -99,7 +99,10 @@ def _random_euclidean(
     rewards = rng.uniform(lo, hi, size=int(n))
     rewards[0] = 0.0
     diff = coords[:, None, :] - coords[None, :, :]
-    costs = np.sqrt((diff**2).sum(axis=-1))
+    with np.errstate(over="ignore"):
+        costs = np.sqrt((diff**2).sum(axis=-1))
+    if not np.all(np.isfinite(costs)):
+        raise ValueError(f"side {side!r} gives costs past a float's range")
     end = {"free": None, "fixed": 1, "closed": 0}[end_mode]
     return Instance(
         costs=costs,
@@ -160,13 +163,19 @@ def _clustered_draw(
     member = rng.integers(0, k, size=n)
     coords = np.clip(centres[member] + rng.normal(0.0, spread, size=(n, 2)), 0.0, side)
     coords[0] = rng.uniform(0.0, side, size=2)
-    rewards = 1.0 + rng.pareto(tail, size=n)
-    rewards[0] = 0.0
-    diff = coords[:, None, :] - coords[None, :, :]
-    costs = np.sqrt((diff**2).sum(axis=-1))
-    if asymmetry > 0:
-        costs = costs * rng.uniform(1.0, 1.0 + asymmetry, size=costs.shape)
-        np.fill_diagonal(costs, 0.0)
+    with np.errstate(over="ignore"):
+        rewards = 1.0 + rng.pareto(tail, size=n)
+        rewards[0] = 0.0
+        diff = coords[:, None, :] - coords[None, :, :]
+        costs = np.sqrt((diff**2).sum(axis=-1))
+        if asymmetry > 0:
+            costs = costs * rng.uniform(1.0, 1.0 + asymmetry, size=costs.shape)
+            np.fill_diagonal(costs, 0.0)
+    if not (np.all(np.isfinite(costs)) and np.all(np.isfinite(rewards))):
+        raise ValueError(
+            f"side {side!r}, spread {spread!r}, tail {tail!r} and asymmetry {asymmetry!r} "
+            "give costs or rewards past a float's range"
+        )
     return coords, rewards, costs
 
 

@@ -367,16 +367,19 @@ def _cmd_convert(args: argparse.Namespace) -> int:
 
 
 def _random_instance(args: argparse.Namespace, n: int, seed: int, budget: float) -> Instance:
-    if args.shape == "uniform":
-        if args.asymmetry:
-            raise UsageError("--asymmetry applies to --shape clustered only")
-        return random_euclidean(
-            n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end
-        )
-    return random_clustered(
-        n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end,
-        asymmetry=args.asymmetry,
-    )  # fmt: skip
+    if args.shape == "uniform" and args.asymmetry:
+        raise UsageError("--asymmetry applies to --shape clustered only")
+    try:
+        if args.shape == "uniform":
+            return random_euclidean(
+                n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end
+            )
+        return random_clustered(
+            n, seed=seed, budget=budget, frontload=args.frontload, end_mode=args.end,
+            asymmetry=args.asymmetry,
+        )  # fmt: skip
+    except ValueError as exc:  # a combination of options past a float's range
+        raise UsageError(str(exc)) from None
 
 
 def _cmd_random(args: argparse.Namespace) -> int:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import stat
 from pathlib import Path
@@ -448,3 +449,31 @@ def test_a_thread_cap_past_the_most_is_one_line(
     write_instance(random_euclidean(5, seed=1), inst)
     monkeypatch.setenv("FIGOP_THREADS", "100000")
     assert "FIGOP_THREADS" in one_line_exit_2(["solve", str(inst), "--solver", "milp"], capsys)
+
+
+def test_generator_options_past_a_floats_range_are_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Before, ``--asymmetry 1e308`` ended in a traceback from the instance's check."""
+    out = tmp_path / "r.json"
+    argv = ["random", str(out), "--nodes", "20", "--shape", "clustered", "--asymmetry", "1e308"]
+    assert "asymmetry 1e+308" in one_line_exit_2(argv, capsys)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("shape", "kwargs"),
+    [("uniform", {"side": 1e200}), ("clustered", {"side": 1e200}),
+     ("clustered", {"tail": 1e-300}), ("clustered", {"asymmetry": 1e308})],
+)  # fmt: skip
+def test_generators_name_arguments_past_a_floats_range(shape: str, kwargs: dict) -> None:
+    import warnings
+
+    from figop_opt.generate import random_clustered
+
+    make = random_euclidean if shape == "uniform" else random_clustered
+    name = next(iter(kwargs))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow warning on the way either
+        with pytest.raises(ValueError, match=re.escape(f"{name} {kwargs[name]!r}")):
+            make(20, **kwargs)  # type: ignore[operator]
