@@ -468,7 +468,7 @@ def _cmd_mission(args: argparse.Namespace) -> int:
         why = f"time: the {left:.0f} s left reached no frontier"
     print(
         f"{grid.name} ({trace.planner}): ended at {trace.end_time:.0f} s of "
-        f"{trace.duration:.0f} s ({why}), free area covered {trace.final_free_coverage:.0f} "
+        f"{trace.duration:.6g} s ({why}), free area covered {trace.final_free_coverage:.0f} "
         f"of {trace.reachable_area:.0f} m^2 reachable "
         f"({100 * trace.final_free_coverage / trace.reachable_area:.1f} %; sensor footprint "
         f"{trace.final_coverage:.0f} m^2), time to 95 %: "

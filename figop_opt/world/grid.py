@@ -137,9 +137,13 @@ class GridMap:
         return (self.shape[1] * self.resolution, self.shape[0] * self.resolution)
 
     def cell_of(self, x: float, y: float) -> tuple[int, int] | None:
-        """The ``(row, col)`` holding world point ``(x, y)``, or None outside the map."""
-        col = math.floor((x - self.origin[0]) / self.resolution)
-        row = math.floor((y - self.origin[1]) / self.resolution)
+        """The ``(row, col)`` holding world point ``(x, y)``, or None outside the map (a
+        point too far out for a float's cell index included)."""
+        fc = (x - self.origin[0]) / self.resolution
+        fr = (y - self.origin[1]) / self.resolution
+        if not (math.isfinite(fc) and math.isfinite(fr)):
+            return None
+        col, row = math.floor(fc), math.floor(fr)
         if 0 <= row < self.shape[0] and 0 <= col < self.shape[1]:
             return (row, col)
         return None

@@ -477,3 +477,11 @@ def test_generators_name_arguments_past_a_floats_range(shape: str, kwargs: dict)
         warnings.simplefilter("error")  # no overflow warning on the way either
         with pytest.raises(ValueError, match=re.escape(f"{name} {kwargs[name]!r}")):
             make(20, **kwargs)  # type: ignore[operator]
+
+
+def test_a_start_too_far_out_for_a_cell_index_is_outside_the_map(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Before, ``--start 1e308,5`` ended in an OverflowError traceback."""
+    argv = ["mission", "--out", str(tmp_path / "m.json"), "--start", "1e308,5", "--duration", "5"]
+    assert "outside the map" in one_line_exit_2(argv, capsys)
