@@ -22,6 +22,13 @@ __all__ = ["GridMap"]
 
 #: 8-connectivity, the robot's motion model on the grid.
 EIGHT = np.ones((3, 3), dtype=bool)
+#: The cell sizes a map may have, m: from a tenth of a millimetre to a kilometre (real
+#: maps are 0.01-1 m), so that the sensor, the clearances and the costs stay in range.
+RESOLUTION_RANGE = (1e-4, 1e3)
+#: The largest distance of a map's origin from 0, m: far past any site, and near enough
+#: that the cells' centres keep their millimetres in a float.
+MAX_ORIGIN = 1e9
+
 #: The most cells a generated or coarsened map may have (a 1.4 km square at 0.2 m), so
 #: that a resolution or a factor far off is refused before the grid is allocated.
 MAX_CELLS = 50_000_000
@@ -91,6 +98,9 @@ class GridMap:
         occ.setflags(write=False)
         object.__setattr__(self, "occupied", occ)
         res = _finite_positive("resolution", self.resolution)
+        if not RESOLUTION_RANGE[0] <= res <= RESOLUTION_RANGE[1]:
+            low, high = RESOLUTION_RANGE
+            raise ValueError(f"resolution must be in [{low:g}, {high:g}] m, got {res!r}")
         object.__setattr__(self, "resolution", res)
         try:
             ox, oy = (float(v) for v in self.origin)
@@ -98,6 +108,8 @@ class GridMap:
             raise ValueError(f"origin must be two numbers (x, y), got {self.origin!r}") from None
         if not (math.isfinite(ox) and math.isfinite(oy)):
             raise ValueError(f"origin must be finite, got {self.origin!r}")
+        if max(abs(ox), abs(oy)) > MAX_ORIGIN:
+            raise ValueError(f"origin must be within {MAX_ORIGIN:g} m of 0, got {self.origin!r}")
         object.__setattr__(self, "origin", (ox, oy))
         risk = np.zeros(occ.shape) if self.risk is None else np.array(self.risk, dtype=float)
         if risk.shape != occ.shape:

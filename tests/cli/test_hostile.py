@@ -485,3 +485,25 @@ def test_a_start_too_far_out_for_a_cell_index_is_outside_the_map(
     """Before, ``--start 1e308,5`` ended in an OverflowError traceback."""
     argv = ["mission", "--out", str(tmp_path / "m.json"), "--start", "1e308,5", "--duration", "5"]
     assert "outside the map" in one_line_exit_2(argv, capsys)
+
+
+@pytest.mark.parametrize(
+    ("resolution", "origin", "fragment"),
+    [("1.0e+300", "[0.0, 0.0, 0.0]", "resolution"), ("1.0e-300", "[0.0, 0.0, 0.0]", "resolution"),
+     ("0.5", "[1.0e+308, 0.0, 0.0]", "origin")],
+)  # fmt: skip
+def test_map_scales_past_physical_sense_are_one_line(
+    resolution: str, origin: str, fragment: str, tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:  # fmt: skip
+    """Before, a resolution of 1e300 m ended in an OverflowError, 1e-300 m in a
+    ZeroDivisionError, and an origin at 1e308 m put the start inside a wall."""
+    rows = [b"\x00" * 8] + [b"\x00" + b"\xfe" * 6 + b"\x00"] * 6 + [b"\x00" * 8]
+    (tmp_path / "m.pgm").write_bytes(b"P5\n8 8\n255\n" + b"".join(rows))
+    (tmp_path / "m.yaml").write_text(
+        f"image: m.pgm\nresolution: {resolution}\norigin: {origin}\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    argv = ["mission", "--map", str(tmp_path / "m.yaml"), "--out", str(tmp_path / "t.json"),
+            "--duration", "5"]  # fmt: skip
+    assert fragment in one_line_exit_2(argv, capsys)
