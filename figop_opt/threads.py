@@ -13,7 +13,15 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["MAX_THREADS", "THREADS_ENV", "cpus", "thread_budget", "threads", "threads_capped"]
+__all__ = [
+    "MAX_THREADS",
+    "THREADS_ENV",
+    "cpus",
+    "max_workers",
+    "thread_budget",
+    "threads",
+    "threads_capped",
+]
 
 
 def cpus() -> int:
@@ -22,6 +30,16 @@ def cpus() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
         return max(1, os.cpu_count() or 1)
+
+
+def max_workers() -> int:
+    """The most processes a sweep's pool may start: the CPUs, or 64 if fewer.
+
+    Each process holds the solver stack (numpy, numba, HiGHS, OR-Tools: a few hundred
+    MB), and processes past the cores only slow each other; a request for thousands
+    would exhaust the machine's memory before it solved anything.
+    """
+    return max(64, cpus())
 
 
 #: The environment variable that caps the threads of one solve (see :func:`threads`).

@@ -66,8 +66,10 @@ def int_arg(text: str, *, name: str, minimum: int, maximum: int | None = None) -
 
 
 def workers_arg(text: str) -> int:
-    """``--workers``: a process count, at least 1."""
-    return int_arg(text, name="--workers", minimum=1)
+    """``--workers``: a process count, from 1 to :func:`figop_opt.threads.max_workers`."""
+    from figop_opt.threads import max_workers
+
+    return int_arg(text, name="--workers", minimum=1, maximum=max_workers())
 
 
 def threads_arg(text: str) -> int:

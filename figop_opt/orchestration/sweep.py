@@ -30,7 +30,14 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, TypeVar
 
-from figop_opt.threads import THREADS_ENV, cpus, thread_budget, threads, threads_capped
+from figop_opt.threads import (
+    THREADS_ENV,
+    cpus,
+    max_workers,
+    thread_budget,
+    threads,
+    threads_capped,
+)
 
 __all__ = [
     "THREADS_ENV",
@@ -290,6 +297,8 @@ def _run_tasks(
         workers = cpus()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be an int >= 1, got {workers!r}")
+    if workers > max_workers():
+        raise ValueError(f"workers must be at most {max_workers()} here, got {workers!r}")
     store.repair()
     known = store.keys()
     todo = list({key(t): t for t in tasks if key(t) not in known}.values())

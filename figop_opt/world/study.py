@@ -540,11 +540,12 @@ def _regularization(out: io.StringIO, reg: Sequence[dict[str, Any]], at_label: s
         "|---|---|---|---|---|---|\n"
     )
     for p, rs in _by_planner(reg):
-        h = np.degrees(np.concatenate([r["headings"] for r in rs]))
-        out.write(
-            f"| {p} | {len(rs)} | {np.median(h):.1f} | {h.mean():.1f} "
-            f"| {np.percentile(h, 75):.1f} | {_ms([r['coverage_30'] for r in rs], 0)} |\n"
-        )
+        h = np.degrees(np.concatenate([np.asarray(r["headings"], dtype=float) for r in rs]))
+        stats = (  # no heading change at all: missions too short for two episodes
+            f"{np.median(h):.1f} | {h.mean():.1f} | {np.percentile(h, 75):.1f}"
+            if h.size else "- | - | -"
+        )  # fmt: skip
+        out.write(f"| {p} | {len(rs)} | {stats} | {_ms([r['coverage_30'] for r in rs], 0)} |\n")
     out.write("\n")
 
 

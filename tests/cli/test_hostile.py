@@ -507,3 +507,41 @@ def test_map_scales_past_physical_sense_are_one_line(
     argv = ["mission", "--map", str(tmp_path / "m.yaml"), "--out", str(tmp_path / "t.json"),
             "--duration", "5"]  # fmt: skip
     assert fragment in one_line_exit_2(argv, capsys)
+
+
+@pytest.mark.parametrize("command", [["certify", "SET"], ["study", "missions", "--out", "OUT"]])
+def test_a_pool_of_thousands_of_processes_is_refused(
+    command: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Before, ``--workers 100000`` started processes until the machine gave out."""
+    folder = tmp_path / "set"
+    write_instance_set([("a", random_euclidean(5, seed=1))], folder, name="set")
+    argv = [str(folder) if a == "SET" else str(tmp_path / "o") if a == "OUT" else a
+            for a in command]  # fmt: skip
+    with pytest.raises(SystemExit) as exc:  # an option error: argparse's usage and one line
+        main([*argv, "--workers", "100000"])
+    assert exc.value.code == 2
+    assert "--workers must be at most" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_study_of_missions_too_short_for_an_episode_reports(tmp_path: Path) -> None:
+    """Before, the regularization table of missions without a heading change raised
+    IndexError (the percentile of nothing)."""
+    import io
+
+    from figop_opt.world.study import _regularization
+
+    out = io.StringIO()
+    _regularization(out, [{"planner": "FIG-OP", "headings": [], "coverage_30": 1.0}], "30 min")
+    assert "| - | - | - |" in out.getvalue()
+
+
+def test_the_api_refuses_a_pool_past_the_most_workers(tmp_path: Path) -> None:
+    from figop_opt.orchestration.certify import certify
+    from figop_opt.threads import max_workers
+
+    folder = tmp_path / "set"
+    write_instance_set([("a", random_euclidean(5, seed=1))], folder, name="set")
+    with pytest.raises(ValueError, match=f"workers must be at most {max_workers()}"):
+        certify(folder, ["greedy"], out=tmp_path / "c", workers=max_workers() + 1)
