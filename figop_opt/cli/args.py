@@ -12,6 +12,7 @@ from typing import NoReturn
 
 from figop_opt.frontload import PAPER_FIG, Constant, Exponential, Frontload, Logistic
 from figop_opt.io.errors import INTEGER, NUMBER
+from figop_opt.threads import max_workers
 
 __all__ = [
     "EXIT_BAD_INPUT",
@@ -67,8 +68,6 @@ def int_arg(text: str, *, name: str, minimum: int, maximum: int | None = None) -
 
 def workers_arg(text: str) -> int:
     """``--workers``: a process count, from 1 to :func:`figop_opt.threads.max_workers`."""
-    from figop_opt.threads import max_workers
-
     return int_arg(text, name="--workers", minimum=1, maximum=max_workers())
 
 
