@@ -221,7 +221,7 @@ class _Helper:
         self._thread.start()
 
     @staticmethod
-    def wanted(instance: Instance, crit: AnyOf, order: Sequence[str]) -> bool:
+    def wanted(crit: AnyOf, order: Sequence[str]) -> bool:
         """Whether a helper runs: past the label search, on a clock, with two threads."""
         return (
             bool(order) and order[0] in ("bnc", "lp") and math.isfinite(crit.deadline())
@@ -478,9 +478,7 @@ def solve(
     order = choose(instance) if prm.method == "auto" else [prm.method]
     if order == ["gls"]:
         return _unmodelled(instance, crit, t0, seed, initial, compile_time, prm)
-    helper = (
-        _Helper(instance, crit, seed, initial) if _Helper.wanted(instance, crit, order) else None
-    )
+    helper = _Helper(instance, crit, seed, initial) if _Helper.wanted(crit, order) else None
     try:
         best, bound, runs, skipped = _stages(instance, order, crit, seed, initial, prm)
     finally:  # an interrupt or an error stops the helper too
