@@ -20,6 +20,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
 import zlib
 from pathlib import Path
 from typing import Any
@@ -98,21 +99,43 @@ def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
     return pixels * (255.0 / (255.0 if maxval <= 255 else 65535.0))
 
 
-def _ros_yaml(data: bytes, source: str) -> dict[str, Any]:
-    """A map_server YAML read with PyYAML's safe loader: a mapping of keys to values."""
+#: A YAML 1.2 float (the core schema's, which ROS's yaml-cpp reads): PyYAML follows
+#: YAML 1.1, where ``1.0e308`` and ``1e-3`` (no sign, or no dot, in the exponent) are
+#: strings.
+_FLOAT_12 = r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"
+
+
+def _loader() -> Any:
+    """PyYAML's safe loader that also reads YAML 1.2's floats as numbers."""
     import yaml  # PyYAML: only for a ROS map's YAML
+
+    class MapLoader(yaml.SafeLoader):
+        pass
+
+    MapLoader.add_implicit_resolver(
+        "tag:yaml.org,2002:float", re.compile(_FLOAT_12), list("-+0123456789.")
+    )
+    return MapLoader
+
+
+def _ros_yaml(data: bytes, source: str) -> dict[str, Any]:
+    """A map_server YAML read with PyYAML's safe loader (and YAML 1.2's floats): a
+    mapping of keys to values."""
+    import yaml  # PyYAML: only for a ROS map's YAML
+
+    loader = _loader()
 
     try:
         # A map_server file has no use for anchors and aliases; refused, an alias bomb
         # (a few lines that expand to billions of nodes) never gets built.
-        for event in yaml.parse(data, Loader=yaml.SafeLoader):
+        for event in yaml.parse(data, Loader=loader):
             if isinstance(event, yaml.AliasEvent):
                 mark = event.start_mark
                 raise FormatError(
                     "YAML aliases (*name) are not supported in a map file", source=source,
                     line=None if mark is None else mark.line + 1,
                 )  # fmt: skip
-        cfg = yaml.safe_load(data)
+        cfg = yaml.load(data, Loader=loader)  # a SafeLoader: plain data only
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         raise FormatError(
