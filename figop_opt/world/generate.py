@@ -43,6 +43,7 @@ import numpy as np
 from scipy import ndimage
 
 from figop_opt._random import as_generator
+from figop_opt.world import _portable as portable
 from figop_opt.world.grid import EIGHT, GridMap, check_cells
 
 __all__ = [
@@ -104,8 +105,8 @@ def terrain_risk(
     _fraction("rough", rough)
     _fraction("patches", patches, top=False)
     clearance = ndimage.distance_transform_edt(free) * resolution - resolution / 2
-    wall = WALL_RISK * np.exp(-np.maximum(clearance, 0.0) / WALL_DECAY)
-    field = ndimage.gaussian_filter(
+    wall = WALL_RISK * portable.exp(-np.maximum(clearance, 0.0) / WALL_DECAY)
+    field = portable.gaussian_filter(
         rng.standard_normal(free.shape), sigma=ROUGH_LENGTH / resolution, mode="reflect"
     )
     patch = np.zeros(free.shape)
@@ -403,7 +404,7 @@ def mine(
                 rock |= (np.abs(y[:, None] - gy) <= pitch / 2) & (np.abs(x[None, :] - cx) <= pw / 4)
     if roughness > 0:
         depth = ndimage.distance_transform_edt(rock) * res  # into the rock
-        noise = ndimage.gaussian_filter(rng.random((rows, cols)), sigma=max(1.0, 1.5 / res))
+        noise = portable.gaussian_filter(rng.random((rows, cols)), sigma=max(1.0, 1.5 / res))
         noise = (noise - noise.min()) / max(float(np.ptp(noise)), 1e-12)
         rock &= depth > roughness * noise  # erode only: passages get wider, never narrower
     rock[0, :] = rock[-1, :] = rock[:, 0] = rock[:, -1] = True

@@ -43,10 +43,10 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
 from figop_opt._random import as_generator
+from figop_opt.world import _portable as portable
 from figop_opt.world.grid import GridMap
 from figop_opt.world.sensing import Scan
 
@@ -215,7 +215,7 @@ class LocalMap:
             z = self.rng.standard_normal(truth.shape)
             length = self.risk_correlation / res
             if length > 0:
-                z = ndimage.gaussian_filter(z, sigma=length, mode="wrap")
+                z = portable.gaussian_filter(z, sigma=length, mode="wrap")
                 # A Gaussian kernel of width s (cells) shrinks the variance of white noise
                 # to 1 / (4 pi s^2) in 2D; bring it back to one.
                 z *= math.sqrt(4.0 * math.pi) * length

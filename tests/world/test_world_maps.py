@@ -3,17 +3,24 @@
 
 from __future__ import annotations
 
+import math
+import os
+import re
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 from helpers import DATA, MAPS, RESOLUTION, shipped_maps
+from numpy._core._multiarray_umath import __cpu_baseline__
 from scipy import ndimage
 
 from figop_opt.io.errors import FormatError
 from figop_opt.world import GridMap, cave, load_map, load_pgm, load_ros_map, maze, mine, subway
-from figop_opt.world.generate import station, terrain_risk
+from figop_opt.world._portable import gaussian_filter, gaussian_kernel
+from figop_opt.world.generate import WALL_DECAY, WALL_RISK, station, terrain_risk
 
 BAD = DATA / "bad_maps"
 
@@ -145,6 +152,75 @@ def test_every_world_has_a_terrain_risk_model(make: Any) -> None:
     assert not np.array_equal(risk, np.asarray(plain.risk))
 
 
+def test_terrain_risk_takes_the_c_librarys_exp_on_every_machine() -> None:
+    """The wall risk is ``WALL_RISK * exp(-clearance / WALL_DECAY)`` with the C
+    library's ``exp`` to the bit, not numpy's (whose AVX-512 path differs in the last
+    bit), so that a world and its published instances are the same on every machine."""
+    free = np.zeros((40, 40), dtype=bool)
+    free[3:37, 5:33] = True
+    risk = terrain_risk(free, 0.1, np.random.default_rng(0), rough=0.0, patches=0.0)
+    clearance = ndimage.distance_transform_edt(free) * 0.1 - 0.05
+    walls = [WALL_RISK * math.exp(-max(c, 0.0) / WALL_DECAY) for c in clearance[free].tolist()]
+    expected = [1.0 - (1.0 - w) * (1.0 - 0.0) for w in walls]  # no patches: the wall's
+    assert risk[free].tolist() == expected
+
+
+_DIGESTS = """
+import sys
+import numpy as np
+from figop_opt.world import _portable
+from figop_opt.world.generate import GENERATORS
+z = np.random.default_rng(5).standard_normal((64, 80))
+blur = _portable.gaussian_filter(z, 7.5, mode="wrap").tobytes().hex()
+print(*(GENERATORS[w](s).digest() for w in GENERATORS for s in (0, 1)), blur[:4096])
+"""
+
+
+def test_worlds_have_the_same_bits_without_numpys_cpu_dispatch() -> None:
+    """Every generator's world (digest) and the portable Gaussian filter are the same
+    bits with numpy's CPU-specific code paths (AVX2, AVX-512) as with its baseline
+    alone: what a machine without them would make, so published sets are made again
+    byte for byte anywhere."""
+
+    def run(env: dict[str, str]) -> str:
+        done = subprocess.run([sys.executable, "-c", _DIGESTS], capture_output=True,
+                              text=True, env=env, check=True)  # fmt: skip
+        return done.stdout
+
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NPY_")}
+    baseline = {**env, "NPY_ENABLE_CPU_FEATURES": " ".join(__cpu_baseline__)}
+    assert run(env) == run(baseline)
+
+
+def test_the_portable_gaussian_filter_is_scipys_to_the_last_bits() -> None:
+    z = np.random.default_rng(0).standard_normal((50, 70))
+    for sigma in (0.7, 2.5, 15.0):
+        for mode in ("reflect", "wrap"):
+            ours = gaussian_filter(z, sigma, mode=mode)
+            np.testing.assert_allclose(ours, ndimage.gaussian_filter(z, sigma, mode=mode),
+                                       rtol=0, atol=1e-14)  # fmt: skip
+    kernel = gaussian_kernel(2.0)
+    assert len(kernel) == 17 and math.fsum(kernel.tolist()) == pytest.approx(1.0, abs=1e-15)
+    assert kernel[8] == 1.0 / math.fsum(math.exp(-i * i / 8.0) for i in range(-8, 9))
+    np.testing.assert_array_equal(gaussian_filter(z, 0.0), z)
+
+
+def test_world_code_takes_exp_and_the_gaussian_filter_from_portable() -> None:
+    """numpy's exp, log and power and SciPy's gaussian_filter differ between CPUs in
+    the last bit; the world model must not call them (``_portable`` instead)."""
+    world = Path(__file__).parents[2] / "figop_opt" / "world"
+    banned = re.compile(r"np\.(exp|exp2|expm1|log|log1p|log2|log10|power|tanh|arctan2)\(|"
+                        r"gaussian_filter\(")  # fmt: skip
+    for path in sorted(world.glob("*.py")):
+        if path.name == "_portable.py":
+            continue
+        for line in path.read_text().splitlines():
+            code = line.split("#")[0]
+            assert not banned.search(code.replace("portable.gaussian_filter(", "")), (
+                f"{path.name}: {line.strip()}"
+            )
+
+
 def test_terrain_risk_refuses_bad_values() -> None:
     rng = np.random.default_rng(0)
     free = np.ones((20, 20), dtype=bool)
@@ -211,6 +287,20 @@ def test_pgm_semantics_unknown_is_obstacle_and_rows_flip(tmp_path: Path) -> None
     r = load_ros_map(tmp_path / "m.yaml")
     assert r.resolution == 0.25 and r.origin == (-1.5, 2.0)
     assert np.array_equal(r.occupied, g.occupied)
+
+
+def test_a_map_yaml_reads_yaml_1_2_floats_as_numbers(tmp_path: Path) -> None:
+    """ROS's yaml-cpp reads ``2.5e-1`` and ``1e1`` as numbers; PyYAML's YAML 1.1 as
+    strings: the loader takes YAML 1.2's floats, and a quoted one stays a string."""
+    _write_pgm(tmp_path / "m.pgm", np.array([[254, 0, 205], [254, 254, 254]]))
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 2.5e-1\norigin: [-15e-1, 1e1, 0]\nnegate: 0\n"
+    )
+    r = load_ros_map(tmp_path / "m.yaml")
+    assert r.resolution == 0.25 and r.origin == (-1.5, 10.0)
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: '2.5e-1'\n")
+    with pytest.raises(FormatError, match="resolution"):
+        load_ros_map(tmp_path / "m.yaml")
 
 
 @pytest.mark.parametrize("maxval", [1, 100, 255, 1000, 65535])
