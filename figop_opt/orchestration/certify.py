@@ -34,7 +34,7 @@ import math
 import os
 import statistics
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -454,8 +454,17 @@ def _label(row: Mapping[str, Any], seeded: bool = False) -> str:
     return str(row["solver"]) + (f" ({', '.join(parts)})" if parts else "")
 
 
-def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -> Summary:
-    """Certify every row against its instance's best bound (see the module docstring)."""
+def summarize(
+    rows: Sequence[Mapping[str, Any]],
+    tolerance: float = TOLERANCE,
+    subjects: Collection[tuple[str, float | None]] | None = None,
+) -> Summary:
+    """Certify every row against its instance's best bound (see the module docstring).
+
+    Every heuristic's rows get a line of the table, and so do an exact solver's runs
+    named in ``subjects`` as (solver, time limit) pairs (an exact solver certified as
+    a subject); every row's bound counts, whether or not it has a line.
+    """
     out = Summary()
     by_instance: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
@@ -476,13 +485,22 @@ def summarize(rows: Sequence[Mapping[str, Any]], tolerance: float = TOLERANCE) -
     per_solver: dict[str, list[Mapping[str, Any]]] = {}
     seeded = len({r.get("seed") for r in rows if not r.get("exact")}) > 1
     for r in rows:
-        if not r.get("exact"):
+        if _is_subject(r, subjects):
             per_solver.setdefault(_label(r, seeded), []).append(r)
     for label, rs in per_solver.items():
         out.table.append(_solver_row(out, label, rs, tolerance))
     # A leaderboard: the smallest mean certified gap first.
     out.table.sort(key=lambda r: (r["mean_gap"] is None, r["mean_gap"] or 0.0, r["solver"]))
     return out
+
+
+def _is_subject(
+    row: Mapping[str, Any], subjects: Collection[tuple[str, float | None]] | None
+) -> bool:
+    """Whether ``row`` gets a line of the summary's table (see :func:`summarize`)."""
+    if not row.get("exact"):
+        return True
+    return subjects is not None and (row.get("solver"), row.get("time_limit")) in subjects
 
 
 def _ratio(best: float | None, obj: float | None) -> float:
@@ -757,7 +775,10 @@ def _certify(
         unit="run",
     )  # fmt: skip
     wanted = {m.sha256 for m in members}
-    summary = summarize([r for r in [*rows, *certified] if r["sha256"] in wanted])
+    summary = summarize(
+        [r for r in [*rows, *certified] if r["sha256"] in wanted],
+        subjects={(s, time_limit) for s in solvers},
+    )
     if report:
         write_report(summary, folder)
     return summary

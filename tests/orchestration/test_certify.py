@@ -192,6 +192,26 @@ def test_cli_certifies_a_glob(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert code == 0 and "| gls | 2 | 2/2 |" in printed
 
 
+def test_an_exact_solver_certified_as_a_subject_has_its_line(tmp_path: Path) -> None:
+    """``--solver dp`` (an exact solver as the subject) gets its line of the summary,
+    beside the bound provider's rows, which still get none."""
+    folder = _small_set(tmp_path)
+    args = ["certify", str(folder / "i[01].json"), "--solver", "dp,greedy", "--workers", "1"]
+    out = tmp_path / "o"
+    code = main([*args, "--time-limit", "20", "--exact-time-limit", "30", "--out", str(out)])
+    assert code == 0
+    summary = (out / "summary.md").read_text()
+    assert "| dp (20 s) | 2 | 2/2 | 0.000 |" in summary and "| greedy (20 s) | 2 |" in summary
+    assert "| exact" not in summary
+    rows = [
+        _row("A", "exact", 100.0, 100.0, exact=True),
+        {**_row("A", "dp", 100.0, 100.0, exact=True), "time_limit": 5.0},
+    ]
+    assert summarize(rows).table == []
+    lines = summarize(rows, subjects={("dp", 5.0)}).table
+    assert [r["solver"] for r in lines] == ["dp (5 s)"] and lines[0]["hits"] == 1
+
+
 def test_a_glob_or_a_bare_folder_of_a_set_uses_its_certificates(tmp_path: Path) -> None:
     """Files of a published set named by a glob (or one by one) take the certificates
     of the set's solutions.json: no exact run, every instance proved.  A folder of
