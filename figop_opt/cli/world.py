@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from figop_opt._checks import short_repr
 from figop_opt.cli.args import (
     UsageError,
     check_output,
@@ -56,10 +57,31 @@ def _planner_arg(text: str) -> str:
         ) from None
 
 
+#: Most seeds a study of missions takes (each seed is a mission per planner and world).
+MAX_SEEDS = 10_000
+
+
 def _seeds(text: str) -> list[int]:
-    out = [seed_arg(v) for v in text.split(",")]
+    """Comma-separated seeds and ranges ``A-B`` (both ends in), none repeated."""
+    out: list[int] = []
+    for token in text.split(","):
+        first, dash, last = token.strip().partition("-")
+        if not dash:
+            out.append(seed_arg(token))
+            continue
+        a, b = seed_arg(first), seed_arg(last)
+        if b < a or b - a >= MAX_SEEDS:
+            raise argparse.ArgumentTypeError(
+                f"--seeds range must be A-B with A <= B and at most {MAX_SEEDS} seeds, "
+                f"got {short_repr(token)}"
+            )
+        out.extend(range(a, b + 1))
+        if len(out) > MAX_SEEDS:
+            break
+    if len(out) > MAX_SEEDS:
+        raise argparse.ArgumentTypeError(f"--seeds takes at most {MAX_SEEDS} seeds")
     if len(set(out)) != len(out):
-        raise argparse.ArgumentTypeError(f"--seeds must not repeat a seed, got {text!r}")
+        raise argparse.ArgumentTypeError(f"--seeds must not repeat a seed, got {short_repr(text)}")
     return out
 
 
@@ -287,7 +309,10 @@ def _add_study(sub: Any) -> None:
         "--worlds", default="maze,subway", help="generators or map files (default maze,subway)"
     )
     p.add_argument(
-        "--seeds", type=_seeds, default=list(range(5)), help="comma-separated (default 0-4)"
+        "--seeds",
+        type=_seeds,
+        default=list(range(5)),
+        help="comma-separated seeds and ranges A-B (default 0-4)",
     )
     p.add_argument(
         "--duration", type=_positive("--duration"), default=1800.0, metavar="S",
@@ -544,6 +569,10 @@ def _cmd_study(args: argparse.Namespace) -> int:
         logging.getLogger("figop_opt.orchestration.sweep").setLevel(logging.INFO)  # progress lines
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
+    for option, names, given in (("--planners", planners, args.planners),
+                                 ("--worlds", worlds, args.worlds)):  # fmt: skip
+        if not names:
+            raise UsageError(f"{option} must name at least one, got {short_repr(given)}")
     workers = args.workers if args.workers is not None else cpus()
     try:
         jobs = study.jobs_for(

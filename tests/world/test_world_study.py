@@ -189,3 +189,24 @@ def test_the_dense_roadmap_is_its_own_mission(tmp_path: Path) -> None:
     assert rows[0]["roadmap"] == "dense"
     with pytest.raises(ValueError, match="roadmap must be 'sparse' or 'dense', got 'grid'"):
         jobs_for(["Greedy"], roadmap="grid")
+
+
+def test_the_study_command_takes_seed_ranges_and_refuses_empty_lists(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--seeds 0-2,5`` is seeds 0, 1, 2 and 5 (as the help's default ``0-4`` reads);
+    a reversed or huge range, a repeat, and a ``--planners`` or ``--worlds`` that names
+    nothing are one line, exit 2, with nothing written."""
+    from figop_opt.cli.world import _seeds
+
+    assert _seeds("0-2,5") == [0, 1, 2, 5] and _seeds("3") == [3]
+    out = tmp_path / "st"
+    for bad in (["--seeds", "5-1"], ["--seeds", "0-100000000000"], ["--seeds", "0-2,1"],
+                ["--planners", ",,,"], ["--worlds", " , "]):  # fmt: skip
+        try:
+            code = main(["study", "missions", "--duration", "1", "--out", str(out), *bad])
+        except SystemExit as exc:  # argparse's own errors
+            code = exc.code  # type: ignore[assignment]
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and bad[0] in err[0], (bad, err)
+        assert not out.exists()
