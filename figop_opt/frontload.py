@@ -44,9 +44,14 @@ FloatArray = NDArray[np.float64]
 def _check_real(field: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{field} must be a real number, got {value!r} ({type(value).__name__})")
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError:  # an int past a float's range
+        out = math.inf
     if not math.isfinite(out):
-        raise ValueError(f"{field} must be finite, got {value!r}")
+        text = repr(value)
+        text = text if len(text) <= 40 else text[:20] + "..."
+        raise ValueError(f"{field} must be finite, got {text}")
     return out
 
 

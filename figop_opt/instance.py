@@ -48,7 +48,15 @@ def _float_array(name: str, value: object) -> NDArray[np.float64]:
         raise ValueError(f"{name} must hold numbers only: {exc}") from None
     except TypeError as exc:
         raise TypeError(f"{name} must be an array of numbers: {exc}") from None
+    except OverflowError:  # an int past a float's range
+        raise ValueError(f"{name} must hold finite numbers: one is past a float's range") from None
     return arr
+
+
+def _short(value: object) -> str:
+    """``repr(value)``, cut to its first 20 characters past 40 (a 400-digit int)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}... ({len(text)} characters)"
 
 
 def _real_number(value: object) -> bool:
@@ -210,19 +218,22 @@ class Instance:
         if isinstance(value, (bool, np.bool_)) or not isinstance(
             value, (int, float, np.integer, np.floating)
         ):
-            raise TypeError(f"budget must be a real number, got {value!r}")
-        budget = float(value)
+            raise TypeError(f"budget must be a real number, got {_short(value)}")
+        try:
+            budget = float(value)
+        except OverflowError:  # an int past a float's range
+            budget = math.inf
         if not math.isfinite(budget) or budget <= 0:
-            raise ValueError(f"budget must be positive and finite, got {value!r}")
+            raise ValueError(f"budget must be positive and finite, got {_short(value)}")
         return budget
 
     @staticmethod
     def _check_index(name: str, value: object, n: int) -> int:
         if not _is_int(value):
-            raise TypeError(f"{name} must be an int node index, got {value!r}")
+            raise TypeError(f"{name} must be an int node index, got {_short(value)}")
         index = int(value)
         if not 0 <= index < n:
-            raise IndexError(f"{name} must be a node index in [0, {n - 1}], got {index}")
+            raise IndexError(f"{name} must be a node index in [0, {n - 1}], got {_short(index)}")
         return index
 
     @staticmethod

@@ -17,9 +17,14 @@ from typing import Any, ClassVar, NoReturn, Self
 
 import numpy as np
 
+from figop_opt._checks import short_repr
 from figop_opt.io.reading import read_bytes
 
-__all__ = ["Params"]
+__all__ = ["INT_MOST", "Params"]
+
+#: The largest magnitude of an int parameter without a bound of its own: counts and
+#: sizes go to compiled kernels and libraries that take 64-bit integers.
+INT_MOST = 2**62
 
 
 class Params:
@@ -88,13 +93,16 @@ class Params:
     # Checks for __post_init__: each names the class, the field and the value.
 
     def _fail(self, name: str, what: str, error: type[Exception]) -> NoReturn:
-        raise error(f"{type(self).__name__}.{name} must be {what}, got {getattr(self, name)!r}")
+        got = short_repr(getattr(self, name))
+        raise error(f"{type(self).__name__}.{name} must be {what}, got {got}")
 
     def _int(
         self, name: str, least: int | None = None, *, optional: bool = False,
         most: int | None = None,
     ) -> None:  # fmt: skip
-        """An int (None allowed when ``optional``), at least ``least``, at most ``most``."""
+        """An int (None allowed when ``optional``), at least ``least``, at most ``most``
+        (or :data:`INT_MOST`, which every count and size fits below: the kernels and
+        the libraries take 64-bit integers)."""
         value = getattr(self, name)
         if value is None and optional:
             return
@@ -108,7 +116,10 @@ class Params:
             self._fail(name, what, TypeError)
         if (least is not None and value < least) or (most is not None and value > most):
             self._fail(name, what, ValueError)
-        object.__setattr__(self, name, int(value))
+        number = int(value)
+        if not -INT_MOST <= number <= INT_MOST:
+            self._fail(name, "at most 2**62 in magnitude", ValueError)
+        object.__setattr__(self, name, number)
 
     def _number(
         self,
@@ -136,7 +147,10 @@ class Params:
             what = "None or " + what
         if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
             self._fail(name, what, TypeError)
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:  # an int past a float's range
+            v = math.nan
         if (
             not math.isfinite(v)
             or v < low

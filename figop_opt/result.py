@@ -18,6 +18,7 @@ from types import MappingProxyType
 from typing import Any
 
 from figop_opt import __version__
+from figop_opt._checks import finite, short_repr
 from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
 from figop_opt.io.reading import loads_json
@@ -106,8 +107,8 @@ def _read_number(data: Mapping[str, Any], key: str, *, optional: bool = True) ->
     v = data[key]
     if v is None and optional:
         return None
-    if type(v) not in (int, float) or not math.isfinite(v):
-        raise ValueError(f"field {key!r} must be a finite number, got {v!r}")
+    if type(v) not in (int, float) or not finite(v):
+        raise ValueError(f"field {key!r} must be a finite number, got {short_repr(v)}")
     return float(v)
 
 

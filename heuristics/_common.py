@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
 
-from figop_opt._checks import check_instance_and_time_limit
+from figop_opt._checks import check_instance_and_time_limit, short_repr
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Constant, Exponential, Frontload, Logistic
 from figop_opt.heuristics import _kernels as kern
@@ -277,7 +277,9 @@ def path_keys(instance: Instance, path: Sequence[int]) -> list[Key]:
         if not _is_int(v):
             raise TypeError(f"path[{pos}] must be an int node index, got {v!r}")
         if not 0 <= int(v) < instance.n:
-            raise IndexError(f"path[{pos}] = {v} is not a node index in [0, {instance.n - 1}]")
+            raise IndexError(
+                f"path[{pos}] = {short_repr(v)} is not a node index in [0, {instance.n - 1}]"
+            )
         out.append(instance.keys[int(v)])
     return out
 
@@ -288,7 +290,9 @@ def _sequence_from_indices(instance: Instance, problem: Problem, path: Sequence[
         if not _is_int(v):
             raise TypeError(f"initial[{pos}] must be an int node index, got {v!r}")
         if not 0 <= int(v) < instance.n:
-            raise IndexError(f"initial[{pos}] = {v} is not a node index in [0, {instance.n - 1}]")
+            raise IndexError(
+                f"initial[{pos}] = {short_repr(v)} is not a node index in [0, {instance.n - 1}]"
+            )
         seq.append(int(v))
     return [v for v in seq if not problem.used[v]]
 

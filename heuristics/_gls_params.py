@@ -102,7 +102,8 @@ class GLSParams(Params):
         Longest segment that or-opt moves.  Auto: any length up to 30 nodes, else 3.
     refill_length
         Longest run Replace-by-refill removes (besides whole tails); 0 turns it off.
-        Auto: 2 up to 100 nodes, 1 above.
+        Auto: 2 up to 100 nodes, 1 above.  A length past the instance's size is the
+        size.
     repair_candidates
         Nodes tried by insert-and-repair per local search; 0 turns it off.  Auto: 5, or
         0 above 100 nodes.
@@ -258,5 +259,9 @@ class GLSParams(Params):
             "penalty_weight": 0.3 if constant and not warm else 0.1,
         }
         chosen = {k: v for k, v in auto.items() if getattr(self, k) is None}
+        if self.refill_length is not None and self.refill_length > max(size, 1):
+            # No run is longer than the path: the same search, without a memo of a
+            # billion columns for a refill_length of a billion.
+            chosen["refill_length"] = max(size, 1)
         # Off under a constant F even when asked for: the search is the OP baseline's.
         return replace(self, op_baseline=op_inside, **chosen)

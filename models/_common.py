@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt._checks import check_instance_and_time_limit, check_seed
+from figop_opt._checks import check_instance_and_time_limit, check_seed, short_repr
 from figop_opt.evaluate import budget_limit, evaluate
 from figop_opt.instance import Instance, _is_int
 from figop_opt.result import Result, Termination, certified_gap
@@ -28,6 +28,7 @@ __all__ = [
     "certified_gap",
     "check_common",
     "check_initial",
+    "check_scale",
     "conflicting_pairs",
     "earliest_bound",
     "over_reach",
@@ -81,6 +82,21 @@ def check_common(instance: object, time_limit: object, initial: object, seed: ob
     check_initial(instance, initial)
 
 
+def check_scale(budget: float, scale: float, field: str) -> None:
+    """Refuse a cost ``scale`` that puts the budget past 2**53 integer units: the
+    models' integers are then neither exact in a float nor always 64-bit.
+
+    Raises
+    ------
+    ValueError
+        Naming ``field``, the scale and the budget.
+    """
+    if not budget * scale < 2.0**53:
+        raise ValueError(
+            f"{field} must keep the budget below 2**53 units, got {scale:g} (budget {budget:g})"
+        )
+
+
 def check_initial(instance: Instance, initial: object) -> None:
     """Validate a caller's ``initial`` path.
 
@@ -103,7 +119,9 @@ def check_initial(instance: Instance, initial: object) -> None:
         if not _is_int(v):
             raise TypeError(f"initial[{pos}] must be an int node index, got {v!r}")
         if not 0 <= int(v) < instance.n:
-            raise IndexError(f"initial[{pos}] = {v} is not a node index in [0, {instance.n - 1}]")
+            raise IndexError(
+                f"initial[{pos}] = {short_repr(v)} is not a node index in [0, {instance.n - 1}]"
+            )
     if len(initial) and not (ev := evaluate(instance, initial)).feasible:
         logger.warning("initial path left out, infeasible: %s", "; ".join(ev.reasons))
 

@@ -40,6 +40,7 @@ from figop_opt.interrupts import on_interrupt, stoppable
 from figop_opt.models._common import (
     Graph,
     build_graph,
+    check_scale,
     earliest_bound,
     finish,
     infeasible,
@@ -50,6 +51,7 @@ from figop_opt.models._cpsat_model import CPModel, build
 from figop_opt.models._incumbent import SHARES, begin, clock, first_incumbent
 from figop_opt.models._rounds import Rounds
 from figop_opt.models.bounds import eliminate_arcs, grain_floor, value_grain
+from figop_opt.models.pwl import MAX_SEGMENTS
 from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination, solver_version
@@ -139,7 +141,8 @@ class CPSATParams(Params):
         Integer units per objective unit, or None to choose one so that the largest
         possible objective is about ``1e9`` units.
     segments
-        Curvature-placed segments of the first over-estimator (``>= 1``).
+        Curvature-placed segments of the first over-estimator (1 to
+        :data:`~figop_opt.models.pwl.MAX_SEGMENTS`, 1,000: a line a node each).
     tolerance
         Certified relative gap at which the result is OPTIMAL.
     max_rounds
@@ -190,10 +193,11 @@ class CPSATParams(Params):
     def __post_init__(self) -> None:
         for name in ("scale", "reward_scale"):
             self._number(name, 0.0, open_low=True, optional=True)
-        for name, least in (("segments", 1), ("max_rounds", 1), ("beam", 0)):
+        for name, least in (("max_rounds", 1), ("beam", 0)):
             self._int(name, least)
+        self._int("segments", 1, most=MAX_SEGMENTS)
         self._int("workers", 1, optional=True, most=MAX_THREADS)
-        self._int("linearization_level", 0, optional=True)
+        self._int("linearization_level", 0, optional=True, most=2)
         self._number("tolerance", 0.0, 1.0, open_high=True)
         for flag in ("pair_cuts", "log"):
             self._bool(flag)
@@ -205,6 +209,7 @@ def _scales(instance: Instance, params: CPSATParams) -> tuple[float, float]:
     scale = params.scale
     if scale is None:
         scale = 10.0 ** math.floor(math.log10(2e6 / instance.budget))
+    check_scale(instance.budget, scale, "CPSATParams.scale")
     reward_scale = params.reward_scale
     if reward_scale is None:
         top = float(instance.rewards.sum()) * float(instance.frontload(0.0))

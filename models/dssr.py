@@ -187,7 +187,8 @@ class DSSRParams(Params):
     max_rounds
         Most DSSR rounds.
     bound_steps
-        Cost steps of the walk bound's grid over the budget (``>= 1``).
+        Cost steps of the walk bound's grid over the budget (1 to 10,000: the grid
+        holds a number per step and node).
     beam
         Width of the DP beam search for the first incumbent
         (0: no heuristic start).  With a constant ``F``, or too many nodes for the DP,
@@ -229,9 +230,10 @@ class DSSRParams(Params):
     TOML_TABLE: ClassVar[str] = "dssr"
 
     def __post_init__(self) -> None:
-        for name, least in (("ng_size", 0), ("max_rounds", 1), ("bound_steps", 1), ("beam", 0),
+        for name, least in (("ng_size", 0), ("max_rounds", 1), ("beam", 0),
                             ("lagrange_iterations", 0), ("grow", 1), ("probe", 0)):  # fmt: skip
             self._int(name, least)
+        self._int("bound_steps", 1, most=10_000)
         self._number("tolerance", 0.0, 1.0, open_high=True)
         self._int("label_limit", 1, optional=True)
         for flag in ("grain", "heuristic"):

@@ -94,7 +94,7 @@ from figop_opt.models._milp_model import (
     subtours,
 )
 from figop_opt.models._rounds import Rounds
-from figop_opt.models.pwl import PiecewiseOverEstimator
+from figop_opt.models.pwl import MAX_SEGMENTS, PiecewiseOverEstimator
 from figop_opt.params import Params
 from figop_opt.progress import Progress
 from figop_opt.result import TOLERANCE, Result, Termination
@@ -174,7 +174,8 @@ class MILPParams(Params):
         ``"auto"``: ``flow``, which proves more instances than ``mtz`` and re-solves
         less than ``dfj``, for a constant ``F`` as for the others.
     segments
-        Curvature-placed segments of the first over-estimator (``>= 1``).
+        Curvature-placed segments of the first over-estimator (1 to
+        :data:`~figop_opt.models.pwl.MAX_SEGMENTS`, 1,000: a line a node each).
     tolerance
         Certified relative gap at which the result is OPTIMAL.
     mip_gap
@@ -233,9 +234,9 @@ class MILPParams(Params):
     TOML_TABLE: ClassVar[str] = "milp"
 
     def __post_init__(self) -> None:
-        for name, least in (("cut_rounds", 0), ("prefixes", 0), ("max_rounds", 1), ("beam", 0),
-                            ("segments", 1)):  # fmt: skip
+        for name, least in (("cut_rounds", 0), ("prefixes", 0), ("max_rounds", 1), ("beam", 0)):
             self._int(name, least)
+        self._int("segments", 1, most=MAX_SEGMENTS)
         self._int("threads", 1, optional=True, most=MAX_THREADS)
         for flag in ("pair_cuts", "log", "warm_start"):
             self._bool(flag)

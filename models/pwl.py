@@ -32,7 +32,11 @@ from numpy.typing import NDArray
 
 from figop_opt.frontload import Frontload
 
-__all__ = ["SAFETY", "PiecewiseOverEstimator", "overestimator"]
+__all__ = ["MAX_SEGMENTS", "SAFETY", "PiecewiseOverEstimator", "overestimator"]
+
+#: The most segments an over-estimator is asked for (a model's ``segments``): each is a
+#: line per node of the MILP and of CP-SAT's model.
+MAX_SEGMENTS = 1_000
 
 #: Absolute lift of every line, far above float round-off of F and far below any gap
 #: tolerance.

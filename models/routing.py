@@ -50,6 +50,7 @@ from figop_opt.interrupts import on_interrupt, stoppable
 from figop_opt.models._common import (
     best_of,
     build_graph,
+    check_scale,
     infeasible,
     over_reach,
     reward_scale_for,
@@ -162,12 +163,14 @@ class RoutingParams(Params):
     metaheuristic
         A ``LocalSearchMetaheuristic`` name (default ``TABU_SEARCH``).
     copies
-        Arrival-cost intervals per node (``>= 1``); 1 with a constant ``F``.
+        Arrival-cost intervals per node (1 to 10: the model has a node per copy, and a
+        dense arc matrix over them); 1 with a constant ``F``.
     scale
-        Integer units per cost unit, or None for ``10**k`` with the budget near ``1e5``.
+        Integer units per cost unit, or None for ``10**k`` with the budget near ``1e5``;
+        the budget in those units must stay below 2**53.
     distance_weight
         Weight of a hop's cost units in the arc cost, beside the reward it loses (0: the
-        reward alone).
+        reward alone; at most 10**6, so that arc costs stay 64-bit integers).
     log
         The library's search log.
     """
@@ -184,9 +187,9 @@ class RoutingParams(Params):
     def __post_init__(self) -> None:
         self._choice("first_solution", [PORTFOLIO, *_FIRST_NAMES])
         self._choice("metaheuristic", list(_META_NAMES))
-        self._int("copies", 1)
+        self._int("copies", 1, most=10)
         self._number("scale", 0.0, open_low=True, optional=True)
-        self._int("distance_weight", 0)
+        self._int("distance_weight", 0, most=10**6)
         self._bool("log")
 
 
@@ -405,6 +408,7 @@ class _Model:
         self.instance = instance
         self.params = params
         self.scale = params.scale or 10.0 ** math.floor(math.log10(1e5 / instance.budget))
+        check_scale(instance.budget, self.scale, "RoutingParams.scale")
         self.ends = ends = _intervals(instance, params.copies)
         self.mode = mode = instance.end_mode
         root = instance.root

@@ -144,6 +144,8 @@ def _ros_yaml(data: bytes, source: str) -> dict[str, Any]:
         ) from None  # fmt: skip
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         raise FormatError(f"not YAML: {exc}", source=source) from None
+    except ValueError as exc:  # int() of more digits than Python converts
+        raise FormatError(f"a number too long to read: {exc}", source=source) from None
     if not isinstance(cfg, dict):
         raise FormatError(
             f"must be a mapping of 'key: value' lines, got {type(cfg).__name__}", source=source
@@ -157,13 +159,20 @@ def _num(cfg: dict[str, Any], key: str, source: str, default: float | None = Non
             raise FormatError(f"missing {key}", source=source)
         return default
     value = cfg[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not _finite_number(value):
         raise FormatError(f"{key} must be a finite number, got {short_repr(value)}", source=source)
     return float(value)
 
 
 def _finite_number(value: object) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    """Whether ``value`` is an int or a float that a float holds and is finite (YAML's
+    integers have no size limit: ``1`` followed by 400 zeros is one)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
 
 
 def load_pgm(

@@ -545,3 +545,63 @@ def test_the_api_refuses_a_pool_past_the_most_workers(tmp_path: Path) -> None:
     write_instance_set([("a", random_euclidean(5, seed=1))], folder, name="set")
     with pytest.raises(ValueError, match=f"workers must be at most {max_workers()}"):
         certify(folder, ["greedy"], out=tmp_path / "c", workers=max_workers() + 1)
+
+
+def test_an_int_past_a_floats_range_is_a_short_value_error_in_the_api() -> None:
+    """Python's ints have no size: one of 400 digits as a budget, a reward, a frontload
+    parameter, a result's number, a root or an initial path's node is a ValueError (or
+    an IndexError) naming the field in one short message, not an OverflowError."""
+    from figop_opt import Result
+    from figop_opt.frontload import Exponential, Logistic
+    from figop_opt.heuristics import gls
+
+    big = 10**400
+    inst = random_euclidean(6, seed=0)
+    rest = inst.costs[1:].tolist()
+    saved = Result.build(
+        inst, [0, 1], bound=None, status="converged", runtime=0.1, solver="s", solver_version="1"
+    ).to_dict()
+    cases: list[tuple[object, type[Exception], str]] = [
+        (lambda: inst.replace(budget=big), ValueError, "budget"),
+        (lambda: inst.replace(rewards=[0, big, 1, 1, 1, 1]), ValueError, "rewards"),
+        (lambda: inst.replace(costs=[[0.0] * 5 + [big], *rest]), ValueError, "costs"),
+        (lambda: inst.replace(root=big), IndexError, "root"),
+        (lambda: Logistic(big, 50, 10), ValueError, "k1"),
+        (lambda: Exponential(0.5, big), ValueError, "k"),
+        (lambda: gls.solve(inst, initial=[big], max_iterations=5), IndexError, "initial"),
+        *[
+            (lambda k=k: Result.from_dict({**saved, k: big}), ValueError, k)
+            for k in ("objective", "bound", "runtime")
+        ],
+    ]
+    for make, error, field in cases:
+        with pytest.raises(error, match=field) as info:
+            make()  # type: ignore[operator]
+        assert len(str(info.value)) < 200, str(info.value)
+
+
+def test_parameters_that_would_exhaust_memory_are_refused_or_harmless() -> None:
+    """A billion segments, copies or grid steps is refused naming the field before a
+    model is built (each once took the machine's memory); a scale that puts the
+    budget past 2**53 units is refused by the model that would overflow; a refill of
+    a billion nodes is the refill of the whole path."""
+    from figop_opt.heuristics import gls
+    from figop_opt.models import cpsat, routing
+    from figop_opt.models.cpsat import CPSATParams
+    from figop_opt.models.dssr import DSSRParams
+    from figop_opt.models.milp import MILPParams
+    from figop_opt.models.routing import RoutingParams
+
+    for cls, name in [
+        (MILPParams, "segments"), (CPSATParams, "segments"), (RoutingParams, "copies"),
+        (DSSRParams, "bound_steps"), (RoutingParams, "distance_weight"),
+    ]:  # fmt: skip
+        with pytest.raises(ValueError, match=rf"{cls.__name__}\.{name} must be an int in"):
+            cls.from_dict({name: 10**9})
+    inst = random_euclidean(6, seed=0)
+    for module, cls_name in ((routing, "RoutingParams"), (cpsat, "CPSATParams")):
+        with pytest.raises(ValueError, match=rf"{cls_name}\.scale must keep the budget below"):
+            module.solve(inst, time_limit=5, params={"scale": 4.6e18})
+    huge = gls.solve(inst, max_iterations=20, params={"refill_length": 10**9})
+    whole = gls.solve(inst, max_iterations=20, params={"refill_length": inst.n})
+    assert huge.path == whole.path and huge.stats["params"]["refill_length"] <= inst.n

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from figop_opt.heuristics.gls import GLSParams
+from figop_opt.models.bnc import BnCParams
 from figop_opt.models.cpsat import CPSATParams
 from figop_opt.models.dp import DPParams
 from figop_opt.models.dssr import DSSRParams
@@ -62,3 +63,50 @@ def test_wrong_type_and_wrong_value(
     if wrong_value is not None:
         with pytest.raises(ValueError, match=rf"{cls.__name__}\.{field}"):
             cls(**{field: wrong_value})  # type: ignore[call-arg]
+
+
+def _numeric_fields(cls: type[Params]) -> list[str]:
+    return [
+        f.name
+        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+        if ("int" in str(f.type) or "float" in str(f.type)) and not f.name.startswith("_")
+    ]
+
+
+ALL_CLASSES = [*CLASSES, BnCParams]
+
+
+@pytest.mark.parametrize("cls", ALL_CLASSES, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("value", [10**400, -(10**400), 2**63])
+def test_an_int_past_a_float_or_64_bits_is_refused_naming_the_field(
+    cls: type[Params], value: int
+) -> None:
+    """A TOML file's integers have no size (nor have Python's): one past 64 bits or past
+    a float's range is a ValueError naming the field, never an OverflowError from the
+    kernels or a library, and the message stays short."""
+    names = _numeric_fields(cls)
+    if value == 2**63:  # a float holds it: only the int fields refuse it
+        types = {f.name: str(f.type) for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        names = [name for name in names if "float" not in types[name]]
+    else:
+        assert names
+    for name in names:
+        with pytest.raises((ValueError, TypeError), match=rf"{cls.__name__}\.{name} ") as info:
+            cls.from_dict({name: value})
+        assert len(str(info.value)) < 200
+
+
+def test_a_params_file_with_a_400_digit_int_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from figop_opt.cli import main
+    from figop_opt.generate import random_euclidean
+    from figop_opt.io import write_instance
+
+    write_instance(random_euclidean(6, seed=0), tmp_path / "i.json")
+    for table, name in [("gls", "move_cap"), ("milp", "mip_gap"), ("cpsat", "linearization_level")]:
+        (tmp_path / "p.toml").write_text(f"[{table}]\n{name} = 1{'0' * 400}\n")
+        args = ["solve", str(tmp_path / "i.json"), "--solver", table, "--params"]
+        code = main([*args, str(tmp_path / "p.toml"), "--time-limit", "1"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and name in err[0] and len(err[0]) < 300, err

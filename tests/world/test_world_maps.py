@@ -303,6 +303,24 @@ def test_a_map_yaml_reads_yaml_1_2_floats_as_numbers(tmp_path: Path) -> None:
         load_ros_map(tmp_path / "m.yaml")
 
 
+@pytest.mark.parametrize("field", ["resolution", "origin", "negate", "occupied_thresh"])
+@pytest.mark.parametrize("digits", [400, 5000])
+def test_a_map_yaml_integer_past_a_float_is_refused_naming_the_file(
+    tmp_path: Path, field: str, digits: int
+) -> None:
+    """YAML's integers have no size: one of 400 digits (past a float) or 5000 (past
+    what Python converts) is a FormatError naming the file, not an OverflowError."""
+    _write_pgm(tmp_path / "m.pgm", np.array([[254, 0, 205], [254, 254, 254]]))
+    big = "1" + "0" * digits
+    values = {"resolution": "0.5", "origin": "[0, 0, 0]", "negate": "0", "occupied_thresh": "0.65"}
+    values[field] = f"[{big}, 0, 0]" if field == "origin" else big
+    body = "image: m.pgm\n" + "".join(f"{k}: {v}\n" for k, v in values.items())
+    (tmp_path / "m.yaml").write_text(body)
+    with pytest.raises(FormatError, match=r"m\.yaml") as info:
+        load_ros_map(tmp_path / "m.yaml")
+    assert field in str(info.value) or digits > 4300
+
+
 @pytest.mark.parametrize("maxval", [1, 100, 255, 1000, 65535])
 def test_pgm_any_maxval_plain_or_binary_scales_to_255(maxval: int, tmp_path: Path) -> None:
     """P2 and P5 at 8 and 16 bits read to the same map_server values (Pillow decodes)."""
