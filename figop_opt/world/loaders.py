@@ -78,6 +78,10 @@ def _pgm(data: bytes, source: str) -> NDArray[np.float64]:
         raise FormatError(
             "bad PGM header (width, height and maxval must be integers)", source=source
         )
+    if any(len(t) > 9 for t in tokens[1:]):  # past any map's cell cap, and short to print
+        raise FormatError(
+            "bad PGM header (width, height and maxval must have at most 9 digits)", source=source
+        )
     width, height, maxval = (int(t) for t in tokens[1:])
     if width < 1 or height < 1 or not 0 < maxval < 65536:
         raise FormatError(f"bad PGM size {width}x{height} or maxval {maxval}", source=source)

@@ -321,6 +321,18 @@ def test_a_map_yaml_integer_past_a_float_is_refused_naming_the_file(
     assert field in str(info.value) or digits > 4300
 
 
+@pytest.mark.parametrize("header", [b"P5\n1%s 2\n255\n", b"P2\n3 2\n1%s\n"])
+def test_a_pgm_header_number_of_thousands_of_digits_is_a_short_format_error(
+    tmp_path: Path, header: bytes
+) -> None:
+    """A PGM header's width or maxval of 5,000 digits (past what Python converts) is a
+    FormatError naming the file in a short line, not a ValueError without it."""
+    (tmp_path / "m.pgm").write_bytes(header % (b"0" * 5000) + b"\x00" * 6)
+    with pytest.raises(FormatError, match=r"m\.pgm.*at most 9 digits") as info:
+        load_pgm(tmp_path / "m.pgm", 1.0)
+    assert len(str(info.value)) < 200
+
+
 @pytest.mark.parametrize("maxval", [1, 100, 255, 1000, 65535])
 def test_pgm_any_maxval_plain_or_binary_scales_to_255(maxval: int, tmp_path: Path) -> None:
     """P2 and P5 at 8 and 16 bits read to the same map_server values (Pillow decodes)."""
