@@ -20,11 +20,31 @@ import numpy as np
 from figop_opt._checks import short_repr
 from figop_opt.io.reading import read_bytes
 
-__all__ = ["INT_MOST", "Params"]
+__all__ = ["INT_MOST", "Params", "toml_table"]
 
 #: The largest magnitude of an int parameter without a bound of its own: counts and
 #: sizes go to compiled kernels and libraries that take 64-bit integers.
 INT_MOST = 2**62
+
+
+def toml_table(data: Mapping[str, Any], table: str, source: str) -> Any:
+    """A params file's ``[table]`` table, or its top level when it has none.
+
+    A file whose top level holds tables only (``[gls]``, ``[milp]``, ...) and not
+    ``[table]`` has no parameters for this solver: it is refused, rather than read as
+    fields named ``gls`` or taken as the defaults without a word.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, the table and the tables it has.
+    """
+    if table in data:
+        return data[table]
+    if data and all(isinstance(v, dict) for v in data.values()):
+        names = [f"[{k[:20]}]" for k in list(data)[:5]] + (["..."] if len(data) > 5 else [])
+        raise ValueError(f"{source} has no [{table}] table (it has {', '.join(names)})")
+    return data
 
 
 class Params:
@@ -81,9 +101,11 @@ class Params:
             For a missing file, or one that is not a regular file or is too large.
         tomllib.TOMLDecodeError, UnicodeDecodeError
             For a file that is not TOML text.
+        ValueError
+            For a file of other solvers' tables only (see :func:`toml_table`).
         """
         data = tomllib.loads(read_bytes(path).decode("utf-8"))
-        table = data.get(cls.TOML_TABLE, data) if cls.TOML_TABLE else data
+        table = toml_table(data, cls.TOML_TABLE, str(path)) if cls.TOML_TABLE else data
         return cls.from_dict(table)
 
     def to_dict(self) -> dict[str, Any]:

@@ -55,6 +55,7 @@ from figop_opt.io.oplib import dumps_oplib
 from figop_opt.io.reading import max_bytes, read_bytes
 from figop_opt.orchestration import certify
 from figop_opt.orchestration.solvers import SOLVERS, get_solver
+from figop_opt.params import toml_table
 from figop_opt.provenance import instance_digest
 from figop_opt.result import NUMBER, Result
 from figop_opt.stop import DEFAULT_TIME_LIMIT
@@ -130,7 +131,10 @@ def _params_of(args: argparse.Namespace) -> dict[str, Any] | None:
             raise UsageError(str(exc)) from None
         except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise UsageError(f"{args.params}: not TOML ({exc})") from None
-        chosen = data.get(table, data)
+        try:
+            chosen = toml_table(data, table, str(args.params))
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
         if not isinstance(chosen, dict):
             raise UsageError(f"{args.params}: [{table}] must be a table")
         params.update(chosen)

@@ -110,3 +110,27 @@ def test_a_params_file_with_a_400_digit_int_is_one_line(
         code = main([*args, str(tmp_path / "p.toml"), "--time-limit", "1"])
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2 and len(err) == 1 and name in err[0] and len(err[0]) < 300, err
+
+
+def test_a_params_file_of_other_solvers_tables_is_refused_naming_them(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A file with only a ``[gls]`` table has nothing for the MILP: refused naming the
+    file and the tables it has (not read as a field named ``gls``); a file with the
+    table, or with fields at the top level, is read as before."""
+    from figop_opt.cli import main
+    from figop_opt.generate import random_euclidean
+    from figop_opt.io import write_instance
+
+    (tmp_path / "p.toml").write_text("[gls]\nmax_alg = 5\n[dp]\nbeam = 4\n")
+    refused = r"p\.toml has no \[milp\] table \(it has \[gls\], \[dp\]\)"
+    with pytest.raises(ValueError, match=refused):
+        MILPParams.from_toml(tmp_path / "p.toml")
+    assert GLSParams.from_toml(tmp_path / "p.toml").max_alg == 5
+    (tmp_path / "top.toml").write_text("mip_gap = 0.5\n")
+    assert MILPParams.from_toml(tmp_path / "top.toml").mip_gap == 0.5
+    write_instance(random_euclidean(6, seed=0), tmp_path / "i.json")
+    args = ["solve", str(tmp_path / "i.json"), "--solver", "milp", "--time-limit", "1"]
+    assert main([*args, "--params", str(tmp_path / "p.toml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "has no [milp] table" in err[0]
