@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from figop_opt._values import finite, short_repr
 from figop_opt.instance import Instance
 
 __all__ = ["check_instance_and_time_limit", "finite", "short_repr"]
@@ -28,19 +27,6 @@ def check_instance_and_time_limit(instance: object, time_limit: object) -> None:
             raise ValueError(
                 f"time_limit must be >= 0 seconds and finite, got {short_repr(time_limit)}"
             )
-
-
-def finite(x: float) -> bool:
-    """Whether a number is finite as a float (an int too large for one is not)."""
-    try:
-        return math.isfinite(x)
-    except OverflowError:
-        return False
-
-
-def short_repr(x: object) -> str:
-    text = repr(x)
-    return text if len(text) <= 40 else f"{text[:20]}... ({len(text)} characters)"
 
 
 #: Most nodes an instance is built with from coordinates or a generator: its cost

@@ -25,6 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import expit
 
+from figop_opt._values import finite, short_repr
+
 __all__ = [
     "PAPER_EXP",
     "PAPER_FIG",
@@ -44,15 +46,9 @@ FloatArray = NDArray[np.float64]
 def _check_real(field: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{field} must be a real number, got {value!r} ({type(value).__name__})")
-    try:
-        out = float(value)
-    except OverflowError:  # an int past a float's range
-        out = math.inf
-    if not math.isfinite(out):
-        text = repr(value)
-        text = text if len(text) <= 40 else text[:20] + "..."
-        raise ValueError(f"{field} must be finite, got {text}")
-    return out
+    if not finite(value):  # an int past a float's range too
+        raise ValueError(f"{field} must be finite, got {short_repr(value)}")
+    return float(value)
 
 
 class Frontload(ABC):

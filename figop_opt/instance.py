@@ -14,6 +14,7 @@ from typing import Any, Literal, TypeGuard
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from figop_opt._values import finite, short_repr
 from figop_opt.frontload import Frontload, Logistic
 
 __all__ = ["EndMode", "Instance", "shortest_path_matrix"]
@@ -51,12 +52,6 @@ def _float_array(name: str, value: object) -> NDArray[np.float64]:
     except OverflowError:  # an int past a float's range
         raise ValueError(f"{name} must hold finite numbers: one is past a float's range") from None
     return arr
-
-
-def _short(value: object) -> str:
-    """``repr(value)``, cut to its first 20 characters past 40 (a 400-digit int)."""
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}... ({len(text)} characters)"
 
 
 def _real_number(value: object) -> bool:
@@ -218,22 +213,19 @@ class Instance:
         if isinstance(value, (bool, np.bool_)) or not isinstance(
             value, (int, float, np.integer, np.floating)
         ):
-            raise TypeError(f"budget must be a real number, got {_short(value)}")
-        try:
-            budget = float(value)
-        except OverflowError:  # an int past a float's range
-            budget = math.inf
-        if not math.isfinite(budget) or budget <= 0:
-            raise ValueError(f"budget must be positive and finite, got {_short(value)}")
-        return budget
+            raise TypeError(f"budget must be a real number, got {short_repr(value)}")
+        if not finite(value) or value <= 0:  # an int past a float's range too
+            raise ValueError(f"budget must be positive and finite, got {short_repr(value)}")
+        return float(value)
 
     @staticmethod
     def _check_index(name: str, value: object, n: int) -> int:
         if not _is_int(value):
-            raise TypeError(f"{name} must be an int node index, got {_short(value)}")
+            raise TypeError(f"{name} must be an int node index, got {short_repr(value)}")
         index = int(value)
         if not 0 <= index < n:
-            raise IndexError(f"{name} must be a node index in [0, {n - 1}], got {_short(index)}")
+            got = short_repr(index)
+            raise IndexError(f"{name} must be a node index in [0, {n - 1}], got {got}")
         return index
 
     @staticmethod

@@ -18,7 +18,6 @@ Every malformed file raises :class:`~figop_opt.io.errors.FormatError` naming the
 from __future__ import annotations
 
 import io
-import math
 import os
 import re
 import zlib
@@ -28,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from figop_opt._checks import short_repr
+from figop_opt._checks import finite, short_repr
 from figop_opt.io.errors import INTEGER, FormatError
 from figop_opt.io.reading import confined, read_bytes
 from figop_opt.world.grid import MAX_CELLS, GridMap
@@ -171,12 +170,7 @@ def _num(cfg: dict[str, Any], key: str, source: str, default: float | None = Non
 def _finite_number(value: object) -> bool:
     """Whether ``value`` is an int or a float that a float holds and is finite (YAML's
     integers have no size limit: ``1`` followed by 400 zeros is one)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    try:
-        return math.isfinite(float(value))
-    except OverflowError:
-        return False
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and finite(value)
 
 
 def load_pgm(
