@@ -44,12 +44,14 @@ from typing import Any, ClassVar
 import numpy as np
 
 from figop_opt.instance import Instance
-from figop_opt.models._common import best_of, decode_successors, reachable_at_least
+from figop_opt.models._common import arrivals, best_of, decode_successors, reachable_at_least
 from figop_opt.models._incumbent import begin, first_incumbent
+from figop_opt.models._staircase import Layer, layers
 from figop_opt.models.bounds import grain_floor, value_grain
 from figop_opt.models.lp_bound import (
     CLOSURE_MAX_NODES,
     LP_MAX_NODES,
+    MARGIN,
     TAIL_ROUNDS,
     TAILING,
     _graph,
@@ -70,6 +72,10 @@ logger = logging.getLogger(__name__)
 #: A column within this of 0 or 1 counts as integral.
 INTEGRAL = 1e-6
 
+#: The staircase's levels by default, and the most it takes (each is a search).
+LEVELS = 32
+MAX_LEVELS = 1_000
+
 
 @dataclass(frozen=True)
 class BnCParams(Params):
@@ -82,10 +88,18 @@ class BnCParams(Params):
     root_rounds
         The most at the root.
     node_limit
-        The most nodes processed (None: no limit); an iteration limit that makes a run
-        independent of the machine's speed.
+        The most nodes processed (None: no limit), by each layer's search with a
+        frontloaded ``F``; an iteration limit that makes a run independent of the
+        machine's speed.
     threads
         HiGHS's threads.
+    levels
+        With a frontloaded ``F``: the levels of its staircase (1: the profits
+        ``r_v F(e_v)`` alone), each an orienteering problem of its own
+        (:mod:`figop_opt.models._staircase`).
+    level_share
+        The share of the time the levels below the whole budget get together, the
+        base layer the rest.
     """
 
     TOML_TABLE: ClassVar[str] = "bnc"
@@ -94,12 +108,16 @@ class BnCParams(Params):
     root_rounds: int = 400
     node_limit: int | None = None
     threads: int = 1
+    levels: int = LEVELS
+    level_share: float = 0.5
 
     def __post_init__(self) -> None:
         self._int("cut_rounds", 1)
         self._int("root_rounds", 1)
         self._int("node_limit", 0, optional=True)
         self._int("threads", 1, most=MAX_THREADS)
+        self._int("levels", 1, most=MAX_LEVELS)
+        self._number("level_share", 0.0, 1.0, open_low=True, open_high=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,13 +131,17 @@ class BnCStats(ExactStats):
     cuts
         Cuts added over the search.
     root_bound
-        The root's certified bound.
+        The root's certified bound (with a frontloaded ``F``: the sum of the layers').
+    layers
+        With a frontloaded ``F``, each layer's ``budget``, ``bound``, ``nodes``,
+        ``open_nodes`` and ``runtime``, the base layer first.
     """
 
     nodes: int | None = None
     open_nodes: int | None = None
     cuts: int | None = None
     root_bound: float | None = None
+    layers: list[dict[str, Any]] | None = None
 
 
 @dataclass(order=True)
@@ -306,12 +328,101 @@ def solve(
             f"this instance has {least}"
         )
     start, _ = first_incumbent(instance, initial, 1, crit)  # FIG-GLS's, for a few seconds
+    if not instance.frontload.is_constant and prm.levels > 1:
+        return _staircase(instance, prm, crit, t0, compile_time, start)
     built = time.perf_counter()
     search = _Search(instance, prm, crit)
     build = time.perf_counter() - built
     search.offer(start)
     search.run()
     return _result(search, crit, t0, (compile_time, build))
+
+
+def _prefix(instance: Instance, path: Sequence[int] | None, budget: float) -> list[int] | None:
+    """The nodes of ``path`` reached by ``budget``: a path of a layer of that budget."""
+    if path is None:
+        return None
+    reached = arrivals(instance, path)
+    keep = 1 + sum(1 for a in reached if a <= budget)
+    return list(path[:keep])
+
+
+def _layer(layer: Layer, prm: BnCParams, stop: AnyOf, start: list[int] | None) -> _Search:
+    """One layer's search, from ``start``, run to its end or ``stop``."""
+    search = _Search(layer.instance, prm, stop)
+    search.offer(start)
+    search.run()
+    return search
+
+
+def _layer_bound(search: _Search) -> float:
+    """A layer's certified bound (0 when it has no path at all, its LP infeasible)."""
+    bound = min(search.global_bound(), knapsack_bound(search.instance))
+    if search.grain is not None and math.isfinite(bound):
+        bound = grain_floor(bound, search.grain)
+    if search.path is not None:
+        bound = max(bound, search.value)
+    return max(bound, 0.0)
+
+
+def _staircase(
+    instance: Instance,
+    prm: BnCParams,
+    crit: AnyOf,
+    t0: float,
+    compile_time: float,
+    start: list[int] | None,
+) -> Result:
+    """The staircase of a frontloaded ``F`` (:mod:`figop_opt.models._staircase`): the
+    levels below the whole budget in increasing budget, each from the prefix of the
+    incumbent and on an equal part of ``level_share`` of the time (what one leaves, the
+    next gets), then the base layer on all that is left.  The answer is the best of
+    ``start`` and the base layer's paths, with the sum of the layers' bounds."""
+    built = time.perf_counter()
+    base, *levels = layers(instance, prm.levels)
+    build = time.perf_counter() - built
+    path, value = best_of(instance, start)
+    share = crit.share(prm.level_share) if levels else crit
+    runs: list[tuple[Layer, _Search, float]] = []
+    for k, layer in enumerate(levels):
+        began = time.perf_counter()
+        part = share.share(1.0 / (len(levels) - k))
+        search = _layer(layer, prm, AnyOf(crit, part), _prefix(instance, path, layer.budget))
+        runs.append((layer, search, time.perf_counter() - began))
+    began = time.perf_counter()
+    top = _layer(base, prm, crit, path)
+    runs.insert(0, (base, top, time.perf_counter() - began))
+    path, value = best_of(instance, path, top.path)
+    total = math.fsum(_layer_bound(s) for _, s, _ in runs)
+    bound = min(total * (1.0 + MARGIN), knapsack_bound(instance))
+    if path is not None:
+        bound = max(bound, value)
+    gap = certified_gap(value, bound) if path is not None else None
+    if gap is not None and gap <= TOLERANCE:
+        status = Termination.OPTIMAL
+    elif any(s.node_limit_hit for _, s, _ in runs):
+        status = Termination.ITERATION_LIMIT
+    elif all(not s.open for _, s, _ in runs) and crit.reason() is None:
+        status = Termination.CONVERGED  # every layer closed; the staircase over-estimates
+    else:
+        status = crit.termination
+    records = [
+        {"budget": layer.budget, "bound": _layer_bound(s), "nodes": s.nodes,
+         "open_nodes": len(s.open), "runtime": seconds}
+        for layer, s, seconds in runs
+    ]  # fmt: skip
+    stats = BnCStats(
+        compile_time=compile_time, build_time=build, certified_gap=gap,
+        nodes=sum(s.nodes for _, s, _ in runs), open_nodes=sum(len(s.open) for _, s, _ in runs),
+        cuts=sum(s.cuts for _, s, _ in runs),
+        root_bound=math.fsum(s.root_bound for _, s, _ in runs), layers=records,
+    )  # fmt: skip
+    logger.info("bnc: %d layers, %d nodes, objective %s, bound %.6g", len(runs), stats.nodes,
+                value, bound)  # fmt: skip
+    return Result.build(
+        instance, path, bound=bound, status=status, runtime=time.perf_counter() - t0,
+        solver="bnc", solver_version=solver_version(), stats=stats,
+    )  # fmt: skip
 
 
 def _result(search: _Search, crit: AnyOf, t0: float, times: tuple[float, float]) -> Result:

@@ -12,7 +12,7 @@ from helpers import FAMILIES, MODES, brute_force, random_instance
 
 from figop_opt import Constant, evaluate
 from figop_opt.generate import random_clustered, random_euclidean
-from figop_opt.models import bnc, dp, portfolio
+from figop_opt.models import _staircase, bnc, dp, portfolio
 from figop_opt.result import Termination
 from figop_opt.stop import MaxIterations
 
@@ -139,3 +139,86 @@ def test_bad_input_is_refused_naming_the_field() -> None:
     big = random_euclidean(700, seed=1, budget=1000.0)
     with pytest.raises(ValueError, match=r"instance\.n: bnc models at most"):
         bnc.solve(big, time_limit=5)
+
+
+FRONTLOADED = ("logistic", "logistic-steep", "exponential")
+STAIR_CASES = [(MODES[s % 3], FRONTLOADED[s % 3], s) for s in range(36)]
+
+
+@pytest.mark.parametrize(("mode", "family", "seed"), STAIR_CASES)
+def test_the_staircase_bound_is_never_below_the_dps_optimum(
+    mode: str, family: str, seed: int
+) -> None:
+    """A frontloaded F, n = 9-13, every cost kind (asymmetric, zero edges) and end mode,
+    uniform and clustered, levels 2-64: every layer proves, so the bound is the
+    staircase's own, and it is never below the true optimum."""
+    n = 9 + seed % 5
+    if seed % 4 == 3:
+        inst = random_clustered(
+            n,
+            seed=seed,
+            budget=100.0 + 5 * seed,
+            frontload=FAMILIES[family],
+            end_mode=mode,
+            asymmetry=0.3,
+        )
+    else:
+        inst = random_instance(n, mode, family, 13 * seed + 2)  # fmt: skip
+    levels = (2, 3, 8, 32, 64)[seed % 5]
+    ref = dp.solve(inst, time_limit=600)
+    res = bnc.solve(inst, stop=MaxIterations(10**9), params={"levels": levels})
+    if ref.objective is None:
+        assert res.path is None
+        return
+    assert ref.status is Termination.OPTIMAL
+    assert res.path is not None and evaluate(inst, res.path).feasible
+    assert res.objective <= ref.objective * (1 + 1e-9) + 1e-12
+    assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-9)
+    assert len(res.stats["layers"]) >= 1 and res.stats["layers"][0]["budget"] == inst.budget
+
+
+@pytest.mark.parametrize("family", FRONTLOADED)
+def test_the_staircase_telescopes_to_an_over_estimate_of_f(family: str) -> None:
+    """Node by node: the base layer's profit plus those of the levels at or above an
+    arrival ``a`` is at least ``r F(a)`` for every ``a`` from the node's first arrival
+    to the budget, the property the bound rests on."""
+    inst = random_clustered(40, seed=3, budget=180.0, frontload=FAMILIES[family])
+    parts = _staircase.layers(inst, 24)
+    assert parts[0].base and all(not p.base for p in parts[1:])
+    budgets = [p.budget for p in parts[1:]]
+    assert budgets == sorted(budgets) and len(set(budgets)) == len(budgets)
+    first = inst.shortest_paths[inst.root]
+    for k in range(1, inst.n):
+        for a in np.linspace(first[k], inst.budget, 57):
+            total = parts[0].instance.rewards[k] + sum(
+                p.instance.rewards[k] for p in parts[1:] if a <= p.budget
+            )
+            assert total >= inst.rewards[k] * float(inst.frontload(a)) * (1 - 1e-12)
+
+
+def test_more_levels_give_a_tighter_bound() -> None:
+    """n = 30 under node limits (no clock): 16 levels bound far below the one level of
+    ``r F(e)``, and every layer is reported."""
+    inst = random_euclidean(30, seed=6, budget=160.0)
+    stop = MaxIterations(10**9)
+    one = bnc.solve(inst, stop=stop, params={"levels": 1, "node_limit": 200})
+    many = bnc.solve(inst, stop=stop, params={"levels": 16, "node_limit": 200})
+    optimum = dp.solve(inst, time_limit=600)
+    assert optimum.status is Termination.OPTIMAL
+    assert one.bound is not None and many.bound is not None
+    assert optimum.objective * (1 - 1e-9) <= many.bound < one.bound
+    assert (many.bound - optimum.objective) < 0.5 * (one.bound - optimum.objective)
+    assert 2 <= len(many.stats["layers"]) <= 16
+    assert many.stats["nodes"] == sum(r["nodes"] for r in many.stats["layers"])
+
+
+def test_the_levels_are_checked_by_name() -> None:
+    inst = random_euclidean(8, seed=1)
+    with pytest.raises(ValueError, match="levels"):
+        bnc.solve(inst, params={"levels": 0})
+    with pytest.raises(ValueError, match="levels"):
+        bnc.solve(inst, params={"levels": 10**6})
+    with pytest.raises(TypeError, match="levels"):
+        bnc.solve(inst, params={"levels": 2.5})
+    with pytest.raises(ValueError, match="level_share"):
+        bnc.solve(inst, params={"level_share": 1.0})
