@@ -25,6 +25,7 @@ prefix, where one path must serve all of them.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,7 @@ from numpy.typing import NDArray
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
 
-__all__ = ["Layer", "layers"]
+__all__ = ["Layer", "layers", "levels_of", "refine"]
 
 #: Points of the grid on which a level's cost is looked up.
 GRID = 4097
@@ -59,28 +60,63 @@ class Layer:
     base: bool
 
 
-def _levels(instance: Instance, first: NDArray[np.float64], count: int) -> list[float]:
+def _grid(instance: Instance, lo: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Costs from ``lo`` to the budget and ``F`` on them."""
+    grid = np.linspace(lo, float(instance.budget), GRID)
+    return grid, np.asarray(instance.frontload(grid), dtype=float)
+
+
+def _at(grid: NDArray[np.float64], values: NDArray[np.float64], target: float) -> float:
+    """The least grid cost at which ``F`` has fallen to ``target`` (it never increases)."""
+    return float(grid[int(np.argmax(values <= target))])
+
+
+def _first(instance: Instance) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Each node's first arrival, and which optional nodes the budget reaches."""
+    first = np.asarray(instance.shortest_paths[instance.root], dtype=float)
+    reach = first <= instance.budget
+    reach[instance.root] = False
+    return first, reach
+
+
+def levels_of(instance: Instance, count: int) -> list[float]:
     """``T_1 < ... < T_m``: the least grid costs at which ``F`` falls to ``count - 1``
-    evenly spaced values between ``F`` of the first reachable node and ``F(a_max)``."""
-    if count <= 1 or first.size == 0:
+    evenly spaced values between ``F`` of the first reachable node and ``F(a_max)``
+    (fewer where two fall on one grid point)."""
+    first, reach = _first(instance)
+    if count <= 1 or not reach.any():
         return []
-    lo = float(first.min())
-    hi = float(instance.budget)
+    lo, hi = float(first[reach].min()), float(instance.budget)
     if not lo < hi:
         return []
-    grid = np.linspace(lo, hi, GRID)
-    values = np.asarray(instance.frontload(grid), dtype=float)
-    targets = np.linspace(values[0], values[-1], count + 1)[1:-1]
+    grid, values = _grid(instance, lo)
     out: list[float] = []
-    for target in targets:
-        at = int(np.argmax(values <= target))  # F never increases: the first such point
-        cost = float(grid[at])
+    for target in np.linspace(values[0], values[-1], count + 1)[1:-1]:
+        cost = _at(grid, values, float(target))
         if lo < cost < hi and (not out or cost > out[-1]):
             out.append(cost)
     return out
 
 
-def layers(instance: Instance, count: int) -> list[Layer]:
+def refine(instance: Instance, levels: list[float]) -> list[float]:
+    """``levels`` with a level more in each of their steps (from the first reachable
+    node to the top level): where ``F`` is halfway between the step's ends.  The top
+    level stays, so the base layer does too."""
+    first, reach = _first(instance)
+    if not levels or not reach.any():
+        return list(levels)
+    lo = float(first[reach].min())
+    grid, values = _grid(instance, lo)
+    ends = [lo, *levels]
+    out: set[float] = set(levels)
+    for a, b in itertools.pairwise(ends):
+        mid = _at(grid, values, 0.5 * (float(instance.frontload(a)) + float(instance.frontload(b))))
+        if a < mid < b:
+            out.add(mid)
+    return sorted(out)
+
+
+def layers(instance: Instance, count: int, levels: list[float] | None = None) -> list[Layer]:
     """The staircase of ``count`` levels of ``instance`` (see the module docstring): the
     base layer first, then the levels in increasing budget, without those whose
     profits are all zero.
@@ -92,24 +128,23 @@ def layers(instance: Instance, count: int) -> list[Layer]:
     count
         The number of levels ``m + 1`` asked for (1: the base layer alone); levels that
         coincide on the grid are merged, so there may be fewer.
+    levels
+        The levels ``T_1 < ... < T_m`` themselves instead (``count`` is then unused):
+        any increasing costs below the budget give a valid bound.
 
     Returns
     -------
     list of Layer
     """
-    n = instance.n
-    first = np.asarray(instance.shortest_paths[instance.root], dtype=float)
+    first, reach = _first(instance)
     rewards = np.asarray(instance.rewards, dtype=float).copy()
     rewards[instance.root] = 0.0
-    optional = np.ones(n, dtype=bool)
-    optional[instance.root] = False
-    reach = optional & (first <= instance.budget)
-    levels = _levels(instance, first[reach], count)
+    steps = levels_of(instance, count) if levels is None else list(levels)
 
     def g(t: float) -> NDArray[np.float64]:
         return np.asarray(instance.frontload(np.maximum(first, t)), dtype=float)
 
-    top = levels[-1] if levels else 0.0
+    top = steps[-1] if steps else 0.0
     out = [
         Layer(
             float(instance.budget),
@@ -118,7 +153,7 @@ def layers(instance: Instance, count: int) -> list[Layer]:
         )
     ]
     below = g(0.0)
-    for level in levels:
+    for level in steps:
         at = g(level)
         profit = np.where(reach, np.maximum(rewards * (below - at), 0.0), 0.0)
         below = at

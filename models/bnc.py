@@ -46,7 +46,7 @@ import numpy as np
 from figop_opt.instance import Instance
 from figop_opt.models._common import arrivals, best_of, decode_successors, reachable_at_least
 from figop_opt.models._incumbent import begin, first_incumbent
-from figop_opt.models._staircase import Layer, layers
+from figop_opt.models._staircase import Layer, layers, levels_of, refine
 from figop_opt.models.bounds import grain_floor, value_grain
 from figop_opt.models.lp_bound import (
     CLOSURE_MAX_NODES,
@@ -76,6 +76,10 @@ INTEGRAL = 1e-6
 LEVELS = 32
 MAX_LEVELS = 1_000
 
+#: The refinements of the staircase stop once a pass takes less than this share of the
+#: gap it started from.
+REFINE_GAIN = 0.1
+
 
 @dataclass(frozen=True)
 class BnCParams(Params):
@@ -100,6 +104,9 @@ class BnCParams(Params):
     level_share
         The share of the time the levels below the whole budget get together, the
         base layer the rest.
+    max_levels
+        The most levels the refinements reach: while every layer closes short of a
+        proof with time left, each step of the staircase is split in two.
     """
 
     TOML_TABLE: ClassVar[str] = "bnc"
@@ -110,6 +117,7 @@ class BnCParams(Params):
     threads: int = 1
     levels: int = LEVELS
     level_share: float = 0.5
+    max_levels: int = 128
 
     def __post_init__(self) -> None:
         self._int("cut_rounds", 1)
@@ -117,6 +125,7 @@ class BnCParams(Params):
         self._int("node_limit", 0, optional=True)
         self._int("threads", 1, most=MAX_THREADS)
         self._int("levels", 1, most=MAX_LEVELS)
+        self._int("max_levels", 1, most=MAX_LEVELS)
         self._number("level_share", 0.0, 1.0, open_low=True, open_high=True)
 
 
@@ -134,7 +143,10 @@ class BnCStats(ExactStats):
         The root's certified bound (with a frontloaded ``F``: the sum of the layers').
     layers
         With a frontloaded ``F``, each layer's ``budget``, ``bound``, ``nodes``,
-        ``open_nodes`` and ``runtime``, the base layer first.
+        ``open_nodes`` and ``runtime``, the base layer first (of the pass whose bound
+        stands).
+    passes
+        With a frontloaded ``F``, the passes over the levels (1 without a refinement).
     """
 
     nodes: int | None = None
@@ -142,6 +154,7 @@ class BnCStats(ExactStats):
     cuts: int | None = None
     root_bound: float | None = None
     layers: list[dict[str, Any]] | None = None
+    passes: int | None = None
 
 
 @dataclass(order=True)
@@ -365,6 +378,29 @@ def _layer_bound(search: _Search) -> float:
     return max(bound, 0.0)
 
 
+def _pass(
+    parts: Sequence[Layer],
+    prm: BnCParams,
+    crit: AnyOf,
+    share: AnyOf,
+    instance: Instance,
+    path: list[int] | None,
+) -> list[tuple[Layer, _Search, float]]:
+    """The levels ``parts`` in increasing budget, each from the prefix of ``path`` and on
+    an equal part of what is left of ``share`` (what one leaves, the next gets)."""
+    runs = []
+    for k, layer in enumerate(parts):
+        began = time.perf_counter()
+        part = share.share(1.0 / (len(parts) - k))
+        search = _layer(layer, prm, AnyOf(crit, part), _prefix(instance, path, layer.budget))
+        runs.append((layer, search, time.perf_counter() - began))
+    return runs
+
+
+def _closed(runs: Sequence[tuple[Layer, _Search, float]]) -> bool:
+    return all(not s.open and not s.node_limit_hit for _, s, _ in runs)
+
+
 def _staircase(
     instance: Instance,
     prm: BnCParams,
@@ -374,27 +410,48 @@ def _staircase(
     start: list[int] | None,
 ) -> Result:
     """The staircase of a frontloaded ``F`` (:mod:`figop_opt.models._staircase`): the
-    levels below the whole budget in increasing budget, each from the prefix of the
-    incumbent and on an equal part of ``level_share`` of the time (what one leaves, the
-    next gets), then the base layer on all that is left.  The answer is the best of
-    ``start`` and the base layer's paths, with the sum of the layers' bounds."""
+    levels below the whole budget (``level_share`` of the time), then the base layer on
+    all that is left.  While every layer closes with time left short of a proof, the
+    levels are refined (a level more in each step, the top one kept, so the base
+    layer's bound stands) and searched again, up to ``max_levels``; the smaller sum
+    stands; they stop once a pass gains less than :data:`REFINE_GAIN` of the gap.  The
+    answer is the best of ``start`` and the base layer's paths, with the
+    sum of the layers' bounds."""
     built = time.perf_counter()
-    base, *levels = layers(instance, prm.levels)
+    steps = levels_of(instance, prm.levels)
+    base, *parts = layers(instance, prm.levels, steps)
     build = time.perf_counter() - built
     path, value = best_of(instance, start)
-    share = crit.share(prm.level_share) if levels else crit
-    runs: list[tuple[Layer, _Search, float]] = []
-    for k, layer in enumerate(levels):
-        began = time.perf_counter()
-        part = share.share(1.0 / (len(levels) - k))
-        search = _layer(layer, prm, AnyOf(crit, part), _prefix(instance, path, layer.budget))
-        runs.append((layer, search, time.perf_counter() - began))
+    share = crit.share(prm.level_share) if parts else crit
+    runs = _pass(parts, prm, crit, share, instance, path)
     began = time.perf_counter()
     top = _layer(base, prm, crit, path)
-    runs.insert(0, (base, top, time.perf_counter() - began))
+    top_run = (base, top, time.perf_counter() - began)
     path, value = best_of(instance, path, top.path)
-    total = math.fsum(_layer_bound(s) for _, s, _ in runs)
-    bound = min(total * (1.0 + MARGIN), knapsack_bound(instance))
+    passes = 1
+
+    def bound_of(small: Sequence[tuple[Layer, _Search, float]]) -> float:
+        total = math.fsum([_layer_bound(top), *(_layer_bound(s) for _, s, _ in small)])
+        return min(total * (1.0 + MARGIN), knapsack_bound(instance))
+
+    bound = bound_of(runs)
+    while (
+        _closed([top_run, *runs]) and not crit(-math.inf) and path is not None
+        and (certified_gap(value, max(bound, value)) or 0.0) > TOLERANCE
+    ):  # fmt: skip
+        finer = refine(instance, steps)
+        if len(finer) <= len(steps) or len(finer) > prm.max_levels:
+            break
+        steps = finer
+        again = _pass(layers(instance, prm.levels, steps)[1:], prm, crit, crit, instance, path)
+        passes += 1
+        finer_bound = bound_of(again)
+        gain = bound - finer_bound
+        if finer_bound < bound:
+            runs, bound = again, finer_bound
+        if not _closed(again) or gain < REFINE_GAIN * (bound + gain - value):
+            break
+    runs.insert(0, top_run)
     if path is not None:
         bound = max(bound, value)
     gap = certified_gap(value, bound) if path is not None else None
@@ -402,7 +459,7 @@ def _staircase(
         status = Termination.OPTIMAL
     elif any(s.node_limit_hit for _, s, _ in runs):
         status = Termination.ITERATION_LIMIT
-    elif all(not s.open for _, s, _ in runs) and crit.reason() is None:
+    elif _closed(runs) and crit.reason() is None:
         status = Termination.CONVERGED  # every layer closed; the staircase over-estimates
     else:
         status = crit.termination
@@ -415,10 +472,10 @@ def _staircase(
         compile_time=compile_time, build_time=build, certified_gap=gap,
         nodes=sum(s.nodes for _, s, _ in runs), open_nodes=sum(len(s.open) for _, s, _ in runs),
         cuts=sum(s.cuts for _, s, _ in runs),
-        root_bound=math.fsum(s.root_bound for _, s, _ in runs), layers=records,
+        root_bound=math.fsum(s.root_bound for _, s, _ in runs), layers=records, passes=passes,
     )  # fmt: skip
-    logger.info("bnc: %d layers, %d nodes, objective %s, bound %.6g", len(runs), stats.nodes,
-                value, bound)  # fmt: skip
+    logger.info("bnc: %d layers, %d passes, %d nodes, objective %s, bound %.6g", len(runs),
+                passes, stats.nodes, value, bound)  # fmt: skip
     return Result.build(
         instance, path, bound=bound, status=status, runtime=time.perf_counter() - t0,
         solver="bnc", solver_version=solver_version(), stats=stats,

@@ -22,11 +22,12 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   not been seen to prove a budget whose capped stage stopped that far from its bound;
 - beyond 64 reachable optional nodes (the label search's memory), with a constant ``F``
   the branch-and-cut (:mod:`figop_opt.models.bnc`) for ``stage_share`` of the time,
-  then CP-SAT from its path with the rest; with a frontloaded ``F`` the root LP with its
-  subtour cuts (:mod:`figop_opt.models.lp_bound`) for :attr:`PortfolioParams.bound_share`
-  of the time, for a bound from the first seconds, then CP-SAT; beside them, for the
-  whole of a time limit, FIG-GLS with ``until_limit`` on a thread of its own (when the
-  thread budget has two), whose path the answer takes if it is better;
+  then CP-SAT from its path with the rest; with a frontloaded ``F`` the branch-and-cut
+  alone, on the staircase of ``F`` (one orienteering problem a level of ``F``, whose
+  bounds add up to FIG-OP's; CP-SAT's bound on that model never left the sum of the
+  rewards there); beside them, for the whole of a time limit, FIG-GLS with
+  ``until_limit`` on a thread of its own (when the thread budget has two), whose path
+  the answer takes if it is better;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: the knapsack
   bound, and the root LP for ``bound_share`` of the time up to
@@ -265,7 +266,7 @@ def choose(instance: Instance) -> list[str]:
     optional nodes than any model holds, :data:`figop_opt.models.cpsat.MAX_NODES`,
     counted in O(n^2) before the all-pairs closure of build_graph)."""
     least = over_reach(instance, dssr.MAX_NODES)
-    past_labels = ["bnc", "cpsat"] if instance.frontload.is_constant else ["lp", "cpsat"]
+    past_labels = ["bnc", "cpsat"] if instance.frontload.is_constant else ["bnc"]
     if least is not None:
         return ["gls"] if least > cpsat.MAX_NODES else past_labels
     reachable = len(build_graph(instance).nodes)

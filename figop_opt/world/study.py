@@ -56,6 +56,7 @@ from typing import Any
 
 import numpy as np
 
+from figop_opt._values import finite, short_repr
 from figop_opt.evaluate import evaluate
 from figop_opt.io import atomic_write_text
 from figop_opt.models import portfolio
@@ -138,17 +139,45 @@ def jobs_for(
     Raises
     ------
     ValueError
-        For an unknown planner, world or roadmap, naming it.
+        For an unknown planner, world or roadmap, naming it; for no planner, world or
+        seed; a seed that is negative, a duration that is not positive and finite, or a
+        thread count below 1.
+    TypeError
+        For a seed, duration or thread count of the wrong type.
     """
     if roadmap not in ("sparse", "dense"):
         raise ValueError(f"roadmap must be 'sparse' or 'dense', got {roadmap!r}")
+    for name, given in (("planners", planners), ("worlds", worlds)):
+        if isinstance(given, (str, bytes)):
+            raise TypeError(f"{name} must be a sequence of names, got {short_repr(given)}")
     planners = list(dict.fromkeys(planner_name(p) for p in planners))
+    if not planners:
+        raise ValueError("planners must name at least one planner, got none")
+    if not worlds:
+        raise ValueError("worlds must name at least one world, got none")
+    seeds = list(seeds)
+    if not seeds:
+        raise ValueError("seeds must hold at least one seed, got none")
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, (int, np.integer)):
+            raise TypeError(f"seeds must be ints, got {short_repr(s)} ({type(s).__name__})")
+        if s < 0:
+            raise ValueError(f"seeds must be >= 0, got {s}")
+    if isinstance(duration, bool) or not isinstance(duration, (int, float, np.number)):
+        raise TypeError(f"duration must be a number, got {short_repr(duration)}")
+    if not (finite(duration) and float(duration) > 0):
+        raise ValueError(f"duration must be a positive finite number, got {short_repr(duration)}")
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
+        raise TypeError(f"threads must be an int, got {short_repr(threads)}")
+    if threads < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
     for w in worlds:
         if w not in GENERATORS and not Path(w).is_file():
             raise ValueError(
                 f"world must be one of {', '.join(GENERATORS)} or a map file, got {w!r}"
             )
-    seeds = list(seeds)
+    seeds = [int(s) for s in seeds]
+    duration = float(duration)
     r = roadmap
     jobs = [
         Job("table", w, p, s, duration, threads, r) for w in worlds for p in planners for s in seeds

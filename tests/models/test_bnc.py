@@ -23,7 +23,7 @@ CASES = [(mode, family, seed) for mode in MODES for family in FAMILIES for seed 
 def test_bound_and_path_hold_against_the_brute_force(mode: str, family: str, seed: int) -> None:
     inst = random_instance(7, mode, family, 7 * seed + 1)
     optimum, path = brute_force(inst)
-    res = bnc.solve(inst, params={"node_limit": 5000}, time_limit=600)
+    res = bnc.solve(inst, params={"node_limit": 5000, "max_levels": 32}, time_limit=600)
     if path is None:
         assert res.path is None
         return
@@ -150,7 +150,7 @@ def test_the_staircase_bound_is_never_below_the_dps_optimum(
     mode: str, family: str, seed: int
 ) -> None:
     """A frontloaded F, n = 9-13, every cost kind (asymmetric, zero edges) and end mode,
-    uniform and clustered, levels 2-64: every layer proves, so the bound is the
+    uniform and clustered, levels 2-32: every layer proves, so the bound is the
     staircase's own, and it is never below the true optimum."""
     n = 9 + seed % 5
     if seed % 4 == 3:
@@ -164,9 +164,10 @@ def test_the_staircase_bound_is_never_below_the_dps_optimum(
         )
     else:
         inst = random_instance(n, mode, family, 13 * seed + 2)  # fmt: skip
-    levels = (2, 3, 8, 32, 64)[seed % 5]
+    levels = (2, 3, 8, 16, 32)[seed % 5]
     ref = dp.solve(inst, time_limit=600)
-    res = bnc.solve(inst, stop=MaxIterations(10**9), params={"levels": levels})
+    prm = {"levels": levels, "max_levels": levels}
+    res = bnc.solve(inst, stop=MaxIterations(10**9), params=prm)
     if ref.objective is None:
         assert res.path is None
         return
@@ -202,7 +203,8 @@ def test_more_levels_give_a_tighter_bound() -> None:
     inst = random_euclidean(30, seed=6, budget=160.0)
     stop = MaxIterations(10**9)
     one = bnc.solve(inst, stop=stop, params={"levels": 1, "node_limit": 200})
-    many = bnc.solve(inst, stop=stop, params={"levels": 16, "node_limit": 200})
+    prm = {"levels": 16, "node_limit": 200, "max_levels": 16}
+    many = bnc.solve(inst, stop=stop, params=prm)
     optimum = dp.solve(inst, time_limit=600)
     assert optimum.status is Termination.OPTIMAL
     assert one.bound is not None and many.bound is not None
@@ -210,6 +212,21 @@ def test_more_levels_give_a_tighter_bound() -> None:
     assert (many.bound - optimum.objective) < 0.5 * (one.bound - optimum.objective)
     assert 2 <= len(many.stats["layers"]) <= 16
     assert many.stats["nodes"] == sum(r["nodes"] for r in many.stats["layers"])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_refined_levels_tighten_the_bound_and_keep_it_valid(seed: int) -> None:
+    """Every layer closes (no clock), so the steps are split while that pays: the
+    bound is at most the unrefined one's and never below the optimum."""
+    inst = random_clustered(12, seed=seed, budget=120.0)
+    stop = MaxIterations(10**9)
+    plain = bnc.solve(inst, stop=stop, params={"levels": 4, "max_levels": 4})
+    finer = bnc.solve(inst, stop=stop, params={"levels": 4, "max_levels": 64})
+    ref = dp.solve(inst, time_limit=600)
+    assert plain.stats["passes"] == 1 and finer.stats["passes"] > 1
+    assert plain.bound is not None and finer.bound is not None
+    assert ref.objective * (1 - 1e-9) <= finer.bound < plain.bound
+    assert finer.status in (Termination.CONVERGED, Termination.OPTIMAL)
 
 
 def test_the_levels_are_checked_by_name() -> None:
@@ -222,3 +239,5 @@ def test_the_levels_are_checked_by_name() -> None:
         bnc.solve(inst, params={"levels": 2.5})
     with pytest.raises(ValueError, match="level_share"):
         bnc.solve(inst, params={"level_share": 1.0})
+    with pytest.raises(ValueError, match="max_levels"):
+        bnc.solve(inst, params={"max_levels": 0})

@@ -91,11 +91,11 @@ def test_the_knapsack_bound_holds_at_two_thousand_nodes() -> None:
     assert res.bound >= 0.0
 
 
-def test_the_portfolio_runs_the_lp_first_past_the_label_search() -> None:
-    """A frontloaded F past 64 nodes: the root LP's bound, then CP-SAT (a constant F
-    gets the branch-and-cut)."""
+def test_the_portfolio_runs_the_branch_and_cut_past_the_label_search() -> None:
+    """Past 64 nodes: a frontloaded F gets the branch-and-cut on its staircase alone, a
+    constant F the branch-and-cut then CP-SAT."""
     inst = random_euclidean(90, seed=3, budget=120.0)
-    assert portfolio.choose(inst) == ["lp", "cpsat"]
+    assert portfolio.choose(inst) == ["bnc"]
     classic = random_euclidean(90, seed=3, budget=120.0, frontload=Constant())
     assert portfolio.choose(classic) == ["bnc", "cpsat"]
     assert portfolio.shares(["lp", "cpsat"])[0] == portfolio.PortfolioParams().bound_share

@@ -108,6 +108,36 @@ def test_bad_study_arguments_are_refused() -> None:
         run_study("unused", [], workers=0)
 
 
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"planners": []}, ValueError, "planners must name at least one planner"),
+        ({"planners": [",", ""]}, ValueError, "planner must be one of"),
+        ({"planners": "FIG-OP"}, TypeError, "planners must be a sequence"),
+        ({"worlds": []}, ValueError, "worlds must name at least one world"),
+        ({"worlds": "maze"}, TypeError, "worlds must be a sequence"),
+        ({"seeds": []}, ValueError, "seeds must hold at least one seed"),
+        ({"seeds": [-1]}, ValueError, "seeds must be >= 0, got -1"),
+        ({"seeds": [1.5]}, TypeError, "seeds must be ints, got 1.5"),
+        ({"seeds": [True]}, TypeError, "seeds must be ints"),
+        ({"duration": 0.0}, ValueError, "duration must be a positive finite number, got 0.0"),
+        ({"duration": float("nan")}, ValueError, "duration must be a positive finite"),
+        ({"duration": 10**400}, ValueError, "duration must be a positive finite"),
+        ({"duration": "30"}, TypeError, "duration must be a number"),
+        ({"threads": 0}, ValueError, "threads must be >= 1, got 0"),
+        ({"threads": 1.0}, TypeError, "threads must be an int"),
+    ],
+)
+def test_the_api_refuses_empty_or_bad_study_lists_by_name(
+    kwargs: dict[str, object], error: type[Exception], message: str
+) -> None:
+    """The command line refused ``--planners ,,,``; the API returned the
+    regularization missions alone."""
+    with pytest.raises(error, match=message):
+        jobs_for(**kwargs)  # type: ignore[arg-type]
+
+
 @pytest.mark.slow
 def test_small_study_end_to_end_through_the_cli(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     """figop study missions with two planners, one seed and short missions writes the
