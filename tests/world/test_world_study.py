@@ -108,7 +108,6 @@ def test_bad_study_arguments_are_refused() -> None:
         run_study("unused", [], workers=0)
 
 
-
 @pytest.mark.parametrize(
     ("kwargs", "error", "message"),
     [
