@@ -12,7 +12,8 @@ so a path's objective is at most its value under the profits ``r_k g_k(T_m)`` on
 whole budget (the **base layer**), plus, for every level ``j``, the value of its prefix
 of arrivals up to ``T_j`` under the profits ``p^j_k = r_k (g_k(T_{j-1}) - g_k(T_j))``.
 That prefix is a free-end path of cost at most ``T_j`` from the root, so the **layer**
-``j``, an orienteering problem of budget ``T_j`` with those profits, bounds it.  The sum
+``j``, an orienteering problem of budget ``T_j`` with those profits, bounds it (on the
+nodes of a positive profit alone, with the shortest-path costs between them).  The sum
 of the layers' orienteering bounds is therefore a certified bound on every path, and a
 node unreachable by ``T_j`` has no profit in layer ``j``.  With one level it is the
 bound of the profits ``r_k F(e_k)``; finer levels over-estimate ``F`` by less, at the
@@ -53,11 +54,24 @@ class Layer:
         the base layer, a free end.
     base
         Whether this is the base layer (the whole path, the instance's end).
+    nodes
+        For a level, the instance's index of each of its nodes: the root first, then
+        the nodes of a positive profit, on the shortest-path costs between them (a
+        prefix through other nodes costs no less there, so its bound still holds);
+        None for the base layer, which has every node.
     """
 
     budget: float
     instance: Instance
     base: bool
+    nodes: NDArray[np.intp] | None = None
+
+    def path_of(self, path: list[int] | None) -> list[int] | None:
+        """``path`` (of the instance) as a path of this layer: its nodes the layer has."""
+        if path is None or self.nodes is None:
+            return path
+        at = {int(v): i for i, v in enumerate(self.nodes)}
+        return [at[v] for v in path if v in at]
 
 
 def _grid(instance: Instance, lo: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -137,6 +151,7 @@ def layers(instance: Instance, count: int, levels: list[float] | None = None) ->
     list of Layer
     """
     first, reach = _first(instance)
+    first_all = np.asarray(instance.shortest_paths, dtype=float)
     rewards = np.asarray(instance.rewards, dtype=float).copy()
     rewards[instance.root] = 0.0
     steps = levels_of(instance, count) if levels is None else list(levels)
@@ -159,6 +174,10 @@ def layers(instance: Instance, count: int, levels: list[float] | None = None) ->
         below = at
         if not profit.any():
             continue
-        sub = instance.replace(rewards=profit, frontload=Constant(), budget=level, end=None)
-        out.append(Layer(level, sub, False))
+        nodes = np.concatenate(([instance.root], np.flatnonzero(profit > 0.0))).astype(np.intp)
+        sub = Instance(
+            costs=first_all[np.ix_(nodes, nodes)], rewards=profit[nodes], budget=level,
+            root=0, end=None, frontload=Constant(),
+        )  # fmt: skip
+        out.append(Layer(level, sub, False, nodes))
     return out

@@ -360,15 +360,36 @@ def _prefix(instance: Instance, path: Sequence[int] | None, budget: float) -> li
     return list(path[:keep])
 
 
-def _layer(layer: Layer, prm: BnCParams, stop: AnyOf, start: list[int] | None) -> _Search:
-    """One layer's search, from ``start``, run to its end or ``stop``."""
+class _Unsearched:
+    """A layer the clock left no time for: its knapsack bound, as an open search."""
+
+    def __init__(self, instance: Instance) -> None:
+        self.instance = instance
+        self.bound = knapsack_bound(instance)
+        self.path: list[int] | None = None
+        self.value = -math.inf
+        self.grain = None
+        self.nodes = self.cuts = 0
+        self.open = [None]  # not closed: no refinement follows, no CONVERGED
+        self.node_limit_hit = False
+        self.root_bound = self.bound
+
+    def global_bound(self) -> float:
+        return self.bound
+
+
+def _layer(layer: Layer, prm: BnCParams, stop: AnyOf, start: list[int] | None) -> Any:
+    """One layer's search, from ``start``, run to its end or ``stop`` (not built once
+    ``stop`` holds: an :class:`_Unsearched` with its knapsack bound)."""
+    if stop(-math.inf):
+        return _Unsearched(layer.instance)
     search = _Search(layer.instance, prm, stop)
     search.offer(start)
     search.run()
     return search
 
 
-def _layer_bound(search: _Search) -> float:
+def _layer_bound(search: Any) -> float:
     """A layer's certified bound (0 when it has no path at all, its LP infeasible)."""
     bound = min(search.global_bound(), knapsack_bound(search.instance))
     if search.grain is not None and math.isfinite(bound):
@@ -385,19 +406,20 @@ def _pass(
     share: AnyOf,
     instance: Instance,
     path: list[int] | None,
-) -> list[tuple[Layer, _Search, float]]:
+) -> list[tuple[Layer, Any, float]]:
     """The levels ``parts`` in increasing budget, each from the prefix of ``path`` and on
     an equal part of what is left of ``share`` (what one leaves, the next gets)."""
     runs = []
     for k, layer in enumerate(parts):
         began = time.perf_counter()
         part = share.share(1.0 / (len(parts) - k))
-        search = _layer(layer, prm, AnyOf(crit, part), _prefix(instance, path, layer.budget))
+        start = layer.path_of(_prefix(instance, path, layer.budget))
+        search = _layer(layer, prm, AnyOf(crit, part), start)
         runs.append((layer, search, time.perf_counter() - began))
     return runs
 
 
-def _closed(runs: Sequence[tuple[Layer, _Search, float]]) -> bool:
+def _closed(runs: Sequence[tuple[Layer, Any, float]]) -> bool:
     return all(not s.open and not s.node_limit_hit for _, s, _ in runs)
 
 
@@ -430,7 +452,7 @@ def _staircase(
     path, value = best_of(instance, path, top.path)
     passes = 1
 
-    def bound_of(small: Sequence[tuple[Layer, _Search, float]]) -> float:
+    def bound_of(small: Sequence[tuple[Layer, Any, float]]) -> float:
         total = math.fsum([_layer_bound(top), *(_layer_bound(s) for _, s, _ in small)])
         return min(total * (1.0 + MARGIN), knapsack_bound(instance))
 

@@ -189,10 +189,17 @@ def test_the_staircase_telescopes_to_an_over_estimate_of_f(family: str) -> None:
     budgets = [p.budget for p in parts[1:]]
     assert budgets == sorted(budgets) and len(set(budgets)) == len(budgets)
     first = inst.shortest_paths[inst.root]
+    profit = np.zeros((len(parts), inst.n))
+    profit[0] = parts[0].instance.rewards
+    for i, p in enumerate(parts[1:], start=1):
+        assert p.nodes is not None and p.nodes[0] == inst.root
+        profit[i, p.nodes] = p.instance.rewards
+        sub = p.instance.costs
+        assert np.array_equal(sub, inst.shortest_paths[np.ix_(p.nodes, p.nodes)])
     for k in range(1, inst.n):
         for a in np.linspace(first[k], inst.budget, 57):
-            total = parts[0].instance.rewards[k] + sum(
-                p.instance.rewards[k] for p in parts[1:] if a <= p.budget
+            total = profit[0, k] + sum(
+                profit[i, k] for i, p in enumerate(parts) if i and a <= p.budget
             )
             assert total >= inst.rewards[k] * float(inst.frontload(a)) * (1 - 1e-12)
 
