@@ -17,7 +17,14 @@ from dataclasses import dataclass
 from figop_opt.heuristics import gls, greedy
 from figop_opt.instance import Instance
 from figop_opt.models import dp
-from figop_opt.models._common import Graph, best_of, build_graph, check_common, trivial_path
+from figop_opt.models._common import (
+    Graph,
+    best_of,
+    build_graph,
+    check_common,
+    reachable_at_least,
+    trivial_path,
+)
 from figop_opt.stop import AnyOf, Deadline, StoppingCriterion, criterion
 
 __all__ = [
@@ -103,9 +110,11 @@ def first_incumbent(
     """
     start = None
     if beam:
-        if graph is None:
+        if graph is None and (
+            not instance.frontload.is_constant and reachable_at_least(instance) <= dp.MAX_NODES
+        ):  # the closure is cubic: not built when an O(n^2) count rules the beam out
             graph = build_graph(instance)
-        if beam_applies(instance, graph):
+        if graph is not None and beam_applies(instance, graph):
             start = dp.beam_search(
                 instance, beam, time_limit=min(SHARES.beam_seconds, stop.seconds_left())
             )

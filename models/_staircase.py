@@ -13,7 +13,7 @@ whole budget (the **base layer**), plus, for every level ``j``, the value of its
 of arrivals up to ``T_j`` under the profits ``p^j_k = r_k (g_k(T_{j-1}) - g_k(T_j))``.
 That prefix is a free-end path of cost at most ``T_j`` from the root, so the **layer**
 ``j``, an orienteering problem of budget ``T_j`` with those profits, bounds it (on the
-nodes of a positive profit alone, with the shortest-path costs between them).  The sum
+nodes first reachable within ``T_j``: no such path passes another).  The sum
 of the layers' orienteering bounds is therefore a certified bound on every path, and a
 node unreachable by ``T_j`` has no profit in layer ``j``.  With one level it is the
 bound of the profits ``r_k F(e_k)``; finer levels over-estimate ``F`` by less, at the
@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from figop_opt.frontload import Constant
 from figop_opt.instance import Instance
+from figop_opt.models._common import single_source
 
 __all__ = ["Layer", "layers", "levels_of", "refine"]
 
@@ -56,9 +57,9 @@ class Layer:
         Whether this is the base layer (the whole path, the instance's end).
     nodes
         For a level, the instance's index of each of its nodes: the root first, then
-        the nodes of a positive profit, on the shortest-path costs between them (a
-        prefix through other nodes costs no less there, so its bound still holds);
-        None for the base layer, which has every node.
+        every node whose first arrival is within the level (the only nodes a path of
+        that cost can pass), on the instance's costs; None for the base layer, which
+        has every node.
     """
 
     budget: float
@@ -86,8 +87,9 @@ def _at(grid: NDArray[np.float64], values: NDArray[np.float64], target: float) -
 
 
 def _first(instance: Instance) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """Each node's first arrival, and which optional nodes the budget reaches."""
-    first = np.asarray(instance.shortest_paths[instance.root], dtype=float)
+    """Each node's first arrival (Dijkstra, O(n^2)), and which optional nodes the
+    budget reaches."""
+    first = single_source(np.asarray(instance.costs, dtype=float), instance.root)
     reach = first <= instance.budget
     reach[instance.root] = False
     return first, reach
@@ -151,7 +153,7 @@ def layers(instance: Instance, count: int, levels: list[float] | None = None) ->
     list of Layer
     """
     first, reach = _first(instance)
-    first_all = np.asarray(instance.shortest_paths, dtype=float)
+    costs = np.asarray(instance.costs, dtype=float)
     rewards = np.asarray(instance.rewards, dtype=float).copy()
     rewards[instance.root] = 0.0
     steps = levels_of(instance, count) if levels is None else list(levels)
@@ -174,9 +176,10 @@ def layers(instance: Instance, count: int, levels: list[float] | None = None) ->
         below = at
         if not profit.any():
             continue
-        nodes = np.concatenate(([instance.root], np.flatnonzero(profit > 0.0))).astype(np.intp)
+        within = np.flatnonzero(reach & (first <= level))
+        nodes = np.concatenate(([instance.root], within)).astype(np.intp)
         sub = Instance(
-            costs=first_all[np.ix_(nodes, nodes)], rewards=profit[nodes], budget=level,
+            costs=costs[np.ix_(nodes, nodes)], rewards=profit[nodes], budget=level,
             root=0, end=None, frontload=Constant(),
         )  # fmt: skip
         out.append(Layer(level, sub, False, nodes))

@@ -30,8 +30,9 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   the answer takes if it is better;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: the knapsack
-  bound, and the root LP for ``bound_share`` of the time up to
-  :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes; FIG-GLS runs for the rest and
+  bound, and for ``bound_share`` of the time up to
+  :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes the root LP (a constant ``F``)
+  or the branch-and-cut on the staircase of ``F``; FIG-GLS runs for the rest and
   its path comes with the smallest of those and the reach bound
   (:func:`~figop_opt.models._common.reach_bound`, every reachable node at its earliest
   arrival), status ``TIME_LIMIT``.  The size is counted in O(n^2), before any cubic work.
@@ -324,10 +325,12 @@ def _unmodelled(
     bound = min(reach_bound(instance), lp_bound.knapsack_bound(instance))
     runs, order = [], ["gls"]
     if reachable_at_least(instance) <= lp_bound.LP_MAX_NODES:
-        res = lp_bound.solve(instance, stop=crit.share(prm.bound_share), seed=seed)
+        # A frontloaded F: the staircase's bound, far below the LP's of r_v F(e_v).
+        method = "lp" if instance.frontload.is_constant else "bnc"
+        res = METHODS[method](instance, stop=crit.share(prm.bound_share), seed=seed)
         bound = min(bound, float(res.bound)) if res.bound is not None else bound
-        runs.append(_run_record("lp", res))
-        order = ["lp", "gls"]
+        runs.append(_run_record(method, res))
+        order = [method, "gls"]
     res = gls.solve(instance, stop=crit, seed=seed, initial=initial)
     if res.objective is not None:
         bound = max(bound, res.objective)

@@ -194,8 +194,8 @@ def test_the_staircase_telescopes_to_an_over_estimate_of_f(family: str) -> None:
     for i, p in enumerate(parts[1:], start=1):
         assert p.nodes is not None and p.nodes[0] == inst.root
         profit[i, p.nodes] = p.instance.rewards
-        sub = p.instance.costs
-        assert np.array_equal(sub, inst.shortest_paths[np.ix_(p.nodes, p.nodes)])
+        assert np.array_equal(p.instance.costs, inst.costs[np.ix_(p.nodes, p.nodes)])
+        assert set(p.nodes[1:]) == set(np.flatnonzero(first <= p.budget)) - {inst.root}
     for k in range(1, inst.n):
         for a in np.linspace(first[k], inst.budget, 57):
             total = profit[0, k] + sum(

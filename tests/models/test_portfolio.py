@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import pytest
 
 from figop_opt import Constant, Termination, evaluate
 from figop_opt.generate import random_euclidean
-from figop_opt.models import dp, portfolio, solve_exact
+from figop_opt.models import dp, lp_bound, portfolio, solve_exact
 
 
 def test_choice_follows_the_measurements() -> None:
@@ -134,23 +135,33 @@ def test_an_instance_no_model_holds_gets_fig_gls_and_the_bounds(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """Over cpsat.MAX_NODES reachable nodes the portfolio models nothing but the bounds
-    (the all-pairs closure never runs): FIG-GLS's path, the root LP's bound below the
-    reach bound, status TIME_LIMIT; CP-SAT alone refuses the instance, naming its size."""
+    (the all-pairs closure never runs): FIG-GLS's path, the root LP's bound (a
+    constant F) or the staircase's (a frontloaded F) below the reach bound, status
+    TIME_LIMIT; CP-SAT alone refuses the instance, naming its size."""
     import figop_opt.instance
     from figop_opt.models import cpsat
     from figop_opt.models._common import reach_bound
     from figop_opt.stop import MaxIterations
 
-    def forbidden(costs: object) -> None:
-        raise AssertionError("the all-pairs closure ran")
+    closure = figop_opt.instance.shortest_path_matrix
+
+    def forbidden(costs: Any) -> Any:
+        # On the instance: the staircase's levels, of fewer nodes, may have theirs.
+        if len(costs) > lp_bound.CLOSURE_MAX_NODES:
+            raise AssertionError("the all-pairs closure ran")
+        return closure(costs)
 
     monkeypatch.setattr(figop_opt.instance, "shortest_path_matrix", forbidden)
-    inst = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0)
+    inst = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0, frontload=Constant())
     res = portfolio.solve(inst, stop=MaxIterations(3))
     assert res.solver == "exact[lp+gls]" and res.status is Termination.TIME_LIMIT
     assert res.path is not None and evaluate(inst, res.path).feasible
     assert res.objective <= res.bound < reach_bound(inst)
     assert [r["method"] for r in res.stats["runs"]] == ["lp", "gls"]
+    figop = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0)  # the paper's F
+    res = portfolio.solve(figop, stop=MaxIterations(3))
+    assert res.solver == "exact[bnc+gls]" and res.path is not None
+    assert res.objective <= res.bound < reach_bound(figop)
     with pytest.raises(cpsat.TooLargeError, match=r"instance\.n: cpsat models at most"):
         cpsat.solve(inst, time_limit=30.0)
 
