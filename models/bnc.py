@@ -20,9 +20,18 @@ simplex, warm-started from the last basis, since HiGHS takes no cuts from a call
   FIG-GLS's (:func:`~figop_opt.models._incumbent.first_incumbent`: a tenth of the time,
   at most 2 s) and the trivial path.
 
-The profits ``r_v F(e_v)`` are exact for a constant ``F`` (the classic OP), where the
-search closes the gap; for a frontloaded ``F`` they over-estimate, so the bound is valid
-but the leaves do not meet the paths, and the answer is the incumbent with that bound.
+With a constant ``F`` (the classic OP) the profits are the rewards and the search
+closes the gap.  With a frontloaded ``F`` the objective is split by a staircase of ``F``
+(:mod:`figop_opt.models._staircase`, :attr:`BnCParams.levels`): one orienteering
+problem on the whole budget (the base layer) and one for each level ``T_j`` of ``F``,
+whose profits are each node's drop of ``F`` across the level.  Each is searched as
+above; the sum of their bounds bounds every path, and the base layer's paths are
+scored with the true ``F``.  The levels below the whole budget come first, on
+:attr:`BnCParams.level_share` of the time, then the base layer on the rest; while every
+layer closes with time left, the steps are split and the levels searched again.  A
+level is the root and the nodes first reachable within it.  The staircase is not
+exact in general: each level takes its own best prefix where one path must serve them
+all.
 
 The result's bound is the largest of the incumbent's objective, the leaves' bounds, the
 bounds of the nodes closed within the tolerance and the open nodes' bounds, never above

@@ -124,7 +124,7 @@ SOLVERS: dict[str, SolverInfo] = {
             "bnc",
             "figop_opt.models.bnc",
             True,
-            "branch-and-cut on HiGHS's LP with subtour cuts, certified; closes F = 1",
+            "branch-and-cut on HiGHS's LP with subtour cuts, certified; F by a staircase",
         ),
         SolverInfo(
             "routing",
