@@ -18,7 +18,8 @@ of the layers' orienteering bounds is therefore a certified bound on every path,
 node unreachable by ``T_j`` has no profit in layer ``j``.  With one level it is the
 bound of the profits ``r_k F(e_k)``; finer levels over-estimate ``F`` by less, at the
 price of one orienteering problem each.  The levels are spaced evenly in the value of
-``F`` between the first reachable node's ``F(e)`` and ``F(a_max)``.
+``F`` between the first reachable node's ``F(e)`` and ``F(a_max)`` (or ``F`` of the
+dearest path's cost, when no path can spend the budget).
 
 The bound is not exact even with infinitely many levels: each layer takes its own best
 prefix, where one path must serve all of them.
@@ -75,9 +76,18 @@ class Layer:
         return [at[v] for v in path if v in at]
 
 
-def _grid(instance: Instance, lo: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Costs from ``lo`` to the budget and ``F`` on them."""
-    grid = np.linspace(lo, float(instance.budget), GRID)
+def _longest(instance: Instance) -> float:
+    """The budget, or less when no path can cost as much: a path leaves each node at
+    most once, by an arc no dearer than the node's dearest."""
+    costs = np.asarray(instance.costs, dtype=float)
+    return min(float(instance.budget), float(np.sum(costs.max(axis=1))))
+
+
+def _grid(
+    instance: Instance, lo: float, hi: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Costs from ``lo`` to ``hi`` and ``F`` on them."""
+    grid = np.linspace(lo, hi, GRID)
     return grid, np.asarray(instance.frontload(grid), dtype=float)
 
 
@@ -97,15 +107,16 @@ def _first(instance: Instance) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
 
 def levels_of(instance: Instance, count: int) -> list[float]:
     """``T_1 < ... < T_m``: the least grid costs at which ``F`` falls to ``count - 1``
-    evenly spaced values between ``F`` of the first reachable node and ``F(a_max)``
-    (fewer where two fall on one grid point)."""
+    evenly spaced values between ``F`` of the first reachable node and ``F`` of the
+    budget (or of the dearest path's cost, if less; fewer where two fall on one grid
+    point)."""
     first, reach = _first(instance)
     if count <= 1 or not reach.any():
         return []
-    lo, hi = float(first[reach].min()), float(instance.budget)
+    lo, hi = float(first[reach].min()), _longest(instance)
     if not lo < hi:
         return []
-    grid, values = _grid(instance, lo)
+    grid, values = _grid(instance, lo, hi)
     out: list[float] = []
     for target in np.linspace(values[0], values[-1], count + 1)[1:-1]:
         cost = _at(grid, values, float(target))
@@ -122,7 +133,7 @@ def refine(instance: Instance, levels: list[float]) -> list[float]:
     if not levels or not reach.any():
         return list(levels)
     lo = float(first[reach].min())
-    grid, values = _grid(instance, lo)
+    grid, values = _grid(instance, lo, max(levels[-1], _longest(instance)))
     ends = [lo, *levels]
     out: set[float] = set(levels)
     for a, b in itertools.pairwise(ends):

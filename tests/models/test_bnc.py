@@ -248,3 +248,18 @@ def test_the_levels_are_checked_by_name() -> None:
         bnc.solve(inst, params={"level_share": 1.0})
     with pytest.raises(ValueError, match="max_levels"):
         bnc.solve(inst, params={"max_levels": 0})
+
+
+def test_a_budget_past_every_path_keeps_the_levels_where_paths_arrive() -> None:
+    """A budget of 1e300 on costs of about 100: the levels are spread up to the dearest
+    path's cost, not to the budget, so the bound is the one of a budget no path
+    reaches (before: every level past the last arrival, the bound of ``r F(e)``)."""
+    base = random_euclidean(12, seed=3, budget=150.0)
+    stop = MaxIterations(10**9)
+    prm = {"max_levels": 32}
+    huge = bnc.solve(base.replace(budget=1e300), stop=stop, params=prm)
+    wide = bnc.solve(base.replace(budget=2000.0), stop=stop, params=prm)
+    one = bnc.solve(base.replace(budget=1e300), stop=stop, params={"levels": 1})
+    ref = dp.solve(base.replace(budget=1e300), time_limit=600)
+    assert huge.bound == pytest.approx(wide.bound, rel=1e-9)
+    assert ref.objective * (1 - 1e-9) <= huge.bound < one.bound
