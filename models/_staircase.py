@@ -22,22 +22,28 @@ price of one orienteering problem each.  The levels are spaced evenly in the val
 dearest path's cost, when no path can spend the budget).
 
 The bound is not exact even with infinitely many levels: each layer takes its own best
-prefix, where one path must serve all of them.
+prefix, where one path must serve all of them.  The levels up to ``T_h`` are therefore
+replaced, where few enough nodes are reachable within ``T_h``, by one FIG-OP (the
+head, :func:`head`) that the DP solves exactly.
 """
 
 from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from figop_opt.frontload import Constant
+from figop_opt.frontload import Constant, Frontload
 from figop_opt.instance import Instance
 from figop_opt.models._common import single_source
 
-__all__ = ["Layer", "layers", "levels_of", "refine"]
+__all__ = ["HEAD_NODES", "Layer", "head", "layers", "levels_of", "refine"]
+
+#: The most nodes the exact head holds: the label-setting DP's (``dp.MAX_NODES``).
+HEAD_NODES = 62
 
 #: Points of the grid on which a level's cost is looked up.
 GRID = 4097
@@ -195,3 +201,66 @@ def layers(instance: Instance, count: int, levels: list[float] | None = None) ->
         )  # fmt: skip
         out.append(Layer(level, sub, False, nodes))
     return out
+
+
+@dataclass(frozen=True)
+class _Offset(Frontload):
+    """``F(a) - offset``, at least 0: the head's weights (its budget keeps ``F(a)`` at
+    least ``offset``).  Used by the DP alone, never written."""
+
+    base: Frontload
+    offset: float
+    kind: ClassVar[str] = "offset"
+
+    def _value(self, a: NDArray[np.float64]) -> NDArray[np.float64]:
+        out: NDArray[np.float64] = np.maximum(
+            np.asarray(self.base(a), dtype=float) - self.offset, 0.0
+        )
+        return out
+
+    def derivative(self, a: ArrayLike) -> NDArray[np.float64]:
+        return np.asarray(self.base.derivative(a), dtype=float)
+
+    def second_derivative(self, a: ArrayLike) -> NDArray[np.float64]:
+        return np.asarray(self.base.second_derivative(a), dtype=float)
+
+    @property
+    def inflection(self) -> float | None:
+        return self.base.inflection
+
+    def _curvature_intervals(self, lo: float, hi: float) -> list[tuple[float, float, str]]:
+        return self.base.curvature_intervals(lo, hi)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"type": "offset", "base": self.base.to_dict(), "offset": self.offset}
+
+
+def head(instance: Instance, levels: list[float]) -> Layer | None:
+    """The **head**: the levels up to ``T_h`` as one FIG-OP, exact for the DP.
+
+    ``T_h`` is the highest level within which at most :data:`HEAD_NODES` nodes are first
+    reachable.  A node reached at ``a <= T_h`` earns ``r F(a) = r F(T_h) + r (F(a) -
+    F(T_h))``; the levels above ``T_h`` and the base layer hold its first part, so the
+    levels up to ``T_h`` may be replaced by the best prefix of cost at most ``T_h`` under
+    the weights ``F(a) - F(T_h)``: a free-end FIG-OP on those nodes, with ``F`` itself
+    rather than its steps and one prefix for all of them.  None when no level has so few
+    nodes.
+    """
+    first, reach = _first(instance)
+    top = None
+    for level in levels:
+        if int(np.count_nonzero(reach & (first <= level))) > HEAD_NODES:
+            break
+        top = level
+    if top is None:
+        return None
+    within = np.flatnonzero(reach & (first <= top))
+    nodes = np.concatenate(([instance.root], within)).astype(np.intp)
+    rewards = np.asarray(instance.rewards, dtype=float)[nodes]
+    rewards[0] = 0.0
+    weights = _Offset(instance.frontload, float(instance.frontload(top)))
+    sub = Instance(
+        costs=np.asarray(instance.costs, dtype=float)[np.ix_(nodes, nodes)], rewards=rewards,
+        budget=top, root=0, end=None, frontload=weights,
+    )  # fmt: skip
+    return Layer(top, sub, False, nodes)

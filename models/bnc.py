@@ -29,7 +29,10 @@ above; the sum of their bounds bounds every path, and the base layer's paths are
 scored with the true ``F``.  The levels below the whole budget come first, on
 :attr:`BnCParams.level_share` of the time, then the base layer on the rest; while every
 layer closes with time left, the steps are split and the levels searched again.  A
-level is the root and the nodes first reachable within it.  The staircase is not
+level is the root and the nodes first reachable within it.  The levels within which
+at most 62 nodes are reachable are replaced, when the label-setting DP proves it in
+its time, by one FIG-OP on the true ``F`` (the **head**,
+:func:`~figop_opt.models._staircase.head`): one prefix serves all of them.  The staircase is not
 exact in general: each level takes its own best prefix where one path must serve them
 all.
 
@@ -53,9 +56,10 @@ from typing import Any, ClassVar
 import numpy as np
 
 from figop_opt.instance import Instance
+from figop_opt.models import dp
 from figop_opt.models._common import arrivals, best_of, decode_successors, reachable_at_least
 from figop_opt.models._incumbent import begin, first_incumbent
-from figop_opt.models._staircase import Layer, layers, levels_of, refine
+from figop_opt.models._staircase import Layer, head, layers, levels_of, refine
 from figop_opt.models.bounds import grain_floor, value_grain
 from figop_opt.models.lp_bound import (
     CLOSURE_MAX_NODES,
@@ -89,6 +93,9 @@ MAX_LEVELS = 1_000
 #: gap it started from.
 REFINE_GAIN = 0.1
 
+#: The share of the levels' time the exact head's DP may take.
+HEAD_SHARE = 0.5
+
 
 @dataclass(frozen=True)
 class BnCParams(Params):
@@ -116,6 +123,10 @@ class BnCParams(Params):
     max_levels
         The most levels the refinements reach: while every layer closes short of a
         proof with time left, each step of the staircase is split in two.
+    exact_head
+        Whether the levels within which at most 62 nodes are reachable are replaced by
+        one FIG-OP on them, proved by the label-setting DP
+        (:func:`~figop_opt.models._staircase.head`), when it proves in its time.
     """
 
     TOML_TABLE: ClassVar[str] = "bnc"
@@ -127,6 +138,7 @@ class BnCParams(Params):
     levels: int = LEVELS
     level_share: float = 0.5
     max_levels: int = 128
+    exact_head: bool = True
 
     def __post_init__(self) -> None:
         self._int("cut_rounds", 1)
@@ -135,6 +147,7 @@ class BnCParams(Params):
         self._int("threads", 1, most=MAX_THREADS)
         self._int("levels", 1, most=MAX_LEVELS)
         self._int("max_levels", 1, most=MAX_LEVELS)
+        self._bool("exact_head")
         self._number("level_share", 0.0, 1.0, open_low=True, open_high=True)
 
 
@@ -387,6 +400,38 @@ class _Unsearched:
         return self.bound
 
 
+class _Proved:
+    """The head's DP once it proved: its optimum, a closed search."""
+
+    def __init__(self, instance: Instance, res: Result) -> None:
+        assert res.bound is not None
+        self.instance = instance
+        self.bound = float(res.bound)
+        self.path = None if res.path is None else list(res.path)
+        self.value = -math.inf if res.objective is None else float(res.objective)
+        self.grain = None
+        self.nodes = self.cuts = 0
+        self.open: list[None] = []
+        self.node_limit_hit = False
+        self.root_bound = self.bound
+
+    def global_bound(self) -> float:
+        return self.bound
+
+
+def _head(
+    layer: Layer, crit: AnyOf, share: AnyOf, instance: Instance, path: list[int] | None
+) -> _Proved | None:
+    """The head by the label-setting DP, on :data:`HEAD_SHARE` of ``share``: its optimum
+    if proved, else None (the levels it would replace are searched instead)."""
+    start = layer.path_of(_prefix(instance, path, layer.budget))
+    res = dp.solve(layer.instance, stop=AnyOf(crit, share.share(HEAD_SHARE)), initial=start)
+    if res.status is not Termination.OPTIMAL or res.bound is None:
+        logger.info("bnc: the head (%.4g) not proved: its levels are searched", layer.budget)
+        return None
+    return _Proved(layer.instance, res)
+
+
 def _layer(layer: Layer, prm: BnCParams, stop: AnyOf, start: list[int] | None) -> Any:
     """One layer's search, from ``start``, run to its end or ``stop`` (not built once
     ``stop`` holds: an :class:`_Unsearched` with its knapsack bound)."""
@@ -451,18 +496,31 @@ def _staircase(
     built = time.perf_counter()
     steps = levels_of(instance, prm.levels)
     base, *parts = layers(instance, prm.levels, steps)
+    first = head(instance, steps) if prm.exact_head else None
     build = time.perf_counter() - built
     path, value = best_of(instance, start)
     share = crit.share(prm.level_share) if parts else crit
-    runs = _pass(parts, prm, crit, share, instance, path)
+    covered: tuple[Layer, Any, float] | None = None
+    if first is not None:
+        began = time.perf_counter()
+        proved = _head(first, crit, share, instance, path)
+        if proved is not None:
+            covered = (first, proved, time.perf_counter() - began)
+
+    def upper(levels: Sequence[Layer]) -> list[Layer]:
+        """The levels the head does not stand for."""
+        return [p for p in levels if covered is None or p.budget > covered[0].budget]
+
+    runs = _pass(upper(parts), prm, crit, share, instance, path)
     began = time.perf_counter()
     top = _layer(base, prm, crit, path)
     top_run = (base, top, time.perf_counter() - began)
     path, value = best_of(instance, path, top.path)
     passes = 1
+    held = [] if covered is None else [_layer_bound(covered[1])]
 
     def bound_of(small: Sequence[tuple[Layer, Any, float]]) -> float:
-        total = math.fsum([_layer_bound(top), *(_layer_bound(s) for _, s, _ in small)])
+        total = math.fsum([_layer_bound(top), *held, *(_layer_bound(s) for _, s, _ in small)])
         return min(total * (1.0 + MARGIN), knapsack_bound(instance))
 
     bound = bound_of(runs)
@@ -474,7 +532,8 @@ def _staircase(
         if len(finer) <= len(steps) or len(finer) > prm.max_levels:
             break
         steps = finer
-        again = _pass(layers(instance, prm.levels, steps)[1:], prm, crit, crit, instance, path)
+        finer_parts = upper(layers(instance, prm.levels, steps)[1:])
+        again = _pass(finer_parts, prm, crit, crit, instance, path)
         passes += 1
         finer_bound = bound_of(again)
         gain = bound - finer_bound
@@ -483,6 +542,8 @@ def _staircase(
         if not _closed(again) or gain < REFINE_GAIN * (bound + gain - value):
             break
     runs.insert(0, top_run)
+    if covered is not None:
+        runs.insert(1, covered)
     if path is not None:
         bound = max(bound, value)
     gap = certified_gap(value, bound) if path is not None else None
@@ -496,7 +557,7 @@ def _staircase(
         status = crit.termination
     records = [
         {"budget": layer.budget, "bound": _layer_bound(s), "nodes": s.nodes,
-         "open_nodes": len(s.open), "runtime": seconds}
+         "open_nodes": len(s.open), "runtime": seconds, "head": isinstance(s, _Proved)}
         for layer, s, seconds in runs
     ]  # fmt: skip
     stats = BnCStats(

@@ -147,11 +147,13 @@ STAIR_CASES = [(MODES[s % 3], FRONTLOADED[s % 3], s) for s in range(36)]
 
 @pytest.mark.parametrize(("mode", "family", "seed"), STAIR_CASES)
 def test_the_staircase_bound_is_never_below_the_dps_optimum(
-    mode: str, family: str, seed: int
+    mode: str, family: str, seed: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A frontloaded F, n = 9-13, every cost kind (asymmetric, zero edges) and end mode,
-    uniform and clustered, levels 2-32: every layer proves, so the bound is the
-    staircase's own, and it is never below the true optimum."""
+    uniform and clustered, levels 2-32, the exact head held to 3, 7 or 62 nodes: every
+    layer proves, so the bound is the staircase's own, and it is never below the true
+    optimum."""
+    monkeypatch.setattr(_staircase, "HEAD_NODES", (3, 7, 62)[seed % 3 if seed % 4 else 2])
     n = 9 + seed % 5
     if seed % 4 == 3:
         inst = random_clustered(
@@ -224,11 +226,13 @@ def test_more_levels_give_a_tighter_bound() -> None:
 @pytest.mark.parametrize("seed", range(3))
 def test_refined_levels_tighten_the_bound_and_keep_it_valid(seed: int) -> None:
     """Every layer closes (no clock), so the steps are split while that pays: the
-    bound is at most the unrefined one's and never below the optimum."""
+    bound is at most the unrefined one's and never below the optimum (without the
+    exact head, which at n = 12 stands for every level)."""
     inst = random_clustered(12, seed=seed, budget=120.0)
     stop = MaxIterations(10**9)
-    plain = bnc.solve(inst, stop=stop, params={"levels": 4, "max_levels": 4})
-    finer = bnc.solve(inst, stop=stop, params={"levels": 4, "max_levels": 64})
+    prm = {"levels": 4, "exact_head": False}
+    plain = bnc.solve(inst, stop=stop, params={**prm, "max_levels": 4})
+    finer = bnc.solve(inst, stop=stop, params={**prm, "max_levels": 64})
     ref = dp.solve(inst, time_limit=600)
     assert plain.stats["passes"] == 1 and finer.stats["passes"] > 1
     assert plain.bound is not None and finer.bound is not None
@@ -248,6 +252,8 @@ def test_the_levels_are_checked_by_name() -> None:
         bnc.solve(inst, params={"level_share": 1.0})
     with pytest.raises(ValueError, match="max_levels"):
         bnc.solve(inst, params={"max_levels": 0})
+    with pytest.raises(TypeError, match="exact_head"):
+        bnc.solve(inst, params={"exact_head": "yes"})
 
 
 def test_a_budget_past_every_path_keeps_the_levels_where_paths_arrive() -> None:
@@ -263,3 +269,28 @@ def test_a_budget_past_every_path_keeps_the_levels_where_paths_arrive() -> None:
     ref = dp.solve(base.replace(budget=1e300), time_limit=600)
     assert huge.bound == pytest.approx(wide.bound, rel=1e-9)
     assert ref.objective * (1 - 1e-9) <= huge.bound < one.bound
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_exact_head_tightens_the_staircase_and_stays_above_the_optimum(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The head held to 8 nodes, so that it, levels above it and the base layer all
+    count on n = 22: the DP proves the head, which stands for the levels below it; the
+    bound falls below the staircase's own and stays above the optimum."""
+    monkeypatch.setattr(_staircase, "HEAD_NODES", 8)
+    make = random_clustered if seed % 2 else random_euclidean
+    inst = make(22, seed=seed, budget=110.0, end_mode=MODES[seed % 3])  # type: ignore[operator]
+    stop = MaxIterations(10**9)
+    prm = {"levels": 12, "max_levels": 12}
+    plain = bnc.solve(inst, stop=stop, params={**prm, "exact_head": False})
+    headed = bnc.solve(inst, stop=stop, params=prm)
+    ref = dp.solve(inst, time_limit=600)
+    assert ref.status is Termination.OPTIMAL
+    heads = [r for r in headed.stats["layers"] if r["head"]]
+    assert len(heads) == 1 and headed.stats["layers"][1]["head"]
+    above = [r for r in headed.stats["layers"][2:] if r["budget"] > heads[0]["budget"]]
+    assert above and len(headed.stats["layers"]) == 2 + len(above)
+    assert not any(r["head"] for r in plain.stats["layers"])
+    assert headed.bound is not None and plain.bound is not None
+    assert ref.objective * (1 - 1e-9) <= headed.bound <= plain.bound * (1 + 1e-9)
