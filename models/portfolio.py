@@ -155,8 +155,9 @@ class PortfolioParams(Params):
     stage_share
         The share of every stage but the last otherwise.
     bound_share
-        The share of the root LP bound stage (``lp``) that comes first past the label
-        search's size.
+        The share of the bound stage of an instance past CP-SAT's size (the root LP for
+        a constant ``F``, the branch-and-cut's staircase for a frontloaded one), and of
+        ``lp`` when it is the first stage.
     tolerance
         Certified relative gap at which the portfolio stops and reports OPTIMAL.
     """
