@@ -382,38 +382,29 @@ def _prefix(instance: Instance, path: Sequence[int] | None, budget: float) -> li
     return list(path[:keep])
 
 
-class _Unsearched:
-    """A layer the clock left no time for: its knapsack bound, as an open search."""
+class _Settled:
+    """A layer answered without a search of its own, in a search's shape: one the clock
+    left no time for (its knapsack bound, open: no refinement follows it, no
+    CONVERGED), or the head the DP proved (its optimum, closed)."""
 
-    def __init__(self, instance: Instance) -> None:
+    def __init__(
+        self,
+        instance: Instance,
+        bound: float,
+        *,
+        closed: bool,
+        path: list[int] | None = None,
+        value: float = -math.inf,
+    ) -> None:
         self.instance = instance
-        self.bound = knapsack_bound(instance)
-        self.path: list[int] | None = None
-        self.value = -math.inf
+        self.bound = bound
+        self.path = path
+        self.value = value
         self.grain = None
         self.nodes = self.cuts = 0
-        self.open = [None]  # not closed: no refinement follows, no CONVERGED
+        self.open: list[None] = [] if closed else [None]
         self.node_limit_hit = False
-        self.root_bound = self.bound
-
-    def global_bound(self) -> float:
-        return self.bound
-
-
-class _Proved:
-    """The head's DP once it proved: its optimum, a closed search."""
-
-    def __init__(self, instance: Instance, res: Result) -> None:
-        assert res.bound is not None
-        self.instance = instance
-        self.bound = float(res.bound)
-        self.path = None if res.path is None else list(res.path)
-        self.value = -math.inf if res.objective is None else float(res.objective)
-        self.grain = None
-        self.nodes = self.cuts = 0
-        self.open: list[None] = []
-        self.node_limit_hit = False
-        self.root_bound = self.bound
+        self.root_bound = bound
 
     def global_bound(self) -> float:
         return self.bound
@@ -421,7 +412,7 @@ class _Proved:
 
 def _head(
     layer: Layer, crit: AnyOf, share: AnyOf, instance: Instance, path: list[int] | None
-) -> _Proved | None:
+) -> _Settled | None:
     """The head by the label-setting DP, on :data:`HEAD_SHARE` of ``share``: its optimum
     if proved, else None (the levels it would replace are searched instead)."""
     start = layer.path_of(_prefix(instance, path, layer.budget))
@@ -429,14 +420,16 @@ def _head(
     if res.status is not Termination.OPTIMAL or res.bound is None:
         logger.info("bnc: the head (%.4g) not proved: its levels are searched", layer.budget)
         return None
-    return _Proved(layer.instance, res)
+    found = None if res.path is None else list(res.path)
+    value = -math.inf if res.objective is None else float(res.objective)
+    return _Settled(layer.instance, float(res.bound), closed=True, path=found, value=value)
 
 
 def _layer(layer: Layer, prm: BnCParams, stop: AnyOf, start: list[int] | None) -> Any:
     """One layer's search, from ``start``, run to its end or ``stop`` (not built once
-    ``stop`` holds: an :class:`_Unsearched` with its knapsack bound)."""
+    ``stop`` holds: a :class:`_Settled` with its knapsack bound)."""
     if stop(-math.inf):
-        return _Unsearched(layer.instance)
+        return _Settled(layer.instance, knapsack_bound(layer.instance), closed=False)
     search = _Search(layer.instance, prm, stop)
     search.offer(start)
     search.run()
@@ -453,6 +446,10 @@ def _layer_bound(search: Any) -> float:
     return max(bound, 0.0)
 
 
+#: A layer, its search (or what stands for one) and its seconds.
+Run = tuple[Layer, Any, float]
+
+
 def _pass(
     parts: Sequence[Layer],
     prm: BnCParams,
@@ -460,7 +457,7 @@ def _pass(
     share: AnyOf,
     instance: Instance,
     path: list[int] | None,
-) -> list[tuple[Layer, Any, float]]:
+) -> list[Run]:
     """The levels ``parts`` in increasing budget, each from the prefix of ``path`` and on
     an equal part of what is left of ``share`` (what one leaves, the next gets)."""
     runs = []
@@ -473,7 +470,7 @@ def _pass(
     return runs
 
 
-def _closed(runs: Sequence[tuple[Layer, Any, float]]) -> bool:
+def _closed(runs: Sequence[Run]) -> bool:
     return all(not s.open and not s.node_limit_hit for _, s, _ in runs)
 
 
@@ -486,13 +483,10 @@ def _staircase(
     start: list[int] | None,
 ) -> Result:
     """The staircase of a frontloaded ``F`` (:mod:`figop_opt.models._staircase`): the
-    levels below the whole budget (``level_share`` of the time), then the base layer on
-    all that is left.  While every layer closes with time left short of a proof, the
-    levels are refined (a level more in each step, the top one kept, so the base
-    layer's bound stands) and searched again, up to ``max_levels``; the smaller sum
-    stands; they stop once a pass gains less than :data:`REFINE_GAIN` of the gap.  The
-    answer is the best of ``start`` and the base layer's paths, with the
-    sum of the layers' bounds."""
+    exact head if the DP proves it, the levels above it (``level_share`` of the time),
+    then the base layer on all that is left, then the refinements
+    (:func:`_refined`).  The answer is the best of ``start`` and the base layer's
+    paths, with the sum of the layers' bounds."""
     built = time.perf_counter()
     steps = levels_of(instance, prm.levels)
     base, *parts = layers(instance, prm.levels, steps)
@@ -500,50 +494,88 @@ def _staircase(
     build = time.perf_counter() - built
     path, value = best_of(instance, start)
     share = crit.share(prm.level_share) if parts else crit
-    covered: tuple[Layer, Any, float] | None = None
+    covered: Run | None = None
     if first is not None:
         began = time.perf_counter()
         proved = _head(first, crit, share, instance, path)
         if proved is not None:
             covered = (first, proved, time.perf_counter() - began)
-
-    def upper(levels: Sequence[Layer]) -> list[Layer]:
-        """The levels the head does not stand for."""
-        return [p for p in levels if covered is None or p.budget > covered[0].budget]
-
-    runs = _pass(upper(parts), prm, crit, share, instance, path)
+    runs = _pass(_above(parts, covered), prm, crit, share, instance, path)
     began = time.perf_counter()
     top = _layer(base, prm, crit, path)
     top_run = (base, top, time.perf_counter() - began)
     path, value = best_of(instance, path, top.path)
-    passes = 1
-    held = [] if covered is None else [_layer_bound(covered[1])]
+    fixed = [top_run] if covered is None else [top_run, covered]
+    runs, bound, passes = _refined(instance, prm, crit, steps, fixed, runs, path, value)
+    return _staircase_result(
+        instance, crit, [*fixed, *runs], bound, (path, value), passes,
+        (t0, compile_time, build), covered,
+    )  # fmt: skip
 
-    def bound_of(small: Sequence[tuple[Layer, Any, float]]) -> float:
-        total = math.fsum([_layer_bound(top), *held, *(_layer_bound(s) for _, s, _ in small)])
-        return min(total * (1.0 + MARGIN), knapsack_bound(instance))
 
-    bound = bound_of(runs)
+def _above(levels: Sequence[Layer], covered: Run | None) -> list[Layer]:
+    """The levels the head (if proved) does not stand for."""
+    return [p for p in levels if covered is None or p.budget > covered[0].budget]
+
+
+def _sum_bound(instance: Instance, runs: Sequence[Run]) -> float:
+    """The sum of the layers' bounds (with a margin for its rounding), at most the
+    instance's knapsack bound."""
+    total = math.fsum(_layer_bound(s) for _, s, _ in runs)
+    return min(total * (1.0 + MARGIN), knapsack_bound(instance))
+
+
+def _refined(
+    instance: Instance,
+    prm: BnCParams,
+    crit: AnyOf,
+    steps: list[float],
+    fixed: list[Run],
+    runs: list[Run],
+    path: list[int] | None,
+    value: float,
+) -> tuple[list[Run], float, int]:
+    """While every layer closes with time left short of a proof, the levels refined (a
+    level more in each step, the top one kept, so the base layer's bound stands) and
+    searched again, up to ``max_levels``; the smaller sum stands, and the refinements
+    stop once a pass gains less than :data:`REFINE_GAIN` of the gap.  Returns the
+    levels' runs that stand, the bound and the passes made."""
+    covered = fixed[1] if len(fixed) > 1 else None
+    bound, passes = _sum_bound(instance, [*fixed, *runs]), 1
     while (
-        _closed([top_run, *runs]) and not crit(-math.inf) and path is not None
+        _closed([*fixed, *runs]) and not crit(-math.inf) and path is not None
         and (certified_gap(value, max(bound, value)) or 0.0) > TOLERANCE
     ):  # fmt: skip
         finer = refine(instance, steps)
         if len(finer) <= len(steps) or len(finer) > prm.max_levels:
             break
         steps = finer
-        finer_parts = upper(layers(instance, prm.levels, steps)[1:])
-        again = _pass(finer_parts, prm, crit, crit, instance, path)
+        parts = _above(layers(instance, prm.levels, steps)[1:], covered)
+        again = _pass(parts, prm, crit, crit, instance, path)
         passes += 1
-        finer_bound = bound_of(again)
+        finer_bound = _sum_bound(instance, [*fixed, *again])
         gain = bound - finer_bound
         if finer_bound < bound:
             runs, bound = again, finer_bound
         if not _closed(again) or gain < REFINE_GAIN * (bound + gain - value):
             break
-    runs.insert(0, top_run)
-    if covered is not None:
-        runs.insert(1, covered)
+    return runs, bound, passes
+
+
+def _staircase_result(
+    instance: Instance,
+    crit: AnyOf,
+    runs: list[Run],
+    bound: float,
+    best: tuple[list[int] | None, float],
+    passes: int,
+    times: tuple[float, float, float],
+    covered: Run | None,
+) -> Result:
+    """The staircase's answer from its layers' runs (the base layer first): status,
+    stats and the result; ``times`` are the start, compile and build seconds."""
+    path, value = best
+    t0, compile_time, build = times
     if path is not None:
         bound = max(bound, value)
     gap = certified_gap(value, bound) if path is not None else None
@@ -555,9 +587,10 @@ def _staircase(
         status = Termination.CONVERGED  # every layer closed; the staircase over-estimates
     else:
         status = crit.termination
+    head_search = None if covered is None else covered[1]
     records = [
         {"budget": layer.budget, "bound": _layer_bound(s), "nodes": s.nodes,
-         "open_nodes": len(s.open), "runtime": seconds, "head": isinstance(s, _Proved)}
+         "open_nodes": len(s.open), "runtime": seconds, "head": s is head_search}
         for layer, s, seconds in runs
     ]  # fmt: skip
     stats = BnCStats(

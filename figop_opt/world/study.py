@@ -147,10 +147,50 @@ def jobs_for(
     """
     if roadmap not in ("sparse", "dense"):
         raise ValueError(f"roadmap must be 'sparse' or 'dense', got {roadmap!r}")
-    for name, given in (("planners", planners), ("worlds", worlds)):
-        if isinstance(given, (str, bytes)):
-            raise TypeError(f"{name} must be a sequence of names, got {short_repr(given)}")
-    planners = list(dict.fromkeys(planner_name(p) for p in planners))
+    planners = list(dict.fromkeys(planner_name(p) for p in _names("planners", planners)))
+    seeds = _check_study(planners, _names("worlds", worlds), seeds, duration, threads)
+    for w in worlds:
+        if w not in GENERATORS and not Path(w).is_file():
+            raise ValueError(
+                f"world must be one of {', '.join(GENERATORS)} or a map file, got {w!r}"
+            )
+    duration = float(duration)
+    r = roadmap
+    jobs = [
+        Job("table", w, p, s, duration, threads, r) for w in worlds for p in planners for s in seeds
+    ]
+    if regularization:
+        jobs += [
+            Job("regularization", "mine", p, s, duration, threads, r)
+            for p in ("FIG-OP", "EXP", "OP")
+            for s in seeds
+        ]
+    if exact:
+        jobs += [
+            Job("exact", "subway", p, s, duration, threads, r)
+            for p in ("FIG-OP", "Exact")
+            for s in seeds
+        ]
+        jobs += [Job("gap", w, "FIG-OP", s, duration, threads, r) for w in worlds for s in seeds]
+    return jobs
+
+
+def _names(name: str, given: Sequence[str]) -> Sequence[str]:
+    """``given``, refused when it is one string rather than a sequence of names."""
+    if isinstance(given, (str, bytes)):
+        raise TypeError(f"{name} must be a sequence of names, got {short_repr(given)}")
+    return given
+
+
+def _check_study(
+    planners: Sequence[str],
+    worlds: Sequence[str],
+    seeds: Iterable[int],
+    duration: float,
+    threads: int,
+) -> list[int]:
+    """The seeds of a study, after :func:`jobs_for`'s checks of its lists, duration and
+    threads (see its Raises)."""
     if not planners:
         raise ValueError("planners must name at least one planner, got none")
     if not worlds:
@@ -171,31 +211,7 @@ def jobs_for(
         raise TypeError(f"threads must be an int, got {short_repr(threads)}")
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
-    for w in worlds:
-        if w not in GENERATORS and not Path(w).is_file():
-            raise ValueError(
-                f"world must be one of {', '.join(GENERATORS)} or a map file, got {w!r}"
-            )
-    seeds = [int(s) for s in seeds]
-    duration = float(duration)
-    r = roadmap
-    jobs = [
-        Job("table", w, p, s, duration, threads, r) for w in worlds for p in planners for s in seeds
-    ]
-    if regularization:
-        jobs += [
-            Job("regularization", "mine", p, s, duration, threads, r)
-            for p in ("FIG-OP", "EXP", "OP")
-            for s in seeds
-        ]
-    if exact:
-        jobs += [
-            Job("exact", "subway", p, s, duration, threads, r)
-            for p in ("FIG-OP", "Exact")
-            for s in seeds
-        ]
-        jobs += [Job("gap", w, "FIG-OP", s, duration, threads, r) for w in worlds for s in seeds]
-    return jobs
+    return [int(s) for s in seeds]
 
 
 def _map(world: str, seed: int) -> GridMap:
