@@ -11,8 +11,19 @@ simplex, warm-started from the last basis, since HiGHS takes no cuts from a call
 - a node is **pruned** when its bound cannot beat the incumbent (rounded down to the
   objective's grain, for integer rewards and a constant ``F``), or when HiGHS finds its
   LP infeasible;
-- **branching** on the visit variable nearest one half, then (all visits integral but a
-  route fractional) on the arc nearest one half; the visit branch first;
+- **reduced-cost fixing**: the multipliers of the root's certified bound give every
+  column a reduced cost, and a path with the column at its other end is worth at most
+  the bound less that cost; a column for which that is no better than the incumbent is
+  fixed for the whole search (again whenever the incumbent improves), and the LP is
+  rebuilt without the arcs so fixed once they are :data:`SHRINK_SHARE` of its arcs
+  (HiGHS's simplex pays for every column of the cuts, fixed or not).  Each node fixes
+  its children's columns the same way by its own multipliers.  What a fixing cuts off
+  is bounded as a pruned subtree;
+- **branching** on the fractional visit of the best product of its two sides'
+  pseudocosts (the bound's fall per unit of change, learnt from the children branched
+  so far; the mean where a visit has none yet, so the first choice is the visit nearest
+  one half), then (all visits integral but a route fractional) on the arc nearest one
+  half; the visit branch first; each child's LP starts from its parent's last basis;
 - **best bound first**, so that the open nodes' largest bound is the global bound at
   every moment;
 - an **integral point** that violates no cut is a path: the evaluator scores it, and it
@@ -50,10 +61,11 @@ import logging
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from figop_opt.instance import Instance
 from figop_opt.models import dp
@@ -84,6 +96,9 @@ logger = logging.getLogger(__name__)
 
 #: A column within this of 0 or 1 counts as integral.
 INTEGRAL = 1e-6
+
+#: The share of the LP's arcs fixed at 0 (by reduced costs) that has it rebuilt.
+SHRINK_SHARE = 0.3
 
 #: The staircase's levels by default, and the most it takes (each is a search).
 LEVELS = 32
@@ -163,6 +178,8 @@ class BnCStats(ExactStats):
         Cuts added over the search.
     root_bound
         The root's certified bound (with a frontloaded ``F``: the sum of the layers').
+    fixed
+        Columns (arcs and visits) fixed for a whole search by the root's reduced costs.
     layers
         With a frontloaded ``F``, each layer's ``budget``, ``bound``, ``nodes``,
         ``open_nodes`` and ``runtime``, the base layer first (of the pass whose bound
@@ -175,6 +192,7 @@ class BnCStats(ExactStats):
     open_nodes: int | None = None
     cuts: int | None = None
     root_bound: float | None = None
+    fixed: int | None = None
     layers: list[dict[str, Any]] | None = None
     passes: int | None = None
 
@@ -185,6 +203,10 @@ class _Node:
     order: int
     bound: float = field(compare=False)
     fix: tuple[tuple[int, float], ...] = field(compare=False, default=())
+    basis: Any = field(compare=False, default=None)  # the parent's last LP basis
+    # The visit branched on (its place in the visit columns), its side, the change of
+    # its value: for the pseudocosts.
+    branched: tuple[int, int, float] | None = field(compare=False, default=None)
 
 
 class _Search:
@@ -211,12 +233,63 @@ class _Search:
         self.y_cols = np.asarray(
             [c for v, c in self.lp.y_col.items() if v != g.sink], dtype=np.intp
         )
+        # The root's best certified bound and the reduced costs of its multipliers.
+        self.root_cert = math.inf
+        self.root_reduced: np.ndarray | None = None
+        self.fixed = 0
+        self.dropped_since = 0  # arcs fixed at 0 since the LP was last rebuilt
+        self.last_cert = math.inf  # the last certified bound and its reduced costs
+        self.last_reduced: NDArray[np.float64] | None = None
+        # Pseudocosts of the visits (row 0: the 0-side, row 1: the 1-side).
+        self.pc_sum = np.zeros((2, self.y_cols.size))
+        self.pc_count = np.zeros((2, self.y_cols.size))
 
     def offer(self, path: Sequence[int] | None) -> None:
         """Take ``path`` as the incumbent if it is feasible and better."""
         best, value = best_of(self.instance, self.path, path)
         if best is not None and value > self.value:
             self.path, self.value = best, value
+            self.fix_by_reduced_costs()
+
+    def fixings(
+        self, cert: float, rc: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64]
+    ) -> list[tuple[int, float, float]]:
+        """The columns free in ``[lo, hi]`` whose move from their end in an LP of
+        certified bound ``cert`` and reduced costs ``rc`` would take that bound down to
+        the incumbent's value: by the same multipliers, every path of the box with the
+        column at its other end is worth at most ``cert - |rc|``.  Each as ``(column,
+        the value it is fixed at, the bound of the other side)``."""
+        if self.path is None or rc.size != lo.size:
+            return []
+        free = lo < hi
+        slack = 1.0 - 1e-7  # the certificate's margin, on the side of a larger bound
+        up = cert + np.minimum(rc, 0.0) * slack  # the column at 1
+        down = cert - np.maximum(rc, 0.0) * slack  # the column at 0
+        near = self.value + abs(self.value) * 10 * TOLERANCE + (self.grain or 0.0)
+        out = [
+            (int(col), 0.0, float(up[col]))
+            for col in np.flatnonzero(free & (rc < 0.0) & (up <= near))
+            if not self.beats(float(up[col]))
+        ]
+        out += [
+            (int(col), 1.0, float(down[col]))
+            for col in np.flatnonzero(free & (rc > 0.0) & (down <= near))
+            if not self.beats(float(down[col]))
+        ]
+        return out
+
+    def fix_by_reduced_costs(self) -> None:
+        """Fix, for the whole search, the columns :meth:`fixings` finds by the root's
+        multipliers; the largest bound of what they cut off counts as pruned."""
+        if self.root_reduced is None:
+            return
+        for col, value, bound in self.fixings(
+            self.root_cert, self.root_reduced, self.base_lo, self.base_hi
+        ):
+            self.base_lo[col] = self.base_hi[col] = value
+            self.pruned = max(self.pruned, bound)
+            self.fixed += 1
+            self.dropped_since += int(col < self.lp.m and value == 0.0)
 
     def beats(self, bound: float) -> bool:
         """Whether a subtree of this bound can hold a path better than the incumbent."""
@@ -234,6 +307,8 @@ class _Search:
         for col, value in node.fix:
             lo[col] = hi[col] = value
         self.lp.set_bounds(lo, hi)
+        if node.basis is not None:
+            self.lp.restore(node.basis)
         bound = node.bound
         history: list[float] = []
         for _ in range(rounds):
@@ -243,6 +318,9 @@ class _Search:
                     return -math.inf
                 self.lost = max(self.lost, bound)  # unsolved: its subtree keeps its bound
                 return bound
+            if node.order == 0 and got <= self.root_cert:
+                self.root_cert, self.root_reduced = got, self.lp.reduced.copy()
+            self.last_cert, self.last_reduced = got, self.lp.reduced
             bound = min(bound, got)
             history.append(bound)
             if not self.beats(bound):
@@ -274,19 +352,96 @@ class _Search:
             return
         self._branch(node, bound)
 
-    def _branch(self, node: _Node, bound: float) -> None:
-        """Two children on the visit (else the arc) nearest one half; the 1-branch first."""
+    def learn(self, node: _Node, bound: float) -> None:
+        """Record the bound's fall per unit of change at a child of a visit branch."""
+        if node.branched is None:
+            return
+        t, side, change = node.branched
+        floor = self.value if self.path is not None else 0.0
+        fall = max(0.0, node.bound - (bound if bound > -math.inf else min(floor, node.bound)))
+        self.pc_sum[side, t] += fall / max(change, INTEGRAL)
+        self.pc_count[side, t] += 1
+
+    def _choose(self) -> tuple[int, tuple[int, int, float] | None, float]:
+        """The column to branch on: among the fractional visits, the best product of
+        the falls of the two sides their pseudocosts predict (the mean pseudocost where
+        a side has none yet); else the arc nearest one half.  With the visit's place
+        and its value."""
         x = self.lp.x
         ys = self.y_cols
-        dist = np.abs(x[ys] - 0.5) if ys.size else np.ones(0)
-        if ys.size and float(dist.min()) < 0.5 - INTEGRAL:
-            col = int(ys[int(np.argmin(dist))])
-        else:
-            arcs = np.abs(x[: self.lp.m] - 0.5)
-            col = int(np.argmin(arcs))
+        f = x[ys] if ys.size else np.zeros(0)
+        frac = np.flatnonzero((f > INTEGRAL) & (f < 1.0 - INTEGRAL))
+        if frac.size:
+            count = self.pc_count[:, frac]
+            seen = self.pc_count.sum(axis=1)
+            mean = np.where(seen > 0, self.pc_sum.sum(axis=1) / np.maximum(seen, 1), 1.0)
+            pc = np.where(count > 0, self.pc_sum[:, frac] / np.maximum(count, 1), mean[:, None])
+            fv = f[frac]
+            score = np.maximum(pc[0] * fv, 1e-9) * np.maximum(pc[1] * (1.0 - fv), 1e-9)
+            t = int(frac[int(np.argmax(score))])
+            return int(ys[t]), (t, 0, 0.0), float(f[t])
+        arcs = np.abs(x[: self.lp.m] - 0.5)
+        return int(np.argmin(arcs)), None, 0.0
+
+    def _branch(self, node: _Node, bound: float) -> None:
+        """Two children on the column :meth:`_choose` picks; the 1-branch first."""
+        col, visit, value_now = self._choose()
+        basis = self.lp.basis()
+        local: tuple[tuple[int, float], ...] = ()
+        if node.order != 0 and self.last_reduced is not None:
+            found = self.fixings(self.last_cert, self.last_reduced, self.lp.col_lo, self.lp.col_hi)
+            local = tuple((c, v) for c, v, _ in found if c != col)
+            self.pruned = max([self.pruned, *(b for _, _, b in found)])
         for value in (1.0, 0.0):
             self.order += 1
-            heapq.heappush(self.open, _Node(-bound, self.order, bound, (*node.fix, (col, value))))
+            branched = None
+            if visit is not None:
+                branched = (visit[0], int(value), abs(value - value_now))
+            fix = (*node.fix, *local, (col, value))
+            heapq.heappush(self.open, _Node(-bound, self.order, bound, fix, basis, branched))
+
+    def shrink(self) -> None:
+        """Rebuild the LP without the arcs fixed at 0 for the whole search, once they
+        are :data:`SHRINK_SHARE` of its arcs: HiGHS's simplex pays for every column of
+        the cuts, fixed or not.  The cuts, the fixings, the open nodes and the root's
+        reduced costs carry over; an open node that needs a dropped arc is pruned (its
+        region is within the fixing's bound, already counted)."""
+        old = self.lp
+        keep_arcs = np.flatnonzero(self.base_hi[: old.m] > 0.0)
+        self.dropped_since = 0
+        if keep_arcs.size == old.m:
+            return
+        keep = np.concatenate([keep_arcs, np.arange(old.m, old.c.size)])
+        new_of = np.full(old.c.size, -1, dtype=np.intp)
+        new_of[keep] = np.arange(keep.size)
+        graph = replace(old.graph, arcs=tuple(old.graph.arcs[int(a)] for a in keep_arcs))
+        lp = _Relaxation(graph, self.prm.threads)
+        first = len(lp.rows)  # the rows every relaxation starts with
+        rows: list[tuple[NDArray[np.int32], NDArray[np.float64]]] = []
+        for cols, vals in old.rows[first:]:
+            mapped = new_of[cols]
+            live = mapped >= 0
+            rows.append((mapped[live].astype(np.int32), vals[live]))
+        lp.add(rows, old.lo[first:], old.hi[first:])
+        self.sep.lp = lp
+        self.sep.pairs = new_of[self.sep.pairs] if self.sep.pairs.size else self.sep.pairs
+        self.lp = lp
+        self.base_lo, self.base_hi = self.base_lo[keep], self.base_hi[keep]
+        self.y_cols = new_of[self.y_cols]
+        if self.root_reduced is not None:
+            self.root_reduced = self.root_reduced[keep]
+        kept: list[_Node] = []
+        for node in self.open:
+            if any(value > 0.0 and new_of[col] < 0 for col, value in node.fix):
+                continue
+            fix = tuple((int(new_of[col]), value) for col, value in node.fix if new_of[col] >= 0)
+            basis = None
+            if node.basis is not None:
+                basis = ([node.basis[0][int(c)] for c in keep], node.basis[1])
+            kept.append(_Node(node.key, node.order, node.bound, fix, basis, node.branched))
+        self.open = kept
+        heapq.heapify(self.open)
+        logger.debug("bnc: LP rebuilt on %d of %d arcs", keep_arcs.size, old.m)
 
     def global_bound(self) -> float:
         """The largest bound of what is left to search, of the leaves, of the subtrees
@@ -301,17 +456,23 @@ class _Search:
         root = _Node(0.0, 0, math.inf)
         self.root_bound = self.process(root, self.prm.root_rounds)
         self.nodes = 1
+        self.fix_by_reduced_costs()
+        self.shrink()
+        logger.debug("bnc: root %.6g, %d columns fixed by reduced costs", self.root_bound,
+                     self.fixed)  # fmt: skip
         if self.root_bound == -math.inf:  # the LP is infeasible: no path at all
             self.root_bound = self.value if self.path is not None else 0.0
         while self.open and not self.stop(-math.inf):
             if self.prm.node_limit is not None and self.nodes >= self.prm.node_limit:
                 self.node_limit_hit = True
                 break
+            if self.dropped_since >= SHRINK_SHARE * self.lp.m:
+                self.shrink()
             node = heapq.heappop(self.open)
             if not self.beats(node.bound):
                 self.pruned = max(self.pruned, node.bound)
                 continue
-            self.process(node, self.prm.cut_rounds)
+            self.learn(node, self.process(node, self.prm.cut_rounds))
             self.nodes += 1
         # Whatever stays open keeps its parent's bound: still valid.
         closed = [n.bound for n in self.open if not self.beats(n.bound)]
@@ -401,7 +562,7 @@ class _Settled:
         self.path = path
         self.value = value
         self.grain = None
-        self.nodes = self.cuts = 0
+        self.nodes = self.cuts = self.fixed = 0
         self.open: list[None] = [] if closed else [None]
         self.node_limit_hit = False
         self.root_bound = bound
@@ -596,7 +757,7 @@ def _staircase_result(
     stats = BnCStats(
         compile_time=compile_time, build_time=build, certified_gap=gap,
         nodes=sum(s.nodes for _, s, _ in runs), open_nodes=sum(len(s.open) for _, s, _ in runs),
-        cuts=sum(s.cuts for _, s, _ in runs),
+        cuts=sum(s.cuts for _, s, _ in runs), fixed=sum(s.fixed for _, s, _ in runs),
         root_bound=math.fsum(s.root_bound for _, s, _ in runs), layers=records, passes=passes,
     )  # fmt: skip
     logger.info("bnc: %d layers, %d passes, %d nodes, objective %s, bound %.6g", len(runs),
@@ -631,6 +792,7 @@ def _result(search: _Search, crit: AnyOf, t0: float, times: tuple[float, float])
     stats = BnCStats(
         compile_time=times[0], build_time=times[1], certified_gap=gap, nodes=search.nodes,
         open_nodes=len(search.open), cuts=search.cuts, root_bound=search.root_bound,
+        fixed=search.fixed,
     )  # fmt: skip
     logger.info("bnc: %d nodes, %d cuts, objective %s, bound %.6g", search.nodes,
                 search.cuts, value, bound)  # fmt: skip

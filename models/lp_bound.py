@@ -285,6 +285,9 @@ class _Relaxation:
         self.h.changeObjectiveSense(highspy.ObjSense.kMaximize)
         self.add(*self._degree_rows(), [cost / per], [-math.inf], [limit / per])
         self.x = np.zeros(ncol)
+        # The reduced costs (in the instance's units) of the multipliers of the last
+        # certified bound: a column's move from its better end costs at least that much.
+        self.reduced = np.zeros(0)
 
     def _degree_rows(self) -> tuple[list[Row], list[float], list[float]]:
         """Out of the root once, into the end once, into and out of each node ``y``."""
@@ -334,6 +337,25 @@ class _Relaxation:
             self.h.changeColsBounds(changed.size, changed, lo[changed], hi[changed])
             self.col_lo, self.col_hi = lo.copy(), hi.copy()
 
+    def basis(self) -> tuple[list[Any], list[Any]]:
+        """The statuses of the columns and rows in HiGHS's last basis."""
+        b = self.h.getBasis()
+        return list(b.col_status), list(b.row_status)
+
+    def restore(self, basis: tuple[list[Any], list[Any]]) -> None:
+        """Start the next solve from ``basis`` (of this LP, with fewer rows: the rows
+        added since are basic); a list of statuses that is not a basis is ignored."""
+        cols, rows = basis
+        basic = highspy.HighsBasisStatus.kBasic
+        rows = [*rows, *[basic] * (len(self.lo) - len(rows))]
+        if len(cols) != self.c.size or cols.count(basic) + rows.count(basic) != len(rows):
+            return  # not a basis of this LP (a column dropped while basic): start as is
+        b = highspy.HighsBasis()
+        b.col_status = cols
+        b.row_status = rows
+        b.valid = True
+        self.h.setBasis(b)
+
     def status(self) -> str:
         """HiGHS's model status of the last run: ``optimal``, ``infeasible`` or ``other``."""
         st = self.h.getModelStatus()
@@ -381,6 +403,7 @@ class _Relaxation:
         a = self._matrix()
         lo, hi = np.asarray(self.lo), np.asarray(self.hi)
         best = math.inf
+        self.reduced = np.zeros(0)
         for lam in (duals, -duals):
             lam = np.where(((lam > 0) & ~np.isfinite(hi)) | ((lam < 0) & ~np.isfinite(lo)), 0, lam)
             side = lam * np.where(lam > 0, np.where(np.isfinite(hi), hi, 0.0), 0.0)
@@ -389,7 +412,9 @@ class _Relaxation:
             # Every column lies in [col_lo, col_hi]: each term at the column's better end.
             ends = np.where(reduced > 0, reduced * self.col_hi, reduced * self.col_lo)
             terms = np.concatenate([side, ends])
-            best = min(best, float(terms.sum()) + MARGIN * (1.0 + float(np.abs(terms).sum())))
+            got = float(terms.sum()) + MARGIN * (1.0 + float(np.abs(terms).sum()))
+            if got < best:
+                best, self.reduced = got, reduced * self.scale
         return best * self.scale
 
 

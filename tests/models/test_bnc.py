@@ -4,6 +4,7 @@ the classic OP it proves the DP's optimum; its limits and bad input."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -14,7 +15,7 @@ from figop_opt import Constant, evaluate
 from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.models import _staircase, bnc, dp, portfolio
 from figop_opt.result import Termination
-from figop_opt.stop import MaxIterations
+from figop_opt.stop import AnyOf, MaxIterations
 
 CASES = [(mode, family, seed) for mode in MODES for family in FAMILIES for seed in range(5)]
 
@@ -294,3 +295,97 @@ def test_the_exact_head_tightens_the_staircase_and_stays_above_the_optimum(
     assert not any(r["head"] for r in plain.stats["layers"])
     assert headed.bound is not None and plain.bound is not None
     assert ref.objective * (1 - 1e-9) <= headed.bound <= plain.bound * (1 + 1e-9)
+
+
+def _classic(seed: int, n: int) -> tuple[object, object]:
+    """A classic OP of ``n`` nodes (uniform, or clustered and asymmetric), its mode by
+    the seed, with the DP's proven optimum."""
+    mode = MODES[seed % 3]
+    if seed % 2:
+        inst = random_clustered(n, seed=seed, budget=120.0 + 8 * seed, frontload=Constant(),
+                                end_mode=mode, asymmetry=0.3)  # fmt: skip
+    else:
+        inst = random_euclidean(n, seed=seed, budget=100.0 + 8 * seed, frontload=Constant(),
+                                end_mode=mode)  # fmt: skip
+    return inst, dp.solve(inst, time_limit=600)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_reduced_cost_fixing_keeps_the_optimum_from_any_start(seed: int) -> None:
+    """With the optimum as its start the root's reduced costs fix columns, and the bound
+    stays above the optimum; from a worse start (the optimum's first half) the search
+    still finds the optimum: fixing is against the incumbent of its moment."""
+    inst, ref = _classic(seed, 18 + seed % 5)
+    assert ref.status is Termination.OPTIMAL and ref.path is not None
+    best = bnc.solve(inst, initial=ref.path, params={"node_limit": 20000}, time_limit=600)
+    assert best.status is Termination.OPTIMAL
+    assert best.bound is not None and best.bound >= ref.objective * (1 - 1e-9)
+    half = ref.path[: max(1, len(ref.path) // 2)]
+    if inst.end_mode == "closed":
+        half = [*half, inst.root] if len(half) > 1 else half
+    elif inst.end_mode == "fixed":
+        half = [*half, inst.end]
+    worse = bnc.solve(inst, initial=half, params={"node_limit": 20000}, time_limit=600)
+    assert worse.status is Termination.OPTIMAL
+    assert worse.objective == pytest.approx(ref.objective, rel=1e-6)
+    assert worse.bound is not None and worse.bound >= ref.objective * (1 - 1e-9)
+
+
+def test_the_roots_reduced_costs_fix_columns_when_its_gap_is_small() -> None:
+    inst, ref = _classic(0, 18)
+    res = bnc.solve(inst, initial=ref.path, params={"node_limit": 20000}, time_limit=600)
+    assert res.stats["fixed"] > 0 and res.status is Termination.OPTIMAL
+
+
+def _rooted(inst: object, path: object) -> bnc._Search:
+    """A search on ``inst`` with ``path`` as its incumbent, its root bounded and its
+    columns fixed by the root's reduced costs."""
+    crit = AnyOf(MaxIterations(10**9))
+    search = bnc._Search(inst, bnc.BnCParams(), crit)  # type: ignore[arg-type]
+    search.offer(path)  # type: ignore[arg-type]
+    search.root_bound = search.process(bnc._Node(0.0, 0, math.inf), 400)
+    search.fix_by_reduced_costs()
+    return search
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_lp_rebuilt_without_the_fixed_arcs_has_the_same_optimum(seed: int) -> None:
+    inst, ref = _classic(seed, 22)
+    search = _rooted(inst, ref.path)
+    dropped = int((search.base_hi[: search.lp.m] == 0.0).sum())
+    assert dropped > 0
+    search.lp.set_bounds(search.base_lo, search.base_hi)
+    before = search.lp.run(60.0)
+    m = search.lp.m
+    search.shrink()
+    assert search.lp.m == m - dropped
+    assert len(search.base_lo) == search.lp.c.size
+    search.lp.set_bounds(search.base_lo, search.base_hi)
+    after = search.lp.run(60.0)
+    assert before is not None and after is not None
+    assert search.lp.value * search.lp.scale == pytest.approx(before, rel=1e-6, abs=1e-6)
+    assert after == pytest.approx(before, rel=1e-6)
+    # The visits keep their order, so the pseudocosts and the branching stay aligned.
+    assert [search.lp.y_col[v] for v in sorted(search.lp.y_col) if v != search.lp.graph.sink] \
+        == sorted(search.y_cols.tolist())  # fmt: skip
+
+
+def test_a_basis_of_another_lp_is_ignored() -> None:
+    inst, ref = _classic(0, 16)
+    search = _rooted(inst, ref.path)
+    cols, rows = search.lp.basis()
+    first = search.lp.run(60.0)
+    search.lp.restore((cols[:-1], rows))  # a column short: not this LP's
+    search.lp.restore((cols, rows[:-1]))  # a row short: the new row is basic, and valid
+    again = search.lp.run(60.0)
+    assert first is not None and again == pytest.approx(first, rel=1e-9)
+
+
+def test_pseudocosts_learn_the_fall_of_each_side() -> None:
+    inst, ref = _classic(2, 18)
+    search = _rooted(inst, ref.path)
+    node = bnc._Node(-10.0, 1, 10.0, (), None, (0, 1, 0.5))
+    search.learn(node, 9.0)
+    assert search.pc_sum[1, 0] == pytest.approx(2.0) and search.pc_count[1, 0] == 1
+    search.learn(bnc._Node(-10.0, 2, 10.0, (), None, (0, 0, 0.5)), -math.inf)
+    assert search.pc_count[0, 0] == 1 and search.pc_sum[0, 0] >= 0.0
