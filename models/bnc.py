@@ -14,7 +14,8 @@ simplex, warm-started from the last basis, since HiGHS takes no cuts from a call
 - **reduced-cost fixing**: the multipliers of the root's certified bound give every
   column a reduced cost, and a path with the column at its other end is worth at most
   the bound less that cost; a column for which that is no better than the incumbent is
-  fixed for the whole search (again whenever the incumbent improves), and the LP is
+  fixed for the whole search (every :data:`ROOT_FIX_EVERY` of the root's cut rounds, and
+  again whenever the incumbent improves), and the LP is
   rebuilt without the arcs so fixed once they are :data:`SHRINK_SHARE` of its arcs
   (HiGHS's simplex pays for every column of the cuts, fixed or not).  Each node fixes
   its children's columns the same way by its own multipliers.  What a fixing cuts off
@@ -39,7 +40,9 @@ whose profits are each node's drop of ``F`` across the level.  Each is searched 
 above; the sum of their bounds bounds every path, and the base layer's paths are
 scored with the true ``F``.  The levels below the whole budget come first, on
 :attr:`BnCParams.level_share` of the time, then the base layer on the rest; while every
-layer closes with time left, the steps are split and the levels searched again.  A
+layer closes with time left, the steps are split and the levels searched again; with
+time left and layers of the pass that stands still open (one stopped by its part of
+the time, the others closed early), their searches go on from where they stopped.  A
 level is the root and the nodes first reachable within it.  The levels within which
 at most 62 nodes are reachable are replaced, when the label-setting DP proves it in
 its time, by one FIG-OP on the true ``F`` (the **head**,
@@ -47,10 +50,11 @@ its time, by one FIG-OP on the true ``F`` (the **head**,
 exact in general: each level takes its own best prefix where one path must serve them
 all.
 
-The result's bound is the largest of the incumbent's objective, the leaves' bounds, the
-bounds of the nodes closed within the tolerance and the open nodes' bounds, never above
-the root's.  Status ``OPTIMAL`` when that is within :data:`~figop_opt.result.TOLERANCE`
-of the incumbent; ``CONVERGED`` when every node is closed short of that (a frontloaded
+The result's bound is the largest of the incumbent's objective, the bounds of what
+fixings and the tolerance closed, and the leaves' and open nodes' bounds (these never
+above the root's).  A node the clock stops goes back to the queue with its bound.
+Status ``OPTIMAL`` when that is within :data:`~figop_opt.result.TOLERANCE` of the
+incumbent; ``CONVERGED`` when every node is closed short of that (a frontloaded
 ``F``); ``ITERATION_LIMIT`` at :attr:`BnCParams.node_limit`; else the criterion's.
 """
 
@@ -99,6 +103,9 @@ INTEGRAL = 1e-6
 
 #: The share of the LP's arcs fixed at 0 (by reduced costs) that has it rebuilt.
 SHRINK_SHARE = 0.3
+
+#: The root's cut rounds between two fixings by its reduced costs.
+ROOT_FIX_EVERY = 5
 
 #: The staircase's levels by default, and the most it takes (each is a search).
 LEVELS = 32
@@ -316,6 +323,9 @@ class _Search:
             if got is None:
                 if self.lp.status() == "infeasible":
                     return -math.inf
+                if self.stop(-math.inf):  # the clock: back to the queue, for a resume
+                    self._requeue(node, bound)
+                    return bound
                 self.lost = max(self.lost, bound)  # unsolved: its subtree keeps its bound
                 return bound
             if node.order == 0 and got <= self.root_cert:
@@ -326,13 +336,18 @@ class _Search:
             if not self.beats(bound):
                 self.pruned = max(self.pruned, bound)
                 return bound
-            if self.stop(-math.inf) or self.lp.status() != "optimal":
-                self.lost = max(self.lost, bound)  # stopped, or no point to go on from
+            if self.stop(-math.inf):
+                self._requeue(node, bound)
+                return bound
+            if self.lp.status() != "optimal":
+                self.lost = max(self.lost, bound)  # no point to go on from
                 return bound
             if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - bound <= TAILING * max(
                 self.lp.scale, abs(bound)
             ):
                 break
+            if node.order == 0 and len(history) % ROOT_FIX_EVERY == 0 and self._fix_at_root():
+                continue  # the LP was rebuilt: solve it again before cutting
             rows, rlo, rhi = self.sep.cuts()
             if not rows:
                 self._leaf_or_branch(node, bound)
@@ -341,6 +356,22 @@ class _Search:
             self.cuts += len(rows)
         self._branch(node, bound)
         return bound
+
+    def _requeue(self, node: _Node, bound: float) -> None:
+        """Put a node the clock stopped back in the queue, with the bound it reached."""
+        again = _Node(-bound, node.order, bound, node.fix, node.basis, node.branched)
+        heapq.heappush(self.open, again)
+
+    def _fix_at_root(self) -> bool:
+        """Fix columns by the root's best multipliers so far, between its cut rounds;
+        rebuild the LP if that drops enough arcs (True: its point is gone)."""
+        self.fix_by_reduced_costs()
+        if self.dropped_since >= SHRINK_SHARE * self.lp.m:
+            self.shrink()
+            self.lp.set_bounds(self.base_lo.copy(), self.base_hi.copy())
+            return True
+        self.lp.set_bounds(self.base_lo.copy(), self.base_hi.copy())
+        return False
 
     def _leaf_or_branch(self, node: _Node, bound: float) -> None:
         x = self.lp.x
@@ -449,8 +480,10 @@ class _Search:
         a relative :data:`~figop_opt.result.TOLERANCE` above it still counts) and the
         incumbent."""
         top = -self.open[0].key if self.open else -math.inf
-        rest = max(top, self.leaf_bound, self.lost, self.pruned, self.value)
-        return min(self.root_bound, rest)
+        searched = min(self.root_bound, max(top, self.leaf_bound, self.lost))
+        # The root's bound is of the box its fixings left (the rest is pruned): the
+        # pruned bounds and the incumbent stand beside it, not under it.
+        return max(searched, self.pruned, self.value)
 
     def run(self) -> None:
         root = _Node(0.0, 0, math.inf)
@@ -462,6 +495,15 @@ class _Search:
                      self.fixed)  # fmt: skip
         if self.root_bound == -math.inf:  # the LP is infeasible: no path at all
             self.root_bound = self.value if self.path is not None else 0.0
+        self.explore()
+
+    def resume(self, stop: AnyOf) -> None:
+        """Search on from where the last stop left the tree, until ``stop``."""
+        self.stop = stop
+        self.explore()
+
+    def explore(self) -> None:
+        """Process the open nodes, best bound first, until none is left or the stop."""
         while self.open and not self.stop(-math.inf):
             if self.prm.node_limit is not None and self.nodes >= self.prm.node_limit:
                 self.node_limit_hit = True
@@ -668,10 +710,34 @@ def _staircase(
     path, value = best_of(instance, path, top.path)
     fixed = [top_run] if covered is None else [top_run, covered]
     runs, bound, passes = _refined(instance, prm, crit, steps, fixed, runs, path, value)
+    path, value, bound = _resumed(instance, crit, [*fixed, *runs], (path, value), bound)
     return _staircase_result(
         instance, crit, [*fixed, *runs], bound, (path, value), passes,
         (t0, compile_time, build), covered,
     )  # fmt: skip
+
+
+def _resumed(
+    instance: Instance,
+    crit: AnyOf,
+    standing: Sequence[Run],
+    best: tuple[list[int] | None, float],
+    bound: float,
+) -> tuple[list[int] | None, float, float]:
+    """With time left and layers of the standing pass still open (a layer stopped by
+    its part of the time, and the others closed early), their searches go on, each on
+    an equal part of what is left (what one leaves, the next gets).  The best path (the
+    base layer's are FIG-OP's paths), its value, and the smaller bound."""
+    path, value = best
+    waiting = [s for _, s, _ in standing if isinstance(s, _Search) and s.open]
+    for k, search in enumerate(waiting):
+        if crit(-math.inf):
+            break
+        search.resume(AnyOf(crit, crit.share(1.0 / (len(waiting) - k))))
+    if not waiting:
+        return path, value, bound
+    path, value = best_of(instance, path, standing[0][1].path)
+    return path, value, min(bound, _sum_bound(instance, standing))
 
 
 def _above(levels: Sequence[Layer], covered: Run | None) -> list[Layer]:

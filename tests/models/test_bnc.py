@@ -389,3 +389,34 @@ def test_pseudocosts_learn_the_fall_of_each_side() -> None:
     assert search.pc_sum[1, 0] == pytest.approx(2.0) and search.pc_count[1, 0] == 1
     search.learn(bnc._Node(-10.0, 2, 10.0, (), None, (0, 0, 0.5)), -math.inf)
     assert search.pc_count[0, 0] == 1 and search.pc_sum[0, 0] >= 0.0
+
+
+@pytest.mark.parametrize("limit", [3, 12, 40])
+def test_a_search_the_clock_stopped_resumes_to_the_proof(limit: int) -> None:
+    """An iteration limit stands for the clock: the nodes it stops go back to the queue
+    with their bound, the bound meanwhile is valid, and a resume proves the optimum."""
+    inst, ref = _classic(4, 22)
+    search = bnc._Search(inst, bnc.BnCParams(), AnyOf(MaxIterations(limit)))
+    search.offer([inst.root])
+    search.run()
+    assert search.global_bound() >= ref.objective * (1 - 1e-9)
+    if limit == 3:
+        assert search.open  # stopped within the root or just past it
+    search.resume(AnyOf(MaxIterations(10**9)))
+    assert not search.open
+    assert search.value == pytest.approx(ref.objective, rel=1e-6)
+    assert search.global_bound() >= ref.objective * (1 - 1e-9)
+    assert search.global_bound() <= ref.objective * (1 + 2e-4)
+
+
+@pytest.mark.parametrize("limit", [20, 80, 300, 1500])
+def test_the_staircase_under_an_iteration_limit_stays_above_the_optimum(limit: int) -> None:
+    """Layers stopped by their part of the iterations, resumed on what the others left:
+    the bound never falls below the DP's optimum, the path stays feasible."""
+    inst = random_euclidean(13, seed=limit, budget=120.0)
+    ref = dp.solve(inst, time_limit=600)
+    res = bnc.solve(inst, stop=MaxIterations(limit), params={"exact_head": False})
+    assert ref.objective is not None and res.path is not None
+    assert evaluate(inst, res.path).feasible
+    assert res.objective <= ref.objective * (1 + 1e-9)
+    assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-9)
