@@ -21,7 +21,7 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   and 3 are skipped and CP-SAT gets all the time left: the uncapped label search has
   not been seen to prove a budget whose capped stage stopped that far from its bound;
 - beyond 64 reachable optional nodes (the label search's memory), with a constant ``F``
-  the branch-and-cut (:mod:`figop_opt.models.bnc`) for ``stage_share`` of the time,
+  the branch-and-cut (:mod:`figop_opt.models.bnc`) for ``bnc_share`` of the time,
   then CP-SAT from its path with the rest; with a frontloaded ``F`` the branch-and-cut
   alone, on the staircase of ``F`` (one orienteering problem a level of ``F``, whose
   bounds add up to FIG-OP's; CP-SAT's bound on that model never left the sum of the
@@ -154,6 +154,11 @@ class PortfolioParams(Params):
         search, CP-SAT with the rest.
     stage_share
         The share of every stage but the last otherwise.
+    bnc_share
+        The share of the branch-and-cut when CP-SAT follows it (the classic OP past 64
+        nodes). At n >= 200 its bound is that of its root's cut rounds, and CP-SAT's
+        stays at the sum of the rewards there: on OPLib's ts225-gen3 and a280-gen2 at
+        60 s, 0.95 gave bounds of 7825 and 8584 where 0.6 gave 8063 and 8809.
     bound_share
         The share of the bound stage of an instance past CP-SAT's size (the root LP for
         a constant ``F``, the branch-and-cut's staircase for a frontloaded one), and of
@@ -168,6 +173,7 @@ class PortfolioParams(Params):
     first_share: float | None = None
     classic_shares: tuple[float, ...] = (0.2, 0.1, 1 / 3, 1.0)
     stage_share: float = 0.6
+    bnc_share: float = 0.9
     bound_share: float = 0.25
     tolerance: float = TOLERANCE
 
@@ -175,6 +181,7 @@ class PortfolioParams(Params):
         self._choice("method", ("auto", *METHODS))
         self._number("first_share", 0.0, 1.0, open_low=True, optional=True)
         self._number("stage_share", 0.0, 1.0, open_low=True)
+        self._number("bnc_share", 0.0, 1.0, open_low=True)
         self._number("bound_share", 0.0, 1.0, open_low=True)
         self._number("tolerance", 0.0, 1.0, open_high=True)
         given: object = self.classic_shares
@@ -285,13 +292,16 @@ def shares(
     order: Sequence[str], first_share: float | None = None, params: PortfolioParams | None = None
 ) -> list[float]:
     """The share of the time left each stage of ``order`` gets (the last: all of it):
-    ``params.classic_shares`` for the classic OP's four stages, ``params.stage_share``
-    for every stage but the last otherwise; ``first_share`` overrides the first's."""
+    ``params.classic_shares`` for the classic OP's four stages, ``params.bnc_share`` for
+    the branch-and-cut before CP-SAT, ``params.stage_share`` for every stage but the
+    last otherwise; ``first_share`` overrides the first's."""
     prm = PortfolioParams() if params is None else params
     classic = tuple(order) == CLASSIC
     base = list(prm.classic_shares) if classic else [prm.stage_share] * (len(order) - 1) + [1.0]
     if order and order[0] == "lp":
         base[0] = prm.bound_share
+    if tuple(order) == ("bnc", "cpsat"):
+        base[0] = prm.bnc_share
     first = prm.first_share if first_share is None else first_share
     if first is not None and len(base) > 1:
         base[0] = float(first)

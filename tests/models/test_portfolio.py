@@ -21,6 +21,10 @@ def test_choice_follows_the_measurements() -> None:
     assert portfolio.choose(big_op) == ["dssr", "cpsat", "dssr", "cpsat"]
     assert portfolio.shares(portfolio.CLASSIC) == pytest.approx([0.2, 0.1, 1 / 3, 1.0])
     assert portfolio.shares(["dssr", "dp"], first_share=0.2) == [0.2, 1.0]
+    assert portfolio.shares(["bnc", "cpsat"]) == [portfolio.PortfolioParams().bnc_share, 1.0]
+    assert portfolio.shares(["dssr", "cpsat"]) == [portfolio.PortfolioParams().stage_share, 1.0]
+    with pytest.raises(ValueError, match="bnc_share"):
+        portfolio.PortfolioParams(bnc_share=0.0)
     assert portfolio.choose(random_euclidean(70, seed=0, budget=300.0, frontload=Constant())) == [
         "bnc",
         "cpsat",
