@@ -359,19 +359,23 @@ class _Search:
 
     def _requeue(self, node: _Node, bound: float) -> None:
         """Put a node the clock stopped back in the queue, with the bound it reached."""
-        again = _Node(-bound, node.order, bound, node.fix, node.basis, node.branched)
-        heapq.heappush(self.open, again)
+        heapq.heappush(self.open, replace(node, key=-bound, bound=bound))
 
     def _fix_at_root(self) -> bool:
         """Fix columns by the root's best multipliers so far, between its cut rounds;
         rebuild the LP if that drops enough arcs (True: its point is gone)."""
         self.fix_by_reduced_costs()
-        if self.dropped_since >= SHRINK_SHARE * self.lp.m:
-            self.shrink()
-            self.lp.set_bounds(self.base_lo.copy(), self.base_hi.copy())
-            return True
+        rebuilt = self._shrink_if_due()
         self.lp.set_bounds(self.base_lo.copy(), self.base_hi.copy())
-        return False
+        return rebuilt
+
+    def _shrink_if_due(self) -> bool:
+        """Rebuild the LP once the arcs fixed at 0 since the last rebuild are
+        :data:`SHRINK_SHARE` of its arcs (True if it was rebuilt)."""
+        if self.dropped_since < SHRINK_SHARE * self.lp.m:
+            return False
+        self.shrink()
+        return True
 
     def _leaf_or_branch(self, node: _Node, bound: float) -> None:
         x = self.lp.x
@@ -469,7 +473,7 @@ class _Search:
             basis = None
             if node.basis is not None:
                 basis = ([node.basis[0][int(c)] for c in keep], node.basis[1])
-            kept.append(_Node(node.key, node.order, node.bound, fix, basis, node.branched))
+            kept.append(replace(node, fix=fix, basis=basis))
         self.open = kept
         heapq.heapify(self.open)
         logger.debug("bnc: LP rebuilt on %d of %d arcs", keep_arcs.size, old.m)
@@ -508,8 +512,7 @@ class _Search:
             if self.prm.node_limit is not None and self.nodes >= self.prm.node_limit:
                 self.node_limit_hit = True
                 break
-            if self.dropped_since >= SHRINK_SHARE * self.lp.m:
-                self.shrink()
+            self._shrink_if_due()
             node = heapq.heappop(self.open)
             if not self.beats(node.bound):
                 self.pruned = max(self.pruned, node.bound)
