@@ -29,11 +29,12 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   ``until_limit`` on a thread of its own (when the thread budget has two), whose path
   the answer takes if it is better;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
-  than CP-SAT's model is built for in seconds) no model but the bounds: the knapsack
-  bound, and for ``bound_share`` of the time up to
-  :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes the root LP (a constant ``F``)
-  or the branch-and-cut on the staircase of ``F``; FIG-GLS runs for the rest and
-  its path comes with the smallest of those and the reach bound
+  than CP-SAT's model is built for in seconds) no model but the bounds: FIG-GLS's
+  default run first, for at most ``1 - bound_share`` of the time (it mostly ends well
+  before), then, up to :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes, the
+  root LP (a constant ``F``) or the branch-and-cut on the staircase of ``F`` from its
+  path for all the time left; the best path comes with the smallest of their bound,
+  the knapsack bound and the reach bound
   (:func:`~figop_opt.models._common.reach_bound`, every reachable node at its earliest
   arrival), status ``TIME_LIMIT``.  The size is counted in O(n^2), before any cubic work.
 
@@ -160,9 +161,10 @@ class PortfolioParams(Params):
         stays at the sum of the rewards there: on OPLib's ts225-gen3 and a280-gen2 at
         60 s, 0.95 gave bounds of 7825 and 8584 where 0.6 gave 8063 and 8809.
     bound_share
-        The share of the bound stage of an instance past CP-SAT's size (the root LP for
-        a constant ``F``, the branch-and-cut's staircase for a frontloaded one), and of
-        ``lp`` when it is the first stage.
+        The least share of the bound stage of an instance past CP-SAT's size (the root
+        LP for a constant ``F``, the branch-and-cut's staircase for a frontloaded one):
+        FIG-GLS before it runs for at most the rest, and the stage has all the time
+        FIG-GLS leaves.  Also the share of ``lp`` when it is the first stage.
     tolerance
         Certified relative gap at which the portfolio stops and reports OPTIMAL.
     """
@@ -324,30 +326,40 @@ def _unmodelled(
     compile_time: float,
     prm: PortfolioParams,
 ) -> Result:
-    """FIG-GLS's path with the smallest of the reach, knapsack and (up to
-    :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` reachable nodes) root LP bounds:
-    the answer on an instance no model holds."""
+    """FIG-GLS's path (or the bound stage's, if better) with the smallest of the reach,
+    knapsack and (up to :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` reachable
+    nodes) root LP or staircase bounds: the answer on an instance no model holds."""
     logger.warning(
         "exact: over %d reachable optional nodes, more than any model holds; FIG-GLS's "
         "path with the reach, knapsack and root LP bounds",
         cpsat.MAX_NODES,
     )
-    # The bounds first: FIG-GLS then has what is left of the limit.
     bound = min(reach_bound(instance), lp_bound.knapsack_bound(instance))
-    runs, order = [], ["gls"]
-    if reachable_at_least(instance) <= lp_bound.LP_MAX_NODES:
+    modelled = reachable_at_least(instance) <= lp_bound.LP_MAX_NODES
+    # FIG-GLS first, for at most the share of the time the bound stage leaves; its
+    # default run mostly ends well before.  The bound stage then has all that is left,
+    # and starts from FIG-GLS's path (the branch-and-cut prunes and fixes against it).
+    res = gls.solve(
+        instance, stop=crit.share(1.0 - prm.bound_share) if modelled else crit, seed=seed,
+        initial=initial,
+    )  # fmt: skip
+    stages = [("gls", res)]
+    if modelled:
         # A frontloaded F: the staircase's bound, far below the LP's of r_v F(e_v).
         method = "lp" if instance.frontload.is_constant else "bnc"
-        res = METHODS[method](instance, stop=crit.share(prm.bound_share), seed=seed)
-        bound = min(bound, float(res.bound)) if res.bound is not None else bound
-        runs.append(_run_record(method, res))
-        order = [method, "gls"]
-    res = gls.solve(instance, stop=crit, seed=seed, initial=initial)
+        found = METHODS[method](instance, stop=crit, seed=seed, initial=res.path)
+        bound = min(bound, float(found.bound)) if found.bound is not None else bound
+        stages.append((method, found))
+        if found.objective is not None and (
+            res.objective is None or found.objective > res.objective
+        ):
+            res = found
     if res.objective is not None:
         bound = max(bound, res.objective)
     gap = _gap(res.objective, bound)
     status = Termination.OPTIMAL if gap <= prm.tolerance else Termination.TIME_LIMIT
-    runs.append(_run_record("gls", res, bound))
+    runs = [_run_record(m, r) for m, r in stages[:-1]] + [_run_record(*stages[-1], bound)]
+    order = [m for m, _ in stages]
     return Result.build(
         instance,
         res.path,

@@ -158,16 +158,47 @@ def test_an_instance_no_model_holds_gets_fig_gls_and_the_bounds(
     monkeypatch.setattr(figop_opt.instance, "shortest_path_matrix", forbidden)
     inst = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0, frontload=Constant())
     res = portfolio.solve(inst, stop=MaxIterations(3))
-    assert res.solver == "exact[lp+gls]" and res.status is Termination.TIME_LIMIT
+    assert res.solver == "exact[gls+lp]" and res.status is Termination.TIME_LIMIT
     assert res.path is not None and evaluate(inst, res.path).feasible
     assert res.objective <= res.bound < reach_bound(inst)
-    assert [r["method"] for r in res.stats["runs"]] == ["lp", "gls"]
+    assert [r["method"] for r in res.stats["runs"]] == ["gls", "lp"]
     figop = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0)  # the paper's F
     res = portfolio.solve(figop, stop=MaxIterations(3))
-    assert res.solver == "exact[bnc+gls]" and res.path is not None
+    assert res.solver == "exact[gls+bnc]" and res.path is not None
     assert res.objective <= res.bound < reach_bound(figop)
     with pytest.raises(cpsat.TooLargeError, match=r"instance\.n: cpsat models at most"):
         cpsat.solve(inst, time_limit=30.0)
+
+
+def test_past_cpsat_the_bound_stage_starts_from_fig_gls_with_the_time_left(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Past CP-SAT's size FIG-GLS runs first, on at most 1 - bound_share of the
+    criterion, and the bound stage then gets the whole criterion that is left, starting
+    from FIG-GLS's path (the branch-and-cut prunes against it): a limit is not left
+    unused once FIG-GLS's default run has converged."""
+    from figop_opt.models import cpsat
+    from figop_opt.stop import MaxIterations
+
+    seen: dict[str, Any] = {}
+    real = portfolio.METHODS["bnc"]
+
+    def spy(instance: Any, **kwargs: Any) -> Any:
+        seen.update(kwargs)
+        return real(instance, **kwargs)
+
+    monkeypatch.setitem(portfolio.METHODS, "bnc", spy)
+    inst = random_euclidean(cpsat.MAX_NODES + 60, seed=3, budget=150.0)
+    res = portfolio.solve(inst, stop=MaxIterations(4))
+    runs = res.stats["runs"]
+    assert [r["method"] for r in runs] == ["gls", "bnc"]
+    start = evaluate(inst, seen["initial"])
+    assert start.feasible and start.objective == pytest.approx(runs[0]["objective"])
+    # FIG-GLS's share of 4 iterations is 3; the stage's criterion still has all 4.
+    assert seen["stop"].criteria[0].limit == 4
+    # The answer is the better path of the two, with the stage's bound.
+    assert res.objective == pytest.approx(max(r["objective"] for r in runs))
+    assert res.objective <= res.bound == pytest.approx(runs[1]["bound"])
 
 
 def test_fig_gls_runs_beside_the_models_past_the_label_search() -> None:
