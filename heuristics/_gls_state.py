@@ -5,7 +5,7 @@ scratch buffers of one chain, and the moves applied to them by the compiled kern
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -45,6 +45,8 @@ class SearchState:
         self.best = np.zeros(n + 1, dtype=np.int64)
         self.tabu = np.zeros(0, dtype=np.int64)
         self.progress: Progress | None = None
+        #: Told of the best solution after every local search (``solve``'s ``on_best``).
+        self.publish: Callable[[SearchState], None] | None = None
         self.last = np.zeros(0, dtype=np.int64)
         # What the last local search ended at, when it converged: the penalties, used
         # marks and parameters it ran under (see _focus).
@@ -111,6 +113,8 @@ class SearchState:
         passes = self._local_search(params)
         if self.progress is not None:
             self.progress.update(self.best_objective)
+        if self.publish is not None:
+            self.publish(self)
         return passes
 
     def _local_search(self, params: GLSParams) -> int:
@@ -227,6 +231,7 @@ class SearchState:
         multi-start changes Insert's exponent) and buffers, for another chain."""
         other = SearchState(replace(self.p, par=self.p.par.copy()), self.best_seq.tolist())
         other.progress = self.progress
+        other.publish = self.publish
         return other
 
     def adopt_best(self, other: SearchState) -> None:

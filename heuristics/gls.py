@@ -260,6 +260,7 @@ def run(
     initial: Sequence[int] | WarmStart | None,
     params: GLSParams | Mapping[str, Any] | None,
     solver: str,
+    on_best: OnBest | None = None,
 ) -> Result:
     """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``; the
     kernels are made ready first (:func:`prepare`), on the time limit's clock: when the
@@ -267,6 +268,8 @@ def run(
     :func:`_without_kernels`'s."""
     t0 = time.perf_counter()
     check_args(instance, time_limit, max_iterations, initial)
+    if on_best is not None and not callable(on_best):
+        raise TypeError(f"on_best must be a callable of (path, objective), got {on_best!r}")
     stop_ = criterion(stop, time_limit, max_iterations, start=t0)
     ready_, compile_time = prepare(stop_.deadline())
     if not ready_:
@@ -277,7 +280,34 @@ def run(
         instance, metric_seconds=_METRIC_SHARE * max(0.0, deadline - time.perf_counter())
     )
     with halt_at(problem.ip, deadline):
-        return _run(instance, problem, stop_, t0, compile_time, seed, initial, params, solver)
+        return _run(
+            instance, problem, stop_, t0, compile_time, seed, initial, params, solver,
+            on_best=on_best,
+        )  # fmt: skip
+
+
+#: ``solve``'s ``on_best``: called with each better path and its objective.
+OnBest = Callable[[tuple[int, ...], float], None]
+
+
+class _Publisher:
+    """Tells ``on_best`` of each better best solution of the chains, in order: called
+    after every local search of every chain (their threads share it)."""
+
+    def __init__(self, problem: Problem, on_best: OnBest) -> None:
+        self.problem, self.on_best = problem, on_best
+        self.best = -math.inf
+        self.lock = threading.Lock()
+
+    def __call__(self, state: SearchState) -> None:
+        if state.best_objective <= self.best:  # the common case, without the lock
+            return
+        with self.lock:
+            objective = state.best_objective
+            if objective <= self.best:
+                return
+            self.best = objective
+            self.on_best(tuple(to_path(self.problem, state.best_seq)), objective)
 
 
 def _without_kernels(
@@ -343,9 +373,10 @@ def _run(
     params: GLSParams | Mapping[str, Any] | None,
     solver: str,
     quiet: bool = False,
+    on_best: OnBest | None = None,
 ) -> Result:
     """:func:`run` once the problem is built, under its halt flag's timer; ``quiet``: no
-    progress lines (a search inside another)."""
+    progress lines (a search inside another); ``on_best``: told of each better path."""
     size = int(np.count_nonzero(~problem.used & (problem.R > 0)))
     constant = bool(problem.ip[kern.I_KIND] == kern.CONSTANT)
     prm = GLSParams.coerce(params).resolve(size, warm=initial is not None, constant=constant)
@@ -373,6 +404,8 @@ def _run(
     state = SearchState(problem, seq)
     if not (quiet or getattr(_WARMING, "active", False)):  # nor the warm-up's searches
         state.progress = Progress(logger, solver, start=t0)
+    if on_best is not None:
+        state.publish = _Publisher(problem, on_best)
     stats = _start(state, prm, seq, compile_time)
     status = _search(state, prm, stop_, rng, stats)
     if status is Termination.CONVERGED:
@@ -552,6 +585,7 @@ def solve(
     seed: int | np.random.Generator = 0,
     initial: Sequence[int] | WarmStart | None = None,
     params: GLSParams | Mapping[str, Any] | None = None,
+    on_best: OnBest | None = None,
 ) -> Result:
     """Solve FIG-OP with FIG-GLS.
 
@@ -582,6 +616,13 @@ def solve(
         order, the tail cut to the budget; the result is never worse than it.
     params
         A :class:`GLSParams` or a mapping of its fields.
+    on_best
+        Called as ``on_best(path, objective)`` with each path better than every one
+        before it, while the search runs (after the local search that found it, from
+        the thread of the chain that did, one call at a time): another solver can take
+        it as its incumbent.  The objective is the search's own score (the evaluator's
+        up to rounding); the result's path is the last path passed, or one at least as
+        good.  Keep it short: the chains wait for it.
 
     Returns
     -------
@@ -605,4 +646,5 @@ def solve(
         initial=initial,
         params=params,
         solver="gls",
+        on_best=on_best,
     )

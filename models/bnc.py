@@ -30,7 +30,8 @@ simplex, warm-started from the last basis, since HiGHS takes no cuts from a call
 - an **integral point** that violates no cut is a path: the evaluator scores it, and it
   becomes the incumbent if better; the first incumbent is the best of the path given,
   FIG-GLS's (:func:`~figop_opt.models._incumbent.first_incumbent`: a tenth of the time,
-  at most 2 s) and the trivial path.
+  at most 2 s) and the trivial path; a search running beside (``incumbents``: the
+  exact portfolio's FIG-GLS) hands over its better paths before every LP solve.
 
 With a constant ``F`` (the classic OP) the profits are the rewards and the search
 closes the gap.  With a frontloaded ``F`` the objective is split by a staircase of ``F``
@@ -64,7 +65,7 @@ import heapq
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
@@ -216,13 +217,21 @@ class _Node:
     branched: tuple[int, int, float] | None = field(compare=False, default=None)
 
 
+#: :func:`solve`'s ``incumbents``: the best path another search holds, or None.
+Feed = Callable[[], Sequence[int] | None]
+
+
 class _Search:
     """The tree, the incumbent and the bounds of one run."""
 
-    def __init__(self, instance: Instance, prm: BnCParams, stop: AnyOf) -> None:
+    def __init__(
+        self, instance: Instance, prm: BnCParams, stop: AnyOf, feed: Feed | None = None
+    ) -> None:
         self.instance = instance
         self.prm = prm
         self.stop = stop
+        self.feed = feed
+        self.fed: Sequence[int] | None = None  # the feed's last path
         g = _graph(instance)
         self.lp = _Relaxation(g, prm.threads)
         self.sep = _Separator(self.lp, conflicts=len(g.nodes) <= CLOSURE_MAX_NODES)
@@ -250,6 +259,15 @@ class _Search:
         # Pseudocosts of the visits (row 0: the 0-side, row 1: the 1-side).
         self.pc_sum = np.zeros((2, self.y_cols.size))
         self.pc_count = np.zeros((2, self.y_cols.size))
+
+    def poll(self) -> None:
+        """Offer the feed's path (:func:`solve`'s ``incumbents``) when it is a new one."""
+        if self.feed is None:
+            return
+        path = self.feed()
+        if path is not None and path is not self.fed:
+            self.fed = path
+            self.offer(path)
 
     def offer(self, path: Sequence[int] | None) -> None:
         """Take ``path`` as the incumbent if it is feasible and better."""
@@ -319,6 +337,7 @@ class _Search:
         bound = node.bound
         history: list[float] = []
         for _ in range(rounds):
+            self.poll()
             got = self.lp.run(self.stop.seconds_left())
             if got is None:
                 if self.lp.status() == "infeasible":
@@ -534,6 +553,7 @@ def solve(
     seed: int = 0,
     initial: Sequence[int] | None = None,
     params: BnCParams | Mapping[str, Any] | None = None,
+    incumbents: Feed | None = None,
 ) -> Result:
     """Branch-and-cut under the common ``solve`` signature (see the module docstring).
 
@@ -549,6 +569,13 @@ def solve(
         A path to start from (its objective is the first incumbent).
     params
         :class:`BnCParams` or a mapping of its fields.
+    incumbents
+        A callable of no arguments that returns the best path another search holds (or
+        None), asked before every LP solve: a new path is offered as the incumbent, so
+        the search prunes and fixes columns against it while that search runs beside
+        (the exact portfolio's FIG-GLS).  Asked only where the search is on the
+        instance itself (a constant ``F``, or ``levels`` 1); the staircase's layers
+        are other instances.
 
     Returns
     -------
@@ -561,6 +588,8 @@ def solve(
         For more reachable optional nodes than the LP models, or bad arguments.
     """
     prm = BnCParams.coerce(params)
+    if incumbents is not None and not callable(incumbents):
+        raise TypeError(f"incumbents must be a callable of no arguments, got {incumbents!r}")
     crit, t0, compile_time = begin(instance, stop, time_limit, initial, seed=seed)
     least = reachable_at_least(instance)
     if least > LP_MAX_NODES:
@@ -572,7 +601,7 @@ def solve(
     if not instance.frontload.is_constant and prm.levels > 1:
         return _staircase(instance, prm, crit, t0, compile_time, start)
     built = time.perf_counter()
-    search = _Search(instance, prm, crit)
+    search = _Search(instance, prm, crit, incumbents)
     build = time.perf_counter() - built
     search.offer(start)
     search.run()

@@ -26,8 +26,10 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   alone, on the staircase of ``F`` (one orienteering problem a level of ``F``, whose
   bounds add up to FIG-OP's; CP-SAT's bound on that model never left the sum of the
   rewards there); beside them, for the whole of a time limit, FIG-GLS with
-  ``until_limit`` on a thread of its own (when the thread budget has two), whose path
-  the answer takes if it is better;
+  ``until_limit`` on a thread of its own (when the thread budget has two), whose best
+  path so far the branch-and-cut takes as its incumbent while it searches (its
+  ``incumbents``; FIG-GLS's ``on_best``), each later stage starts from, and the answer
+  takes if it is better;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: FIG-GLS's
   default run first, for at most ``1 - bound_share`` of the time (it mostly ends well
@@ -59,6 +61,7 @@ from figop_opt.instance import Instance
 from figop_opt.interrupts import stoppable
 from figop_opt.models import bnc, cpsat, dp, dssr, lp_bound, milp
 from figop_opt.models._common import (
+    best_of,
     build_graph,
     certified_gap,
     over_reach,
@@ -224,6 +227,7 @@ class _Helper:
     def __init__(self, instance: Instance, crit: AnyOf, seed: int, initial: Sequence[int] | None):
         self.done = threading.Event()
         self.result: Result | None = None
+        self.found: tuple[int, ...] | None = None  # its best path so far
         stop = AnyOf(Deadline(crit.deadline()), _Flag(self.done))
         params = gls.GLSParams(until_limit=True, threads=1)
         self._thread = threading.Thread(
@@ -243,9 +247,21 @@ class _Helper:
     def _run(self, *args: Any) -> None:
         instance, stop, seed, initial, params = args
         try:
-            self.result = gls.solve(instance, stop=stop, seed=seed, initial=initial, params=params)
+            self.result = gls.solve(
+                instance, stop=stop, seed=seed, initial=initial, params=params,
+                on_best=self._better,
+            )  # fmt: skip
         except Exception:  # the models' answer stands without it
             logger.exception("exact: the FIG-GLS helper failed")
+
+    def _better(self, path: tuple[int, ...], objective: float) -> None:
+        self.found = path  # one reference, swapped whole: no lock needed to read it
+
+    def latest(self) -> tuple[int, ...] | None:
+        """FIG-GLS's best path so far (None before its first local search): the
+        branch-and-cut takes it as its incumbent while it searches, and each later
+        stage starts from the better of it and the stages' best."""
+        return self.found
 
     def finish(self) -> Result | None:
         """Stop the helper and return its result (None if it failed)."""
@@ -458,10 +474,12 @@ def _stages(
     seed: int,
     initial: Sequence[int] | None,
     prm: PortfolioParams,
+    helper: _Helper | None = None,
 ) -> tuple[Result, float | None, list[dict[str, Any]], list[int]]:
     """Run the stages of ``order``, each on its share of the time left and from the best
-    path so far, until one proves or every one has run.  Returns the best stage result,
-    the smallest bound, the stages' records and the stages skipped."""
+    path so far (the ``helper``'s too), until one proves or every one has run; the
+    branch-and-cut takes the helper's paths while it runs.  Returns the best stage
+    result, the smallest bound, the stages' records and the stages skipped."""
     portions = shares(order, params=prm)
     runs: list[dict[str, Any]] = []
     best: Result | None = None
@@ -471,9 +489,16 @@ def _stages(
     skipped: list[int] = []
     while stages:
         k = stages.pop(0)
+        extra: dict[str, Any] = {}
+        if helper is not None:
+            found = helper.latest()
+            if found is not None:
+                path = best_of(instance, path, found)[0]
+            if order[k] == "bnc":
+                extra["incumbents"] = helper.latest
         res = METHODS[order[k]](
             instance, stop=crit.share(portions[k]), seed=seed, initial=path,
-            params=_stage_params(order, k),
+            params=_stage_params(order, k), **extra,
         )  # fmt: skip
         runs.append(_run_record(order[k], res))
         best, bound = _keep(best, bound, res)
@@ -507,7 +532,7 @@ def solve(
         return _unmodelled(instance, crit, t0, seed, initial, compile_time, prm)
     helper = _Helper(instance, crit, seed, initial) if _Helper.wanted(crit, order) else None
     try:
-        best, bound, runs, skipped = _stages(instance, order, crit, seed, initial, prm)
+        best, bound, runs, skipped = _stages(instance, order, crit, seed, initial, prm, helper)
     finally:  # an interrupt or an error stops the helper too
         if helper is not None:
             helper.done.set()

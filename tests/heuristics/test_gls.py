@@ -4,6 +4,7 @@ instances, deterministic, warm-started correctly; its parameters and bad argumen
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import replace
 
@@ -322,6 +323,7 @@ def test_bad_params(params, exc, fragment) -> None:  # type: ignore[no-untyped-d
         ({"initial": [0, 1.5]}, TypeError, r"initial\[1\]"),
         ({"initial": WarmStart([1, 2])}, ValueError, "no keys"),
         ({"params": 3}, TypeError, "params"),
+        ({"on_best": 3}, TypeError, "on_best must be a callable"),
     ],
 )
 def test_bad_arguments(kwargs, exc, fragment) -> None:  # type: ignore[no-untyped-def]
@@ -682,3 +684,30 @@ def test_long_paths_stay_feasible_and_evaluated() -> None:
     assert ev.feasible and ev.objective == pytest.approx(res.objective, rel=1e-12)
     base = op.solve(inst, seed=0, params={"max_alg": 4, "restarts": 1})
     assert res.objective >= base.objective * (1 - 1e-9)
+
+
+def _note(seen: list[tuple[tuple[int, ...], float]], path: tuple[int, ...], obj: float) -> None:
+    seen.append((path, obj))
+
+
+@pytest.mark.parametrize(("end", "seed"), [("free", 0), ("closed", 1), ("fixed", 2)])
+def test_on_best_is_told_of_each_better_path_as_the_search_runs(end: str, seed: int) -> None:
+    """``on_best`` gets every new best path while the search runs: each feasible, scored
+    as the evaluator scores it, each better than the one before; the result is at least
+    the last one, and an iteration limit keeps the calls the same run to run."""
+    from figop_opt.generate import random_clustered
+
+    inst = random_clustered(60, seed=seed, budget=150.0, asymmetry=0.3, end_mode=end)  # type: ignore[arg-type]
+    calls: list[list[tuple[tuple[int, ...], float]]] = []
+    for _ in range(2):
+        seen: list[tuple[tuple[int, ...], float]] = []
+        res = gls.solve(inst, max_iterations=60, on_best=functools.partial(_note, seen))
+        calls.append(seen)
+        assert seen
+        for (_, before), (_, after) in itertools.pairwise(seen):
+            assert after > before
+        for path, objective in seen:
+            ev = evaluate(inst, path)
+            assert ev.feasible and ev.objective == pytest.approx(objective, rel=1e-9)
+        assert res.objective >= seen[-1][1] * (1 - 1e-12)
+    assert calls[0] == calls[1]

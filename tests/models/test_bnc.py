@@ -140,6 +140,8 @@ def test_bad_input_is_refused_naming_the_field() -> None:
     big = random_euclidean(700, seed=1, budget=1000.0)
     with pytest.raises(ValueError, match=r"instance\.n: bnc models at most"):
         bnc.solve(big, time_limit=5)
+    with pytest.raises(TypeError, match="incumbents must be a callable"):
+        bnc.solve(inst, incumbents=[0, 1])  # type: ignore[arg-type]
 
 
 FRONTLOADED = ("logistic", "logistic-steep", "exponential")
@@ -420,3 +422,38 @@ def test_the_staircase_under_an_iteration_limit_stays_above_the_optimum(limit: i
     assert evaluate(inst, res.path).feasible
     assert res.objective <= ref.objective * (1 + 1e-9)
     assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_fed_incumbent_is_taken_and_the_optimum_still_proved(seed: int) -> None:
+    """``incumbents`` hands the search another search's paths while it runs: it asks
+    before every LP solve, takes a new path that is better (its pruning and fixing work
+    against it from then on) and ignores one that is infeasible or worse; the DP's
+    optimum is proved all the same, from the trivial start and from the optimum fed."""
+    mode = MODES[seed % 3]
+    inst = random_clustered(14 + seed, seed=seed, budget=110.0, frontload=Constant(),
+                            end_mode=mode, asymmetry=0.3 if seed % 2 else 0.0)  # fmt: skip
+    ref = dp.solve(inst, time_limit=600)
+    assert ref.path is not None and ref.objective is not None
+    bad = [inst.root, *range(inst.n)]  # repeats a node: infeasible
+    asked: list[int] = []
+    for fed in (list(ref.path), bad):
+        asked.clear()
+
+        def feed(path: list[int] = fed) -> list[int]:
+            asked.append(1)
+            return path
+
+        res = bnc.solve(inst, stop=MaxIterations(10**9), incumbents=feed,
+                        params={"levels": 1})  # fmt: skip
+        assert asked  # asked while it ran
+        assert res.status is Termination.OPTIMAL
+        assert res.objective == pytest.approx(ref.objective, rel=1e-6)
+        assert res.bound is not None and res.bound >= ref.objective * (1 - 1e-9)
+        assert evaluate(inst, res.path).feasible
+    # From the optimum fed, nothing better is ever found: the answer is its value.
+    search = bnc._Search(inst, bnc.BnCParams(), AnyOf(MaxIterations(10**9)), lambda: ref.path)
+    search.poll()
+    assert search.value == pytest.approx(ref.objective, rel=1e-9)
+    search.poll()  # the same path again is not offered again
+    assert search.fed is ref.path

@@ -223,6 +223,49 @@ def test_fig_gls_runs_beside_the_models_past_the_label_search() -> None:
     assert not [t for t in threading.enumerate() if t.name == "figop-exact-gls"]
 
 
+def test_the_branch_and_cut_takes_the_helpers_paths_while_it_runs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """With the helper on, the branch-and-cut is handed the helper's best path so far
+    (``incumbents``), and every path it hands over is feasible; CP-SAT after it starts
+    from the better of the stages' best and the helper's."""
+    from figop_opt.heuristics import gls
+    from figop_opt.threads import thread_budget
+
+    gls.warm_up()
+    handed: list[Any] = []
+    starts: list[Any] = []
+    real_bnc, real_cpsat = portfolio.METHODS["bnc"], portfolio.METHODS["cpsat"]
+
+    def bnc_spy(instance: Any, **kwargs: Any) -> Any:
+        feed = kwargs["incumbents"]
+
+        def watched() -> Any:
+            path = feed()
+            handed.append(path)
+            return path
+
+        return real_bnc(instance, **{**kwargs, "incumbents": watched})
+
+    def cpsat_spy(instance: Any, **kwargs: Any) -> Any:
+        starts.append(kwargs["initial"])
+        return real_cpsat(instance, **kwargs)
+
+    monkeypatch.setitem(portfolio.METHODS, "bnc", bnc_spy)
+    monkeypatch.setitem(portfolio.METHODS, "cpsat", cpsat_spy)
+    inst = random_euclidean(90, seed=5, budget=250.0, frontload=Constant())
+    with thread_budget(2):
+        res = portfolio.solve(inst, time_limit=4.0)
+    assert handed  # asked while it ran
+    assert all(p is None or evaluate(inst, p).feasible for p in handed)
+    assert res.bound is not None and res.bound >= res.objective
+    methods = [r["method"] for r in res.stats["runs"]]
+    if "cpsat" in methods:  # not when the branch-and-cut proved it first
+        assert starts and starts[0] is not None and evaluate(inst, starts[0]).feasible
+        bnc_run = res.stats["runs"][0]
+        assert evaluate(inst, starts[0]).objective >= bnc_run["objective"] - 1e-9
+
+
 def test_no_helper_without_a_clock_or_a_second_thread() -> None:
     """An iteration-limited run stays deterministic, and a budget of one thread is kept."""
     from figop_opt.stop import MaxIterations
