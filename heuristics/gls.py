@@ -157,7 +157,7 @@ from figop_opt.progress import Progress
 from figop_opt.result import Result, Termination, solver_version
 from figop_opt.stop import AnyOf, MaxIterations, StoppingCriterion, criterion
 
-__all__ = ["GLSParams", "GLSStats", "prepare", "ready", "solve", "warm_up"]
+__all__ = ["GLSParams", "GLSStats", "prepare", "ready", "run", "solve", "warm_up"]
 
 # Documented and pickled as this module's: their home is the one users import.
 GLSParams.__module__ = GLSStats.__module__ = __name__
@@ -265,7 +265,17 @@ def run(
     """FIG-GLS on ``instance`` as it is (its own ``F``), reported as ``solver``; the
     kernels are made ready first (:func:`prepare`), on the time limit's clock: when the
     limit ends before they are (a fresh install), the answer is
-    :func:`_without_kernels`'s."""
+    :func:`_without_kernels`'s.  :func:`solve` and the baselines are this with their
+    own names.
+
+    ``on_best``, when given, is called as ``on_best(path, objective)`` with each path
+    better than every one before it, while the search runs (after the local search that
+    found it, from the thread of the chain that did, one call at a time), so that
+    another solver can take it as its incumbent (the exact portfolio's branch-and-cut
+    does).  The objective is the search's own score (the evaluator's up to rounding);
+    the result's path is the last one passed, or one at least as good.  Keep it short:
+    the chains wait for it.  (Not a ``solve`` argument: every solver's ``solve`` has
+    the one signature.)"""
     t0 = time.perf_counter()
     check_args(instance, time_limit, max_iterations, initial)
     if on_best is not None and not callable(on_best):
@@ -585,7 +595,6 @@ def solve(
     seed: int | np.random.Generator = 0,
     initial: Sequence[int] | WarmStart | None = None,
     params: GLSParams | Mapping[str, Any] | None = None,
-    on_best: OnBest | None = None,
 ) -> Result:
     """Solve FIG-OP with FIG-GLS.
 
@@ -616,13 +625,6 @@ def solve(
         order, the tail cut to the budget; the result is never worse than it.
     params
         A :class:`GLSParams` or a mapping of its fields.
-    on_best
-        Called as ``on_best(path, objective)`` with each path better than every one
-        before it, while the search runs (after the local search that found it, from
-        the thread of the chain that did, one call at a time): another solver can take
-        it as its incumbent.  The objective is the search's own score (the evaluator's
-        up to rounding); the result's path is the last path passed, or one at least as
-        good.  Keep it short: the chains wait for it.
 
     Returns
     -------
@@ -646,5 +648,4 @@ def solve(
         initial=initial,
         params=params,
         solver="gls",
-        on_best=on_best,
     )

@@ -95,7 +95,7 @@ from figop_opt.stats import ExactStats
 from figop_opt.stop import AnyOf, StoppingCriterion
 from figop_opt.threads import MAX_THREADS
 
-__all__ = ["BnCParams", "BnCStats", "solve"]
+__all__ = ["BnCParams", "BnCStats", "run", "solve"]
 
 logger = logging.getLogger(__name__)
 
@@ -267,7 +267,10 @@ class _Search:
         path = self.feed()
         if path is not None and path is not self.fed:
             self.fed = path
-            self.offer(path)
+            try:
+                self.offer(path)
+            except (TypeError, ValueError, IndexError) as e:
+                raise type(e)(f"incumbents() must return a path or None: {e}") from e
 
     def offer(self, path: Sequence[int] | None) -> None:
         """Take ``path`` as the incumbent if it is feasible and better."""
@@ -553,7 +556,6 @@ def solve(
     seed: int = 0,
     initial: Sequence[int] | None = None,
     params: BnCParams | Mapping[str, Any] | None = None,
-    incumbents: Feed | None = None,
 ) -> Result:
     """Branch-and-cut under the common ``solve`` signature (see the module docstring).
 
@@ -569,14 +571,6 @@ def solve(
         A path to start from (its objective is the first incumbent).
     params
         :class:`BnCParams` or a mapping of its fields.
-    incumbents
-        A callable of no arguments that returns the best path another search holds (or
-        None), asked before every LP solve: a new path is offered as the incumbent, so
-        the search prunes and fixes columns against it while that search runs beside
-        (the exact portfolio's FIG-GLS).  Asked only where the search is on the
-        instance itself (a constant ``F``, or ``levels`` 1); the staircase's layers
-        are other instances.
-
     Returns
     -------
     Result
@@ -586,6 +580,31 @@ def solve(
     ------
     ValueError
         For more reachable optional nodes than the LP models, or bad arguments.
+    """
+    return run(instance, stop=stop, time_limit=time_limit, seed=seed, initial=initial,
+               params=params)  # fmt: skip
+
+
+def run(
+    instance: Instance,
+    *,
+    stop: StoppingCriterion | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    initial: Sequence[int] | None = None,
+    params: BnCParams | Mapping[str, Any] | None = None,
+    incumbents: Feed | None = None,
+) -> Result:
+    """:func:`solve`, with the paths of a search running beside it.
+
+    ``incumbents`` is a callable of no arguments that returns the best path that
+    search holds (or None).  It is asked before every LP solve, and a new path is
+    offered as the incumbent, so the search prunes and fixes columns against it while
+    that search runs (the exact portfolio's FIG-GLS, through
+    :func:`figop_opt.heuristics.gls.run`'s ``on_best``).  It is asked only where the
+    search is on the instance itself (a constant ``F``, or ``levels`` 1): the
+    staircase's layers are other instances.  A path that is infeasible or no better is
+    ignored.
     """
     prm = BnCParams.coerce(params)
     if incumbents is not None and not callable(incumbents):

@@ -27,9 +27,10 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   bounds add up to FIG-OP's; CP-SAT's bound on that model never left the sum of the
   rewards there); beside them, for the whole of a time limit, FIG-GLS with
   ``until_limit`` on a thread of its own (when the thread budget has two), whose best
-  path so far the branch-and-cut takes as its incumbent while it searches (its
-  ``incumbents``; FIG-GLS's ``on_best``), each later stage starts from, and the answer
-  takes if it is better;
+  path so far the branch-and-cut takes as its incumbent while it searches
+  (:data:`FED`: :func:`figop_opt.models.bnc.run`'s ``incumbents``, fed by
+  :func:`figop_opt.heuristics.gls.run`'s ``on_best``), each later stage starts from,
+  and the answer takes if it is better;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: FIG-GLS's
   default run first, for at most ``1 - bound_share`` of the time (it mostly ends well
@@ -48,6 +49,7 @@ bounds.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import threading
@@ -98,6 +100,10 @@ METHODS: dict[str, Callable[..., Result]] = {
     "lp": lp_bound.solve,
     "bnc": bnc.solve,
 }
+
+#: The stages that take the FIG-GLS helper's paths while they run, and how: each takes
+#: ``incumbents``, a callable that returns the helper's best path so far.
+FED: dict[str, Callable[..., Result]] = {"bnc": bnc.run}
 
 
 CLASSIC = ("dssr", "cpsat", "dssr", "cpsat")
@@ -247,9 +253,9 @@ class _Helper:
     def _run(self, *args: Any) -> None:
         instance, stop, seed, initial, params = args
         try:
-            self.result = gls.solve(
+            self.result = gls.run(
                 instance, stop=stop, seed=seed, initial=initial, params=params,
-                on_best=self._better,
+                solver="gls", on_best=self._better,
             )  # fmt: skip
         except Exception:  # the models' answer stands without it
             logger.exception("exact: the FIG-GLS helper failed")
@@ -489,16 +495,16 @@ def _stages(
     skipped: list[int] = []
     while stages:
         k = stages.pop(0)
-        extra: dict[str, Any] = {}
+        method = METHODS[order[k]]
         if helper is not None:
             found = helper.latest()
             if found is not None:
                 path = best_of(instance, path, found)[0]
-            if order[k] == "bnc":
-                extra["incumbents"] = helper.latest
-        res = METHODS[order[k]](
+            if order[k] in FED:
+                method = functools.partial(FED[order[k]], incumbents=helper.latest)
+        res = method(
             instance, stop=crit.share(portions[k]), seed=seed, initial=path,
-            params=_stage_params(order, k), **extra,
+            params=_stage_params(order, k),
         )  # fmt: skip
         runs.append(_run_record(order[k], res))
         best, bound = _keep(best, bound, res)

@@ -323,7 +323,6 @@ def test_bad_params(params, exc, fragment) -> None:  # type: ignore[no-untyped-d
         ({"initial": [0, 1.5]}, TypeError, r"initial\[1\]"),
         ({"initial": WarmStart([1, 2])}, ValueError, "no keys"),
         ({"params": 3}, TypeError, "params"),
-        ({"on_best": 3}, TypeError, "on_best must be a callable"),
     ],
 )
 def test_bad_arguments(kwargs, exc, fragment) -> None:  # type: ignore[no-untyped-def]
@@ -692,7 +691,7 @@ def _note(seen: list[tuple[tuple[int, ...], float]], path: tuple[int, ...], obj:
 
 @pytest.mark.parametrize(("end", "seed"), [("free", 0), ("closed", 1), ("fixed", 2)])
 def test_on_best_is_told_of_each_better_path_as_the_search_runs(end: str, seed: int) -> None:
-    """``on_best`` gets every new best path while the search runs: each feasible, scored
+    """``run``'s ``on_best`` gets every new best path while the search runs: each feasible, scored
     as the evaluator scores it, each better than the one before; the result is at least
     the last one, and an iteration limit keeps the calls the same run to run."""
     from figop_opt.generate import random_clustered
@@ -701,7 +700,10 @@ def test_on_best_is_told_of_each_better_path_as_the_search_runs(end: str, seed: 
     calls: list[list[tuple[tuple[int, ...], float]]] = []
     for _ in range(2):
         seen: list[tuple[tuple[int, ...], float]] = []
-        res = gls.solve(inst, max_iterations=60, on_best=functools.partial(_note, seen))
+        res = gls.run(
+            inst, max_iterations=60, seed=0, initial=None, params=None, solver="gls",
+            on_best=functools.partial(_note, seen),
+        )  # fmt: skip
         calls.append(seen)
         assert seen
         for (_, before), (_, after) in itertools.pairwise(seen):
@@ -711,3 +713,5 @@ def test_on_best_is_told_of_each_better_path_as_the_search_runs(end: str, seed: 
             assert ev.feasible and ev.objective == pytest.approx(objective, rel=1e-9)
         assert res.objective >= seen[-1][1] * (1 - 1e-12)
     assert calls[0] == calls[1]
+    with pytest.raises(TypeError, match="on_best must be a callable"):
+        gls.run(inst, seed=0, initial=None, params=None, solver="gls", on_best=3)  # type: ignore[arg-type]

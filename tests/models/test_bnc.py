@@ -141,7 +141,10 @@ def test_bad_input_is_refused_naming_the_field() -> None:
     with pytest.raises(ValueError, match=r"instance\.n: bnc models at most"):
         bnc.solve(big, time_limit=5)
     with pytest.raises(TypeError, match="incumbents must be a callable"):
-        bnc.solve(inst, incumbents=[0, 1])  # type: ignore[arg-type]
+        bnc.run(inst, incumbents=[0, 1])  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match=r"incumbents\(\) must return a path or None"):
+        flat = inst.replace(frontload=Constant())  # the feed is asked off the staircase
+        bnc.run(flat, time_limit=5, incumbents=lambda: "abc")  # type: ignore[arg-type, return-value]
 
 
 FRONTLOADED = ("logistic", "logistic-steep", "exponential")
@@ -444,8 +447,8 @@ def test_a_fed_incumbent_is_taken_and_the_optimum_still_proved(seed: int) -> Non
             asked.append(1)
             return path
 
-        res = bnc.solve(inst, stop=MaxIterations(10**9), incumbents=feed,
-                        params={"levels": 1})  # fmt: skip
+        res = bnc.run(inst, stop=MaxIterations(10**9), incumbents=feed,
+                      params={"levels": 1})  # fmt: skip
         assert asked  # asked while it ran
         assert res.status is Termination.OPTIMAL
         assert res.objective == pytest.approx(ref.objective, rel=1e-6)

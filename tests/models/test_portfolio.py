@@ -235,7 +235,7 @@ def test_the_branch_and_cut_takes_the_helpers_paths_while_it_runs(
     gls.warm_up()
     handed: list[Any] = []
     starts: list[Any] = []
-    real_bnc, real_cpsat = portfolio.METHODS["bnc"], portfolio.METHODS["cpsat"]
+    real_bnc, real_cpsat = portfolio.FED["bnc"], portfolio.METHODS["cpsat"]
 
     def bnc_spy(instance: Any, **kwargs: Any) -> Any:
         feed = kwargs["incumbents"]
@@ -251,7 +251,7 @@ def test_the_branch_and_cut_takes_the_helpers_paths_while_it_runs(
         starts.append(kwargs["initial"])
         return real_cpsat(instance, **kwargs)
 
-    monkeypatch.setitem(portfolio.METHODS, "bnc", bnc_spy)
+    monkeypatch.setitem(portfolio.FED, "bnc", bnc_spy)
     monkeypatch.setitem(portfolio.METHODS, "cpsat", cpsat_spy)
     inst = random_euclidean(90, seed=5, budget=250.0, frontload=Constant())
     with thread_budget(2):
