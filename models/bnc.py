@@ -571,6 +571,7 @@ def solve(
         A path to start from (its objective is the first incumbent).
     params
         :class:`BnCParams` or a mapping of its fields.
+
     Returns
     -------
     Result
