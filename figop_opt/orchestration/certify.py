@@ -45,7 +45,7 @@ from figop_opt.io import atomic_write, atomic_write_text, read_instance
 from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.orchestration.solvers import SOLVERS, get_solver
 from figop_opt.orchestration.sweep import RowStore, run_tasks
-from figop_opt.result import GAP_TINY, TOLERANCE, certified_gap
+from figop_opt.result import BOUND_SLACK, GAP_TINY, TOLERANCE, certified_gap
 from figop_opt.threads import cpus, thread_budget
 
 __all__ = [
@@ -194,6 +194,12 @@ def _certificate_row(m: Member, cert: dict[str, Any], solutions: Path) -> dict[s
         )
     if bound is not None and float(bound) < objective - TOLERANCE * scale:
         raise ValueError(f"{solutions}: bound of {m.name!r} is below its objective")
+    gap = certified_gap(objective, None if bound is None else float(bound))
+    if proved and (gap is None or gap > TOLERANCE):
+        raise ValueError(
+            f"{solutions}: certificate of {m.name!r}: proved, with a bound of {bound!r} "
+            f"over its objective {objective!r}"
+        )
     return {
         "key": f"{m.sha256}|certificate",
         "instance": m.name,
@@ -474,6 +480,7 @@ def summarize(
         bounds = [r["bound"] for r in rs if r["bound"] is not None and math.isfinite(r["bound"])]
         best = max(objectives, default=None)
         bound = min(bounds, default=None)
+        _check_bound(rs, best, bound)
         gap = certified_gap(best, bound)
         out.instances[sha] = {
             "name": rs[0]["instance"],
@@ -492,6 +499,27 @@ def summarize(
     # A leaderboard: the smallest mean certified gap first.
     out.table.sort(key=lambda r: (r["mean_gap"] is None, r["mean_gap"] or 0.0, r["solver"]))
     return out
+
+
+def _check_bound(rs: Sequence[Mapping[str, Any]], best: float | None, bound: float | None) -> None:
+    """Refuse an instance's best bound if it is below the objective of one of its paths
+    (every stored path is evaluated again before it counts: the bound is the false one).
+
+    Raises
+    ------
+    ValueError
+        Naming the instance, the row whose bound does not hold and the row whose path
+        refutes it.
+    """
+    if best is None or bound is None or bound >= best - BOUND_SLACK * abs(best):
+        return
+    low = next(r for r in rs if r["bound"] == bound)
+    high = next(r for r in rs if r["objective"] == best)
+    raise ValueError(
+        f"{rs[0]['instance']}: the bound {bound!r} of row {low.get('key')!r} is below "
+        f"{best!r}, the objective of the path of row {high.get('key')!r}: a bound that "
+        "does not hold (remove its row, or its certificate)"
+    )
 
 
 def _is_subject(
@@ -523,8 +551,6 @@ def _solver_row(
     for r in rs:
         inst = out.instances[r["sha256"]]
         b, o = inst["best_bound"], r["objective"]
-        if b is not None and o is not None and o > b + 1e-6 * max(1.0, abs(b)):
-            logger.warning("%s: %s found %r above the best bound %r", r["instance"], label, o, b)
         g = certified_gap(o, b)
         if g is not None:
             gaps.append(g)

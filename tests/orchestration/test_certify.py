@@ -270,8 +270,34 @@ def test_a_sets_own_certificates_are_reused_and_checked(tmp_path: Path) -> None:
     (folder / "solutions.json").write_text(json.dumps(sols))
     with pytest.raises(ValueError, match="proved must be true or false, got 'false'"):
         certify(folder, [], out=tmp_path / "e", workers=1, progress=False)
+    sols[first]["proved"] = True
+    sols[first]["bound"] = sols[first]["objective"] * 1.1  # a proof with a 9 % gap
+    (folder / "solutions.json").write_text(json.dumps(sols))
+    with pytest.raises(ValueError, match="proved, with a bound of"):
+        certify(folder, [], out=tmp_path / "f", workers=1, progress=False)
     certify(folder, [], out=tmp_path / "d", workers=1, progress=False, recertify=True)
     assert len((tmp_path / "d" / ROWS).read_text().splitlines()) == 3
+
+
+def test_a_proof_below_a_found_path_is_refused(tmp_path: Path) -> None:
+    """A certificate that holds on its own (its path scores its objective, its bound is
+    that objective) but proves less than another run's feasible path is a false proof:
+    the summary stops, naming both rows, instead of crediting the run with a hit."""
+    folder = _small_set(tmp_path)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    sols = {
+        e["file"]: {"sha256": e["sha256"], "objective": 0.0, "path": [0], "bound": 0.0,
+                    "proved": True, "solver": "forged", "time_limit": 1.0, "runtime": 1.0}
+        for e in manifest["instances"]
+    }  # fmt: skip
+    (folder / "solutions.json").write_text(json.dumps(sols))
+    with pytest.raises(ValueError, match=r"the bound 0\.0 of row .*certificate.* is below"):
+        certify(folder, ["greedy"], out=tmp_path / "o", workers=1, progress=False)
+    rows = [_row("a", "greedy", 5.0, None), _row("a", "exact", 4.0, 4.0, exact=True)]
+    with pytest.raises(ValueError, match=r"a: the bound 4\.0 of row 'a\|exact' is below 5\.0"):
+        summarize(rows)
+    rows[1]["bound"] = 5.0 * (1 - 1e-9)  # round-off of a true proof: holds
+    assert summarize(rows).instances["a"]["proved"]
 
 
 def test_a_forged_store_row_is_refused_when_read_back(tmp_path: Path) -> None:
