@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import NoReturn
 
@@ -17,6 +17,7 @@ from figop_opt.threads import max_workers
 __all__ = [
     "EXIT_BAD_INPUT",
     "UsageError",
+    "check_distinct",
     "check_output",
     "float_list",
     "frontload_arg",
@@ -136,6 +137,28 @@ def float_list(name: str) -> Callable[[str], list[float]]:
         return [number(tok.strip(), name=name, minimum=0.0, strict=True) for tok in text.split(",")]
 
     return parse
+
+
+def check_distinct(outputs: Mapping[str, str | None]) -> None:
+    """Refuse two outputs that are one file: the same name, a symlink to the other, or
+    another hard link of it (each option would write over the other's file).
+
+    ``outputs`` maps each option's name (``"--out"``) to its value (None: not given).
+    """
+    seen: list[tuple[str, str]] = []
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        for other, earlier in seen:
+            same = os.path.realpath(path) == os.path.realpath(earlier)
+            if not same and os.path.exists(path) and os.path.exists(earlier):
+                same = os.path.samefile(path, earlier)
+            if same:
+                raise UsageError(
+                    f"{other} {earlier!r} and {option} {path!r} are one file; "
+                    "give them different files"
+                )
+        seen.append((option, path))
 
 
 def check_output(

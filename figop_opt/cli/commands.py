@@ -286,6 +286,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         if result.path is None:
             raise UsageError(f"{args.result}: the result has no path ({result.status.value})")
         path = list(result.path)
+        _check_scored(args.result, args.instance, instance, path, result.objective)
     backdrop = None
     if "map_digest" in instance.meta:
         from figop_opt.world.sets import map_of  # the world model: only for a map's picture
@@ -300,6 +301,25 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     print(f"wrote {args.out}")
     return 0
+
+
+def _check_scored(
+    name: str, inst_name: str, instance: Instance, path: list[int], objective: float | None
+) -> None:
+    """Refuse a result whose path is not a feasible path of ``instance`` that scores
+    the result's objective (the evaluator's, to 1e-9 relative): another instance's
+    result, or an edited one."""
+    try:
+        ev = evaluate(instance, path)
+    except (ValueError, IndexError, TypeError) as exc:
+        raise UsageError(f"{name}: its path is not one of {inst_name}: {exc}") from None
+    scale = max(abs(ev.objective), abs(objective or 0.0))
+    if not ev.feasible or objective is None or abs(ev.objective - objective) > 1e-9 * scale:
+        state = "feasible" if ev.feasible else "infeasible"
+        raise UsageError(
+            f"{name}: its path scores {ev.objective!r} ({state}) on {inst_name}, "
+            f"not its objective {objective!r}"
+        )
 
 
 def _load_result(path: str) -> Result:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -17,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 from figop_opt._checks import short_repr
 from figop_opt.cli.args import (
     UsageError,
+    check_distinct,
     check_output,
     frontload_arg,
     int_arg,
@@ -453,9 +453,7 @@ def _plan_keys(inst: Instance, path: list[int]) -> list[str]:
 def _cmd_mission(args: argparse.Namespace) -> int:
     from figop_opt.world.render import render_coverage, render_world  # late: keeps --help light
 
-    outputs = [o for o in (args.out, args.picture, args.coverage) if o is not None]
-    if len(set(map(os.path.abspath, outputs))) < len(outputs):
-        raise UsageError("--out, --picture and --coverage must be different files")
+    check_distinct({"--out": args.out, "--picture": args.picture, "--coverage": args.coverage})
     check_output(args.out, inputs=[args.map], suffixes=(".json",))
     for option in (args.picture, args.coverage):
         check_output(option, inputs=[args.map], suffixes=(".png",))
@@ -510,8 +508,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     from figop_opt.world.render import render_coverage, render_world  # late: keeps --help light
 
     inputs = [args.map, *(args.trace or [])]
-    if args.coverage is not None and os.path.abspath(args.coverage) == os.path.abspath(args.out):
-        raise UsageError("--out and --coverage must be different files")
+    check_distinct({"--out": args.out, "--coverage": args.coverage})
     check_output(args.out, inputs=inputs, suffixes=(".png",))
     check_output(args.coverage, inputs=inputs, suffixes=(".png",))
     if args.trace is not None:

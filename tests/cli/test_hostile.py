@@ -171,6 +171,55 @@ def test_outputs_that_would_destroy_or_mislabel_are_refused_first(
     assert "--seeds: 1 is given twice" in msg and not (tmp_path / "set").exists()
 
 
+@pytest.mark.parametrize("link", ["name", "symlink", "hardlink"])
+def test_two_outputs_that_are_one_file_are_refused_first(
+    link: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--out`` and ``--coverage`` (and ``mission``'s three outputs) are refused when
+    they are one file under two names, through a symlink or a hard link, before any
+    mission runs; neither file is touched."""
+    first = tmp_path / "a.png"
+    first.write_bytes(b"kept")
+    second = tmp_path / "b.png"
+    if link == "name":
+        second = tmp_path / "." / "a.png"
+    elif link == "symlink":
+        second.symlink_to(first)
+    else:
+        os.link(first, second)
+    msg = one_line_exit_2(
+        ["show", "--out", str(first), "--coverage", str(second), "--duration", "5"], capsys
+    )
+    assert "--out" in msg and "--coverage" in msg and "one file" in msg
+    msg = one_line_exit_2(
+        ["mission", "--out", str(tmp_path / "m.json"), "--picture", str(second),
+         "--coverage", str(first), "--duration", "5"], capsys,
+    )  # fmt: skip
+    assert "--picture" in msg and "--coverage" in msg
+    assert first.read_bytes() == b"kept" and not (tmp_path / "m.json").exists()
+
+
+def test_a_result_whose_path_does_not_score_its_objective_is_not_drawn(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``plot --result`` evaluates the result's path on the instance: an edited objective,
+    or a path infeasible there, is one line naming the result; the true result is drawn."""
+    inst = tmp_path / "inst.json"
+    write_instance(random_euclidean(8, seed=3), inst)
+    res = tmp_path / "r.json"
+    assert main(["solve", str(inst), "--solver", "greedy", "--output", str(res)]) == 0
+    capsys.readouterr()
+    data = json.loads(res.read_text())
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps({**data, "objective": data["objective"] * 2}))
+    msg = one_line_exit_2(["plot", str(inst), "--result", str(edited), "--out",
+                           str(tmp_path / "p.png")], capsys)  # fmt: skip
+    assert "edited.json" in msg and "not its objective" in msg
+    assert not (tmp_path / "p.png").exists()
+    assert main(["plot", str(inst), "--result", str(res), "--out", str(tmp_path / "p.png")]) == 0
+    assert (tmp_path / "p.png").exists()
+
+
 def test_writes_keep_the_targets_mode(tmp_path: Path) -> None:
     old = os.umask(0o022)
     try:
