@@ -174,8 +174,24 @@ def _client(dask: Any) -> tuple[Any, Any]:
         cluster = LocalCluster(n_workers=cpus(), threads_per_worker=1, processes=True)
         return Client(cluster), cluster
     if isinstance(dask, str):
-        return Client(dask), None
+        return _connect(Client, dask), None
     raise TypeError(f"dask must be an address, 'local' or a distributed.Client, got {dask!r}")
+
+
+def _connect(client: Any, address: str) -> Any:
+    """``client(address)``, or a ConnectionError naming the address when no Dask
+    scheduler answers there (refused, timed out, or a peer whose bytes are not Dask's
+    protocol: distributed then reads a frame length of exabytes and fails to allocate).
+    """
+    try:
+        return client(address)
+    except OSError:
+        raise
+    except (MemoryError, ValueError, TypeError, EOFError) as exc:
+        raise ConnectionError(
+            f"--dask {address!r}: no Dask scheduler answers there (the peer's reply is not "
+            f"Dask's protocol: {type(exc).__name__})"
+        ) from None
 
 
 def _results(fn: Callable[[T], Row], todo: Sequence[T], workers: int, dask: Any) -> Iterator[Row]:
@@ -190,8 +206,9 @@ def _results(fn: Callable[[T], Row], todo: Sequence[T], workers: int, dask: Any)
             for fut in as_completed(futures):
                 yield fut.result()
         finally:
-            if cluster is not None:
+            if client is not dask:  # made here: closed here
                 client.close()
+            if cluster is not None:
                 cluster.close()
         return
     if workers == 1 or len(todo) <= 1:

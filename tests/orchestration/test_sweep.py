@@ -190,3 +190,33 @@ def test_pool_workers_end_with_a_killed_sweep(tmp_path: Path) -> None:
     while any(alive(p) for p in pids) and time.monotonic() < end:
         time.sleep(0.2)
     assert not any(alive(p) for p in pids)
+
+
+def test_a_peer_that_is_not_a_dask_scheduler_is_one_connection_error(tmp_path: Path) -> None:
+    """An address whose peer answers in another protocol (here HTTP) made distributed
+    read a frame length of exabytes and raise a MemoryError traceback; it is now a
+    ConnectionError naming the address, before any run, and nothing is stored."""
+    import socket
+    import threading
+
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+
+    def answer() -> None:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            with conn:
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4)
+
+    threading.Thread(target=answer, daemon=True).start()
+    address = f"tcp://127.0.0.1:{port}"
+    store = RowStore(tmp_path / "rows.jsonl")
+    try:
+        with pytest.raises(ConnectionError, match=f"'{address}': no Dask scheduler"):
+            run_tasks([1, 2], _square, store, _key, dask=address, progress=False)
+    finally:
+        server.close()
+    assert store.rows() == []
