@@ -465,21 +465,27 @@ class _Separator:
             (cap, (lp.arcs[live, 0], lp.arcs[live, 1])), shape=(self.size, self.size)
         )
         support.sum_duplicates()
-        found = self._components(support, y)
-        covered = {int(v) for members, _ in found for v in members}
-        for k in sorted((v for v in y if y[v] > CUT_EPS), key=lambda v: -y[v]):
-            if k not in covered:
-                members = self._min_cut(support, k, y[k])
-                if members is not None:
-                    found.append((members, k))
-                    covered.update(int(v) for v in members)
-        out = []
-        for members, k in found:
+        out: list[tuple[NDArray[np.intp], int]] = []
+        covered: set[int] = set()
+
+        def take(members: NDArray[np.intp], k: int) -> None:
+            # Only a cut violated on the exact values covers its set: one that the
+            # flow's rounded capacities alone made look violated covers nothing, or it
+            # would hide the violated cuts of the nodes inside it.
             inside = np.zeros(self.size, dtype=bool)
             inside[members] = True
             entering = np.flatnonzero(~inside[lp.arcs[:, 0]] & inside[lp.arcs[:, 1]])
-            if float(xa[entering].sum()) < y[k] - CUT_EPS:  # violated on the exact values
+            if float(xa[entering].sum()) < y[k] - CUT_EPS:
                 out.append((entering, k))
+                covered.update(int(v) for v in members)
+
+        for members, k in self._components(support, y):
+            take(members, k)
+        for k in sorted((v for v in y if y[v] > CUT_EPS), key=lambda v: -y[v]):
+            if k not in covered:
+                found = self._min_cut(support, k, y[k])
+                if found is not None:
+                    take(found, k)
         return out
 
     def _components(

@@ -111,3 +111,38 @@ def test_bad_input_is_refused_naming_the_argument() -> None:
         lp_bound.solve(inst, params={"x": 1})
     with pytest.raises(ValueError, match="bound_share"):
         portfolio.PortfolioParams(bound_share=0.0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_closed_separation_leaves_no_subtour_cut_violated(seed: int) -> None:
+    """When the separation finds no cut, every visited node gets its visit's worth of
+    flow from the root on the LP's point (networkx's max flow on the float values, an
+    independent check).  A cut that only the flow's rounded capacities made look violated
+    used to cover its whole set and hide the truly violated cuts of the nodes inside."""
+    import networkx as nx
+
+    from figop_opt.models.lp_bound import CUT_EPS, _Relaxation, _Separator
+
+    mode = MODES[seed % 3]
+    frontload = Constant() if seed % 2 else FAMILIES["logistic"]
+    inst = random_euclidean(40, seed=seed, budget=120.0, frontload=frontload, end_mode=mode)
+    lp = _Relaxation(lp_bound.light_graph(inst), 1)
+    sep = _Separator(lp, conflicts=False)
+    for _ in range(500):
+        assert lp.run(60.0) is not None and lp.status() == "optimal"
+        rows, lo, hi = sep.cuts()
+        if not rows:
+            break
+        lp.add(rows, lo, hi)
+    else:
+        pytest.fail("no closure in 500 rounds")
+    graph = nx.DiGraph()
+    for (i, j), x in zip(lp.arcs.tolist(), lp.x[: lp.m].tolist(), strict=True):
+        if x > 1e-12:
+            graph.add_edge(i, j, capacity=x)
+    for v, col in lp.y_col.items():
+        y = float(lp.x[col])
+        if v == lp.graph.sink or y <= CUT_EPS:
+            continue
+        flow = nx.maximum_flow_value(graph, inst.root, v) if v in graph else 0.0
+        assert flow >= y - 1e-4, (v, y, flow)
