@@ -25,7 +25,9 @@ the bounds are the orienteering problem's.
     both (:func:`~figop_opt.models._common.conflicting_pairs`).
 
   The rounds stop when no cut is violated, when ten rounds in a row raise the bound by
-  less than a relative 1e-4, or at the time limit.
+  less than a relative 1e-4, or at the time limit.  Past :data:`LP_MAX_NODES` (up to
+  :data:`PRICED_MAX_NODES`) the same LP is solved on a sparse arc set priced against
+  every arc, its bound certified on all of them (:mod:`figop_opt.models._priced`).
 
 An LP's bound is read from its dual, not from the solver's objective: for any row
 multipliers ``lambda``, ``sum_r lambda_r b_r + sum_j max over the column's bounds of
@@ -70,12 +72,25 @@ from figop_opt.result import TOLERANCE, Result, Termination, certified_gap, solv
 from figop_opt.stats import ExactStats
 from figop_opt.stop import AnyOf, StoppingCriterion, criterion
 
-__all__ = ["LP_MAX_NODES", "LPBound", "LPStats", "knapsack_bound", "lp_bound", "solve"]
+__all__ = [
+    "LP_MAX_NODES",
+    "PRICED_MAX_NODES",
+    "LPBound",
+    "LPStats",
+    "arc_arrays",
+    "knapsack_bound",
+    "lp_bound",
+    "solve",
+]
 
 logger = logging.getLogger(__name__)
 
 #: The most reachable optional nodes :func:`lp_bound` models (its arcs grow as n^2).
 LP_MAX_NODES = 600
+
+#: Past :data:`LP_MAX_NODES` and up to this many reachable optional nodes, the root LP is
+#: solved on a sparse arc set priced against every arc (:mod:`figop_opt.models._priced`).
+PRICED_MAX_NODES = 2000
 
 #: Past this many reachable optional nodes the LP's graph is built without the all-pairs
 #: closure (O(n^3)): the arcs are pruned by the distances from the root and to the end
@@ -200,10 +215,12 @@ def knapsack_bound(instance: Instance) -> float:
     return best * (1.0 + MARGIN)
 
 
-def light_graph(instance: Instance) -> Graph:
-    """:func:`~figop_opt.models._common.build_graph`'s arcs and arrival windows from the
-    distances from the root and to the end alone, in O(n^2) numpy: the same pruning
-    test (``e_i + c_ij + tail_j <= limit``), with no all-pairs closure."""
+def arc_arrays(
+    instance: Instance,
+) -> tuple[Graph, tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]]:
+    """The arcs :func:`light_graph` keeps, as arrays of tails, heads and costs (the
+    root's arcs, the nodes' in row order, the arcs into the sink, the root's to the
+    sink), and a graph of its nodes, sink and arrival windows without arcs."""
     n, root, mode = instance.n, instance.root, instance.end_mode
     c = np.asarray(instance.costs, dtype=float)
     limit = budget_limit(instance.budget)
@@ -220,29 +237,33 @@ def light_graph(instance: Instance) -> Graph:
     if mode == "fixed":
         mask[sink] = False
     nodes = np.flatnonzero(mask)
-    arcs: list[tuple[int, int]] = []
-    cost: dict[tuple[int, int], float] = {}
-
-    def keep(i: NDArray[np.intp], j: NDArray[np.intp], w: NDArray[np.float64]) -> None:
-        for a, b, v in zip(i.tolist(), j.tolist(), w.tolist(), strict=True):
-            arcs.append((a, b))
-            cost[(a, b)] = v
-
     first = nodes[c[root, nodes] + tail[nodes] <= limit]
-    keep(np.full(first.size, root), first, c[root, first])
     sub = head[nodes, None] + c[np.ix_(nodes, nodes)] + tail[None, nodes] <= limit
     np.fill_diagonal(sub, False)
     ii, jj = np.nonzero(sub)
-    keep(nodes[ii], nodes[jj], c[nodes[ii], nodes[jj]])
     last = nodes[head[nodes] + to_sink[nodes] <= limit]
-    keep(last, np.full(last.size, sink), to_sink[last])
-    if to_sink[root] <= limit:
-        keep(np.asarray([root]), np.asarray([sink]), to_sink[[root]])
+    direct = [root] if to_sink[root] <= limit else []
+    tails = np.concatenate([np.full(first.size, root), nodes[ii], last, direct])
+    heads = np.concatenate([first, nodes[jj], np.full(last.size, sink), [sink] * len(direct)])
+    cost = np.concatenate(
+        [c[root, first], c[nodes[ii], nodes[jj]], to_sink[last], to_sink[direct]]
+    ).astype(float)
     lb = {int(v): float(head[v]) for v in nodes}
     ub = {int(v): float(limit - tail[v]) for v in nodes}
     if mode == "fixed":
         lb[sink], ub[sink] = float(head[sink]), float(limit)
-    return Graph(instance, tuple(int(v) for v in nodes), sink, tuple(arcs), cost, lb, ub)
+    shell = Graph(instance, tuple(int(v) for v in nodes), sink, (), {}, lb, ub)
+    return shell, (tails.astype(np.intp), heads.astype(np.intp), cost)
+
+
+def light_graph(instance: Instance) -> Graph:
+    """:func:`~figop_opt.models._common.build_graph`'s arcs and arrival windows from the
+    distances from the root and to the end alone, in O(n^2) numpy: the same pruning
+    test (``e_i + c_ij + tail_j <= limit``), with no all-pairs closure."""
+    shell, (tails, heads, cost) = arc_arrays(instance)
+    arcs = tuple(zip(tails.tolist(), heads.tolist(), strict=True))
+    costs = dict(zip(arcs, cost.tolist(), strict=True))
+    return Graph(instance, shell.nodes, shell.sink, arcs, costs, shell.lb, shell.ub)
 
 
 class _Relaxation:
@@ -265,6 +286,7 @@ class _Relaxation:
         self.scale = top if math.isfinite(top) and top > 0.0 else 1.0
         limit = budget_limit(inst.budget)
         per = limit if math.isfinite(limit) and limit > 0.0 else 1.0
+        self.per = per
         self.c = np.zeros(ncol)
         self.c[self.m :] = profits / self.scale
         self.col_lo = np.zeros(ncol)
@@ -288,6 +310,9 @@ class _Relaxation:
         # The reduced costs (in the instance's units) of the multipliers of the last
         # certified bound: a column's move from its better end costs at least that much.
         self.reduced = np.zeros(0)
+        # The multipliers of the last certified bound (LP units), and that bound.
+        self.lam: NDArray[np.float64] | None = None
+        self.bound_of_last = math.inf
 
     def _degree_rows(self) -> tuple[list[Row], list[float], list[float]]:
         """Out of the root once, into the end once, into and out of each node ``y``."""
@@ -414,8 +439,9 @@ class _Relaxation:
             terms = np.concatenate([side, ends])
             got = float(terms.sum()) + MARGIN * (1.0 + float(np.abs(terms).sum()))
             if got < best:
-                best, self.reduced = got, reduced * self.scale
-        return best * self.scale
+                best, self.reduced, self.lam = got, reduced * self.scale, lam
+        self.bound_of_last = best * self.scale
+        return self.bound_of_last
 
 
 def _row(cols: NDArray[np.intp], y: int | None = None) -> Row:
@@ -435,10 +461,14 @@ class _Separator:
         found = conflicting_pairs(g) if conflicts else []
         pairs = np.asarray(found, dtype=np.intp).reshape(-1, 2)
         self.pairs = np.asarray([[lp.y_col[int(i)], lp.y_col[int(j)]] for i, j in pairs])
+        #: The sets of the subtour cuts the last :meth:`cuts` gave, with their nodes.
+        self.sets: list[tuple[NDArray[np.bool_], int]] = []
 
     def cuts(self) -> tuple[list[Row], list[float], list[float]]:
         """The violated subtour and conflict cuts at the LP's point, and their sides."""
-        rows = [_row(entering, self.lp.y_col[k]) for entering, k in self._subtours()]
+        found = self._subtours()
+        self.sets = [(inside, k) for _, k, inside in found]
+        rows = [_row(entering, self.lp.y_col[k]) for entering, k, _ in found]
         lo = [0.0] * len(rows)
         hi = [math.inf] * len(rows)
         conflicts = self._conflicts()
@@ -455,7 +485,8 @@ class _Separator:
         worst = np.argsort(-over)[: 2 * len(self.lp.graph.nodes)]
         return [(self.pairs[i].astype(np.int32), np.ones(2)) for i in worst if over[i] > CUT_EPS]
 
-    def _subtours(self) -> list[tuple[NDArray[np.intp], int]]:
+    def _subtours(self) -> list[tuple[NDArray[np.intp], int, NDArray[np.bool_]]]:
+        """The violated subtour cuts: each one's entering arcs, node and set."""
         lp, g = self.lp, self.lp.graph
         xa = lp.x[: lp.m]
         y = {v: float(lp.x[col]) for v, col in lp.y_col.items() if v != g.sink}
@@ -465,7 +496,7 @@ class _Separator:
             (cap, (lp.arcs[live, 0], lp.arcs[live, 1])), shape=(self.size, self.size)
         )
         support.sum_duplicates()
-        out: list[tuple[NDArray[np.intp], int]] = []
+        out: list[tuple[NDArray[np.intp], int, NDArray[np.bool_]]] = []
         covered: set[int] = set()
 
         def take(members: NDArray[np.intp], k: int) -> None:
@@ -476,7 +507,7 @@ class _Separator:
             inside[members] = True
             entering = np.flatnonzero(~inside[lp.arcs[:, 0]] & inside[lp.arcs[:, 1]])
             if float(xa[entering].sum()) < y[k] - CUT_EPS:
-                out.append((entering, k))
+                out.append((entering, k, inside))
                 covered.update(int(v) for v in members)
 
         for members, k in self._components(support, y):
@@ -608,7 +639,8 @@ def solve(
 ) -> Result:
     """The bound stage of the exact portfolio: ``initial`` (else the trivial path) with
     the smaller of :func:`knapsack_bound` and :func:`lp_bound` (the LP on instances of
-    at most :data:`LP_MAX_NODES` reachable optional nodes), under the common ``solve``
+    at most :data:`LP_MAX_NODES` reachable optional nodes; up to
+    :data:`PRICED_MAX_NODES`, the same LP on a priced sparse arc set), under the common ``solve``
     signature; ``params`` takes no fields.  Status ``OPTIMAL`` when the path meets the
     bound within :data:`~figop_opt.result.TOLERANCE`, else ``TIME_LIMIT``."""
     if params:
@@ -617,9 +649,17 @@ def solve(
     path, value = best_of(instance, initial, trivial_path(instance))
     knap = knapsack_bound(instance)
     lp = None
-    if reachable_at_least(instance) <= LP_MAX_NODES:
+    least = reachable_at_least(instance)
+    if least <= LP_MAX_NODES:
         g = _graph(instance)
         lp = root_bound(instance, crit, graph=g) if len(g.nodes) <= LP_MAX_NODES else None
+    if lp is None and least <= PRICED_MAX_NODES:
+        # Late: _priced builds on this module's relaxation.
+        from figop_opt.models import _priced
+
+        arrays = arc_arrays(instance)
+        if len(arrays[0].nodes) <= PRICED_MAX_NODES:
+            lp = _priced.priced_bound(instance, crit, arrays=arrays)
     bound = min(knap, lp.bound if lp is not None else math.inf)
     grain = value_grain(instance)
     if grain is not None:

@@ -36,7 +36,10 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   default run first, for at most ``1 - bound_share`` of the time (it mostly ends well
   before), then, up to :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes, the
   root LP (a constant ``F``) or the branch-and-cut on the staircase of ``F`` from its
-  path for all the time left; the best path comes with the smallest of their bound,
+  path for all the time left, and up to
+  :data:`~figop_opt.models.lp_bound.PRICED_MAX_NODES` the root LP on a sparse arc set
+  priced against every arc (:mod:`figop_opt.models._priced`; of ``r_v F(e_v)`` for a
+  frontloaded ``F``); the best path comes with the smallest of their bound,
   the knapsack bound and the reach bound
   (:func:`~figop_opt.models._common.reach_bound`, every reachable node at its earliest
   arrival), status ``TIME_LIMIT``.  The size is counted in O(n^2), before any cubic work.
@@ -349,7 +352,7 @@ def _unmodelled(
     prm: PortfolioParams,
 ) -> Result:
     """FIG-GLS's path (or the bound stage's, if better) with the smallest of the reach,
-    knapsack and (up to :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` reachable
+    knapsack and (up to :data:`~figop_opt.models.lp_bound.PRICED_MAX_NODES` reachable
     nodes) root LP or staircase bounds: the answer on an instance no model holds."""
     logger.warning(
         "exact: over %d reachable optional nodes, more than any model holds; FIG-GLS's "
@@ -357,7 +360,9 @@ def _unmodelled(
         cpsat.MAX_NODES,
     )
     bound = min(reach_bound(instance), lp_bound.knapsack_bound(instance))
-    modelled = reachable_at_least(instance) <= lp_bound.LP_MAX_NODES
+    least = reachable_at_least(instance)
+    dense = least <= lp_bound.LP_MAX_NODES
+    modelled = least <= lp_bound.PRICED_MAX_NODES
     # FIG-GLS first, for at most the share of the time the bound stage leaves; its
     # default run mostly ends well before.  The bound stage then has all that is left,
     # and starts from FIG-GLS's path (the branch-and-cut prunes and fixes against it).
@@ -367,8 +372,9 @@ def _unmodelled(
     )  # fmt: skip
     stages = [("gls", res)]
     if modelled:
-        # A frontloaded F: the staircase's bound, far below the LP's of r_v F(e_v).
-        method = "lp" if instance.frontload.is_constant else "bnc"
+        # A frontloaded F: the staircase's bound, far below the LP's of r_v F(e_v); past
+        # the branch-and-cut's size, the LP on a priced sparse arc set.
+        method = "lp" if instance.frontload.is_constant or not dense else "bnc"
         found = METHODS[method](instance, stop=crit, seed=seed, initial=res.path)
         bound = min(bound, float(found.bound)) if found.bound is not None else bound
         stages.append((method, found))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -15,10 +16,11 @@ from helpers import FAMILIES, MODES, ROOT, brute_force, random_instance
 from figop_opt import Constant, Instance, evaluate
 from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.io import read_instance
+from figop_opt.models import _priced as _priced_lp
 from figop_opt.models import dp, lp_bound, portfolio
 from figop_opt.models._common import reach_bound
 from figop_opt.result import Termination
-from figop_opt.stop import MaxIterations
+from figop_opt.stop import MaxIterations, criterion
 
 CASES = [(mode, family, seed) for mode in MODES for family in FAMILIES for seed in range(6)]
 
@@ -82,13 +84,69 @@ def test_the_lp_closes_far_below_the_reach_bound_on_an_oplib_tour() -> None:
     assert res.bound == math.floor(res.bound)  # integer scores: the bound is floored
 
 
-def test_the_knapsack_bound_holds_at_two_thousand_nodes() -> None:
-    """No LP past LP_MAX_NODES: the knapsack bound alone, below the reach bound."""
-    inst = random_euclidean(2000, seed=5, budget=150.0)
+def test_past_the_dense_lp_the_priced_lp_bounds_two_thousand_nodes() -> None:
+    """Past LP_MAX_NODES, up to PRICED_MAX_NODES: the LP on a priced sparse arc set,
+    below the knapsack bound after a few rounds."""
+    inst = random_euclidean(2000, seed=5, budget=150.0, frontload=Constant())
+    res = lp_bound.solve(inst, stop=MaxIterations(4))
+    assert res.stats["lp"] is not None and res.stats["lp_rounds"] >= 1
+    assert res.bound is not None and res.bound < 0.8 * res.stats["knapsack"]
+    assert res.bound >= 0.0
+
+
+def test_past_the_priced_lp_only_the_knapsack_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(lp_bound, "LP_MAX_NODES", 20)
+    monkeypatch.setattr(lp_bound, "PRICED_MAX_NODES", 30)
+    inst = random_euclidean(40, seed=5, budget=150.0)
     res = lp_bound.solve(inst, stop=MaxIterations(5))
     assert res.stats.get("lp") is None
     assert res.bound is not None and res.bound <= reach_bound(inst)
-    assert res.bound >= 0.0
+
+
+def _priced(inst: Instance, neighbours: int, monkeypatch: pytest.MonkeyPatch) -> Any:
+    monkeypatch.setattr(_priced_lp, "NEIGHBOURS", neighbours)
+    return _priced_lp.priced_bound(inst, criterion(MaxIterations(2000)))
+
+
+@pytest.mark.parametrize(("mode", "family", "seed"), CASES[::2])
+def test_the_priced_lp_is_at_least_the_brute_force_optimum(
+    mode: str, family: str, seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One neighbour a node at the start: the bound is that of arcs priced in, and holds
+    on every end mode, cost kind and F."""
+    inst = random_instance(7, mode, family, 104729 * seed + 11)
+    optimum, path = brute_force(inst)
+    if path is None:
+        return
+    got = _priced(inst, 1, monkeypatch)
+    assert got.bound >= optimum - 1e-9 * max(1.0, abs(optimum))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_priced_lp_closes_on_the_dense_lps_bound(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where both close (no cut violated; no arc left out of positive reduced cost), the
+    sparse LP started from two neighbours a node is the dense LP on every arc (both
+    without conflict cuts): the same bound, on uniform and clustered-asymmetric
+    instances of every end mode, with a constant and a frontloaded F.  (The separation
+    once let a cut that only the flow's rounding made violated hide the others: the two
+    closed apart.)"""
+    mode = MODES[seed % 3]
+    frontload = Constant() if seed % 2 else FAMILIES["logistic"]
+    if seed % 4 < 2:
+        inst = random_euclidean(40, seed=seed, budget=120.0, frontload=frontload, end_mode=mode)
+    else:
+        inst = random_clustered(
+            40, seed=seed, budget=120.0, frontload=frontload, end_mode=mode, asymmetry=0.3
+        )
+    got = _priced(inst, 2, monkeypatch)
+    monkeypatch.setattr(lp_bound, "CLOSURE_MAX_NODES", 0)  # no conflict cuts, as priced
+    dense = lp_bound.root_bound(inst, criterion(MaxIterations(2000)),
+                                graph=lp_bound.light_graph(inst))  # fmt: skip
+    if not (got.closed and dense.closed):
+        pytest.fail(f"not closed in 2000 rounds: priced {got.closed}, dense {dense.closed}")
+    assert got.bound == pytest.approx(dense.bound, rel=1e-6, abs=1e-9)
 
 
 def test_the_portfolio_runs_the_branch_and_cut_past_the_label_search() -> None:

@@ -170,6 +170,22 @@ def test_an_instance_no_model_holds_gets_fig_gls_and_the_bounds(
         cpsat.solve(inst, time_limit=30.0)
 
 
+def test_past_the_branch_and_cuts_size_the_bound_stage_is_the_priced_lp(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Past LP_MAX_NODES (here lowered to 300; up to PRICED_MAX_NODES) a frontloaded F
+    too gets the root LP, on a priced sparse arc set: a bound below the knapsack's."""
+    from figop_opt.models import cpsat
+    from figop_opt.stop import MaxIterations
+
+    monkeypatch.setattr(lp_bound, "LP_MAX_NODES", 300)
+    inst = random_euclidean(cpsat.MAX_NODES + 60, seed=2, budget=150.0)  # the paper's F
+    res = portfolio.solve(inst, stop=MaxIterations(6))
+    assert res.solver == "exact[gls+lp]" and res.path is not None
+    assert evaluate(inst, res.path).feasible
+    assert res.objective <= res.bound < lp_bound.knapsack_bound(inst)
+
+
 def test_past_cpsat_the_bound_stage_starts_from_fig_gls_with_the_time_left(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
