@@ -17,8 +17,8 @@ only hold for elementary completions.
 
 from __future__ import annotations
 
+import contextlib
 import math
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -31,6 +31,7 @@ from figop_opt.models._common import Graph
 
 __all__ = [
     "Net",
+    "WalkTimeoutError",
     "WalkDP",
     "arc_arrays",
     "arc_filter",
@@ -70,6 +71,10 @@ def grain_floor(bound: float, grain: float) -> float:
     must round down to ``value``.
     """
     return grain * math.floor(bound / grain + 1e-7)
+
+
+class WalkTimeoutError(Exception):
+    """A walk table's deadline passed before it was done (:meth:`WalkDP.solve`)."""
 
 
 @dataclass(frozen=True)
@@ -143,10 +148,14 @@ class WalkDP:
         self.loops = bool(np.any((self.ticks == 0) & (self.head_of != self.sink)))
 
     def solve(
-        self, penalty: NDArray[np.float64] | None = None, choice: bool = False
+        self,
+        penalty: NDArray[np.float64] | None = None,
+        choice: bool = False,
+        deadline: float = math.inf,
     ) -> tuple[NDArray[np.float64], NDArray[np.intp] | None]:
         """``W`` with each visit of ``v`` paying ``penalty[v]``; with ``choice``, also the
-        arc (index into the sorted arcs) each ``W[t, v]`` takes."""
+        arc (index into the sorted arcs) each ``W[t, v]`` takes.  :class:`WalkTimeoutError` if
+        the :func:`time.perf_counter` instant ``deadline`` passes (checked each step)."""
         last, sink, owners = self.last, self.sink, self.owners
         w = np.full((last + 1, self.size), -np.inf)
         pick = np.full((last + 1, self.size), -1, dtype=np.intp) if choice else None
@@ -157,6 +166,8 @@ class WalkDP:
         pen = 0.0 if penalty is None else penalty[self.head_of]
         idx = np.arange(self.head_of.size)
         for t in range(last, -1, -1):
+            if passed(deadline):
+                raise WalkTimeoutError
             w[t, sink] = 0.0
             land = t + self.ticks
             ok = land <= last
@@ -180,11 +191,13 @@ class WalkDP:
                     w[t, owners[grew]] = np.inf
         return w, pick
 
-    def forward(self, root: int, penalty: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    def forward(
+        self, root: int, penalty: NDArray[np.float64] | None = None, deadline: float = math.inf
+    ) -> NDArray[np.float64]:
         """``P[t, v]``: the most a walk from the root earns up to and including its
         arrival at ``v`` at step ``t`` (floored arc steps, ``F`` at the floored
         arrivals), each visit paying ``penalty``; +inf where zero-cost cycles make it
-        unbounded."""
+        unbounded.  :class:`WalkTimeoutError` once ``deadline`` passes, as :meth:`solve`."""
         last = self.last
         p = np.full((last + 1, self.size), -np.inf)
         p[0, root] = 0.0
@@ -200,6 +213,8 @@ class WalkDP:
         starts = np.flatnonzero(np.r_[True, head_of[1:] != head_of[:-1]])
         owners = head_of[starts]
         for t in range(last + 1):
+            if passed(deadline):
+                raise WalkTimeoutError
             src = t - ticks
             ok = src >= 0
             at = np.maximum(src, 0)
@@ -221,13 +236,15 @@ class WalkDP:
         root: int,
         penalty: NDArray[np.float64] | None = None,
         w: NDArray[np.float64] | None = None,
+        deadline: float = math.inf,
     ) -> NDArray[np.float64]:
         """For every arc (in the order of the graph's sorted arcs), a bound on every
         elementary path that uses it: the best walk to its tail, the arc, and the best
-        walk on from its head, with the prices added back."""
+        walk on from its head, with the prices added back (:class:`WalkTimeoutError` past
+        ``deadline``)."""
         if w is None:
-            w, _ = self.solve(penalty)
-        p = self.forward(root, penalty)
+            w, _ = self.solve(penalty, deadline=deadline)
+        p = self.forward(root, penalty, deadline)
         steps = np.arange(self.last + 1)[:, None]
         land = steps + self.ticks[None, :]
         ok = land <= self.last
@@ -310,19 +327,20 @@ def arc_filter(
     use, or None when time ran out before any bound; the walk table tightened by visit
     prices; and the priced bound at the root (None without pricing).
 
-    Each table step starts only before the deadline; keeping an arc is always valid, so
-    a step skipped for time only keeps more of them.
+    Each table stops at the deadline (:class:`WalkTimeoutError`); keeping an arc is
+    always valid, so a table cut short for time only keeps more of them.
     """
     root = graph.instance.root
     bounds = None
-    if time.perf_counter() < deadline:
-        bounds = walks.arc_bounds(root, None, w)
+    with contextlib.suppress(WalkTimeoutError):  # no time for arc bounds: every arc kept
+        bounds = walks.arc_bounds(root, None, w, deadline)
     value = None
     if iterations:
         table, value, lam = priced(walks, w, graph, target, iterations, deadline)
         w = np.minimum(w, table)
-        if lam is not None and bounds is not None and time.perf_counter() < deadline:
-            bounds = np.minimum(bounds, walks.arc_bounds(root, lam))
+        if lam is not None and bounds is not None:
+            with contextlib.suppress(WalkTimeoutError):
+                bounds = np.minimum(bounds, walks.arc_bounds(root, lam, deadline=deadline))
     return (None if bounds is None else bounds > target), w, value
 
 
@@ -352,7 +370,10 @@ def eliminate_arcs(
         no path beats ``target``).
     """
     walks = WalkDP(graph, steps)
-    w, _ = walks.solve()
+    try:
+        w, _ = walks.solve(deadline=deadline)
+    except WalkTimeoutError:
+        return graph, math.inf  # no time for a bound: every arc kept
     root_bound = float(w[0, graph.instance.root])
     if not root_bound > target:
         return graph, root_bound
@@ -388,7 +409,10 @@ def priced(
     for _ in range(iterations):
         if best <= target or passed(deadline):
             break
-        w, pick = dp.solve(lam, choice=True)
+        try:
+            w, pick = dp.solve(lam, choice=True, deadline=deadline)
+        except WalkTimeoutError:
+            break
         total = float(lam.sum())
         value = float(w[0, root]) + total
         if value < best:

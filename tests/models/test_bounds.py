@@ -60,3 +60,27 @@ def test_the_walk_table_is_minus_infinity_where_the_end_is_out_of_reach() -> Non
     w, _ = bounds.walk_bound(build_graph(inst), 50)
     assert math.isfinite(float(w[0, inst.root]))
     assert float(w[0, inst.root]) >= 1.0
+
+
+def test_a_passed_deadline_stops_the_walk_tables_and_keeps_every_arc() -> None:
+    """The walk tables stop at their deadline (a 388-node, 81,000-arc graph took 12 s a
+    table, and CP-SAT's pruning ran 12 s past a 1 s stage): eliminate_arcs then keeps
+    every arc with no bound, which is valid; arc_filter keeps them all too."""
+    import time
+
+    from figop_opt.generate import random_euclidean
+    from figop_opt.models.bounds import WalkDP, WalkTimeoutError, arc_filter, eliminate_arcs
+
+    inst = random_euclidean(30, seed=4, budget=150.0)
+    graph = build_graph(inst)
+    gone = time.perf_counter() - 1.0
+    with pytest.raises(WalkTimeoutError):
+        WalkDP(graph, 100).solve(deadline=gone)
+    with pytest.raises(WalkTimeoutError):
+        WalkDP(graph, 100).forward(inst.root, deadline=gone)
+    kept, bound = eliminate_arcs(graph, 0.0, deadline=gone)
+    assert kept is graph and bound == math.inf
+    walks = WalkDP(graph, 100)
+    w, _ = walks.solve()
+    keep, _, _ = arc_filter(walks, w, graph, 0.0, 10, gone)
+    assert keep is None
