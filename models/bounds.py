@@ -154,8 +154,9 @@ class WalkDP:
         deadline: float = math.inf,
     ) -> tuple[NDArray[np.float64], NDArray[np.intp] | None]:
         """``W`` with each visit of ``v`` paying ``penalty[v]``; with ``choice``, also the
-        arc (index into the sorted arcs) each ``W[t, v]`` takes.  :class:`WalkTimeoutError` if
-        the :func:`time.perf_counter` instant ``deadline`` passes (checked each step)."""
+        arc (index into the sorted arcs) each ``W[t, v]`` takes.  A finite ``deadline``
+        (a :func:`time.perf_counter` instant) is checked each step:
+        :class:`WalkTimeoutError` once it passes or an interrupt comes."""
         last, sink, owners = self.last, self.sink, self.owners
         w = np.full((last + 1, self.size), -np.inf)
         pick = np.full((last + 1, self.size), -1, dtype=np.intp) if choice else None
@@ -166,7 +167,7 @@ class WalkDP:
         pen = 0.0 if penalty is None else penalty[self.head_of]
         idx = np.arange(self.head_of.size)
         for t in range(last, -1, -1):
-            if passed(deadline):
+            if deadline < math.inf and passed(deadline):  # (an interrupt too)
                 raise WalkTimeoutError
             w[t, sink] = 0.0
             land = t + self.ticks
@@ -213,7 +214,7 @@ class WalkDP:
         starts = np.flatnonzero(np.r_[True, head_of[1:] != head_of[:-1]])
         owners = head_of[starts]
         for t in range(last + 1):
-            if passed(deadline):
+            if deadline < math.inf and passed(deadline):  # (an interrupt too)
                 raise WalkTimeoutError
             src = t - ticks
             ok = src >= 0
