@@ -10,9 +10,9 @@ kernels (FIG-GLS with its numpy-only construction).  The child runs on even afte
 process that started it has ended, so the next run finds the cache.
 
 A marker file beside numba's cache (:func:`marker`) says that the child finished for
-this exact kernel source (a hash of its modules), this numba, this Python and this host
-CPU; a lock file says that a child is at work, so that concurrent processes (a pool's
-workers) start one child between them.
+this exact kernel source (a hash of its modules) at this install's path, this numba,
+this Python and this host CPU; a lock file says that a child is at work, so that
+concurrent processes (a pool's workers) start one child between them.
 Where no child can be started, or one failed, the kernels are compiled in the process,
 on its clock, as numba would.
 """
@@ -51,11 +51,20 @@ _CHILD: subprocess.Popen[bytes] | None = None
 _FAILED = False
 
 
+def _install() -> str:
+    """Where the kernel modules are: numba keys its cache index by each source file's
+    full path, so two installs of one source (a checkout and a pip install) share the
+    cache folder but not its entries."""
+    return str(Path(kern.__file__).resolve().parent)
+
+
 def _key() -> str:
-    # numba's cache index is valid for one numba, Python and host CPU; the kernels'
-    # source has a cache folder of its own (kern.kernel_cache).
+    # numba's cache index is valid for one numba, Python, host CPU and source path; the
+    # kernels' source has a cache folder of its own (kern.kernel_cache).  Without the
+    # path, a second install found the first one's marker and compiled on its clock
+    # (51 s at a 10 s limit).
     cpu = llvm.get_host_cpu_name()
-    text = f"{kern.source_key()}|{numba.__version__}|{sys.version}|{cpu}"
+    text = f"{kern.source_key()}|{numba.__version__}|{sys.version}|{cpu}|{_install()}"
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -99,3 +99,18 @@ def test_the_compile_child_fills_the_cache_once(tmp_path: Path) -> None:
     assert later == {"ready": True}
     assert list((tmp_path / "numba").glob("kernels-*/figop-kernels-*.ready"))
     assert not list((tmp_path / "numba").rglob("figop-kernels-*.lock"))
+
+
+def test_another_install_of_the_same_source_has_its_own_marker(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """numba keys its cache by each source file's path: a second install (a pip install
+    beside a checkout) of the same source must not take the first one's marker as its
+    own, or its first solve compiles on its clock (51 s at a 10 s limit)."""
+    from figop_opt.heuristics import _ready
+
+    here = _ready.marker()
+    assert here.parent == _ready.marker().parent  # one cache folder per source
+    monkeypatch.setattr(_ready, "_install", lambda: "/elsewhere/site-packages/figop_opt")
+    there = _ready.marker()
+    assert there != here and there.parent == here.parent
