@@ -55,6 +55,13 @@ class Evaluation:
     arrival: NDArray[np.float64]
     reasons: tuple[str, ...]
 
+    def scores(self, objective: float | None) -> bool:
+        """Whether the path is feasible and earns ``objective``, to 1e-9 relative (at
+        every reward scale): the check of a stated objective read back from a file."""
+        if not self.feasible or objective is None:
+            return False
+        return abs(self.objective - objective) <= 1e-9 * max(abs(self.objective), abs(objective))
+
     def __repr__(self) -> str:
         state = "feasible" if self.feasible else f"infeasible: {'; '.join(self.reasons)}"
         return f"Evaluation(objective={self.objective!r}, total_cost={self.total_cost!r}, {state})"

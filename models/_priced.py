@@ -38,13 +38,13 @@ from figop_opt.models._common import Graph
 from figop_opt.models.lp_bound import (
     MARGIN,
     PRICED_MAX_NODES,
-    TAIL_ROUNDS,
-    TAILING,
     LPBound,
     _Relaxation,
     _row,
     _Separator,
     arc_arrays,
+    arc_graph,
+    tails_off,
 )
 from figop_opt.stop import AnyOf
 
@@ -84,34 +84,16 @@ class _Pricer:
         self, arcs: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]], lp: _Relaxation
     ) -> None:
         self.tails, self.heads, self.cost = arcs
-        self.lp, self.per = lp, lp.per
-        g = lp.graph
-        size = g.instance.n + 1
-        # Each row's index in the LP, in the order _Relaxation._degree_rows adds them.
-        self.out_row = np.full(size, -1, dtype=np.intp)
-        self.in_row = np.full(size, -1, dtype=np.intp)
-        self.out_row[g.instance.root] = 0
-        fixed = g.instance.end_mode == "fixed"
-        k = 1
-        if not fixed:
-            self.in_row[g.sink] = 1
-            k = 2
-        for v in g.nodes:
-            self.in_row[v], self.out_row[v] = k, k + 1
-            k += 2
-        if fixed:
-            self.in_row[g.sink] = k
-            k += 1
-        self.budget_row = k
+        self.lp = lp
         self.cuts: list[tuple[int, _Cut]] = []  # (row index, its set)
 
     def reduced(self, lam: NDArray[np.float64], left: NDArray[np.intp]) -> NDArray[np.float64]:
         """The reduced costs (LP units) of the arcs ``left`` under multipliers ``lam``,
         exact where positive and at most 0 elsewhere (screened: see the module)."""
-        t, h = self.tails[left], self.heads[left]
-        lam_out = np.where(self.out_row >= 0, lam[self.out_row], 0.0)
-        lam_in = np.where(self.in_row >= 0, lam[self.in_row], 0.0)
-        base = -(lam_out[t] + lam_in[h] + lam[self.budget_row] * self.cost[left] / self.per)
+        t, h, lp = self.tails[left], self.heads[left], self.lp
+        lam_out = np.where(lp.out_row >= 0, lam[lp.out_row], 0.0)
+        lam_in = np.where(lp.in_row >= 0, lam[lp.in_row], 0.0)
+        base = -(lam_out[t] + lam_in[h] + lam[lp.budget_row] * self.cost[left] / lp.per)
         # A cut added after ``lam``'s relaxation has no multiplier: 0.
         live = [(r, c) for r, c in self.cuts if r < lam.size and lam[r] != 0.0]
         if not live:
@@ -144,19 +126,6 @@ def _initial(arcs: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]
         rank = np.arange(order.size) - first[ends[order]]
         keep[order[rank < NEIGHBOURS]] = True
     return keep
-
-
-def _sparse_graph(
-    shell: Graph,
-    arcs: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]],
-    chosen: NDArray[np.bool_],
-) -> Graph:
-    """The graph of the chosen arcs, with the nodes, sink and windows of ``shell``."""
-    tails, heads, cost = arcs
-    idx = np.flatnonzero(chosen)
-    pairs = tuple(zip(tails[idx].tolist(), heads[idx].tolist(), strict=True))
-    costs = dict(zip(pairs, cost[idx].tolist(), strict=True))
-    return Graph(shell.instance, shell.nodes, shell.sink, pairs, costs, shell.lb, shell.ub)
 
 
 def priced_bound(
@@ -229,7 +198,7 @@ def _rebuild(
     threads: int,
 ) -> tuple[_Relaxation, _Pricer]:
     """The sparse LP of the chosen arcs with every cut found so far, and its pricer."""
-    lp = _Relaxation(_sparse_graph(shell, arcs, chosen), threads)
+    lp = _Relaxation(arc_graph(shell, arcs, chosen), threads)
     pricer = _Pricer(arcs, lp)
     _add_cuts(lp, pricer, cuts)
     return lp, pricer
@@ -262,9 +231,7 @@ def _rounds(lp: _Relaxation, pricer: _Pricer, cuts: list[_Cut], stop: AnyOf) -> 
         if bound is None:
             return len(history), "failed"
         history.append(min(bound, history[-1]) if history else bound)
-        if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - history[-1] <= TAILING * max(
-            lp.scale, abs(history[-1])
-        ):
+        if tails_off(history, lp.scale):
             return len(history), "tailing"
         rows, lo, hi = sep.cuts()
         if not rows:

@@ -82,12 +82,11 @@ from figop_opt.models.lp_bound import (
     CLOSURE_MAX_NODES,
     LP_MAX_NODES,
     MARGIN,
-    TAIL_ROUNDS,
-    TAILING,
     _graph,
     _Relaxation,
     _Separator,
     knapsack_bound,
+    tails_off,
 )
 from figop_opt.params import Params
 from figop_opt.result import TOLERANCE, Result, Termination, certified_gap, solver_version
@@ -364,9 +363,7 @@ class _Search:
             if self.lp.status() != "optimal":
                 self.lost = max(self.lost, bound)  # no point to go on from
                 return bound
-            if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - bound <= TAILING * max(
-                self.lp.scale, abs(bound)
-            ):
+            if tails_off(history, self.lp.scale):
                 break
             if node.order == 0 and len(history) % ROOT_FIX_EVERY == 0 and self._fix_at_root():
                 continue  # the LP was rebuilt: solve it again before cutting

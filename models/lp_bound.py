@@ -78,7 +78,9 @@ __all__ = [
     "LPBound",
     "LPStats",
     "arc_arrays",
+    "arc_graph",
     "knapsack_bound",
+    "tails_off",
     "lp_bound",
     "solve",
 ]
@@ -106,6 +108,16 @@ CUT_EPS = 1e-6
 #: The rounds stop when :data:`TAIL_ROUNDS` rounds raise the bound by less than this.
 TAILING = 1e-4
 TAIL_ROUNDS = 10
+
+
+def tails_off(history: Sequence[float], scale: float) -> bool:
+    """Whether the last :data:`TAIL_ROUNDS` rounds of a bound ``history`` (each at most
+    the one before) lowered it by at most :data:`TAILING` of ``scale`` or of the bound."""
+    if len(history) <= TAIL_ROUNDS:
+        return False
+    drop = history[-TAIL_ROUNDS - 1] - history[-1]
+    return drop <= TAILING * max(scale, abs(history[-1]))
+
 
 #: HiGHS's "infinite" row bound.
 _INF = highspy.kHighsInf
@@ -260,10 +272,21 @@ def light_graph(instance: Instance) -> Graph:
     """:func:`~figop_opt.models._common.build_graph`'s arcs and arrival windows from the
     distances from the root and to the end alone, in O(n^2) numpy: the same pruning
     test (``e_i + c_ij + tail_j <= limit``), with no all-pairs closure."""
-    shell, (tails, heads, cost) = arc_arrays(instance)
-    arcs = tuple(zip(tails.tolist(), heads.tolist(), strict=True))
-    costs = dict(zip(arcs, cost.tolist(), strict=True))
-    return Graph(instance, shell.nodes, shell.sink, arcs, costs, shell.lb, shell.ub)
+    return arc_graph(*arc_arrays(instance))
+
+
+def arc_graph(
+    shell: Graph,
+    arcs: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]],
+    keep: NDArray[np.bool_] | None = None,
+) -> Graph:
+    """The graph of :func:`arc_arrays`'s arcs (those ``keep`` marks, or all), with the
+    nodes, sink and windows of ``shell``."""
+    tails, heads, cost = arcs
+    idx = np.arange(tails.size) if keep is None else np.flatnonzero(keep)
+    pairs = tuple(zip(tails[idx].tolist(), heads[idx].tolist(), strict=True))
+    costs = dict(zip(pairs, cost[idx].tolist(), strict=True))
+    return Graph(shell.instance, shell.nodes, shell.sink, pairs, costs, shell.lb, shell.ub)
 
 
 class _Relaxation:
@@ -315,17 +338,33 @@ class _Relaxation:
         self.bound_of_last = math.inf
 
     def _degree_rows(self) -> tuple[list[Row], list[float], list[float]]:
-        """Out of the root once, into the end once, into and out of each node ``y``."""
+        """Out of the root once, into the end once, into and out of each node ``y``;
+        each id's out- and in-degree row is kept in :attr:`out_row` and :attr:`in_row`
+        (-1: none), the budget row's in :attr:`budget_row`."""
         g, tails, heads = self.graph, self.arcs[:, 0], self.arcs[:, 1]
-        rows: list[Row] = [_row(np.flatnonzero(tails == g.instance.root))]
+        size = g.instance.n + 1
+        self.out_row = np.full(size, -1, dtype=np.intp)
+        self.in_row = np.full(size, -1, dtype=np.intp)
+        rows: list[Row] = []
+
+        def into(v: int, y: int | None = None) -> None:
+            self.in_row[v] = len(rows)
+            rows.append(_row(np.flatnonzero(heads == v), y))
+
+        def out_of(v: int, y: int | None = None) -> None:
+            self.out_row[v] = len(rows)
+            rows.append(_row(np.flatnonzero(tails == v), y))
+
+        out_of(g.instance.root)
         fixed = g.instance.end_mode == "fixed"
         if not fixed:
-            rows.append(_row(np.flatnonzero(heads == g.sink)))
+            into(g.sink)
         for v in g.nodes:
-            rows.append(_row(np.flatnonzero(heads == v), self.y_col[v]))
-            rows.append(_row(np.flatnonzero(tails == v), self.y_col[v]))
+            into(v, self.y_col[v])
+            out_of(v, self.y_col[v])
         if fixed:
-            rows.append(_row(np.flatnonzero(heads == g.sink), self.y_col[g.sink]))
+            into(g.sink, self.y_col[g.sink])
+        self.budget_row = len(rows)  # added next, by __init__
         ones = [1.0, 1.0] if not fixed else [1.0]
         rhs = ones + [0.0] * (len(rows) - len(ones))
         return rows, rhs, list(rhs)
@@ -573,9 +612,7 @@ def root_bound(
         if bound is None:
             break
         history.append(min(bound, history[-1]) if history else bound)
-        if len(history) > TAIL_ROUNDS and history[-TAIL_ROUNDS - 1] - history[-1] <= TAILING * max(
-            lp.scale, abs(history[-1])
-        ):
+        if tails_off(history, lp.scale):
             break
         rows, lo, hi = sep.cuts()
         if not rows:

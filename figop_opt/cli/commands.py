@@ -313,8 +313,7 @@ def _check_scored(
         ev = evaluate(instance, path)
     except (ValueError, IndexError, TypeError) as exc:
         raise UsageError(f"{name}: its path is not one of {inst_name}: {exc}") from None
-    scale = max(abs(ev.objective), abs(objective or 0.0))
-    if not ev.feasible or objective is None or abs(ev.objective - objective) > 1e-9 * scale:
+    if not ev.scores(objective):
         state = "feasible" if ev.feasible else "infeasible"
         raise UsageError(
             f"{name}: its path scores {ev.objective!r} ({state}) on {inst_name}, "

@@ -187,7 +187,7 @@ def _certificate_row(m: Member, cert: dict[str, Any], solutions: Path) -> dict[s
     inst = read_instance(m.path)
     ev = evaluate(inst, path)
     scale = max(abs(objective), abs(ev.objective))  # relative at every reward scale
-    if not ev.feasible or abs(ev.objective - objective) > 1e-9 * scale:
+    if not ev.scores(objective):
         raise ValueError(
             f"{solutions}: the path of {m.name!r} scores {ev.objective!r} "
             f"({'feasible' if ev.feasible else 'infeasible'}), not {objective!r}"
@@ -284,8 +284,7 @@ def check_rows(rows: Sequence[Mapping[str, Any]], members: Sequence[Member], sto
                 ev = evaluate(instances[m.sha256], path)
             except (TypeError, ValueError, IndexError) as exc:
                 raise ValueError(f"{where}: its path is not one of the instance: {exc}") from None
-            scale = max(abs(ev.objective), abs(objective or 0.0))
-            if not ev.feasible or objective is None or abs(ev.objective - objective) > 1e-9 * scale:
+            if not ev.scores(objective):
                 raise ValueError(
                     f"{where}: its path scores {ev.objective!r} "
                     f"({'feasible' if ev.feasible else 'infeasible'}), not {objective!r}"
