@@ -119,6 +119,15 @@ class GLSParams(Params):
         Share of the visited nodes that the scattered removal of the ``until_limit``
         restarts takes, picked at random along the path; 0 (the default) turns it off.
         When on, those restarts take turns at it, Disturb and the reversed run.
+    implant_max
+        Most unvisited nodes the implant of the ``until_limit`` restarts puts into the
+        path; 0 turns it off.  The implant takes a random unvisited node and up to this
+        many of its nearest unvisited ones (how many is drawn), puts each at its
+        cheapest place, and drops the visited nodes of least reward per unit of cost
+        saved until the path is in budget; those restarts take turns at it, Disturb
+        and the reversed run.  Insert adds one node at a time by its own gain per
+        cost, so it never opens a group of nodes whose first node alone is a long
+        detour: a path that went to the wrong clusters stays there without it.
     refill_tails
         About how many whole-tail removals Replace-by-refill tries per pass, their
         lengths evenly spaced up to ``refill_reach``; one at least the path's length
@@ -192,6 +201,7 @@ class GLSParams(Params):
     squeeze: bool = True
     reorder: bool = True
     scatter_fraction: float = 0.0
+    implant_max: int = DISTURB_MAX
     starts: tuple[float, ...] | None = None
     restarts: int | None = None
     patience: int | None = None
@@ -212,7 +222,13 @@ class GLSParams(Params):
         self._int("threads", 1, optional=True, most=MAX_THREADS)
         for name in ("max_alg", "or_opt_length", "patience", "refill_tails", "disturb_max"):
             self._int(name, 1, optional=True)
-        for name in ("restarts", "refill_length", "repair_candidates", "flip_length"):
+        for name in (
+            "restarts",
+            "refill_length",
+            "repair_candidates",
+            "flip_length",
+            "implant_max",
+        ):
             self._int(name, 0, optional=True)
         self._number("disturb_fraction", 0.0, 1.0, open_low=True)
         self._number("scatter_fraction", 0.0, 1.0)

@@ -99,9 +99,9 @@ def chain(
     chain's best perturbed, penalties cleared each time, by the perturbations of
     :func:`perturbations` in turn (disturbed, then a run reversed, ...).  With
     ``perturb_first`` (the restarts until the limit) the first run starts from the best
-    perturbed too, by the last of them, and the scattered removal is one of them when
-    ``scatter_fraction`` is on; with ``op_first`` the constructions begin with the
-    classic-OP one (:func:`op_start`)."""
+    perturbed too, by the last of them, and the implant (``implant_max``) and the
+    scattered removal (``scatter_fraction``) are among them when on; with ``op_first``
+    the constructions begin with the classic-OP one (:func:`op_start`)."""
     st: Counts = {"iterations": 0, "ls_passes": 0, "runs": 0, "disturbances": 0}
     if op_first and state.p.ip[kern.I_KIND] != kern.CONSTANT:
         for step in range(2):
@@ -143,12 +143,16 @@ def perturbations(
     state: SearchState, prm: GLSParams, scatter: bool
 ) -> list[Callable[[np.random.Generator], None]]:
     """The perturbations a chain's restarts take in turn: Disturb, the reversed run
-    (``reorder``), and with ``scatter`` the scattered removal (``scatter_fraction``)."""
+    (``reorder``), and with ``scatter`` (the restarts until the limit) the implant of a
+    group of unvisited nodes (``implant_max``) and the scattered removal
+    (``scatter_fraction``)."""
     found: list[Callable[[np.random.Generator], None]] = [
         lambda rng: state.disturb(prm.disturb_fraction, rng, prm.disturb_max)
     ]
     if prm.reorder:
         found.append(state.reorder)
+    if scatter and prm.implant_max > 0:
+        found.append(lambda rng: state.implant(prm.implant_max, rng))
     if scatter and prm.scatter_fraction > 0:
         found.append(lambda rng: state.scatter(prm.scatter_fraction, rng))
     return found

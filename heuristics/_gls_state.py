@@ -216,6 +216,32 @@ class SearchState:
         self.used[removed] = False
         self.tabu = removed
 
+    def implant(self, most: int, rng: np.random.Generator) -> None:
+        """Put an unvisited node drawn at random and up to ``most - 1`` of its nearest
+        unvisited ones (how many is drawn) into the path, each at its cheapest place,
+        then drop the visited nodes of least reward per unit of cost saved, those put
+        in last, until the path is within budget; the dropped ones are kept out of the
+        next local search.  Insert adds one node at a time by its own ratio and never
+        opens a group whose first node alone is a long detour; this does."""
+        p = self.p
+        free = np.flatnonzero(~self.used & (p.R > 0))
+        if free.size == 0:
+            return
+        seed = int(free[rng.integers(free.size)])
+        size = int(rng.integers(1, min(most, free.size) + 1))
+        near = np.minimum(p.C[seed, free], p.C[free, seed])
+        group = free[np.argsort(near, kind="stable")[:size]].tolist()
+        before = self.seq[: self.k].copy()
+        path = before.tolist()
+        for v in group:
+            path.insert(int(np.argmin(_insertion_costs(p, path, v))), v)
+        dropped = _drop_to_budget(p, path, group)
+        self.load(np.array(path, dtype=np.int64))
+        if not self.evaluate()[2]:  # costs without the triangle inequality
+            self.load(before)
+            return
+        self.tabu = np.array(dropped, dtype=np.int64)
+
     def reorder(self, rng: np.random.Generator) -> None:
         """Reverse a random run of the path, then cut the tail until it is in budget."""
         if self.k < 3:
@@ -249,3 +275,47 @@ class SearchState:
         node = int(kern.penalty_node(self.seq, self.k, p.C, p.root, p.tail, self.objp, counts))
         counts[node] += 1.0
         self.pen[node] = unit * counts[node]
+
+
+def _walk(p: Problem, path: Sequence[int]) -> NDArray[np.int64]:
+    """The root, ``path`` and the tail (when there is one)."""
+    return np.array([p.root, *path, *([p.tail] if p.tail >= 0 else [])], dtype=np.int64)
+
+
+def _insertion_costs(p: Problem, path: Sequence[int], v: int) -> NDArray[np.float64]:
+    """The cost that ``v`` adds at each place ``0..len(path)`` of ``path``."""
+    walk = _walk(p, path)
+    prev, nxt = walk[: len(path) + 1], walk[1:]
+    add: NDArray[np.float64] = p.C[prev, v].copy()
+    m = len(nxt)  # the last place of a free end has no next node
+    add[:m] += p.C[v, nxt] - p.C[prev[:m], nxt]
+    return add
+
+
+def _removal_savings(p: Problem, path: Sequence[int]) -> NDArray[np.float64]:
+    """The cost saved by removing each node of ``path`` alone."""
+    walk = _walk(p, path)
+    k = len(path)
+    before, inner, after = walk[:k], walk[1 : k + 1], walk[2:]
+    saved: NDArray[np.float64] = p.C[before, inner].copy()
+    m = len(after)  # the last node of a free end has no next node
+    saved[:m] += p.C[inner[:m], after] - p.C[before[:m], after]
+    return saved
+
+
+def _drop_to_budget(p: Problem, path: list[int], last: Sequence[int]) -> list[int]:
+    """Drop nodes of ``path`` (in place), the least reward per unit of cost saved
+    first and those of ``last`` only when no other is left, until it is within budget
+    or empty; returns the dropped nodes."""
+    limit = float(p.par[kern.P_LIMIT])
+    dropped: list[int] = []
+    while path:
+        walk = _walk(p, path)
+        if float(p.C[walk[:-1], walk[1:]].sum()) <= limit:
+            break
+        worth = p.R[path] / np.maximum(_removal_savings(p, path), 1e-12)
+        late = np.isin(path, last)
+        if not late.all():
+            worth[late] = np.inf
+        dropped.append(path.pop(int(np.argmin(worth))))
+    return dropped

@@ -83,6 +83,14 @@ figures of each are in ``benchmarks/README.md``):
   restarting from the best until the stopping criterion ends the search, so that a
   robot's replanning period is used whole; a longer limit never returns less than the
   default run.
+- *Implant* (``implant_max``): a perturbation of those restarts.  A random unvisited
+  node and up to 29 of its nearest unvisited ones go into the path, each at its
+  cheapest place; then the visited nodes of least reward per unit of cost saved are
+  dropped until the path is in budget, and kept out of the next local search.  Insert
+  adds one node at a time by its own gain per cost, and Replace swaps one for one, so
+  neither opens a cluster whose first node alone is a long detour.  A path that went
+  to the wrong clusters stayed there for the whole limit: on OPLib's gen1 graphs of
+  200-400 nodes, 10 s runs stopped 3-7 % below EA4OP on 5 of 13 without it.
 - *Scattered removal* (``scatter_fraction``, off by default): a third perturbation of
   those restarts, removing visited nodes picked anywhere on the path (the random
   removal of large-neighbourhood search), for optima that differ from the incumbent in

@@ -13,7 +13,7 @@ import pytest
 from helpers import MODES, keyed_instance, random_instance
 
 from figop_opt import Constant, Exponential, Instance, Logistic, Termination, evaluate
-from figop_opt.generate import random_euclidean
+from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.heuristics import (
     GLSParams,
     WarmStart,
@@ -23,7 +23,7 @@ from figop_opt.heuristics import (
     op,
     path_keys,
 )
-from figop_opt.heuristics._common import problem_of
+from figop_opt.heuristics._common import problem_of, to_path
 from figop_opt.heuristics._gls_search import perturbations
 from figop_opt.heuristics._gls_state import SearchState
 from figop_opt.models import dp
@@ -302,6 +302,8 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"op_baseline": 1}, TypeError, "GLSParams.op_baseline"),
         ({"scatter_fraction": -0.1}, ValueError, "GLSParams.scatter_fraction"),
         ({"scatter_fraction": "0.1"}, TypeError, "GLSParams.scatter_fraction"),
+        ({"implant_max": -1}, ValueError, "GLSParams.implant_max"),
+        ({"implant_max": 1.5}, TypeError, "GLSParams.implant_max"),
         ({"nonsense": 1}, ValueError, "nonsense"),
     ],
 )
@@ -515,11 +517,65 @@ def test_scatter_removes_nodes_along_the_path_and_keeps_the_rest_in_order() -> N
     assert not state.used[list(removed)].any() and state.used[state.seq[: state.k]].all()
     prm = gls.GLSParams().resolve(40, warm=False)
     assert prm.scatter_fraction == 0.0
-    assert len(perturbations(state, prm, scatter=True)) == 2
+    assert len(perturbations(state, prm, scatter=True)) == 3  # with the implant
     on = replace(prm, scatter_fraction=0.1)
     assert len(perturbations(state, on, scatter=False)) == 2
-    assert len(perturbations(state, on, scatter=True)) == 3
-    assert len(perturbations(state, replace(prm, reorder=False), scatter=True)) == 1
+    assert len(perturbations(state, on, scatter=True)) == 4
+    assert len(perturbations(state, replace(prm, reorder=False), scatter=True)) == 2
+    assert len(perturbations(state, replace(prm, implant_max=0), scatter=True)) == 2
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("seed", range(4))
+def test_implant_puts_a_group_in_and_drops_to_the_budget(mode: str, seed: int) -> None:
+    """The implant puts unvisited nodes near one another into the path, keeps the other
+    visited nodes in their order, and drops visited nodes (freed, kept out of the next
+    local search) until the path is within budget, under every end mode and on
+    asymmetric costs; the nodes it puts in are dropped last."""
+    inst = random_clustered(60, seed=seed, budget=150.0, end_mode=mode, asymmetry=0.3)
+    path = gls.solve(inst, max_iterations=30).path
+    assert path is not None
+    problem = problem_of(inst)
+    inner = [v for v in path[1:] if v != problem.tail]
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        state = SearchState(problem, inner)
+        before = set(inner)
+        state.implant(12, rng)
+        now = state.seq[: state.k].tolist()
+        dropped = set(state.tabu.tolist())
+        added = set(now) - before
+        group = added | (dropped - before)  # the nodes it put in
+        assert len(now) == len(set(now)) and not dropped & set(now)
+        assert group and len(group) <= 12 and not group & before
+        if dropped - before:  # one it put in is dropped only when no other is left
+            assert not set(now) & before
+        assert [v for v in now if v in before] == [v for v in inner if v not in dropped]
+        assert state.used[now].all() and not state.used[list(dropped)].any()
+        assert state.evaluate()[2]
+        assert evaluate(inst, to_path(problem, state.seq[: state.k])).feasible
+
+
+def test_implant_with_nothing_unvisited_leaves_the_path() -> None:
+    """With every node visited the implant changes nothing."""
+    inst = random_euclidean(8, seed=1, budget=1e6)
+    path = gls.solve(inst).path
+    assert path is not None and len(path) == 8
+    state = SearchState(problem_of(inst), path[1:])
+    state.implant(5, np.random.default_rng(0))
+    assert state.seq[: state.k].tolist() == list(path[1:]) and state.tabu.size == 0
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_until_limit_with_the_implant_stays_feasible_and_below_the_optimum(seed: int) -> None:
+    """The restarts until the limit (implant included) on small instances of every end
+    mode and cost kind: feasible, never above the DP's proven optimum."""
+    mode = MODES[seed % 3]
+    inst = random_instance(11, mode, "logistic" if seed % 2 else "constant", seed)
+    opt = dp.solve(inst)
+    r = gls.solve(inst, max_iterations=200, seed=seed, params={"until_limit": True})
+    assert r.path is not None and evaluate(inst, r.path).feasible
+    assert r.objective <= opt.objective + 1e-9 * max(1.0, abs(opt.objective))
 
 
 def test_refill_tails_at_least_the_path_tries_every_tail() -> None:
@@ -554,7 +610,7 @@ _WARM_CHECK = """
 import json
 from numba.core.registry import CPUDispatcher
 from figop_opt import Constant, Exponential, Logistic
-from figop_opt.generate import random_euclidean
+from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.heuristics import _kernels, exp, gls, op
 
 def signatures():
