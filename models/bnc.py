@@ -431,7 +431,8 @@ class _Search:
             mean = np.where(seen > 0, self.pc_sum.sum(axis=1) / np.maximum(seen, 1), 1.0)
             pc = np.where(count > 0, self.pc_sum[:, frac] / np.maximum(count, 1), mean[:, None])
             fv = f[frac]
-            score = np.maximum(pc[0] * fv, 1e-9) * np.maximum(pc[1] * (1.0 - fv), 1e-9)
+            with np.errstate(over="ignore"):  # rewards near 1e300: inf ranks first, valid
+                score = np.maximum(pc[0] * fv, 1e-9) * np.maximum(pc[1] * (1.0 - fv), 1e-9)
             t = int(frac[int(np.argmax(score))])
             return int(ys[t]), (t, 0, 0.0), float(f[t])
         arcs = np.abs(x[: self.lp.m] - 0.5)
