@@ -222,14 +222,9 @@ class GLSParams(Params):
         self._int("threads", 1, optional=True, most=MAX_THREADS)
         for name in ("max_alg", "or_opt_length", "patience", "refill_tails", "disturb_max"):
             self._int(name, 1, optional=True)
-        for name in (
-            "restarts",
-            "refill_length",
-            "repair_candidates",
-            "flip_length",
-            "implant_max",
-        ):
+        for name in ("restarts", "refill_length", "repair_candidates", "flip_length"):
             self._int(name, 0, optional=True)
+        self._int("implant_max", 0)
         self._number("disturb_fraction", 0.0, 1.0, open_low=True)
         self._number("scatter_fraction", 0.0, 1.0)
         self._number("refill_reach", 0.0, 1.0, open_low=True, optional=True)

@@ -304,6 +304,7 @@ def test_patience_stops_restarts_early_and_stays_feasible() -> None:
         ({"scatter_fraction": "0.1"}, TypeError, "GLSParams.scatter_fraction"),
         ({"implant_max": -1}, ValueError, "GLSParams.implant_max"),
         ({"implant_max": 1.5}, TypeError, "GLSParams.implant_max"),
+        ({"implant_max": None}, TypeError, "GLSParams.implant_max"),
         ({"nonsense": 1}, ValueError, "nonsense"),
     ],
 )
