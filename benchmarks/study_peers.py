@@ -22,7 +22,8 @@ instances within a gap) to ``--out``.
 
 ``--random 50,100,200`` adds generated FIG-OP instances (``figop random``, budgets 150
 and 250, ``--seeds``), whose reference is the best run: the sizes where FIG-GLS's
-quality at a robot's replanning budget (0.1 s) is measured.
+quality at a robot's replanning budget (0.1 s) is measured.  ``--shape clustered``
+draws them shaped as a robot's (``figop random --shape clustered``, budget 200).
 
 A run writes ``peers.csv`` after every instance; ``--resume`` keeps its rows and runs
 only the instances, limits and methods they lack (the same command line again after an
@@ -32,6 +33,8 @@ run with nothing left to run re-scores the study against the best known paths.
 Run:  python benchmarks/study_peers.py --out peers
       python benchmarks/study_peers.py --limits 1 --every 2 --out peers-quick
       python benchmarks/study_peers.py --sets "" --random 50,100,200 --limits 0.1,1,5
+      python benchmarks/study_peers.py --sets "" --random 50,100,200 --shape clustered \
+          --seeds 0,1,2,3,4,5 --out peers-clustered
 """
 
 from __future__ import annotations
@@ -90,11 +93,24 @@ def load(name: str, every: int) -> list[tuple[str, Instance, float]]:
     return out
 
 
-def generated(sizes: list[int], seeds: list[int]) -> list[tuple[str, Instance, float]]:
-    """``figop random`` instances (FIG-OP, free end, budgets 150 and 250) of the given
-    sizes; they have no certificate (reference: the best run)."""
-    from figop_opt.generate import random_euclidean
+def generated(
+    sizes: list[int], seeds: list[int], shape: str = "uniform"
+) -> list[tuple[str, Instance, float]]:
+    """Generated FIG-OP instances (free end) of the given sizes; they have no
+    certificate (reference: the best run).  ``uniform``: ``figop random``, budgets 150
+    and 250; ``clustered``: ``figop random --shape clustered`` (Gaussian clusters,
+    Pareto(1.5) rewards), budget 200, the costs asymmetric by a factor in [1, 1.3] on
+    odd seeds (as ``study_gls.py anytime --shape clustered``)."""
+    from figop_opt.generate import random_clustered, random_euclidean
 
+    if shape == "clustered":
+        return [
+            (f"clus-n{n:03d}-b200-s{seed}",
+             random_clustered(n, seed=seed, budget=200.0, asymmetry=0.3 if seed % 2 else 0.0),
+             0.0)
+            for n in sizes
+            for seed in seeds
+        ]  # fmt: skip
     return [
         (f"rand-n{n:03d}-b{budget:g}-s{seed}", random_euclidean(n, seed=seed, budget=budget), 0.0)
         for n in sizes
@@ -112,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="peers", help="output folder")
     ap.add_argument("--random", default="", help="also generated FIG-OP sizes, e.g. 50,100,200")
     ap.add_argument("--seeds", default="0,1,2", help="seeds of the generated instances")
+    ap.add_argument("--shape", default="uniform", choices=("uniform", "clustered"),
+                    help="the generated instances' shape")  # fmt: skip
     ap.add_argument("--resume", action="store_true", help="keep --out's rows, run the rest")
     args = ap.parse_args(argv)
     limits = [float(x) for x in args.limits.split(",")]
@@ -127,7 +145,8 @@ def main(argv: list[str] | None = None) -> int:
     sets = [(name, load(name, args.every)) for name in args.sets.split(",") if name]
     if args.random:
         sizes = [int(x) for x in args.random.split(",")]
-        sets.append(("generated", generated(sizes, [int(x) for x in args.seeds.split(",")])))
+        seeds = [int(x) for x in args.seeds.split(",")]
+        sets.append(("generated", generated(sizes, seeds, args.shape)))
     certs = {(name, file): cert for name, items in sets for file, _, cert in items}
     for r in rows:  # a certificate may have improved since the rows were written
         r["certificate"] = certs.get((str(r["set"]), str(r["instance"])), r["certificate"])
