@@ -54,3 +54,17 @@ def ea4op_score(path: Path, inst: Any) -> float | None:
         return None
     ref_path = solution_path(read_oplib_solution(sol), inst)
     return evaluate(inst, ref_path).objective + depot_score(inst)
+
+
+#: The budgets of the generated study instances, by shape.
+BUDGETS = {"uniform": (150.0, 250.0), "clustered": (200.0,)}
+
+
+def shaped(shape: str, n: int, budget: float, seed: int) -> Any:
+    """A study instance: ``random_euclidean``, or ``random_clustered`` (Gaussian clusters,
+    Pareto(1.5) rewards) with the costs asymmetric (factor in [1, 1.3]) on odd seeds."""
+    from figop_opt.generate import random_clustered, random_euclidean
+
+    if shape == "uniform":
+        return random_euclidean(n, seed=seed, budget=budget)
+    return random_clustered(n, seed=seed, budget=budget, asymmetry=0.3 if seed % 2 else 0.0)

@@ -43,11 +43,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _common import OP_DATA, depot_score, ea4op_score, machine
+from _common import BUDGETS, OP_DATA, depot_score, ea4op_score, machine, shaped
 
-from figop_opt import Constant, Exponential, Instance, evaluate
+from figop_opt import Constant, Exponential, evaluate
 from figop_opt.frontload import PAPER_FIG
-from figop_opt.generate import random_clustered, random_euclidean
+from figop_opt.generate import random_euclidean
 from figop_opt.heuristics import gls, op
 from figop_opt.io import read_instance
 from figop_opt.models import dp, routing
@@ -205,18 +205,6 @@ def versus_routing(seeds: int, limit: float) -> None:
             f"| {n} | {total} | {ge} ({100 * ge / total:.0f} %) | {better} | "
             f"{statistics.mean(diffs):+.3f} | {statistics.median(times):.3f} |"
         )
-
-
-#: The budgets of the anytime study, by instance shape.
-BUDGETS = {"uniform": (150.0, 250.0), "clustered": (200.0,)}
-
-
-def shaped(shape: str, n: int, budget: float, seed: int) -> Instance:
-    """A study instance: ``random_euclidean``, or ``random_clustered`` (Gaussian clusters,
-    Pareto(1.5) rewards) with the costs asymmetric (factor in [1, 1.3]) on odd seeds."""
-    if shape == "uniform":
-        return random_euclidean(n, seed=seed, budget=budget)
-    return random_clustered(n, seed=seed, budget=budget, asymmetry=0.3 if seed % 2 else 0.0)
 
 
 def anytime(

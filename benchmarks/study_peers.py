@@ -48,7 +48,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from _common import machine, median
+from _common import BUDGETS, machine, median, shaped
 from _peers import ortools_plain, pyvrp_available, pyvrp_solve
 
 from figop_opt import Instance, evaluate
@@ -96,25 +96,15 @@ def load(name: str, every: int) -> list[tuple[str, Instance, float]]:
 def generated(
     sizes: list[int], seeds: list[int], shape: str = "uniform"
 ) -> list[tuple[str, Instance, float]]:
-    """Generated FIG-OP instances (free end) of the given sizes; they have no
-    certificate (reference: the best run).  ``uniform``: ``figop random``, budgets 150
-    and 250; ``clustered``: ``figop random --shape clustered`` (Gaussian clusters,
-    Pareto(1.5) rewards), budget 200, the costs asymmetric by a factor in [1, 1.3] on
-    odd seeds (as ``study_gls.py anytime --shape clustered``)."""
-    from figop_opt.generate import random_clustered, random_euclidean
-
-    if shape == "clustered":
-        return [
-            (f"clus-n{n:03d}-b200-s{seed}",
-             random_clustered(n, seed=seed, budget=200.0, asymmetry=0.3 if seed % 2 else 0.0),
-             0.0)
-            for n in sizes
-            for seed in seeds
-        ]  # fmt: skip
+    """Generated FIG-OP instances (free end) of the given sizes, as the anytime study
+    draws them (``_common.shaped``: ``figop random``, budgets 150 and 250, or ``figop
+    random --shape clustered``, budget 200, asymmetric costs on odd seeds); they have
+    no certificate (reference: the best run)."""
+    prefix = {"uniform": "rand", "clustered": "clus"}[shape]
     return [
-        (f"rand-n{n:03d}-b{budget:g}-s{seed}", random_euclidean(n, seed=seed, budget=budget), 0.0)
+        (f"{prefix}-n{n:03d}-b{budget:g}-s{seed}", shaped(shape, n, budget, seed), 0.0)
         for n in sizes
-        for budget in (150.0, 250.0)
+        for budget in BUDGETS[shape]
         for seed in seeds
     ]
 

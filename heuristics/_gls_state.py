@@ -292,10 +292,9 @@ def _insertion_costs(p: Problem, path: Sequence[int], v: int) -> NDArray[np.floa
     return add
 
 
-def _removal_savings(p: Problem, path: Sequence[int]) -> NDArray[np.float64]:
-    """The cost saved by removing each node of ``path`` alone."""
-    walk = _walk(p, path)
-    k = len(path)
+def _removal_savings(p: Problem, walk: NDArray[np.int64], k: int) -> NDArray[np.float64]:
+    """The cost saved by removing each of the ``k`` visited nodes of ``walk`` (a
+    :func:`_walk`) alone."""
     before, inner, after = walk[:k], walk[1 : k + 1], walk[2:]
     saved: NDArray[np.float64] = p.C[before, inner].copy()
     m = len(after)  # the last node of a free end has no next node
@@ -313,7 +312,7 @@ def _drop_to_budget(p: Problem, path: list[int], last: Sequence[int]) -> list[in
         walk = _walk(p, path)
         if float(p.C[walk[:-1], walk[1:]].sum()) <= limit:
             break
-        worth = p.R[path] / np.maximum(_removal_savings(p, path), 1e-12)
+        worth = p.R[path] / np.maximum(_removal_savings(p, walk, len(path)), 1e-12)
         late = np.isin(path, last)
         if not late.all():
             worth[late] = np.inf
