@@ -117,14 +117,22 @@ class _Pricer:
 def _initial(arcs: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]],
              root: int, sink: int, size: int) -> NDArray[np.bool_]:  # fmt: skip
     """The first sparse set: every arc out of the root and into the sink, and the
-    :data:`NEIGHBOURS` cheapest arcs out of and into every node."""
+    :data:`NEIGHBOURS` cheapest arcs out of and into every node (picked by a partial
+    sort of each row and column of a dense cost matrix: O(n^2), where sorting the arcs
+    by node and cost took seconds at n = 2,000)."""
     tails, heads, cost = arcs
     keep: NDArray[np.bool_] = (tails == root) | (heads == sink)
-    for ends in (tails, heads):
-        order = np.lexsort((cost, ends))  # by node, then by cost
-        first = np.searchsorted(ends[order], np.arange(size), side="left")
-        rank = np.arange(order.size) - first[ends[order]]
-        keep[order[rank < NEIGHBOURS]] = True
+    dense = np.full((size, size), np.inf)
+    dense[tails, heads] = cost
+    index = np.full((size, size), -1, dtype=np.intp)
+    index[tails, heads] = np.arange(tails.size)
+    k = min(NEIGHBOURS, size)
+    for axis in (1, 0):  # out of every node, then into every node
+        near = np.argpartition(dense, k - 1, axis=axis)
+        near = near[:, :k] if axis == 1 else near[:k, :]
+        rows = np.arange(size)[:, None] if axis == 1 else np.arange(size)[None, :]
+        picked = index[rows, near] if axis == 1 else index[near, rows]
+        keep[picked[picked >= 0]] = True
     return keep
 
 

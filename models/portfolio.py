@@ -39,8 +39,11 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   path for all the time left, and up to
   :data:`~figop_opt.models.lp_bound.PRICED_MAX_NODES` the root LP on a sparse arc set
   priced against every arc (:mod:`figop_opt.models._priced`; of ``r_v F(e_v)`` for a
-  frontloaded ``F``); the best path comes with the smallest of their bound,
-  the knapsack bound and the reach bound
+  frontloaded ``F``); beside the bound stage (on a clock, with two threads) FIG-GLS
+  goes on with ``until_limit`` from its path, as the helper above (FIG-GLS on one
+  core for the whole limit instead, from the start, found paths 2-26 % worse on 5 of 7
+  instances of n = 600-2,000 in 10 s, 2-3 % better on 2); the best path comes with
+  the smallest of their bound, the knapsack bound and the reach bound
   (:func:`~figop_opt.models._common.reach_bound`, every reachable node at its earliest
   arrival), status ``TIME_LIMIT``.  The size is counted in O(n^2), before any cubic work.
 
@@ -365,7 +368,8 @@ def _unmodelled(
     modelled = least <= lp_bound.PRICED_MAX_NODES
     # FIG-GLS first, for at most the share of the time the bound stage leaves; its
     # default run mostly ends well before.  The bound stage then has all that is left,
-    # and starts from FIG-GLS's path (the branch-and-cut prunes and fixes against it).
+    # and starts from FIG-GLS's path (the branch-and-cut prunes and fixes against it);
+    # on a clock with two threads, FIG-GLS goes on beside it from its best path.
     res = gls.solve(
         instance, stop=crit.share(1.0 - prm.bound_share) if modelled else crit, seed=seed,
         initial=initial,
@@ -375,18 +379,34 @@ def _unmodelled(
         # A frontloaded F: the staircase's bound, far below the LP's of r_v F(e_v); past
         # the branch-and-cut's size, the LP on a priced sparse arc set.
         method = "lp" if instance.frontload.is_constant or not dense else "bnc"
-        found = METHODS[method](instance, stop=crit, seed=seed, initial=res.path)
+        helper = _Helper(instance, crit, seed, res.path) if _Helper.wanted(crit, [method]) else None
+        stage = METHODS[method]
+        if helper is not None and method in FED:
+            stage = functools.partial(FED[method], incumbents=helper.latest)
+        try:
+            found = stage(instance, stop=crit, seed=seed, initial=res.path)
+        finally:  # an interrupt or an error stops the helper too
+            if helper is not None:
+                helper.done.set()
         bound = min(bound, float(found.bound)) if found.bound is not None else bound
         stages.append((method, found))
-        if found.objective is not None and (
-            res.objective is None or found.objective > res.objective
-        ):
-            res = found
+        helped = helper.finish() if helper is not None else None
+        for later in (found, helped):
+            if (
+                later is not None
+                and later.objective is not None
+                and (res.objective is None or later.objective > res.objective)
+            ):
+                res = later
+        if helped is not None:
+            stages.append(("gls", helped))
     if res.objective is not None:
         bound = max(bound, res.objective)
     gap = _gap(res.objective, bound)
     status = Termination.OPTIMAL if gap <= prm.tolerance else Termination.TIME_LIMIT
-    runs = [_run_record(m, r) for m, r in stages[:-1]] + [_run_record(*stages[-1], bound)]
+    # The bound stage's record carries the answer's bound (the smallest of them all).
+    last = 1 if len(stages) > 1 else 0
+    runs = [_run_record(m, r, bound if k == last else None) for k, (m, r) in enumerate(stages)]
     order = [m for m, _ in stages]
     return Result.build(
         instance,

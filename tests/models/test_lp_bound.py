@@ -108,6 +108,24 @@ def _priced(inst: Instance, neighbours: int, monkeypatch: pytest.MonkeyPatch) ->
     return _priced_lp.priced_bound(inst, criterion(MaxIterations(2000)))
 
 
+@pytest.mark.parametrize("mode", MODES)
+def test_the_first_sparse_set_is_the_cheapest_arcs_of_every_node(mode: str) -> None:
+    """The priced LP's first arcs: those out of the root and into the sink, and the
+    NEIGHBOURS cheapest out of and into every node, as a plain sort per node picks them
+    (asymmetric costs, so no two arcs tie)."""
+    inst = random_clustered(60, seed=3, budget=120.0, end_mode=mode, asymmetry=0.3)
+    shell, arcs = lp_bound.arc_arrays(inst)
+    tails, heads, cost = arcs
+    size = inst.n + 1
+    got = _priced_lp._initial(arcs, inst.root, shell.sink, size)
+    want = (tails == inst.root) | (heads == shell.sink)
+    for ends in (tails, heads):
+        for v in range(size):
+            mine = np.flatnonzero(ends == v)
+            want[mine[np.argsort(cost[mine])[: _priced_lp.NEIGHBOURS]]] = True
+    assert got.sum() > 0 and np.array_equal(got, want)
+
+
 @pytest.mark.parametrize(("mode", "family", "seed"), CASES[::2])
 def test_the_priced_lp_is_at_least_the_brute_force_optimum(
     mode: str, family: str, seed: int, monkeypatch: pytest.MonkeyPatch

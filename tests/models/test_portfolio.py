@@ -239,6 +239,35 @@ def test_fig_gls_runs_beside_the_models_past_the_label_search() -> None:
     assert not [t for t in threading.enumerate() if t.name == "figop-exact-gls"]
 
 
+@pytest.mark.parametrize("frontload", [Constant(), None])
+def test_past_cpsat_fig_gls_goes_on_beside_the_bound_stage(frontload: Any) -> None:
+    """Past CP-SAT's size, under a time limit and a budget of two threads, FIG-GLS's
+    default run comes first and then goes on from its best path beside the bound stage
+    (the root LP for a constant F, the staircase's branch-and-cut, fed the helper's
+    paths, for a frontloaded one): the answer is the best path of the three runs, with
+    the bound stage's bound, and the helper's thread is gone when the call returns."""
+    import threading
+
+    from figop_opt.heuristics import gls
+    from figop_opt.models import cpsat
+    from figop_opt.threads import thread_budget
+
+    gls.warm_up()
+    kw = {} if frontload is None else {"frontload": frontload}
+    inst = random_euclidean(cpsat.MAX_NODES + 30, seed=4, budget=150.0, **kw)
+    with thread_budget(2):
+        res = portfolio.solve(inst, time_limit=3.0)
+    runs = res.stats["runs"]
+    stage = "lp" if frontload is not None else "bnc"
+    assert [r["method"] for r in runs] == ["gls", stage, "gls"]
+    assert res.solver == f"exact[gls+{stage}+gls]"
+    assert runs[2]["objective"] >= runs[0]["objective"] - 1e-9  # from the first's path
+    assert res.objective == pytest.approx(max(r["objective"] for r in runs))
+    assert evaluate(inst, res.path).objective == pytest.approx(res.objective)
+    assert res.objective <= res.bound == pytest.approx(runs[1]["bound"])
+    assert not [t for t in threading.enumerate() if t.name == "figop-exact-gls"]
+
+
 def test_the_branch_and_cut_takes_the_helpers_paths_while_it_runs(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
