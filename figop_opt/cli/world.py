@@ -69,6 +69,10 @@ def _seeds(text: str) -> list[int]:
         if not dash:
             out.append(seed_arg(token))
             continue
+        if not first.strip() or not last.strip():  # "-1", "3-": not a seed nor a range
+            raise argparse.ArgumentTypeError(
+                f"--seeds takes seeds >= 0 and ranges A-B, got {short_repr(token)}"
+            )
         a, b = seed_arg(first), seed_arg(last)
         if b < a or b - a >= MAX_SEEDS:
             raise argparse.ArgumentTypeError(
@@ -582,13 +586,17 @@ def _cmd_study(args: argparse.Namespace) -> int:
             threads=1 if args.dask is not None else max(1, cpus() // workers),
             roadmap=args.roadmap,
         )
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:
         raise UsageError(str(exc)) from None
     out = Path(args.out)
     check_output(args.out, folder=True)
     try:
         rows = study.run_study(out, jobs, workers=workers, dask=args.dask)
+    except ValueError as exc:  # the store (a symlink, a row of another study) or workers
+        raise UsageError(str(exc)) from None
     except (ImportError, OSError, TypeError) as exc:
+        if args.dask is None:
+            raise UsageError(f"{args.out}: {exc}") from None
         raise UsageError(f"--dask {args.dask!r}: {exc}") from None
     keys = {j.key for j in jobs}
     written = study.report([r for r in rows if r["key"] in keys], out)

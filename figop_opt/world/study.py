@@ -39,12 +39,15 @@ shown.  The missions run on a local process pool, or on a Dask cluster
 
 Resuming: the store is append-only; a killed study started again with the same folder
 skips the missions already there and runs the rest; a partly written last line is
-detected and dropped; a mission is never written twice.
+detected and dropped; a mission is never written twice.  A map file's missions are
+keyed by its content (:func:`world_digest`), so after the file or its image changed
+they run again, and the report holds the new ones only.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import logging
 import math
@@ -80,6 +83,7 @@ __all__ = [
     "read_rows",
     "report",
     "run_study",
+    "world_digest",
 ]
 
 logger = logging.getLogger(__name__)
@@ -114,12 +118,38 @@ class Job:
     threads: int = 1
     #: The topological map (:attr:`WorldParams.roadmap`).
     roadmap: str = "sparse"
+    #: A map file's content (:func:`world_digest`); empty for a generator.
+    digest: str = ""
 
     @property
     def key(self) -> str:
-        """The row's identity in the store (the roadmap named when not the default)."""
-        key = f"{self.kind}/{self.world}/{self.planner}/{self.seed}/{self.duration:g}"
+        """The row's identity in the store: a map file's world with its content's digest
+        (so that a study resumed after the file changed runs its missions again), and the
+        roadmap named when not the default."""
+        world = f"{self.world}@{self.digest}" if self.digest else self.world
+        key = f"{self.kind}/{world}/{self.planner}/{self.seed}/{self.duration:g}"
         return key if self.roadmap == "sparse" else f"{key}/{self.roadmap}"
+
+
+def world_digest(world: str) -> str:
+    """The first 16 hex digits of the SHA-256 of a map file's world as loaded (its
+    occupancy, risk, resolution, origin and start: the YAML and its image alike), or
+    ``""`` for a generator's name.
+
+    Raises
+    ------
+    ValueError, OSError
+        As :func:`~figop_opt.world.loaders.load_map`, for a file it cannot load.
+    """
+    if world in GENERATORS:
+        return ""
+    grid = load_map(world)
+    h = hashlib.sha256()
+    h.update(repr((grid.occupied.shape, grid.resolution, tuple(grid.origin), grid.start)).encode())
+    h.update(np.ascontiguousarray(grid.occupied, dtype=np.bool_).tobytes())
+    if grid.risk is not None:
+        h.update(np.ascontiguousarray(grid.risk, dtype=np.float64).tobytes())
+    return h.hexdigest()[:16]
 
 
 def jobs_for(
@@ -156,8 +186,12 @@ def jobs_for(
             )
     duration = float(duration)
     r = roadmap
+    digests = {w: world_digest(w) for w in worlds}
     jobs = [
-        Job("table", w, p, s, duration, threads, r) for w in worlds for p in planners for s in seeds
+        Job("table", w, p, s, duration, threads, r, digests[w])
+        for w in worlds
+        for p in planners
+        for s in seeds
     ]
     if regularization:
         jobs += [
@@ -171,7 +205,11 @@ def jobs_for(
             for p in ("FIG-OP", "Exact")
             for s in seeds
         ]
-        jobs += [Job("gap", w, "FIG-OP", s, duration, threads, r) for w in worlds for s in seeds]
+        jobs += [
+            Job("gap", w, "FIG-OP", s, duration, threads, r, digests[w])
+            for w in worlds
+            for s in seeds
+        ]
     return jobs
 
 

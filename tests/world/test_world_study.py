@@ -8,6 +8,7 @@ import csv
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from figop_opt.cli import main
@@ -230,12 +231,78 @@ def test_the_study_command_takes_seed_ranges_and_refuses_empty_lists(
 
     assert _seeds("0-2,5") == [0, 1, 2, 5] and _seeds("3") == [3]
     out = tmp_path / "st"
+    broken = tmp_path / "broken.yaml"  # its image is missing
+    broken.write_text("image: none.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n", "utf-8")
     for bad in (["--seeds", "5-1"], ["--seeds", "0-100000000000"], ["--seeds", "0-2,1"],
-                ["--planners", ",,,"], ["--worlds", " , "]):  # fmt: skip
+                ["--seeds", "-1"], ["--seeds", "3-"], ["--planners", ",,,"],
+                ["--worlds", " , "], ["--worlds", str(broken)]):  # fmt: skip
         try:
             code = main(["study", "missions", "--duration", "1", "--out", str(out), *bad])
         except SystemExit as exc:  # argparse's own errors
             code = exc.code  # type: ignore[assignment]
         err = capsys.readouterr().err.strip().splitlines()
-        assert code == 2 and len(err) == 1 and bad[0] in err[0], (bad, err)
+        assert code == 2 and len(err) == 1, (bad, err)
+        named = "none.pgm" if bad[1] == str(broken) else bad[0]  # the file it lacks
+        assert named in err[0], (bad, err)
+        if bad[0] == "--seeds":
+            assert repr(bad[1].split(",")[-1]) in err[0] or bad[1] in err[0], (bad, err)
         assert not out.exists()
+
+
+def _write_map(folder: Path, wall_col: int) -> Path:
+    """A 40 x 40 ROS map (PGM and YAML): walls on the border and one column."""
+    cells = np.full((40, 40), 254, dtype=np.uint8)
+    cells[[0, -1], :] = cells[:, [0, -1]] = 0
+    cells[5:30, wall_col] = 0
+    (folder / "room.pgm").write_bytes(b"P5\n40 40\n255\n" + cells.tobytes())
+    yaml = folder / "room.yaml"
+    yaml.write_text(
+        "image: room.pgm\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        encoding="utf-8",
+    )
+    return yaml
+
+
+def test_a_map_files_missions_run_again_once_the_file_changed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A map file's missions are keyed by its content: resumed with the same file, the
+    study runs nothing; after its image changed (the YAML as it was), it runs them
+    again under new keys, where it used to take the old rows for the new map."""
+    calls: list[str] = []
+    monkeypatch.setattr(study, "run_job", lambda job: calls.append(job.key) or {"key": job.key})
+    yaml = _write_map(tmp_path, wall_col=20)
+    first = jobs_for(["Greedy"], [str(yaml)], [0], 16.0, regularization=False)
+    assert first[0].digest == study.world_digest(str(yaml)) and len(first[0].digest) == 16
+    assert first[0].digest in first[0].key
+    assert jobs_for(["Greedy"], ["maze"], [0], 16.0, regularization=False)[0].digest == ""
+    out = tmp_path / "st"
+    run_study(out, first, workers=1, progress=False)
+    run_study(out, jobs_for(["Greedy"], [str(yaml)], [0], 16.0, regularization=False),
+              workers=1, progress=False)  # fmt: skip
+    assert calls == [first[0].key]
+    _write_map(tmp_path, wall_col=25)
+    again = jobs_for(["Greedy"], [str(yaml)], [0], 16.0, regularization=False)
+    assert again[0].key != first[0].key
+    rows = run_study(out, again, workers=1, progress=False)
+    assert calls == [first[0].key, again[0].key]
+    assert again[0].key in {r["key"] for r in rows}
+
+
+def test_a_store_that_is_a_symlink_is_one_line_and_the_target_untouched(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``figop study missions --out F`` where ``F/missions.jsonl`` links to another file:
+    exit 2 with one line naming the store (it was a traceback), the file unchanged."""
+    target = tmp_path / "notes.txt"
+    target.write_text("keep me\n", encoding="utf-8")
+    out = tmp_path / "st"
+    out.mkdir()
+    (out / "missions.jsonl").symlink_to(target)
+    argv = ["study", "missions", "--out", str(out), "--planners", "Greedy", "--worlds", "maze",
+            "--seeds", "0", "--duration", "1", "--no-regularization", "--workers", "1"]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missions.jsonl" in err[0] and "symlink" in err[0], err
+    assert target.read_text(encoding="utf-8") == "keep me\n"
