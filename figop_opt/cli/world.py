@@ -368,6 +368,16 @@ def _world_map(args: argparse.Namespace) -> GridMap:
         raise UsageError(f"--map {name}: {exc}") from None
 
 
+def _map_inputs(args: argparse.Namespace) -> list[str]:
+    """The files ``--map`` reads (a ROS YAML's image too), none for a generator: the
+    outputs must not be any of them."""
+    from figop_opt.world.loaders import map_files  # late: keeps --help light
+
+    if args.map is None or args.map in GENERATORS or not Path(args.map).exists():
+        return []
+    return map_files(args.map, resolution=args.resolution)
+
+
 def _mission(
     args: argparse.Namespace, grid: GridMap, hook: Any = None, on_plan: Any = None
 ) -> MissionTrace:
@@ -458,9 +468,10 @@ def _cmd_mission(args: argparse.Namespace) -> int:
     from figop_opt.world.render import render_coverage, render_world  # late: keeps --help light
 
     check_distinct({"--out": args.out, "--picture": args.picture, "--coverage": args.coverage})
-    check_output(args.out, inputs=[args.map], suffixes=(".json",))
+    inputs = [args.map, *_map_inputs(args)]
+    check_output(args.out, inputs=inputs, suffixes=(".json",))
     for option in (args.picture, args.coverage):
-        check_output(option, inputs=[args.map], suffixes=(".png",))
+        check_output(option, inputs=inputs, suffixes=(".png",))
     grid = _world_map(args)
     last: dict[str, Any] = {}
 
@@ -511,7 +522,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     from figop_opt.world.mission import MissionTrace  # late: keeps --help light
     from figop_opt.world.render import render_coverage, render_world  # late: keeps --help light
 
-    inputs = [args.map, *(args.trace or [])]
+    inputs = [args.map, *_map_inputs(args), *(args.trace or [])]
     check_distinct({"--out": args.out, "--coverage": args.coverage})
     check_output(args.out, inputs=inputs, suffixes=(".png",))
     check_output(args.coverage, inputs=inputs, suffixes=(".png",))

@@ -1,10 +1,11 @@
 """Readers of real 2D maps into :class:`~figop_opt.world.grid.GridMap`.
 
 - ROS map_server: a YAML file (``image``, ``resolution``, ``origin``, ``negate``,
-  ``occupied_thresh``, ``free_thresh``), read with PyYAML, and its PGM, decoded by
-  Pillow; a cell is occupied when its occupancy probability ``p`` (``(255 - v) / 255``,
-  or ``v / 255`` with ``negate``) is above ``occupied_thresh``, free when below
-  ``free_thresh``, and unknown otherwise; unknown cells are obstacles of the true world.
+  ``occupied_thresh``, ``free_thresh``), read with PyYAML, and its PGM (or PNG, BMP or
+  GIF: their luminance), decoded by Pillow; a cell is occupied when its occupancy
+  probability ``p`` (``(255 - v) / 255``, or ``v / 255`` with ``negate``) is above
+  ``occupied_thresh``, free when below ``free_thresh``, and unknown otherwise; unknown
+  cells are obstacles of the true world.
 - PNG (or any bitmap imageio reads) with a given resolution: dark pixels (luminance under
   ``threshold``) are obstacles.
 - Moving AI ``.map`` grids (``type``/``height``/``width``/``map`` header, or the
@@ -32,7 +33,15 @@ from figop_opt.io.errors import INTEGER, FormatError
 from figop_opt.io.reading import confined, read_bytes
 from figop_opt.world.grid import MAX_CELLS, GridMap
 
-__all__ = ["load_map", "load_mine24", "load_movingai", "load_pgm", "load_png", "load_ros_map"]
+__all__ = [
+    "load_map",
+    "load_mine24",
+    "map_files",
+    "load_movingai",
+    "load_pgm",
+    "load_png",
+    "load_ros_map",
+]
 
 PathLike = str | os.PathLike[str]
 
@@ -183,7 +192,8 @@ def load_pgm(
     free_thresh: float = 0.196,
     name: str | None = None,
 ) -> GridMap:
-    """A PGM with map_server semantics (see the module docstring).
+    """A PGM with map_server semantics (see the module docstring); a PNG, BMP or GIF
+    (its luminance, as map_server reads it) too.
 
     Raises
     ------
@@ -198,7 +208,7 @@ def load_pgm(
             f"thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1, "
             f"got free_thresh={free_thresh!r}, occupied_thresh={occupied_thresh!r}"
         )
-    pixels = _pgm(_read_bytes(path), source)
+    pixels, kind = _ros_pixels(_read_bytes(path), source)
     p = pixels / 255.0 if negate else (255.0 - pixels) / 255.0
     free = p < free_thresh
     occupied = ~free  # occupied and unknown: obstacles of the true world
@@ -209,14 +219,15 @@ def load_pgm(
         name=name or Path(source).name,
         meta={
             "source": Path(source).name,
-            "format": "pgm",
+            "format": kind,
             "unknown_cells": int(((p >= free_thresh) & (p <= occupied_thresh)).sum()),
         },
     )
 
 
 def load_ros_map(path: PathLike) -> GridMap:
-    """A ROS map_server map from its YAML file (the PGM named by ``image``, beside it).
+    """A ROS map_server map from its YAML file (the image named by ``image``, beside it:
+    a PGM, or a PNG, BMP or GIF).
 
     Raises
     ------
@@ -310,10 +321,26 @@ def load_png(path: PathLike, resolution: float, *, threshold: float = 0.5) -> Gr
         When the file is not an image imageio can read, is damaged, or has a size out
         of those bounds.
     """
+    source = os.fspath(path)
+    img, alpha = _bitmap(_read_bytes(path), source)
+    top = 65535.0 if img.max() > 255 else 255.0
+    occupied = img < threshold * top
+    if alpha is not None:
+        occupied |= alpha < 0.5 * (65535.0 if alpha.max() > 255 else 255.0)
+    return GridMap(
+        np.flipud(occupied),
+        resolution,
+        name=Path(source).name,
+        meta={"source": Path(source).name, "format": "png", "threshold": threshold},
+    )
+
+
+def _bitmap(data: bytes, source: str) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """A PNG, BMP or GIF decoded to luminance (0-255, or 0-65535 for 16 bits), top row
+    first, and its alpha channel (None without one), after its header's size is checked
+    against :data:`MIN_SIDE` and :data:`~figop_opt.world.grid.MAX_CELLS`."""
     import imageio.v3 as iio  # optional (scikit-image's dependency): only this reader
 
-    source = os.fspath(path)
-    data = _read_bytes(path)
     width, height = _image_size(data, source)
     if width < MIN_SIDE or height < MIN_SIDE:
         raise FormatError(
@@ -344,16 +371,17 @@ def load_png(path: PathLike, resolution: float, *, threshold: float = 0.5) -> Gr
         )
     if img.ndim != 2:
         raise FormatError(f"unexpected image shape {img.shape}", source=source)
-    top = 65535.0 if img.max() > 255 else 255.0
-    occupied = img < threshold * top
-    if alpha is not None:
-        occupied |= alpha < 0.5 * (65535.0 if alpha.max() > 255 else 255.0)
-    return GridMap(
-        np.flipud(occupied),
-        resolution,
-        name=Path(source).name,
-        meta={"source": Path(source).name, "format": "png", "threshold": threshold},
-    )
+    return img, alpha
+
+
+def _ros_pixels(data: bytes, source: str) -> tuple[NDArray[np.float64], str]:
+    """A map_server image's grey values in [0, 255], top row first, and its format: a
+    PGM, or a PNG, BMP or GIF (map_server reads those too; colour is taken as its
+    luminance)."""
+    if data.startswith((PNG_SIGNATURE, b"BM", b"GIF8")):
+        img, _ = _bitmap(data, source)
+        return img * (255.0 / (65535.0 if img.max() > 255 else 255.0)), "png"
+    return _pgm(data, source), "pgm"
 
 
 def load_movingai(path: PathLike, resolution: float = 1.0) -> GridMap:
@@ -468,6 +496,27 @@ def load_mine24(path: PathLike, *, tunnel_width: float = 4.0, resolution: float 
         name=Path(source).name,
         meta={"source": Path(source).name, "format": "mine24", "tunnel_width": tw},
     )
+
+
+def map_files(path: PathLike, *, resolution: float | None = None) -> list[str]:
+    """The files :func:`load_map` reads for ``path``: a ROS YAML and the image it names
+    (a ``.pgm`` with its ``.yaml`` beside it, and no ``resolution``: all three), else
+    the file alone; so that a command can refuse to write over any of them.  A YAML it
+    cannot read counts alone (loading it fails later, naming the problem)."""
+    p = Path(path)
+    ext = p.suffix.lower()
+    files = [os.fspath(p)]
+    if ext == ".pgm" and resolution is None and p.with_suffix(".yaml").exists():
+        p, ext = p.with_suffix(".yaml"), ".yaml"
+        files.append(os.fspath(p))
+    if ext in (".yaml", ".yml"):
+        try:
+            image = _ros_yaml(_read_bytes(p), os.fspath(p)).get("image")
+            if isinstance(image, str):
+                files.append(os.fspath(confined(p.parent, image, field="image", source=str(p))))
+        except (FormatError, OSError, ValueError):
+            pass
+    return files
 
 
 def load_map(path: PathLike, *, resolution: float | None = None, **options: Any) -> GridMap:

@@ -13,6 +13,7 @@ import shutil
 import stat
 from pathlib import Path
 
+import numpy as np
 import pytest
 from helpers import DATA
 
@@ -169,6 +170,33 @@ def test_outputs_that_would_destroy_or_mislabel_are_refused_first(
         ["random-set", str(tmp_path / "set"), "--nodes", "5", "--seeds", "1,1"], capsys
     )
     assert "--seeds: 1 is given twice" in msg and not (tmp_path / "set").exists()
+
+
+def test_no_picture_overwrites_the_image_a_map_yaml_names(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A ROS map's YAML may name a PNG: ``figop mission --picture``/``--coverage`` and
+    ``figop show --out``/``--coverage`` on that PNG are refused before the mission, one
+    line, and the image is the same bytes after."""
+    from PIL import Image
+
+    cells = np.full((40, 40), 254, dtype=np.uint8)
+    cells[[0, -1], :] = cells[:, [0, -1]] = 0
+    image = tmp_path / "room.png"
+    Image.fromarray(cells).save(image)
+    yaml = tmp_path / "room.yaml"
+    yaml.write_text("image: room.png\nresolution: 0.5\norigin: [0, 0, 0]\n", encoding="utf-8")
+    before = image.read_bytes()
+    trace = str(tmp_path / "t.json")
+    common = ["--map", str(yaml), "--planner", "Greedy", "--duration", "5"]
+    other = str(tmp_path / "w.png")
+    for argv in (["mission", *common, "--out", trace, "--picture", str(image)],
+                 ["mission", *common, "--out", trace, "--coverage", str(image)],
+                 ["show", *common, "--out", str(image)],
+                 ["show", *common, "--out", other, "--coverage", str(image)]):  # fmt: skip
+        assert "overwrite the input" in one_line_exit_2(argv, capsys), argv
+        assert image.read_bytes() == before
+    assert not (tmp_path / "t.json").exists() and not (tmp_path / "w.png").exists()
 
 
 @pytest.mark.parametrize("link", ["name", "symlink", "hardlink"])

@@ -289,6 +289,54 @@ def test_pgm_semantics_unknown_is_obstacle_and_rows_flip(tmp_path: Path) -> None
     assert np.array_equal(r.occupied, g.occupied)
 
 
+@pytest.mark.parametrize("ext", ["png", "bmp", "gif"])
+def test_a_map_yaml_may_name_a_png_bmp_or_gif_image(ext: str, tmp_path: Path) -> None:
+    """map_server reads any image its library decodes, and ROS maps are often PNGs: the
+    same values as a PGM give the same grid (colour as its luminance), and a big image
+    is refused from its header, naming the image."""
+    from PIL import Image
+
+    px = np.array([[254, 0, 205, 254], [254, 254, 254, 0], [0, 254, 254, 254]], dtype=np.uint8)
+    _write_pgm(tmp_path / "m.pgm", px)
+    Image.fromarray(px).save(tmp_path / f"m.{ext}")
+    Image.fromarray(np.stack([px] * 3, axis=-1)).save(tmp_path / f"rgb.{ext}")
+    cfg = "resolution: 0.25\norigin: [-1.5, 2.0, 0.0]\nnegate: 0\n"
+    grids = {}
+    for image in ("m.pgm", f"m.{ext}", f"rgb.{ext}"):
+        (tmp_path / "m.yaml").write_text(f"image: {image}\n{cfg}", encoding="utf-8")
+        grids[image] = load_ros_map(tmp_path / "m.yaml")
+    want = grids["m.pgm"]
+    for image, got in grids.items():
+        assert np.array_equal(got.occupied, want.occupied), image
+        assert got.meta["unknown_cells"] == want.meta["unknown_cells"] == 1
+        assert got.resolution == 0.25 and got.origin == (-1.5, 2.0)
+    if ext == "png":
+        header = (12_000).to_bytes(4, "big") * 2 + bytes([8, 0, 0, 0, 0])
+        big = (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
+               + _png_chunk(b"IDAT", b"") + _png_chunk(b"IEND", b""))  # fmt: skip
+        (tmp_path / "big.png").write_bytes(big)
+        (tmp_path / "m.yaml").write_text(f"image: big.png\n{cfg}", encoding="utf-8")
+        with pytest.raises(FormatError, match=r"big\.png: an image of 12000 x 12000 pixels"):
+            load_ros_map(tmp_path / "m.yaml")
+
+
+def test_map_files_names_a_yamls_image_too(tmp_path: Path) -> None:
+    """The files a map is read from, so that no output overwrites one: a YAML and its
+    image; a PGM with its YAML beside it, all three (not with a resolution given); any
+    other file alone; a YAML that cannot be read alone."""
+    from figop_opt.world.loaders import map_files
+
+    _write_pgm(tmp_path / "m.pgm", np.array([[254, 0], [254, 254]]))
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.5\n", encoding="utf-8")
+    y, pgm = str(tmp_path / "m.yaml"), str(tmp_path / "m.pgm")
+    assert map_files(y) == [y, pgm]
+    assert map_files(pgm) == [pgm, y, pgm]
+    assert map_files(pgm, resolution=0.5) == [pgm]
+    assert map_files(tmp_path / "x.png") == [str(tmp_path / "x.png")]
+    (tmp_path / "bad.yaml").write_text("image: [", encoding="utf-8")
+    assert map_files(tmp_path / "bad.yaml") == [str(tmp_path / "bad.yaml")]
+
+
 def test_a_map_yaml_reads_yaml_1_2_floats_as_numbers(tmp_path: Path) -> None:
     """ROS's yaml-cpp reads ``2.5e-1`` and ``1e1`` as numbers; PyYAML's YAML 1.1 as
     strings: the loader takes YAML 1.2's floats, and a quoted one stays a string."""
