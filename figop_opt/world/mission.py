@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from figop_opt._values import short_repr
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Frontload
 from figop_opt.instance import Instance, Key
@@ -303,14 +304,30 @@ class MissionTrace:
             raise ValueError("mission trace: field 'episodes' must be a list")
         fields = list(Episode.__dataclass_fields__)
         required = [f for f in fields if Episode.__dataclass_fields__[f].default is MISSING]
+        top = {f: data[f] for f in names if f in data}
+        for name, value in top.items():
+            _check_field(name, value, _TRACE_FIELDS[name])
+        if top["reachable_area"] <= 0:
+            raise ValueError(
+                f"mission trace: field 'reachable_area' must be > 0, got {top['reachable_area']!r}"
+            )
         episodes = []
+        last = 0.0
         for k, e in enumerate(data["episodes"]):
             if not isinstance(e, dict) or set(required) - set(e):
                 raise ValueError(f"mission trace: episodes[{k}] lacks fields of {required}")
             row = {f: e[f] for f in fields if f in e}
-            row["pose"] = tuple(row["pose"])
+            for name, value in row.items():
+                _check_field(f"episodes[{k}].{name}", value, _EPISODE_FIELDS[name])
+            if row["time"] < last or row["time"] > top["end_time"]:
+                raise ValueError(
+                    f"mission trace: episodes[{k}].time {row['time']!r} is not between the "
+                    f"episode before ({last!r}) and end_time ({top['end_time']!r})"
+                )
+            last = row["time"]
+            row["pose"] = (float(row["pose"][0]), float(row["pose"][1]))
             episodes.append(Episode(**row))
-        return cls(**{f: data[f] for f in names if f in data}, episodes=episodes)
+        return cls(**top, episodes=episodes)
 
     @classmethod
     def from_json(cls, text: str) -> MissionTrace:
@@ -320,6 +337,67 @@ class MissionTrace:
         except FormatError as exc:
             raise ValueError(f"mission trace: not JSON: {exc.message}") from None
         return cls.from_dict(data)
+
+
+#: The kinds of a trace file's fields: ``text``, ``number`` (finite, >= 0), ``real``
+#: (finite), ``count`` (int >= 0), ``pose`` (two finite numbers), ``change`` (one of
+#: :data:`CHANGES`), ``flag`` (a bool); ``?`` after a kind: or null.
+_TRACE_FIELDS = {
+    "map_name": "text", "map_digest": "text", "reachable_area": "number",
+    "duration": "number", "speed": "number", "end_time": "number", "end_reason": "text",
+    "final_free_coverage": "number", "final_coverage": "number", "travelled": "number",
+    "turning": "number", "wall_time": "number", "planner": "text",
+}  # fmt: skip
+_EPISODE_FIELDS = {
+    "time": "number", "pose": "pose", "coverage": "number", "free_coverage": "number",
+    "clusters": "count", "sense_time": "number", "update_time": "number",
+    "planning_time": "number", "target": "text?", "heading": "real?", "objective": "real?",
+    "target_cost": "number?", "change": "change?", "driven": "number",
+    "idle_driven": "number", "proved": "flag?",
+}  # fmt: skip
+
+#: The longest text a trace field may hold (a map's or planner's name, a node key).
+_MAX_TEXT = 1000
+
+
+def _check_field(name: str, value: Any, kind: str) -> None:
+    """Refuse a trace field that is not of its ``kind`` (see :data:`_TRACE_FIELDS`),
+    naming it and the value."""
+    if kind.endswith("?"):
+        if value is None:
+            return
+        kind = kind[:-1]
+    if kind == "text":
+        ok = isinstance(value, str) and len(value) <= _MAX_TEXT and value.isprintable()
+        want = f"a printable string of at most {_MAX_TEXT} characters"
+    elif kind == "flag":
+        ok, want = isinstance(value, bool), "true or false"
+    elif kind == "change":
+        ok, want = value in CHANGES, f"one of {', '.join(CHANGES)}"
+    elif kind == "count":
+        ok = isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 2**31
+        want = "an integer >= 0"
+    elif kind == "pose":
+        ok = (
+            isinstance(value, list) and len(value) == 2
+            and all(_real(v) and abs(v) < 1e12 for v in value)
+        )  # fmt: skip
+        want = "a list [x, y] of two finite numbers"
+    else:
+        ok = _real(value) and (kind == "real" or value >= 0)
+        want = "a finite number" + (" >= 0" if kind == "number" else "")
+    if not ok:
+        raise ValueError(f"mission trace: field {name!r} must be {want}, got {short_repr(value)}")
+
+
+def _real(value: Any) -> bool:
+    """Whether ``value`` is an int or float (not a bool) that is finite as a float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:  # an int past a float
+        return False
 
 
 def _positive(name: str, value: float, minimum: float = 0.0) -> float:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -276,3 +277,56 @@ def test_cli_mission_with_the_exact_planner(tmp_path: Path) -> None:
                  "--out", str(trace)]) == 0  # fmt: skip
     back = MissionTrace.from_json(trace.read_text())
     assert back.episodes and all(isinstance(e.proved, bool) for e in back.episodes)
+
+
+def _trace_dict() -> dict[str, Any]:
+    episode = {"time": 0.0, "pose": [1.0, 2.0], "coverage": 10.0, "free_coverage": 8.0,
+               "clusters": 3, "sense_time": 0.0, "update_time": 0.01, "planning_time": 0.01,
+               "target": "c1", "heading": 0.5, "objective": 4.0, "target_cost": 3.0,
+               "change": None, "driven": 0.0, "idle_driven": 0.0, "proved": None}  # fmt: skip
+    return {"map_name": "maze", "map_digest": "ab", "reachable_area": 100.0, "duration": 60.0,
+            "speed": 1.0, "episodes": [episode, {**episode, "time": 2.0, "change": "reached"}],
+            "end_time": 4.0, "end_reason": "time", "final_free_coverage": 20.0,
+            "final_coverage": 25.0, "travelled": 4.0, "turning": 0.0, "wall_time": 1.0,
+            "planner": "FIG-OP"}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "fragment"),
+    [
+        (("reachable_area",), 0, "'reachable_area' must be > 0"),
+        (("reachable_area",), -5.0, "'reachable_area' must be a finite number >= 0"),
+        (("duration",), "60", "'duration' must be a finite number"),
+        (("end_time",), True, "'end_time' must be a finite number"),
+        (("speed",), 10**400, "'speed' must be a finite number"),
+        (("map_name",), "a\nb\x1b[31m", "'map_name' must be a printable string"),
+        (("planner",), "x" * 5000, "'planner' must be a printable string of at most 1000"),
+        (("episodes", 0, "pose"), 5, r"'episodes\[0\].pose' must be a list \[x, y\]"),
+        (("episodes", 0, "pose"), [1.0, 2.0, 3.0], r"'episodes\[0\].pose' must be a list"),
+        (("episodes", 1, "clusters"), 2.5, r"'episodes\[1\].clusters' must be an integer"),
+        (("episodes", 1, "change"), "teleported", r"'episodes\[1\].change' must be one of"),
+        (("episodes", 1, "proved"), "false", r"'episodes\[1\].proved' must be true or false"),
+        (("episodes", 1, "target"), 7, r"'episodes\[1\].target' must be a printable"),
+        (("episodes", 1, "time"), -1.0, r"'episodes\[1\].time' must be a finite number >= 0"),
+        (("episodes", 1, "time"), 9.0, r"episodes\[1\].time 9.0 is not between"),
+        (("episodes", 0, "time"), 3.0, r"episodes\[1\].time 2.0 is not between"),
+    ],
+)
+def test_a_trace_file_with_a_field_out_of_kind_is_refused_naming_it(
+    path: tuple[Any, ...], value: Any, fragment: str
+) -> None:
+    """Every field of a trace file is checked for its kind and range when read (a zero
+    reachable area was a ZeroDivisionError in ``figop show``, a negative one printed
+    -2555 %, episodes out of time order were taken, a name with control characters
+    was printed to the terminal); a well-formed one is read as it was written."""
+    good = _trace_dict()
+    back = MissionTrace.from_dict(good)
+    assert back.to_dict() == {**good, "episodes": [
+        {**e, "pose": tuple(e["pose"])} for e in good["episodes"]]}  # fmt: skip
+    bad = _trace_dict()
+    where: Any = bad
+    for step in path[:-1]:
+        where = where[step]
+    where[path[-1]] = value
+    with pytest.raises(ValueError, match=fragment):
+        MissionTrace.from_dict(bad)
