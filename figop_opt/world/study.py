@@ -78,6 +78,7 @@ __all__ = [
     "PAPER",
     "PLANNERS",
     "Job",
+    "check_rows",
     "jobs_for",
     "paired",
     "read_rows",
@@ -414,10 +415,84 @@ def run_study(
     """
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
+    store = RowStore(folder / "missions.jsonl")
+    check_rows(store.rows(), jobs, store.path)
     return run_tasks(
-        jobs, run_job, RowStore(folder / "missions.jsonl"), _job_key,
+        jobs, run_job, store, _job_key,
         workers=workers, progress=progress, unit="mission", dask=dask,
     )  # fmt: skip
+
+
+#: A study row's fields by kind (as :func:`figop_opt.world.mission._check_field`
+#: reads them): the identity, then :func:`summarize`'s figures.
+_ROW_KINDS: dict[str, str] = {
+    "kind": "text", "world": "text", "planner": "text", "roadmap": "text", "seed": "count",
+    "map": "text", "end_reason": "text", "duration": "number", "end_time": "number",
+    "reachable_area": "number", "rate": "number", "free_rate": "number",
+    "coverage_30": "number", "free_coverage_30": "number", "final_coverage": "number",
+    "final_free_coverage": "number", "t95": "number?", "planning_mean": "number",
+    "planning_sd": "number", "episodes": "count", "reversals": "count",
+    "reversal_share": "number", "reached": "count", "vanished": "count", "merged": "count",
+    "replanned": "count", "area_per_metre": "number", "idle_share": "number",
+    "travelled": "number", "turning": "number", "target_cost": "number?",
+    "proved_share": "number?", "wall_time": "number",
+}  # fmt: skip
+
+
+def check_rows(rows: Sequence[dict[str, Any]], jobs: Sequence[Job], store: Path) -> None:
+    """Check the stored rows of ``jobs`` before they count: each holds every figure of
+    its kind (a finite number, a count, a name), its identity is its key's job, and its
+    curve, headings and gaps are lists of numbers; rows of other jobs are left alone.
+
+    Raises
+    ------
+    ValueError
+        Naming the store, the row and the field (a damaged or forged store: remove the
+        row, or run the study into a new folder).
+    """
+    from figop_opt.world.mission import _check_field  # the trace reader's kinds
+
+    by_key = {j.key: j for j in jobs}
+    for r in rows:
+        job = by_key.get(r.get("key"))  # type: ignore[arg-type]
+        if job is None:
+            continue
+        where = f"{store}: row {job.key!r}"
+        try:
+            for name, kind in _ROW_KINDS.items():
+                if name not in r:
+                    raise ValueError(f"field {name!r} is missing")
+                _check_field(name, r[name], kind)
+            for name in ("kind", "world", "planner", "seed", "roadmap"):
+                if r[name] != getattr(job, name):
+                    raise ValueError(f"field {name!r} is {r[name]!r}, its key's is "
+                                     f"{getattr(job, name)!r}")  # fmt: skip
+            if r["duration"] != job.duration or r["reachable_area"] <= 0:
+                raise ValueError("its duration or reachable area is not its job's")
+            _check_lists(r, job)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {str(exc).removeprefix('mission trace: ')}") from None
+
+
+def _check_lists(r: dict[str, Any], job: Job) -> None:
+    """A row's curve (``[t, footprint, free]`` triples), headings and gaps."""
+    from figop_opt.world.mission import _real
+
+    curve = r.get("curve")
+    if not isinstance(curve, list) or not all(
+        isinstance(c, list) and len(c) == 3 and all(_real(v) and v >= 0 for v in c) for c in curve
+    ):
+        raise ValueError("field 'curve' must be a list of [t, footprint, free] of numbers >= 0")
+    if job.kind == "regularization":
+        h = r.get("headings")
+        if not isinstance(h, list) or not all(_real(v) for v in h):
+            raise ValueError("field 'headings' must be a list of numbers")
+    if job.kind == "gap":
+        gaps = r.get("gaps")
+        if not isinstance(gaps, list) or not all(
+            isinstance(g, dict) and (g.get("gap") is None or _real(g.get("gap"))) for g in gaps
+        ):
+            raise ValueError("field 'gaps' must be a list of records with a numeric 'gap'")
 
 
 # -- the report --------------------------------------------------------------------------

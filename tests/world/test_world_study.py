@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -271,7 +272,8 @@ def test_a_map_files_missions_run_again_once_the_file_changed(
     study runs nothing; after its image changed (the YAML as it was), it runs them
     again under new keys, where it used to take the old rows for the new map."""
     calls: list[str] = []
-    monkeypatch.setattr(study, "run_job", lambda job: calls.append(job.key) or {"key": job.key})
+    real = study.run_job
+    monkeypatch.setattr(study, "run_job", lambda job: calls.append(job.key) or real(job))
     yaml = _write_map(tmp_path, wall_col=20)
     first = jobs_for(["Greedy"], [str(yaml)], [0], 16.0, regularization=False)
     assert first[0].digest == study.world_digest(str(yaml)) and len(first[0].digest) == 16
@@ -306,3 +308,31 @@ def test_a_store_that_is_a_symlink_is_one_line_and_the_target_untouched(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "missions.jsonl" in err[0] and "symlink" in err[0], err
     assert target.read_text(encoding="utf-8") == "keep me\n"
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "fragment"),
+    [
+        ("rate", "abc", "field 'rate' must be a finite number >= 0, got 'abc'"),
+        ("t95", "x", "field 't95' must be a finite number"),
+        ("episodes", -1, "field 'episodes' must be an integer >= 0"),
+        ("seed", 3, "field 'seed' is 3, its key's is 0"),
+        ("planner", "OP", "field 'planner' is 'OP', its key's is 'Greedy'"),
+        ("curve", [[0, "a", 1]], "field 'curve' must be a list"),
+        ("final_coverage", None, "field 'final_coverage' must be a finite number"),
+    ],
+)
+def test_a_forged_or_damaged_row_is_refused_naming_it(
+    field: str, value: object, fragment: str, tmp_path: Path
+) -> None:
+    """The stored rows of a study's missions are checked before they count (a string
+    for a rate was a TypeError traceback in the report; a row under another planner's
+    key was pooled with it): a ValueError naming the store, the row and the field."""
+    jobs = _jobs([0])
+    run_study(tmp_path, jobs, workers=1, progress=False)
+    store = tmp_path / "missions.jsonl"
+    row = json.loads(store.read_text(encoding="utf-8"))
+    study.check_rows([row], jobs, store)  # as written: it holds
+    store.write_text(json.dumps({**row, field: value}) + "\n", encoding="utf-8")
+    with pytest.raises(ValueError, match=re.escape(f"row {jobs[0].key!r}: {fragment}")):
+        run_study(tmp_path, jobs, workers=1, progress=False)
