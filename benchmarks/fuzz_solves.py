@@ -2,7 +2,9 @@
 (``lp``) on random small instances, checked against a brute-force optimum
 (hostile-input issue): 0 infeasible paths, 0 results the evaluator
 scores differently, 0 bounds below the optimum, 0 false OPTIMAL, 0 heuristic objectives
-above it, and no exception other than a ValueError refusal.
+above it, and no exception other than a ValueError refusal; with ``--scaled``, also 0
+heuristic objectives more than 0.1 % below the same solver's with the rewards divided
+back by their factor.
 
 The instances are drawn to be awkward rather than typical: 2 to 9 nodes; Euclidean,
 asymmetric, non-metric, zero-cost and duplicate-point costs; rewards of 0, equal
@@ -130,8 +132,35 @@ def check(seed: int, scaled: bool = False) -> list[tuple[str, str]]:
         except Exception:
             out.append((name, "EXCEPTION " + traceback.format_exc(limit=2).splitlines()[-1]))
             continue
-        out.append((name, _verdict(inst, res, optimum, scale, bound_only=name == "lp")))
+        verdict = _verdict(inst, res, optimum, scale, bound_only=name == "lp")
+        if verdict == "ok" and scaled and name != "lp" and not SOLVERS[name].exact:
+            verdict = _scale_free(name, seed, res, unit)
+        out.append((name, verdict))
     return out
+
+
+def _scale_free(name: str, seed: int, res: Any, unit: float) -> str:
+    """A heuristic's objective on the scaled instance (divided by the reward factor)
+    against its objective on that instance with its rewards divided back (the same
+    costs and ``F``, which the cost factor changes): "SCALE-DEPENDENT" when it is more
+    than 0.1 % lower (rewards of 1e-12 once gave every heuristic the root alone)."""
+    inst = draw(seed, True)
+    back = inst.replace(rewards=np.asarray(inst.rewards) / scales(seed)[0])
+    found = get_solver(name).solve(back, seed=seed, **_kwargs(name))
+    if found.path == res.path:  # the same answer (its score may underflow once scaled)
+        return "ok"
+    plain, scaled = _own(found), _own(res) / unit
+    if scaled < plain - 1e-3 * abs(plain):
+        return "SCALE-DEPENDENT"
+    return "ok"
+
+
+def _own(res: Any) -> float:
+    """The objective a heuristic searched for: a GLS baseline's under its own ``F``
+    (the OP baseline's paths of one score under ``F = 1`` differ under the instance's),
+    else the result's."""
+    own = res.stats.get("own_objective") if res.stats else None
+    return float(own if own is not None else res.objective)
 
 
 def _verdict(inst: Instance, res: Any, optimum: float, scale: float, bound_only: bool) -> str:

@@ -135,10 +135,16 @@ class Problem:
     root: int
     tail: int
     near: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int64))
+    reward_exp: int = 0
 
     @property
     def n(self) -> int:
         return int(self.C.shape[0])
+
+    def objective(self, internal: float) -> float:
+        """An objective of the kernels (rewards times ``2**reward_exp``) in the
+        instance's units."""
+        return math.ldexp(float(internal), -self.reward_exp)
 
 
 def _is_metric(costs: NDArray[np.float64], ip: NDArray[np.int64]) -> bool:
@@ -211,6 +217,10 @@ def problem_of(
     if tail >= 0:
         used[tail] = True
         rewards[tail] = 0.0
+    reward_exp = _reward_exp(instance, rewards, tail_reward)
+    if reward_exp:
+        rewards = np.ldexp(rewards, reward_exp)
+        tail_reward = math.ldexp(tail_reward, reward_exp)
     par = np.zeros(len(kern.PAR), dtype=np.float64)
     par[kern.P_F0], par[kern.P_F1], par[kern.P_F2] = fpar
     par[kern.P_LIMIT] = instance.budget * (1.0 + _KERNEL_RTOL)
@@ -226,7 +236,28 @@ def problem_of(
         with halt_at(ip, time.perf_counter() + metric_seconds):
             ip[kern.I_METRIC] = int(_is_metric(costs, ip))
     nearest = nearest_of(costs) if near else np.zeros((0, 0), dtype=np.int64)
-    return Problem(costs, rewards, par, ip, used, root, tail, nearest)
+    return Problem(costs, rewards, par, ip, used, root, tail, nearest, reward_exp)
+
+
+def _reward_exp(instance: Instance, rewards: NDArray[np.float64], tail_reward: float) -> int:
+    """The power of two the kernels' rewards are raised by: so that the largest of
+    ``r_v F(c_root,v)`` (a node's reward at its direct arrival, at most what it can
+    earn) is in [1, 2) when it is below 1, the largest reward staying under 2**64.
+
+    The kernels' tolerances are relative with an absolute floor of about 1e-10: rewards
+    of 1e-12, or an ``F`` of 1e-11 over the budget, made every gain look like rounding
+    and the search return the root alone.  A power of two scales exactly, and leaves
+    every instance whose rewards earn 1 or more as it was."""
+    top_r = max(float(rewards.max(initial=0.0)), tail_reward)
+    if not 0.0 < top_r < math.inf:
+        return 0
+    with np.errstate(all="ignore"):
+        reach = np.asarray(instance.frontload(np.asarray(instance.costs)[instance.root]))
+        profit = float(np.nan_to_num(rewards * reach, nan=0.0, posinf=0.0).max(initial=0.0))
+    top = profit if profit > 0.0 else top_r
+    if top >= 1.0:
+        return 0
+    return max(0, min(1 - math.frexp(top)[1], 64 - math.frexp(top_r)[1]))
 
 
 #: How many nearest nodes Replace tries a node next to on long paths.

@@ -112,7 +112,7 @@ class SearchState:
     def local_search(self, params: GLSParams) -> int:
         passes = self._local_search(params)
         if self.progress is not None:
-            self.progress.update(self.best_objective)
+            self.progress.update(self.p.objective(self.best_objective))
         if self.publish is not None:
             self.publish(self)
         return passes

@@ -325,7 +325,8 @@ class _Publisher:
             if objective <= self.best:
                 return
             self.best = objective
-            self.on_best(tuple(to_path(self.problem, state.best_seq)), objective)
+            path = tuple(to_path(self.problem, state.best_seq))
+            self.on_best(path, self.problem.objective(objective))
 
 
 def _without_kernels(
@@ -425,6 +426,8 @@ def _run(
     if on_best is not None:
         state.publish = _Publisher(problem, on_best)
     stats = _start(state, prm, seq, compile_time)
+    if problem.reward_exp:  # the criteria see objectives in the instance's units
+        stop_ = _InUnits(stop_, problem)
     status = _search(state, prm, stop_, rng, stats)
     if status is Termination.CONVERGED:
         status = _polish(instance, problem, state, stop_, seed, params, prm, rng, stats)
@@ -447,8 +450,8 @@ def _start(
     return {
         "params": prm.to_dict(),
         "initial_nodes": len(seq),
-        "initial_objective": float(start_objective),
-        "construct_objective": float(state.best_objective),
+        "initial_objective": state.p.objective(start_objective),
+        "construct_objective": state.p.objective(state.best_objective),
         "iterations": 0,
         "ls_passes": 0,
         "disturbances": 0,
@@ -568,6 +571,24 @@ def _op_baseline(
     stats["iterations"] += 1
     stats["ls_passes"] += state.local_search(prm)
     return Termination.CONVERGED
+
+
+class _InUnits(AnyOf):
+    """``stop`` asked with the search's objectives in the instance's units (the kernels
+    score rewards below 1 raised by a power of two: :class:`Problem`'s ``reward_exp``)."""
+
+    def __init__(self, stop: AnyOf, problem: Problem) -> None:
+        super().__init__(*stop.criteria)  # so that an iteration limit is seen
+        self.outer, self.problem = stop, problem
+
+    def __call__(self, best: float) -> bool:
+        return self.outer(self.problem.objective(best))
+
+    def reason(self) -> Termination | None:
+        return self.outer.reason()
+
+    def deadline(self) -> float:
+        return self.outer.deadline()
 
 
 class _OnBest(AnyOf):

@@ -439,13 +439,19 @@ class _Model:
         transit[-1, :] = 0
         transit = np.maximum(transit, 0)
         self.capacity = math.floor(instance.budget * self.scale)
-        top = float(instance.rewards.sum()) * float(f(0.0))
+        # The rewards relative to the largest: the penalties are integers near 1e9 at
+        # any reward scale (rewards of 1e-276 rounded to penalties of 0: an empty route).
+        rewards = np.asarray(instance.rewards, dtype=np.float64)
+        peak = float(rewards.max(initial=0.0))
+        if peak > 0:
+            rewards = rewards / peak
+        top = float(rewards.sum()) * float(f(0.0))
         reward_scale = reward_scale_for(top)
         f0 = float(f(0.0))
         loss = np.zeros(n_r, dtype=np.int64)
         self.ranges: list[tuple[int, int]] = []
         for idx, (v, k) in enumerate(copies, start=1):
-            r = float(instance.rewards[v])
+            r = float(rewards[v])
             loss[idx] = round(r * (f0 - float(f(0.5 * (ends[k] + ends[k + 1])))) * reward_scale)
             self.ranges.append(
                 (math.floor(ends[k] * self.scale), math.floor(ends[k + 1] * self.scale))
@@ -460,7 +466,7 @@ class _Model:
         for idx, (v, _) in enumerate(copies, start=1):
             by_node.setdefault(v, []).append(idx)
         self.disjunctions = [
-            (nodes, round(float(instance.rewards[v]) * f0 * reward_scale))
+            (nodes, round(float(rewards[v]) * f0 * reward_scale))
             for v, nodes in by_node.items()
         ]
 

@@ -772,3 +772,30 @@ def test_on_best_is_told_of_each_better_path_as_the_search_runs(end: str, seed: 
     assert calls[0] == calls[1]
     with pytest.raises(TypeError, match="on_best must be a callable"):
         gls.run(inst, seed=0, initial=None, params=None, solver="gls", on_best=3)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("solver", ["gls", "op", "exp"])
+def test_the_search_does_not_depend_on_the_rewards_scale(mode: str, solver: str) -> None:
+    """Rewards of 1e-12 and less were all below the kernels' absolute tolerance floor:
+    FIG-GLS and its baselines returned the root alone.  Rewards below 1 are now raised
+    by a power of two inside the search, so every scale finds the objective of scale 1
+    (the same path exactly for scales that are powers of two), and the statistics the
+    search reports are in the instance's units."""
+    fn = {"gls": gls.solve, "op": op.solve, "exp": exp.solve}[solver]
+    base = random_clustered(40, seed=3, budget=120.0, end_mode=mode, asymmetry=0.2)
+    rewards = np.asarray(base.rewards)
+    one = fn(base, seed=0, max_iterations=400)
+    # Raised to the same rewards inside, whatever power of two they were lowered by.
+    small = fn(base.replace(rewards=rewards * 2.0**-40), seed=0, max_iterations=400)
+    for scale in (2.0**-40, 2.0**-700, 1e-12, 1e-100, 1e-300):
+        inst = base.replace(rewards=rewards * scale)
+        got = fn(inst, seed=0, max_iterations=400)
+        ev = evaluate(inst, got.path)
+        assert ev.feasible and len(got.path) > 2
+        assert got.objective == pytest.approx(one.objective * scale, rel=1e-6)
+        if math.frexp(scale)[0] == 0.5:  # a power of two: the same arithmetic
+            assert got.path == small.path
+        assert got.stats["construct_objective"] == pytest.approx(
+            one.stats["construct_objective"] * scale, rel=1e-6
+        )
