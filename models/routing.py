@@ -466,8 +466,7 @@ class _Model:
         for idx, (v, _) in enumerate(copies, start=1):
             by_node.setdefault(v, []).append(idx)
         self.disjunctions = [
-            (nodes, round(float(rewards[v]) * f0 * reward_scale))
-            for v, nodes in by_node.items()
+            (nodes, round(float(rewards[v]) * f0 * reward_scale)) for v, nodes in by_node.items()
         ]
 
     def run(
