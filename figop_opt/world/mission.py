@@ -73,7 +73,9 @@ __all__ = [
     "MissionSettings",
     "MissionTrace",
     "Planner",
+    "check_field",
     "exact_planner",
+    "is_real",
     "method_planner",
     "nearest_frontier",
     "run_mission",
@@ -306,7 +308,7 @@ class MissionTrace:
         required = [f for f in fields if Episode.__dataclass_fields__[f].default is MISSING]
         top = {f: data[f] for f in names if f in data}
         for name, value in top.items():
-            _check_field(name, value, _TRACE_FIELDS[name])
+            check_field(name, value, _TRACE_FIELDS[name])
         if top["reachable_area"] <= 0:
             raise ValueError(
                 f"mission trace: field 'reachable_area' must be > 0, got {top['reachable_area']!r}"
@@ -318,7 +320,7 @@ class MissionTrace:
                 raise ValueError(f"mission trace: episodes[{k}] lacks fields of {required}")
             row = {f: e[f] for f in fields if f in e}
             for name, value in row.items():
-                _check_field(f"episodes[{k}].{name}", value, _EPISODE_FIELDS[name])
+                check_field(f"episodes[{k}].{name}", value, _EPISODE_FIELDS[name])
             if row["time"] < last or row["time"] > top["end_time"]:
                 raise ValueError(
                     f"mission trace: episodes[{k}].time {row['time']!r} is not between the "
@@ -339,9 +341,10 @@ class MissionTrace:
         return cls.from_dict(data)
 
 
-#: The kinds of a trace file's fields: ``text``, ``number`` (finite, >= 0), ``real``
-#: (finite), ``count`` (int >= 0), ``pose`` (two finite numbers), ``change`` (one of
-#: :data:`CHANGES`), ``flag`` (a bool); ``?`` after a kind: or null.
+#: The kinds of a trace file's fields (:func:`check_field`): ``text``, ``number``
+#: (finite, >= 0), ``real`` (finite), ``count`` (int >= 0), ``pose`` (two finite
+#: numbers), ``change`` (one of :data:`CHANGES`), ``flag`` (a bool); ``?`` after a
+#: kind: or null.
 _TRACE_FIELDS = {
     "map_name": "text", "map_digest": "text", "reachable_area": "number",
     "duration": "number", "speed": "number", "end_time": "number", "end_reason": "text",
@@ -360,9 +363,26 @@ _EPISODE_FIELDS = {
 _MAX_TEXT = 1000
 
 
-def _check_field(name: str, value: Any, kind: str) -> None:
-    """Refuse a trace field that is not of its ``kind`` (see :data:`_TRACE_FIELDS`),
-    naming it and the value."""
+def check_field(name: str, value: Any, kind: str) -> None:
+    """Refuse a field of a trace file (or a study row) that is not of its ``kind``.
+
+    Parameters
+    ----------
+    name
+        The field's name, for the message.
+    value
+        Its value, as read from JSON.
+    kind
+        ``text`` (a printable string of at most 1,000 characters), ``number`` (finite,
+        >= 0), ``real`` (finite), ``count`` (an int >= 0), ``pose`` (a list of two
+        finite numbers), ``change`` (one of :data:`CHANGES`) or ``flag`` (a bool);
+        with ``?`` after it, null too.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, what it must be and the value.
+    """
     if kind.endswith("?"):
         if value is None:
             return
@@ -380,17 +400,17 @@ def _check_field(name: str, value: Any, kind: str) -> None:
     elif kind == "pose":
         ok = (
             isinstance(value, list) and len(value) == 2
-            and all(_real(v) and abs(v) < 1e12 for v in value)
+            and all(is_real(v) and abs(v) < 1e12 for v in value)
         )  # fmt: skip
         want = "a list [x, y] of two finite numbers"
     else:
-        ok = _real(value) and (kind == "real" or value >= 0)
+        ok = is_real(value) and (kind == "real" or value >= 0)
         want = "a finite number" + (" >= 0" if kind == "number" else "")
     if not ok:
         raise ValueError(f"mission trace: field {name!r} must be {want}, got {short_repr(value)}")
 
 
-def _real(value: Any) -> bool:
+def is_real(value: Any) -> bool:
     """Whether ``value`` is an int or float (not a bool) that is finite as a float."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return False

@@ -68,7 +68,7 @@ from figop_opt.world.explorer import WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import load_map
-from figop_opt.world.mission import MissionTrace, run_mission
+from figop_opt.world.mission import MissionTrace, check_field, is_real, run_mission
 from figop_opt.world.names import DEFAULT_PLANNERS, PLANNERS, planner_name
 from figop_opt.world.planners import named_planner, path_of
 from figop_opt.world.render import study_plots
@@ -423,7 +423,7 @@ def run_study(
     )  # fmt: skip
 
 
-#: A study row's fields by kind (as :func:`figop_opt.world.mission._check_field`
+#: A study row's fields by kind (as :func:`figop_opt.world.mission.check_field`
 #: reads them): the identity, then :func:`summarize`'s figures.
 _ROW_KINDS: dict[str, str] = {
     "kind": "text", "world": "text", "planner": "text", "roadmap": "text", "seed": "count",
@@ -450,8 +450,6 @@ def check_rows(rows: Sequence[dict[str, Any]], jobs: Sequence[Job], store: Path)
         Naming the store, the row and the field (a damaged or forged store: remove the
         row, or run the study into a new folder).
     """
-    from figop_opt.world.mission import _check_field  # the trace reader's kinds
-
     by_key = {j.key: j for j in jobs}
     for r in rows:
         job = by_key.get(r.get("key"))  # type: ignore[arg-type]
@@ -462,7 +460,7 @@ def check_rows(rows: Sequence[dict[str, Any]], jobs: Sequence[Job], store: Path)
             for name, kind in _ROW_KINDS.items():
                 if name not in r:
                     raise ValueError(f"field {name!r} is missing")
-                _check_field(name, r[name], kind)
+                check_field(name, r[name], kind)
             for name in ("kind", "world", "planner", "seed", "roadmap"):
                 if r[name] != getattr(job, name):
                     raise ValueError(f"field {name!r} is {r[name]!r}, its key's is "
@@ -476,21 +474,19 @@ def check_rows(rows: Sequence[dict[str, Any]], jobs: Sequence[Job], store: Path)
 
 def _check_lists(r: dict[str, Any], job: Job) -> None:
     """A row's curve (``[t, footprint, free]`` triples), headings and gaps."""
-    from figop_opt.world.mission import _real
-
     curve = r.get("curve")
     if not isinstance(curve, list) or not all(
-        isinstance(c, list) and len(c) == 3 and all(_real(v) and v >= 0 for v in c) for c in curve
+        isinstance(c, list) and len(c) == 3 and all(is_real(v) and v >= 0 for v in c) for c in curve
     ):
         raise ValueError("field 'curve' must be a list of [t, footprint, free] of numbers >= 0")
     if job.kind == "regularization":
         h = r.get("headings")
-        if not isinstance(h, list) or not all(_real(v) for v in h):
+        if not isinstance(h, list) or not all(is_real(v) for v in h):
             raise ValueError("field 'headings' must be a list of numbers")
     if job.kind == "gap":
         gaps = r.get("gaps")
         if not isinstance(gaps, list) or not all(
-            isinstance(g, dict) and (g.get("gap") is None or _real(g.get("gap"))) for g in gaps
+            isinstance(g, dict) and (g.get("gap") is None or is_real(g.get("gap"))) for g in gaps
         ):
             raise ValueError("field 'gaps' must be a list of records with a numeric 'gap'")
 
