@@ -36,11 +36,11 @@ from figop_opt.world.grid import MAX_CELLS, GridMap
 __all__ = [
     "load_map",
     "load_mine24",
-    "map_files",
     "load_movingai",
     "load_pgm",
     "load_png",
     "load_ros_map",
+    "map_files",
 ]
 
 PathLike = str | os.PathLike[str]
@@ -378,9 +378,10 @@ def _ros_pixels(data: bytes, source: str) -> tuple[NDArray[np.float64], str]:
     """A map_server image's grey values in [0, 255], top row first, and its format: a
     PGM, or a PNG, BMP or GIF (map_server reads those too; colour is taken as its
     luminance)."""
-    if data.startswith((PNG_SIGNATURE, b"BM", b"GIF8")):
-        img, _ = _bitmap(data, source)
-        return img * (255.0 / (65535.0 if img.max() > 255 else 255.0)), "png"
+    for magic, kind in ((PNG_SIGNATURE, "png"), (b"BM", "bmp"), (b"GIF8", "gif")):
+        if data.startswith(magic):
+            img, _ = _bitmap(data, source)
+            return img * (255.0 / (65535.0 if img.max() > 255 else 255.0)), kind
     return _pgm(data, source), "pgm"
 
 

@@ -306,6 +306,7 @@ def test_a_map_yaml_may_name_a_png_bmp_or_gif_image(ext: str, tmp_path: Path) ->
         (tmp_path / "m.yaml").write_text(f"image: {image}\n{cfg}", encoding="utf-8")
         grids[image] = load_ros_map(tmp_path / "m.yaml")
     want = grids["m.pgm"]
+    assert grids[f"m.{ext}"].meta["format"] == ext and want.meta["format"] == "pgm"
     for image, got in grids.items():
         assert np.array_equal(got.occupied, want.occupied), image
         assert got.meta["unknown_cells"] == want.meta["unknown_cells"] == 1
