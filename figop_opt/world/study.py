@@ -47,7 +47,6 @@ they run again, and the report holds the new ones only.
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import logging
 import math
@@ -133,9 +132,9 @@ class Job:
 
 
 def world_digest(world: str) -> str:
-    """The first 16 hex digits of the SHA-256 of a map file's world as loaded (its
-    occupancy, risk, resolution, origin and start: the YAML and its image alike), or
-    ``""`` for a generator's name.
+    """The first 16 hex digits of a map file's world as loaded
+    (:meth:`~figop_opt.world.grid.GridMap.digest`: its occupancy, risk, resolution,
+    origin and start; the YAML and its image alike), or ``""`` for a generator's name.
 
     Raises
     ------
@@ -144,13 +143,7 @@ def world_digest(world: str) -> str:
     """
     if world in GENERATORS:
         return ""
-    grid = load_map(world)
-    h = hashlib.sha256()
-    h.update(repr((grid.occupied.shape, grid.resolution, tuple(grid.origin), grid.start)).encode())
-    h.update(np.ascontiguousarray(grid.occupied, dtype=np.bool_).tobytes())
-    if grid.risk is not None:
-        h.update(np.ascontiguousarray(grid.risk, dtype=np.float64).tobytes())
-    return h.hexdigest()[:16]
+    return load_map(world).digest()[:16]
 
 
 def jobs_for(
