@@ -39,13 +39,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from figop_opt._values import check_field
 from figop_opt.evaluate import evaluate
 from figop_opt.instance_set import MANIFEST, SOLUTIONS, read_entry, read_manifest
 from figop_opt.io import atomic_write, atomic_write_text, read_instance
 from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.orchestration.solvers import SOLVERS, get_solver
 from figop_opt.orchestration.sweep import RowStore, run_tasks
-from figop_opt.result import BOUND_SLACK, GAP_TINY, TOLERANCE, certified_gap
+from figop_opt.result import (
+    BOUND_SLACK,
+    GAP_TINY,
+    TOLERANCE,
+    SolutionStatus,
+    Termination,
+    certified_gap,
+)
 from figop_opt.threads import cpus, thread_budget
 
 __all__ = [
@@ -255,10 +263,24 @@ _ROW_FIELDS = ("key", "instance", "sha256", "n", "solver", "exact", "time_limit"
                "objective", "bound", "status", "solution", "path", "runtime")  # fmt: skip
 
 
+#: The kinds of a row's fields (:func:`~figop_opt._values.check_field`); the path is
+#: checked by evaluating it.
+_ROW_KINDS = {
+    "instance": "text", "n": "count", "solver": "text", "exact": "flag",
+    "time_limit": "number?", "seed": "count", "objective": "real?", "bound": "real?",
+    "status": "choice", "solution": "choice", "runtime": "number",
+}  # fmt: skip
+_CHOICES: dict[str, tuple[str, ...]] = {
+    "status": tuple(t.value for t in Termination),
+    "solution": tuple(s.value for s in SolutionStatus),
+}
+
+
 def check_rows(rows: Sequence[Mapping[str, Any]], members: Sequence[Member], store: Path) -> None:
-    """Check the stored rows of the set's instances before they count: each path is
-    evaluated again on its instance (feasible, the stated objective), no bound is below
-    its row's objective, and an ``optimal`` row's gap is within the tolerance.
+    """Check the stored rows of the set's instances before they count: every field of
+    its kind (a finite number, a count, a known status), each path evaluated again on
+    its instance (feasible, the stated objective), no bound below its row's objective,
+    and an ``optimal`` row's gap within the tolerance.
 
     Raises
     ------
@@ -276,6 +298,13 @@ def check_rows(rows: Sequence[Mapping[str, Any]], members: Sequence[Member], sto
         if m is None:
             continue  # another set's row: not summarized
         where = f"{store}: row {r.get('key')!r}"
+        for name, kind in _ROW_KINDS.items():
+            choices = _CHOICES.get(name, ())
+            check_field(name, r[name], kind, choices=choices, where=f"{where}: ")
+        limit = "default" if r["time_limit"] is None else f"{r['time_limit']:g}"
+        own = f"{r['instance']}|{r['sha256'][:12]}|{r['solver']}|{limit}|{r['seed']}"
+        if r["key"] != own:
+            raise ValueError(f"{where}: its fields say {own!r}, not its key")
         objective, bound, path = r.get("objective"), r.get("bound"), r.get("path")
         if path is not None:
             if m.sha256 not in instances:

@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from figop_opt._values import short_repr
+from figop_opt._values import check_field
 from figop_opt.evaluate import evaluate
 from figop_opt.frontload import Frontload
 from figop_opt.instance import Instance, Key
@@ -73,9 +73,7 @@ __all__ = [
     "MissionSettings",
     "MissionTrace",
     "Planner",
-    "check_field",
     "exact_planner",
-    "is_real",
     "method_planner",
     "nearest_frontier",
     "run_mission",
@@ -308,7 +306,7 @@ class MissionTrace:
         required = [f for f in fields if Episode.__dataclass_fields__[f].default is MISSING]
         top = {f: data[f] for f in names if f in data}
         for name, value in top.items():
-            check_field(name, value, _TRACE_FIELDS[name])
+            _check(name, value, _TRACE_FIELDS[name])
         if top["reachable_area"] <= 0:
             raise ValueError(
                 f"mission trace: field 'reachable_area' must be > 0, got {top['reachable_area']!r}"
@@ -320,7 +318,7 @@ class MissionTrace:
                 raise ValueError(f"mission trace: episodes[{k}] lacks fields of {required}")
             row = {f: e[f] for f in fields if f in e}
             for name, value in row.items():
-                check_field(f"episodes[{k}].{name}", value, _EPISODE_FIELDS[name])
+                _check(f"episodes[{k}].{name}", value, _EPISODE_FIELDS[name])
             if row["time"] < last or row["time"] > top["end_time"]:
                 raise ValueError(
                     f"mission trace: episodes[{k}].time {row['time']!r} is not between the "
@@ -341,10 +339,8 @@ class MissionTrace:
         return cls.from_dict(data)
 
 
-#: The kinds of a trace file's fields (:func:`check_field`): ``text``, ``number``
-#: (finite, >= 0), ``real`` (finite), ``count`` (int >= 0), ``pose`` (two finite
-#: numbers), ``change`` (one of :data:`CHANGES`), ``flag`` (a bool); ``?`` after a
-#: kind: or null.
+#: The kinds of a trace file's fields (:func:`~figop_opt._values.check_field`; a
+#: ``choice`` is one of :data:`CHANGES`).
 _TRACE_FIELDS = {
     "map_name": "text", "map_digest": "text", "reachable_area": "number",
     "duration": "number", "speed": "number", "end_time": "number", "end_reason": "text",
@@ -355,69 +351,15 @@ _EPISODE_FIELDS = {
     "time": "number", "pose": "pose", "coverage": "number", "free_coverage": "number",
     "clusters": "count", "sense_time": "number", "update_time": "number",
     "planning_time": "number", "target": "text?", "heading": "real?", "objective": "real?",
-    "target_cost": "number?", "change": "change?", "driven": "number",
+    "target_cost": "number?", "change": "choice?", "driven": "number",
     "idle_driven": "number", "proved": "flag?",
 }  # fmt: skip
 
-#: The longest text a trace field may hold (a map's or planner's name, a node key).
-_MAX_TEXT = 1000
 
-
-def check_field(name: str, value: Any, kind: str) -> None:
-    """Refuse a field of a trace file (or a study row) that is not of its ``kind``.
-
-    Parameters
-    ----------
-    name
-        The field's name, for the message.
-    value
-        Its value, as read from JSON.
-    kind
-        ``text`` (a printable string of at most 1,000 characters), ``number`` (finite,
-        >= 0), ``real`` (finite), ``count`` (an int >= 0), ``pose`` (a list of two
-        finite numbers), ``change`` (one of :data:`CHANGES`) or ``flag`` (a bool);
-        with ``?`` after it, null too.
-
-    Raises
-    ------
-    ValueError
-        Naming the field, what it must be and the value.
-    """
-    if kind.endswith("?"):
-        if value is None:
-            return
-        kind = kind[:-1]
-    if kind == "text":
-        ok = isinstance(value, str) and len(value) <= _MAX_TEXT and value.isprintable()
-        want = f"a printable string of at most {_MAX_TEXT} characters"
-    elif kind == "flag":
-        ok, want = isinstance(value, bool), "true or false"
-    elif kind == "change":
-        ok, want = value in CHANGES, f"one of {', '.join(CHANGES)}"
-    elif kind == "count":
-        ok = isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 2**31
-        want = "an integer >= 0"
-    elif kind == "pose":
-        ok = (
-            isinstance(value, list) and len(value) == 2
-            and all(is_real(v) and abs(v) < 1e12 for v in value)
-        )  # fmt: skip
-        want = "a list [x, y] of two finite numbers"
-    else:
-        ok = is_real(value) and (kind == "real" or value >= 0)
-        want = "a finite number" + (" >= 0" if kind == "number" else "")
-    if not ok:
-        raise ValueError(f"mission trace: field {name!r} must be {want}, got {short_repr(value)}")
-
-
-def is_real(value: Any) -> bool:
-    """Whether ``value`` is an int or float (not a bool) that is finite as a float."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    try:
-        return math.isfinite(float(value))
-    except OverflowError:  # an int past a float
-        return False
+def _check(name: str, value: Any, kind: str) -> None:
+    """:func:`~figop_opt._values.check_field` for a trace file (``change``: one of
+    :data:`CHANGES`)."""
+    check_field(name, value, kind, choices=CHANGES, where="mission trace: ")
 
 
 def _positive(name: str, value: float, minimum: float = 0.0) -> float:

@@ -58,7 +58,7 @@ from typing import Any
 
 import numpy as np
 
-from figop_opt._values import finite, short_repr
+from figop_opt._values import check_field, finite, is_real, short_repr
 from figop_opt.evaluate import evaluate
 from figop_opt.io import atomic_write_text
 from figop_opt.models import portfolio
@@ -67,7 +67,7 @@ from figop_opt.world.explorer import WorldParams
 from figop_opt.world.generate import GENERATORS
 from figop_opt.world.grid import GridMap
 from figop_opt.world.loaders import load_map
-from figop_opt.world.mission import MissionTrace, check_field, is_real, run_mission
+from figop_opt.world.mission import MissionTrace, run_mission
 from figop_opt.world.names import DEFAULT_PLANNERS, PLANNERS, planner_name
 from figop_opt.world.planners import named_planner, path_of
 from figop_opt.world.render import study_plots
@@ -416,7 +416,7 @@ def run_study(
     )  # fmt: skip
 
 
-#: A study row's fields by kind (as :func:`figop_opt.world.mission.check_field`
+#: A study row's fields by kind (as :func:`figop_opt._values.check_field`
 #: reads them): the identity, then :func:`summarize`'s figures.
 _ROW_KINDS: dict[str, str] = {
     "kind": "text", "world": "text", "planner": "text", "roadmap": "text", "seed": "count",
@@ -462,7 +462,7 @@ def check_rows(rows: Sequence[dict[str, Any]], jobs: Sequence[Job], store: Path)
                 raise ValueError("its duration or reachable area is not its job's")
             _check_lists(r, job)
         except ValueError as exc:
-            raise ValueError(f"{where}: {str(exc).removeprefix('mission trace: ')}") from None
+            raise ValueError(f"{where}: {exc}") from None
 
 
 def _check_lists(r: dict[str, Any], job: Job) -> None:

@@ -302,7 +302,8 @@ def test_a_proof_below_a_found_path_is_refused(tmp_path: Path) -> None:
 
 def test_a_forged_store_row_is_refused_when_read_back(tmp_path: Path) -> None:
     """A stored row whose path does not score its objective, whose bound is below its
-    objective, or that calls a gap of 10 % optimal stops the resumed sweep, named."""
+    objective, that calls a gap of 10 % optimal, that has a field of the wrong kind or
+    whose fields are not its key's stops the resumed sweep, named."""
     folder = _small_set(tmp_path)
     out = tmp_path / "o"
     certify(folder, ["greedy"], out=out, workers=1, progress=False, exact_time_limit=30)
@@ -313,6 +314,18 @@ def test_a_forged_store_row_is_refused_when_read_back(tmp_path: Path) -> None:
         ({"objective": rows[k]["objective"] + 1.0}, "scores"),
         ({"bound": rows[k]["objective"] * 0.5}, "below its objective"),
         ({"bound": rows[k]["objective"] * 1.1, "solution": "optimal"}, "'optimal' with a gap"),
+        # Fields of the wrong kind (they were TypeErrors of the summary, or taken) and
+        # a row under another run's key (pooled with it):
+        ({"runtime": "abc"}, "field 'runtime' must be a finite number >= 0, got 'abc'"),
+        ({"runtime": -1}, "field 'runtime' must be a finite number >= 0"),
+        ({"time_limit": "5"}, "field 'time_limit' must be a finite number"),
+        ({"seed": True}, "field 'seed' must be an integer >= 0"),
+        ({"status": "bogus"}, "field 'status' must be one of optimal, "),
+        ({"solution": "proved"}, "field 'solution' must be one of none, feasible, optimal"),
+        ({"exact": "yes"}, "field 'exact' must be true or false"),
+        ({"objective": "1"}, "field 'objective' must be a finite number, got '1'"),
+        ({"solver": "gls"}, r"its fields say '.*\|gls\|.*', not its key"),
+        ({"seed": 3}, "not its key"),
     ]
     for change, match in forged:
         bad = [*lines[:k], json.dumps({**rows[k], **change}), *lines[k + 1 :]]
