@@ -573,16 +573,13 @@ def _op_baseline(
     return Termination.CONVERGED
 
 
-class _InUnits(AnyOf):
-    """``stop`` asked with the search's objectives in the instance's units (the kernels
-    score rewards below 1 raised by a power of two: :class:`Problem`'s ``reward_exp``)."""
+class _Asked(AnyOf):
+    """``stop`` asked with another objective than the one the search passes (see the
+    subclasses); its members are this one's, so that an iteration limit is seen."""
 
-    def __init__(self, stop: AnyOf, problem: Problem) -> None:
-        super().__init__(*stop.criteria)  # so that an iteration limit is seen
-        self.outer, self.problem = stop, problem
-
-    def __call__(self, best: float) -> bool:
-        return self.outer(self.problem.objective(best))
+    def __init__(self, stop: AnyOf) -> None:
+        super().__init__(*stop.criteria)
+        self.outer = stop
 
     def reason(self) -> Termination | None:
         return self.outer.reason()
@@ -591,23 +588,29 @@ class _InUnits(AnyOf):
         return self.outer.deadline()
 
 
-class _OnBest(AnyOf):
+class _InUnits(_Asked):
+    """``stop`` asked with the search's objectives in the instance's units (the kernels
+    score rewards below 1 raised by a power of two: :class:`Problem`'s ``reward_exp``)."""
+
+    def __init__(self, stop: AnyOf, problem: Problem) -> None:
+        super().__init__(stop)
+        self.problem = problem
+
+    def __call__(self, best: float) -> bool:
+        return self.outer(self.problem.objective(best))
+
+
+class _OnBest(_Asked):
     """``stop`` asked with ``best()`` whatever objective the search it stops passes:
     the OP baseline's run inside FIG-GLS scores under ``F = 1``, and a criterion on the
     objective (a target, say) must see FIG-GLS's best under the true ``F``."""
 
     def __init__(self, stop: AnyOf, best: Callable[[], float]) -> None:
-        super().__init__(*stop.criteria)  # so that an iteration limit is seen
-        self.outer, self.best = stop, best
+        super().__init__(stop)
+        self.best = best
 
     def __call__(self, best: float) -> bool:
         return self.outer(self.best())
-
-    def reason(self) -> Termination | None:
-        return self.outer.reason()
-
-    def deadline(self) -> float:
-        return self.outer.deadline()
 
 
 #: The counts of a run's statistics that add up over runs.

@@ -379,25 +379,12 @@ def _unmodelled(
         # A frontloaded F: the staircase's bound, far below the LP's of r_v F(e_v); past
         # the branch-and-cut's size, the LP on a priced sparse arc set.
         method = "lp" if instance.frontload.is_constant or not dense else "bnc"
-        helper = _Helper(instance, crit, seed, res.path) if _Helper.wanted(crit, [method]) else None
-        stage = METHODS[method]
-        if helper is not None and method in FED:
-            stage = functools.partial(FED[method], incumbents=helper.latest)
-        try:
-            found = stage(instance, stop=crit, seed=seed, initial=res.path)
-        finally:  # an interrupt or an error stops the helper too
-            if helper is not None:
-                helper.done.set()
+        found, helped = _bound_stage(instance, method, crit, seed, res.path)
         bound = min(bound, float(found.bound)) if found.bound is not None else bound
         stages.append((method, found))
-        helped = helper.finish() if helper is not None else None
         for later in (found, helped):
-            if (
-                later is not None
-                and later.objective is not None
-                and (res.objective is None or later.objective > res.objective)
-            ):
-                res = later
+            if later is not None:
+                res = _keep(res, None, later)[0]  # the better path
         if helped is not None:
             stages.append(("gls", helped))
     if res.objective is not None:
@@ -418,6 +405,24 @@ def _unmodelled(
         solver_version=solver_version(),
         stats=PortfolioStats(runs=runs, order=order, skipped=[], compile_time=compile_time),
     )
+
+
+def _bound_stage(
+    instance: Instance, method: str, crit: Any, seed: int, start: tuple[int, ...] | None
+) -> tuple[Result, Result | None]:
+    """The bound stage of an instance no model holds, from FIG-GLS's path ``start``,
+    with FIG-GLS going on beside it when a helper may run (the branch-and-cut fed its
+    paths); the stage's result and the helper's (None without one)."""
+    helper = _Helper(instance, crit, seed, start) if _Helper.wanted(crit, [method]) else None
+    stage = METHODS[method]
+    if helper is not None and method in FED:
+        stage = functools.partial(FED[method], incumbents=helper.latest)
+    try:
+        found = stage(instance, stop=crit, seed=seed, initial=start)
+    finally:  # an interrupt or an error stops the helper too
+        if helper is not None:
+            helper.done.set()
+    return found, helper.finish() if helper is not None else None
 
 
 def _gap(objective: float | None, bound: float | None) -> float:

@@ -43,6 +43,7 @@ from importlib.metadata import version
 from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from figop_opt.instance import Instance
@@ -399,6 +400,17 @@ def _rounds(params: RoutingParams) -> tuple[list[tuple[str, str]], list[tuple[st
     return fresh, cycle
 
 
+def _relative_rewards(instance: Instance) -> tuple[NDArray[np.float64], float]:
+    """The rewards relative to the largest, and the power of ten that makes their sum
+    times ``F(0)`` about 1e9: integer penalties at any reward scale (rewards of 1e-276
+    once rounded to penalties of 0, an empty route)."""
+    rewards = np.asarray(instance.rewards, dtype=np.float64)
+    peak = float(rewards.max(initial=0.0))
+    if peak > 0:
+        rewards = rewards / peak
+    return rewards, reward_scale_for(float(rewards.sum()) * float(instance.frontload(0.0)))
+
+
 class _Model:
     """The routing model's data, built once; :meth:`run` makes a fresh ``RoutingModel``
     of it for each search (a closed model keeps its first search's operators)."""
@@ -422,31 +434,9 @@ class _Model:
         ]
         self.orig = orig = [root] + [v for v, _ in copies] + [graph.sink if mode == "fixed" else -1]
         n_r = len(orig)
-        costs = instance.costs
-        # transit[i, j]: the cost of hop i -> j in integer units (0 into the start, none
-        # out of the sink; a copy to another copy of its node costs nothing).
-        o = np.asarray(orig[:-1], dtype=np.intp)
-        hop = np.zeros((n_r, n_r))
-        hop[:-1, :-1] = costs[np.ix_(o, o)]
-        hop[:-1, :-1][o[:, None] == o[None, :]] = 0.0
-        if mode == "fixed":
-            hop[:-1, -1] = costs[o, graph.sink]
-        elif mode == "closed":
-            hop[:-1, -1] = costs[o, root]
-        transit = np.ceil(hop * self.scale - 1e-9).astype(np.int64)
-        np.fill_diagonal(transit, 0)
-        transit[:, 0] = 0
-        transit[-1, :] = 0
-        transit = np.maximum(transit, 0)
+        transit = self._transit(graph.sink)
         self.capacity = math.floor(instance.budget * self.scale)
-        # The rewards relative to the largest: the penalties are integers near 1e9 at
-        # any reward scale (rewards of 1e-276 rounded to penalties of 0: an empty route).
-        rewards = np.asarray(instance.rewards, dtype=np.float64)
-        peak = float(rewards.max(initial=0.0))
-        if peak > 0:
-            rewards = rewards / peak
-        top = float(rewards.sum()) * float(f(0.0))
-        reward_scale = reward_scale_for(top)
+        rewards, reward_scale = _relative_rewards(instance)
         f0 = float(f(0.0))
         loss = np.zeros(n_r, dtype=np.int64)
         self.ranges: list[tuple[int, int]] = []
@@ -468,6 +458,24 @@ class _Model:
         self.disjunctions = [
             (nodes, round(float(rewards[v]) * f0 * reward_scale)) for v, nodes in by_node.items()
         ]
+
+    def _transit(self, sink: int) -> NDArray[np.int64]:
+        """transit[i, j]: the cost of hop i -> j in integer units (0 into the start, none
+        out of the sink; a copy to another copy of its node costs nothing)."""
+        costs, n_r = self.instance.costs, len(self.orig)
+        o = np.asarray(self.orig[:-1], dtype=np.intp)
+        hop = np.zeros((n_r, n_r))
+        hop[:-1, :-1] = costs[np.ix_(o, o)]
+        hop[:-1, :-1][o[:, None] == o[None, :]] = 0.0
+        if self.mode == "fixed":
+            hop[:-1, -1] = costs[o, sink]
+        elif self.mode == "closed":
+            hop[:-1, -1] = costs[o, self.instance.root]
+        transit = np.ceil(hop * self.scale - 1e-9).astype(np.int64)
+        np.fill_diagonal(transit, 0)
+        transit[:, 0] = 0
+        transit[-1, :] = 0
+        return np.maximum(transit, 0)
 
     def run(
         self, first: str, meta: str, seconds: float, start: Sequence[int] | None
