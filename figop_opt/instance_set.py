@@ -32,6 +32,7 @@ __all__ = [
     "MANIFEST",
     "SHIPPED",
     "SOLUTIONS",
+    "check_set_texts",
     "is_manifest",
     "load",
     "read_entry",
@@ -105,6 +106,26 @@ def _write_entry(folder: Path, stem: str, inst: Instance) -> dict[str, Any]:
     }
 
 
+def check_set_texts(name: str, description: str = "") -> None:
+    """Check a set's name and description as a manifest records them.
+
+    Raises
+    ------
+    TypeError
+        If either is not a string.
+    ValueError
+        If the name is empty (or blank), or either holds a control character other
+        than a tab or a newline.
+    """
+    for field, text in (("name", name), ("description", description)):
+        if not isinstance(text, str):
+            raise TypeError(f"{field} must be a string, got {type(text).__name__}")
+        if any((ord(c) < 32 and c not in "\n\t") or ord(c) == 127 for c in text):
+            raise ValueError(f"{field} must not hold control characters, got {text!r}")
+    if not name.strip():
+        raise ValueError(f"name must not be empty, got {name!r}")
+
+
 def write_instance_set(
     instances: Iterable[tuple[str, Instance]],
     directory: str | os.PathLike[str],
@@ -131,8 +152,12 @@ def write_instance_set(
     Raises
     ------
     ValueError
-        If two instances share a stem, or a stem is not a plain file name.
+        If two instances share a stem, a stem is not a plain file name, or the name is
+        empty or either text holds a control character.
+    TypeError
+        If the name or the description is not a string.
     """
+    check_set_texts(name, description)
     # Normalised first: with a name such as "set/.." the folder's lexical parent would
     # be inside it, and the new set's temporary sibling with it.
     out = Path(os.path.normpath(os.path.abspath(directory)))

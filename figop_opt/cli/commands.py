@@ -36,6 +36,7 @@ from figop_opt.generate import random_clustered, random_euclidean
 from figop_opt.instance import Instance
 from figop_opt.instance_set import (
     MANIFEST,
+    check_set_texts,
     is_manifest,
     read_entry,
     read_manifest,
@@ -418,6 +419,11 @@ def _cmd_random(args: argparse.Namespace) -> int:
 def _cmd_random_set(args: argparse.Namespace) -> int:
     out = Path(args.directory)
     check_output(args.directory, folder=True)
+    name = out.name if args.name is None else args.name
+    try:
+        check_set_texts(name)
+    except ValueError as exc:
+        raise UsageError(f"--name: {exc}") from None
     for flag, values in (("--nodes", args.nodes), ("--budgets", args.budgets),
                          ("--seeds", args.seeds)):  # fmt: skip
         twice = sorted({v for v in values if values.count(v) > 1})
@@ -438,7 +444,7 @@ def _cmd_random_set(args: argparse.Namespace) -> int:
     manifest = write_instance_set(
         items,
         out,
-        name=args.name or out.name,
+        name=name,
         description=(
             (
                 "figop random instances: points uniform in a 100 x 100 square, rewards "

@@ -170,6 +170,19 @@ def test_outputs_that_would_destroy_or_mislabel_are_refused_first(
         ["random-set", str(tmp_path / "set"), "--nodes", "5", "--seeds", "1,1"], capsys
     )
     assert "--seeds: 1 is given twice" in msg and not (tmp_path / "set").exists()
+    for name in ("", "  ", "a\x01b"):
+        msg = one_line_exit_2(
+            ["random-set", str(tmp_path / "set"), "--nodes", "5", "--name", name], capsys
+        )
+        assert (
+            msg.startswith("figop: error: --name: name must not")
+            and not (tmp_path / "set").exists()
+        )
+    with pytest.raises(TypeError, match="name must be a string"):
+        write_instance_set([], tmp_path / "set", name=3)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="description must not hold control"):
+        write_instance_set([], tmp_path / "set", name="s", description="\x1b[31m")
+    assert not (tmp_path / "set").exists()
 
 
 def test_no_picture_overwrites_the_image_a_map_yaml_names(
