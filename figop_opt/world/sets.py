@@ -20,7 +20,9 @@ the source file and its SHA-256.
 
 Certificates (:func:`write_certificates`) are what :func:`figop_opt.orchestration.certify.certify`
 finds with the exact portfolio: for each instance the best path, its objective, the
-best bound, the certified gap, the solver and its version, in ``solutions.json``.
+best bound, the certified gap, the solver and its version, in ``solutions.json``; for a
+set whose sources publish best known values (``oplib-v2``: EA4OP's), that value and its
+source beside them.
 """
 
 from __future__ import annotations
@@ -34,9 +36,11 @@ from pathlib import Path
 from typing import Any
 
 from figop_opt import __version__
+from figop_opt.evaluate import evaluate
 from figop_opt.instance import Instance
 from figop_opt.instance_set import MANIFEST, SHIPPED, SOLUTIONS, write_instance_set
-from figop_opt.io import atomic_write_text, read_instance
+from figop_opt.io import atomic_write_text, read_instance, read_oplib_solution
+from figop_opt.io.oplib import solution_path
 from figop_opt.io.reading import load_json_file, read_bytes
 from figop_opt.orchestration.certify import ROWS, certify, summarize
 from figop_opt.orchestration.sweep import RowStore
@@ -122,11 +126,17 @@ class ClassicRecipe:
         Glob patterns of the source files, relative to ``instances/sources/op``.
     description
         What the set is and whom to cite.
+    best_known
+        For OPLib files: the folder of published solutions beside the generations'
+        (``"ea4op"``: ``OPLib/ea4op/gen1`` for ``OPLib/gen1``); each instance's
+        ``meta`` then records the solution's objective (re-evaluated, without the
+        depot's score) as ``best_known``, and its source as ``best_known_by``.
     """
 
     name: str
     sources: tuple[str, ...]
     description: str
+    best_known: str | None = None
 
 
 _CLASSIC_CITE = "cite the source's paper (instances/sources/op/README.md)"
@@ -171,6 +181,15 @@ _ALL: tuple[Recipe | ClassicRecipe, ...] = (
         "OPLib generations 1-3 (Fischetti, Salazar-Gonzalez and Toth 1998) on TSPLIB "
         f"graphs of 48 to 101 nodes at half the TSP budget; closed tours, F = 1; "
         f"{_CLASSIC_CITE}",
+    ),
+    ClassicRecipe(
+        "oplib-v2",
+        tuple(f"{folder}/gen*/*.oplib" for folder in ("OPLib", "OPLib-mid", "OPLib-large")),
+        "OPLib generations 1-3 (Fischetti, Salazar-Gonzalez and Toth 1998) on every "
+        "TSPLIB graph of 48 to 400 nodes, at half the TSP budget; closed tours, F = 1; "
+        "meta best_known is EA4OP's published score (Kobeaga, Merino and Lozano 2018) "
+        f"without the depot's, a heuristic value; {_CLASSIC_CITE}",
+        best_known="ea4op",
     ),
 )
 RECIPES: dict[str, Recipe | ClassicRecipe] = {r.name: r for r in _ALL}
@@ -235,8 +254,29 @@ def _classic(recipe: ClassicRecipe) -> list[tuple[str, Instance]]:
             "figop_opt_version": __version__,
             "set": recipe.name,
         }
+        if recipe.best_known is not None:
+            meta.update(_best_known(f, inst, recipe.best_known))
         out.append((f.stem, inst.replace(meta=meta)))
     return out
+
+
+def _best_known(source: Path, inst: Instance, folder: str) -> dict[str, Any]:
+    """The published solution of an OPLib file (``folder`` beside its generation's) as
+    meta fields: its objective under the evaluator (the depot's score left out, as in
+    every objective) and the file it comes from; none when there is no such file.
+
+    Raises
+    ------
+    ValueError
+        If the solution is not a feasible path of the instance.
+    """
+    sol = source.parent.parent / folder / source.parent.name / f"{source.stem}.sol"
+    if not sol.is_file():
+        return {}
+    ev = evaluate(inst, solution_path(read_oplib_solution(sol), inst))
+    if not ev.feasible:
+        raise ValueError(f"{sol}: not a feasible path of {source.name}: {'; '.join(ev.reasons)}")
+    return {"best_known": ev.objective, "best_known_by": sol.relative_to(SOURCES).as_posix()}
 
 
 def build_set(recipe: Recipe | ClassicRecipe | str, out: str | Path) -> Path:
@@ -291,7 +331,9 @@ def write_certificates(
     certify(folder, list(solvers), out=work, exact=exact, exact_time_limit=exact_time_limit,
             workers=workers, report=False, progress=False)  # fmt: skip
     rows = RowStore(Path(work) / ROWS).rows()
-    names = {e["sha256"]: e["file"] for e in _entries(folder)}
+    entries = _entries(folder)
+    names = {e["sha256"]: e["file"] for e in entries}
+    published = {e["sha256"]: _published(e.get("meta", {})) for e in entries}
     summary = summarize([r for r in rows if r["sha256"] in names])
     best: dict[str, dict[str, Any]] = {}
     for r in rows:
@@ -318,10 +360,17 @@ def write_certificates(
             "solver_version": top["solver_version"],
             "time_limit": top["time_limit"],
             "runtime": top["runtime"],
+            **published[sha],
         }
     path = folder / SOLUTIONS
     atomic_write_text(path, json.dumps(solutions, indent=1) + "\n")
     return path
+
+
+def _published(meta: dict[str, Any]) -> dict[str, Any]:
+    """The published value a classic instance's meta records (``best_known`` and its
+    source), for its certificate to show beside the package's."""
+    return {k: meta[k] for k in ("best_known", "best_known_by") if k in meta}
 
 
 def _entries(folder: Path) -> list[dict[str, Any]]:

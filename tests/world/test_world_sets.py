@@ -91,18 +91,64 @@ def test_shipped_certificates_hold(folder: Path) -> None:
             assert s["proved"], entry["file"]
 
 
-def test_a_classic_set_is_rebuilt_byte_for_byte(tmp_path: Path) -> None:
-    """tsiligirides-v1 made again from instances/sources/op equals the shipped files."""
-    recipe = RECIPES["tsiligirides-v1"]
+@pytest.mark.parametrize("name", ["tsiligirides-v1", "chao-v1", "oplib-v1", "oplib-v2"])
+def test_a_classic_set_is_rebuilt_byte_for_byte(name: str, tmp_path: Path) -> None:
+    """A classic set made again from instances/sources/op equals the shipped files."""
+    recipe = RECIPES[name]
     assert isinstance(recipe, ClassicRecipe)
     built = build_set(recipe, tmp_path / "t").parent
-    shipped = ROOT / "instances" / "tsiligirides-v1"
+    shipped = ROOT / "instances" / name
     names = sorted(p.name for p in built.iterdir())
-    assert names == sorted(p.name for p in shipped.iterdir() if p.name != SOLUTIONS)
-    for name in names:
-        assert (built / name).read_bytes() == (shipped / name).read_bytes(), name
+    assert names == sorted(
+        p.name for p in shipped.iterdir() if p.name != SOLUTIONS and not p.name.startswith(".")
+    )
+    for file in names:
+        assert (built / file).read_bytes() == (shipped / file).read_bytes(), file
     meta = json.loads((built / "manifest.json").read_text())["instances"][0]["meta"]
-    assert meta["source"].startswith("op/Tsiligirides_") and len(meta["source_sha256"]) == 64
+    assert meta["source"].startswith("op/") and len(meta["source_sha256"]) == 64
+
+
+def test_oplib_v2_holds_every_oplib_tour_with_ea4op_beside_ours() -> None:
+    """oplib-v2: the 135 generation 1-3 OPLib files of 48-400 nodes, each with EA4OP's
+    score (re-evaluated from its solution file) in meta and in its certificate, never
+    above the certificate's bound nor, where ours is proved, above our optimum."""
+    entries = json.loads((ROOT / "instances" / "oplib-v2" / "manifest.json").read_text())
+    sols = json.loads((ROOT / "instances" / "oplib-v2" / SOLUTIONS).read_text())
+    assert len(entries["instances"]) == 135
+    assert min(e["n"] for e in entries["instances"]) == 48
+    assert max(e["n"] for e in entries["instances"]) == 400
+    for e in entries["instances"]:
+        s = sols[e["file"]]
+        known = e["meta"]["best_known"]
+        assert s["best_known"] == known and s["best_known_by"].endswith(".sol")
+        assert known <= s["bound"] + TOLERANCE * max(1.0, known), e["file"]
+        if s["proved"]:
+            assert known <= s["objective"] + TOLERANCE * max(1.0, known), e["file"]
+
+
+def test_a_best_known_route_that_does_not_fit_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A published solution is evaluated before its score is recorded: one over the
+    budget is refused naming its file; a file without one records nothing."""
+    from figop_opt.io import read_instance
+    from figop_opt.world import sets
+
+    src = ROOT / "instances" / "sources" / "op" / "OPLib" / "gen1" / "att48-gen1-50.oplib"
+    (tmp_path / "op" / "X" / "gen1").mkdir(parents=True)
+    (tmp_path / "op" / "X" / "ea4op" / "gen1").mkdir(parents=True)
+    copy = tmp_path / "op" / "X" / "gen1" / src.name
+    copy.write_bytes(src.read_bytes())
+    monkeypatch.setattr(sets, "SOURCES", tmp_path)
+    inst = read_instance(copy)
+    assert sets._best_known(copy, inst, "ea4op") == {}
+    every = "\n".join(str(v) for v in range(1, 49))
+    (tmp_path / "op" / "X" / "ea4op" / "gen1" / "att48-gen1-50.sol").write_text(
+        "NAME : att48\nTYPE : OP\nDIMENSION : 48\nCOST_LIMIT : 5314\nROUTE_NODES : 48\n"
+        f"ROUTE_SCORE : 48\nROUTE_COST : 1\nNODE_SEQUENCE_SECTION\n{every}\n-1\nEOF\n"
+    )
+    with pytest.raises(ValueError, match="att48-gen1-50.sol: not a feasible path"):
+        sets._best_known(copy, inst, "ea4op")
 
 
 def test_published_tsiligirides_2_optima() -> None:
