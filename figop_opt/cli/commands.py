@@ -288,6 +288,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
             raise UsageError(f"{args.result}: the result has no path ({result.status.value})")
         path = list(result.path)
         _check_scored(args.result, args.instance, instance, path, result.objective)
+    elif path is not None:
+        _check_feasible(instance, path)
     backdrop = None
     if "map_digest" in instance.meta:
         from figop_opt.world.sets import map_of  # the world model: only for a map's picture
@@ -302,6 +304,18 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     print(f"wrote {args.out}")
     return 0
+
+
+def _check_feasible(instance: Instance, path: list[int]) -> None:
+    """Refuse a ``--path`` that is not a feasible path of ``instance``, with the
+    evaluator's first reason (a node out of range or twice, another start, over the
+    budget): a picture of it would show a plan no solver can return."""
+    try:
+        ev = evaluate(instance, path)
+    except (ValueError, IndexError, TypeError) as exc:
+        raise UsageError(f"path: {exc}") from None
+    if not ev.feasible:
+        raise UsageError(f"--path {','.join(map(str, path))}: {ev.reasons[0]}")
 
 
 def _check_scored(
@@ -529,8 +543,15 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 def _cmd_certify(args: argparse.Namespace) -> int:
     check_output(args.out, folder=True)
-    solvers = [t.strip() for t in args.solver.split(",") if t.strip()]
+    solvers = [t.strip() for t in args.solver.split(",")] if args.solver.strip() else []
+    if "" in solvers:
+        raise UsageError(f"--solver: an empty name in {args.solver!r}")
+    twice = sorted({s for s in solvers if solvers.count(s) > 1})
+    if twice:
+        raise UsageError(f"--solver: {twice[0]} is given twice")
     exact = None if args.exact == "none" else args.exact
+    if not solvers and exact is None:
+        raise UsageError("nothing to run: --solver names no solver and --exact is none")
     if not sys.stderr.isatty():
         logging.getLogger("figop_opt.orchestration.sweep").setLevel(logging.INFO)  # progress lines
     try:

@@ -170,6 +170,13 @@ def test_outputs_that_would_destroy_or_mislabel_are_refused_first(
         ["random-set", str(tmp_path / "set"), "--nodes", "5", "--seeds", "1,1"], capsys
     )
     assert "--seeds: 1 is given twice" in msg and not (tmp_path / "set").exists()
+    for solvers, says in (("gls,gls", "gls is given twice"), ("gls,,op", "an empty name")):
+        msg = one_line_exit_2(["certify", str(inst), "--solver", solvers, "--out",
+                               str(tmp_path / "c")], capsys)  # fmt: skip
+        assert says in msg and not (tmp_path / "c").exists()
+    msg = one_line_exit_2(["certify", str(inst), "--solver", "", "--exact", "none", "--out",
+                           str(tmp_path / "c")], capsys)  # fmt: skip
+    assert "nothing to run" in msg and not (tmp_path / "c").exists()
     for name in ("", "  ", "a\x01b"):
         msg = one_line_exit_2(
             ["random-set", str(tmp_path / "set"), "--nodes", "5", "--name", name], capsys

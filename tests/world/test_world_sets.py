@@ -147,7 +147,7 @@ def test_a_best_known_route_that_does_not_fit_is_refused(
         "NAME : att48\nTYPE : OP\nDIMENSION : 48\nCOST_LIMIT : 5314\nROUTE_NODES : 48\n"
         f"ROUTE_SCORE : 48\nROUTE_COST : 1\nNODE_SEQUENCE_SECTION\n{every}\n-1\nEOF\n"
     )
-    with pytest.raises(ValueError, match="att48-gen1-50.sol: not a feasible path"):
+    with pytest.raises(ValueError, match=r"att48-gen1-50\.sol: not a feasible path"):
         sets._best_known(copy, inst, "ea4op")
 
 
