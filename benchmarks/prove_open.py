@@ -11,6 +11,7 @@ instance, so an interrupted run keeps what it proved.
 Usage::
 
     python benchmarks/prove_open.py oplib-v1 --time-limit 300
+    python benchmarks/prove_open.py oplib-v2 --time-limit 60 --max-nodes 150
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("set", help="a folder of instances/, e.g. oplib-v1")
     parser.add_argument("--time-limit", type=float, default=300.0)
+    parser.add_argument("--max-nodes", type=int, default=None, help="only instances this small")
     args = parser.parse_args()
     folder = INSTANCES / args.set
     path = folder / SOLUTIONS
@@ -56,7 +58,11 @@ def main() -> int:
     print("| instance | objective | bound | gap before | gap after | proved | s |")
     print("|---|---:|---:|---:|---:|---|---:|")
     entries = {entry["file"]: inst for entry, inst in load(folder)}
-    todo = sorted((k for k, c in certs.items() if not c["proved"]), key=lambda k: certs[k]["gap"])
+    todo = sorted(
+        (k for k, c in certs.items()
+         if not c["proved"] and (args.max_nodes is None or entries[k].n <= args.max_nodes)),
+        key=lambda k: certs[k]["gap"],
+    )  # fmt: skip
     for name in todo:
         cert = certs[name]
         before = cert["gap"]
