@@ -33,8 +33,8 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
   and the answer takes if it is better;
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: FIG-GLS's
-  default run first, for at most ``1 - bound_share`` of the time (it mostly ends well
-  before), then, up to :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes, the
+  default run first, for at most ``1 - bound_share`` of the time (``1 -
+  priced_share`` past ``LP_MAX_NODES``; it mostly ends well before), then, up to :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes, the
   root LP (a constant ``F``) or the branch-and-cut on the staircase of ``F`` from its
   path for all the time left, and up to
   :data:`~figop_opt.models.lp_bound.PRICED_MAX_NODES` the root LP on a sparse arc set
@@ -180,6 +180,12 @@ class PortfolioParams(Params):
         LP for a constant ``F``, the branch-and-cut's staircase for a frontloaded one):
         FIG-GLS before it runs for at most the rest, and the stage has all the time
         FIG-GLS leaves.  Also the share of ``lp`` when it is the first stage.
+    priced_share
+        The least share of the bound stage past
+        :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` reachable nodes, where it is
+        the root LP on a priced arc set (the larger of this and ``bound_share``): its
+        first certified bound takes 1.5-2.5 s at 2,000 nodes, which a quarter of a 3-5 s
+        limit does not hold, and FIG-GLS goes on beside it on the other core.
     tolerance
         Certified relative gap at which the portfolio stops and reports OPTIMAL.
     """
@@ -192,6 +198,7 @@ class PortfolioParams(Params):
     stage_share: float = 0.6
     bnc_share: float = 0.9
     bound_share: float = 0.25
+    priced_share: float = 0.5
     tolerance: float = TOLERANCE
 
     def __post_init__(self) -> None:
@@ -200,6 +207,7 @@ class PortfolioParams(Params):
         self._number("stage_share", 0.0, 1.0, open_low=True)
         self._number("bnc_share", 0.0, 1.0, open_low=True)
         self._number("bound_share", 0.0, 1.0, open_low=True)
+        self._number("priced_share", 0.0, 1.0, open_low=True)
         self._number("tolerance", 0.0, 1.0, open_high=True)
         given: object = self.classic_shares
         if isinstance(given, (str, bytes)) or not isinstance(given, Sequence) or len(given) != 4:
@@ -370,8 +378,9 @@ def _unmodelled(
     # default run mostly ends well before.  The bound stage then has all that is left,
     # and starts from FIG-GLS's path (the branch-and-cut prunes and fixes against it);
     # on a clock with two threads, FIG-GLS goes on beside it from its best path.
+    share = prm.bound_share if dense else max(prm.bound_share, prm.priced_share)
     res = gls.solve(
-        instance, stop=crit.share(1.0 - prm.bound_share) if modelled else crit, seed=seed,
+        instance, stop=crit.share(1.0 - share) if modelled else crit, seed=seed,
         initial=initial,
     )  # fmt: skip
     stages = [("gls", res)]

@@ -9,7 +9,7 @@ import pytest
 
 from figop_opt import Constant, Termination, evaluate
 from figop_opt.generate import random_euclidean
-from figop_opt.models import dp, lp_bound, portfolio, solve_exact
+from figop_opt.models import cpsat, dp, lp_bound, portfolio, solve_exact
 
 
 def test_choice_follows_the_measurements() -> None:
@@ -215,6 +215,32 @@ def test_past_cpsat_the_bound_stage_starts_from_fig_gls_with_the_time_left(
     # The answer is the better path of the two, with the stage's bound.
     assert res.objective == pytest.approx(max(r["objective"] for r in runs))
     assert res.objective <= res.bound == pytest.approx(runs[1]["bound"])
+
+
+def test_past_the_dense_lp_the_bound_stage_has_half_the_time_at_least(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Past ``LP_MAX_NODES`` reachable nodes (the priced root LP) FIG-GLS runs first on
+    at most ``1 - priced_share`` of the criterion; up to it, on ``1 - bound_share``;
+    the larger of the two shares holds when both are given."""
+    from figop_opt.stop import MaxIterations
+
+    class SeenError(Exception):
+        pass
+
+    def spy(instance: Any, **kwargs: Any) -> Any:
+        raise SeenError(kwargs["stop"])
+
+    monkeypatch.setattr(portfolio.gls, "solve", spy)
+    large = random_euclidean(lp_bound.LP_MAX_NODES + 20, seed=3, budget=150.0)
+    small = random_euclidean(cpsat.MAX_NODES + 20, seed=3, budget=150.0)
+    for inst, params, left in (
+        (large, {}, 4), (large, {"priced_share": 0.25}, 6), (large, {"bound_share": 0.75}, 2),
+        (small, {}, 6),
+    ):  # fmt: skip
+        with pytest.raises(SeenError) as got:
+            portfolio.solve(inst, stop=MaxIterations(8), params=params)
+        assert got.value.args[0].criteria[0].limit == left, params
 
 
 def test_fig_gls_runs_beside_the_models_past_the_label_search() -> None:
