@@ -626,6 +626,7 @@ CERTIFY_STORE = ".certify"
 def _cmd_publish(args: argparse.Namespace) -> int:
     out = Path(args.out if args.out is not None else Path("instances") / args.name)
     check_output(str(out), folder=True)
+    _outside_sources(out)
     if not sys.stderr.isatty():
         logging.getLogger("figop_opt.orchestration.sweep").setLevel(logging.INFO)  # progress lines
     manifest = sets.build_set(args.name, out)
@@ -638,6 +639,18 @@ def _cmd_publish(args: argparse.Namespace) -> int:
         )  # fmt: skip
         print(f"wrote {path}")
     return 0
+
+
+def _outside_sources(out: Path) -> None:
+    """Refuse a set folder in the sources the sets are made from (or one holding them):
+    publishing there would mix the set's files with its inputs."""
+    sources = sets.SOURCES.resolve()
+    where = out.resolve()
+    if where == sources or sources in where.parents or where in sources.parents:
+        raise UsageError(
+            f"--out {str(out)!r}: lies in or holds {sources}, the sources the sets are "
+            "made from; publish into a folder of its own"
+        )
 
 
 COMMANDS = {

@@ -309,6 +309,22 @@ def test_an_interrupted_set_rewrite_leaves_the_old_set_whole(tmp_path: Path) -> 
     shutil.rmtree(folder)
 
 
+def test_a_set_is_never_published_into_its_sources(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """figop publish refuses an --out in the sources the sets are made from, or one
+    holding them, before it writes anything."""
+    from figop_opt.world import sets
+
+    sources = tmp_path / "instances" / "sources"
+    (sources / "op").mkdir(parents=True)
+    monkeypatch.setattr(sets, "SOURCES", sources)
+    for out in (sources, sources / "op", tmp_path / "instances", tmp_path):
+        msg = one_line_exit_2(["publish", "tsiligirides-v1", "--out", str(out)], capsys)
+        assert "the sources the sets are made from" in msg, out
+    assert [p.name for p in sources.rglob("*")] == ["op"]
+
+
 def test_a_params_files_write_model_cannot_overwrite_an_input(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
