@@ -585,6 +585,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
                                  ("--worlds", worlds, args.worlds)):  # fmt: skip
         if not names:
             raise UsageError(f"{option} must name at least one, got {short_repr(given)}")
+    _once("--planners", planners, planner_name)
+    _once("--worlds", worlds, str)
     workers = args.workers if args.workers is not None else cpus()
     try:
         jobs = study.jobs_for(
@@ -639,6 +641,20 @@ def _cmd_publish(args: argparse.Namespace) -> int:
         )  # fmt: skip
         print(f"wrote {path}")
     return 0
+
+
+def _once(option: str, names: list[str], canonical: Any) -> None:
+    """Refuse a name given twice in a list option (two aliases of one planner too);
+    an unknown name is left to the caller's own message."""
+    seen: dict[str, str] = {}
+    for name in names:
+        try:
+            key = canonical(name)
+        except ValueError:
+            continue
+        if key in seen:
+            raise UsageError(f"{option}: {key} is given twice ({seen[key]}, {name})")
+        seen[key] = name
 
 
 def _outside_sources(out: Path) -> None:

@@ -309,6 +309,18 @@ def test_an_interrupted_set_rewrite_leaves_the_old_set_whole(tmp_path: Path) -> 
     shutil.rmtree(folder)
 
 
+def test_a_planner_or_world_given_twice_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "st"
+    for option, names, says in (
+        ("--planners", "gls,FIG-OP", "--planners: FIG-OP is given twice (gls, FIG-OP)"),
+        ("--worlds", "maze,maze", "--worlds: maze is given twice"),
+    ):  # fmt: skip
+        msg = one_line_exit_2(["study", "missions", option, names, "--out", str(out)], capsys)
+        assert says in msg and not out.exists()
+
+
 def test_a_set_is_never_published_into_its_sources(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
