@@ -34,9 +34,10 @@ The choice follows the exact-solver study (``benchmarks/README.md``, "Exact solv
 - beyond :data:`figop_opt.models.cpsat.MAX_NODES` reachable optional nodes (more arcs
   than CP-SAT's model is built for in seconds) no model but the bounds: FIG-GLS's
   default run first, for at most ``1 - bound_share`` of the time (``1 -
-  priced_share`` past ``LP_MAX_NODES``; it mostly ends well before), then, up to :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes, the
-  root LP (a constant ``F``) or the branch-and-cut on the staircase of ``F`` from its
-  path for all the time left, and up to
+  priced_share`` past ``LP_MAX_NODES``; it mostly ends well before), then, up to
+  :data:`~figop_opt.models.lp_bound.LP_MAX_NODES` nodes, the root LP (a constant
+  ``F``) or the branch-and-cut on the staircase of ``F`` from its path for all the
+  time left, and up to
   :data:`~figop_opt.models.lp_bound.PRICED_MAX_NODES` the root LP on a sparse arc set
   priced against every arc (:mod:`figop_opt.models._priced`; of ``r_v F(e_v)`` for a
   frontloaded ``F``); beside the bound stage (on a clock, with two threads) FIG-GLS

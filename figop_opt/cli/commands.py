@@ -313,7 +313,7 @@ def _check_feasible(instance: Instance, path: list[int]) -> None:
     try:
         ev = evaluate(instance, path)
     except (ValueError, IndexError, TypeError) as exc:
-        raise UsageError(f"path: {exc}") from None
+        raise UsageError(f"--path: {exc}") from None
     if not ev.feasible:
         raise UsageError(f"--path {','.join(map(str, path))}: {ev.reasons[0]}")
 
