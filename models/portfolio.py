@@ -397,6 +397,21 @@ def _unmodelled(
                 res = _keep(res, None, later)[0]  # the better path
         if helped is not None:
             stages.append(("gls", helped))
+    return _unmodelled_answer(instance, res, bound, stages, t0, compile_time, prm)
+
+
+def _unmodelled_answer(
+    instance: Instance,
+    res: Result,
+    bound: float,
+    stages: list[tuple[str, Result]],
+    t0: float,
+    compile_time: float,
+    prm: PortfolioParams,
+) -> Result:
+    """:func:`_unmodelled`'s answer: the best path ``res`` with the smallest bound
+    (never below its objective), the stages' records (the bound stage's with that
+    bound) and OPTIMAL when the gap is within the tolerance."""
     if res.objective is not None:
         bound = max(bound, res.objective)
     gap = _gap(res.objective, bound)
