@@ -139,6 +139,27 @@ def float_list(name: str) -> Callable[[str], list[float]]:
     return parse
 
 
+def check_once(option: str, names: Sequence[str], canonical: Callable[[str], str] = str) -> None:
+    """Refuse a name given twice in a list option, as ``canonical`` names it (two
+    aliases of one planner are one); a name it refuses (ValueError) is left to the
+    caller's own message.
+
+    Raises
+    ------
+    UsageError
+        Naming the option, the name and how it was given both times.
+    """
+    seen: dict[str, str] = {}
+    for name in names:
+        try:
+            key = canonical(name)
+        except ValueError:
+            continue
+        if key in seen:
+            raise UsageError(f"{option}: {key} is given twice ({seen[key]}, {name})")
+        seen[key] = name
+
+
 def check_distinct(outputs: Mapping[str, str | None]) -> None:
     """Refuse two outputs that are one file: the same name, a symlink to the other, or
     another hard link of it (each option would write over the other's file).

@@ -27,6 +27,7 @@ from figop_opt.cli import world as cli_world
 from figop_opt.cli.args import (
     EXIT_BAD_INPUT,
     UsageError,
+    check_once,
     check_output,
 )
 from figop_opt.cli.parser import build_parser
@@ -546,9 +547,7 @@ def _cmd_certify(args: argparse.Namespace) -> int:
     solvers = [t.strip() for t in args.solver.split(",")] if args.solver.strip() else []
     if "" in solvers:
         raise UsageError(f"--solver: an empty name in {args.solver!r}")
-    twice = sorted({s for s in solvers if solvers.count(s) > 1})
-    if twice:
-        raise UsageError(f"--solver: {twice[0]} is given twice")
+    check_once("--solver", solvers)
     exact = None if args.exact == "none" else args.exact
     if not solvers and exact is None:
         raise UsageError("nothing to run: --solver names no solver and --exact is none")

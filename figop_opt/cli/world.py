@@ -17,6 +17,7 @@ from figop_opt._checks import short_repr
 from figop_opt.cli.args import (
     UsageError,
     check_distinct,
+    check_once,
     check_output,
     frontload_arg,
     int_arg,
@@ -585,8 +586,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
                                  ("--worlds", worlds, args.worlds)):  # fmt: skip
         if not names:
             raise UsageError(f"{option} must name at least one, got {short_repr(given)}")
-    _once("--planners", planners, planner_name)
-    _once("--worlds", worlds, str)
+    check_once("--planners", planners, planner_name)
+    check_once("--worlds", worlds)
     workers = args.workers if args.workers is not None else cpus()
     try:
         jobs = study.jobs_for(
@@ -641,20 +642,6 @@ def _cmd_publish(args: argparse.Namespace) -> int:
         )  # fmt: skip
         print(f"wrote {path}")
     return 0
-
-
-def _once(option: str, names: list[str], canonical: Any) -> None:
-    """Refuse a name given twice in a list option (two aliases of one planner too);
-    an unknown name is left to the caller's own message."""
-    seen: dict[str, str] = {}
-    for name in names:
-        try:
-            key = canonical(name)
-        except ValueError:
-            continue
-        if key in seen:
-            raise UsageError(f"{option}: {key} is given twice ({seen[key]}, {name})")
-        seen[key] = name
 
 
 def _outside_sources(out: Path) -> None:
